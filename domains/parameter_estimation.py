@@ -1,0 +1,58 @@
+"""Parameter estimation (Appendix B.1, domain 1): estimate a random unit vector directly.
+
+There is no state; a "trajectory" is a unit vector drawn uniformly from the
+sphere in R^d and its features are the vector itself, so the reward of a
+trajectory is its cosine to the ground truth.  Demonstrations are not offered:
+the optimal trajectory *is* the ground truth, so one demonstration would hand
+it over.  The distance between trajectories (for corrections) is the
+Euclidean distance between the vectors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from inquire_opt.domain import Domain
+from inquire_opt.errors import ConfigurationError, ShapeError
+from inquire_opt.types import Trajectory, TrajectorySet, unit_rows
+
+__all__ = ["ParameterEstimation"]
+
+
+class ParameterEstimation(Domain):
+    name = "parameter-estimation"
+    interactions = ("preference", "correction", "binary")
+    has_state = False
+
+    def __init__(self, dim: int = 8) -> None:
+        if not isinstance(dim, (int, np.integer)) or dim < 2:
+            raise ConfigurationError(f"parameter-estimation dim must be an integer >= 2, got {dim!r}")
+        self.dim = int(dim)
+
+    def random_state(self, rng: np.random.Generator) -> None:
+        return None
+
+    def random_weights(self, rng: np.random.Generator) -> np.ndarray:
+        return unit_rows(rng.standard_normal((1, self.dim)))[0]
+
+    def sample_trajectories(self, state, n: int, rng: np.random.Generator) -> TrajectorySet:
+        self.check_sample_count(n)
+        return TrajectorySet(phi=unit_rows(rng.standard_normal((int(n), self.dim))), state=None)
+
+    def _check_w(self, w) -> np.ndarray:
+        w = np.asarray(w, dtype=float)
+        if w.shape != (self.dim,):
+            raise ShapeError(f"weights for parameter-estimation must have shape ({self.dim},), got {w.shape=}")
+        return unit_rows(w[None])[0]
+
+    def optimal_trajectory(self, state, w, rng=None) -> Trajectory:
+        return Trajectory(phi=self._check_w(w))
+
+    def least_optimal_trajectory(self, state, w, rng=None) -> Trajectory:
+        return Trajectory(phi=-self._check_w(w))
+
+    def distance(self, trajectories: TrajectorySet, reference: Trajectory) -> np.ndarray:
+        return np.linalg.norm(trajectories.phi - reference.phi, axis=1)
+
+    def __repr__(self) -> str:
+        return f"ParameterEstimation(dim={self.dim})"

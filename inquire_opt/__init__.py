@@ -1,0 +1,93 @@
+"""inquire-opt: active reward learning across interaction types (INQUIRE, CoRL 2022).
+
+The public API is small:
+
+- :func:`information_gain` -- the expected gain of every query of one type;
+- :class:`InquireAgent`, :func:`make_agent` -- agents (INQUIRE, single-type);
+- :class:`OracleTeacher` -- the oracle of Appendix B.2;
+- :class:`ExperimentConfig`, :func:`run_experiment`, :func:`auc_table` -- Algorithm 3;
+- the data types :class:`Trajectory`, :class:`TrajectorySet`, :class:`Query`,
+  :class:`Feedback`, :class:`Belief`, and :class:`FeedbackSet` for the likelihood;
+- the registries ``INTERACTIONS``, ``DOMAINS``, ``SOLVERS``, ``BELIEFS``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .agents import InquireAgent, agent_names, make_agent
+from .belief import BELIEFS, BeliefSampler, make_belief_sampler
+from .costs import PAPER_COSTS, parse_costs
+from .domain import DOMAINS, Domain, make_domain
+from .errors import ConfigurationError, InquireError, ShapeError, SolverError, UnknownNameError
+from .evaluation import auc_table
+from .experiment import ExperimentConfig, run_experiment
+from .gain import GainWorkspace, reward_matrix
+from .interactions import INTERACTIONS, InteractionType, get_interaction, register_interaction
+from .likelihood import FeedbackSet
+from .solver import SOLVERS, SolverResult, SolverStatus, WeightSolver, make_solver
+from .teachers import OracleTeacher
+from .types import Belief, Feedback, Query, Trajectory, TrajectorySet
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "information_gain",
+    "InquireAgent",
+    "make_agent",
+    "agent_names",
+    "OracleTeacher",
+    "ExperimentConfig",
+    "run_experiment",
+    "auc_table",
+    "Trajectory",
+    "TrajectorySet",
+    "Query",
+    "Feedback",
+    "Belief",
+    "FeedbackSet",
+    "InteractionType",
+    "get_interaction",
+    "register_interaction",
+    "INTERACTIONS",
+    "Domain",
+    "DOMAINS",
+    "make_domain",
+    "WeightSolver",
+    "SolverResult",
+    "SolverStatus",
+    "SOLVERS",
+    "make_solver",
+    "BeliefSampler",
+    "BELIEFS",
+    "make_belief_sampler",
+    "GainWorkspace",
+    "reward_matrix",
+    "PAPER_COSTS",
+    "parse_costs",
+    "InquireError",
+    "ConfigurationError",
+    "ShapeError",
+    "UnknownNameError",
+    "SolverError",
+]
+
+
+def information_gain(
+    interaction: str,
+    phi: np.ndarray,
+    omega: np.ndarray,
+    beta: float,
+    *,
+    workspace: GainWorkspace | None = None,
+) -> np.ndarray:
+    """Expected information gain (Eq. 9, divided by M) of every query of one type.
+
+    ``phi`` (N, d) are the features of the N sampled trajectories, ``omega``
+    (M, d) the weight samples.  The result has one entry per query, in the
+    order the type documents (``get_interaction(name).query_order``):
+    demonstration 1 query; preference the pairs i < j in
+    ``numpy.triu_indices(N, 1)`` order; correction and binary q = 0..N-1.
+    """
+    kind = get_interaction(interaction)
+    return kind.gains(reward_matrix(phi, omega, beta), workspace)

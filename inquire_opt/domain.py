@@ -1,0 +1,75 @@
+"""The domain protocol (Appendix B.1) and the domain registry.
+
+A domain supplies everything the learner, the teacher and the evaluation need
+about a task: random query and test states, a random ground-truth weight,
+sampling N trajectories from a state, the optimal and least optimal trajectory
+for a weight vector, and a distance between trajectories (for corrections).
+Implementations live in the ``domains`` package and are registered here by
+lazy ``"module:attr"`` entries, so the core never imports them by name.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .errors import ConfigurationError
+from .registry import Registry
+from .types import Trajectory, TrajectorySet
+
+__all__ = ["Domain", "DOMAINS", "make_domain"]
+
+
+class Domain(ABC):
+    """A reward-learning problem with linear reward ``phi(t) . w``."""
+
+    name: ClassVar[str]
+    #: names of the interaction types this domain supports
+    interactions: ClassVar[tuple[str, ...]]
+    #: False for domains without a state (parameter estimation)
+    has_state: ClassVar[bool] = True
+    #: feature dimension d
+    dim: int
+
+    @abstractmethod
+    def random_state(self, rng: np.random.Generator) -> Any:
+        """A query or test state."""
+
+    @abstractmethod
+    def random_weights(self, rng: np.random.Generator) -> np.ndarray:
+        """A ground-truth weight vector (d,), unit norm."""
+
+    @abstractmethod
+    def sample_trajectories(self, state: Any, n: int, rng: np.random.Generator) -> TrajectorySet:
+        """N trajectories from ``state`` with uniformly random controls."""
+
+    @abstractmethod
+    def optimal_trajectory(self, state: Any, w: np.ndarray, rng: np.random.Generator) -> Trajectory:
+        """The trajectory from ``state`` maximising ``phi . w``."""
+
+    @abstractmethod
+    def least_optimal_trajectory(self, state: Any, w: np.ndarray, rng: np.random.Generator) -> Trajectory:
+        """The trajectory from ``state`` minimising ``phi . w``."""
+
+    @abstractmethod
+    def distance(self, trajectories: TrajectorySet, reference: Trajectory) -> np.ndarray:
+        """Distance (N,) of each trajectory to ``reference`` (used by corrections, Eq. 71)."""
+
+    def check_sample_count(self, n: int) -> None:
+        if not isinstance(n, (int, np.integer)) or n < 2:
+            raise ConfigurationError(f"the number of sampled trajectories N must be an integer >= 2, got {n!r}")
+
+
+DOMAINS: Registry[type] = Registry("domain")
+DOMAINS.register("parameter-estimation", "domains.parameter_estimation:ParameterEstimation")
+
+
+def make_domain(domain: "str | Domain", **options: Any) -> Domain:
+    """A domain instance from a registered name (with options) or an instance."""
+    if isinstance(domain, Domain):
+        if options:
+            raise ConfigurationError("pass options either to the domain instance or by name, not both")
+        return domain
+    return DOMAINS.get(domain)(**options)

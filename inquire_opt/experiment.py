@@ -1,0 +1,279 @@
+"""Algorithm 3: learning runs over tasks, agents and runs, with per-query records.
+
+Seeding: every random draw comes from generators derived from one root seed
+by ``numpy.random.SeedSequence(seed, spawn_key=...)`` keys that name what they
+are for, so the records do not depend on the order units run in:
+
+- ``(0, task)``: the ground truth ``w*`` and the X test states of a task;
+- ``(1, task, run)``: the K query states of a run (one state repeated K times
+  in the static-state condition);
+- ``(2, task, run, crc32(agent))``: the agent's own draws (trajectory samples,
+  belief), the teacher's and the evaluation's, as three spawned children.
+
+Every agent thus sees the same tasks, test states, ground truths and query
+states, and adding an agent changes no other agent's records.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import zlib
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable, Iterator, Mapping
+
+import numpy as np
+
+from .agents import agent_spec, applicable_agents, make_agent
+from .costs import PAPER_COSTS, validate_costs
+from .domain import Domain, make_domain
+from .errors import ConfigurationError
+from .evaluation import distance, performance
+from .teachers import OracleTeacher
+
+__all__ = ["ExperimentConfig", "Unit", "run_unit", "iter_units", "run_experiment", "RECORD_FIELDS"]
+
+RECORD_FIELDS = (
+    "agent",
+    "task",
+    "run",
+    "query",
+    "interaction",
+    "gain",
+    "cost",
+    "cumulative_cost",
+    "distance",
+    "performance",
+    "above_optimum",
+    "spread",
+    "estimate_status",
+)
+
+
+def _positive_int(name: str, value: Any, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ConfigurationError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """A learning campaign on one domain condition.  Defaults: the paper's configuration
+    (N = 1000, M = 100, K = 20, 10 runs, 1 task, 10 test states, beta = 20)."""
+
+    domain: str = "parameter-estimation"
+    agents: tuple[str, ...] | None = None  # None: INQUIRE and every applicable single-type agent
+    n_samples: int = 1000
+    n_weights: int = 100
+    n_queries: int = 20
+    runs: int = 10
+    tasks: int = 1
+    tests: int = 10
+    beta: float = 20.0
+    costs: Mapping[str, float] = field(default_factory=lambda: dict(PAPER_COSTS))
+    seed: int = 0
+    static_state: bool = False
+    sampler: str = "restarts"
+    sampler_options: Mapping[str, Any] = field(default_factory=dict)
+    domain_options: Mapping[str, Any] = field(default_factory=dict)
+
+    def resolve(self) -> "ExperimentConfig":
+        """A validated copy with ``agents`` filled in; raises :class:`ConfigurationError`."""
+        domain = self.make_domain()
+        _positive_int("N (--trajectories)", self.n_samples, 2)
+        _positive_int("M (--weights)", self.n_weights, 1)
+        _positive_int("K (--queries)", self.n_queries, 1)
+        _positive_int("runs", self.runs, 1)
+        _positive_int("tasks", self.tasks, 1)
+        _positive_int("test states", self.tests, 1)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ConfigurationError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if not (isinstance(self.beta, (int, float)) and math.isfinite(self.beta) and self.beta >= 0):
+            raise ConfigurationError(f"beta must be finite and >= 0, got {self.beta!r}")
+        if self.static_state and not domain.has_state:
+            raise ConfigurationError(f"{domain.name} has no state, so it has no static-state condition")
+        costs = validate_costs(self.costs)
+        agents = tuple(self.agents) if self.agents else tuple(applicable_agents(domain))
+        if len(set(agents)) != len(agents):
+            raise ConfigurationError(f"an agent is named twice: {agents}")
+        for name in agents:
+            spec = agent_spec(name)
+            types = spec.interactions if spec.interactions is not None else domain.interactions
+            missing = [t for t in types if t not in domain.interactions]
+            if missing:
+                raise ConfigurationError(
+                    f"agent {name!r} asks {missing} queries, which {domain.name} does not offer "
+                    f"(it offers {list(domain.interactions)})"
+                )
+            no_cost = [t for t in types if t not in costs]
+            if no_cost:
+                raise ConfigurationError(f"no cost given for {no_cost} (needed by agent {name!r})")
+        from .belief import make_belief_sampler
+
+        make_belief_sampler(self.sampler, **dict(self.sampler_options))
+        return ExperimentConfig(**{**asdict(self), "agents": agents, "costs": costs, "beta": float(self.beta)})
+
+    def make_domain(self) -> Domain:
+        return make_domain(self.domain, **dict(self.domain_options))
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["agents"] = list(d["agents"]) if d["agents"] is not None else None
+        return d
+
+
+@dataclass(frozen=True)
+class Unit:
+    """One learning run: an agent on a task's run."""
+
+    agent: str
+    task: int
+    run: int
+
+
+def _rng(seed: int, *key: int) -> np.random.Generator:
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=key)))
+
+
+def _agent_key(name: str) -> int:
+    return zlib.crc32(name.encode("utf-8"))
+
+
+@dataclass
+class _Task:
+    w_star: np.ndarray
+    test_states: list
+    reward_max: np.ndarray
+    reward_min: np.ndarray
+
+
+def _make_task(config: ExperimentConfig, domain: Domain, task: int) -> _Task:
+    rng = _rng(config.seed, 0, task)
+    w_star = domain.random_weights(rng)
+    states = [domain.random_state(rng) for _ in range(config.tests)]
+    r_max = np.array([domain.optimal_trajectory(s, w_star, rng).reward(w_star) for s in states])
+    r_min = np.array([domain.least_optimal_trajectory(s, w_star, rng).reward(w_star) for s in states])
+    return _Task(w_star, states, r_max, r_min)
+
+
+def _query_states(config: ExperimentConfig, domain: Domain, task: int, run: int) -> list:
+    rng = _rng(config.seed, 1, task, run)
+    if config.static_state:
+        return [domain.random_state(rng)] * config.n_queries
+    return [domain.random_state(rng) for _ in range(config.n_queries)]
+
+
+def iter_units(config: ExperimentConfig) -> Iterator[Unit]:
+    """Every unit of a resolved configuration, in a fixed order."""
+    for task in range(config.tasks):
+        for agent in config.agents or ():
+            for run in range(config.runs):
+                yield Unit(agent, task, run)
+
+
+def run_unit(
+    config: ExperimentConfig,
+    unit: Unit,
+    *,
+    domain: Domain | None = None,
+    task_cache: dict | None = None,
+    on_query: Callable[[], None] | None = None,
+) -> tuple[list[dict], dict]:
+    """Algorithm 3 for one unit: K + 1 records (index 0 before any query) and timing info.
+
+    ``config`` must be resolved.  ``task_cache`` (task -> task data) saves
+    recomputing a task's optimal test trajectories for every agent and run.
+    """
+    t0 = time.perf_counter()
+    domain = domain or config.make_domain()
+    cache = task_cache if task_cache is not None else {}
+    if unit.task not in cache:
+        cache[unit.task] = _make_task(config, domain, unit.task)
+    task: _Task = cache[unit.task]
+    states = _query_states(config, domain, unit.task, unit.run)
+    seq = np.random.SeedSequence(config.seed, spawn_key=(2, unit.task, unit.run, _agent_key(unit.agent)))
+    agent_rng, teacher_rng, eval_rng = (np.random.Generator(np.random.PCG64(s)) for s in seq.spawn(3))
+    agent = make_agent(
+        unit.agent,
+        domain,
+        costs=config.costs,
+        n_samples=config.n_samples,
+        n_weights=config.n_weights,
+        beta=config.beta,
+        sampler=_sampler(config),
+    )
+    teacher = OracleTeacher(domain, task.w_star, n_samples=config.n_samples)
+    belief = agent.reset(agent_rng)
+
+    def record(k: int, interaction: str, gain: float, cost: float, cumulative: float) -> dict:
+        w_hat = belief.w_hat
+        rewards = np.array([domain.optimal_trajectory(s, w_hat, eval_rng).reward(task.w_star) for s in task.test_states])
+        perf = performance(rewards, task.reward_min, task.reward_max)
+        return {
+            "agent": unit.agent,
+            "task": unit.task,
+            "run": unit.run,
+            "query": k,
+            "interaction": interaction,
+            "gain": gain,
+            "cost": cost,
+            "cumulative_cost": cumulative,
+            "distance": distance(w_hat, task.w_star),
+            "performance": float(perf.mean()),
+            "above_optimum": int(np.count_nonzero(perf > 1 + 1e-9)),
+            "spread": float(belief.info.get("spread", np.mean(np.linalg.norm(belief.omega - belief.omega.mean(0), axis=1)))),
+            "estimate_status": belief.info.get("estimate_status", ""),
+        }
+
+    records = [record(0, "", 0.0, 0.0, 0.0)]
+    cumulative = 0.0
+    update_time = 0.0
+    for k, state in enumerate(states, start=1):
+        selection = agent.select(state, agent_rng)
+        answer = teacher.answer(selection.query, teacher_rng)
+        tu = time.perf_counter()
+        belief = agent.learn(selection.query, answer, agent_rng)
+        update_time += time.perf_counter() - tu
+        cost = config.costs[selection.query.interaction]
+        cumulative += cost
+        records.append(record(k, selection.query.interaction, selection.gain, cost, cumulative))
+        if on_query is not None:
+            on_query()
+    timing = {
+        "agent": unit.agent,
+        "task": unit.task,
+        "run": unit.run,
+        "seconds": time.perf_counter() - t0,
+        "update_seconds": update_time,
+        "correction_fallbacks": teacher.stats["correction_fallbacks"],
+        "correction_short_samples": teacher.stats["correction_short_samples"],
+    }
+    return records, timing
+
+
+def _sampler(config: ExperimentConfig):
+    from .belief import make_belief_sampler
+
+    return make_belief_sampler(config.sampler, **dict(config.sampler_options))
+
+
+def run_experiment(
+    config: ExperimentConfig,
+    *,
+    on_query: Callable[[], None] | None = None,
+    on_unit: Callable[[Unit, list[dict], dict], None] | None = None,
+) -> tuple[list[dict], list[dict]]:
+    """Run every unit in order; returns (records, timings).  ``on_unit`` is called
+    with each finished unit's records, so a caller can save them as they come."""
+    config = config.resolve()
+    domain = config.make_domain()
+    cache: dict = {}
+    records: list[dict] = []
+    timings: list[dict] = []
+    for unit in iter_units(config):
+        unit_records, timing = run_unit(config, unit, domain=domain, task_cache=cache, on_query=on_query)
+        records += unit_records
+        timings.append(timing)
+        if on_unit is not None:
+            on_unit(unit, unit_records, timing)
+    return records, timings

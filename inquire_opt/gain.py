@@ -1,0 +1,276 @@
+"""Expected information gain (Eq. 2 / Eq. 9), computed in log space.
+
+For one query with choice probabilities ``P[c, m] = P(c | w_m)`` over M weight
+samples, Eq. 9 summed over choices and samples and divided by M is
+
+    gain = (1/M) sum_c sum_m P[c,m] log(M P[c,m] / S_c),   S_c = sum_m P[c,m]
+         = log M + (1/M) [ sum_{c,m} P log P  -  sum_c S_c log S_c ],
+
+using ``sum_c S_c = M`` (each column of P is a distribution).  This is the
+mutual information (in nats) between the teacher's choice and ``w`` under a
+uniform prior on the samples: ``0 <= gain <= min(log M, log |C|)``.  The 1/M
+factor does not change any argmax, including Eq. 10's.
+
+The reward matrix is ``R = beta * Phi @ Omega.T`` (N, M); nothing is ever
+exponentiated outside log space.  Preference and correction gains touch
+N^2 M entries: they are computed in blocks of query rows into buffers of a
+:class:`GainWorkspace` that are allocated once and reused, using the
+identities (with ``D = R_a - R_b``, ``softplus(D) = log(1 + e^D)``)
+
+    log(e^{R_b} / (e^{R_a} + e^{R_b})) = -softplus(D),
+    e^{R_b} / (e^{R_a} + e^{R_b})      = sigmoid(-D),
+
+evaluated stably from ``a = exp(-|D|)`` alone, so each tensor entry costs
+one ``exp`` and one ``log1p``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import ConfigurationError, ShapeError
+from .types import as_features
+
+__all__ = [
+    "GainWorkspace",
+    "reward_matrix",
+    "gain_from_log_probabilities",
+    "demonstration_gain",
+    "preference_gains",
+    "correction_gains",
+    "binary_log_probabilities",
+    "binary_gains",
+    "xlogx",
+]
+
+#: bytes per block buffer; the preference and correction kernels use ~6 such buffers.
+DEFAULT_BLOCK_BYTES = 24 * 2**20
+
+
+class GainWorkspace:
+    """Reusable scratch buffers for the blocked gain kernels.
+
+    ``get(name, shape, dtype)`` returns a view of a buffer that is allocated on
+    first use and only re-allocated when a larger one is needed, so repeated
+    queries at the same (N, M) allocate nothing (and pay no first-touch page
+    faults).  ``block_bytes`` bounds the size of each buffer and so the memory
+    of query generation.
+    """
+
+    def __init__(self, block_bytes: int = DEFAULT_BLOCK_BYTES) -> None:
+        if block_bytes < 8:
+            raise ConfigurationError(f"block_bytes must be >= 8, got {block_bytes}")
+        self.block_bytes = int(block_bytes)
+        self._buffers: dict[str, np.ndarray] = {}
+
+    def get(self, name: str, shape: tuple[int, ...], dtype=np.float64) -> np.ndarray:
+        dtype = np.dtype(dtype)
+        size = int(np.prod(shape))
+        buf = self._buffers.get(name)
+        if buf is None or buf.dtype != dtype or buf.size < size:
+            buf = np.empty(size, dtype=dtype)
+            self._buffers[name] = buf
+        return buf[:size].reshape(shape)
+
+    def rows_per_block(self, row_entries: int) -> int:
+        """How many query rows of ``row_entries`` float64 values fit in one buffer."""
+        return max(1, self.block_bytes // (8 * max(1, row_entries)))
+
+    @property
+    def nbytes(self) -> int:
+        return sum(b.nbytes for b in self._buffers.values())
+
+
+def reward_matrix(phi, omega, beta: float) -> np.ndarray:
+    """``R = beta * Phi @ Omega.T`` (N, M), after validating shapes and values."""
+    phi = as_features(phi, name="phi")
+    omega = as_features(omega, name="omega")
+    if phi.shape[1] != omega.shape[1]:
+        raise ShapeError(
+            f"feature dimension of phi and omega disagree: {phi.shape=} (N, d) vs {omega.shape=} (M, d)"
+        )
+    if omega.shape[0] < 1:
+        raise ConfigurationError(f"need M >= 1 weight samples, got {omega.shape=}")
+    if phi.shape[0] < 1:
+        raise ConfigurationError(f"need N >= 1 trajectories, got {phi.shape=}")
+    beta = float(beta)
+    if not math.isfinite(beta) or beta < 0:
+        raise ConfigurationError(f"beta must be finite and >= 0, got {beta}")
+    return beta * (phi @ omega.T)
+
+
+def xlogx(s: np.ndarray) -> np.ndarray:
+    """``s * log(s)`` with the limit 0 at s = 0, without warnings."""
+    s = np.asarray(s, dtype=float)
+    out = np.zeros_like(s)
+    np.log(s, out=out, where=s > 0)
+    out *= s
+    return out
+
+
+def gain_from_log_probabilities(log_p: np.ndarray) -> np.ndarray:
+    """Gains (Q,) from log choice probabilities ``log_p`` (Q, C, M), all finite."""
+    log_p = np.asarray(log_p, dtype=float)
+    if log_p.ndim != 3:
+        raise ShapeError(f"log probabilities must be (Q, C, M), got {log_p.shape=}")
+    m = log_p.shape[2]
+    p = np.exp(log_p)
+    s = p.sum(axis=2)
+    plogp = np.einsum("qcm,qcm->q", p, log_p)
+    return math.log(m) + (plogp - xlogx(s).sum(axis=1)) / m
+
+
+def demonstration_log_probabilities(r: np.ndarray) -> np.ndarray:
+    """``log P(c | w) = R[c, w] - logsumexp_t R[t, w]`` as (1, N, M) (Eq. 5/51)."""
+    top = r.max(axis=0, keepdims=True)
+    lse = top + np.log(np.exp(r - top).sum(axis=0, keepdims=True))
+    return (r - lse)[None]
+
+
+def demonstration_gain(r: np.ndarray) -> np.ndarray:
+    """Gain of the single demonstration query, shape (1,)."""
+    return gain_from_log_probabilities(demonstration_log_probabilities(r))
+
+
+def binary_log_probabilities(r: np.ndarray) -> np.ndarray:
+    """Binary log probabilities (N, 2, M), choice 0 = negative, 1 = positive (Eq. 8/63-65).
+
+    ``P(+ | q, w) = e(q) / (e(q) + mean_{j != q} e(j))`` with ``e = exp(R)``; the
+    log of ``sum_{j != q} e(j)`` is taken without cancellation: for every q that
+    is not the column maximum, ``e(q) <= sum/2`` so ``log1p(-e(q)/sum)`` is exact;
+    for the maximum it is recomputed over the other rows directly.
+    """
+    n, m = r.shape
+    if n < 2:
+        raise ConfigurationError(f"binary feedback needs N >= 2 trajectories, got N={n}")
+    top_idx = np.argmax(r, axis=0)
+    top = r[top_idx, np.arange(m)]
+    shifted = np.exp(r - top)
+    total = shifted.sum(axis=0)
+    lse_all = top + np.log(total)
+    ratio = shifted / total
+    ratio[top_idx, np.arange(m)] = 0.0  # handled exactly below
+    lse_others = lse_all + np.log1p(-ratio)
+    # exact lse over j != argmax for the maximal row of every column
+    masked = r.copy()
+    masked[top_idx, np.arange(m)] = -np.inf
+    second = masked.max(axis=0)
+    with np.errstate(under="ignore"):
+        rest = second + np.log(np.exp(masked - second).sum(axis=0))
+    lse_others[top_idx, np.arange(m)] = rest
+    log_mean_others = lse_others - math.log(n - 1)
+    denom = np.logaddexp(r, log_mean_others)
+    out = np.empty((n, 2, m))
+    out[:, 1, :] = r - denom
+    out[:, 0, :] = log_mean_others - denom
+    return out
+
+
+def binary_gains(r: np.ndarray) -> np.ndarray:
+    """Gain of every binary query q in T, shape (N,)."""
+    return gain_from_log_probabilities(binary_log_probabilities(r))
+
+
+def _sigmoid_softplus(d, a, sp, inv, mask, tmp):
+    """Fill, for the difference block ``d``: ``a = exp(-|d|)``, ``sp = softplus(d)``,
+    ``inv = 1/(1+a)`` and ``mask = d > 0``; ``tmp`` is scratch."""
+    np.abs(d, out=a)
+    np.negative(a, out=a)
+    np.exp(a, out=a)
+    np.log1p(a, out=sp)
+    np.maximum(d, 0.0, out=tmp)
+    sp += tmp
+    np.add(a, 1.0, out=inv)
+    np.reciprocal(inv, out=inv)
+    np.greater(d, 0.0, out=mask)
+
+
+def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
+    """Gain of every correction query q in T, shape (N,) (Eq. 7/62, normalised).
+
+    The paper's ratio ``e(c) / (e(c) + e(q))`` is not a distribution over the
+    choice set c in T; as in the reference implementation it is normalised over
+    c (c = q, "no change", included):
+    ``P(c | q, w) = sigmoid(R_c - R_q) / sum_c' sigmoid(R_c' - R_q)``.
+    """
+    ws = workspace or GainWorkspace()
+    n, m = r.shape
+    b = min(n, ws.rows_per_block(n * m))
+    shape = (b, n, m)
+    d, a, sp, inv, sig = (ws.get(k, shape) for k in ("d", "a", "sp", "inv", "sig"))
+    mask = ws.get("mask", shape, dtype=bool)
+    gains = np.empty(n)
+    log_m = math.log(m)
+    for q0 in range(0, n, b):
+        q1 = min(n, q0 + b)
+        k = q1 - q0
+        dv, av, spv, invv, sigv, maskv = (x[:k] for x in (d, a, sp, inv, sig, mask))
+        np.subtract(r[q0:q1, None, :], r[None, :, :], out=dv)  # D = R_q - R_c
+        _sigmoid_softplus(dv, av, spv, invv, maskv, sigv)
+        np.multiply(av, invv, out=sigv)  # sigmoid(-D) = a / (1 + a) where D > 0 ...
+        np.logical_not(maskv, out=maskv)
+        np.copyto(sigv, invv, where=maskv)  # ... and 1 / (1 + a) where D <= 0
+        z = sigv.sum(axis=1)  # (k, M), >= 1/2 thanks to c = q
+        np.multiply(sigv, spv, out=spv)
+        w = spv.sum(axis=1)  # sum_c sigma * softplus
+        # sum_c P log P = sum_c (sigma/Z)(-softplus - log Z) = -W/Z - log Z
+        plogp = (-(w / z) - np.log(z)).sum(axis=1)
+        s = np.matmul(sigv, (1.0 / z)[:, :, None])[:, :, 0]  # S_c = sum_m P[c, m]
+        gains[q0:q1] = log_m + (plogp - xlogx(s).sum(axis=1)) / m
+    return gains
+
+
+def correction_log_probabilities(r: np.ndarray) -> np.ndarray:
+    """Dense (N, N, M) correction log probabilities, for small N (tests, inspection)."""
+    d = r[:, None, :] - r[None, :, :]  # R_q - R_c
+    s = -np.logaddexp(0.0, d)
+    top = s.max(axis=1, keepdims=True)
+    lse = top + np.log(np.exp(s - top).sum(axis=1, keepdims=True))
+    return s - lse
+
+
+def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
+    """Gain of every unordered pair i < j, in ``numpy.triu_indices(N, 1)`` order (Eq. 6/59).
+
+    Only the upper triangle is computed: a pair's gain does not depend on the
+    order in which its two trajectories are shown.
+    """
+    ws = workspace or GainWorkspace()
+    n, m = r.shape
+    if n < 2:
+        raise ConfigurationError(f"preference queries need N >= 2 trajectories, got N={n}")
+    b = min(n, ws.rows_per_block(n * m))
+    shape = (b, n, m)
+    d, a, sp, inv, sig = (ws.get(k, shape) for k in ("d", "a", "sp", "inv", "sig"))
+    mask = ws.get("mask", shape, dtype=bool)
+    full = np.zeros((n, n))
+    log_m = math.log(m)
+    for i0 in range(0, n - 1, b):
+        i1 = min(n - 1, i0 + b)
+        k, cols = i1 - i0, n - i0 - 1  # columns j in (i0, n)
+        dv, av, spv, invv, sigv, maskv = (x[:k, :cols] for x in (d, a, sp, inv, sig, mask))
+        np.subtract(r[None, i0 + 1 :, :], r[i0:i1, None, :], out=dv)  # D = R_j - R_i
+        _sigmoid_softplus(dv, av, spv, invv, maskv, sigv)
+        # sum_c P log P = log P_i + P_j * D = -softplus(D) + sigmoid(D) * D
+        np.multiply(av, invv, out=av)  # a / (1 + a)
+        np.copyto(sigv, av)
+        np.copyto(sigv, invv, where=maskv)  # sigmoid(D) = P(j | w)
+        s_j = sigv.sum(axis=2)
+        np.logical_not(maskv, out=maskv)
+        np.copyto(av, invv, where=maskv)  # sigmoid(-D) = P(i | w)
+        s_i = av.sum(axis=2)
+        np.multiply(sigv, dv, out=sigv)
+        sigv -= spv
+        plogp = sigv.sum(axis=2)
+        block = log_m + (plogp - xlogx(s_i) - xlogx(s_j)) / m
+        full[i0:i1, i0 + 1 :] = block
+    return full[np.triu_indices(n, 1)]
+
+
+def preference_log_probabilities(r: np.ndarray) -> np.ndarray:
+    """Dense (N(N-1)/2, 2, M) preference log probabilities in triu order; choice 0 = i, 1 = j."""
+    i, j = np.triu_indices(r.shape[0], 1)
+    denom = np.logaddexp(r[i], r[j])
+    return np.stack([r[i] - denom, r[j] - denom], axis=1)

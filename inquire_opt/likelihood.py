@@ -1,0 +1,143 @@
+"""The feedback log-likelihood (Eq. 11-13, Table 1) and its gradient, vectorised.
+
+For feedback items F with accepted and rejected feature sets ``c+`` and ``c-``
+
+    l(w) = sum_F [ logsumexp_{t in c+} beta phi(t).w  -  logsumexp_{t in c+ u c-} beta phi(t).w ]
+
+    grad l(w) = beta sum_F [ softmax_{c+}-weighted mean of phi  -  softmax_{c+ u c-}-weighted mean of phi ]
+
+(Eq. 12; Eq. 13 is the special case |c+| = 1).  All items are packed once into
+one row matrix, c+ rows then c- rows per item, so evaluating l and its gradient
+at S weight vectors is one matrix product and a few segment reductions, with no
+Python loop over items or trajectories.  Each segment uses its own maximum, so
+no ``exp`` can overflow and no ``log`` sees 0, whatever beta and the features.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from .errors import ConfigurationError, ShapeError
+from .types import Feedback, as_features
+
+__all__ = ["FeedbackSet"]
+
+
+@dataclass(frozen=True, eq=False)
+class FeedbackSet:
+    """Packed feedback for likelihood evaluation.
+
+    ``rows`` (R, d) holds every item's c+ rows followed by its c- rows;
+    ``bounds`` (2K + 1,) are the segment boundaries ``[s_0, s_0 + |c+_0|, s_1, ...]``
+    with ``s_{k+1}`` the start of item k + 1.
+    """
+
+    rows: np.ndarray
+    bounds: np.ndarray
+    beta: float
+    interactions: tuple[str, ...] = ()
+    _item_of_row: np.ndarray = field(init=False, repr=False)
+    _plus_of_row: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.beta) or self.beta < 0:
+            raise ConfigurationError(f"beta must be finite and >= 0, got {self.beta}")
+        sizes = np.diff(self.bounds)
+        item = np.repeat(np.arange(len(sizes)) // 2, sizes)
+        plus = np.repeat(np.arange(len(sizes)) % 2 == 0, sizes)
+        object.__setattr__(self, "_item_of_row", item)
+        object.__setattr__(self, "_plus_of_row", plus)
+
+    @classmethod
+    def from_feedback(cls, feedback: Sequence[Feedback], beta: float) -> "FeedbackSet":
+        return cls.from_sets([(f.c_plus, f.c_minus) for f in feedback], beta, tuple(f.interaction for f in feedback))
+
+    @classmethod
+    def from_sets(cls, sets, beta: float, interactions: tuple[str, ...] = ()) -> "FeedbackSet":
+        """From a sequence of ``(c_plus, c_minus)`` feature arrays."""
+        blocks, bounds, start, dim = [], [], 0, None
+        for k, (plus, minus) in enumerate(sets):
+            plus = as_features(plus, name=f"c_plus[{k}]")
+            minus = as_features(minus, name=f"c_minus[{k}]")
+            if len(plus) == 0 or len(minus) == 0:
+                raise ShapeError(f"feedback item {k} needs non-empty c+ and c-: {plus.shape=} {minus.shape=}")
+            dim = plus.shape[1] if dim is None else dim
+            if plus.shape[1] != dim or minus.shape[1] != dim:
+                raise ShapeError(f"feedback item {k} has dimension {plus.shape[1]}/{minus.shape[1]}, expected {dim}")
+            blocks += [plus, minus]
+            bounds += [start, start + len(plus)]
+            start += len(plus) + len(minus)
+        bounds.append(start)
+        rows = np.concatenate(blocks) if blocks else np.zeros((0, 0))
+        return cls(rows=rows, bounds=np.asarray(bounds, dtype=np.intp), beta=float(beta), interactions=interactions)
+
+    @property
+    def size(self) -> int:
+        """Number of feedback items K."""
+        return (len(self.bounds) - 1) // 2
+
+    @property
+    def dim(self) -> int:
+        return int(self.rows.shape[1]) if self.size else 0
+
+    def _check(self, w: np.ndarray) -> np.ndarray:
+        w = np.asarray(w, dtype=float)
+        if w.ndim != 2:
+            raise ShapeError(f"weights must be (S, d), got {w.shape=}")
+        if self.size and w.shape[1] != self.dim:
+            raise ShapeError(f"weights have dimension {w.shape[1]} but the feedback has {self.dim}: {w.shape=}")
+        return w
+
+    def _segments(self, w: np.ndarray):
+        """Per-row logits (R, S) and per-segment log-sum-exp of c+ and c- (K, S)."""
+        z = self.beta * (self.rows @ w.T)
+        starts = self.bounds[:-1]
+        top = np.maximum.reduceat(z, starts, axis=0)  # (2K, S): c+ and c- maxima alternate
+        seg = np.repeat(np.arange(len(starts)), np.diff(self.bounds))
+        sums = np.add.reduceat(np.exp(z - top[seg]), starts, axis=0)
+        lse = top + np.log(sums)
+        return z, seg, lse[0::2], lse[1::2]
+
+    def log_likelihood(self, w: np.ndarray) -> np.ndarray:
+        """l(w) for each row of ``w`` (S, d) -> (S,).  Zero when there is no feedback."""
+        w = self._check(w)
+        if self.size == 0:
+            return np.zeros(w.shape[0])
+        _, _, lse_plus, lse_minus = self._segments(w)
+        return (lse_plus - np.logaddexp(lse_plus, lse_minus)).sum(axis=0)
+
+    def log_likelihood_and_gradient(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """l(w) (S,) and its Euclidean gradient (S, d) (Eq. 12)."""
+        w = self._check(w)
+        if self.size == 0:
+            return np.zeros(w.shape[0]), np.zeros_like(w)
+        z, seg, lse_plus, lse_minus = self._segments(w)
+        lse_all = np.logaddexp(lse_plus, lse_minus)
+        item = self._item_of_row
+        # softmax weights: over c+ (c+ rows only) minus over c+ u c- (all rows)
+        coef = -np.exp(z - lse_all[item])
+        plus = self._plus_of_row
+        coef[plus] += np.exp(z[plus] - lse_plus[item[plus]])
+        grad = self.beta * (coef.T @ self.rows)
+        return (lse_plus - lse_all).sum(axis=0), grad
+
+    def extend(self, other: "FeedbackSet") -> "FeedbackSet":
+        """Items of ``self`` followed by those of ``other`` (same beta)."""
+        if other.beta != self.beta:
+            raise ConfigurationError(f"cannot join feedback with beta {self.beta} and {other.beta}")
+        if self.size == 0:
+            return other
+        if other.size == 0:
+            return self
+        if other.dim != self.dim:
+            raise ShapeError(f"cannot join feedback of dimension {self.dim} and {other.dim}")
+        bounds = np.concatenate([self.bounds[:-1], other.bounds + self.bounds[-1]])
+        return FeedbackSet(
+            rows=np.concatenate([self.rows, other.rows]),
+            bounds=bounds,
+            beta=self.beta,
+            interactions=self.interactions + other.interactions,
+        )

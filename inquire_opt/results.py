@@ -1,0 +1,121 @@
+"""The run folder: resolved configuration, per-query records, AUC tables.
+
+Layout of a run folder::
+
+    config.json     the resolved configuration and the run's status
+    records.csv     one row per (agent, task, run, query index), columns RECORD_FIELDS
+    units.csv       one row per finished unit: wall time and teacher statistics
+    auc.csv         AUC per agent and metric, beside the paper's value
+    auc.md          the same as a Markdown table
+
+Every file is written to a temporary name and renamed into place, so a reader
+never sees half a file; records are rewritten after every finished unit, so an
+interruption loses at most the unit in progress.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from pathlib import Path
+from typing import Mapping, Sequence
+
+from .errors import ConfigurationError
+from .reference import paper_column, paper_value
+
+__all__ = ["RunFolder", "format_auc_table", "auc_rows"]
+
+METRICS = ("distance", "performance", "cost")
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", encoding="utf-8", newline="") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _csv_text(rows: Sequence[Mapping], fields: Sequence[str]) -> str:
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(fields), lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items() if k in fields})
+    return buf.getvalue()
+
+
+def auc_rows(table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool) -> list[dict]:
+    """Rows (agent, metric, value, paper) for every agent and metric."""
+    column = paper_column(domain, static_state)
+    rows = []
+    for agent, values in table.items():
+        for metric in METRICS:
+            rows.append(
+                {
+                    "agent": agent,
+                    "metric": metric,
+                    "value": values.get(metric),
+                    "paper": paper_value(metric, agent, column),
+                }
+            )
+    return rows
+
+
+def format_auc_table(table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool) -> str:
+    """A Markdown table: one row per agent, each metric beside the paper's value."""
+    column = paper_column(domain, static_state)
+    head = "| agent | " + " | ".join(f"{m} | paper" for m in METRICS) + " |"
+    rule = "|---|" + "---:|---:|" * len(METRICS)
+    lines = [head, rule]
+
+    def fmt(x):
+        return "" if x is None else f"{x:.2f}"
+
+    for agent, values in table.items():
+        cells = []
+        for m in METRICS:
+            cells += [fmt(values.get(m)), fmt(paper_value(m, agent, column))]
+        lines.append(f"| {agent} | " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append("AUC over query indices 0..K (distance: lower is better; performance: higher is better);")
+    lines.append("cost: distance summed over cumulative costs 0..200 (lower is better).")
+    return "\n".join(lines) + "\n"
+
+
+class RunFolder:
+    """A results folder.  ``create`` refuses a folder that already holds files."""
+
+    def __init__(self, path: "str | os.PathLike") -> None:
+        self.path = Path(path)
+
+    @classmethod
+    def create(cls, path: "str | os.PathLike") -> "RunFolder":
+        p = Path(path)
+        if p.exists() and (not p.is_dir() or any(p.iterdir())):
+            raise ConfigurationError(f"output folder {str(p)!r} exists and is not empty; choose another --out")
+        p.mkdir(parents=True, exist_ok=True)
+        return cls(p)
+
+    def write_config(self, config: Mapping, status: str) -> None:
+        _atomic_write(self.path / "config.json", json.dumps({**config, "status": status}, indent=2, default=str) + "\n")
+
+    def write_records(self, records: Sequence[Mapping], fields: Sequence[str]) -> None:
+        _atomic_write(self.path / "records.csv", _csv_text(records, fields))
+
+    def write_units(self, units: Sequence[Mapping]) -> None:
+        fields = list(units[0]) if units else ["agent", "task", "run", "seconds"]
+        _atomic_write(self.path / "units.csv", _csv_text(units, fields))
+
+    def write_auc(self, table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool) -> str:
+        md = format_auc_table(table, domain, static_state)
+        _atomic_write(self.path / "auc.csv", _csv_text(auc_rows(table, domain, static_state), ["agent", "metric", "value", "paper"]))
+        _atomic_write(self.path / "auc.md", md)
+        return md
+
+    def read_records(self) -> list[dict]:
+        with open(self.path / "records.csv", newline="", encoding="utf-8") as fh:
+            return list(csv.DictReader(fh))

@@ -1,0 +1,233 @@
+"""Immutable, validated data types of the core: trajectories, queries, feedback, beliefs.
+
+Arrays stored in these objects are copied and marked read-only on construction,
+so a value can be shared between agents, teachers and records without anybody
+changing it behind another's back.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Optional, Union
+
+import numpy as np
+
+from .errors import ConfigurationError, ShapeError
+
+__all__ = ["Trajectory", "TrajectorySet", "Query", "Feedback", "Belief", "as_features", "unit_rows"]
+
+
+def _frozen(array: Any, *, dtype=float) -> np.ndarray:
+    out = np.array(array, dtype=dtype, copy=True)
+    out.setflags(write=False)
+    return out
+
+
+def as_features(phi: Any, *, name: str = "phi", ndim: int = 2) -> np.ndarray:
+    """Return ``phi`` as a finite float array of ``ndim`` dimensions, or raise a clear error."""
+    arr = np.asarray(phi, dtype=float)
+    if arr.ndim != ndim:
+        raise ShapeError(f"{name} must have {ndim} dimension(s), got {arr.shape=}")
+    if arr.size and not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))
+        raise ConfigurationError(
+            f"{name} contains {len(bad)} non-finite value(s) (NaN or infinite), first at index {tuple(bad[0])}"
+        )
+    return arr
+
+
+def unit_rows(x: np.ndarray) -> np.ndarray:
+    """Rows of ``x`` scaled to unit Euclidean norm (zero rows raise)."""
+    norms = np.linalg.norm(x, axis=-1, keepdims=True)
+    if np.any(norms == 0):
+        raise ConfigurationError("cannot normalise a zero weight vector")
+    return x / norms
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """One trajectory: its feature vector ``phi`` (d,) and, where the domain has them,
+    the start state, the controls and the visited states."""
+
+    phi: np.ndarray
+    state: Any = None
+    controls: Optional[np.ndarray] = None
+    states: Optional[np.ndarray] = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "phi", _frozen(as_features(self.phi, name="Trajectory.phi", ndim=1)))
+        if self.controls is not None:
+            object.__setattr__(self, "controls", _frozen(self.controls))
+        if self.states is not None:
+            object.__setattr__(self, "states", _frozen(self.states))
+
+    @property
+    def dim(self) -> int:
+        return int(self.phi.shape[0])
+
+    def reward(self, w: np.ndarray) -> float:
+        """Linear reward ``phi . w``."""
+        return float(self.phi @ np.asarray(w, dtype=float))
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectorySet:
+    """N trajectories from one start state, stored column-wise for vectorised work.
+
+    ``phi`` is (N, d); ``controls`` and ``states``, when given, have N as their
+    first axis.  Indexing gives a :class:`Trajectory`; ``take`` gives a subset.
+    """
+
+    phi: np.ndarray
+    state: Any = None
+    controls: Optional[np.ndarray] = None
+    states: Optional[np.ndarray] = None
+
+    def __post_init__(self) -> None:
+        phi = as_features(self.phi, name="TrajectorySet.phi", ndim=2)
+        if phi.shape[0] < 1:
+            raise ShapeError(f"a TrajectorySet needs at least one trajectory, got {phi.shape=}")
+        object.__setattr__(self, "phi", _frozen(phi))
+        for attr in ("controls", "states"):
+            value = getattr(self, attr)
+            if value is not None:
+                value = _frozen(value)
+                if value.shape[0] != phi.shape[0]:
+                    raise ShapeError(f"{attr} has {value.shape[0]} rows but phi has {phi.shape[0]}")
+                object.__setattr__(self, attr, value)
+
+    def __len__(self) -> int:
+        return int(self.phi.shape[0])
+
+    @property
+    def dim(self) -> int:
+        return int(self.phi.shape[1])
+
+    def __getitem__(self, i: int) -> Trajectory:
+        i = int(i)
+        return Trajectory(
+            phi=self.phi[i],
+            state=self.state,
+            controls=None if self.controls is None else self.controls[i],
+            states=None if self.states is None else self.states[i],
+        )
+
+    def take(self, indices: Any) -> "TrajectorySet":
+        idx = np.asarray(indices, dtype=int).reshape(-1)
+        return TrajectorySet(
+            phi=self.phi[idx],
+            state=self.state,
+            controls=None if self.controls is None else self.controls[idx],
+            states=None if self.states is None else self.states[idx],
+        )
+
+    @classmethod
+    def from_trajectories(cls, trajectories: "list[Trajectory]", state: Any = None) -> "TrajectorySet":
+        if not trajectories:
+            raise ShapeError("from_trajectories needs at least one trajectory")
+        has_controls = all(t.controls is not None for t in trajectories)
+        has_states = all(t.states is not None for t in trajectories)
+        return cls(
+            phi=np.stack([t.phi for t in trajectories]),
+            state=trajectories[0].state if state is None else state,
+            controls=np.stack([t.controls for t in trajectories]) if has_controls else None,
+            states=np.stack([t.states for t in trajectories]) if has_states else None,
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Query:
+    """A question put to the teacher.
+
+    ``interaction`` names the interaction type; ``trajectories`` are the
+    candidates shown (the whole sample set T for a demonstration, the pair for a
+    preference, the one trajectory for a correction or binary query);
+    ``samples`` is the sample set T the query was selected from.
+    """
+
+    interaction: str
+    state: Any
+    trajectories: TrajectorySet
+    samples: Optional[TrajectorySet] = None
+    index: Any = None
+
+    def __post_init__(self) -> None:
+        from .interactions import get_interaction  # local: interactions imports this module
+
+        get_interaction(self.interaction).validate_query(self)
+
+
+Answer = Union[Trajectory, int, bool]
+
+
+@dataclass(frozen=True, eq=False)
+class Feedback:
+    """The teacher's answer to a query, and what it implies for learning (Table 1).
+
+    ``answer`` is a :class:`Trajectory` for a demonstration or correction, the
+    index (0 or 1) of the chosen trajectory for a preference, and a bool for
+    binary feedback.  ``contrast`` is the freshly sampled set T that binary
+    feedback is judged against.  ``c_plus`` (k+, d) and ``c_minus`` (k-, d) are
+    the accepted and rejected feature sets that enter the likelihood (Eq. 11).
+    """
+
+    query: Query
+    answer: Answer
+    contrast: Optional[TrajectorySet] = None
+    c_plus: np.ndarray = field(init=False, repr=False)
+    c_minus: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        from .interactions import get_interaction
+
+        c_plus, c_minus = get_interaction(self.query.interaction).implication(self)
+        c_plus = as_features(c_plus, name="c_plus")
+        c_minus = as_features(c_minus, name="c_minus")
+        if c_plus.shape[0] < 1 or c_minus.shape[0] < 1:
+            raise ShapeError(f"feedback needs non-empty c+ and c-, got {c_plus.shape=} {c_minus.shape=}")
+        if c_plus.shape[1] != c_minus.shape[1]:
+            raise ShapeError(f"c+ and c- disagree in feature dimension: {c_plus.shape=} {c_minus.shape=}")
+        object.__setattr__(self, "c_plus", _frozen(c_plus))
+        object.__setattr__(self, "c_minus", _frozen(c_minus))
+
+    @property
+    def interaction(self) -> str:
+        return self.query.interaction
+
+
+@dataclass(frozen=True, eq=False)
+class Belief:
+    """The learner's belief: ``omega`` (M, d) unit samples of the weight distribution
+    and ``w_hat`` (d,), the point estimate reported after each query."""
+
+    omega: np.ndarray
+    w_hat: np.ndarray
+    info: dict = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        omega = as_features(self.omega, name="Belief.omega")
+        w_hat = as_features(self.w_hat, name="Belief.w_hat", ndim=1)
+        if omega.shape[0] < 1:
+            raise ShapeError(f"a belief needs M >= 1 samples, got {omega.shape=}")
+        if omega.shape[1] != w_hat.shape[0]:
+            raise ShapeError(f"omega and w_hat disagree in dimension: {omega.shape=} {w_hat.shape=}")
+        object.__setattr__(self, "omega", _frozen(unit_rows(omega)))
+        object.__setattr__(self, "w_hat", _frozen(unit_rows(w_hat[None])[0]))
+
+    @property
+    def dim(self) -> int:
+        return int(self.w_hat.shape[0])
+
+    @property
+    def size(self) -> int:
+        return int(self.omega.shape[0])
+
+    @classmethod
+    def uniform(cls, dim: int, size: int, rng: np.random.Generator) -> "Belief":
+        """M samples uniform on the unit sphere; ``w_hat`` their normalised mean."""
+        if size < 1:
+            raise ConfigurationError(f"the number of weight samples M must be >= 1, got {size}")
+        omega = unit_rows(rng.standard_normal((size, dim)))
+        mean = omega.mean(axis=0)
+        w_hat = mean if np.linalg.norm(mean) > 1e-12 else omega[0]
+        return cls(omega=omega, w_hat=w_hat)

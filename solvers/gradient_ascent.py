@@ -1,0 +1,101 @@
+"""Projected gradient ascent on the unit sphere, batched over all starts.
+
+Each iteration takes ``w <- (w + a g) / ||w + a g||`` for every still-active
+start at once (one matrix product for all of them).  A start stops when the
+step the paper's fixed step size would take is below ``tol``:
+``step * ||P_w g|| < tol`` with ``P_w g = g - (g.w) w`` the gradient's
+component tangent to the sphere.  With ``adaptive=False`` the step ``a`` is
+the fixed ``step`` (the paper's method; Appendix A.5: 5e-4, with thresholds
+1e-3 for belief samples and 1e-6 for the estimate; the original code used
+0.005, 0.01 and 1e-5, the same stopping gradient norms).  With
+``adaptive=True`` (the default) each start keeps its own step, grown by 1.5
+after an ascent and halved after a rejected move, so the stopping rule is the
+same but flat likelihoods (consistent corrections) converge in tens of
+iterations instead of ~10^4.  A fixed step of 0.05 at beta = 20 oscillates.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.likelihood import FeedbackSet
+from inquire_opt.solver import SolverResult, SolverStatus, WeightSolver
+from inquire_opt.types import unit_rows
+
+__all__ = ["GradientAscent"]
+
+
+def _tangent_norm(w: np.ndarray, g: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(g - np.sum(g * w, axis=1, keepdims=True) * w, axis=1)
+
+
+class GradientAscent(WeightSolver):
+    name = "gradient-ascent"
+    options = {"step": 5e-4, "tol": 1e-6, "max_iter": 100_000, "adaptive": True, "max_step": 10.0}
+
+    def validate_options(self, config):
+        for key in ("step", "tol", "max_step"):
+            if not (isinstance(config[key], (int, float)) and np.isfinite(config[key]) and config[key] > 0):
+                raise ConfigurationError(f"gradient-ascent option {key} must be a positive number, got {config[key]!r}")
+        if not isinstance(config["max_iter"], (int, np.integer)) or config["max_iter"] < 1:
+            raise ConfigurationError(f"gradient-ascent option max_iter must be a positive integer, got {config['max_iter']!r}")
+
+    def fit(self, feedback: FeedbackSet, starts: np.ndarray, *, tol: float | None = None) -> SolverResult:
+        t0 = time.perf_counter()
+        cfg = self.config
+        tol = cfg["tol"] if tol is None else float(tol)
+        step0, max_iter = float(cfg["step"]), int(cfg["max_iter"])
+        w = unit_rows(np.array(starts, dtype=float, ndmin=2))
+        s = w.shape[0]
+        iterations = np.zeros(s, dtype=np.int64)
+        ll, g = feedback.log_likelihood_and_gradient(w)
+        active = step0 * _tangent_norm(w, g) >= tol
+        rate = np.full(s, step0)
+        stalled = np.zeros(s, dtype=bool)
+        for _ in range(max_iter):
+            idx = np.flatnonzero(active)
+            if idx.size == 0:
+                break
+            iterations[idx] += 1
+            cand = unit_rows(w[idx] + rate[idx, None] * g[idx])
+            ll_c, g_c = feedback.log_likelihood_and_gradient(cand)
+            if cfg["adaptive"]:
+                up = ll_c >= ll[idx]
+                acc, rej = idx[up], idx[~up]
+                rate[acc] = np.minimum(rate[acc] * 1.5, cfg["max_step"])
+                rate[rej] *= 0.5
+                w[acc], ll[acc], g[acc] = cand[up], ll_c[up], g_c[up]
+                moved = acc
+                # a start whose step has shrunk far below the paper's cannot make progress
+                stuck = rej[rate[rej] < step0 * 1e-8]
+                active[stuck] = False
+                stalled[stuck] = True
+            else:
+                w[idx], ll[idx], g[idx] = cand, ll_c, g_c
+                moved = idx
+            active[moved] = step0 * _tangent_norm(w[moved], g[moved]) >= tol
+        unconverged = int(np.count_nonzero(active))
+        if unconverged:
+            status = SolverStatus.MAX_ITERATIONS
+            message = f"{unconverged} of {s} starts did not reach tol={tol:g} in max_iter={max_iter} iterations"
+        elif stalled.any():
+            status = SolverStatus.OPTIMAL_INACCURATE
+            message = (
+                f"{int(stalled.sum())} of {s} starts stopped where no step increased the likelihood "
+                f"before reaching tol={tol:g} (at the optimum to machine precision, or on a kink)"
+            )
+        else:
+            status = SolverStatus.OPTIMAL
+            message = f"converged from {s} starts to tol={tol:g}"
+        return SolverResult(
+            w=w,
+            status=status,
+            log_likelihood=ll,
+            iterations=iterations,
+            time=time.perf_counter() - t0,
+            message=message,
+            solver=self.name,
+        )
