@@ -1,0 +1,74 @@
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from inquire_opt.cli import build_parser, main
+
+SMALL = ["-N", "30", "-M", "10", "--queries", "3", "--runs", "2", "--tests", "2", "--quiet"]
+
+
+def test_run_writes_folder_and_prints_auc_table(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "--domain", "parameter-estimation", *SMALL, "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "| inquire |" in printed and "| binary-only |" in printed
+    assert "2.98" in printed  # the paper's INQUIRE distance AUC beside ours
+    config = json.loads((out / "config.json").read_text())
+    assert config["status"] == "finished" and config["n_samples"] == 30 and config["runs"] == 2
+    with open(out / "records.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 4 * 2 * 4
+    assert {r["agent"] for r in rows} == {"inquire", "preferences-only", "corrections-only", "binary-only"}
+    assert (out / "auc.md").read_text().startswith("| agent |")
+    with open(out / "auc.csv", newline="") as fh:
+        assert len(list(csv.DictReader(fh))) == 4 * 3
+
+
+def test_same_seed_same_records_through_the_cli(tmp_path):
+    for name in ("a", "b"):
+        assert main(["run", *SMALL, "--agent", "binary-only", "--seed", "9", "--out", str(tmp_path / name)]) == 0
+    assert (tmp_path / "a" / "records.csv").read_text() == (tmp_path / "b" / "records.csv").read_text()
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--costs", "binary=1"], "> 1"),
+        (["--costs", "binary=0.5"], "> 1"),
+        (["--costs", "binry=3"], "Did you mean 'binary'"),
+        (["-N", "1"], "N"),
+        (["-M", "0"], "M"),
+        (["--domain", "parameter-estimaton"], "Did you mean 'parameter-estimation'"),
+        (["--agent", "inquier"], "Did you mean 'inquire'"),
+        (["--agent", "demo-only"], "does not offer"),
+        (["--static-state"], "no state"),
+    ],
+)
+def test_bad_input_exits_2_with_message_and_writes_nothing(tmp_path, capsys, args, message):
+    out = tmp_path / "run"
+    assert main(["run", *SMALL, *args, "--out", str(out)]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_existing_nonempty_folder_is_not_overwritten(tmp_path, capsys):
+    (tmp_path / "keep.txt").write_text("mine")
+    assert main(["run", *SMALL, "--out", str(tmp_path)]) == 2
+    assert "not empty" in capsys.readouterr().err
+    assert (tmp_path / "keep.txt").read_text() == "mine"
+
+
+def test_help_explains_every_option():
+    text = build_parser()._subparsers._group_actions[0].choices["run"].format_help()
+    for option in ["--domain", "--agent", "--trajectories", "-N", "--weights", "-M", "--queries", "--runs",
+                   "--tasks", "--tests", "--beta", "--costs", "--seed", "--out", "--static-state"]:
+        assert option in text
+    assert "parameter-estimation" in text and "corrections-only" in text
+
+
+def test_console_script_entry_point_runs():
+    done = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "--help"], capture_output=True, text=True)
+    assert done.returncode == 0 and "run" in done.stdout

@@ -1,0 +1,164 @@
+import math
+
+import numpy as np
+import pytest
+
+import inquire_opt as io
+from inquire_opt.interactions import InteractionType, Preference
+from inquire_opt.types import unit_rows
+
+
+def _r(values):
+    """Reward matrix (N, 1) with R = values, via phi (N, 1), omega [[1]], beta 1."""
+    return io.reward_matrix(np.asarray(values, dtype=float)[:, None], [[1.0]], 1.0)
+
+
+def probs(kind, values):
+    return np.exp(io.get_interaction(kind).log_probabilities(_r(values)))[..., 0]
+
+
+def test_demonstration_probabilities_by_hand():
+    p = probs("demonstration", [0.0, math.log(2), math.log(3)])
+    np.testing.assert_allclose(p, [[1 / 6, 2 / 6, 3 / 6]], rtol=1e-12)
+
+
+def test_preference_probabilities_by_hand():
+    p = probs("preference", [0.0, math.log(3)])
+    np.testing.assert_allclose(p, [[1 / 4, 3 / 4]], rtol=1e-12)
+
+
+def test_correction_probabilities_by_hand_normalised_over_choices():
+    # q = 0: raw ratios e(c)/(e(c)+e(q)) = 1/2 (c = q) and 3/4 -> normalised 2/5, 3/5
+    p = probs("correction", [0.0, math.log(3)])
+    np.testing.assert_allclose(p[0], [2 / 5, 3 / 5], rtol=1e-12)
+    # q = 1: 1/4 and 1/2 -> 1/3, 2/3
+    np.testing.assert_allclose(p[1], [1 / 3, 2 / 3], rtol=1e-12)
+
+
+def test_binary_probabilities_by_hand():
+    # e = [3, 1, 1]; q = 0: 3 / (3 + mean(1, 1)) = 3/4; q = 1: 1 / (1 + mean(3, 1)) = 1/3
+    p = probs("binary", [math.log(3), 0.0, 0.0])
+    np.testing.assert_allclose(p[0], [1 / 4, 3 / 4], rtol=1e-12)
+    np.testing.assert_allclose(p[1], [2 / 3, 1 / 3], rtol=1e-12)
+
+
+def test_binary_matches_paper_form_with_demo_probability():
+    rng = np.random.default_rng(0)
+    r = io.reward_matrix(rng.standard_normal((7, 3)), unit_rows(rng.standard_normal((4, 3))), 2.0)
+    demo = np.exp(io.get_interaction("demonstration").log_probabilities(r))[0]  # (N, M)
+    positive = demo / ((1 - demo) / (7 - 1) + demo)  # Eq. 63-65
+    got = np.exp(io.get_interaction("binary").log_probabilities(r))[:, 1, :]
+    np.testing.assert_allclose(got, positive, rtol=1e-12)
+
+
+def test_binary_is_exact_when_one_trajectory_dominates():
+    # e(q) >> the rest: log sum_{j != q} e(j) must not cancel to -inf
+    r = _r([800.0, 0.0, -1.0])
+    lp = io.get_interaction("binary").log_probabilities(r)
+    assert np.all(np.isfinite(lp))
+    # q = 0 negative: mean others = (1 + e^-1)/2, log P(-) = log(mean) - log(e^800 + mean)
+    expected = math.log((1 + math.exp(-1)) / 2) - 800.0
+    assert lp[0, 0, 0] == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["demonstration", "preference", "correction", "binary"])
+def test_choice_probabilities_sum_to_one(kind):
+    rng = np.random.default_rng(1)
+    r = io.reward_matrix(5 * rng.standard_normal((9, 4)), unit_rows(rng.standard_normal((6, 4))), 20.0)
+    p = np.exp(io.get_interaction(kind).log_probabilities(r))
+    np.testing.assert_allclose(p.sum(axis=1), 1.0, rtol=1e-12)
+
+
+@pytest.mark.parametrize("n", [2, 3, 10, 57])
+def test_preference_pair_decoding_covers_triu_order(n):
+    i, j = np.triu_indices(n, 1)
+    assert [Preference.pair(k, n) for k in range(len(i))] == list(zip(i.tolist(), j.tolist()))
+    with pytest.raises(io.ConfigurationError):
+        Preference.pair(len(i), n)
+
+
+def _samples(n=5, d=3, seed=2):
+    rng = np.random.default_rng(seed)
+    return io.TrajectorySet(phi=unit_rows(rng.standard_normal((n, d))))
+
+
+def test_implications_follow_table_1():
+    t = _samples()
+    demo_answer = io.Trajectory(phi=[1.0, 0.0, 0.0])
+    f = io.Feedback(io.get_interaction("demonstration").make_query(0, t), demo_answer)
+    np.testing.assert_array_equal(f.c_plus, [[1.0, 0.0, 0.0]])
+    np.testing.assert_array_equal(f.c_minus, t.phi)
+
+    q = io.get_interaction("preference").make_query(3, t)  # pair (0, 4)
+    assert q.index == (0, 4)
+    f = io.Feedback(q, 1)
+    np.testing.assert_array_equal(f.c_plus, t.phi[[4]])
+    np.testing.assert_array_equal(f.c_minus, t.phi[[0]])
+
+    q = io.get_interaction("correction").make_query(2, t)
+    f = io.Feedback(q, demo_answer)
+    np.testing.assert_array_equal(f.c_plus, [[1.0, 0.0, 0.0]])
+    np.testing.assert_array_equal(f.c_minus, t.phi[[2]])
+
+    q = io.get_interaction("binary").make_query(1, t)
+    fresh = _samples(seed=3)
+    plus = io.Feedback(q, True, contrast=fresh)
+    np.testing.assert_array_equal(plus.c_plus, t.phi[[1]])
+    np.testing.assert_array_equal(plus.c_minus, fresh.phi)
+    minus = io.Feedback(q, False, contrast=fresh)
+    np.testing.assert_array_equal(minus.c_plus, fresh.phi)
+    np.testing.assert_array_equal(minus.c_minus, t.phi[[1]])
+
+
+def test_bad_answers_are_rejected():
+    t = _samples()
+    with pytest.raises(io.ConfigurationError, match="0 or 1"):
+        io.Feedback(io.get_interaction("preference").make_query(0, t), 2)
+    with pytest.raises(io.ConfigurationError, match="bool"):
+        io.Feedback(io.get_interaction("binary").make_query(0, t), 1, contrast=t)
+    with pytest.raises(io.ConfigurationError, match="contrast"):
+        io.Feedback(io.get_interaction("binary").make_query(0, t), True)
+    with pytest.raises(io.ConfigurationError, match="Trajectory"):
+        io.Feedback(io.get_interaction("correction").make_query(0, t), 3)
+    with pytest.raises(io.ShapeError, match="2 trajectories"):
+        io.Query("preference", None, t)
+
+
+def test_a_fifth_type_plugs_in_through_the_registry():
+    """A new type registered under a new name is usable by information_gain, agents and
+    feedback without touching any other module."""
+
+    class Triple(InteractionType):
+        name = "triple-test"
+        agent_name = "triple-test-only"
+        query_order = "consecutive triples (q, q+1, q+2)"
+
+        def num_queries(self, n):
+            return n - 2
+
+        def log_probabilities(self, r):
+            idx = np.arange(r.shape[0] - 2)[:, None] + np.arange(3)
+            x = r[idx]  # (Q, 3, M)
+            return x - np.logaddexp.reduce(x, axis=1, keepdims=True)
+
+        def make_query(self, index, samples):
+            return io.Query(self.name, samples.state, samples.take([index, index + 1, index + 2]), samples=samples)
+
+        def implication(self, feedback):
+            phi = feedback.query.trajectories.phi
+            k = feedback.answer
+            return phi[[k]], np.delete(phi, k, axis=0)
+
+        def oracle_answer(self, query, teacher, rng):
+            return int(np.argmax(query.trajectories.phi @ teacher.w_star))
+
+    io.register_interaction(Triple())
+    try:
+        rng = np.random.default_rng(4)
+        phi, omega = unit_rows(rng.standard_normal((6, 3))), unit_rows(rng.standard_normal((5, 3)))
+        assert io.information_gain("triple-test", phi, omega, 2.0).shape == (4,)
+        assert "triple-test-only" in io.agent_names()
+        f = io.Feedback(Triple().make_query(1, io.TrajectorySet(phi=phi)), 2)
+        np.testing.assert_array_equal(f.c_plus, phi[[3]])
+    finally:
+        io.INTERACTIONS._entries.pop("triple-test")
