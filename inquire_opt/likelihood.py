@@ -39,17 +39,12 @@ class FeedbackSet:
     bounds: np.ndarray
     beta: float
     interactions: tuple[str, ...] = ()
-    _item_of_row: np.ndarray = field(init=False, repr=False)
-    _plus_of_row: np.ndarray = field(init=False, repr=False)
+    _sizes: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.beta) or self.beta < 0:
             raise ConfigurationError(f"beta must be finite and >= 0, got {self.beta}")
-        sizes = np.diff(self.bounds)
-        item = np.repeat(np.arange(len(sizes)) // 2, sizes)
-        plus = np.repeat(np.arange(len(sizes)) % 2 == 0, sizes)
-        object.__setattr__(self, "_item_of_row", item)
-        object.__setattr__(self, "_plus_of_row", plus)
+        object.__setattr__(self, "_sizes", np.diff(self.bounds))
 
     @classmethod
     def from_feedback(cls, feedback: Sequence[Feedback], beta: float) -> "FeedbackSet":
@@ -92,14 +87,16 @@ class FeedbackSet:
         return w
 
     def _segments(self, w: np.ndarray):
-        """Per-row logits (R, S) and per-segment log-sum-exp of c+ and c- (K, S)."""
-        z = self.beta * (self.rows @ w.T)
+        """Per-row ``exp(z - segment max)`` (S, R), the segment maxima (S, 2K) and the
+        log-sum-exp of c+ and of c- per item (S, K).  Rows run along the last,
+        contiguous axis, where ``reduceat`` is several times faster."""
+        z = self.beta * (w @ self.rows.T)
         starts = self.bounds[:-1]
-        top = np.maximum.reduceat(z, starts, axis=0)  # (2K, S): c+ and c- maxima alternate
-        seg = np.repeat(np.arange(len(starts)), np.diff(self.bounds))
-        sums = np.add.reduceat(np.exp(z - top[seg]), starts, axis=0)
-        lse = top + np.log(sums)
-        return z, seg, lse[0::2], lse[1::2]
+        top = np.maximum.reduceat(z, starts, axis=1)  # c+ and c- maxima alternate
+        z -= np.repeat(top, self._sizes, axis=1)
+        np.exp(z, out=z)
+        lse = top + np.log(np.add.reduceat(z, starts, axis=1))
+        return z, top, lse[:, 0::2], lse[:, 1::2]
 
     def log_likelihood(self, w: np.ndarray) -> np.ndarray:
         """l(w) for each row of ``w`` (S, d) -> (S,).  Zero when there is no feedback."""
@@ -107,22 +104,28 @@ class FeedbackSet:
         if self.size == 0:
             return np.zeros(w.shape[0])
         _, _, lse_plus, lse_minus = self._segments(w)
-        return (lse_plus - np.logaddexp(lse_plus, lse_minus)).sum(axis=0)
+        return (lse_plus - np.logaddexp(lse_plus, lse_minus)).sum(axis=1)
 
     def log_likelihood_and_gradient(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """l(w) (S,) and its Euclidean gradient (S, d) (Eq. 12)."""
+        """l(w) (S,) and its Euclidean gradient (S, d) (Eq. 12).
+
+        A row t of item k in segment s (its c+ or its c-) has softmax weight
+        ``e_t * exp(top_s - lse)`` with ``e_t = exp(z_t - top_s)``, so the
+        gradient's row coefficients are ``e_t`` times one factor per segment:
+        ``exp(top_s - lse+_k) - exp(top_s - lse_k)`` on c+ and
+        ``-exp(top_s - lse_k)`` on c-, with ``lse_k`` over c+ u c-.
+        """
         w = self._check(w)
         if self.size == 0:
             return np.zeros(w.shape[0]), np.zeros_like(w)
-        z, seg, lse_plus, lse_minus = self._segments(w)
+        e, top, lse_plus, lse_minus = self._segments(w)
         lse_all = np.logaddexp(lse_plus, lse_minus)
-        item = self._item_of_row
-        # softmax weights: over c+ (c+ rows only) minus over c+ u c- (all rows)
-        coef = -np.exp(z - lse_all[item])
-        plus = self._plus_of_row
-        coef[plus] += np.exp(z[plus] - lse_plus[item[plus]])
-        grad = self.beta * (coef.T @ self.rows)
-        return (lse_plus - lse_all).sum(axis=0), grad
+        factor = np.empty_like(top)
+        factor[:, 1::2] = -np.exp(top[:, 1::2] - lse_all)
+        factor[:, 0::2] = np.exp(top[:, 0::2] - lse_plus) - np.exp(top[:, 0::2] - lse_all)
+        e *= np.repeat(factor, self._sizes, axis=1)
+        grad = self.beta * (e @ self.rows)
+        return (lse_plus - lse_all).sum(axis=1), grad
 
     def extend(self, other: "FeedbackSet") -> "FeedbackSet":
         """Items of ``self`` followed by those of ``other`` (same beta)."""

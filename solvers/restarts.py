@@ -1,13 +1,25 @@
-"""The paper's belief: M random starts of a weight solver, stopped early.
+"""The paper's belief: M random starts of fixed-step gradient ascent, stopped early.
 
 After every query the M samples are re-drawn uniformly on the sphere and
-ascended until the loose threshold (Appendix A.5: 1e-3 at step 5e-4), which
-keeps them spread over the region of high likelihood; ``w_hat`` is the
-normalised mean of the samples, then converged to the tight threshold (1e-6)
-(Algorithm 3 reports the mean; A.5 converges it fully).  Stopping early is what
-keeps the samples apart: converged to the tight threshold they collapse onto
-one point (the reference implementation's spread after 20 preferences: 0.28
-early-stopped against 0.0016 converged), and information gain with them.
+ascended with the paper's fixed step until the loose threshold, which leaves
+them spread over the region of high likelihood; ``w_hat`` starts from the
+normalised mean of the samples (Algorithm 3 reports the mean) and is converged
+to the tight threshold (Appendix A.5) by the estimate solver -- by default
+gradient ascent with an adaptive step and the same stopping rule, which
+reaches it in tens instead of thousands of iterations.
+
+Two presets of step and thresholds:
+
+- ``"reference"`` (default): step 0.005, samples stopped at 0.01, estimate at
+  1e-5 -- the values of the original implementation, which produced the
+  paper's numbers;
+- ``"appendix"``: step 5e-4, thresholds 1e-3 and 1e-6, as Appendix A.5 states.
+
+Both stop samples at the same gradient norm (2); they differ in how far a
+fixed step overshoots.  Stopping early is what keeps the samples apart:
+converged to the tight threshold they collapse onto one point (the reference
+implementation's spread after 20 preferences: 0.28 early-stopped against
+0.0016 converged), and information gain with them.
 """
 
 from __future__ import annotations
@@ -17,39 +29,62 @@ import numpy as np
 from inquire_opt.belief import BeliefSampler
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.likelihood import FeedbackSet
-from inquire_opt.solver import WeightSolver, make_solver
+from inquire_opt.solver import make_solver
 from inquire_opt.types import Belief, unit_rows
 
-__all__ = ["RestartSampler"]
+from .gradient_ascent import GradientAscent
+
+__all__ = ["RestartSampler", "PRESETS"]
+
+PRESETS = {
+    "reference": {"step": 5e-3, "sample_tol": 1e-2, "estimate_tol": 1e-5},
+    "appendix": {"step": 5e-4, "sample_tol": 1e-3, "estimate_tol": 1e-6},
+}
 
 
 class RestartSampler(BeliefSampler):
     name = "restarts"
-    options = {"solver": "gradient-ascent", "solver_options": {}, "sample_tol": 1e-3, "estimate_tol": 1e-6}
+    options = {
+        "preset": "reference",
+        "step": None,
+        "sample_tol": None,
+        "estimate_tol": None,
+        "max_iter": 100_000,
+        "estimate_solver": "gradient-ascent",
+        "estimate_options": {},
+    }
 
     def __init__(self, **options):
         super().__init__(**options)
-        if not (self.config["sample_tol"] > 0 and self.config["estimate_tol"] > 0):
-            raise ConfigurationError(f"restarts tolerances must be positive, got {self.config}")
-        solver = self.config["solver"]
-        self.solver: WeightSolver = (
-            solver if isinstance(solver, WeightSolver) else make_solver(solver, **self.config["solver_options"])
-        )
+        cfg = self.config
+        if cfg["preset"] not in PRESETS:
+            raise ConfigurationError(f"unknown restarts preset {cfg['preset']!r}; known: {', '.join(PRESETS)}")
+        for key, value in PRESETS[cfg["preset"]].items():
+            if cfg[key] is None:
+                cfg[key] = value
+        for key in ("step", "sample_tol", "estimate_tol"):
+            if not (isinstance(cfg[key], (int, float)) and cfg[key] > 0):
+                raise ConfigurationError(f"restarts option {key} must be a positive number, got {cfg[key]!r}")
+        self.sampler = GradientAscent(step=cfg["step"], adaptive=False, max_iter=cfg["max_iter"])
+        estimate_options = dict(cfg["estimate_options"])
+        if cfg["estimate_solver"] == "gradient-ascent":
+            estimate_options = {"step": cfg["step"], "adaptive": True, "max_iter": cfg["max_iter"], **estimate_options}
+        self.estimator = make_solver(cfg["estimate_solver"], **estimate_options)
 
     def update(self, feedback: FeedbackSet, previous: Belief, rng: np.random.Generator) -> Belief:
         m, d = previous.size, previous.dim
-        starts = unit_rows(rng.standard_normal((m, d)))
         if feedback.size == 0:
             return Belief.uniform(d, m, rng)
-        samples = self.solver.fit(feedback, starts, tol=self.config["sample_tol"])
+        starts = unit_rows(rng.standard_normal((m, d)))
+        samples = self.sampler.fit(feedback, starts, tol=self.config["sample_tol"])
         mean = samples.w.mean(axis=0)
         start = mean if np.linalg.norm(mean) > 1e-9 else samples.best
-        estimate = self.solver.fit(feedback, start[None, :], tol=self.config["estimate_tol"])
+        estimate = self.estimator.fit(feedback, start[None, :], tol=self.config["estimate_tol"])
         return Belief(
             omega=samples.w,
             w_hat=estimate.w[0],
             info={
-                "solver": self.solver.name,
+                "estimate_solver": self.estimator.name,
                 "sample_status": samples.status.value,
                 "estimate_status": estimate.status.value,
                 "estimate_message": estimate.message,
