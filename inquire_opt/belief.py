@@ -18,9 +18,10 @@ import numpy as np
 from .errors import ConfigurationError
 from .likelihood import FeedbackSet
 from .registry import Registry
+from .solver import WeightSolver, check_result
 from .types import Belief
 
-__all__ = ["BeliefSampler", "BELIEFS", "make_belief_sampler"]
+__all__ = ["BeliefSampler", "BELIEFS", "make_belief_sampler", "estimate_belief"]
 
 
 class BeliefSampler(ABC):
@@ -43,6 +44,7 @@ class BeliefSampler(ABC):
 
 BELIEFS: Registry[type] = Registry("belief sampler")
 BELIEFS.register("restarts", "solvers.restarts:RestartSampler")
+BELIEFS.register("metropolis", "solvers.metropolis:MetropolisSampler")
 
 
 def make_belief_sampler(sampler: "str | BeliefSampler", **options: Any) -> BeliefSampler:
@@ -51,3 +53,35 @@ def make_belief_sampler(sampler: "str | BeliefSampler", **options: Any) -> Belie
             raise ConfigurationError("pass options either to the sampler instance or by name, not both")
         return sampler
     return BELIEFS.get(sampler)(**options)
+
+
+def estimate_belief(
+    estimator: WeightSolver,
+    feedback: FeedbackSet,
+    omega: np.ndarray,
+    sample_ll: np.ndarray,
+    n_starts: int,
+    info: dict,
+) -> Belief:
+    """The belief with samples ``omega`` and ``w_hat`` fitted by ``estimator`` from the
+    normalised sample mean and the ``n_starts - 1`` most likely samples; the best
+    of those fits is kept.  A failed fit raises, an inaccurate one warns."""
+    mean = omega.mean(axis=0)
+    starts = [mean] if np.linalg.norm(mean) > 1e-9 else []
+    starts += list(omega[np.argsort(-sample_ll)[: max(0, n_starts - len(starts))]])
+    estimate = check_result(estimator.fit(feedback, np.array(starts)))
+    best = int(np.argmax(estimate.log_likelihood))
+    return Belief(
+        omega=omega,
+        w_hat=estimate.w[best],
+        info={
+            **info,
+            "estimate_solver": estimator.name,
+            "estimate_status": estimate.status.value,
+            "estimate_message": estimate.message,
+            "estimate_iterations": int(estimate.iterations.max()),
+            "estimate_time": estimate.time,
+            "log_likelihood": float(estimate.log_likelihood[best]),
+            "spread": float(np.mean(np.linalg.norm(omega - mean, axis=1))),
+        },
+    )

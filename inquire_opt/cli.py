@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Sequence
 
 from .agents import agent_names
+from .belief import BELIEFS
 from .costs import PAPER_COSTS, parse_costs
 from .domain import DOMAINS
 from .errors import InquireError
@@ -24,6 +25,7 @@ from .experiment import RECORD_FIELDS, ExperimentConfig, iter_units, run_unit
 from .interactions import INTERACTIONS
 from .progress import Progress
 from .results import RunFolder
+from .solver import SOLVERS
 
 __all__ = ["main", "build_parser"]
 
@@ -70,6 +72,17 @@ def build_parser() -> argparse.ArgumentParser:
         f"(types: {', '.join(INTERACTIONS.names())}; unnamed types keep the paper's cost). Used by the "
         "cost metric and by the inquire-weighted agent",
     )
+    run.add_argument(
+        "--solver",
+        default="gradient-ascent",
+        help=f"weight solver for the estimate w_hat: {', '.join(SOLVERS.names())}",
+    )
+    run.add_argument(
+        "--belief",
+        default="restarts",
+        help=f"belief sampler for the weight samples: {', '.join(BELIEFS.names())} (restarts: the paper's "
+        "early-stopped gradient ascent from M random starts; metropolis: random-walk Metropolis on the sphere)",
+    )
     run.add_argument("--seed", type=int, default=0, help="root seed; every draw derives from it")
     run.add_argument("--static-state", action="store_true", help="ask every query from one state (domains with a state)")
     run.add_argument("--out", default=None, help="run folder to create (default: runs/DOMAIN-TIMESTAMP); must not hold files")
@@ -91,6 +104,8 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
         costs=parse_costs(args.costs),
         seed=args.seed,
         static_state=args.static_state,
+        solver=args.solver,
+        sampler=args.belief,
     ).resolve()
 
 
@@ -103,6 +118,7 @@ def _run(args: argparse.Namespace) -> int:
     units = list(iter_units(config))
     progress = Progress(len(units) * config.n_queries, label="queries", enabled=not args.quiet)
     domain = config.make_domain()
+    sampler = config.make_sampler()
     cache: dict = {}
     records: list[dict] = []
     timings: list[dict] = []
@@ -110,7 +126,9 @@ def _run(args: argparse.Namespace) -> int:
     try:
         for unit in units:
             progress.status = f"{unit.agent} task {unit.task} run {unit.run}"
-            unit_records, timing = run_unit(config, unit, domain=domain, task_cache=cache, on_query=progress.advance)
+            unit_records, timing = run_unit(
+                config, unit, domain=domain, task_cache=cache, sampler=sampler, on_query=progress.advance
+            )
             records += unit_records
             timings.append(timing)
             folder.write_records(records, RECORD_FIELDS)

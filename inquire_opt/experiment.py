@@ -75,6 +75,8 @@ class ExperimentConfig:
     static_state: bool = False
     sampler: str = "restarts"
     sampler_options: Mapping[str, Any] = field(default_factory=dict)
+    solver: str = "gradient-ascent"
+    solver_options: Mapping[str, Any] = field(default_factory=dict)
     domain_options: Mapping[str, Any] = field(default_factory=dict)
 
     def resolve(self) -> "ExperimentConfig":
@@ -108,10 +110,17 @@ class ExperimentConfig:
             no_cost = [t for t in types if t not in costs]
             if no_cost:
                 raise ConfigurationError(f"no cost given for {no_cost} (needed by agent {name!r})")
+        self.make_sampler()  # unknown sampler, solver or option: fail before any work
+        return ExperimentConfig(**{**asdict(self), "agents": agents, "costs": costs, "beta": float(self.beta)})
+
+    def make_sampler(self):
+        """The belief sampler, with ``solver`` fitting ``w_hat``."""
         from .belief import make_belief_sampler
 
-        make_belief_sampler(self.sampler, **dict(self.sampler_options))
-        return ExperimentConfig(**{**asdict(self), "agents": agents, "costs": costs, "beta": float(self.beta)})
+        options = {"estimate_solver": self.solver, **dict(self.sampler_options)}
+        if self.solver_options:
+            options["estimate_options"] = dict(self.solver_options)
+        return make_belief_sampler(self.sampler, **options)
 
     def make_domain(self) -> Domain:
         return make_domain(self.domain, **dict(self.domain_options))
@@ -177,12 +186,14 @@ def run_unit(
     *,
     domain: Domain | None = None,
     task_cache: dict | None = None,
+    sampler=None,
     on_query: Callable[[], None] | None = None,
 ) -> tuple[list[dict], dict]:
     """Algorithm 3 for one unit: K + 1 records (index 0 before any query) and timing info.
 
     ``config`` must be resolved.  ``task_cache`` (task -> task data) saves
-    recomputing a task's optimal test trajectories for every agent and run.
+    recomputing a task's optimal test trajectories for every agent and run;
+    ``sampler`` reuses one belief sampler (and its compiled solvers) across units.
     """
     t0 = time.perf_counter()
     domain = domain or config.make_domain()
@@ -200,7 +211,7 @@ def run_unit(
         n_samples=config.n_samples,
         n_weights=config.n_weights,
         beta=config.beta,
-        sampler=_sampler(config),
+        sampler=sampler if sampler is not None else config.make_sampler(),
     )
     teacher = OracleTeacher(domain, task.w_star, n_samples=config.n_samples)
     belief = agent.reset(agent_rng)
@@ -251,12 +262,6 @@ def run_unit(
     return records, timing
 
 
-def _sampler(config: ExperimentConfig):
-    from .belief import make_belief_sampler
-
-    return make_belief_sampler(config.sampler, **dict(config.sampler_options))
-
-
 def run_experiment(
     config: ExperimentConfig,
     *,
@@ -267,11 +272,12 @@ def run_experiment(
     with each finished unit's records, so a caller can save them as they come."""
     config = config.resolve()
     domain = config.make_domain()
+    sampler = config.make_sampler()
     cache: dict = {}
     records: list[dict] = []
     timings: list[dict] = []
     for unit in iter_units(config):
-        unit_records, timing = run_unit(config, unit, domain=domain, task_cache=cache, on_query=on_query)
+        unit_records, timing = run_unit(config, unit, domain=domain, task_cache=cache, sampler=sampler, on_query=on_query)
         records += unit_records
         timings.append(timing)
         if on_unit is not None:

@@ -75,6 +75,21 @@ class FeedbackSet:
         return (len(self.bounds) - 1) // 2
 
     @property
+    def plus_sizes(self) -> np.ndarray:
+        """|c+| of every item, (K,)."""
+        return self._sizes[0::2]
+
+    @property
+    def minus_sizes(self) -> np.ndarray:
+        """|c-| of every item, (K,)."""
+        return self._sizes[1::2]
+
+    def item(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Item k's ``(c+, c-)`` feature arrays."""
+        a, b, c = self.bounds[2 * k : 2 * k + 3]
+        return self.rows[a:b], self.rows[b:c]
+
+    @property
     def dim(self) -> int:
         return int(self.rows.shape[1]) if self.size else 0
 

@@ -1,28 +1,54 @@
 """The weight-solver interface: fit ``max_w l(w)`` on the unit sphere (Eq. 11).
 
-A solver is a small class with a ``name``, options fixed and validated at
-construction (an unknown option is an error naming it), and one method,
-:meth:`WeightSolver.fit`, which runs from S start points at once and returns a
-:class:`SolverResult` whose status comes from one shared :class:`SolverStatus`
-set.  Implementations live in the ``solvers`` package and are found by name
-through :data:`SOLVERS` (lazy ``"module:attr"`` entries), so importing the core
-imports no optimisation backend.
+A solver is a small class in the style of cvxpy's solver plugins:
+
+- ``name``; ``requires``, the modules it needs, checked without importing them
+  (:meth:`WeightSolver.available`); ``handles_set_valued``, whether it accepts
+  feedback whose c+ has more than one trajectory (negative binary feedback);
+- ``options``, the accepted options with their defaults: an unknown option is
+  an error that names it, bad values are errors too;
+- one method, :meth:`WeightSolver.fit`, which runs from S start points and
+  returns a :class:`SolverResult` whose native status is mapped onto the shared
+  :class:`SolverStatus` set.
+
+:func:`check_result` turns a result's status into the library's policy: a
+failure raises :class:`SolverError` naming the solver and what to try, an
+inaccurate or unconverged result warns with :class:`SolverWarning`.
+Implementations live in the ``solvers`` package and are found by name through
+:data:`SOLVERS` (lazy ``"module:attr"`` entries), so importing the core imports
+no optimisation backend.
 """
 
 from __future__ import annotations
 
 import enum
+import importlib.util
+import warnings
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
-from .errors import ConfigurationError
+from .errors import ConfigurationError, SolverError
 from .likelihood import FeedbackSet
 from .registry import Registry
 
-__all__ = ["SolverStatus", "SolverResult", "WeightSolver", "SOLVERS", "make_solver"]
+__all__ = [
+    "SolverStatus",
+    "SolverResult",
+    "SolverWarning",
+    "WeightSolver",
+    "SOLVERS",
+    "make_solver",
+    "check_result",
+    "available_solvers",
+]
+
+
+class SolverWarning(UserWarning):
+    """A fit finished but not to full accuracy (or not converged): the estimate is usable
+    with care; the message gives the status."""
 
 
 class SolverStatus(str, enum.Enum):
@@ -42,7 +68,8 @@ class SolverStatus(str, enum.Enum):
 @dataclass(frozen=True, eq=False)
 class SolverResult:
     """``w`` (S, d) unit vectors, one per start; ``log_likelihood`` (S,);
-    ``iterations`` (S,) per start; ``time`` in seconds."""
+    ``iterations`` (S,) per start; ``time`` in seconds.  ``extra`` carries
+    solver-specific facts (for example Clarabel's certificate)."""
 
     w: np.ndarray
     status: SolverStatus
@@ -65,17 +92,51 @@ class WeightSolver(ABC):
     name: ClassVar[str]
     #: option name -> default value; the constructor accepts exactly these
     options: ClassVar[dict[str, Any]] = {}
+    #: importable module names the solver needs
+    requires: ClassVar[tuple[str, ...]] = ()
+    #: pip requirement that provides them
+    install: ClassVar[str] = ""
+    #: whether feedback with |c+| > 1 (negative binary feedback) is accepted
+    handles_set_valued: ClassVar[bool] = True
 
     def __init__(self, **options: Any) -> None:
         unknown = sorted(set(options) - set(self.options))
         if unknown:
             known = ", ".join(sorted(self.options)) or "none"
             raise ConfigurationError(f"unknown option(s) {unknown} for solver {self.name!r}; known options: {known}")
+        missing = self.missing_modules()
+        if missing:
+            raise SolverError(
+                f"solver {self.name!r} needs the module(s) {missing}, which are not installed; "
+                f"install them with `pip install {self.install or ' '.join(missing)}` or choose another solver "
+                f"(--solver gradient-ascent)"
+            )
         self.config = {**self.options, **options}
         self.validate_options(self.config)
 
+    @classmethod
+    def missing_modules(cls) -> list[str]:
+        return [m for m in cls.requires if importlib.util.find_spec(m) is None]
+
+    @classmethod
+    def available(cls) -> bool:
+        """Whether the modules the solver needs are installed (nothing is imported)."""
+        return not cls.missing_modules()
+
     def validate_options(self, config: dict[str, Any]) -> None:
         """Raise :class:`ConfigurationError` for bad option values."""
+
+    def check_feedback(self, feedback: FeedbackSet) -> None:
+        """Refuse feedback this solver cannot represent, with a clear error."""
+        if not self.handles_set_valued and feedback.size and np.any(feedback.plus_sizes > 1):
+            items = np.flatnonzero(feedback.plus_sizes > 1)
+            named = len(feedback.interactions) == feedback.size
+            kinds = sorted({feedback.interactions[k] for k in items}) if named else []
+            raise SolverError(
+                f"solver {self.name!r} cannot fit feedback whose c+ holds several trajectories "
+                f"({len(items)} item(s){': ' + ', '.join(kinds) if kinds else ''}; negative binary feedback "
+                f"does this); choose ipopt or gradient-ascent"
+            )
 
     @abstractmethod
     def fit(self, feedback: FeedbackSet, starts: np.ndarray, *, tol: float | None = None) -> SolverResult:
@@ -89,6 +150,8 @@ class WeightSolver(ABC):
 
 SOLVERS: Registry[type] = Registry("weight solver")
 SOLVERS.register("gradient-ascent", "solvers.gradient_ascent:GradientAscent")
+SOLVERS.register("ipopt", "solvers.ipopt:Ipopt")
+SOLVERS.register("clarabel", "solvers.clarabel:Clarabel")
 
 
 def make_solver(solver: "str | WeightSolver", **options: Any) -> WeightSolver:
@@ -98,3 +161,25 @@ def make_solver(solver: "str | WeightSolver", **options: Any) -> WeightSolver:
             raise ConfigurationError("pass options either to the solver instance or by name, not both")
         return solver
     return SOLVERS.get(solver)(**options)
+
+
+def available_solvers() -> list[str]:
+    """Names of registered solvers whose modules are installed."""
+    return [name for name in SOLVERS if SOLVERS.get(name).available()]
+
+
+def check_result(result: SolverResult, *, what: str = "weight estimate") -> SolverResult:
+    """Raise on failure, warn on an inaccurate or unconverged result, pass the rest."""
+    if result.status in (SolverStatus.FAILED, SolverStatus.INFEASIBLE):
+        alternative = "gradient-ascent" if result.solver != "gradient-ascent" else "ipopt"
+        raise SolverError(
+            f"solver {result.solver!r} failed on the {what} ({result.status.value}): {result.message}. "
+            f"Try --solver {alternative}, or more iterations."
+        )
+    if result.status is not SolverStatus.OPTIMAL:
+        warnings.warn(
+            f"solver {result.solver!r}: {what} is {result.status.value}: {result.message}",
+            SolverWarning,
+            stacklevel=2,
+        )
+    return result

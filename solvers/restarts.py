@@ -26,10 +26,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from inquire_opt.belief import BeliefSampler
+from inquire_opt.belief import BeliefSampler, estimate_belief
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.likelihood import FeedbackSet
-from inquire_opt.solver import make_solver
+from inquire_opt.solver import check_result, make_solver
 from inquire_opt.types import Belief, unit_rows
 
 from .gradient_ascent import GradientAscent
@@ -52,6 +52,8 @@ class RestartSampler(BeliefSampler):
         "max_iter": 100_000,
         "estimate_solver": "gradient-ascent",
         "estimate_options": {},
+        "estimate_starts": 4,
+        "sample_solver": "gradient-ascent",
     }
 
     def __init__(self, **options):
@@ -65,10 +67,16 @@ class RestartSampler(BeliefSampler):
         for key in ("step", "sample_tol", "estimate_tol"):
             if not (isinstance(cfg[key], (int, float)) and cfg[key] > 0):
                 raise ConfigurationError(f"restarts option {key} must be a positive number, got {cfg[key]!r}")
-        self.sampler = GradientAscent(step=cfg["step"], adaptive=False, max_iter=cfg["max_iter"])
+        if not isinstance(cfg["estimate_starts"], int) or cfg["estimate_starts"] < 1:
+            raise ConfigurationError(f"restarts option estimate_starts must be an integer >= 1, got {cfg['estimate_starts']!r}")
+        if cfg["sample_solver"] == "gradient-ascent":
+            self.sampler = GradientAscent(step=cfg["step"], adaptive=False, max_iter=cfg["max_iter"], tol=cfg["sample_tol"])
+        else:  # an exact solver from M random starts: the belief collapses (kept to show it)
+            self.sampler = make_solver(cfg["sample_solver"])
         estimate_options = dict(cfg["estimate_options"])
         if cfg["estimate_solver"] == "gradient-ascent":
-            estimate_options = {"step": cfg["step"], "adaptive": True, "max_iter": cfg["max_iter"], **estimate_options}
+            estimate_options = {"step": cfg["step"], "adaptive": True, "max_iter": cfg["max_iter"],
+                                "tol": cfg["estimate_tol"], **estimate_options}
         self.estimator = make_solver(cfg["estimate_solver"], **estimate_options)
 
     def update(self, feedback: FeedbackSet, previous: Belief, rng: np.random.Generator) -> Belief:
@@ -76,22 +84,9 @@ class RestartSampler(BeliefSampler):
         if feedback.size == 0:
             return Belief.uniform(d, m, rng)
         starts = unit_rows(rng.standard_normal((m, d)))
-        samples = self.sampler.fit(feedback, starts, tol=self.config["sample_tol"])
-        mean = samples.w.mean(axis=0)
-        start = mean if np.linalg.norm(mean) > 1e-9 else samples.best
-        estimate = self.estimator.fit(feedback, start[None, :], tol=self.config["estimate_tol"])
-        return Belief(
-            omega=samples.w,
-            w_hat=estimate.w[0],
-            info={
-                "estimate_solver": self.estimator.name,
-                "sample_status": samples.status.value,
-                "estimate_status": estimate.status.value,
-                "estimate_message": estimate.message,
-                "sample_iterations": int(samples.iterations.max()),
-                "estimate_iterations": int(estimate.iterations.max()),
-                "log_likelihood": float(estimate.log_likelihood[0]),
-                "spread": float(np.mean(np.linalg.norm(samples.w - mean, axis=1))),
-                "time": samples.time + estimate.time,
-            },
-        )
+        samples = check_result(self.sampler.fit(feedback, starts), what="belief samples")
+        return estimate_belief(self.estimator, feedback, samples.w, samples.log_likelihood,
+                               self.config["estimate_starts"], {"sample_status": samples.status.value,
+                                                                "sample_iterations": int(samples.iterations.max()),
+                                                                "sample_time": samples.time})
+

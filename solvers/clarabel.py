@@ -1,0 +1,195 @@
+"""Maximum likelihood over the unit *ball* by cvxpy with the Clarabel interior-point solver.
+
+Replacing the sphere ``||w|| = 1`` by the ball ``||w|| <= 1`` makes the problem
+
+    maximise  sum_k [ beta phi(c+_k).w - log_sum_exp(beta P[c+_k u c-_k] w) ]   s.t.  ||w|| <= 1
+
+convex when every c+ is a single trajectory.  If its solution lies on the
+sphere it is the *certified* global optimum of the sphere problem (the ball
+contains the sphere); if it lies inside -- typical for noisy, conflicting
+feedback, where the likelihood peaks at a smaller scale -- it is not, and the
+result says so: status ``optimal_inaccurate``, ``extra["on_sphere"] = False``,
+``extra["certified"] = False``, and ``w`` is the normalised ball solution.
+
+Terms with several trajectories in c+ (negative binary feedback) are a
+difference of convex functions and not DCP.  With ``set_valued="ccp"`` (the
+default) they are handled by the convex-concave procedure: the convex
+``log_sum_exp(beta P[c+] w)`` is replaced by its tangent at the current point
+(a lower bound, so each step cannot decrease the likelihood), the convex
+problem is solved by Clarabel, and this repeats until the point moves less
+than ``ccp_tol``; such a result is a stationary point, never certified.  The
+procedure is a minorise-maximise method: where the c+ set is large and beta
+high its tangent bound is tight only very near the current point, each step
+moves little, and it may stop at ``ccp_max_iter`` (status max_iterations,
+reported) -- prefer ipopt for binary feedback.  With
+``set_valued="refuse"`` such feedback is a clear error instead.
+
+The cvxpy problem is built once per problem shape with the features as
+parameters (DPP), so repeated fits and CCP steps skip recompilation.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections import OrderedDict
+
+import numpy as np
+
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.likelihood import FeedbackSet
+from inquire_opt.solver import SolverResult, SolverStatus, WeightSolver
+from inquire_opt.types import unit_rows
+
+__all__ = ["Clarabel"]
+
+_STATUS = {
+    "optimal": SolverStatus.OPTIMAL,
+    "optimal_inaccurate": SolverStatus.OPTIMAL_INACCURATE,
+    "infeasible": SolverStatus.INFEASIBLE,
+    "infeasible_inaccurate": SolverStatus.INFEASIBLE,
+    "unbounded": SolverStatus.FAILED,
+    "unbounded_inaccurate": SolverStatus.FAILED,
+    "user_limit": SolverStatus.MAX_ITERATIONS,
+}
+_RANK = [SolverStatus.OPTIMAL, SolverStatus.OPTIMAL_INACCURATE, SolverStatus.MAX_ITERATIONS,
+         SolverStatus.INFEASIBLE, SolverStatus.FAILED]
+
+
+class Clarabel(WeightSolver):
+    name = "clarabel"
+    requires = ("cvxpy", "clarabel")
+    install = "cvxpy clarabel"
+    options = {
+        "set_valued": "ccp",
+        "sphere_tol": 1e-6,
+        "ccp_tol": 1e-6,
+        "ccp_max_iter": 50,
+        "cache_size": 16,
+        "clarabel_options": {},
+    }
+
+    def validate_options(self, config):
+        if config["set_valued"] not in ("ccp", "refuse"):
+            raise ConfigurationError(f"clarabel option set_valued must be 'ccp' or 'refuse', got {config['set_valued']!r}")
+        for key in ("sphere_tol", "ccp_tol"):
+            if not (isinstance(config[key], (int, float)) and config[key] > 0):
+                raise ConfigurationError(f"clarabel option {key} must be a positive number, got {config[key]!r}")
+        for key in ("ccp_max_iter", "cache_size"):
+            if not isinstance(config[key], (int, np.integer)) or config[key] < 1:
+                raise ConfigurationError(f"clarabel option {key} must be a positive integer, got {config[key]!r}")
+        self._cache: OrderedDict = OrderedDict()
+        self.builds = 0
+
+    @property
+    def handles_set_valued(self) -> bool:  # type: ignore[override]
+        return self.config["set_valued"] == "ccp"
+
+    def _problem(self, feedback: FeedbackSet):
+        import cvxpy as cp
+
+        key = (feedback.dim, tuple(int(b) for b in feedback.bounds))
+        if key in self._cache:
+            self._cache.move_to_end(key)
+            return self._cache[key]
+        d = feedback.dim
+        w = cp.Variable(d)
+        plus_lin = cp.Parameter(d)  # sum of beta * phi(c+) over singleton items, plus CCP tangents
+        blocks, objective = [], plus_lin @ w
+        for k in range(feedback.size):
+            a, c = int(feedback.bounds[2 * k]), int(feedback.bounds[2 * k + 2])
+            block = cp.Parameter((c - a, d))
+            blocks.append(block)
+            objective = objective - cp.log_sum_exp(block @ w)
+        problem = cp.Problem(cp.Maximize(objective), [cp.norm(w, 2) <= 1])
+        entry = (problem, w, plus_lin, blocks)
+        self.builds += 1
+        self._cache[key] = entry
+        if len(self._cache) > self.config["cache_size"]:
+            self._cache.popitem(last=False)
+        return entry
+
+    def _linear_term(self, feedback: FeedbackSet, at: np.ndarray) -> np.ndarray:
+        """Sum over items of the (sub)gradient of the c+ term: beta phi(c+) for a
+        singleton, the tangent of log_sum_exp(beta P[c+] w) at ``at`` otherwise."""
+        g = np.zeros(feedback.dim)
+        for k in range(feedback.size):
+            plus, _ = feedback.item(k)
+            if len(plus) == 1:
+                g += feedback.beta * plus[0]
+            else:
+                z = feedback.beta * plus @ at
+                p = np.exp(z - z.max())
+                g += feedback.beta * (p / p.sum()) @ plus
+        return g
+
+    def _solve_from(self, feedback: FeedbackSet, start: np.ndarray):
+        problem, w, plus_lin, blocks = self._problem(feedback)
+        for k, block in enumerate(blocks):
+            a, c = int(feedback.bounds[2 * k]), int(feedback.bounds[2 * k + 2])
+            block.value = feedback.beta * feedback.rows[a:c]
+        set_valued = bool(np.any(feedback.plus_sizes > 1))
+        point = start
+        steps = 0
+        for steps in range(1, (self.config["ccp_max_iter"] if set_valued else 1) + 1):
+            plus_lin.value = self._linear_term(feedback, point)
+            try:
+                with warnings.catch_warnings():  # cvxpy's inaccuracy warning becomes our status
+                    warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+                    problem.solve(solver="CLARABEL", **self.config["clarabel_options"])
+            except Exception as exc:  # cvxpy raises SolverError on numerical failure
+                return None, SolverStatus.FAILED, steps, f"Clarabel raised {type(exc).__name__}: {exc}"
+            status = _STATUS.get(problem.status, SolverStatus.FAILED)
+            if status not in (SolverStatus.OPTIMAL, SolverStatus.OPTIMAL_INACCURATE) or w.value is None:
+                return None, status, steps, f"Clarabel status {problem.status}"
+            moved = np.linalg.norm(w.value - point)
+            point = np.array(w.value, dtype=float)
+            if not set_valued or moved < self.config["ccp_tol"]:
+                return point, status, steps, f"Clarabel status {problem.status}"
+        return point, SolverStatus.MAX_ITERATIONS, steps, f"CCP did not settle in {steps} steps"
+
+    def fit(self, feedback: FeedbackSet, starts: np.ndarray, *, tol: float | None = None) -> SolverResult:
+        t0 = time.perf_counter()
+        starts = unit_rows(np.array(starts, dtype=float, ndmin=2))
+        if feedback.size == 0:
+            return SolverResult(starts, SolverStatus.OPTIMAL, np.zeros(len(starts)), np.zeros(len(starts), int),
+                                time.perf_counter() - t0, "no feedback: every start is optimal", self.name)
+        self.check_feedback(feedback)
+        set_valued = bool(np.any(feedback.plus_sizes > 1))
+        # without set-valued terms the problem is convex: one solve serves every start
+        runs = [self._solve_from(feedback, s) for s in (starts if set_valued else starts[:1])]
+        if not set_valued:
+            runs = runs * len(starts)
+        ws, statuses, iterations, norms, messages = [], [], [], [], []
+        for start, (point, status, steps, message) in zip(starts, runs):
+            if point is None:
+                point = start
+                norms.append(float("nan"))
+            else:
+                norms.append(float(np.linalg.norm(point)))
+            on_sphere = norms[-1] >= 1 - self.config["sphere_tol"]
+            if status is SolverStatus.OPTIMAL and not on_sphere:
+                status = SolverStatus.OPTIMAL_INACCURATE
+                message += f"; the ball optimum lies inside the sphere (||w|| = {norms[-1]:.4f}): not certified"
+            ws.append(point)
+            statuses.append(status)
+            iterations.append(steps)
+            messages.append(message)
+        w = unit_rows(np.array(ws))
+        on_sphere = [n >= 1 - self.config["sphere_tol"] for n in norms]
+        status = max(statuses, key=_RANK.index)
+        return SolverResult(
+            w=w,
+            status=status,
+            log_likelihood=feedback.log_likelihood(w),
+            iterations=np.array(iterations),
+            time=time.perf_counter() - t0,
+            message="; ".join(dict.fromkeys(messages)),
+            solver=self.name,
+            extra={
+                "norm": np.array(norms),
+                "on_sphere": np.array(on_sphere),
+                "certified": np.array(on_sphere) & (not set_valued),
+                "ccp": set_valued,
+            },
+        )

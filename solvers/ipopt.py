@@ -1,0 +1,137 @@
+"""Maximum likelihood on the sphere by CasADi's ``nlpsol`` with IPOPT.
+
+The problem is posed exactly:
+
+    minimise  -sum_k [ logsumexp(beta P[c+_k] w) - logsumexp(beta P[c+_k u c-_k] w) ]
+    subject to  w . w = 1,
+
+with CasADi's stable ``logsumexp`` and the exact Hessian (second-order, so the
+flat likelihoods of consistent feedback, where gradient ascent crawls, take a
+handful of Newton steps).  The sphere makes the problem non-convex when
+feedback conflicts, so every start given to :meth:`Ipopt.fit` is solved and
+all are returned (``result.best`` is the highest likelihood).
+
+The NLP is built once per problem *shape* -- the feature dimension and the
+segment structure of the feedback -- with the features and beta as
+parameters, and kept in a small cache, so every start, and every later fit
+with the same structure (another run asking the same sequence of types),
+reuses the compiled solver.  IPOPT's banner and iteration output are silenced.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import OrderedDict
+
+import numpy as np
+
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.likelihood import FeedbackSet
+from inquire_opt.solver import SolverResult, SolverStatus, WeightSolver
+from inquire_opt.types import unit_rows
+
+__all__ = ["Ipopt"]
+
+#: IPOPT's return_status -> the shared status set
+_STATUS = {
+    "Solve_Succeeded": SolverStatus.OPTIMAL,
+    "Solved_To_Acceptable_Level": SolverStatus.OPTIMAL_INACCURATE,
+    "Feasible_Point_Found": SolverStatus.OPTIMAL_INACCURATE,
+    "Maximum_Iterations_Exceeded": SolverStatus.MAX_ITERATIONS,
+    "Maximum_CpuTime_Exceeded": SolverStatus.MAX_ITERATIONS,
+    "Maximum_WallTime_Exceeded": SolverStatus.MAX_ITERATIONS,
+    "Infeasible_Problem_Detected": SolverStatus.INFEASIBLE,
+}
+_RANK = [SolverStatus.OPTIMAL, SolverStatus.OPTIMAL_INACCURATE, SolverStatus.MAX_ITERATIONS,
+         SolverStatus.INFEASIBLE, SolverStatus.FAILED]
+
+
+class Ipopt(WeightSolver):
+    name = "ipopt"
+    requires = ("casadi",)
+    install = "casadi"
+    options = {"tol": 1e-10, "max_iter": 200, "cache_size": 32, "ipopt_options": {}}
+
+    def validate_options(self, config):
+        if not (isinstance(config["tol"], (int, float)) and config["tol"] > 0):
+            raise ConfigurationError(f"ipopt option tol must be a positive number, got {config['tol']!r}")
+        for key in ("max_iter", "cache_size"):
+            if not isinstance(config[key], (int, np.integer)) or config[key] < 1:
+                raise ConfigurationError(f"ipopt option {key} must be a positive integer, got {config[key]!r}")
+        if not isinstance(config["ipopt_options"], dict):
+            raise ConfigurationError("ipopt option ipopt_options must be a dict of IPOPT options")
+        self._cache: OrderedDict = OrderedDict()
+        self.builds = 0  # how many NLPs were compiled (the cache's effect is visible)
+
+    def _solver(self, feedback: FeedbackSet, tol: float):
+        import casadi as ca
+
+        key = (feedback.dim, tuple(int(b) for b in feedback.bounds), tol)
+        if key in self._cache:
+            self._cache.move_to_end(key)
+            return self._cache[key]
+        d, n_rows = feedback.dim, int(feedback.bounds[-1])
+        w = ca.MX.sym("w", d)
+        p = ca.MX.sym("p", n_rows * d + 1)
+        rows = ca.reshape(p[: n_rows * d], n_rows, d)  # column-major: pass rows.T.ravel()
+        beta = p[n_rows * d]
+        z = beta * ca.mtimes(rows, w)
+        bounds = feedback.bounds
+        terms = []
+        for k in range(feedback.size):
+            a, b, c = (int(x) for x in bounds[2 * k : 2 * k + 3])
+            plus = z[a] if b - a == 1 else ca.logsumexp(z[a:b])
+            terms.append(plus - ca.logsumexp(z[a:c]))
+        objective = -ca.sum1(ca.vertcat(*terms))
+        opts = {
+            "print_time": False,
+            "error_on_fail": False,
+            "ipopt": {
+                "print_level": 0,
+                "sb": "yes",
+                "tol": tol,
+                "max_iter": int(self.config["max_iter"]),
+                "hessian_approximation": "exact",
+                **self.config["ipopt_options"],
+            },
+        }
+        solver = ca.nlpsol("inquire_mle", "ipopt", {"x": w, "p": p, "f": objective, "g": ca.dot(w, w)}, opts)
+        self.builds += 1
+        self._cache[key] = solver
+        if len(self._cache) > self.config["cache_size"]:
+            self._cache.popitem(last=False)
+        return solver
+
+    def fit(self, feedback: FeedbackSet, starts: np.ndarray, *, tol: float | None = None) -> SolverResult:
+        t0 = time.perf_counter()
+        starts = unit_rows(np.array(starts, dtype=float, ndmin=2))
+        if feedback.size == 0:
+            return SolverResult(starts, SolverStatus.OPTIMAL, np.zeros(len(starts)), np.zeros(len(starts), int),
+                                time.perf_counter() - t0, "no feedback: every start is optimal", self.name)
+        tol = float(self.config["tol"] if tol is None else tol)
+        solver = self._solver(feedback, tol)
+        params = np.concatenate([feedback.rows.T.ravel(), [feedback.beta]])
+        ws, statuses, iterations, native = [], [], [], []
+        for start in starts:
+            sol = solver(x0=start, p=params, lbg=1.0, ubg=1.0)
+            stats = solver.stats()
+            code = stats.get("return_status", "unknown")
+            native.append(code)
+            statuses.append(_STATUS.get(code, SolverStatus.FAILED))
+            iterations.append(int(stats.get("iter_count", 0)))
+            w = np.asarray(sol["x"], dtype=float).ravel()
+            ws.append(w if np.all(np.isfinite(w)) and np.linalg.norm(w) > 0 else start)
+        w = unit_rows(np.array(ws))
+        status = max(statuses, key=_RANK.index)
+        counts = {c: native.count(c) for c in dict.fromkeys(native)}
+        message = "IPOPT: " + ", ".join(f"{c} x{n}" for c, n in counts.items())
+        return SolverResult(
+            w=w,
+            status=status,
+            log_likelihood=feedback.log_likelihood(w),
+            iterations=np.array(iterations),
+            time=time.perf_counter() - t0,
+            message=message,
+            solver=self.name,
+            extra={"native_status": native},
+        )
