@@ -1,0 +1,100 @@
+"""Time per weight fit and per belief update, for every solver and sampler, side by side.
+
+Feedback: K = 20 oracle answers on parameter estimation (d = 8, beta = 20) of
+three kinds -- 20 preferences, 20 corrections, and a mix of 7 preferences, 7
+corrections and 6 binary answers (each binary item holds 1000 fresh samples).
+Each fit starts from 4 points (as the belief's estimate does); each belief
+update draws M = 100 samples.  Times are medians over repeats, measured in
+this one run; ratios are to gradient ascent on the same feedback.
+
+    python benchmarks/bench_solvers.py [--repeats 5] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+import warnings
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+import inquire_opt as io  # noqa: E402
+from inquire_opt.solver import SOLVERS, SolverWarning  # noqa: E402
+from inquire_opt.types import unit_rows  # noqa: E402
+
+
+def feedback(kind: str, k: int, n: int, rng: np.random.Generator) -> io.FeedbackSet:
+    domain = io.make_domain("parameter-estimation")
+    teacher = io.OracleTeacher(domain, domain.random_weights(rng), n_samples=n)
+    plan = {"preferences": ["preference"] * k, "corrections": ["correction"] * k}.get(
+        kind, (["preference", "correction", "binary"] * k)[:k]
+    )
+    items = []
+    for name in plan:
+        samples = domain.sample_trajectories(None, n, rng)
+        t = io.get_interaction(name)
+        q = t.make_query(int(rng.integers(t.num_queries(n))), samples)
+        items.append(t.make_feedback(q, teacher.answer(q, rng), lambda: domain.sample_trajectories(None, n, rng)))
+    return io.FeedbackSet.from_feedback(items, 20.0)
+
+
+def median_time(fn, repeats: int) -> float:
+    fn()  # warm-up: builds and caches compiled problems, as a learning run does after its first query
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--quick", action="store_true", help="N = 200 samples per binary item, 2 repeats")
+    args = parser.parse_args(argv)
+    n = 200 if args.quick else 1000
+    repeats = 2 if args.quick else args.repeats
+    rng = np.random.default_rng(0)
+    solvers = [s for s in SOLVERS if SOLVERS.get(s).available()]
+    kinds = ["preferences", "corrections", "mixed+binary"]
+    sets = {kind: feedback(kind, 20, n, rng) for kind in kinds}
+    starts = unit_rows(rng.standard_normal((4, 8)))
+    prior = io.Belief.uniform(8, 100, rng)
+    warnings.simplefilter("ignore", SolverWarning)  # inaccurate statuses are reported in the table
+
+    print(f"weight fit from 4 starts, K = 20, d = 8, beta = 20 (median of {repeats}; ratio to gradient-ascent)")
+    print(f"{'feedback':<14}" + "".join(f"{s:>26}" for s in solvers))
+    for kind in kinds:
+        base = None
+        cells = []
+        for name in solvers:
+            solver = io.make_solver(name, **({"tol": 1e-8} if name == "gradient-ascent" else {}))
+            t = median_time(lambda: solver.fit(sets[kind], starts), repeats)
+            status = solver.fit(sets[kind], starts).status.value
+            base = t if base is None else base
+            cells.append(f"{t * 1e3:9.1f} ms x{t / base:6.2f} {status[:8]:>8}")
+        print(f"{kind:<14}" + "".join(f"{c:>26}" for c in cells))
+
+    print()
+    print(f"belief update, M = 100 samples (median of {repeats}; ratio to restarts + gradient-ascent)")
+    header = [f"{b}+{s}" for b in ("restarts", "metropolis") for s in solvers]
+    print(f"{'feedback':<14}" + "".join(f"{h:>26}" for h in header))
+    for kind in kinds:
+        base = None
+        cells = []
+        for belief in ("restarts", "metropolis"):
+            for name in solvers:
+                sampler = io.make_belief_sampler(belief, estimate_solver=name)
+                t = median_time(lambda: sampler.update(sets[kind], prior, rng), repeats)
+                base = t if base is None else base
+                cells.append(f"{t * 1e3:9.1f} ms x{t / base:6.2f}")
+        print(f"{kind:<14}" + "".join(f"{c:>26}" for c in cells))
+
+
+if __name__ == "__main__":
+    main()
