@@ -54,5 +54,22 @@ class ParameterEstimation(Domain):
     def distance(self, trajectories: TrajectorySet, reference: Trajectory) -> np.ndarray:
         return np.linalg.norm(trajectories.phi - reference.phi, axis=1)
 
+    def render(self, trajectory: Trajectory, *, w=None, ax=None):
+        """Bar chart of the trajectory's vector, beside ``w`` when given."""
+        import matplotlib.pyplot as plt
+
+        fig, ax = (ax.figure, ax) if ax is not None else plt.subplots(figsize=(5, 3))
+        x = np.arange(self.dim)
+        width = 0.4 if w is not None else 0.8
+        ax.bar(x - (width / 2 if w is not None else 0), trajectory.phi, width, label="trajectory")
+        if w is not None:
+            w = self._check_w(w)
+            ax.bar(x + width / 2, w, width, label="w")
+            ax.set_title(f"reward phi.w = {float(trajectory.phi @ w):.3f}")
+        ax.set_xticks(x)
+        ax.set_xlabel("feature")
+        ax.legend()
+        return fig
+
     def __repr__(self) -> str:
         return f"ParameterEstimation(dim={self.dim})"

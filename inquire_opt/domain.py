@@ -32,6 +32,9 @@ class Domain(ABC):
     has_state: ClassVar[bool] = True
     #: feature dimension d
     dim: int
+    #: batches of N samples the oracle may draw when rejection-sampling a correction (Eq. 69);
+    #: a domain whose rollouts are expensive lowers it
+    rejection_rounds: ClassVar[int] = 50
 
     @abstractmethod
     def random_state(self, rng: np.random.Generator) -> Any:
@@ -56,6 +59,11 @@ class Domain(ABC):
     @abstractmethod
     def distance(self, trajectories: TrajectorySet, reference: Trajectory) -> np.ndarray:
         """Distance (N,) of each trajectory to ``reference`` (used by corrections, Eq. 71)."""
+
+    def render(self, trajectory: Trajectory, *, w: np.ndarray | None = None, ax=None):
+        """A matplotlib figure showing ``trajectory`` to a person (``w``: optional
+        weights to annotate the reward).  Returns the figure."""
+        raise NotImplementedError(f"{self.name} cannot draw trajectories yet")
 
     def check_sample_count(self, n: int) -> None:
         if not isinstance(n, (int, np.integer)) or n < 2:

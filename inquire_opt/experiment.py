@@ -213,7 +213,9 @@ def run_unit(
         beta=config.beta,
         sampler=sampler if sampler is not None else config.make_sampler(),
     )
-    teacher = OracleTeacher(domain, task.w_star, n_samples=config.n_samples)
+    teacher = OracleTeacher(
+        domain, task.w_star, n_samples=config.n_samples, max_rejection_rounds=domain.rejection_rounds
+    )
     belief = agent.reset(agent_rng)
 
     def record(k: int, interaction: str, gain: float, cost: float, cumulative: float) -> dict:
