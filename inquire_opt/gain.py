@@ -43,10 +43,12 @@ __all__ = [
     "binary_log_probabilities",
     "binary_gains",
     "xlogx",
+    "KERNELS",
+    "FACTORED_RANGE",
 ]
 
-#: bytes per block buffer; the preference and correction kernels use ~6 such buffers.
-DEFAULT_BLOCK_BYTES = 24 * 2**20
+#: bytes per block buffer (about one L2 cache); the kernels use 2 (factored) to 6 (stable) of them.
+DEFAULT_BLOCK_BYTES = 4 * 2**20
 
 
 class GainWorkspace:
@@ -187,15 +189,8 @@ def _sigmoid_softplus(d, a, sp, inv, mask, tmp):
     np.greater(d, 0.0, out=mask)
 
 
-def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
-    """Gain of every correction query q in T, shape (N,) (Eq. 7/62, normalised).
-
-    The paper's ratio ``e(c) / (e(c) + e(q))`` is not a distribution over the
-    choice set c in T; as in the reference implementation it is normalised over
-    c (c = q, "no change", included):
-    ``P(c | q, w) = sigmoid(R_c - R_q) / sum_c' sigmoid(R_c' - R_q)``.
-    """
-    ws = workspace or GainWorkspace()
+def _correction_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
+    """Correction gains from differences ``D = R_q - R_c``: valid for any range of R."""
     n, m = r.shape
     b = min(n, ws.rows_per_block(n * m))
     shape = (b, n, m)
@@ -231,16 +226,9 @@ def correction_log_probabilities(r: np.ndarray) -> np.ndarray:
     return s - lse
 
 
-def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
-    """Gain of every unordered pair i < j, in ``numpy.triu_indices(N, 1)`` order (Eq. 6/59).
-
-    Only the upper triangle is computed: a pair's gain does not depend on the
-    order in which its two trajectories are shown.
-    """
-    ws = workspace or GainWorkspace()
+def _preference_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
+    """Preference gains from differences ``D = R_j - R_i``: valid for any range of R."""
     n, m = r.shape
-    if n < 2:
-        raise ConfigurationError(f"preference queries need N >= 2 trajectories, got N={n}")
     b = min(n, ws.rows_per_block(n * m))
     shape = (b, n, m)
     d, a, sp, inv, sig = (ws.get(k, shape) for k in ("d", "a", "sp", "inv", "sig"))
@@ -249,8 +237,9 @@ def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None) -> n
     log_m = math.log(m)
     for i0 in range(0, n - 1, b):
         i1 = min(n - 1, i0 + b)
-        k, cols = i1 - i0, n - i0 - 1  # columns j in (i0, n)
-        dv, av, spv, invv, sigv, maskv = (x[:k, :cols] for x in (d, a, sp, inv, sig, mask))
+        k, cols = i1 - i0, n - i0 - 1  # columns j in (i0, n); contiguous views of the buffers
+        dv, av, spv, invv, sigv = (ws.get(name, (k, cols, m)) for name in ("d", "a", "sp", "inv", "sig"))
+        maskv = ws.get("mask", (k, cols, m), dtype=bool)
         np.subtract(r[None, i0 + 1 :, :], r[i0:i1, None, :], out=dv)  # D = R_j - R_i
         _sigmoid_softplus(dv, av, spv, invv, maskv, sigv)
         # sum_c P log P = log P_i + P_j * D = -softplus(D) + sigmoid(D) * D
@@ -266,7 +255,7 @@ def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None) -> n
         plogp = sigv.sum(axis=2)
         block = log_m + (plogp - xlogx(s_i) - xlogx(s_j)) / m
         full[i0:i1, i0 + 1 :] = block
-    return full[np.triu_indices(n, 1)]
+    return full
 
 
 def preference_log_probabilities(r: np.ndarray) -> np.ndarray:
@@ -274,3 +263,120 @@ def preference_log_probabilities(r: np.ndarray) -> np.ndarray:
     i, j = np.triu_indices(r.shape[0], 1)
     denom = np.logaddexp(r[i], r[j])
     return np.stack([r[i] - denom, r[j] - denom], axis=1)
+
+
+#: largest per-column spread of R (max - min) for which the factored kernels are used:
+#: ``u = exp(R - max)`` then stays a normal double (e^-600 ~ 3e-261), so no ratio of u's
+#: loses precision; beyond it the difference-based kernels are exact for any range
+FACTORED_RANGE = 600.0
+KERNELS = ("auto", "factored", "stable")
+
+
+def _factor(r: np.ndarray):
+    """``u = exp(R - max_t R)`` (N, M) and ``log u``, or None when R's spread is too wide."""
+    spread = float(np.max(r.max(axis=0) - r.min(axis=0)))
+    if spread > FACTORED_RANGE:
+        return None
+    log_u = r - r.max(axis=0, keepdims=True)
+    return np.exp(log_u), log_u
+
+
+def _pick(r: np.ndarray, kernel: str):
+    if kernel not in KERNELS:
+        raise ConfigurationError(f"unknown gain kernel {kernel!r}; known: {', '.join(KERNELS)}")
+    factored = _factor(r) if kernel != "stable" else None
+    if kernel == "factored" and factored is None:
+        raise ConfigurationError(
+            f"the factored kernel needs a reward spread <= {FACTORED_RANGE} per weight sample; use 'stable' or 'auto'"
+        )
+    return factored
+
+
+def _correction_gains_factored(u: np.ndarray, log_u: np.ndarray, ws: GainWorkspace) -> np.ndarray:
+    """Correction gains with ``e^{R_c - R_q} = u_c / u_q``: per entry one add, one log,
+    one division and three fused multiply-sums (einsum), no exp.
+
+    With ``s = u_c + u_q``: ``sigma = u_c / s``, ``log sigma = log u_c - log s``,
+    ``Z = sum_c sigma``, ``sum_c P log P = (sum_c sigma log sigma) / Z - log Z`` and
+    ``S_c = sum_m sigma / Z``.
+    """
+    n, m = u.shape
+    b = min(n, ws.rows_per_block(n * m))
+    sig_buf, log_buf = ws.get("f_sig", (b, n, m)), ws.get("f_log", (b, n, m))
+    gains = np.empty(n)
+    log_m = math.log(m)
+    for q0 in range(0, n, b):
+        q1 = min(n, q0 + b)
+        sig, logs = sig_buf[: q1 - q0], log_buf[: q1 - q0]
+        np.add(u[None, :, :], u[q0:q1, None, :], out=sig)  # s = u_c + u_q
+        np.log(sig, out=logs)
+        np.divide(u[None, :, :], sig, out=sig)  # sigma
+        z = sig.sum(axis=1)  # (k, M), >= 1/2 thanks to c = q
+        slogs = np.einsum("bcm,cm->bm", sig, log_u) - np.einsum("bcm,bcm->bm", sig, logs)
+        plogp = (slogs / z - np.log(z)).sum(axis=1)
+        s = np.einsum("bcm,bm->bc", sig, 1.0 / z)
+        gains[q0:q1] = log_m + (plogp - xlogx(s).sum(axis=1)) / m
+    return gains
+
+
+def _preference_gains_factored(u: np.ndarray, log_u: np.ndarray, ws: GainWorkspace) -> np.ndarray:
+    """Preference gains of the pairs i < j with ``P(i) = u_i / (u_i + u_j)``: per entry
+    one add, one log, one reciprocal and fused multiply-sums (einsum), no exp.
+
+    With ``s = u_i + u_j`` and ``a = u log u``:
+    ``sum_c P log P = (a_i + a_j) / s - log s``, ``S_i = sum_m u_i / s``, ``S_j = sum_m u_j / s``.
+    """
+    n, m = u.shape
+    b = min(n, ws.rows_per_block(n * m))
+    a = u * log_u
+    au = np.stack([a, u], axis=2)  # (N, M, 2): a and u side by side for one batched matmul
+    full = np.zeros((n, n))
+    log_m = math.log(m)
+    for i0 in range(0, n - 1, b):
+        i1 = min(n - 1, i0 + b)
+        shape = (i1 - i0, n - i0 - 1, m)  # contiguous views: einsum's fast paths need them
+        inv, logs = ws.get("f_sig", shape), ws.get("f_log", shape)
+        np.add(u[None, i0 + 1 :, :], u[i0:i1, None, :], out=inv)  # s = u_i + u_j, j > i0
+        np.log(inv, out=logs)
+        log_sum = logs.sum(axis=2)
+        np.reciprocal(inv, out=inv)
+        own = np.matmul(inv, au[i0:i1])  # (k, J, 2): sums over m of a_i / s and u_i / s
+        a_j = np.einsum("bjm,jm->bj", inv, a[i0 + 1 :])  # sum over m of a_j / s
+        s_j = np.einsum("bjm,jm->bj", inv, u[i0 + 1 :])  # sum over m of u_j / s
+        plogp = own[..., 0] + a_j - log_sum
+        full[i0:i1, i0 + 1 :] = log_m + (plogp - xlogx(own[..., 1]) - xlogx(s_j)) / m
+    return full
+
+
+def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, kernel: str = "auto") -> np.ndarray:
+    """Gain of every correction query q in T, shape (N,) (Eq. 7/62, normalised).
+
+    The paper's ratio ``e(c) / (e(c) + e(q))`` is not a distribution over the
+    choice set c in T; as in the reference implementation it is normalised over
+    c (c = q, "no change", included):
+    ``P(c | q, w) = sigmoid(R_c - R_q) / sum_c' sigmoid(R_c' - R_q)``.
+
+    ``kernel``: ``"factored"`` (fast; needs a reward spread <= FACTORED_RANGE per
+    sample), ``"stable"`` (any spread) or ``"auto"`` (factored when it applies).
+    """
+    ws = workspace or GainWorkspace()
+    factored = _pick(r, kernel)
+    if factored is not None:
+        return _correction_gains_factored(*factored, ws)
+    return _correction_gains_stable(r, ws)
+
+
+def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, kernel: str = "auto") -> np.ndarray:
+    """Gain of every unordered pair i < j, in ``numpy.triu_indices(N, 1)`` order (Eq. 6/59).
+
+    Only the upper triangle is computed: a pair's gain does not depend on the
+    order in which its two trajectories are shown.  ``kernel`` as for
+    :func:`correction_gains`.
+    """
+    ws = workspace or GainWorkspace()
+    n = r.shape[0]
+    if n < 2:
+        raise ConfigurationError(f"preference queries need N >= 2 trajectories, got N={n}")
+    factored = _pick(r, kernel)
+    full = _preference_gains_factored(*factored, ws) if factored is not None else _preference_gains_stable(r, ws)
+    return full[np.triu_indices(n, 1)]

@@ -30,16 +30,33 @@ def test_gain_matches_direct_enumeration_of_eq2(kind, seed):
     np.testing.assert_allclose(fast, slow, rtol=1e-9, atol=1e-13)
 
 
+KERNEL_FUNCS = {"preference": G.preference_gains, "correction": G.correction_gains}
+
+
 @pytest.mark.parametrize("kind", ["preference", "correction"])
-def test_blocked_kernels_match_dense_formula_across_block_sizes(kind):
+@pytest.mark.parametrize("kernel", ["factored", "stable"])
+@pytest.mark.parametrize("beta", [0.5, 20.0, 60.0])
+def test_blocked_kernels_match_dense_formula_across_block_sizes(kind, kernel, beta):
     rng = np.random.default_rng(3)
     phi, omega = _problem(rng, n=37, m=11, d=4)
-    r = io.reward_matrix(phi, omega, 20.0)
-    interaction = io.get_interaction(kind)
-    dense = G.gain_from_log_probabilities(interaction.log_probabilities(r))
+    r = io.reward_matrix(3 * phi, omega, beta)
+    dense = G.gain_from_log_probabilities(io.get_interaction(kind).log_probabilities(r))
     for block_bytes in (8, 8 * 37 * 11 * 3, 2**30):  # one row, three rows, everything
-        fast = interaction.gains(r, G.GainWorkspace(block_bytes=block_bytes))
+        fast = KERNEL_FUNCS[kind](r, G.GainWorkspace(block_bytes=block_bytes), kernel=kernel)
         np.testing.assert_allclose(fast, dense, rtol=1e-9, atol=1e-14)
+
+
+@pytest.mark.parametrize("kind", ["preference", "correction"])
+def test_auto_kernel_falls_back_to_stable_for_wide_reward_spreads(kind):
+    rng = np.random.default_rng(11)
+    phi, omega = _problem(rng, n=20, m=6, d=3)
+    wide = io.reward_matrix(50 * phi, omega, 200.0)  # spread ~2e4 >> FACTORED_RANGE
+    assert np.ptp(wide, axis=0).max() > G.FACTORED_RANGE
+    with pytest.raises(io.ConfigurationError, match="factored kernel"):
+        KERNEL_FUNCS[kind](wide, kernel="factored")
+    np.testing.assert_array_equal(KERNEL_FUNCS[kind](wide), KERNEL_FUNCS[kind](wide, kernel="stable"))
+    with pytest.raises(io.ConfigurationError, match="unknown gain kernel"):
+        KERNEL_FUNCS[kind](wide, kernel="fast")
 
 
 def test_workspace_is_reused_across_calls():
