@@ -4,14 +4,22 @@ Each iteration takes ``w <- (w + a g) / ||w + a g||`` for every still-active
 start at once (one matrix product for all of them).  A start stops when the
 step the paper's fixed step size would take is below ``tol``:
 ``step * ||P_w g|| < tol`` with ``P_w g = g - (g.w) w`` the gradient's
-component tangent to the sphere.  With ``adaptive=False`` the step ``a`` is
-the fixed ``step`` (the paper's method; Appendix A.5: 5e-4, with thresholds
-1e-3 for belief samples and 1e-6 for the estimate; the original code used
-0.005, 0.01 and 1e-5, the same stopping gradient norms).  With
-``adaptive=True`` (the default) each start keeps its own step, grown by 1.5
-after an ascent and halved after a rejected move, so the stopping rule is the
-same but flat likelihoods (consistent corrections) converge in tens of
-iterations instead of ~10^4.  A fixed step of 0.05 at beta = 20 oscillates.
+component tangent to the sphere.  ``step_rule`` chooses the step ``a``:
+
+- ``"fixed"``: always ``step`` (the paper's method; Appendix A.5: 5e-4, with
+  thresholds 1e-3 for belief samples and 1e-6 for the estimate; the original
+  code used 0.005, 0.01 and 1e-5, the same stopping gradient norms).  Where
+  the curvature exceeds ~2/step it oscillates and never stops (seen with 20
+  binary answers at beta = 20 and step 0.005: 92 of 100 starts ran to the
+  iteration limit);
+- ``"backtrack"``: ``step`` at most, halved for a start whenever its move would
+  lower the likelihood (the move is then not taken), so it cannot oscillate
+  and never steps further than the paper;
+- ``"adaptive"`` (the default): as backtrack, and grown by 1.5 after every
+  ascent, so flat likelihoods (consistent corrections) converge in tens of
+  iterations instead of ~10^4.
+
+The stopping rule is the same for all three.
 """
 
 from __future__ import annotations
@@ -34,12 +42,17 @@ def _tangent_norm(w: np.ndarray, g: np.ndarray) -> np.ndarray:
 
 class GradientAscent(WeightSolver):
     name = "gradient-ascent"
-    options = {"step": 5e-4, "tol": 1e-6, "max_iter": 100_000, "adaptive": True, "max_step": 10.0}
+    options = {"step": 5e-4, "tol": 1e-6, "max_iter": 100_000, "step_rule": "adaptive", "max_step": 10.0}
+    STEP_RULES = ("fixed", "backtrack", "adaptive")
 
     def validate_options(self, config):
         for key in ("step", "tol", "max_step"):
             if not (isinstance(config[key], (int, float)) and np.isfinite(config[key]) and config[key] > 0):
                 raise ConfigurationError(f"gradient-ascent option {key} must be a positive number, got {config[key]!r}")
+        if config["step_rule"] not in self.STEP_RULES:
+            raise ConfigurationError(
+                f"gradient-ascent option step_rule must be one of {', '.join(self.STEP_RULES)}, got {config['step_rule']!r}"
+            )
         if not isinstance(config["max_iter"], (int, np.integer)) or config["max_iter"] < 1:
             raise ConfigurationError(f"gradient-ascent option max_iter must be a positive integer, got {config['max_iter']!r}")
 
@@ -62,10 +75,11 @@ class GradientAscent(WeightSolver):
             iterations[idx] += 1
             cand = unit_rows(w[idx] + rate[idx, None] * g[idx])
             ll_c, g_c = feedback.log_likelihood_and_gradient(cand)
-            if cfg["adaptive"]:
+            if cfg["step_rule"] != "fixed":
                 up = ll_c >= ll[idx]
                 acc, rej = idx[up], idx[~up]
-                rate[acc] = np.minimum(rate[acc] * 1.5, cfg["max_step"])
+                if cfg["step_rule"] == "adaptive":
+                    rate[acc] = np.minimum(rate[acc] * 1.5, cfg["max_step"])
                 rate[rej] *= 0.5
                 w[acc], ll[acc], g[acc] = cand[up], ll_c[up], g_c[up]
                 moved = acc

@@ -59,7 +59,7 @@ class MetropolisSampler(BeliefSampler):
             raise ConfigurationError(f"metropolis initial_scale must be positive, got {cfg['initial_scale']}")
         estimate_options = dict(cfg["estimate_options"])
         if cfg["estimate_solver"] == "gradient-ascent":
-            estimate_options = {"adaptive": True, "step": 5e-3, "tol": 1e-5, **estimate_options}
+            estimate_options = {"step_rule": "adaptive", "step": 5e-3, "tol": 1e-5, **estimate_options}
         self.estimator = make_solver(cfg["estimate_solver"], **estimate_options)
 
     def update(self, feedback: FeedbackSet, previous: Belief, rng: np.random.Generator) -> Belief:

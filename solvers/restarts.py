@@ -1,7 +1,9 @@
 """The paper's belief: M random starts of fixed-step gradient ascent, stopped early.
 
 After every query the M samples are re-drawn uniformly on the sphere and
-ascended with the paper's fixed step until the loose threshold, which leaves
+ascended with the paper's step until the loose threshold (the step is halved
+for a sample whose move would lower its likelihood, never grown: a pure fixed
+step oscillates with binary feedback at beta = 20), which leaves
 them spread over the region of high likelihood; ``w_hat`` starts from the
 normalised mean of the samples (Algorithm 3 reports the mean) and is converged
 to the tight threshold (Appendix A.5) by the estimate solver -- by default
@@ -54,6 +56,7 @@ class RestartSampler(BeliefSampler):
         "estimate_options": {},
         "estimate_starts": 4,
         "sample_solver": "gradient-ascent",
+        "sample_step_rule": "backtrack",
     }
 
     def __init__(self, **options):
@@ -70,12 +73,14 @@ class RestartSampler(BeliefSampler):
         if not isinstance(cfg["estimate_starts"], int) or cfg["estimate_starts"] < 1:
             raise ConfigurationError(f"restarts option estimate_starts must be an integer >= 1, got {cfg['estimate_starts']!r}")
         if cfg["sample_solver"] == "gradient-ascent":
-            self.sampler = GradientAscent(step=cfg["step"], adaptive=False, max_iter=cfg["max_iter"], tol=cfg["sample_tol"])
+            self.sampler = GradientAscent(
+                step=cfg["step"], step_rule=cfg["sample_step_rule"], max_iter=cfg["max_iter"], tol=cfg["sample_tol"]
+            )
         else:  # an exact solver from M random starts: the belief collapses (kept to show it)
             self.sampler = make_solver(cfg["sample_solver"])
         estimate_options = dict(cfg["estimate_options"])
         if cfg["estimate_solver"] == "gradient-ascent":
-            estimate_options = {"step": cfg["step"], "adaptive": True, "max_iter": cfg["max_iter"],
+            estimate_options = {"step": cfg["step"], "step_rule": "adaptive", "max_iter": cfg["max_iter"],
                                 "tol": cfg["estimate_tol"], **estimate_options}
         self.estimator = make_solver(cfg["estimate_solver"], **estimate_options)
 

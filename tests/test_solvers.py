@@ -28,12 +28,12 @@ def _pairwise_problem(rng, d=5, k=4):
     return u, sets
 
 
-@pytest.mark.parametrize("adaptive", [True, False])
-def test_gradient_ascent_reaches_known_optimum(adaptive):
+@pytest.mark.parametrize("step_rule", ["fixed", "backtrack", "adaptive"])
+def test_gradient_ascent_reaches_known_optimum(step_rule):
     rng = np.random.default_rng(0)
     u, sets = _pairwise_problem(rng)
     fs = io.FeedbackSet.from_sets(sets, beta=5.0)
-    solver = io.make_solver("gradient-ascent", adaptive=adaptive, step=5e-3, tol=1e-9, max_iter=200_000)
+    solver = io.make_solver("gradient-ascent", step_rule=step_rule, step=5e-3, tol=1e-9, max_iter=200_000)
     result = solver.fit(fs, unit_rows(rng.standard_normal((6, 5))))
     assert result.status is io.SolverStatus.OPTIMAL, result.message
     for w in result.w:
@@ -55,9 +55,9 @@ def test_fixed_and_adaptive_steps_agree_on_paper_like_feedback():
     start = unit_rows(rng.standard_normal((1, 8)))
     # separable, noise-free preferences: a nearly flat likelihood, where the paper's fixed
     # step needs ~10^4 iterations (the original implementation's bottleneck)
-    fixed = io.make_solver("gradient-ascent", adaptive=False, step=5e-4, tol=1e-5).fit(fs, start)
-    fast = io.make_solver("gradient-ascent", adaptive=True, step=5e-4, tol=1e-5).fit(fs, start)
-    best = io.make_solver("gradient-ascent", adaptive=True, tol=1e-10).fit(fs, start)
+    fixed = io.make_solver("gradient-ascent", step_rule="fixed", step=5e-4, tol=1e-5).fit(fs, start)
+    fast = io.make_solver("gradient-ascent", step_rule="adaptive", step=5e-4, tol=1e-5).fit(fs, start)
+    best = io.make_solver("gradient-ascent", step_rule="adaptive", tol=1e-10).fit(fs, start)
     assert fixed.status.ok and fast.status.ok and best.status.ok
     # so flat that both stop within 5e-3 nats of the optimum yet ~20 degrees from it; they
     # follow nearly the same path, so they stop close to each other
@@ -71,7 +71,7 @@ def test_max_iterations_is_reported_not_hidden():
     rng = np.random.default_rng(2)
     _, sets = _pairwise_problem(rng)
     fs = io.FeedbackSet.from_sets(sets, beta=5.0)
-    result = io.make_solver("gradient-ascent", adaptive=False, max_iter=3, tol=1e-12).fit(
+    result = io.make_solver("gradient-ascent", step_rule="fixed", max_iter=3, tol=1e-12).fit(
         fs, unit_rows(rng.standard_normal((4, 5)))
     )
     assert result.status is io.SolverStatus.MAX_ITERATIONS
@@ -105,7 +105,7 @@ def test_restart_belief_keeps_spread_and_converged_restarts_collapse():
     fs = _preference_feedback(rng, w_star)
     prior = io.Belief.uniform(8, 100, rng)
     spread_belief = io.make_belief_sampler("restarts").update(fs, prior, rng)
-    collapsed = io.make_belief_sampler("restarts", sample_tol=1e-9).update(fs, prior, rng)
+    collapsed = io.make_belief_sampler("restarts", sample_tol=1e-7).update(fs, prior, rng)
     assert spread_belief.info["spread"] > 0.05
     assert collapsed.info["spread"] < 0.2 * spread_belief.info["spread"]
     phi = unit_rows(rng.standard_normal((300, 8)))
@@ -124,3 +124,34 @@ def test_restart_belief_without_feedback_is_uniform():
     b = io.make_belief_sampler("restarts").update(io.FeedbackSet.from_sets([], 20.0), prior, rng)
     assert b.omega.shape == (50, 6)
     np.testing.assert_allclose(np.linalg.norm(b.omega, axis=1), 1.0)
+
+
+def test_backtracking_samples_stop_where_a_fixed_step_oscillates():
+    """Binary-only learning at beta = 20 with the original's fixed step 0.005: at some
+    update (query 16 for this seed) almost every sample oscillates until the iteration
+    limit.  On that same feedback, backtracking (never a longer step) stops."""
+    import warnings
+
+    from inquire_opt.solver import SolverWarning
+
+    rng = np.random.default_rng(4)
+    domain = io.make_domain("parameter-estimation")
+    teacher = io.OracleTeacher(domain, domain.random_weights(rng), n_samples=300)
+    sampler = io.make_belief_sampler("restarts", sample_step_rule="fixed", max_iter=1000)
+    agent = io.make_agent("binary-only", domain, n_samples=300, n_weights=100, sampler=sampler)
+    agent.reset(rng)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SolverWarning)
+        for _ in range(20):
+            selection = agent.select(None, rng)
+            agent.learn(selection.query, teacher.answer(selection.query, rng), rng)
+            if caught:
+                break
+    assert caught and "max_iterations" in str(caught[0].message)
+    fs = io.FeedbackSet.from_feedback(agent.feedback, 20.0)
+    starts = unit_rows(rng.standard_normal((100, 8)))
+    fixed = io.make_solver("gradient-ascent", step=5e-3, tol=1e-2, step_rule="fixed", max_iter=1000).fit(fs, starts)
+    back = io.make_solver("gradient-ascent", step=5e-3, tol=1e-2, step_rule="backtrack", max_iter=1000).fit(fs, starts)
+    assert fixed.status is io.SolverStatus.MAX_ITERATIONS
+    assert back.status is io.SolverStatus.OPTIMAL, back.message
+    assert back.iterations.max() < 200
