@@ -233,7 +233,7 @@ def _preference_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
     shape = (b, n, m)
     d, a, sp, inv, sig = (ws.get(k, shape) for k in ("d", "a", "sp", "inv", "sig"))
     mask = ws.get("mask", shape, dtype=bool)
-    full = np.zeros((n, n))
+    out = np.empty(n * (n - 1) // 2)
     log_m = math.log(m)
     for i0 in range(0, n - 1, b):
         i1 = min(n - 1, i0 + b)
@@ -253,9 +253,8 @@ def _preference_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
         np.multiply(sigv, dv, out=sigv)
         sigv -= spv
         plogp = sigv.sum(axis=2)
-        block = log_m + (plogp - xlogx(s_i) - xlogx(s_j)) / m
-        full[i0:i1, i0 + 1 :] = block
-    return full
+        _scatter_triu(out, n, i0, log_m + (plogp - xlogx(s_i) - xlogx(s_j)) / m)
+    return out
 
 
 def preference_log_probabilities(r: np.ndarray) -> np.ndarray:
@@ -330,7 +329,7 @@ def _preference_gains_factored(u: np.ndarray, log_u: np.ndarray, ws: GainWorkspa
     b = min(n, ws.rows_per_block(n * m))
     a = u * log_u
     au = np.stack([a, u], axis=2)  # (N, M, 2): a and u side by side for one batched matmul
-    full = np.zeros((n, n))
+    out = np.empty(n * (n - 1) // 2)
     log_m = math.log(m)
     for i0 in range(0, n - 1, b):
         i1 = min(n - 1, i0 + b)
@@ -344,8 +343,17 @@ def _preference_gains_factored(u: np.ndarray, log_u: np.ndarray, ws: GainWorkspa
         a_j = np.einsum("bjm,jm->bj", inv, a[i0 + 1 :])  # sum over m of a_j / s
         s_j = np.einsum("bjm,jm->bj", inv, u[i0 + 1 :])  # sum over m of u_j / s
         plogp = own[..., 0] + a_j - log_sum
-        full[i0:i1, i0 + 1 :] = log_m + (plogp - xlogx(own[..., 1]) - xlogx(s_j)) / m
-    return full
+        _scatter_triu(out, n, i0, log_m + (plogp - xlogx(own[..., 1]) - xlogx(s_j)) / m)
+    return out
+
+
+def _scatter_triu(out: np.ndarray, n: int, i0: int, block: np.ndarray) -> None:
+    """Write rows i0.. of the pair gains (block[r, c] is pair (i0 + r, i0 + 1 + c)) into
+    ``out`` in ``numpy.triu_indices(n, 1)`` order, keeping only pairs j > i."""
+    for r in range(block.shape[0]):
+        i = i0 + r
+        start = i * (2 * n - i - 1) // 2
+        out[start : start + n - 1 - i] = block[r, r:]
 
 
 def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, kernel: str = "auto") -> np.ndarray:
@@ -378,5 +386,4 @@ def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
     if n < 2:
         raise ConfigurationError(f"preference queries need N >= 2 trajectories, got N={n}")
     factored = _pick(r, kernel)
-    full = _preference_gains_factored(*factored, ws) if factored is not None else _preference_gains_stable(r, ws)
-    return full[np.triu_indices(n, 1)]
+    return _preference_gains_factored(*factored, ws) if factored is not None else _preference_gains_stable(r, ws)
