@@ -23,10 +23,12 @@ from __future__ import annotations
 
 import enum
 import importlib.util
+import time
 import warnings
 from abc import ABC, abstractmethod
+from collections import OrderedDict
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar
 
 import numpy as np
 
@@ -43,6 +45,7 @@ __all__ = [
     "make_solver",
     "check_result",
     "available_solvers",
+    "ShapeCache",
 ]
 
 
@@ -64,6 +67,14 @@ class SolverStatus(str, enum.Enum):
     def ok(self) -> bool:
         return self in (SolverStatus.OPTIMAL, SolverStatus.OPTIMAL_INACCURATE)
 
+    @staticmethod
+    def worst(statuses) -> "SolverStatus":
+        """The least favourable of several starts' statuses (the status of the whole fit)."""
+        return max(statuses, key=_STATUS_ORDER.index)
+
+
+_STATUS_ORDER = list(SolverStatus)  # declaration order: best first
+
 
 @dataclass(frozen=True, eq=False)
 class SolverResult:
@@ -84,6 +95,27 @@ class SolverResult:
     def best(self) -> np.ndarray:
         """The start with the highest log-likelihood, (d,)."""
         return self.w[int(np.argmax(self.log_likelihood))]
+
+
+class ShapeCache:
+    """A small least-recently-used cache of compiled problems, keyed by problem shape.
+    ``builds`` counts the compilations, so the cache's effect is visible."""
+
+    def __init__(self, size: int) -> None:
+        self.size = int(size)
+        self.builds = 0
+        self._items: OrderedDict = OrderedDict()
+
+    def get(self, key, build: Callable[[], Any]) -> Any:
+        if key in self._items:
+            self._items.move_to_end(key)
+            return self._items[key]
+        value = build()
+        self.builds += 1
+        self._items[key] = value
+        if len(self._items) > self.size:
+            self._items.popitem(last=False)
+        return value
 
 
 class WeightSolver(ABC):
@@ -125,6 +157,21 @@ class WeightSolver(ABC):
 
     def validate_options(self, config: dict[str, Any]) -> None:
         """Raise :class:`ConfigurationError` for bad option values."""
+
+    def require_positive(self, config: dict[str, Any], *keys: str, integer: bool = False) -> None:
+        """Raise :class:`ConfigurationError` unless every option in ``keys`` is a
+        positive number (a positive integer with ``integer=True``)."""
+        for key in keys:
+            value = config[key]
+            kinds = (int, np.integer) if integer else (int, float, np.integer, np.floating)
+            if isinstance(value, bool) or not isinstance(value, kinds) or not np.isfinite(value) or value <= 0:
+                what = "a positive integer" if integer else "a positive number"
+                raise ConfigurationError(f"{self.name} option {key} must be {what}, got {value!r}")
+
+    def trivial_result(self, starts: np.ndarray, t0: float) -> SolverResult:
+        """The result for empty feedback: the likelihood is constant, every start optimal."""
+        return SolverResult(starts, SolverStatus.OPTIMAL, np.zeros(len(starts)), np.zeros(len(starts), int),
+                            time.perf_counter() - t0, "no feedback: every start is optimal", self.name)
 
     def check_feedback(self, feedback: FeedbackSet) -> None:
         """Refuse feedback this solver cannot represent, with a clear error."""

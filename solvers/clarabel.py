@@ -32,13 +32,12 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections import OrderedDict
 
 import numpy as np
 
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.likelihood import FeedbackSet
-from inquire_opt.solver import SolverResult, SolverStatus, WeightSolver
+from inquire_opt.solver import ShapeCache, SolverResult, SolverStatus, WeightSolver
 from inquire_opt.types import unit_rows
 
 __all__ = ["Clarabel"]
@@ -52,8 +51,6 @@ _STATUS = {
     "unbounded_inaccurate": SolverStatus.FAILED,
     "user_limit": SolverStatus.MAX_ITERATIONS,
 }
-_RANK = [SolverStatus.OPTIMAL, SolverStatus.OPTIMAL_INACCURATE, SolverStatus.MAX_ITERATIONS,
-         SolverStatus.INFEASIBLE, SolverStatus.FAILED]
 
 
 class Clarabel(WeightSolver):
@@ -72,26 +69,26 @@ class Clarabel(WeightSolver):
     def validate_options(self, config):
         if config["set_valued"] not in ("ccp", "refuse"):
             raise ConfigurationError(f"clarabel option set_valued must be 'ccp' or 'refuse', got {config['set_valued']!r}")
-        for key in ("sphere_tol", "ccp_tol"):
-            if not (isinstance(config[key], (int, float)) and config[key] > 0):
-                raise ConfigurationError(f"clarabel option {key} must be a positive number, got {config[key]!r}")
-        for key in ("ccp_max_iter", "cache_size"):
-            if not isinstance(config[key], (int, np.integer)) or config[key] < 1:
-                raise ConfigurationError(f"clarabel option {key} must be a positive integer, got {config[key]!r}")
-        self._cache: OrderedDict = OrderedDict()
-        self.builds = 0
+        self.require_positive(config, "sphere_tol", "ccp_tol")
+        self.require_positive(config, "ccp_max_iter", "cache_size", integer=True)
+        self.cache = ShapeCache(config["cache_size"])
+
+    @property
+    def builds(self) -> int:
+        """How many cvxpy problems were built."""
+        return self.cache.builds
 
     @property
     def handles_set_valued(self) -> bool:  # type: ignore[override]
         return self.config["set_valued"] == "ccp"
 
     def _problem(self, feedback: FeedbackSet):
+        key = (feedback.dim, tuple(int(b) for b in feedback.bounds))
+        return self.cache.get(key, lambda: self._build(feedback))
+
+    def _build(self, feedback: FeedbackSet):
         import cvxpy as cp
 
-        key = (feedback.dim, tuple(int(b) for b in feedback.bounds))
-        if key in self._cache:
-            self._cache.move_to_end(key)
-            return self._cache[key]
         d = feedback.dim
         w = cp.Variable(d)
         plus_lin = cp.Parameter(d)  # sum of beta * phi(c+) over singleton items, plus CCP tangents
@@ -102,12 +99,7 @@ class Clarabel(WeightSolver):
             blocks.append(block)
             objective = objective - cp.log_sum_exp(block @ w)
         problem = cp.Problem(cp.Maximize(objective), [cp.norm(w, 2) <= 1])
-        entry = (problem, w, plus_lin, blocks)
-        self.builds += 1
-        self._cache[key] = entry
-        if len(self._cache) > self.config["cache_size"]:
-            self._cache.popitem(last=False)
-        return entry
+        return problem, w, plus_lin, blocks
 
     def _linear_term(self, feedback: FeedbackSet, at: np.ndarray) -> np.ndarray:
         """Sum over items of the (sub)gradient of the c+ term: beta phi(c+) for a
@@ -152,8 +144,7 @@ class Clarabel(WeightSolver):
         t0 = time.perf_counter()
         starts = unit_rows(np.array(starts, dtype=float, ndmin=2))
         if feedback.size == 0:
-            return SolverResult(starts, SolverStatus.OPTIMAL, np.zeros(len(starts)), np.zeros(len(starts), int),
-                                time.perf_counter() - t0, "no feedback: every start is optimal", self.name)
+            return self.trivial_result(starts, t0)
         self.check_feedback(feedback)
         set_valued = bool(np.any(feedback.plus_sizes > 1))
         # without set-valued terms the problem is convex: one solve serves every start
@@ -177,7 +168,7 @@ class Clarabel(WeightSolver):
             messages.append(message)
         w = unit_rows(np.array(ws))
         on_sphere = [n >= 1 - self.config["sphere_tol"] for n in norms]
-        status = max(statuses, key=_RANK.index)
+        status = SolverStatus.worst(statuses)
         return SolverResult(
             w=w,
             status=status,

@@ -46,15 +46,12 @@ class GradientAscent(WeightSolver):
     STEP_RULES = ("fixed", "backtrack", "adaptive")
 
     def validate_options(self, config):
-        for key in ("step", "tol", "max_step"):
-            if not (isinstance(config[key], (int, float)) and np.isfinite(config[key]) and config[key] > 0):
-                raise ConfigurationError(f"gradient-ascent option {key} must be a positive number, got {config[key]!r}")
+        self.require_positive(config, "step", "tol", "max_step")
+        self.require_positive(config, "max_iter", integer=True)
         if config["step_rule"] not in self.STEP_RULES:
             raise ConfigurationError(
                 f"gradient-ascent option step_rule must be one of {', '.join(self.STEP_RULES)}, got {config['step_rule']!r}"
             )
-        if not isinstance(config["max_iter"], (int, np.integer)) or config["max_iter"] < 1:
-            raise ConfigurationError(f"gradient-ascent option max_iter must be a positive integer, got {config['max_iter']!r}")
 
     def fit(self, feedback: FeedbackSet, starts: np.ndarray, *, tol: float | None = None) -> SolverResult:
         t0 = time.perf_counter()

@@ -21,13 +21,12 @@ reuses the compiled solver.  IPOPT's banner and iteration output are silenced.
 from __future__ import annotations
 
 import time
-from collections import OrderedDict
 
 import numpy as np
 
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.likelihood import FeedbackSet
-from inquire_opt.solver import SolverResult, SolverStatus, WeightSolver
+from inquire_opt.solver import ShapeCache, SolverResult, SolverStatus, WeightSolver
 from inquire_opt.types import unit_rows
 
 __all__ = ["Ipopt"]
@@ -42,8 +41,6 @@ _STATUS = {
     "Maximum_WallTime_Exceeded": SolverStatus.MAX_ITERATIONS,
     "Infeasible_Problem_Detected": SolverStatus.INFEASIBLE,
 }
-_RANK = [SolverStatus.OPTIMAL, SolverStatus.OPTIMAL_INACCURATE, SolverStatus.MAX_ITERATIONS,
-         SolverStatus.INFEASIBLE, SolverStatus.FAILED]
 
 
 class Ipopt(WeightSolver):
@@ -53,23 +50,24 @@ class Ipopt(WeightSolver):
     options = {"tol": 1e-10, "max_iter": 200, "cache_size": 32, "ipopt_options": {}}
 
     def validate_options(self, config):
-        if not (isinstance(config["tol"], (int, float)) and config["tol"] > 0):
-            raise ConfigurationError(f"ipopt option tol must be a positive number, got {config['tol']!r}")
-        for key in ("max_iter", "cache_size"):
-            if not isinstance(config[key], (int, np.integer)) or config[key] < 1:
-                raise ConfigurationError(f"ipopt option {key} must be a positive integer, got {config[key]!r}")
+        self.require_positive(config, "tol")
+        self.require_positive(config, "max_iter", "cache_size", integer=True)
         if not isinstance(config["ipopt_options"], dict):
             raise ConfigurationError("ipopt option ipopt_options must be a dict of IPOPT options")
-        self._cache: OrderedDict = OrderedDict()
-        self.builds = 0  # how many NLPs were compiled (the cache's effect is visible)
+        self.cache = ShapeCache(config["cache_size"])
+
+    @property
+    def builds(self) -> int:
+        """How many NLPs were compiled."""
+        return self.cache.builds
 
     def _solver(self, feedback: FeedbackSet, tol: float):
+        key = (feedback.dim, tuple(int(b) for b in feedback.bounds), tol)
+        return self.cache.get(key, lambda: self._build(feedback, tol))
+
+    def _build(self, feedback: FeedbackSet, tol: float):
         import casadi as ca
 
-        key = (feedback.dim, tuple(int(b) for b in feedback.bounds), tol)
-        if key in self._cache:
-            self._cache.move_to_end(key)
-            return self._cache[key]
         d, n_rows = feedback.dim, int(feedback.bounds[-1])
         w = ca.MX.sym("w", d)
         p = ca.MX.sym("p", n_rows * d + 1)
@@ -95,19 +93,13 @@ class Ipopt(WeightSolver):
                 **self.config["ipopt_options"],
             },
         }
-        solver = ca.nlpsol("inquire_mle", "ipopt", {"x": w, "p": p, "f": objective, "g": ca.dot(w, w)}, opts)
-        self.builds += 1
-        self._cache[key] = solver
-        if len(self._cache) > self.config["cache_size"]:
-            self._cache.popitem(last=False)
-        return solver
+        return ca.nlpsol("inquire_mle", "ipopt", {"x": w, "p": p, "f": objective, "g": ca.dot(w, w)}, opts)
 
     def fit(self, feedback: FeedbackSet, starts: np.ndarray, *, tol: float | None = None) -> SolverResult:
         t0 = time.perf_counter()
         starts = unit_rows(np.array(starts, dtype=float, ndmin=2))
         if feedback.size == 0:
-            return SolverResult(starts, SolverStatus.OPTIMAL, np.zeros(len(starts)), np.zeros(len(starts), int),
-                                time.perf_counter() - t0, "no feedback: every start is optimal", self.name)
+            return self.trivial_result(starts, t0)
         tol = float(self.config["tol"] if tol is None else tol)
         solver = self._solver(feedback, tol)
         params = np.concatenate([feedback.rows.T.ravel(), [feedback.beta]])
@@ -122,7 +114,7 @@ class Ipopt(WeightSolver):
             w = np.asarray(sol["x"], dtype=float).ravel()
             ws.append(w if np.all(np.isfinite(w)) and np.linalg.norm(w) > 0 else start)
         w = unit_rows(np.array(ws))
-        status = max(statuses, key=_RANK.index)
+        status = SolverStatus.worst(statuses)
         counts = {c: native.count(c) for c in dict.fromkeys(native)}
         message = "IPOPT: " + ", ".join(f"{c} x{n}" for c, n in counts.items())
         return SolverResult(
