@@ -65,19 +65,21 @@ def estimate_belief(
 ) -> Belief:
     """The belief with samples ``omega`` and ``w_hat`` fitted by ``estimator`` from the
     normalised sample mean and the ``n_starts - 1`` most likely samples; the best
-    of those fits is kept.  A failed fit raises, an inaccurate one warns."""
+    converged fit is kept.  If that fit failed it raises, if it is inaccurate it warns
+    (other starts that did not converge do not matter: their points are not used)."""
     mean = omega.mean(axis=0)
     starts = [mean] if np.linalg.norm(mean) > 1e-9 else []
     starts += list(omega[np.argsort(-sample_ll)[: max(0, n_starts - len(starts))]])
-    estimate = check_result(estimator.fit(feedback, np.array(starts)))
-    best = int(np.argmax(estimate.log_likelihood))
+    estimate = estimator.fit(feedback, np.array(starts))
+    best = estimate.best_index
+    check_result(estimate, start=best)
     return Belief(
         omega=omega,
         w_hat=estimate.w[best],
         info={
             **info,
             "estimate_solver": estimator.name,
-            "estimate_status": estimate.status.value,
+            "estimate_status": estimate.status_of(best).value,
             "estimate_message": estimate.message,
             "estimate_iterations": int(estimate.iterations.max()),
             "estimate_time": estimate.time,

@@ -90,11 +90,24 @@ class SolverResult:
     message: str = ""
     solver: str = ""
     extra: dict = field(default_factory=dict)
+    #: per-start statuses, where the solver knows them (``status`` is the worst)
+    start_statuses: tuple = ()
+
+    def status_of(self, start: int) -> SolverStatus:
+        return self.start_statuses[start] if self.start_statuses else self.status
+
+    @property
+    def best_index(self) -> int:
+        """The start with the highest log-likelihood among those that converged
+        (among all when none did)."""
+        ok = [i for i in range(len(self.log_likelihood)) if self.status_of(i).ok]
+        pool = ok or list(range(len(self.log_likelihood)))
+        return max(pool, key=lambda i: self.log_likelihood[i])
 
     @property
     def best(self) -> np.ndarray:
-        """The start with the highest log-likelihood, (d,)."""
-        return self.w[int(np.argmax(self.log_likelihood))]
+        """``w`` of :attr:`best_index`, (d,)."""
+        return self.w[self.best_index]
 
 
 class ShapeCache:
@@ -215,17 +228,19 @@ def available_solvers() -> list[str]:
     return [name for name in SOLVERS if SOLVERS.get(name).available()]
 
 
-def check_result(result: SolverResult, *, what: str = "weight estimate") -> SolverResult:
-    """Raise on failure, warn on an inaccurate or unconverged result, pass the rest."""
-    if result.status in (SolverStatus.FAILED, SolverStatus.INFEASIBLE):
+def check_result(result: SolverResult, *, what: str = "weight estimate", start: int | None = None) -> SolverResult:
+    """Raise on failure, warn on an inaccurate or unconverged result, pass the rest.
+    With ``start``, judge only that start (the one whose ``w`` is used)."""
+    status = result.status if start is None else result.status_of(start)
+    if status in (SolverStatus.FAILED, SolverStatus.INFEASIBLE):
         alternative = "gradient-ascent" if result.solver != "gradient-ascent" else "ipopt"
         raise SolverError(
-            f"solver {result.solver!r} failed on the {what} ({result.status.value}): {result.message}. "
+            f"solver {result.solver!r} failed on the {what} ({status.value}): {result.message}. "
             f"Try --solver {alternative}, or more iterations."
         )
-    if result.status is not SolverStatus.OPTIMAL:
+    if status is not SolverStatus.OPTIMAL:
         warnings.warn(
-            f"solver {result.solver!r}: {what} is {result.status.value}: {result.message}",
+            f"solver {result.solver!r}: {what} is {status.value}: {result.message}",
             SolverWarning,
             stacklevel=2,
         )

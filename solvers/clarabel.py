@@ -183,4 +183,5 @@ class Clarabel(WeightSolver):
                 "certified": np.array(on_sphere) & (not set_valued),
                 "ccp": set_valued,
             },
+            start_statuses=tuple(statuses),
         )

@@ -101,6 +101,10 @@ class GradientAscent(WeightSolver):
         else:
             status = SolverStatus.OPTIMAL
             message = f"converged from {s} starts to tol={tol:g}"
+        per_start = tuple(
+            SolverStatus.MAX_ITERATIONS if a else SolverStatus.OPTIMAL_INACCURATE if st else SolverStatus.OPTIMAL
+            for a, st in zip(active, stalled)
+        )
         return SolverResult(
             w=w,
             status=status,
@@ -109,4 +113,5 @@ class GradientAscent(WeightSolver):
             time=time.perf_counter() - t0,
             message=message,
             solver=self.name,
+            start_statuses=per_start,
         )

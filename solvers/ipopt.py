@@ -126,4 +126,5 @@ class Ipopt(WeightSolver):
             message=message,
             solver=self.name,
             extra={"native_status": native},
+            start_statuses=tuple(statuses),
         )

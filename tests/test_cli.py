@@ -45,6 +45,8 @@ def test_same_seed_same_records_through_the_cli(tmp_path):
         (["--agent", "inquier"], "Did you mean 'inquire'"),
         (["--agent", "demo-only"], "does not offer"),
         (["--static-state"], "no state"),
+        (["--solver", "ipopts"], "Did you mean 'ipopt'"),
+        (["--belief", "metropolis-hastings"], "Did you mean 'metropolis'"),
     ],
 )
 def test_bad_input_exits_2_with_message_and_writes_nothing(tmp_path, capsys, args, message):
@@ -72,3 +74,14 @@ def test_help_explains_every_option():
 def test_console_script_entry_point_runs():
     done = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "--help"], capture_output=True, text=True)
     assert done.returncode == 0 and "run" in done.stdout
+
+
+def test_solver_and_belief_are_chosen_by_name(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", *SMALL, "--agent", "corrections-only", "--solver", "ipopt", "--belief", "metropolis",
+                 "--out", str(out)]) == 0
+    config = json.loads((out / "config.json").read_text())
+    assert config["solver"] == "ipopt" and config["sampler"] == "metropolis"
+    with open(out / "records.csv", newline="") as fh:
+        statuses = {r["estimate_status"] for r in csv.DictReader(fh) if r["query"] != "0"}
+    assert statuses == {"optimal"}

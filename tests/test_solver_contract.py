@@ -221,3 +221,19 @@ def test_ipopt_is_silent(capfd):
     io.make_solver("ipopt").fit(fs, unit_rows(rng.standard_normal((2, 6))))
     captured = capfd.readouterr()
     assert captured.out == "" and captured.err == ""
+
+
+def test_best_start_is_a_converged_one_and_only_it_is_judged():
+    w = unit_rows(np.eye(3)[:3])
+    result = io.SolverResult(
+        w=w, status=io.SolverStatus.MAX_ITERATIONS, log_likelihood=np.array([-1.0, -0.5, -2.0]),
+        iterations=np.ones(3), time=0.0, solver="ipopt",
+        start_statuses=(io.SolverStatus.OPTIMAL, io.SolverStatus.MAX_ITERATIONS, io.SolverStatus.OPTIMAL),
+    )
+    assert result.best_index == 0  # start 1 is more likely but did not converge
+    np.testing.assert_array_equal(result.best, w[0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_result(result, start=0)
+    with pytest.warns(SolverWarning):
+        check_result(result)
