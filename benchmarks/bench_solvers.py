@@ -4,8 +4,11 @@ Feedback: K = 20 oracle answers on parameter estimation (d = 8, beta = 20) of
 three kinds -- 20 preferences, 20 corrections, and a mix of 7 preferences, 7
 corrections and 6 binary answers (each binary item holds 1000 fresh samples).
 Each fit starts from 4 points (as the belief's estimate does); each belief
-update draws M = 100 samples.  Times are medians over repeats, measured in
-this one run; ratios are to gradient ascent on the same feedback.
+update draws M = 100 samples.  Clarabel on negative binary feedback runs the
+convex-concave procedure, one conic solve per step and start; its belief
+update costs what its fit costs and is not timed again.  Times are medians over repeats (a call over 2 s
+is timed once), measured in this one run; ratios are to gradient ascent on the
+same feedback.
 
     python benchmarks/bench_solvers.py [--repeats 5] [--quick]
 """
@@ -42,8 +45,15 @@ def feedback(kind: str, k: int, n: int, rng: np.random.Generator) -> io.Feedback
     return io.FeedbackSet.from_feedback(items, 20.0)
 
 
-def median_time(fn, repeats: int) -> float:
-    fn()  # warm-up: builds and caches compiled problems, as a learning run does after its first query
+def median_time(fn, repeats: int, slow: float = 2.0) -> float:
+    """Median over ``repeats`` after a warm-up call (which builds and caches compiled
+    problems, as a learning run does after its first query); a call slower than
+    ``slow`` seconds is measured once, on the warm-up call itself."""
+    t0 = time.perf_counter()
+    fn()
+    first = time.perf_counter() - t0
+    if first > slow:
+        return first
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -68,32 +78,40 @@ def main(argv=None) -> None:
     warnings.simplefilter("ignore", SolverWarning)  # inaccurate statuses are reported in the table
 
     print(f"weight fit from 4 starts, K = 20, d = 8, beta = 20 (median of {repeats}; ratio to gradient-ascent)")
-    print(f"{'feedback':<14}" + "".join(f"{s:>26}" for s in solvers))
+    print(f"{'feedback':<14}" + "".join(f"{s:>30}" for s in solvers))
     for kind in kinds:
         base = None
         cells = []
+        set_valued = bool(np.any(sets[kind].plus_sizes > 1))
         for name in solvers:
-            solver = io.make_solver(name, **({"tol": 1e-8} if name == "gradient-ascent" else {}))
+            options = {"tol": 1e-8} if name == "gradient-ascent" else {}
+            solver = io.make_solver(name, **options)
             t = median_time(lambda: solver.fit(sets[kind], starts), repeats)
-            status = solver.fit(sets[kind], starts).status.value
+            status = solver.fit(sets[kind], starts).status.value if t < 2.0 else "(1 run)"
+            if name == "clarabel" and set_valued:
+                status = "CCP " + status
             base = t if base is None else base
-            cells.append(f"{t * 1e3:9.1f} ms x{t / base:6.2f} {status[:8]:>8}")
-        print(f"{kind:<14}" + "".join(f"{c:>26}" for c in cells))
+            cells.append(f"{t * 1e3:9.1f} ms x{t / base:7.2f} {status[:10]:>10}")
+        print(f"{kind:<14}" + "".join(f"{c:>30}" for c in cells))
 
     print()
     print(f"belief update, M = 100 samples (median of {repeats}; ratio to restarts + gradient-ascent)")
     header = [f"{b}+{s}" for b in ("restarts", "metropolis") for s in solvers]
-    print(f"{'feedback':<14}" + "".join(f"{h:>26}" for h in header))
+    print(f"{'feedback':<14}" + "".join(f"{h:>28}" for h in header))
     for kind in kinds:
         base = None
         cells = []
+        set_valued = bool(np.any(sets[kind].plus_sizes > 1))
         for belief in ("restarts", "metropolis"):
             for name in solvers:
+                if name == "clarabel" and set_valued:
+                    cells.append(f"{'(CCP: as the fit above)':>28}")
+                    continue
                 sampler = io.make_belief_sampler(belief, estimate_solver=name)
                 t = median_time(lambda: sampler.update(sets[kind], prior, rng), repeats)
                 base = t if base is None else base
-                cells.append(f"{t * 1e3:9.1f} ms x{t / base:6.2f}")
-        print(f"{kind:<14}" + "".join(f"{c:>26}" for c in cells))
+                cells.append(f"{t * 1e3:10.1f} ms x{t / base:7.2f}")
+        print(f"{kind:<14}" + "".join(f"{c:>28}" for c in cells))
 
 
 if __name__ == "__main__":

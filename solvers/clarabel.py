@@ -24,8 +24,8 @@ moves little, and it may stop at ``ccp_max_iter`` (status max_iterations,
 reported) -- prefer ipopt for binary feedback.  With
 ``set_valued="refuse"`` such feedback is a clear error instead.
 
-The cvxpy problem is built once per problem shape with the features as
-parameters (DPP), so repeated fits and CCP steps skip recompilation.
+The cvxpy problem is built once per fit, with the linear c+ term as its one
+parameter, so the starts and CCP steps of a fit skip recompilation.
 """
 
 from __future__ import annotations
@@ -83,8 +83,19 @@ class Clarabel(WeightSolver):
         return self.config["set_valued"] == "ccp"
 
     def _problem(self, feedback: FeedbackSet):
-        key = (feedback.dim, tuple(int(b) for b in feedback.bounds))
-        return self.cache.get(key, lambda: self._build(feedback))
+        """The cvxpy problem for this feedback, with the features as constants and
+        only the linear c+ term as a parameter (which the CCP steps update).  Feature
+        matrices as DPP parameters would let one compiled problem serve every fit
+        of a shape, but cvxpy's parameter tensors for them grow with rows x
+        parameters: with 1000-row binary items that exhausted 24 GB.  So the cache
+        holds the problem of the last few feedback sets (by identity), which serves
+        the starts and CCP steps of a fit."""
+        key = id(feedback)
+        entry = self.cache.get(key, lambda: (feedback, self._build(feedback)))
+        if entry[0] is not feedback:  # an id reused after garbage collection
+            self.cache = ShapeCache(self.config["cache_size"])
+            entry = self.cache.get(key, lambda: (feedback, self._build(feedback)))
+        return entry[1]
 
     def _build(self, feedback: FeedbackSet):
         import cvxpy as cp
@@ -92,14 +103,12 @@ class Clarabel(WeightSolver):
         d = feedback.dim
         w = cp.Variable(d)
         plus_lin = cp.Parameter(d)  # sum of beta * phi(c+) over singleton items, plus CCP tangents
-        blocks, objective = [], plus_lin @ w
+        objective = plus_lin @ w
         for k in range(feedback.size):
             a, c = int(feedback.bounds[2 * k]), int(feedback.bounds[2 * k + 2])
-            block = cp.Parameter((c - a, d))
-            blocks.append(block)
-            objective = objective - cp.log_sum_exp(block @ w)
+            objective = objective - cp.log_sum_exp(feedback.beta * feedback.rows[a:c] @ w)
         problem = cp.Problem(cp.Maximize(objective), [cp.norm(w, 2) <= 1])
-        return problem, w, plus_lin, blocks
+        return problem, w, plus_lin
 
     def _linear_term(self, feedback: FeedbackSet, at: np.ndarray) -> np.ndarray:
         """Sum over items of the (sub)gradient of the c+ term: beta phi(c+) for a
@@ -116,10 +125,7 @@ class Clarabel(WeightSolver):
         return g
 
     def _solve_from(self, feedback: FeedbackSet, start: np.ndarray):
-        problem, w, plus_lin, blocks = self._problem(feedback)
-        for k, block in enumerate(blocks):
-            a, c = int(feedback.bounds[2 * k]), int(feedback.bounds[2 * k + 2])
-            block.value = feedback.beta * feedback.rows[a:c]
+        problem, w, plus_lin = self._problem(feedback)
         set_valued = bool(np.any(feedback.plus_sizes > 1))
         point = start
         steps = 0
