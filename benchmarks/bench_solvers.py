@@ -50,16 +50,16 @@ def median_time(fn, repeats: int, slow: float = 2.0) -> float:
     problems, as a learning run does after its first query); a call slower than
     ``slow`` seconds is measured once, on the warm-up call itself."""
     t0 = time.perf_counter()
-    fn()
+    out = fn()
     first = time.perf_counter() - t0
     if first > slow:
-        return first
+        return first, out
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return statistics.median(times), out
 
 
 def main(argv=None) -> None:
@@ -86,10 +86,8 @@ def main(argv=None) -> None:
         for name in solvers:
             options = {"tol": 1e-8} if name == "gradient-ascent" else {}
             solver = io.make_solver(name, **options)
-            t = median_time(lambda: solver.fit(sets[kind], starts), repeats)
-            status = solver.fit(sets[kind], starts).status.value if t < 2.0 else "(1 run)"
-            if name == "clarabel" and set_valued:
-                status = "CCP " + status
+            t, result = median_time(lambda: solver.fit(sets[kind], starts), repeats)
+            status = result.status.value.replace("optimal_inaccurate", "inaccurate").replace("max_iterations", "max_iter")
             base = t if base is None else base
             cells.append(f"{t * 1e3:9.1f} ms x{t / base:7.2f} {status[:10]:>10}")
         print(f"{kind:<14}" + "".join(f"{c:>30}" for c in cells))
@@ -108,7 +106,7 @@ def main(argv=None) -> None:
                     cells.append(f"{'(CCP: as the fit above)':>28}")
                     continue
                 sampler = io.make_belief_sampler(belief, estimate_solver=name)
-                t = median_time(lambda: sampler.update(sets[kind], prior, rng), repeats)
+                t, _ = median_time(lambda: sampler.update(sets[kind], prior, rng), repeats)
                 base = t if base is None else base
                 cells.append(f"{t * 1e3:10.1f} ms x{t / base:7.2f}")
         print(f"{kind:<14}" + "".join(f"{c:>28}" for c in cells))
