@@ -72,6 +72,9 @@ class Domain(ABC):
 
 DOMAINS: Registry[type] = Registry("domain")
 DOMAINS.register("parameter-estimation", "domains.parameter_estimation:ParameterEstimation")
+DOMAINS.register("lds", "domains.lds:LinearDynamicalSystem")
+DOMAINS.register("lander", "domains.lander:LunarLanderDomain")
+DOMAINS.register("pizza", "domains.pizza:PizzaArrangement")
 
 
 def make_domain(domain: "str | Domain", **options: Any) -> Domain:
