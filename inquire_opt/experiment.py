@@ -213,6 +213,7 @@ def run_unit(
         beta=config.beta,
         sampler=sampler if sampler is not None else config.make_sampler(),
     )
+    stats_before = dict(getattr(domain, "stats", {}))
     teacher = OracleTeacher(
         domain, task.w_star, n_samples=config.n_samples, max_rejection_rounds=domain.rejection_rounds
     )
@@ -261,6 +262,10 @@ def run_unit(
         "correction_fallbacks": teacher.stats["correction_fallbacks"],
         "correction_short_samples": teacher.stats["correction_short_samples"],
     }
+    # the domain's own counters (optimiser fallbacks, unfinished searches, ...) for this unit
+    for key, value in dict(getattr(domain, "stats", {})).items():
+        if isinstance(value, (int, float)):
+            timing[f"domain_{key}"] = value - stats_before.get(key, 0)
     return records, timing
 
 

@@ -1,7 +1,8 @@
 """A dependency-free progress bar for long runs, on stderr.
 
 On a terminal it redraws one line; elsewhere (logs, CI) it prints a line at
-every tenth of the work, so a log shows progress without flooding.
+every tenth of the work and at least every ``interval`` seconds, so a log
+shows progress without flooding.
 """
 
 from __future__ import annotations
@@ -21,7 +22,9 @@ def _clock(seconds: float) -> str:
 
 
 class Progress:
-    def __init__(self, total: int, label: str = "", *, stream: TextIO | None = None, enabled: bool = True) -> None:
+    def __init__(
+        self, total: int, label: str = "", *, stream: TextIO | None = None, enabled: bool = True, interval: float = 30.0
+    ) -> None:
         self.total = max(1, int(total))
         self.label = label
         self.stream = stream or sys.stderr
@@ -30,6 +33,8 @@ class Progress:
         self.start = time.perf_counter()
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self._last_decile = -1
+        self._last_line = self.start
+        self.interval = interval
         self.status = ""
 
     def advance(self, n: int = 1, status: str | None = None) -> None:
@@ -52,7 +57,9 @@ class Progress:
                 self.stream.write("\n")
         else:
             decile = int(frac * 10)
-            if decile != self._last_decile:
+            now = time.perf_counter()
+            if decile != self._last_decile or now - self._last_line >= self.interval:
                 self._last_decile = decile
+                self._last_line = now
                 self.stream.write(text + "\n")
         self.stream.flush()

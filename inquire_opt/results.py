@@ -107,7 +107,7 @@ class RunFolder:
         _atomic_write(self.path / "records.csv", _csv_text(records, fields))
 
     def write_units(self, units: Sequence[Mapping]) -> None:
-        fields = list(units[0]) if units else ["agent", "task", "run", "seconds"]
+        fields = list(dict.fromkeys(k for u in units for k in u)) or ["agent", "task", "run", "seconds"]
         _atomic_write(self.path / "units.csv", _csv_text(units, fields))
 
     def write_auc(self, table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool) -> str:

@@ -85,3 +85,21 @@ def test_solver_and_belief_are_chosen_by_name(tmp_path):
     with open(out / "records.csv", newline="") as fh:
         statuses = {r["estimate_status"] for r in csv.DictReader(fh) if r["query"] != "0"}
     assert statuses == {"optimal"}
+
+
+def test_progress_in_a_log_prints_deciles_and_time_ticks():
+    import io as _io
+
+    from inquire_opt.progress import Progress
+
+    stream = _io.StringIO()
+    progress = Progress(100, "q", stream=stream, interval=1e9)
+    for _ in range(100):
+        progress.advance()
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 11 and lines[-1].startswith("q 100/100")
+    ticking = _io.StringIO()
+    progress = Progress(1000, "q", stream=ticking, interval=0.0)
+    progress.advance()
+    progress.advance()
+    assert len(ticking.getvalue().splitlines()) == 2  # no decile changed, but the interval passed
