@@ -140,12 +140,6 @@ class LunarLanderDomain(Domain):
         """The reference ground truth, fixed: ``[0.55, 0.55, 0.41, 0.48]`` normalised."""
         return unit_rows(np.array([[0.55, 0.55, 0.41, 0.48]]))[0]
 
-    def _check_w(self, w) -> np.ndarray:
-        w = np.asarray(w, dtype=float)
-        if w.shape != (self.dim,) or not np.all(np.isfinite(w)):
-            raise ShapeError(f"lander weights must be finite with shape ({self.dim},), got {w.shape}")
-        return w
-
     # --------------------------------------------------------------- rollouts
     def _make_env(self, render_mode=None):
         # Box2D's SWIG bindings emit DeprecationWarnings while importing (and, under
@@ -242,7 +236,7 @@ class LunarLanderDomain(Domain):
 
     def _optimise(self, state, w: np.ndarray, iterations: int | None = None) -> Trajectory:
         seed = self.check_state(state)
-        w = self._check_w(w)
+        w = self.check_weights(w)
         pool_u, pool_phi, obs0 = self._pool(seed)
         r = pool_phi @ w
         order = np.argsort(-r)[: self.n_starts]
@@ -279,12 +273,12 @@ class LunarLanderDomain(Domain):
 
     def optimal_trajectory(self, state, w, rng=None) -> Trajectory:
         """The best trajectory found for ``phi . w`` (CEM on the simulator, see module docstring)."""
-        return self._optimise(state, self._check_w(w))
+        return self._optimise(state, self.check_weights(w))
 
     def least_optimal_trajectory(self, state, w, rng=None) -> Trajectory:
         """The worst trajectory found for ``phi . w`` (the optimiser on ``-w``).  Algorithm 3
         needs it once per test state (t_min), so it gets ``least_factor`` times the CEM iterations."""
-        return self._optimise(state, -self._check_w(w), iterations=self.least_factor * self.cem_iterations)
+        return self._optimise(state, -self.check_weights(w), iterations=self.least_factor * self.cem_iterations)
 
     def distance(self, trajectories: TrajectorySet, reference: Trajectory) -> np.ndarray:
         diff = np.asarray(trajectories.controls) - np.asarray(reference.controls)[None]
@@ -315,7 +309,7 @@ class LunarLanderDomain(Domain):
         ax.set_yticks([])
         title = f"lander, state {trajectory.state}: {outcome} after {len(obs) - 1} frames"
         if w is not None:
-            title += f", reward phi.w = {float(phi @ self._check_w(w)):.4f}"
+            title += f", reward phi.w = {float(phi @ self.check_weights(w)):.4f}"
         ax.set_title(title, fontsize=9)
         return fig
 

@@ -141,12 +141,6 @@ class LinearDynamicalSystem(Domain):
         """The reference ground truth ``[1, 1, 1, 1, N(0, 0.25) x 4]`` normalised (0.25 is the std)."""
         return unit_rows(np.concatenate([np.ones(self.n_x), rng.normal(0.0, 0.25, self.n_u)])[None])[0]
 
-    def _check_w(self, w) -> np.ndarray:
-        w = np.asarray(w, dtype=float)
-        if w.shape != (self.dim,) or not np.all(np.isfinite(w)):
-            raise ShapeError(f"lds weights must be finite with shape ({self.dim},), got {w.shape}")
-        return w
-
     # --------------------------------------------------------------- rollouts
     def simulate(self, x0: np.ndarray, controls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Vectorised rollout: controls (N, S, 4) -> (features (N, 8), states (N, T + 1, 4))."""
@@ -209,7 +203,7 @@ class LinearDynamicalSystem(Domain):
 
     def _optimise(self, state, w: np.ndarray) -> Trajectory:
         x0 = self.check_state(state)
-        w = self._check_w(w)
+        w = self.check_weights(w)
         solver = self._solver or self._build()
         s, nu = self.n_segments, self.n_u
         cand_phi, cand_x = self.simulate(x0, self._candidates)
@@ -243,11 +237,11 @@ class LinearDynamicalSystem(Domain):
 
     def optimal_trajectory(self, state, w, rng=None) -> Trajectory:
         """The trajectory from ``state`` maximising ``phi . w`` (IPOPT, see module docstring)."""
-        return self._optimise(state, self._check_w(w))
+        return self._optimise(state, self.check_weights(w))
 
     def least_optimal_trajectory(self, state, w, rng=None) -> Trajectory:
         """The trajectory from ``state`` minimising ``phi . w`` (maximising ``phi . -w``)."""
-        return self._optimise(state, -self._check_w(w))
+        return self._optimise(state, -self.check_weights(w))
 
     def distance(self, trajectories: TrajectorySet, reference: Trajectory) -> np.ndarray:
         """``||U - U_ref||_F / sqrt(S)`` for each trajectory, shape (N,)."""
@@ -280,7 +274,7 @@ class LinearDynamicalSystem(Domain):
         axes[-1].set_xlabel("time")
         title = "lds trajectory"
         if w is not None:
-            title += f": reward phi.w = {trajectory.reward(self._check_w(w)):.4f}"
+            title += f": reward phi.w = {trajectory.reward(self.check_weights(w)):.4f}"
         fig.suptitle(title)
         return fig
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from inquire_opt.domain import Domain
-from inquire_opt.errors import ConfigurationError, ShapeError
+from inquire_opt.errors import ConfigurationError
 from inquire_opt.types import Trajectory, TrajectorySet, unit_rows
 
 __all__ = ["ParameterEstimation"]
@@ -40,10 +40,7 @@ class ParameterEstimation(Domain):
         return TrajectorySet(phi=unit_rows(rng.standard_normal((int(n), self.dim))), state=None)
 
     def _check_w(self, w) -> np.ndarray:
-        w = np.asarray(w, dtype=float)
-        if w.shape != (self.dim,):
-            raise ShapeError(f"weights for parameter-estimation must have shape ({self.dim},), got {w.shape=}")
-        return unit_rows(w[None])[0]
+        return unit_rows(self.check_weights(w)[None])[0]
 
     def optimal_trajectory(self, state, w, rng=None) -> Trajectory:
         return Trajectory(phi=self._check_w(w))

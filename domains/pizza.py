@@ -81,7 +81,10 @@ class PizzaArrangement(Domain):
                 f"pizza needs 0 < topping_radius < radius, spacing > 0, tol > 0; got {radius=}, {topping_radius=}, {spacing=}, {tol=}"
             )
         if not (1 <= min_toppings <= max_toppings) or max_boxes < 100:
-            raise ConfigurationError(f"pizza needs 1 <= min_toppings <= max_toppings and max_boxes >= 100")
+            raise ConfigurationError(
+                f"pizza needs 1 <= min_toppings <= max_toppings and max_boxes >= 100, got "
+                f"{min_toppings=}, {max_toppings=}, {max_boxes=}"
+            )
         if on_failure not in ("fallback", "raise"):
             raise ConfigurationError(f"pizza option on_failure must be 'fallback' or 'raise', got {on_failure!r}")
         self.radius, self.topping_radius, self.spacing = float(radius), float(topping_radius), float(spacing)
@@ -106,12 +109,6 @@ class PizzaArrangement(Domain):
     def random_weights(self, rng: np.random.Generator) -> np.ndarray:
         """The reference ground truth ``[-5, 0, 0, -80]`` normalised (fixed)."""
         return unit_rows(np.array([[-5.0, 0.0, 0.0, -80.0]]))[0]
-
-    def _check_w(self, w) -> np.ndarray:
-        w = np.asarray(w, dtype=float)
-        if w.shape != (self.dim,) or not np.all(np.isfinite(w)):
-            raise ShapeError(f"pizza weights must be finite with shape ({self.dim},), got {w.shape}")
-        return w
 
     # --------------------------------------------------------------- features
     def _uniform_disc(self, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -143,7 +140,7 @@ class PizzaArrangement(Domain):
     # ------------------------------------------------------------ optimiser
     def _maximise(self, state, w: np.ndarray) -> Trajectory:
         toppings = self.check_state(state)
-        w = self._check_w(w)
+        w = self.check_weights(w)
         a = w[:2] / self.radius
         lip_d = (abs(w[2]) + abs(w[3])) / self.radius
         reach = self.reach
@@ -203,11 +200,11 @@ class PizzaArrangement(Domain):
 
     def optimal_trajectory(self, state, w, rng=None) -> Trajectory:
         """The placement maximising ``phi . w`` within ``tol`` (branch and bound)."""
-        return self._maximise(state, self._check_w(w))
+        return self._maximise(state, self.check_weights(w))
 
     def least_optimal_trajectory(self, state, w, rng=None) -> Trajectory:
         """The placement minimising ``phi . w`` within ``tol``."""
-        return self._maximise(state, -self._check_w(w))
+        return self._maximise(state, -self.check_weights(w))
 
     def distance(self, trajectories: TrajectorySet, reference: Trajectory) -> np.ndarray:
         return np.linalg.norm(np.asarray(trajectories.controls) - np.asarray(reference.controls)[None], axis=1) / self.radius
@@ -233,7 +230,7 @@ class PizzaArrangement(Domain):
         ax.set_aspect("equal")
         title = f"next topping at ({p[0]:.1f}, {p[1]:.1f}) cm"
         if w is not None:
-            title += f"\nreward phi.w = {trajectory.reward(self._check_w(w)):.4f}"
+            title += f"\nreward phi.w = {trajectory.reward(self.check_weights(w)):.4f}"
         ax.set_title(title, fontsize=9)
         return fig
 

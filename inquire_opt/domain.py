@@ -15,7 +15,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .errors import ConfigurationError
+from .errors import ConfigurationError, ShapeError
 from .registry import Registry
 from .types import Trajectory, TrajectorySet
 
@@ -59,6 +59,13 @@ class Domain(ABC):
     @abstractmethod
     def distance(self, trajectories: TrajectorySet, reference: Trajectory) -> np.ndarray:
         """Distance (N,) of each trajectory to ``reference`` (used by corrections, Eq. 71)."""
+
+    def check_weights(self, w: np.ndarray) -> np.ndarray:
+        """``w`` as a finite float array of shape (d,), or a :class:`ShapeError`."""
+        w = np.asarray(w, dtype=float)
+        if w.shape != (self.dim,) or not np.all(np.isfinite(w)):
+            raise ShapeError(f"{self.name} weights must be finite with shape ({self.dim},), got {w.shape=}")
+        return w
 
     def render(self, trajectory: Trajectory, *, w: np.ndarray | None = None, ax=None):
         """A matplotlib figure showing ``trajectory`` to a person (``w``: optional

@@ -230,9 +230,6 @@ def _preference_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
     """Preference gains from differences ``D = R_j - R_i``: valid for any range of R."""
     n, m = r.shape
     b = min(n, ws.rows_per_block(n * m))
-    shape = (b, n, m)
-    d, a, sp, inv, sig = (ws.get(k, shape) for k in ("d", "a", "sp", "inv", "sig"))
-    mask = ws.get("mask", shape, dtype=bool)
     out = np.empty(n * (n - 1) // 2)
     log_m = math.log(m)
     for i0 in range(0, n - 1, b):

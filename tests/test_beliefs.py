@@ -12,7 +12,6 @@ import pytest
 
 import inquire_opt as io
 from inquire_opt.solver import SOLVERS, SolverWarning
-from inquire_opt.types import unit_rows
 
 AVAILABLE = [n for n in SOLVERS if SOLVERS.get(n).available()]
 

@@ -1,6 +1,5 @@
 """Every notebook runs top to bottom in its smoke mode (INQUIRE_SMOKE=1)."""
 
-import os
 from pathlib import Path
 
 import pytest
