@@ -145,6 +145,8 @@ def _run(args: argparse.Namespace) -> int:
     print(f"AUC on {config.domain}{condition}: {config.tasks} task(s) x {config.runs} run(s), K={config.n_queries}, "
           f"N={config.n_samples}, M={config.n_weights}; wall time {wall:.1f} s")
     print(md, end="")
+    if config.n_queries != 20:
+        print(f"note: the paper's AUCs sum K + 1 = 21 points; these sum {config.n_queries + 1}, so they compare only in shape.")
     print(f"results: {folder.path}")
     return 0
 
