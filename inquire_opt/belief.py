@@ -84,6 +84,5 @@ def estimate_belief(
             "estimate_iterations": int(estimate.iterations.max()),
             "estimate_time": estimate.time,
             "log_likelihood": float(estimate.log_likelihood[best]),
-            "spread": float(np.mean(np.linalg.norm(omega - mean, axis=1))),
         },
     )

@@ -235,7 +235,7 @@ def run_unit(
             "distance": distance(w_hat, task.w_star),
             "performance": float(perf.mean()),
             "above_optimum": int(np.count_nonzero(perf > 1 + 1e-9)),
-            "spread": float(belief.info.get("spread", np.mean(np.linalg.norm(belief.omega - belief.omega.mean(0), axis=1)))),
+            "spread": belief.spread,
             "estimate_status": belief.info.get("estimate_status", ""),
         }
 

@@ -222,6 +222,11 @@ class Belief:
     def size(self) -> int:
         return int(self.omega.shape[0])
 
+    @property
+    def spread(self) -> float:
+        """Mean distance of the samples to their mean: how far the belief is from collapsed."""
+        return float(np.mean(np.linalg.norm(self.omega - self.omega.mean(axis=0), axis=1)))
+
     @classmethod
     def uniform(cls, dim: int, size: int, rng: np.random.Generator) -> "Belief":
         """M samples uniform on the unit sphere; ``w_hat`` their normalised mean."""

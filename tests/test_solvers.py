@@ -106,8 +106,8 @@ def test_restart_belief_keeps_spread_and_converged_restarts_collapse():
     prior = io.Belief.uniform(8, 100, rng)
     spread_belief = io.make_belief_sampler("restarts").update(fs, prior, rng)
     collapsed = io.make_belief_sampler("restarts", sample_tol=1e-7).update(fs, prior, rng)
-    assert spread_belief.info["spread"] > 0.05
-    assert collapsed.info["spread"] < 0.2 * spread_belief.info["spread"]
+    assert spread_belief.spread > 0.05
+    assert collapsed.spread < 0.2 * spread_belief.spread
     phi = unit_rows(rng.standard_normal((300, 8)))
     g_spread = io.information_gain("preference", phi, spread_belief.omega, 20.0).max()
     g_collapsed = io.information_gain("preference", phi, collapsed.omega, 20.0).max()
