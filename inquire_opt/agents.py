@@ -1,20 +1,23 @@
-"""Agents: INQUIRE over any set of interaction types, and the single-type baselines.
+"""Agents: INQUIRE over any set of interaction types, the single-type baselines, DemPref.
 
 An agent owns Algorithm 1's loop state (the feedback so far and the belief)
 and is handed its parts: the domain to sample trajectories from, the
-interaction types, optional costs, and a belief sampler.  ``select`` is
-Algorithm 2 (every type's best query by expected gain, then the type by Eq. 10);
-``learn`` turns the teacher's answer into feedback and updates the belief.
+interaction types, optional costs, a belief sampler, and the acquisition
+function that scores queries (:mod:`acquisition`; expected information gain by
+default).  ``select`` is Algorithm 2 (every type's best query by the
+acquisition, then the type by Eq. 10); ``learn`` turns the teacher's answer
+into feedback and updates the belief.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from .acquisition import Acquisition, get_acquisition
 from .belief import BeliefSampler, make_belief_sampler
 from .costs import validate_costs
 from .domain import Domain
@@ -23,28 +26,47 @@ from .gain import GainWorkspace, reward_matrix
 from .interactions import INTERACTIONS, get_interaction
 from .likelihood import FeedbackSet
 from .registry import Registry
-from .types import Belief, Feedback, Query
+from .types import Belief, Feedback, Query, TrajectorySet
 
-__all__ = ["Selection", "InquireAgent", "AgentSpec", "AGENTS", "agent_names", "make_agent"]
+__all__ = [
+    "Selection",
+    "InquireAgent",
+    "DemPrefAgent",
+    "AgentSpec",
+    "AGENTS",
+    "agent_names",
+    "agent_spec",
+    "applicable_agents",
+    "make_agent",
+]
 
 
 @dataclass(frozen=True, eq=False)
 class Selection:
-    """The chosen query with its expected gain and score (Eq. 10), and the best
-    gain each considered type offered."""
+    """The chosen query, its acquisition value ``gain`` and its score (Eq. 10), and
+    the best acquisition value each considered type offered (``gains``).
+
+    With the default ``acquisition="information-gain"`` ``gain`` is the query's
+    expected information gain; with another acquisition function it is that
+    function's value (e.g. the expected volume removed), named by ``acquisition``.
+    """
 
     query: Query
     gain: float
     score: float
     gains: dict[str, float] = field(default_factory=dict)
+    acquisition: str = "information-gain"
 
 
 class InquireAgent:
     """INQUIRE (Algorithms 1 and 2) over ``interactions``.
 
-    With ``costs`` the type maximising ``gain / log(cost)`` is asked (Eq. 10;
-    costs must exceed 1); without, the plain maximum.  A single-type agent is
-    this class with one interaction type.
+    Every type's queries are scored by ``acquisition`` (a name in
+    :data:`acquisition.ACQUISITIONS` or an :class:`acquisition.Acquisition`;
+    expected information gain by default) and its best query kept.  With
+    ``costs`` the type maximising ``score / log(cost)`` is asked (Eq. 10; costs
+    must exceed 1); without, the plain maximum.  A single-type agent is this
+    class with one interaction type.
     """
 
     def __init__(
@@ -59,7 +81,9 @@ class InquireAgent:
         sampler: "str | BeliefSampler" = "restarts",
         name: str = "inquire",
         workspace: GainWorkspace | None = None,
+        acquisition: "str | Acquisition" = "information-gain",
     ) -> None:
+        self.acquisition = get_acquisition(acquisition)  # unknown name: error with close matches
         if not interactions:
             raise ConfigurationError("an agent needs at least one interaction type")
         types = [get_interaction(i) for i in interactions]
@@ -102,23 +126,36 @@ class InquireAgent:
         self.belief = Belief.uniform(self.domain.dim, self.n_weights, rng)
         return self.belief
 
-    def select(self, state: Any, rng: np.random.Generator) -> Selection:
-        """Algorithm 2: sample T from ``state``, then the best (type, query)."""
+    def candidate_types(self) -> list:
+        """The interaction types ``select`` considers now (all of them; subclasses may narrow)."""
+        return list(self.types)
+
+    def select(self, state: Any, rng: np.random.Generator, *, samples: TrajectorySet | None = None) -> Selection:
+        """Algorithm 2: sample T from ``state``, then the best (type, query).
+
+        ``samples``: the sample set T to query over instead of drawing N from
+        ``state`` (e.g. one set shared by every agent compared on a state).
+        """
         if self.belief is None:
             raise ConfigurationError("call reset(rng) before select()")
-        samples = self.domain.sample_trajectories(state, self.n_samples, rng)
+        if samples is None:
+            samples = self.domain.sample_trajectories(state, self.n_samples, rng)
+        elif not isinstance(samples, TrajectorySet):
+            raise ConfigurationError(f"samples must be a TrajectorySet, got {type(samples).__name__}")
         r = reward_matrix(samples.phi, self.belief.omega, self.beta)
         best: tuple[float, float, Any, int] | None = None
         gains: dict[str, float] = {}
-        for t in self.types:
-            g = t.gains(r, self.workspace)
+        for t in self.candidate_types():
+            g = self.acquisition(t, r, workspace=self.workspace, rng=rng)
             k = int(np.argmax(g))
             gains[t.name] = float(g[k])
             score = g[k] / math.log(self.costs[t.name]) if self.costs is not None else g[k]
             if best is None or score > best[0]:
                 best = (float(score), float(g[k]), t, k)
         score, gain, t, k = best  # type: ignore[misc]
-        return Selection(query=t.make_query(k, samples), gain=gain, score=score, gains=gains)
+        return Selection(
+            query=t.make_query(k, samples), gain=gain, score=score, gains=gains, acquisition=self.acquisition.name
+        )
 
     def learn(self, query: Query, answer: Any, rng: np.random.Generator) -> Belief:
         """Add the teacher's ``answer`` to the feedback and update the belief."""
@@ -134,15 +171,66 @@ class InquireAgent:
         return self.belief
 
 
+class DemPrefAgent(InquireAgent):
+    """DemPref (Palan et al. 2019): ``n_demonstrations`` demonstration queries first,
+    then preference queries chosen by ``acquisition`` (expected volume removal).
+
+    Each ``select`` asks one query from the state it is given: a demonstration
+    while fewer than ``n_demonstrations`` demonstrations have been answered
+    (learned) since the last ``reset``, a preference afterwards.  The belief is
+    updated from all feedback, demonstrations included, as for any agent (the
+    original implementation discarded its demonstrations and asked random
+    pairs).  The domain must offer demonstrations and preferences.
+    """
+
+    TYPES = ("demonstration", "preference")
+
+    def __init__(
+        self,
+        domain: Domain,
+        *,
+        n_demonstrations: int = 3,
+        acquisition: "str | Acquisition" = "volume-removal",
+        name: str = "dempref",
+        **kwargs: Any,
+    ) -> None:
+        missing = [t for t in self.TYPES if t not in domain.interactions]
+        if missing:
+            raise ConfigurationError(
+                f"DemPref needs demonstration and preference queries; {domain.name} does not offer {missing} "
+                f"(it offers {list(domain.interactions)})"
+            )
+        n = n_demonstrations
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise ConfigurationError(f"n_demonstrations must be an integer >= 0, got {n_demonstrations!r}")
+        super().__init__(domain, self.TYPES, acquisition=acquisition, name=name, **kwargs)
+        self.n_demonstrations = int(n_demonstrations)
+
+    @property
+    def demonstrations_answered(self) -> int:
+        """Demonstrations learned since the last reset (the count ``reset`` restarts)."""
+        return sum(1 for f in self.feedback if f.query.interaction == "demonstration")
+
+    def candidate_types(self) -> list:
+        demo, pref = self.types
+        return [demo] if self.demonstrations_answered < self.n_demonstrations else [pref]
+
+
 @dataclass(frozen=True)
 class AgentSpec:
-    """How to build a named agent: its types (``None``: all the domain offers)
-    and whether it weighs gains by cost."""
+    """How to build a named agent: its types (``None``: all the domain offers),
+    whether it weighs gains by cost, its acquisition function (``None``: the
+    caller's choice, information gain by default), and, for agents that are not
+    a plain :class:`InquireAgent`, a ``factory`` called as
+    ``factory(domain, **options)`` with ``options`` its default keyword options."""
 
     name: str
     interactions: tuple[str, ...] | None
     weighted: bool = False
     description: str = ""
+    acquisition: str | None = None
+    factory: Callable[..., InquireAgent] | None = None
+    options: Mapping[str, Any] = field(default_factory=dict)
 
 
 AGENTS: Registry[AgentSpec] = Registry("agent")
@@ -150,6 +238,18 @@ AGENTS.register("inquire", AgentSpec("inquire", None, False, "INQUIRE over every
 AGENTS.register(
     "inquire-weighted",
     AgentSpec("inquire-weighted", None, True, "INQUIRE over every type the domain offers, gains weighted by cost"),
+)
+AGENTS.register(
+    "dempref",
+    AgentSpec(
+        "dempref",
+        DemPrefAgent.TYPES,
+        False,
+        "DemPref: n_demonstrations demonstrations (default 3), then preferences by volume removal",
+        acquisition="volume-removal",
+        factory=DemPrefAgent,
+        options={"n_demonstrations": 3},
+    ),
 )
 
 
@@ -161,7 +261,7 @@ def _single_type_specs() -> dict[str, AgentSpec]:
 
 
 def agent_names() -> list[str]:
-    """Every agent name: the INQUIRE variants and one single-type agent per interaction type."""
+    """Every agent name: the INQUIRE variants, DemPref and one single-type agent per interaction type."""
     return list(AGENTS) + list(_single_type_specs())
 
 
@@ -178,15 +278,36 @@ def agent_spec(name: str) -> AgentSpec:
 
 
 def applicable_agents(domain: Domain) -> list[str]:
-    """The agents that can run on ``domain``: INQUIRE and the single-type agents of its types."""
+    """The default agents for ``domain``: INQUIRE and the single-type agents of its types
+    (DemPref and the weighted INQUIRE are chosen by name)."""
     singles = [s.name for s in _single_type_specs().values() if s.interactions[0] in domain.interactions]
     return ["inquire"] + singles
 
 
-def make_agent(name: str, domain: Domain, *, costs: Mapping[str, float] | None = None, **kwargs: Any) -> InquireAgent:
-    """Build the agent called ``name`` for ``domain``; ``costs`` feed a weighted agent."""
+def make_agent(
+    name: str,
+    domain: Domain,
+    *,
+    costs: Mapping[str, float] | None = None,
+    acquisition: "str | Acquisition | None" = None,
+    **kwargs: Any,
+) -> InquireAgent:
+    """Build the agent called ``name`` for ``domain``; ``costs`` feed a weighted agent.
+
+    ``acquisition`` scores the queries (``None``: information gain); an agent
+    whose spec fixes its own acquisition (DemPref: volume removal) keeps it.
+    Other keyword options go to the agent's constructor, over the spec's
+    defaults (e.g. ``make_agent("dempref", domain, n_demonstrations=3)``).
+    """
     spec = agent_spec(name)
-    types = spec.interactions if spec.interactions is not None else domain.interactions
     if spec.weighted and costs is None:
         raise ConfigurationError(f"agent {name!r} weighs by cost: give costs")
-    return InquireAgent(domain, types, costs=costs if spec.weighted else None, name=name, **kwargs)
+    options: dict[str, Any] = {**spec.options, **kwargs}
+    chosen = spec.acquisition if spec.acquisition is not None else acquisition
+    if chosen is not None:
+        options["acquisition"] = chosen
+    costs = costs if spec.weighted else None
+    if spec.factory is not None:
+        return spec.factory(domain, costs=costs, name=name, **options)
+    types = spec.interactions if spec.interactions is not None else domain.interactions
+    return InquireAgent(domain, types, costs=costs, name=name, **options)
