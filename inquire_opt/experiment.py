@@ -7,11 +7,28 @@ are for, so the records do not depend on the order units run in:
 - ``(0, task)``: the ground truth ``w*`` and the X test states of a task;
 - ``(1, task, run)``: the K query states of a run (one state repeated K times
   in the static-state condition);
-- ``(2, task, run, crc32(agent))``: the agent's own draws (trajectory samples,
-  belief), the teacher's and the evaluation's, as three spawned children.
+- ``(2, task, run, crc32(agent))``: the agent's own draws (belief, the binary
+  update's fresh samples), the teacher's and the evaluation's, as three
+  spawned children;
+- ``(3, task, run, k)``: the N trajectories sampled from query state k of a run,
+  shared by every agent (common random numbers: agents are compared on the
+  same sample sets, and a campaign samples each set once, not once per agent);
+- ``(4, task, x)``: the N trajectories of test state x (``performance="samples"``).
 
-Every agent thus sees the same tasks, test states, ground truths and query
-states, and adding an agent changes no other agent's records.
+Every agent thus sees the same tasks, test states, ground truths, query
+states and sample sets, and adding an agent changes no other agent's records.
+
+A unit's inputs that do not depend on the agent are computed by
+:func:`prepare_task` and :func:`prepare_run`; they are pure functions of the
+configuration, so a campaign can compute them once and hand them to its
+workers (:mod:`inquire_opt.campaign`) without changing any record.
+
+Performance (``performance``): ``"optimise"`` scores the domain's optimised
+trajectory under ``w_hat`` against the optimised best and worst under ``w*``;
+``"samples"`` is the reference implementation's metric: within a fixed set of
+N sampled trajectories per test state, the best one under ``w_hat`` scored
+between the set's worst and best under ``w*`` (no optimiser per query, so a
+campaign can afford it every query; it stays in [0, 1]).
 """
 
 from __future__ import annotations
@@ -19,7 +36,7 @@ from __future__ import annotations
 import math
 import time
 import zlib
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any, Callable, Iterator, Mapping
 
 import numpy as np
@@ -31,7 +48,20 @@ from .errors import ConfigurationError
 from .evaluation import distance, performance
 from .teachers import OracleTeacher
 
-__all__ = ["ExperimentConfig", "Unit", "run_unit", "iter_units", "run_experiment", "RECORD_FIELDS"]
+__all__ = [
+    "ExperimentConfig",
+    "Unit",
+    "TaskData",
+    "prepare_task",
+    "prepare_run",
+    "run_unit",
+    "iter_units",
+    "run_experiment",
+    "RECORD_FIELDS",
+    "PERFORMANCE_MODES",
+]
+
+PERFORMANCE_MODES = ("optimise", "samples")
 
 RECORD_FIELDS = (
     "agent",
@@ -78,6 +108,9 @@ class ExperimentConfig:
     solver: str = "gradient-ascent"
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     domain_options: Mapping[str, Any] = field(default_factory=dict)
+    performance: str = "optimise"  # or "samples": see the module docstring
+    acquisition: str = "information-gain"
+    agent_options: Mapping[str, Any] = field(default_factory=dict)
 
     def resolve(self) -> "ExperimentConfig":
         """A validated copy with ``agents`` filled in; raises :class:`ConfigurationError`."""
@@ -95,6 +128,13 @@ class ExperimentConfig:
         if self.static_state and not domain.has_state:
             raise ConfigurationError(f"{domain.name} has no state, so it has no static-state condition")
         costs = validate_costs(self.costs)
+        if self.performance not in PERFORMANCE_MODES:
+            raise ConfigurationError(
+                f"performance must be one of {', '.join(PERFORMANCE_MODES)}, got {self.performance!r}"
+            )
+        from .acquisition import ACQUISITIONS
+
+        ACQUISITIONS.get(self.acquisition)  # unknown name: an error with close matches
         agents = tuple(self.agents) if self.agents else tuple(applicable_agents(domain))
         if len(set(agents)) != len(agents):
             raise ConfigurationError(f"an agent is named twice: {agents}")
@@ -130,6 +170,18 @@ class ExperimentConfig:
         d["agents"] = list(d["agents"]) if d["agents"] is not None else None
         return d
 
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> "ExperimentConfig":
+        """The inverse of :meth:`to_json` (unknown keys are an error)."""
+        known = {f.name for f in fields(cls)}
+        extra = sorted(set(d) - known)
+        if extra:
+            raise ConfigurationError(f"unknown configuration keys {extra}")
+        d = dict(d)
+        if d.get("agents") is not None:
+            d["agents"] = tuple(d["agents"])
+        return cls(**d)
+
 
 @dataclass(frozen=True)
 class Unit:
@@ -148,21 +200,36 @@ def _agent_key(name: str) -> int:
     return zlib.crc32(name.encode("utf-8"))
 
 
-@dataclass
-class _Task:
+@dataclass(frozen=True, eq=False)
+class TaskData:
+    """What every unit of a task shares: ``w*``, the X test states, and the rewards
+    under ``w*`` that scale performance (``test_phi``: the test states' sample
+    sets, for ``performance="samples"``)."""
+
+    task: int
     w_star: np.ndarray
     test_states: list
     reward_max: np.ndarray
     reward_min: np.ndarray
+    test_phi: list | None = None
 
 
-def _make_task(config: ExperimentConfig, domain: Domain, task: int) -> _Task:
+def prepare_task(config: ExperimentConfig, task: int, domain: Domain | None = None) -> TaskData:
+    """A task's ground truth, test states and performance scale (seeds ``(0, task)``, ``(4, task, x)``)."""
+    domain = domain or config.make_domain()
     rng = _rng(config.seed, 0, task)
     w_star = domain.random_weights(rng)
     states = [domain.random_state(rng) for _ in range(config.tests)]
+    if config.performance == "samples":
+        test_phi = [
+            domain.sample_trajectories(s, config.n_samples, _rng(config.seed, 4, task, x)).phi
+            for x, s in enumerate(states)
+        ]
+        rewards = [phi @ w_star for phi in test_phi]
+        return TaskData(task, w_star, states, np.array([r.max() for r in rewards]), np.array([r.min() for r in rewards]), test_phi)
     r_max = np.array([domain.optimal_trajectory(s, w_star, rng).reward(w_star) for s in states])
     r_min = np.array([domain.least_optimal_trajectory(s, w_star, rng).reward(w_star) for s in states])
-    return _Task(w_star, states, r_max, r_min)
+    return TaskData(task, w_star, states, r_max, r_min)
 
 
 def _query_states(config: ExperimentConfig, domain: Domain, task: int, run: int) -> list:
@@ -172,11 +239,22 @@ def _query_states(config: ExperimentConfig, domain: Domain, task: int, run: int)
     return [domain.random_state(rng) for _ in range(config.n_queries)]
 
 
+def prepare_run(config: ExperimentConfig, task: int, run: int, domain: Domain | None = None) -> list:
+    """The K sample sets of a run's query states, shared by its agents (seeds ``(3, task, run, k)``)."""
+    domain = domain or config.make_domain()
+    states = _query_states(config, domain, task, run)
+    return [
+        domain.sample_trajectories(state, config.n_samples, _rng(config.seed, 3, task, run, k))
+        for k, state in enumerate(states)
+    ]
+
+
 def iter_units(config: ExperimentConfig) -> Iterator[Unit]:
-    """Every unit of a resolved configuration, in a fixed order."""
+    """Every unit of a resolved configuration, in a fixed order: by task, run, then
+    agent, so the agents of a run come together and can share its sample sets."""
     for task in range(config.tasks):
-        for agent in config.agents or ():
-            for run in range(config.runs):
+        for run in range(config.runs):
+            for agent in config.agents or ():
                 yield Unit(agent, task, run)
 
 
@@ -186,22 +264,28 @@ def run_unit(
     *,
     domain: Domain | None = None,
     task_cache: dict | None = None,
+    run_samples: list | None = None,
     sampler=None,
     on_query: Callable[[], None] | None = None,
 ) -> tuple[list[dict], dict]:
     """Algorithm 3 for one unit: K + 1 records (index 0 before any query) and timing info.
 
-    ``config`` must be resolved.  ``task_cache`` (task -> task data) saves
-    recomputing a task's optimal test trajectories for every agent and run;
+    ``config`` must be resolved.  ``task_cache`` (task -> :class:`TaskData`) saves
+    recomputing a task's data for every agent and run; ``run_samples`` are the
+    run's sample sets from :func:`prepare_run` (computed here when not given);
     ``sampler`` reuses one belief sampler (and its compiled solvers) across units.
+    The records do not depend on which of these are given.
     """
     t0 = time.perf_counter()
     domain = domain or config.make_domain()
     cache = task_cache if task_cache is not None else {}
     if unit.task not in cache:
-        cache[unit.task] = _make_task(config, domain, unit.task)
-    task: _Task = cache[unit.task]
+        cache[unit.task] = prepare_task(config, unit.task, domain)
+    task: TaskData = cache[unit.task]
     states = _query_states(config, domain, unit.task, unit.run)
+    samples = run_samples if run_samples is not None else prepare_run(config, unit.task, unit.run, domain)
+    if len(samples) != len(states):
+        raise ConfigurationError(f"run_samples holds {len(samples)} sample sets for {len(states)} queries")
     seq = np.random.SeedSequence(config.seed, spawn_key=(2, unit.task, unit.run, _agent_key(unit.agent)))
     agent_rng, teacher_rng, eval_rng = (np.random.Generator(np.random.PCG64(s)) for s in seq.spawn(3))
     agent = make_agent(
@@ -212,6 +296,8 @@ def run_unit(
         n_weights=config.n_weights,
         beta=config.beta,
         sampler=sampler if sampler is not None else config.make_sampler(),
+        acquisition=config.acquisition,
+        **dict(config.agent_options.get(unit.agent, {})),
     )
     stats_before = dict(getattr(domain, "stats", {}))
     teacher = OracleTeacher(
@@ -219,10 +305,14 @@ def run_unit(
     )
     belief = agent.reset(agent_rng)
 
+    def test_rewards(w_hat: np.ndarray) -> np.ndarray:
+        if task.test_phi is not None:  # performance="samples": the best of each test state's set under w_hat
+            return np.array([phi[int(np.argmax(phi @ w_hat))] @ task.w_star for phi in task.test_phi])
+        return np.array([domain.optimal_trajectory(s, w_hat, eval_rng).reward(task.w_star) for s in task.test_states])
+
     def record(k: int, interaction: str, gain: float, cost: float, cumulative: float) -> dict:
         w_hat = belief.w_hat
-        rewards = np.array([domain.optimal_trajectory(s, w_hat, eval_rng).reward(task.w_star) for s in task.test_states])
-        perf = performance(rewards, task.reward_min, task.reward_max)
+        perf = performance(test_rewards(w_hat), task.reward_min, task.reward_max)
         return {
             "agent": unit.agent,
             "task": unit.task,
@@ -242,8 +332,8 @@ def run_unit(
     records = [record(0, "", 0.0, 0.0, 0.0)]
     cumulative = 0.0
     update_time = 0.0
-    for k, state in enumerate(states, start=1):
-        selection = agent.select(state, agent_rng)
+    for k, (state, sample_set) in enumerate(zip(states, samples), start=1):
+        selection = agent.select(state, agent_rng, samples=sample_set)
         answer = teacher.answer(selection.query, teacher_rng)
         tu = time.perf_counter()
         belief = agent.learn(selection.query, answer, agent_rng)
@@ -283,8 +373,15 @@ def run_experiment(
     cache: dict = {}
     records: list[dict] = []
     timings: list[dict] = []
+    run_cache: dict = {}
     for unit in iter_units(config):
-        unit_records, timing = run_unit(config, unit, domain=domain, task_cache=cache, sampler=sampler, on_query=on_query)
+        key = (unit.task, unit.run)
+        if key not in run_cache:
+            run_cache.clear()  # units come run by run (iter_units): keep one run
+            run_cache[key] = prepare_run(config, unit.task, unit.run, domain)
+        unit_records, timing = run_unit(
+            config, unit, domain=domain, task_cache=cache, run_samples=run_cache[key], sampler=sampler, on_query=on_query
+        )
         records += unit_records
         timings.append(timing)
         if on_unit is not None:
