@@ -1,0 +1,211 @@
+"""Campaigns: the same records for any worker count, backend or interruption."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from inquire_opt.campaign import (
+    CampaignConfig,
+    CampaignError,
+    CampaignFolder,
+    Condition,
+    iter_campaign_units,
+    run_campaign,
+)
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.experiment import Unit, run_unit
+
+ROOT = Path(__file__).resolve().parents[1]
+
+BASE = {"n_samples": 12, "n_weights": 6, "n_queries": 3, "runs": 2, "tests": 2, "performance": "samples"}
+
+
+def tiny(**base) -> CampaignConfig:
+    return CampaignConfig(
+        conditions=(Condition("parameter-estimation"), Condition("lds", True)),
+        agents=("inquire", "demo-only", "preferences-only"),
+        base={**BASE, **base},
+        domain_options={"lds": {"n_starts": 1}},
+    )
+
+
+def records_of(folder) -> list[dict]:
+    config = CampaignFolder(folder).config()
+    records, _ = CampaignFolder(folder).collect(config.experiments(), config.fingerprint())
+    return records
+
+
+@pytest.fixture(scope="module")
+def serial_records(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial") / "c"
+    result = run_campaign(tiny(), out, backend="serial")
+    assert result.status == "finished"
+    return result.records
+
+
+def test_units_cover_agents_that_apply(serial_records):
+    units = {(r["condition"], r["agent"], r["run"]) for r in serial_records}
+    # demonstrations do not exist in parameter estimation: demo-only runs on lds only
+    assert ("parameter_estimation", "demo-only", 0) not in units
+    assert ("lds_static", "demo-only", 1) in units
+    assert len(units) == 2 * 2 + 3 * 2
+    assert len(serial_records) == len(units) * (BASE["n_queries"] + 1)
+
+
+def test_campaign_unit_equals_a_lone_run_unit(serial_records):
+    """Preparing tasks and sample sets once, in other processes, changes no record."""
+    cfg = tiny().experiments()["lds_static"]
+    records, _ = run_unit(cfg, Unit("inquire", 0, 1))
+    ours = [
+        {k: v for k, v in r.items() if k != "condition"}
+        for r in serial_records
+        if r["condition"] == "lds_static" and r["agent"] == "inquire" and r["run"] == 1
+    ]
+    assert ours == json.loads(json.dumps(records))
+
+
+def test_two_workers_give_the_same_records(serial_records, tmp_path):
+    result = run_campaign(tiny(), tmp_path / "c", backend="local", workers=2)
+    assert result.records == serial_records
+
+
+def test_ray_backend_gives_the_same_records(serial_records, tmp_path):
+    pytest.importorskip("ray", reason="Ray is not installed (pip install 'inquire-opt[ray]')")
+    import ray
+
+    try:
+        result = run_campaign(tiny(), tmp_path / "c", backend="ray", workers=2)
+    finally:
+        ray.shutdown()
+    assert result.records == serial_records
+
+
+def test_resume_runs_only_missing_units(serial_records, tmp_path):
+    out = tmp_path / "c"
+    run_campaign(tiny(), out, backend="serial")
+    units = sorted((out / "units").rglob("*.json"))
+    for path in units[::3]:
+        path.unlink()
+    (units[1].parent / f".{units[1].name}.123.tmp").write_text("half a unit")  # an interrupted write
+    result = run_campaign(tiny(), out, resume=True, backend="serial")
+    assert result.ran_units == len(units[::3])
+    assert result.records == serial_records
+    assert not list(out.rglob("*.tmp"))
+
+
+def test_a_corrupt_unit_file_is_reported_not_overwritten(tmp_path):
+    out = tmp_path / "c"
+    run_campaign(tiny(), out, backend="serial")
+    victim = sorted((out / "units").rglob("*.json"))[2]
+    victim.write_text('{"format": "inquire-opt unit v1", "records": [')  # cut short
+    before = victim.read_bytes()
+    with pytest.raises(CampaignError, match="corrupt") as err:
+        run_campaign(tiny(), out, resume=True, backend="serial")
+    assert victim.relative_to(out).as_posix() in str(err.value)
+    assert victim.read_bytes() == before
+
+
+def test_foreign_files_are_reported(tmp_path):
+    out = tmp_path / "c"
+    run_campaign(tiny(), out, backend="serial")
+    stray = out / "units" / "lds_static" / "notes.json"
+    stray.write_text("{}")
+    other = out / "my-plot.png"
+    other.write_bytes(b"not ours")
+    with pytest.raises(CampaignError) as err:
+        run_campaign(tiny(), out, resume=True, backend="serial")
+    assert "units/lds_static/notes.json" in str(err.value) and "my-plot.png" in str(err.value)
+    assert stray.read_text() == "{}" and other.read_bytes() == b"not ours"
+
+
+def test_a_unit_of_another_campaign_is_reported(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    run_campaign(tiny(), a, backend="serial")
+    run_campaign(tiny(seed=1), b, backend="serial")
+    rel = "units/lds_static/inquire-t0-r0.json"
+    (a / rel).write_bytes((b / rel).read_bytes())
+    with pytest.raises(CampaignError, match="another campaign"):
+        run_campaign(tiny(), a, resume=True, backend="serial")
+
+
+def test_resume_refuses_other_settings_and_new_folders_refuse_old_ones(tmp_path):
+    out = tmp_path / "c"
+    run_campaign(tiny(), out, backend="serial")
+    with pytest.raises(CampaignError, match="another campaign"):
+        run_campaign(tiny(seed=3), out, resume=True, backend="serial")
+    with pytest.raises(ConfigurationError, match="not empty"):
+        run_campaign(tiny(), out, backend="serial")
+    with pytest.raises(CampaignError, match="not a campaign folder"):
+        run_campaign(tiny(), tmp_path / "nothing", resume=True, backend="serial")
+
+
+def test_bad_campaign_settings_write_nothing(tmp_path):
+    with pytest.raises(ConfigurationError, match="backend"):
+        run_campaign(tiny(), tmp_path / "a", backend="threads")
+    with pytest.raises(ConfigurationError):
+        run_campaign(CampaignConfig((Condition("lds", True),), ("inquire",), {"runs": 0}), tmp_path / "b")
+    with pytest.raises(ConfigurationError, match="agent"):
+        run_campaign(CampaignConfig((Condition("lds", True),), ("inquirer",), BASE), tmp_path / "c")
+    with pytest.raises(ConfigurationError, match="workers"):
+        run_campaign(tiny(), tmp_path / "d", workers=0)
+    assert not any(tmp_path.iterdir())
+
+
+_CHILD = textwrap.dedent(
+    """
+    import sys
+    sys.path.insert(0, {tests!r})
+    from test_campaign import tiny
+    from inquire_opt.campaign import run_campaign
+    run_campaign(tiny(runs=4), {out!r}, backend="local", workers=2, resume={resume})
+    """
+)
+
+
+def _start(out: Path, resume: bool) -> subprocess.Popen:
+    code = _CHILD.format(tests=str(ROOT / "tests"), out=str(out), resume=resume)
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+    return subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+
+
+def _wait_for_units(out: Path, n: int, proc: subprocess.Popen, timeout: float = 240.0) -> None:
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        if len(list((out / "units").rglob("*.json"))) >= n:
+            return
+        if proc.poll() is not None:
+            _, err = proc.communicate()
+            raise AssertionError(f"campaign ended early: {err.decode()[-2000:]}")
+        time.sleep(0.05)
+    raise AssertionError("no units appeared")
+
+
+@pytest.mark.parametrize("how", ["kill", "interrupt"])
+def test_resume_after_a_kill_gives_the_uninterrupted_records(tmp_path, how):
+    reference = run_campaign(tiny(runs=4), tmp_path / "ref", backend="serial").records
+    out = tmp_path / "c"
+    proc = _start(out, resume=False)
+    _wait_for_units(out, 3, proc)
+    if how == "kill":  # the whole process group: the driver and its workers, no clean-up
+        os.killpg(proc.pid, signal.SIGKILL)
+    else:  # Ctrl-C
+        os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)  # also closes the pipes
+    total = len(list(iter_campaign_units(tiny(runs=4).experiments())))
+    finished = len(list((out / "units").rglob("*.json")))
+    assert finished < total, "the campaign finished before it was stopped; the test proves nothing"
+    if how == "interrupt":
+        assert json.loads((out / "campaign.json").read_text())["status"] == "interrupted"
+    resumed = run_campaign(tiny(runs=4), out, resume=True, backend="local", workers=2)
+    assert resumed.ran_units == total - finished
+    assert resumed.records == reference
