@@ -1,9 +1,16 @@
 """The ``inquire-opt`` command.
 
-``inquire-opt run`` runs Algorithm 3 for a set of agents on one domain
-condition, shows progress, writes a run folder (see :mod:`inquire_opt.results`)
-and prints the AUC table beside the paper's values.  Every option is checked
-before anything is written: a bad value exits with status 2 and no output.
+- ``inquire-opt run`` runs Algorithm 3 for a set of agents on one domain
+  condition, shows progress, writes a run folder (see :mod:`inquire_opt.results`)
+  and prints the AUC table beside the paper's values.
+- ``inquire-opt reproduce [--fast]`` runs the paper's whole evaluation as a
+  campaign (:mod:`inquire_opt.campaign`): every domain condition and agent,
+  in parallel, resumable with ``--resume``; it writes the AUC tables and the
+  figures (:mod:`inquire_opt.report`).
+- ``inquire-opt report FOLDER`` redraws the tables and figures from saved records.
+
+Every option is checked before anything is written: a bad value exits with
+status 2 and no output; Ctrl-C exits with 130, the finished work saved.
 """
 
 from __future__ import annotations
@@ -11,6 +18,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from datetime import datetime
 from pathlib import Path
 from typing import Sequence
@@ -19,9 +27,9 @@ from .agents import agent_names
 from .belief import BELIEFS
 from .costs import PAPER_COSTS, parse_costs
 from .domain import DOMAINS
-from .errors import InquireError
+from .errors import ConfigurationError, InquireError
 from .evaluation import auc_table
-from .experiment import RECORD_FIELDS, ExperimentConfig, iter_units, run_unit
+from .experiment import RECORD_FIELDS, ExperimentConfig, iter_units, prepare_run, run_unit
 from .interactions import INTERACTIONS
 from .progress import Progress
 from .results import RunFolder
@@ -87,6 +95,39 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--static-state", action="store_true", help="ask every query from one state (domains with a state)")
     run.add_argument("--out", default=None, help="run folder to create (default: runs/DOMAIN-TIMESTAMP); must not hold files")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    rep = sub.add_parser(
+        "reproduce",
+        help="run the paper's whole evaluation (Figs. 1-4) as a parallel, resumable campaign",
+        description="Run the paper's evaluation: parameter estimation, the linear system, Lunar Lander and pizza "
+        "(static and changing state), INQUIRE unweighted and cost-weighted, DemPref and the single-type agents, "
+        "at the paper's configuration (N=1000, M=100, K=20, 10 runs, 10 test states). Writes the AUC tables beside "
+        "the paper's and the figures. --fast runs the same shape in minutes.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    rep.add_argument("--fast", action="store_true", help="a minutes-long preset of the same shape (N=40, M=20, K=6, 2 runs)")
+    rep.add_argument("--out", default=None, help="campaign folder (default: runs/reproduce[-fast]-TIMESTAMP)")
+    rep.add_argument("--resume", metavar="FOLDER", default=None,
+                     help="resume the campaign in FOLDER: run only its missing units (its own settings are used)")
+    rep.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
+    rep.add_argument("--backend", default="local", choices=("local", "ray", "serial"),
+                     help="local: joblib worker processes; ray: joblib's Ray backend (RAY_ADDRESS for a cluster); "
+                     "serial: this process")
+    rep.add_argument("--conditions", default=None,
+                     help="comma-separated subset of the conditions (e.g. lds_static,lander_changing)")
+    rep.add_argument("--agents", default=None, help="comma-separated subset of the agents")
+    rep.add_argument("--runs", type=int, default=None, help="runs per condition and agent (default: the preset's)")
+    rep.add_argument("--seed", type=int, default=None, help="root seed (default 0)")
+    rep.add_argument("--quiet", action="store_true", help="no progress display")
+
+    show = sub.add_parser(
+        "report",
+        help="redraw the AUC tables and figures of a run or campaign folder from its saved records",
+        description="Read the records of FOLDER (a reproduce campaign, finished or not, or a run folder) and "
+        "write auc.csv, auc.md, records.csv and figures/ into it (or into --out).",
+    )
+    show.add_argument("folder", metavar="FOLDER")
+    show.add_argument("--out", default=None, help="write the report here instead of into FOLDER")
     return parser
 
 
@@ -120,14 +161,18 @@ def _run(args: argparse.Namespace) -> int:
     domain = config.make_domain()
     sampler = config.make_sampler()
     cache: dict = {}
+    run_samples: dict = {}
     records: list[dict] = []
     timings: list[dict] = []
     started = time.perf_counter()
     try:
         for unit in units:
             progress.status = f"{unit.agent} task {unit.task} run {unit.run}"
+            if (unit.task, unit.run) not in run_samples:  # units come run by run: keep one run's sample sets
+                run_samples = {(unit.task, unit.run): prepare_run(config, unit.task, unit.run, domain)}
             unit_records, timing = run_unit(
-                config, unit, domain=domain, task_cache=cache, sampler=sampler, on_query=progress.advance
+                config, unit, domain=domain, task_cache=cache, run_samples=run_samples[(unit.task, unit.run)],
+                sampler=sampler, on_query=progress.advance,
             )
             records += unit_records
             timings.append(timing)
@@ -151,6 +196,96 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _campaign_config(args: argparse.Namespace):
+    from .campaign import Condition, fast_campaign, paper_campaign
+
+    overrides = {}
+    if args.runs is not None:
+        overrides["runs"] = args.runs
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    config = (fast_campaign if args.fast else paper_campaign)(**overrides)
+    if args.conditions:
+        wanted = [Condition.parse(c) for c in args.conditions.split(",") if c.strip()]
+        known = {c.name: c for c in config.conditions}
+        unknown = [c.name for c in wanted if c.name not in known]
+        if unknown:
+            raise ConfigurationError(f"unknown conditions {unknown}; known: {', '.join(known)}")
+        config = replace(config, conditions=tuple(known[c.name] for c in wanted))
+    if args.agents:
+        config = replace(config, agents=tuple(a.strip() for a in args.agents.split(",") if a.strip()))
+    return config
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    import os
+
+    from .campaign import CampaignFolder, run_campaign
+    from .report import write_report
+
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    if workers < 1:
+        raise ConfigurationError(f"--workers must be >= 1, got {workers}")
+    if args.resume:
+        if args.out or args.fast or args.conditions or args.agents or args.runs is not None or args.seed is not None:
+            raise ConfigurationError("--resume takes the campaign's own settings: give only --workers/--backend/--quiet")
+        out = args.resume
+        config = CampaignFolder(out).config()
+    else:
+        config = _campaign_config(args)
+        stamp = f"{datetime.now():%Y%m%d-%H%M%S}"
+        out = args.out or str(Path("runs") / f"reproduce{'-fast' if args.fast else ''}-{stamp}")
+    experiments = config.experiments()  # every check before anything is written
+    k = next(iter(experiments.values())).n_queries
+    n_units = sum(len(c.agents) * c.runs * c.tasks for c in experiments.values())
+    if not args.quiet:
+        print(f"{config.name}: {len(experiments)} conditions, {n_units} learning runs, {workers} worker(s) "
+              f"({args.backend}); folder {out}", file=sys.stderr)
+    progress: dict = {}
+
+    def on_progress(done: int, total: int, what: str) -> None:
+        if args.quiet:
+            return
+        bar = progress.get("bar")
+        if bar is None:
+            bar = progress["bar"] = Progress(total, label="steps", interval=60.0)
+        bar.advance(status=what)
+
+    def finish(folder, records, timings) -> None:
+        write_report(folder.path, records, timings, n_queries=k)
+
+    try:
+        result = run_campaign(config, out, resume=bool(args.resume), workers=workers, backend=args.backend,
+                              on_progress=on_progress, finish=finish)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: finished units are saved; continue with: inquire-opt reproduce --resume {out}",
+              file=sys.stderr)
+        return 130
+    except InquireError:
+        raise
+    except Exception as exc:  # a dead worker, a lost Ray node: finished units are saved
+        print(f"inquire-opt: the campaign stopped ({type(exc).__name__}: {exc}); finished units are saved; "
+              f"continue with: inquire-opt reproduce --resume {out}", file=sys.stderr)
+        return 1
+    md = (Path(result.folder) / "auc.md").read_text(encoding="utf-8")
+    print(f"{config.name}: {result.ran_units} learning runs in {result.wall_seconds:.1f} s wall time "
+          f"({workers} worker(s), {args.backend})")
+    print(md, end="")
+    print(f"results and figures: {result.folder}")
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from .report import load_records, write_report
+
+    records, timings, k = load_records(args.folder)
+    out = args.out or args.folder
+    report = write_report(out, records, timings, n_queries=k)
+    print(report["markdown"], end="")
+    print(f"figures: {', '.join(str(p) for p in report['figures'])}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -160,6 +295,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "run":
             return _run(args)
+        if args.command == "reproduce":
+            return _reproduce(args)
+        if args.command == "report":
+            return _report(args)
     except InquireError as exc:
         print(f"inquire-opt: error: {exc}", file=sys.stderr)
         return 2

@@ -1,0 +1,210 @@
+"""Tables and figures of a campaign (or of one ``inquire-opt run`` folder), from saved records.
+
+:func:`write_report` writes, into a run folder:
+
+    records.csv     every per-query record, with its condition (columnar, one row per query)
+    units.csv       wall time and teacher/domain statistics per unit
+    auc.csv         condition, agent, metric, value, paper: the AUC of every curve beside Fig. 4
+    auc.md          the same as Markdown: one table per metric, a column per condition,
+                    each cell "ours (paper)"
+    figures/        distance.png, performance.png, cost.png (Figs. 2-3), interaction_types.png (Fig. 1)
+
+:func:`load_records` reads the records back from a campaign folder (its unit
+files) or a ``run`` folder (``records.csv`` and ``config.json``), so
+``inquire-opt report FOLDER`` redraws everything without rerunning anything.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from pathlib import Path
+from typing import Mapping, Sequence
+
+from .errors import ConfigurationError
+from .evaluation import auc_table
+from .reference import PAPER_AUC, paper_value
+
+__all__ = ["auc_by_condition", "auc_rows", "format_auc_markdown", "write_report", "load_records", "PAPER_COLUMNS"]
+
+METRICS = ("distance", "performance", "cost")
+#: the paper's table columns (Fig. 4), in its order; the campaign's condition names match them
+PAPER_COLUMNS = ("parameter_estimation", "lds_static", "lds_changing", "lander_static", "lander_changing")
+_CONDITION_ORDER = PAPER_COLUMNS + ("pizza_static", "pizza_changing")
+_AGENT_ORDER = (
+    "inquire",
+    "inquire-weighted",
+    "dempref",
+    "demo-only",
+    "preferences-only",
+    "corrections-only",
+    "binary-only",
+)
+
+
+def _order(names, preferred: Sequence[str]) -> list[str]:
+    names = list(dict.fromkeys(names))
+    return [n for n in preferred if n in names] + sorted(n for n in names if n not in preferred)
+
+
+def auc_by_condition(records: Sequence[Mapping]) -> dict[str, dict[str, dict[str, float]]]:
+    """condition -> agent -> metric -> AUC (see :func:`evaluation.auc_table`)."""
+    if not records:
+        raise ConfigurationError("no records to summarise")
+    by_condition: dict[str, list[Mapping]] = {}
+    for r in records:
+        by_condition.setdefault(str(r["condition"]), []).append(r)
+    return {c: auc_table(by_condition[c]) for c in _order(by_condition, _CONDITION_ORDER)}
+
+
+def _paper(metric: str, agent: str, condition: str) -> float | None:
+    return paper_value(metric, agent, condition if condition in PAPER_COLUMNS else None)
+
+
+def _paper_mean(metric: str, agent: str) -> float | None:
+    key_agent = "inquire" if agent == "inquire-weighted" and metric == "cost" else agent
+    if (agent == "inquire" and metric == "cost") or (agent == "inquire-weighted" and metric != "cost"):
+        return None
+    return PAPER_AUC.get((metric, key_agent), {}).get("mean")
+
+
+def _our_mean(tables, metric: str, agent: str) -> float | None:
+    """Our mean over the paper's columns, over the same cells the paper averages
+    (every paper column it has a value for); None unless all of them are present."""
+    cells = [c for c in PAPER_COLUMNS if _paper(metric, agent, c) is not None]
+    if not cells or any(metric not in tables.get(c, {}).get(agent, {}) for c in cells):
+        return None
+    return sum(tables[c][agent][metric] for c in cells) / len(cells)
+
+
+def auc_rows(tables: Mapping[str, Mapping[str, Mapping[str, float]]]) -> list[dict]:
+    """Long rows: condition, agent, metric, value, paper (the mean rows use condition "mean")."""
+    rows = []
+    agents = _order((a for t in tables.values() for a in t), _AGENT_ORDER)
+    for metric in METRICS:
+        for agent in agents:
+            for cond, table in tables.items():
+                if agent in table:
+                    rows.append(
+                        {"condition": cond, "agent": agent, "metric": metric, "value": table[agent].get(metric),
+                         "paper": _paper(metric, agent, cond)}
+                    )
+            mean = _our_mean(tables, metric, agent)
+            if mean is not None:
+                rows.append({"condition": "mean", "agent": agent, "metric": metric, "value": mean,
+                             "paper": _paper_mean(metric, agent)})
+    return rows
+
+
+def format_auc_markdown(tables: Mapping[str, Mapping[str, Mapping[str, float]]], *, n_queries: int | None = None) -> str:
+    """One Markdown table per metric: a row per agent, a column per condition (and
+    the mean over the paper's columns when all are present), cells "ours (paper)"."""
+    conditions = list(tables)
+    agents = _order((a for t in tables.values() for a in t), _AGENT_ORDER)
+    show_mean = all(c in tables for c in PAPER_COLUMNS)
+
+    def cell(value, paper) -> str:
+        if value is None or (isinstance(value, float) and math.isnan(value)):
+            return ""
+        return f"{value:.2f}" + (f" ({paper:.2f})" if paper is not None else "")
+
+    out = []
+    better = {"distance": "lower is better", "performance": "higher is better", "cost": "lower is better"}
+    for metric in METRICS:
+        out.append(f"**{metric} AUC** ({better[metric]}; the paper's Fig. 4 value in parentheses)")
+        out.append("")
+        head = ["agent"] + conditions + (["mean"] if show_mean else [])
+        out.append("| " + " | ".join(head) + " |")
+        out.append("|---|" + "---:|" * (len(head) - 1))
+        for agent in agents:
+            cells = [cell(tables[c].get(agent, {}).get(metric), _paper(metric, agent, c)) for c in conditions]
+            if show_mean:
+                cells.append(cell(_our_mean(tables, metric, agent), _paper_mean(metric, agent)))
+            out.append(f"| {agent} | " + " | ".join(cells) + " |")
+        out.append("")
+    out.append(
+        "AUC: the mean curve summed over query indices 0..K; cost: distance summed over cumulative costs 0..200. "
+        "The paper's INQUIRE cost value is its cost-weighted condition, shown on inquire-weighted."
+    )
+    if n_queries is not None and n_queries != 20:
+        out.append(f"These runs have K = {n_queries} queries, the paper's 20: the sums compare in shape only.")
+    return "\n".join(out) + "\n"
+
+
+def _atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w", encoding="utf-8", newline="") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _csv(rows: Sequence[Mapping], fields: Sequence[str]) -> str:
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(fields), lineterminator="\n", extrasaction="ignore")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: ("" if v is None else repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+    return buf.getvalue()
+
+
+def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timings: Sequence[Mapping] = (), *,
+                 n_queries: int | None = None, figures: bool = True) -> dict:
+    """Write the tables and figures of ``records`` into ``folder``; returns
+    ``{"tables": ..., "markdown": ..., "figures": [paths]}``."""
+    from .campaign import CAMPAIGN_RECORD_FIELDS
+
+    path = Path(folder)
+    path.mkdir(parents=True, exist_ok=True)
+    tables = auc_by_condition(records)
+    _atomic(path / "records.csv", _csv(records, CAMPAIGN_RECORD_FIELDS))
+    if timings:
+        fields = list(dict.fromkeys(k for t in timings for k in t))
+        _atomic(path / "units.csv", _csv(timings, fields))
+    _atomic(path / "auc.csv", _csv(auc_rows(tables), ["condition", "agent", "metric", "value", "paper"]))
+    md = format_auc_markdown(tables, n_queries=n_queries)
+    _atomic(path / "auc.md", md)
+    paths = []
+    if figures:
+        from .figures import write_figures
+
+        paths = write_figures(records, path / "figures")
+    return {"tables": tables, "markdown": md, "figures": paths}
+
+
+def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], int | None]:
+    """(records, timings, K) of a campaign folder or an ``inquire-opt run`` folder."""
+    path = Path(folder)
+    if (path / "campaign.json").is_file():
+        from .campaign import CampaignFolder
+
+        cf = CampaignFolder(path)
+        config = cf.config()
+        experiments = config.experiments()
+        records, timings = cf.collect(experiments, config.fingerprint())
+        k = next(iter(experiments.values())).n_queries
+        if not records:
+            raise ConfigurationError(f"{str(path)!r} has no finished units yet")
+        return records, timings, k
+    if (path / "config.json").is_file() and (path / "records.csv").is_file():
+        from .campaign import Condition
+
+        try:
+            config = json.loads((path / "config.json").read_text(encoding="utf-8"))
+        except ValueError as exc:
+            raise ConfigurationError(f"{path / 'config.json'} is corrupt: {exc}") from None
+        condition = Condition(config["domain"], bool(config.get("static_state"))).name
+        with open(path / "records.csv", newline="", encoding="utf-8") as fh:
+            records = [{"condition": condition, **r} for r in csv.DictReader(fh)]
+        timings = []
+        if (path / "units.csv").is_file():
+            with open(path / "units.csv", newline="", encoding="utf-8") as fh:
+                timings = [{"condition": condition, **r} for r in csv.DictReader(fh)]
+        return records, timings, int(config.get("n_queries", 20))
+    raise ConfigurationError(
+        f"{str(path)!r} is neither a campaign folder (campaign.json) nor a run folder (config.json and records.csv)"
+    )
