@@ -91,6 +91,19 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"belief sampler for the weight samples: {', '.join(BELIEFS.names())} (restarts: the paper's "
         "early-stopped gradient ascent from M random starts; metropolis: random-walk Metropolis on the sphere)",
     )
+    run.add_argument(
+        "--acquisition",
+        default="information-gain",
+        help="how queries are scored: information-gain (Eq. 9), volume-removal (expected volume removed, as in "
+        "DemPref) or random; DemPref always uses volume-removal",
+    )
+    run.add_argument(
+        "--performance",
+        default="optimise",
+        choices=("optimise", "samples"),
+        help="performance metric: optimise (the domain's optimiser under w_hat, scaled by the optimised best and "
+        "worst under w*) or samples (the reference's: the best of a fixed set of N samples per test state)",
+    )
     run.add_argument("--seed", type=int, default=0, help="root seed; every draw derives from it")
     run.add_argument("--static-state", action="store_true", help="ask every query from one state (domains with a state)")
     run.add_argument("--out", default=None, help="run folder to create (default: runs/DOMAIN-TIMESTAMP); must not hold files")
@@ -147,6 +160,8 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
         static_state=args.static_state,
         solver=args.solver,
         sampler=args.belief,
+        acquisition=args.acquisition,
+        performance=args.performance,
     ).resolve()
 
 

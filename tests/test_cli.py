@@ -103,3 +103,23 @@ def test_progress_in_a_log_prints_deciles_and_time_ticks():
     progress.advance()
     progress.advance()
     assert len(ticking.getvalue().splitlines()) == 2  # no decile changed, but the interval passed
+
+
+def test_run_with_volume_removal_and_random_acquisition(tmp_path):
+    gains = {}
+    for acq in ("volume-removal", "random"):
+        out = tmp_path / acq
+        assert main(["run", *SMALL, "--agent", "preferences-only", "--acquisition", acq, "--performance", "samples",
+                     "--out", str(out)]) == 0
+        assert json.loads((out / "config.json").read_text())["acquisition"] == acq
+        with open(out / "records.csv", newline="") as fh:
+            gains[acq] = [float(r["gain"]) for r in csv.DictReader(fh) if r["query"] != "0"]
+    # volume removal of a two-answer query is 2 P (1 - P) <= 1/2; random scores are uniform in [0, 1)
+    assert all(0 < g <= 0.5 for g in gains["volume-removal"])
+    assert all(0 <= g < 1 for g in gains["random"]) and gains["random"] != gains["volume-removal"]
+
+
+def test_unknown_acquisition_is_refused_before_anything_is_written(tmp_path, capsys):
+    assert main(["run", *SMALL, "--acquisition", "volume-remov", "--out", str(tmp_path / "x")]) == 2
+    assert "volume-removal" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
