@@ -16,7 +16,12 @@ from pathlib import Path
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 HERE = Path(__file__).resolve().parent
-QUICK = {"bench_gain": ["--sizes", "250", "500", "1000"], "bench_solvers": ["--quick"], "bench_domains": ["--quick"]}
+QUICK = {
+    "bench_gain": ["--sizes", "250", "500", "1000"],
+    "bench_solvers": ["--quick"],
+    "bench_domains": ["--quick"],
+    "bench_campaign": ["--conditions", "parameter_estimation,lds_static", "--runs", "1"],
+}
 
 
 def load(name: str):
@@ -28,7 +33,7 @@ def load(name: str):
 
 def main(argv=None) -> None:
     quick = "--quick" in (sys.argv[1:] if argv is None else argv)
-    for name in ("bench_gain", "bench_solvers", "bench_domains"):
+    for name in ("bench_gain", "bench_solvers", "bench_domains", "bench_campaign"):
         if not (HERE / f"{name}.py").exists():
             continue
         print(f"\n=== {name} ===", flush=True)

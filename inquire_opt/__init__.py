@@ -3,9 +3,13 @@
 The public API is small:
 
 - :func:`information_gain` -- the expected gain of every query of one type;
-- :class:`InquireAgent`, :func:`make_agent` -- agents (INQUIRE, single-type);
+- :class:`InquireAgent`, :class:`DemPrefAgent`, :func:`make_agent` -- agents (INQUIRE,
+  single-type, DemPref), scoring queries by an acquisition function (``ACQUISITIONS``:
+  information gain, volume removal, random);
 - :class:`OracleTeacher` -- the oracle of Appendix B.2;
 - :class:`ExperimentConfig`, :func:`run_experiment`, :func:`auc_table` -- Algorithm 3;
+- :class:`CampaignConfig`, :func:`run_campaign`, :func:`paper_campaign` -- the paper's
+  evaluation over conditions, agents, tasks and runs, parallel and resumable;
 - the data types :class:`Trajectory`, :class:`TrajectorySet`, :class:`Query`,
   :class:`Feedback`, :class:`Belief`, and :class:`FeedbackSet` for the likelihood;
 - the registries ``INTERACTIONS``, ``DOMAINS``, ``SOLVERS``, ``BELIEFS``.
@@ -15,12 +19,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .agents import InquireAgent, agent_names, make_agent
+from .acquisition import ACQUISITIONS, Acquisition, get_acquisition
+from .agents import DemPrefAgent, InquireAgent, agent_names, make_agent
 from .belief import BELIEFS, BeliefSampler, make_belief_sampler
 from .costs import PAPER_COSTS, parse_costs
 from .domain import DOMAINS, Domain, make_domain
 from .errors import ConfigurationError, InquireError, ShapeError, SolverError, UnknownNameError
 from .evaluation import auc_table
+from .campaign import CampaignConfig, Condition, fast_campaign, paper_campaign, run_campaign
 from .experiment import ExperimentConfig, run_experiment
 from .gain import GainWorkspace, reward_matrix
 from .interactions import INTERACTIONS, InteractionType, get_interaction, register_interaction
@@ -34,7 +40,16 @@ __version__ = "0.1.0"
 __all__ = [
     "information_gain",
     "InquireAgent",
+    "DemPrefAgent",
     "make_agent",
+    "Acquisition",
+    "ACQUISITIONS",
+    "get_acquisition",
+    "CampaignConfig",
+    "Condition",
+    "run_campaign",
+    "paper_campaign",
+    "fast_campaign",
     "agent_names",
     "OracleTeacher",
     "ExperimentConfig",

@@ -536,8 +536,11 @@ def run_campaign(
 
     # what to prepare: tasks (shared by a domain's conditions when they agree) and runs of units still to do
     task_keys = sorted({(u.condition, u.task) for u in todo}, key=lambda k: (list(experiments).index(k[0]), k[1]))
+    # a task does not depend on the state condition or the agents: lds_static and lds_changing share theirs
+    identity = {c: _config_json(replace(cfg, static_state=False, agents=())) for c, cfg in experiments.items()}
+    task_jobs = list(dict.fromkeys((identity[c], t) for c, t in task_keys))
     run_keys = sorted({(u.condition, u.task, u.run) for u in todo}, key=lambda k: (list(experiments).index(k[0]), k[1], k[2]))
-    total = len(task_keys) + len(run_keys) + len(todo)
+    total = len(task_jobs) + len(run_keys) + len(todo)
     count = 0
     started = time.perf_counter()
 
@@ -551,11 +554,12 @@ def run_campaign(
     executor = None
     try:
         executor = _executor(backend, workers)
-        tasks: dict[tuple[str, int], TaskData] = {}
-        calls = [(_prepare_task_job, (jsons[c], t)) for c, t in task_keys]
+        prepared: dict[tuple[str, int], TaskData] = {}
+        calls = [(_prepare_task_job, (ident, t)) for ident, t in task_jobs]
         for i, data in executor.map_unordered(calls):
-            tasks[task_keys[i]] = data
-            progress(f"prepared task {task_keys[i][1]} of {task_keys[i][0]}")
+            prepared[task_jobs[i]] = data
+            progress(f"prepared task {task_jobs[i][1]} of {json.loads(task_jobs[i][0])['domain']}")
+        tasks = {(c, t): prepared[(identity[c], t)] for c, t in task_keys}
         runs: dict[tuple[str, int, int], list] = {}
         calls = [(_prepare_run_job, (jsons[c], t, r)) for c, t, r in run_keys]
         for i, data in executor.map_unordered(calls):

@@ -209,3 +209,32 @@ def test_resume_after_a_kill_gives_the_uninterrupted_records(tmp_path, how):
     resumed = run_campaign(tiny(runs=4), out, resume=True, backend="local", workers=2)
     assert resumed.ran_units == total - finished
     assert resumed.records == reference
+
+
+def _children(pid: int) -> list[int]:
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout.split()
+    return [int(p) for p in out]
+
+
+def test_a_killed_worker_stops_the_campaign_and_resume_completes_it(tmp_path):
+    reference = run_campaign(tiny(runs=4), tmp_path / "ref", backend="serial").records
+    out = tmp_path / "c"
+    proc = _start(out, resume=False)
+    _wait_for_units(out, 3, proc)
+    # loky's workers are the driver's children running loky's worker entry point: kill one
+    workers = [
+        pid for pid in _children(proc.pid)
+        if b"loky" in Path(f"/proc/{pid}/cmdline").read_bytes() and b"resource_tracker" not in Path(f"/proc/{pid}/cmdline").read_bytes()
+    ]
+    assert workers, "no worker processes found"
+    os.kill(workers[0], signal.SIGKILL)
+    _, err = proc.communicate(timeout=120)
+    total = len(list(iter_campaign_units(tiny(runs=4).experiments())))
+    finished = len(list((out / "units").rglob("*.json")))
+    if finished == total:
+        pytest.skip("the campaign finished before the worker was killed")
+    assert proc.returncode != 0
+    status = json.loads((out / "campaign.json").read_text())["status"]
+    assert status.startswith("failed"), status
+    resumed = run_campaign(tiny(runs=4), out, resume=True, backend="local", workers=2)
+    assert resumed.records == reference
