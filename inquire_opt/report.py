@@ -177,8 +177,22 @@ def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timing
 
 
 def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], int | None]:
-    """(records, timings, K) of a campaign folder or an ``inquire-opt run`` folder."""
+    """(records, timings, K) of a campaign folder (from its unit files; from its
+    ``records.csv`` when the unit files were left out, as in published results)
+    or of an ``inquire-opt run`` folder."""
     path = Path(folder)
+    if (path / "campaign.json").is_file() and not (path / "units").is_dir() and (path / "records.csv").is_file():
+        # a campaign's published results: its tables without the unit files
+        from .campaign import CampaignFolder
+
+        config = CampaignFolder(path).config()
+        with open(path / "records.csv", newline="", encoding="utf-8") as fh:
+            records = list(csv.DictReader(fh))
+        timings = []
+        if (path / "units.csv").is_file():
+            with open(path / "units.csv", newline="", encoding="utf-8") as fh:
+                timings = list(csv.DictReader(fh))
+        return records, timings, int(config.base.get("n_queries", 20))
     if (path / "campaign.json").is_file():
         from .campaign import CampaignFolder
 

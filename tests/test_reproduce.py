@@ -99,3 +99,14 @@ def test_bad_reproduce_options_exit_2_and_write_nothing(argv, message, tmp_path,
 def test_resume_of_a_finished_campaign_runs_nothing(fast_run, capsys):
     assert main(["reproduce", "--resume", str(fast_run), "--workers", "1", "--quiet"]) == 0
     assert "0 learning runs" in capsys.readouterr().out
+
+
+def test_report_reads_published_results_without_unit_files(fast_run, tmp_path):
+    import shutil
+
+    published = tmp_path / "published"
+    published.mkdir()
+    for name in ("campaign.json", "records.csv", "units.csv"):
+        shutil.copy(fast_run / name, published / name)
+    assert main(["report", str(published)]) == 0
+    assert (published / "auc.md").read_text() == (fast_run / "auc.md").read_text()
