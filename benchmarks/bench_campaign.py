@@ -29,20 +29,17 @@ from inquire_opt.experiment import Unit, prepare_run, prepare_task, run_unit  # 
 def campaign_backends(config, workers: int) -> None:
     rows = []
     reference = None
-    for backend in ("serial", "local", "ray"):
-        if backend == "ray":
-            try:
-                import ray  # noqa: F401
-            except ImportError:
-                print("ray: not installed, skipped")
-                continue
+    try:
+        import ray
+    except ImportError:
+        ray = None
+        print("ray: not installed, skipped")
+    for backend in ("serial", "local") + (("ray",) if ray is not None else ()):
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             result = run_campaign(config, Path(tmp) / "c", backend=backend, workers=1 if backend == "serial" else workers)
             wall = time.perf_counter() - t0
         if backend == "ray":
-            import ray
-
             ray.shutdown()
         reference = reference if reference is not None else result.records
         rows.append((backend, wall, result.records == reference, len(result.timings)))

@@ -135,12 +135,13 @@ def preference_volume_removal(
     return out
 
 
-def _stable_pair_sums(r_i, r_j, ws: GainWorkspace, shape):
-    """``(sum_m sigmoid(R_i - R_j), sum_m sigmoid(R_j - R_i))`` over the last axis of the
-    broadcast block, from ``a = exp(-|R_j - R_i|)``: valid for any range of R."""
+def _sigmoid_halves(r_a, r_b, ws: GainWorkspace, shape):
+    """With ``D = R_b - R_a`` over the broadcast block: ``(a, inv, mask)`` holding
+    ``sigmoid(-|D|)``, ``sigmoid(|D|)`` and ``D > 0``, from ``exp(-|D|)`` (no overflow
+    for any range of R), in workspace buffers."""
     d, a, inv = (ws.get(k, shape) for k in ("d", "a", "inv"))
     mask = ws.get("mask", shape, dtype=bool)
-    np.subtract(r_j, r_i, out=d)  # D = R_j - R_i
+    np.subtract(r_b, r_a, out=d)
     np.greater(d, 0.0, out=mask)
     np.abs(d, out=a)
     np.negative(a, out=a)
@@ -148,6 +149,14 @@ def _stable_pair_sums(r_i, r_j, ws: GainWorkspace, shape):
     np.add(a, 1.0, out=inv)
     np.reciprocal(inv, out=inv)  # sigmoid(|D|)
     np.multiply(a, inv, out=a)  # sigmoid(-|D|)
+    return a, inv, mask
+
+
+def _stable_pair_sums(r_i, r_j, ws: GainWorkspace, shape):
+    """``(sum_m sigmoid(R_i - R_j), sum_m sigmoid(R_j - R_i))`` over the last axis of the
+    broadcast block: each from its own sigmoid, so the smaller keeps its precision."""
+    a, inv, mask = _sigmoid_halves(r_i, r_j, ws, shape)
+    d = ws.get("d", shape)
     np.copyto(d, a)
     np.copyto(d, inv, where=mask)  # sigmoid(D) = P(j)
     s_j = d.sum(axis=-1)
@@ -192,16 +201,7 @@ def correction_volume_removal(
 
 def _stable_sigmoid_block(r_q, r_c, ws: GainWorkspace, shape):
     """``sigmoid(R_c - R_q)`` over the broadcast block, in a workspace buffer."""
-    d, a, inv = (ws.get(k, shape) for k in ("d", "a", "inv"))
-    mask = ws.get("mask", shape, dtype=bool)
-    np.subtract(r_c, r_q, out=d)  # D = R_c - R_q
-    np.greater(d, 0.0, out=mask)
-    np.abs(d, out=a)
-    np.negative(a, out=a)
-    np.exp(a, out=a)
-    np.add(a, 1.0, out=inv)
-    np.reciprocal(inv, out=inv)  # sigmoid(|D|)
-    np.multiply(a, inv, out=a)  # sigmoid(-|D|)
+    a, inv, mask = _sigmoid_halves(r_q, r_c, ws, shape)
     np.copyto(a, inv, where=mask)  # sigmoid(D)
     return a
 

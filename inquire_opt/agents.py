@@ -29,6 +29,7 @@ from .registry import Registry
 from .types import Belief, Feedback, Query, TrajectorySet
 
 __all__ = [
+    "PAPER_AGENTS",
     "Selection",
     "InquireAgent",
     "DemPrefAgent",
@@ -39,6 +40,18 @@ __all__ = [
     "applicable_agents",
     "make_agent",
 ]
+
+
+#: the agents of the paper's evaluation (Section 4), in the order its tables and figures use
+PAPER_AGENTS = (
+    "inquire",
+    "inquire-weighted",
+    "dempref",
+    "demo-only",
+    "preferences-only",
+    "corrections-only",
+    "binary-only",
+)
 
 
 @dataclass(frozen=True, eq=False)

@@ -30,17 +30,17 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import re
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
-from .agents import agent_spec
+from .agents import PAPER_AGENTS, agent_spec
 from .errors import ConfigurationError, InquireError
 from .experiment import RECORD_FIELDS, ExperimentConfig, TaskData, Unit, prepare_run, prepare_task, run_unit
+from .results import atomic_write_text
 
 __all__ = [
     "Condition",
@@ -200,16 +200,6 @@ def iter_campaign_units(experiments: Mapping[str, ExperimentConfig]) -> Iterator
 
 
 # --------------------------------------------------------------------------- the run folder
-def _atomic_write_text(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w", encoding="utf-8", newline="") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
 _TMP = re.compile(r"^\..+\.\d+\.tmp$")
 #: files and folders of a campaign folder besides the unit files; all rebuilt from the units
 _DERIVED = {"campaign.json", "records.csv", "units.csv", "auc.csv", "auc.md", "figures", "units"}
@@ -247,7 +237,7 @@ class CampaignFolder:
 
     def write_meta(self, config: CampaignConfig, status: str, **extra: Any) -> None:
         body = {**config.to_json(), "fingerprint": config.fingerprint(), "status": status, **extra}
-        _atomic_write_text(self.path / "campaign.json", json.dumps(body, indent=2, default=_jsonable) + "\n")
+        atomic_write_text(self.path / "campaign.json", json.dumps(body, indent=2, default=_jsonable) + "\n")
 
     def read_meta(self) -> dict:
         try:
@@ -267,7 +257,7 @@ class CampaignFolder:
             "records": records,
             "timing": timing,
         }
-        _atomic_write_text(self.path / unit.relpath, json.dumps(body, default=_jsonable) + "\n")
+        atomic_write_text(self.path / unit.relpath, json.dumps(body, default=_jsonable) + "\n")
 
     def read_unit(self, unit: CampaignUnit, fingerprint: str) -> tuple[list[dict], dict]:
         path = self.path / unit.relpath
@@ -611,17 +601,6 @@ PAPER_CONDITIONS = (
     Condition("pizza", True),
     Condition("pizza", False),
 )
-PAPER_AGENTS = (
-    "inquire",
-    "inquire-weighted",
-    "dempref",
-    "demo-only",
-    "preferences-only",
-    "corrections-only",
-    "binary-only",
-)
-
-
 def paper_campaign(**overrides: Any) -> CampaignConfig:
     """The paper's evaluation (Section 4, Figs. 1-4): every domain condition, INQUIRE
     unweighted and cost-weighted (20/15/10/5), DemPref (3 demonstrations) and the

@@ -32,6 +32,7 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
+from .agents import PAPER_AGENTS
 from .errors import ConfigurationError
 from .evaluation import COST_AUC_MAX
 
@@ -55,15 +56,7 @@ DPI = 120
 _PANEL_W, _PANEL_H = 4.0, 3.0  # inches per curve subplot
 _MAX_COLS = 4
 
-_AGENT_ORDER = (
-    "inquire",
-    "inquire-weighted",
-    "dempref",
-    "demo-only",
-    "preferences-only",
-    "corrections-only",
-    "binary-only",
-)
+_AGENT_ORDER = PAPER_AGENTS
 # tab10, fixed per agent so every figure agrees.
 _PALETTE = {
     "inquire": "#1f77b4",

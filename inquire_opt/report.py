@@ -17,16 +17,17 @@ files) or a ``run`` folder (``records.csv`` and ``config.json``), so
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 import os
 from pathlib import Path
 from typing import Mapping, Sequence
 
+from .agents import PAPER_AGENTS
 from .errors import ConfigurationError
 from .evaluation import auc_table
 from .reference import PAPER_AUC, paper_value
+from .results import atomic_write_text, csv_text
 
 __all__ = ["auc_by_condition", "auc_rows", "format_auc_markdown", "write_report", "load_records", "PAPER_COLUMNS"]
 
@@ -34,15 +35,7 @@ METRICS = ("distance", "performance", "cost")
 #: the paper's table columns (Fig. 4), in its order; the campaign's condition names match them
 PAPER_COLUMNS = ("parameter_estimation", "lds_static", "lds_changing", "lander_static", "lander_changing")
 _CONDITION_ORDER = PAPER_COLUMNS + ("pizza_static", "pizza_changing")
-_AGENT_ORDER = (
-    "inquire",
-    "inquire-weighted",
-    "dempref",
-    "demo-only",
-    "preferences-only",
-    "corrections-only",
-    "binary-only",
-)
+_AGENT_ORDER = PAPER_AGENTS
 
 
 def _order(names, preferred: Sequence[str]) -> list[str]:
@@ -134,24 +127,6 @@ def format_auc_markdown(tables: Mapping[str, Mapping[str, Mapping[str, float]]],
     return "\n".join(out) + "\n"
 
 
-def _atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w", encoding="utf-8", newline="") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
-def _csv(rows: Sequence[Mapping], fields: Sequence[str]) -> str:
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(fields), lineterminator="\n", extrasaction="ignore")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: ("" if v is None else repr(v) if isinstance(v, float) else v) for k, v in row.items()})
-    return buf.getvalue()
-
-
 def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timings: Sequence[Mapping] = (), *,
                  n_queries: int | None = None, figures: bool = True) -> dict:
     """Write the tables and figures of ``records`` into ``folder``; returns
@@ -161,13 +136,13 @@ def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timing
     path = Path(folder)
     path.mkdir(parents=True, exist_ok=True)
     tables = auc_by_condition(records)
-    _atomic(path / "records.csv", _csv(records, CAMPAIGN_RECORD_FIELDS))
+    atomic_write_text(path / "records.csv", csv_text(records, CAMPAIGN_RECORD_FIELDS))
     if timings:
         fields = list(dict.fromkeys(k for t in timings for k in t))
-        _atomic(path / "units.csv", _csv(timings, fields))
-    _atomic(path / "auc.csv", _csv(auc_rows(tables), ["condition", "agent", "metric", "value", "paper"]))
+        atomic_write_text(path / "units.csv", csv_text(timings, fields))
+    atomic_write_text(path / "auc.csv", csv_text(auc_rows(tables), ["condition", "agent", "metric", "value", "paper"]))
     md = format_auc_markdown(tables, n_queries=n_queries)
-    _atomic(path / "auc.md", md)
+    atomic_write_text(path / "auc.md", md)
     paths = []
     if figures:
         from .figures import write_figures

@@ -25,13 +25,17 @@ from typing import Mapping, Sequence
 from .errors import ConfigurationError
 from .reference import paper_column, paper_value
 
-__all__ = ["RunFolder", "format_auc_table", "auc_rows"]
+__all__ = ["RunFolder", "format_auc_table", "auc_rows", "atomic_write_text", "csv_text"]
 
 METRICS = ("distance", "performance", "cost")
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to a temporary name beside ``path`` (``.NAME.PID.tmp``), flush it
+    to disk, and rename it into place: a reader sees the old file or the new one."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "w", encoding="utf-8", newline="") as fh:
         fh.write(text)
         fh.flush()
@@ -39,13 +43,21 @@ def _atomic_write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _csv_text(rows: Sequence[Mapping], fields: Sequence[str]) -> str:
+_atomic_write = atomic_write_text
+
+
+def csv_text(rows: Sequence[Mapping], fields: Sequence[str]) -> str:
+    """CSV of ``rows`` with columns ``fields`` (others dropped); floats by ``repr`` so
+    they read back exactly, ``None`` as an empty cell."""
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(fields), lineterminator="\n")
+    writer = csv.DictWriter(buf, fieldnames=list(fields), lineterminator="\n", extrasaction="ignore")
     writer.writeheader()
     for row in rows:
-        writer.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items() if k in fields})
+        writer.writerow({k: ("" if v is None else repr(v) if isinstance(v, float) else v) for k, v in row.items()})
     return buf.getvalue()
+
+
+_csv_text = csv_text
 
 
 def auc_rows(table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool) -> list[dict]:
