@@ -166,13 +166,17 @@ _CHILD = textwrap.dedent(
     sys.path.insert(0, {tests!r})
     from test_campaign import tiny
     from inquire_opt.campaign import run_campaign
-    run_campaign(tiny(runs=4), {out!r}, backend="local", workers=2, resume={resume})
+    run_campaign(tiny(**{kill_size!r}), {out!r}, backend="local", workers=2, resume={resume})
     """
 )
 
 
+# units big enough (about a second each) that a signal lands while the campaign still runs
+KILL_SIZE = {"runs": 4, "n_samples": 60, "n_queries": 4}
+
+
 def _start(out: Path, resume: bool) -> subprocess.Popen:
-    code = _CHILD.format(tests=str(ROOT / "tests"), out=str(out), resume=resume)
+    code = _CHILD.format(tests=str(ROOT / "tests"), out=str(out), resume=resume, kill_size=KILL_SIZE)
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
     return subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
@@ -192,7 +196,7 @@ def _wait_for_units(out: Path, n: int, proc: subprocess.Popen, timeout: float = 
 
 @pytest.mark.parametrize("how", ["kill", "interrupt"])
 def test_resume_after_a_kill_gives_the_uninterrupted_records(tmp_path, how):
-    reference = run_campaign(tiny(runs=4), tmp_path / "ref", backend="serial").records
+    reference = run_campaign(tiny(**KILL_SIZE), tmp_path / "ref", backend="serial").records
     out = tmp_path / "c"
     proc = _start(out, resume=False)
     _wait_for_units(out, 3, proc)
@@ -201,12 +205,12 @@ def test_resume_after_a_kill_gives_the_uninterrupted_records(tmp_path, how):
     else:  # Ctrl-C
         os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)  # also closes the pipes
-    total = len(list(iter_campaign_units(tiny(runs=4).experiments())))
+    total = len(list(iter_campaign_units(tiny(**KILL_SIZE).experiments())))
     finished = len(list((out / "units").rglob("*.json")))
     assert finished < total, "the campaign finished before it was stopped; the test proves nothing"
     if how == "interrupt":
         assert json.loads((out / "campaign.json").read_text())["status"] == "interrupted"
-    resumed = run_campaign(tiny(runs=4), out, resume=True, backend="local", workers=2)
+    resumed = run_campaign(tiny(**KILL_SIZE), out, resume=True, backend="local", workers=2)
     assert resumed.ran_units == total - finished
     assert resumed.records == reference
 
@@ -217,7 +221,7 @@ def _children(pid: int) -> list[int]:
 
 
 def test_a_killed_worker_stops_the_campaign_and_resume_completes_it(tmp_path):
-    reference = run_campaign(tiny(runs=4), tmp_path / "ref", backend="serial").records
+    reference = run_campaign(tiny(**KILL_SIZE), tmp_path / "ref", backend="serial").records
     out = tmp_path / "c"
     proc = _start(out, resume=False)
     _wait_for_units(out, 3, proc)
@@ -229,12 +233,12 @@ def test_a_killed_worker_stops_the_campaign_and_resume_completes_it(tmp_path):
     assert workers, "no worker processes found"
     os.kill(workers[0], signal.SIGKILL)
     _, err = proc.communicate(timeout=120)
-    total = len(list(iter_campaign_units(tiny(runs=4).experiments())))
+    total = len(list(iter_campaign_units(tiny(**KILL_SIZE).experiments())))
     finished = len(list((out / "units").rglob("*.json")))
     if finished == total:
         pytest.skip("the campaign finished before the worker was killed")
     assert proc.returncode != 0
     status = json.loads((out / "campaign.json").read_text())["status"]
     assert status.startswith("failed"), status
-    resumed = run_campaign(tiny(runs=4), out, resume=True, backend="local", workers=2)
+    resumed = run_campaign(tiny(**KILL_SIZE), out, resume=True, backend="local", workers=2)
     assert resumed.records == reference
