@@ -26,7 +26,7 @@ from typing import Mapping, Sequence
 from .agents import PAPER_AGENTS
 from .errors import ConfigurationError
 from .evaluation import auc_table
-from .reference import PAPER_AUC, paper_value
+from .reference import paper_value
 from .results import atomic_write_text, csv_text
 
 __all__ = ["auc_by_condition", "auc_rows", "format_auc_markdown", "write_report", "load_records", "PAPER_COLUMNS"]
@@ -57,13 +57,6 @@ def _paper(metric: str, agent: str, condition: str) -> float | None:
     return paper_value(metric, agent, condition if condition in PAPER_COLUMNS else None)
 
 
-def _paper_mean(metric: str, agent: str) -> float | None:
-    key_agent = "inquire" if agent == "inquire-weighted" and metric == "cost" else agent
-    if (agent == "inquire" and metric == "cost") or (agent == "inquire-weighted" and metric != "cost"):
-        return None
-    return PAPER_AUC.get((metric, key_agent), {}).get("mean")
-
-
 def _our_mean(tables, metric: str, agent: str) -> float | None:
     """Our mean over the paper's columns, over the same cells the paper averages
     (every paper column it has a value for); None unless all of them are present."""
@@ -88,7 +81,7 @@ def auc_rows(tables: Mapping[str, Mapping[str, Mapping[str, float]]]) -> list[di
             mean = _our_mean(tables, metric, agent)
             if mean is not None:
                 rows.append({"condition": "mean", "agent": agent, "metric": metric, "value": mean,
-                             "paper": _paper_mean(metric, agent)})
+                             "paper": paper_value(metric, agent, "mean")})
     return rows
 
 
@@ -115,7 +108,7 @@ def format_auc_markdown(tables: Mapping[str, Mapping[str, Mapping[str, float]]],
         for agent in agents:
             cells = [cell(tables[c].get(agent, {}).get(metric), _paper(metric, agent, c)) for c in conditions]
             if show_mean:
-                cells.append(cell(_our_mean(tables, metric, agent), _paper_mean(metric, agent)))
+                cells.append(cell(_our_mean(tables, metric, agent), paper_value(metric, agent, "mean")))
             out.append(f"| {agent} | " + " | ".join(cells) + " |")
         out.append("")
     out.append(

@@ -162,7 +162,10 @@ def test_bad_campaign_settings_write_nothing(tmp_path):
 
 _CHILD = textwrap.dedent(
     """
-    import sys
+    import signal, sys
+    # a shell starting background jobs without job control sets SIGINT to be ignored, and
+    # Python then keeps it ignored: restore Ctrl-C's KeyboardInterrupt, as in a terminal
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     sys.path.insert(0, {tests!r})
     from test_campaign import tiny
     from inquire_opt.campaign import run_campaign
