@@ -16,7 +16,6 @@ files) or a ``run`` folder (``records.csv`` and ``config.json``), so
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import os
@@ -27,7 +26,7 @@ from .agents import PAPER_AGENTS
 from .errors import ConfigurationError
 from .evaluation import auc_table
 from .reference import paper_value
-from .results import atomic_write_text, csv_text
+from .results import atomic_write_text, csv_text, read_csv
 
 __all__ = ["auc_by_condition", "auc_rows", "format_auc_markdown", "write_report", "load_records", "PAPER_COLUMNS"]
 
@@ -154,12 +153,8 @@ def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], i
         from .campaign import CampaignFolder
 
         config = CampaignFolder(path).config()
-        with open(path / "records.csv", newline="", encoding="utf-8") as fh:
-            records = list(csv.DictReader(fh))
-        timings = []
-        if (path / "units.csv").is_file():
-            with open(path / "units.csv", newline="", encoding="utf-8") as fh:
-                timings = list(csv.DictReader(fh))
+        records = read_csv(path / "records.csv")
+        timings = read_csv(path / "units.csv") if (path / "units.csv").is_file() else []
         return records, timings, int(config.base.get("n_queries", 20))
     if (path / "campaign.json").is_file():
         from .campaign import CampaignFolder
@@ -180,12 +175,10 @@ def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], i
         except ValueError as exc:
             raise ConfigurationError(f"{path / 'config.json'} is corrupt: {exc}") from None
         condition = Condition(config["domain"], bool(config.get("static_state"))).name
-        with open(path / "records.csv", newline="", encoding="utf-8") as fh:
-            records = [{"condition": condition, **r} for r in csv.DictReader(fh)]
+        records = [{"condition": condition, **r} for r in read_csv(path / "records.csv")]
         timings = []
         if (path / "units.csv").is_file():
-            with open(path / "units.csv", newline="", encoding="utf-8") as fh:
-                timings = [{"condition": condition, **r} for r in csv.DictReader(fh)]
+            timings = [{"condition": condition, **r} for r in read_csv(path / "units.csv")]
         return records, timings, int(config.get("n_queries", 20))
     raise ConfigurationError(
         f"{str(path)!r} is neither a campaign folder (campaign.json) nor a run folder (config.json and records.csv)"

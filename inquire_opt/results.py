@@ -25,7 +25,7 @@ from typing import Mapping, Sequence
 from .errors import ConfigurationError
 from .reference import paper_column, paper_value
 
-__all__ = ["RunFolder", "format_auc_table", "auc_rows", "atomic_write_text", "csv_text"]
+__all__ = ["RunFolder", "format_auc_table", "auc_rows", "atomic_write_text", "csv_text", "read_csv"]
 
 METRICS = ("distance", "performance", "cost")
 
@@ -43,8 +43,6 @@ def atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-_atomic_write = atomic_write_text
-
 
 def csv_text(rows: Sequence[Mapping], fields: Sequence[str]) -> str:
     """CSV of ``rows`` with columns ``fields`` (others dropped); floats by ``repr`` so
@@ -57,7 +55,11 @@ def csv_text(rows: Sequence[Mapping], fields: Sequence[str]) -> str:
     return buf.getvalue()
 
 
-_csv_text = csv_text
+
+def read_csv(path: "str | os.PathLike") -> list[dict]:
+    """Rows of a CSV file as dicts of strings (the inverse of :func:`csv_text`)."""
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
 
 
 def auc_rows(table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool) -> list[dict]:
@@ -113,21 +115,20 @@ class RunFolder:
         return cls(p)
 
     def write_config(self, config: Mapping, status: str) -> None:
-        _atomic_write(self.path / "config.json", json.dumps({**config, "status": status}, indent=2, default=str) + "\n")
+        atomic_write_text(self.path / "config.json", json.dumps({**config, "status": status}, indent=2, default=str) + "\n")
 
     def write_records(self, records: Sequence[Mapping], fields: Sequence[str]) -> None:
-        _atomic_write(self.path / "records.csv", _csv_text(records, fields))
+        atomic_write_text(self.path / "records.csv", csv_text(records, fields))
 
     def write_units(self, units: Sequence[Mapping]) -> None:
         fields = list(dict.fromkeys(k for u in units for k in u)) or ["agent", "task", "run", "seconds"]
-        _atomic_write(self.path / "units.csv", _csv_text(units, fields))
+        atomic_write_text(self.path / "units.csv", csv_text(units, fields))
 
     def write_auc(self, table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool) -> str:
         md = format_auc_table(table, domain, static_state)
-        _atomic_write(self.path / "auc.csv", _csv_text(auc_rows(table, domain, static_state), ["agent", "metric", "value", "paper"]))
-        _atomic_write(self.path / "auc.md", md)
+        atomic_write_text(self.path / "auc.csv", csv_text(auc_rows(table, domain, static_state), ["agent", "metric", "value", "paper"]))
+        atomic_write_text(self.path / "auc.md", md)
         return md
 
     def read_records(self) -> list[dict]:
-        with open(self.path / "records.csv", newline="", encoding="utf-8") as fh:
-            return list(csv.DictReader(fh))
+        return read_csv(self.path / "records.csv")
