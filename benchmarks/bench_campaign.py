@@ -22,8 +22,10 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from inquire_opt.campaign import Condition, fast_campaign, run_campaign  # noqa: E402
-from inquire_opt.experiment import Unit, prepare_run, prepare_task, run_unit  # noqa: E402
+from inquire_opt.running.campaign import run_campaign  # noqa: E402
+from inquire_opt.running.config import Condition  # noqa: E402
+from inquire_opt.running.presets import fast_campaign  # noqa: E402
+from inquire_opt.running.experiment import Unit, prepare_run, prepare_task, run_unit  # noqa: E402
 
 
 def campaign_backends(config, workers: int) -> None:
@@ -54,16 +56,16 @@ def sharing(config) -> None:
     experiments = config.experiments()
     for cond, cfg in experiments.items():
         domain = cfg.make_domain()
-        sampler = cfg.make_sampler()
+        sampler = cfg.make_belief_sampler()
         task = {0: prepare_task(cfg, 0, domain)}
         t0 = time.perf_counter()
         samples = prepare_run(cfg, 0, 0, domain)
         for agent in cfg.agents:
-            run_unit(cfg, Unit(agent, 0, 0), domain=domain, task_cache=task, run_samples=samples, sampler=sampler)
+            run_unit(cfg, Unit(agent, 0, 0), domain=domain, task_cache=task, run_samples=samples, belief_sampler=sampler)
         shared = time.perf_counter() - t0
         t0 = time.perf_counter()
         for agent in cfg.agents:
-            run_unit(cfg, Unit(agent, 0, 0), domain=domain, task_cache=task, sampler=sampler)  # samples its own
+            run_unit(cfg, Unit(agent, 0, 0), domain=domain, task_cache=task, belief_sampler=sampler)  # samples its own
         own = time.perf_counter() - t0
         print(f"{cond}: {len(cfg.agents)} agents of one run, sample sets shared {shared:.1f} s, "
               f"each agent sampling its own {own:.1f} s, ratio {own / shared:.2f}")

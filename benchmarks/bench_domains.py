@@ -24,10 +24,10 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from inquire_opt.domain import make_domain  # noqa: E402
-from inquire_opt.interactions import get_interaction  # noqa: E402
-from inquire_opt.teachers import OracleTeacher  # noqa: E402
-from inquire_opt.types import unit_rows  # noqa: E402
+from inquire_opt.core.domain import make_domain  # noqa: E402
+from inquire_opt.core.interactions import get_interaction  # noqa: E402
+from inquire_opt.teachers.oracle import OracleTeacher  # noqa: E402
+from inquire_opt.core.types import unit_rows  # noqa: E402
 
 
 def timed(f, *args):
@@ -52,7 +52,7 @@ def bench(name: str, cases: int, n: int, rng: np.random.Generator) -> dict:
         w2 = unit_rows((w + 0.3 * rng.standard_normal(d.dim))[None])[0]
         _, t_again = timed(d.optimal_trajectory, state, w2, rng)  # the same state, new weights
         corr = get_interaction("correction").make_query(int(np.argsort(r)[n // 2]), samples)
-        teacher = OracleTeacher(d, w, n_samples=n, max_rejection_rounds=d.rejection_rounds)
+        teacher = OracleTeacher(d, w, n_trajectories=n, max_rejection_rounds=d.rejection_rounds)
         _, t_corr = timed(teacher.answer, corr, rng)
         rows.append(dict(opt=best.reward(w), rand=float(r.max()), least=worst.reward(w), rmin=float(r.min()),
                          t_opt=t_opt, t_again=t_again, t_least=t_least, t_sample=t_sample, t_corr=t_corr))

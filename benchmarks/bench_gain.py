@@ -32,8 +32,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 import inquire_opt as io  # noqa: E402
-from inquire_opt.gain import GainWorkspace, gain_from_log_probabilities  # noqa: E402
-from inquire_opt.types import unit_rows  # noqa: E402
+from inquire_opt.acquisition import gains  # noqa: E402
+from inquire_opt.acquisition.information_gain import GainWorkspace, gain_from_log_probabilities  # noqa: E402
+from inquire_opt.core.types import unit_rows  # noqa: E402
 
 TRANSCENDENTALS = 2  # the kernels need a log (and an exp or a division) per entry
 KINDS = ("demonstration", "preference", "correction", "binary")
@@ -91,8 +92,8 @@ def main(argv=None) -> None:
         r = io.reward_matrix(phi, omega, 20.0)
         for kind in KINDS:
             interaction = io.get_interaction(kind)
-            interaction.gains(r, workspace)  # warm the reused buffers, as every query after the first finds them
-            fast, t_fast, peak_fast = measure(lambda: interaction.gains(r, workspace))
+            gains(interaction, r, workspace)  # warm the reused buffers, as every query after the first finds them
+            fast, t_fast, peak_fast = measure(lambda: gains(interaction, r, workspace))
             peak_fast += workspace.nbytes  # the reused buffers are part of query generation's memory
             floor = entries(kind, n, m) * TRANSCENDENTALS * t_exp
             if dense_bytes(kind, n, m) <= args.dense_limit * 1e9:

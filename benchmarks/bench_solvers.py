@@ -26,13 +26,13 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 import inquire_opt as io  # noqa: E402
-from inquire_opt.solver import SOLVERS, SolverWarning  # noqa: E402
-from inquire_opt.types import unit_rows  # noqa: E402
+from inquire_opt.learning.solvers import SOLVERS, SolverWarning  # noqa: E402
+from inquire_opt.core.types import unit_rows  # noqa: E402
 
 
 def feedback(kind: str, k: int, n: int, rng: np.random.Generator) -> io.FeedbackSet:
     domain = io.make_domain("parameter-estimation")
-    teacher = io.OracleTeacher(domain, domain.random_weights(rng), n_samples=n)
+    teacher = io.OracleTeacher(domain, domain.random_weights(rng), n_trajectories=n)
     plan = {"preferences": ["preference"] * k, "corrections": ["correction"] * k}.get(
         kind, (["preference", "correction", "binary"] * k)[:k]
     )

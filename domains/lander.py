@@ -36,7 +36,7 @@ from (domain seed, state, w), so the optimiser is a pure function of
 (state, w).  The result is the best rollout evaluated, so it is never worse
 than the pool's best.  With ``warm_start="casadi"`` the starts also include
 IPOPT plans for (state, w) on a simplified lander fitted to the simulator
-(:mod:`domains.lander_model`); a plan is only a start, scored on the real
+(:mod:`inquire_opt.domains.lander_model`); a plan is only a start, scored on the real
 simulator like any other.  It is off by default: measured, a plan costs ~3 s
 (two IPOPT solves over 450 model frames) and, open loop, drifts in the real
 simulator (one-frame fit error 0.006, but the initial push and dispersion
@@ -55,10 +55,10 @@ from collections import Counter, OrderedDict
 
 import numpy as np
 
-from inquire_opt.domain import Domain
+from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
-from inquire_opt.types import Trajectory, TrajectorySet, unit_rows
-from solvers.trajectory import cross_entropy
+from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
+from inquire_opt.solvers.trajectory import cross_entropy
 
 __all__ = ["LunarLanderDomain"]
 
@@ -85,7 +85,6 @@ def _features(obs: np.ndarray, horizon: int) -> np.ndarray:
 
 class LunarLanderDomain(Domain):
     name = "lander"
-    interactions = ("demonstration", "preference", "correction", "binary")
     has_state = True
     #: a correction batch costs N rollouts (~3 s at N = 1000)
     rejection_rounds = 3
@@ -229,7 +228,7 @@ class LunarLanderDomain(Domain):
     def model(self):
         """The simplified lander (fitted to this simulator on first use, see ``lander_model``)."""
         if self._model is None:
-            from domains.lander_model import SimplifiedLander
+            from inquire_opt.domains.lander_model import SimplifiedLander
 
             self._model = SimplifiedLander.fit(self, np.random.default_rng(np.random.SeedSequence([self.seed, 0xF17])))
         return self._model

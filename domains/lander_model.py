@@ -30,7 +30,7 @@ from collections import Counter
 
 import numpy as np
 
-from solvers.trajectory import IPOPT_OK, ipopt_options
+from inquire_opt.solvers.trajectory import IPOPT_OK, ipopt_options
 
 __all__ = ["SimplifiedLander"]
 

@@ -42,10 +42,10 @@ from collections import Counter
 
 import numpy as np
 
-from inquire_opt.domain import Domain
+from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
-from inquire_opt.types import Trajectory, TrajectorySet, unit_rows
-from solvers.trajectory import IPOPT_OK, bump, ipopt_options
+from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
+from inquire_opt.solvers.trajectory import IPOPT_OK, bump, ipopt_options
 
 __all__ = ["LinearDynamicalSystem"]
 
@@ -56,7 +56,6 @@ _BLOWUP = 1e6  # |x| beyond this is an unstable simulation
 
 class LinearDynamicalSystem(Domain):
     name = "lds"
-    interactions = ("demonstration", "preference", "correction", "binary")
     has_state = True
     n_x = 4
     n_u = 4

@@ -12,16 +12,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from inquire_opt.domain import Domain
+from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.types import Trajectory, TrajectorySet, unit_rows
+from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
 
 __all__ = ["ParameterEstimation"]
 
 
 class ParameterEstimation(Domain):
     name = "parameter-estimation"
-    interactions = ("preference", "correction", "binary")
+    #: the optimal trajectory is w* itself, so a demonstration would hand over the answer
+    #: (the paper disables demonstrations here)
+    excluded_interactions = ("demonstration",)
     has_state = False
 
     def __init__(self, dim: int = 8) -> None:

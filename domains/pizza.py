@@ -35,9 +35,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from inquire_opt.domain import Domain
+from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
-from inquire_opt.types import Trajectory, TrajectorySet, unit_rows
+from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
 
 __all__ = ["PizzaArrangement", "PizzaState"]
 
@@ -62,7 +62,6 @@ class PizzaState:
 
 class PizzaArrangement(Domain):
     name = "pizza"
-    interactions = ("demonstration", "preference", "correction", "binary")
     has_state = True
 
     def __init__(

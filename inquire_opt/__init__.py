@@ -19,21 +19,26 @@ from __future__ import annotations
 
 import numpy as np
 
-from .acquisition import ACQUISITIONS, Acquisition, get_acquisition
-from .agents import DemPrefAgent, InquireAgent, agent_names, make_agent
-from .belief import BELIEFS, BeliefSampler, make_belief_sampler
-from .costs import PAPER_COSTS, parse_costs
-from .domain import DOMAINS, Domain, make_domain
-from .errors import ConfigurationError, InquireError, ShapeError, SolverError, UnknownNameError
-from .evaluation import auc_table
-from .campaign import CampaignConfig, Condition, fast_campaign, paper_campaign, run_campaign
-from .experiment import ExperimentConfig, run_experiment
-from .gain import GainWorkspace, reward_matrix
-from .interactions import INTERACTIONS, InteractionType, get_interaction, register_interaction
-from .likelihood import FeedbackSet
-from .solver import SOLVERS, SolverResult, SolverStatus, WeightSolver, make_solver
-from .teachers import OracleTeacher
-from .types import Belief, Feedback, Query, Trajectory, TrajectorySet
+from inquire_opt.acquisition import ACQUISITIONS, Acquisition, GainWorkspace, get_acquisition
+from inquire_opt.acquisition.information_gain import gains as _gains
+from inquire_opt.core.costs import parse_costs
+from inquire_opt.core.domain import DOMAINS, Domain, make_domain
+from inquire_opt.core.interactions import INTERACTIONS, InteractionType, get_interaction, register_interaction
+from inquire_opt.core.likelihood import FeedbackSet
+from inquire_opt.core.response import reward_matrix
+from inquire_opt.core.teacher import TEACHERS, Teacher, make_teacher
+from inquire_opt.core.types import Belief, Feedback, Query, Trajectory, TrajectorySet
+from inquire_opt.errors import ConfigurationError, InquireError, ShapeError, SolverError, UnknownNameError
+from inquire_opt.learning.agents import DemPrefAgent, InquireAgent, agent_names, make_agent
+from inquire_opt.learning.beliefs import BELIEFS, BeliefSampler, make_belief_sampler
+from inquire_opt.learning.solvers import SOLVERS, SolverResult, SolverStatus, WeightSolver, make_solver
+from inquire_opt.paper import PAPER_COSTS
+from inquire_opt.reporting.curves import auc_table
+from inquire_opt.running.campaign import run_campaign
+from inquire_opt.running.config import CampaignConfig, Condition, ExperimentConfig
+from inquire_opt.running.experiment import run_experiment
+from inquire_opt.running.presets import fast_campaign, paper_campaign
+from inquire_opt.teachers.oracle import OracleTeacher
 
 __version__ = "0.1.0"
 
@@ -52,6 +57,9 @@ __all__ = [
     "fast_campaign",
     "agent_names",
     "OracleTeacher",
+    "Teacher",
+    "TEACHERS",
+    "make_teacher",
     "ExperimentConfig",
     "run_experiment",
     "auc_table",
@@ -105,4 +113,4 @@ def information_gain(
     ``numpy.triu_indices(N, 1)`` order; correction and binary q = 0..N-1.
     """
     kind = get_interaction(interaction)
-    return kind.gains(reward_matrix(phi, omega, beta), workspace)
+    return _gains(kind, reward_matrix(phi, omega, beta), workspace)

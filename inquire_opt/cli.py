@@ -1,12 +1,12 @@
 """The ``inquire-opt`` command.
 
 - ``inquire-opt run`` runs Algorithm 3 for a set of agents on one domain
-  condition, shows progress, writes a run folder (see :mod:`inquire_opt.results`)
+  condition, shows progress, writes a run folder (see :mod:`inquire_opt.running.store`)
   and prints the AUC table beside the paper's values.
 - ``inquire-opt reproduce [--fast]`` runs the paper's whole evaluation as a
-  campaign (:mod:`inquire_opt.campaign`): every domain condition and agent,
+  campaign (:mod:`inquire_opt.running.campaign`): every domain condition and agent,
   in parallel, resumable with ``--resume``; it writes the AUC tables and the
-  figures (:mod:`inquire_opt.report`).
+  figures (:mod:`inquire_opt.reporting.report`).
 - ``inquire-opt report FOLDER`` redraws the tables and figures from saved records.
 
 Every option is checked before anything is written: a bad value exits with
@@ -23,17 +23,19 @@ from datetime import datetime
 from pathlib import Path
 from typing import Sequence
 
-from .agents import agent_names
-from .belief import BELIEFS
-from .costs import PAPER_COSTS, parse_costs
-from .domain import DOMAINS
-from .errors import ConfigurationError, InquireError
-from .evaluation import auc_table
-from .experiment import RECORD_FIELDS, ExperimentConfig, iter_units, prepare_run, run_unit
-from .interactions import INTERACTIONS
-from .progress import Progress
-from .results import RunFolder
-from .solver import SOLVERS
+from inquire_opt.learning.agents import agent_names
+from inquire_opt.learning.beliefs import BELIEFS
+from inquire_opt.core.costs import PAPER_COSTS, parse_costs
+from inquire_opt.core.domain import DOMAINS
+from inquire_opt.errors import ConfigurationError, InquireError
+from inquire_opt.reporting.curves import auc_table
+from inquire_opt.reporting.tables import write_auc_tables
+from inquire_opt.running.config import ExperimentConfig
+from inquire_opt.running.experiment import RECORD_FIELDS, iter_units, prepare_run, run_unit
+from inquire_opt.core.interactions import INTERACTIONS
+from inquire_opt.running.progress import Progress
+from inquire_opt.running.store import RunFolder
+from inquire_opt.learning.solvers import SOLVERS
 
 __all__ = ["main", "build_parser"]
 
@@ -148,18 +150,18 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
     return ExperimentConfig(
         domain=args.domain,
         agents=tuple(args.agents) if args.agents else None,
-        n_samples=args.trajectories,
+        n_trajectories=args.trajectories,
         n_weights=args.weights,
         n_queries=args.queries,
         runs=args.runs,
         tasks=args.tasks,
-        tests=args.tests,
+        n_test_states=args.tests,
         beta=args.beta,
         costs=parse_costs(args.costs),
         seed=args.seed,
         static_state=args.static_state,
         solver=args.solver,
-        sampler=args.belief,
+        belief=args.belief,
         acquisition=args.acquisition,
         performance=args.performance,
     ).resolve()
@@ -174,7 +176,7 @@ def _run(args: argparse.Namespace) -> int:
     units = list(iter_units(config))
     progress = Progress(len(units) * config.n_queries, label="queries", enabled=not args.quiet)
     domain = config.make_domain()
-    sampler = config.make_sampler()
+    belief_sampler = config.make_belief_sampler()
     cache: dict = {}
     run_samples: dict = {}
     records: list[dict] = []
@@ -187,7 +189,7 @@ def _run(args: argparse.Namespace) -> int:
                 run_samples = {(unit.task, unit.run): prepare_run(config, unit.task, unit.run, domain)}
             unit_records, timing = run_unit(
                 config, unit, domain=domain, task_cache=cache, run_samples=run_samples[(unit.task, unit.run)],
-                sampler=sampler, on_query=progress.advance,
+                belief_sampler=belief_sampler, on_query=progress.advance,
             )
             records += unit_records
             timings.append(timing)
@@ -199,11 +201,11 @@ def _run(args: argparse.Namespace) -> int:
         return 130
     wall = time.perf_counter() - started
     table = auc_table(records)
-    md = folder.write_auc(table, config.domain, config.static_state)
+    md = write_auc_tables(folder.path, table, config.domain, config.static_state)
     folder.write_config({**settings, "wall_seconds": wall}, status="finished")
     condition = " (static state)" if config.static_state else ""
     print(f"AUC on {config.domain}{condition}: {config.tasks} task(s) x {config.runs} run(s), K={config.n_queries}, "
-          f"N={config.n_samples}, M={config.n_weights}; wall time {wall:.1f} s")
+          f"N={config.n_trajectories}, M={config.n_weights}; wall time {wall:.1f} s")
     print(md, end="")
     if config.n_queries != 20:
         print(f"note: the paper's AUCs sum K + 1 = 21 points; these sum {config.n_queries + 1}, so they compare only in shape.")
@@ -212,7 +214,8 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _campaign_config(args: argparse.Namespace):
-    from .campaign import Condition, fast_campaign, paper_campaign
+    from inquire_opt.running.config import Condition
+    from inquire_opt.running.presets import fast_campaign, paper_campaign
 
     overrides = {}
     if args.runs is not None:
@@ -235,8 +238,9 @@ def _campaign_config(args: argparse.Namespace):
 def _reproduce(args: argparse.Namespace) -> int:
     import os
 
-    from .campaign import CampaignFolder, run_campaign
-    from .report import write_report
+    from inquire_opt.running.campaign import run_campaign
+    from inquire_opt.running.store import CampaignFolder
+    from inquire_opt.reporting.report import write_report
 
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     if workers < 1:
@@ -291,7 +295,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from .report import load_records, write_report
+    from inquire_opt.reporting.report import load_records, write_report
 
     records, timings, k = load_records(args.folder)
     out = args.out or args.folder

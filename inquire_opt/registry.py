@@ -15,7 +15,7 @@ import difflib
 import importlib
 from typing import Any, Generic, Iterator, TypeVar
 
-from .errors import UnknownNameError
+from inquire_opt.errors import UnknownNameError
 
 __all__ = ["Registry", "load_entry_point"]
 

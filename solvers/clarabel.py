@@ -36,9 +36,9 @@ import warnings
 import numpy as np
 
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.likelihood import FeedbackSet
-from inquire_opt.solver import ShapeCache, SolverResult, SolverStatus, WeightSolver
-from inquire_opt.types import unit_rows
+from inquire_opt.core.likelihood import FeedbackSet
+from inquire_opt.learning.solvers import ShapeCache, SolverResult, SolverStatus, WeightSolver
+from inquire_opt.core.types import unit_rows
 
 __all__ = ["Clarabel"]
 

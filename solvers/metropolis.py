@@ -25,11 +25,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from inquire_opt.belief import BeliefSampler, estimate_belief
+from inquire_opt.learning.beliefs import BeliefSampler, estimate_belief
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.likelihood import FeedbackSet
-from inquire_opt.solver import make_solver
-from inquire_opt.types import Belief, unit_rows
+from inquire_opt.core.likelihood import FeedbackSet
+from inquire_opt.learning.solvers import make_solver
+from inquire_opt.core.types import Belief, unit_rows
 
 __all__ = ["MetropolisSampler"]
 

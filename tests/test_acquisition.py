@@ -7,15 +7,16 @@ import numpy as np
 import pytest
 
 import inquire_opt as io
-from inquire_opt.acquisition import (
+from inquire_opt.acquisition import gains  # noqa: E402
+from inquire_opt.acquisition.base import (
     ACQUISITIONS,
     VolumeRemoval,
     get_acquisition,
     volume_removal_from_log_probabilities,
 )
-from inquire_opt.agents import DemPrefAgent, applicable_agents
-from inquire_opt.gain import GainWorkspace, reward_matrix
-from inquire_opt.types import unit_rows
+from inquire_opt.learning.agents import DemPrefAgent, applicable_agents
+from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
+from inquire_opt.core.types import unit_rows
 
 TYPES = ("demonstration", "preference", "correction", "binary")
 N, M = 7, 5
@@ -95,8 +96,8 @@ def test_information_gain_acquisition_is_the_types_own_gain():
     ig = get_acquisition("information-gain")
     for kind in TYPES:
         t = io.get_interaction(kind)
-        np.testing.assert_array_equal(ig(t, r, workspace=GainWorkspace()), t.gains(r, GainWorkspace()))
-        np.testing.assert_allclose(ig.dense(t, r), t.gains(r), rtol=1e-9)
+        np.testing.assert_array_equal(ig(t, r, workspace=GainWorkspace()), gains(t, r, GainWorkspace()))
+        np.testing.assert_allclose(ig.dense(t, r), gains(t, r), rtol=1e-9)
 
 
 def test_random_acquisition_reproducible_and_covers_queries():
@@ -128,7 +129,7 @@ def test_unknown_acquisition_names_close_matches():
 
 def test_agent_with_volume_removal_picks_its_argmax():
     domain = io.make_domain("parameter-estimation")
-    agent = io.make_agent("inquire", domain, n_samples=20, n_weights=8, acquisition="volume-removal")
+    agent = io.make_agent("inquire", domain, n_trajectories=20, n_weights=8, acquisition="volume-removal")
     rng = np.random.default_rng(7)
     agent.reset(rng)
     state_rng = np.random.default_rng(8)
@@ -145,16 +146,16 @@ def test_agent_with_volume_removal_picks_its_argmax():
     assert sel.query.index == want.index
     assert sel.gains == pytest.approx({t: v.max() for t, v in vr.items()}, rel=1e-12)
     # the default stays information gain, and Selection.gain is the gain
-    ig_agent = io.make_agent("inquire", domain, n_samples=20, n_weights=8)
+    ig_agent = io.make_agent("inquire", domain, n_trajectories=20, n_weights=8)
     ig_agent.reset(np.random.default_rng(7))
     ig = ig_agent.select(None, np.random.default_rng(8))
-    best_ig = max(io.get_interaction(t).gains(r).max() for t in ig_agent.interactions)
+    best_ig = max(gains(io.get_interaction(t), r).max() for t in ig_agent.interactions)
     assert ig.acquisition == "information-gain" and ig.gain == pytest.approx(best_ig, rel=1e-12)
 
 
 def test_select_queries_over_given_samples():
     domain = io.make_domain("parameter-estimation")
-    agent = io.make_agent("preferences-only", domain, n_samples=20, n_weights=8, acquisition="volume-removal")
+    agent = io.make_agent("preferences-only", domain, n_trajectories=20, n_weights=8, acquisition="volume-removal")
     agent.reset(np.random.default_rng(13))
     samples = domain.sample_trajectories(None, 20, np.random.default_rng(14))
     sel = agent.select(None, np.random.default_rng(15), samples=samples)
@@ -169,7 +170,7 @@ def test_volume_removal_type_choice_weighs_by_cost():
     domain = io.make_domain("parameter-estimation")
     costs = io.PAPER_COSTS
     agent = io.make_agent(
-        "inquire-weighted", domain, costs=costs, n_samples=20, n_weights=8, acquisition="volume-removal"
+        "inquire-weighted", domain, costs=costs, n_trajectories=20, n_weights=8, acquisition="volume-removal"
     )
     agent.reset(np.random.default_rng(9))
     sel = agent.select(None, np.random.default_rng(10))
@@ -189,7 +190,7 @@ def lds():
 def _drive(agent, domain, k, seed=0):
     rng = np.random.default_rng(seed)
     w_star = domain.random_weights(rng)
-    teacher = io.OracleTeacher(domain, w_star, n_samples=30)
+    teacher = io.OracleTeacher(domain, w_star, n_trajectories=30)
     agent.reset(rng)
     asked = []
     for _ in range(k):
@@ -201,7 +202,7 @@ def _drive(agent, domain, k, seed=0):
 
 
 def test_dempref_asks_n_demonstrations_then_preferences(lds):
-    agent = io.make_agent("dempref", lds, n_demonstrations=2, n_samples=30, n_weights=10)
+    agent = io.make_agent("dempref", lds, n_demonstrations=2, n_trajectories=30, n_weights=10)
     assert isinstance(agent, DemPrefAgent) and agent.n_demonstrations == 2
     assert agent.acquisition.name == "volume-removal"
     asked = _drive(agent, lds, 5)
@@ -213,14 +214,14 @@ def test_dempref_asks_n_demonstrations_then_preferences(lds):
 
 
 def test_dempref_default_three_demonstrations_and_fixed_acquisition(lds):
-    agent = io.make_agent("dempref", lds, acquisition="information-gain", n_samples=30, n_weights=10)
+    agent = io.make_agent("dempref", lds, acquisition="information-gain", n_trajectories=30, n_weights=10)
     assert agent.n_demonstrations == 3
     assert agent.acquisition.name == "volume-removal"  # the spec's own acquisition wins
     assert agent.interactions == ("demonstration", "preference")
 
 
 def test_dempref_zero_demonstrations_asks_only_preferences(lds):
-    agent = io.make_agent("dempref", lds, n_demonstrations=0, n_samples=30, n_weights=10)
+    agent = io.make_agent("dempref", lds, n_demonstrations=0, n_trajectories=30, n_weights=10)
     assert _drive(agent, lds, 3) == ["preference"] * 3
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import inquire_opt as io
-from inquire_opt.solver import SOLVERS, SolverWarning
+from inquire_opt.learning.solvers import SOLVERS, SolverWarning
 
 AVAILABLE = [n for n in SOLVERS if SOLVERS.get(n).available()]
 
@@ -53,9 +53,9 @@ def run_inquire(belief, solver, queries=20, n=150, m=100, seed=2, **options):
     rng = np.random.default_rng(seed)
     domain = io.make_domain("parameter-estimation")
     w_star = domain.random_weights(rng)
-    teacher = io.OracleTeacher(domain, w_star, n_samples=300)
+    teacher = io.OracleTeacher(domain, w_star, n_trajectories=300)
     sampler = io.make_belief_sampler(belief, estimate_solver=solver, **options)
-    agent = io.make_agent("inquire", domain, n_samples=n, n_weights=m, sampler=sampler)
+    agent = io.make_agent("inquire", domain, n_trajectories=n, n_weights=m, belief_sampler=sampler)
     b = agent.reset(rng)
     for _ in range(queries):
         selection = agent.select(None, rng)
@@ -82,7 +82,7 @@ def test_beliefs_keep_their_spread_and_informative_queries_after_20_queries(beli
 
 
 @pytest.mark.skipif("ipopt" not in AVAILABLE, reason="casadi not installed")
-@pytest.mark.filterwarnings("ignore::inquire_opt.solver.SolverWarning")  # a start or two may hit max_iter
+@pytest.mark.filterwarnings("ignore::inquire_opt.learning.solvers.SolverWarning")  # a start or two may hit max_iter
 def test_exact_solves_from_random_starts_collapse():
     """Do not reintroduce this: M restarts solved exactly give M copies of the MLE."""
     b, last, _ = run_inquire("restarts", "ipopt", queries=8, sample_solver="ipopt")

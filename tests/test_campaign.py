@@ -13,20 +13,15 @@ from pathlib import Path
 
 import pytest
 
-from inquire_opt.campaign import (
-    CampaignConfig,
-    CampaignError,
-    CampaignFolder,
-    Condition,
-    iter_campaign_units,
-    run_campaign,
-)
+from inquire_opt.running.campaign import run_campaign
+from inquire_opt.running.config import CampaignConfig, CampaignError, Condition, iter_campaign_units
+from inquire_opt.running.store import CampaignFolder
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.experiment import Unit, run_unit
+from inquire_opt.running.experiment import Unit, run_unit
 
 ROOT = Path(__file__).resolve().parents[1]
 
-BASE = {"n_samples": 12, "n_weights": 6, "n_queries": 3, "runs": 2, "tests": 2, "performance": "samples"}
+BASE = {"n_trajectories": 12, "n_weights": 6, "n_queries": 3, "runs": 2, "n_test_states": 2, "performance": "samples"}
 
 
 def tiny(**base) -> CampaignConfig:
@@ -168,14 +163,14 @@ _CHILD = textwrap.dedent(
     signal.signal(signal.SIGINT, signal.default_int_handler)
     sys.path.insert(0, {tests!r})
     from test_campaign import tiny
-    from inquire_opt.campaign import run_campaign
+    from inquire_opt.running.campaign import run_campaign
     run_campaign(tiny(**{kill_size!r}), {out!r}, backend="local", workers=2, resume={resume})
     """
 )
 
 
 # units big enough (about a second each) that a signal lands while the campaign still runs
-KILL_SIZE = {"runs": 4, "n_samples": 60, "n_queries": 4}
+KILL_SIZE = {"runs": 4, "n_trajectories": 60, "n_queries": 4}
 
 
 def _start(out: Path, resume: bool) -> subprocess.Popen:

@@ -17,7 +17,7 @@ def test_run_writes_folder_and_prints_auc_table(tmp_path, capsys):
     assert "| inquire |" in printed and "| binary-only |" in printed
     assert "2.98" in printed  # the paper's INQUIRE distance AUC beside ours
     config = json.loads((out / "config.json").read_text())
-    assert config["status"] == "finished" and config["n_samples"] == 30 and config["runs"] == 2
+    assert config["status"] == "finished" and config["n_trajectories"] == 30 and config["runs"] == 2
     with open(out / "records.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 4 * 2 * 4
@@ -81,7 +81,7 @@ def test_solver_and_belief_are_chosen_by_name(tmp_path):
     assert main(["run", *SMALL, "--agent", "corrections-only", "--solver", "ipopt", "--belief", "metropolis",
                  "--out", str(out)]) == 0
     config = json.loads((out / "config.json").read_text())
-    assert config["solver"] == "ipopt" and config["sampler"] == "metropolis"
+    assert config["solver"] == "ipopt" and config["belief"] == "metropolis"
     with open(out / "records.csv", newline="") as fh:
         statuses = {r["estimate_status"] for r in csv.DictReader(fh) if r["query"] != "0"}
     assert statuses == {"optimal"}
@@ -90,7 +90,7 @@ def test_solver_and_belief_are_chosen_by_name(tmp_path):
 def test_progress_in_a_log_prints_deciles_and_time_ticks():
     import io as _io
 
-    from inquire_opt.progress import Progress
+    from inquire_opt.running.progress import Progress
 
     stream = _io.StringIO()
     progress = Progress(100, "q", stream=stream, interval=1e9)

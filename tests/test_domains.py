@@ -19,10 +19,10 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from inquire_opt.cli import main  # noqa: E402
-from inquire_opt.domain import DOMAINS, make_domain  # noqa: E402
+from inquire_opt.core.domain import DOMAINS, make_domain  # noqa: E402
 from inquire_opt.errors import ConfigurationError, ShapeError, SolverError  # noqa: E402
-from inquire_opt.interactions import get_interaction  # noqa: E402
-from inquire_opt.teachers import OracleTeacher  # noqa: E402
+from inquire_opt.core.interactions import get_interaction  # noqa: E402
+from inquire_opt.teachers.oracle import OracleTeacher  # noqa: E402
 
 NAMES = DOMAINS.names()
 #: sample sizes for the "better than random" checks (Lunar Lander rollouts cost ~3 ms)
@@ -100,7 +100,7 @@ def test_oracle_corrections_and_demonstrations(name):
     w = d.random_weights(g)
     state = d.random_state(g)
     n = 30 if name == "lander" else 200
-    teacher = OracleTeacher(d, w, n_samples=n, max_rejection_rounds=d.rejection_rounds)
+    teacher = OracleTeacher(d, w, n_trajectories=n, max_rejection_rounds=d.rejection_rounds)
     samples = d.sample_trajectories(state, n, g)
     corr = get_interaction("correction")
     order = np.argsort(samples.phi @ w)
@@ -171,7 +171,7 @@ def test_lds_ipopt_agrees_with_exhaustive_grid_search_one_segment():
     (41^4 = 2.8M sequences), refined by a second exhaustive search of step 0.005 over
     the coarse cell around its best point (21^4).  IPOPT must never be below the search
     (by more than 1e-9) and agree with it to 1e-4 (the fine grid's resolution)."""
-    from domains.lds import LinearDynamicalSystem
+    from inquire_opt.domains.lds import LinearDynamicalSystem
 
     d = LinearDynamicalSystem(n_segments=1, hold=4, x0_low=-2.0, x0_high=2.0)
     g = rng(11)
@@ -186,7 +186,7 @@ def test_lds_ipopt_agrees_with_exhaustive_grid_search_one_segment():
 def test_lds_ipopt_is_at_least_the_global_grid_optimum_two_segments():
     """Two segments: 8 controls on the grid {-1, -2/3, ..., 1} (7^8 = 5.8M sequences);
     IPOPT's multi-start optimum is never below the exhaustive search's."""
-    from domains.lds import LinearDynamicalSystem
+    from inquire_opt.domains.lds import LinearDynamicalSystem
 
     d = LinearDynamicalSystem(n_segments=2, hold=3, x0_low=-2.0, x0_high=2.0)
     g = rng(12)
@@ -196,7 +196,7 @@ def test_lds_ipopt_is_at_least_the_global_grid_optimum_two_segments():
 
 
 def test_lds_solver_is_built_once_and_beats_sampling_widely():
-    from domains.lds import LinearDynamicalSystem
+    from inquire_opt.domains.lds import LinearDynamicalSystem
 
     d = LinearDynamicalSystem()
     g = rng(13)
@@ -208,7 +208,7 @@ def test_lds_solver_is_built_once_and_beats_sampling_widely():
 
 
 def test_lds_failed_optimisation_falls_back_visibly_or_raises():
-    from domains.lds import LinearDynamicalSystem
+    from inquire_opt.domains.lds import LinearDynamicalSystem
 
     g = rng(14)
     d = LinearDynamicalSystem(max_iter=1)
@@ -220,7 +220,7 @@ def test_lds_failed_optimisation_falls_back_visibly_or_raises():
 
 
 def test_lds_unstable_simulation_raises():
-    from domains.lds import LinearDynamicalSystem
+    from inquire_opt.domains.lds import LinearDynamicalSystem
 
     d = LinearDynamicalSystem()
     d.Ad = 2.0 * np.eye(4)  # a corrupted, unstable discretisation
@@ -258,7 +258,7 @@ def test_pizza_branch_and_bound_matches_a_dense_grid():
 
 
 def test_pizza_flat_objective_reports_its_gap():
-    from domains.pizza import PizzaArrangement, PizzaState
+    from inquire_opt.domains.pizza import PizzaArrangement, PizzaState
 
     s = PizzaState(np.array([[0.0, 0.0], [5.0, 5.0]]))
     w = np.array([0.0, 0.0, 0.0, -1.0])  # every point 4 cm from its nearest topping is optimal
@@ -289,7 +289,7 @@ def test_lander_rollouts_are_deterministic_and_of_any_length():
 
 
 def test_lander_optimiser_is_a_pure_function_and_caches_the_pool_only():
-    from domains.lander import LunarLanderDomain
+    from inquire_opt.domains.lander import LunarLanderDomain
 
     d = LunarLanderDomain(pool_size=40, cem_iterations=2, cem_population=10)
     s, w = 17, d.random_weights(rng())
@@ -324,7 +324,7 @@ def test_cli_runs_the_lander(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_lander_simplified_model_fits_the_simulator_and_plans_within_bounds():
-    from domains.lander import LunarLanderDomain
+    from inquire_opt.domains.lander import LunarLanderDomain
 
     d = LunarLanderDomain(pool_size=20, cem_iterations=1, cem_population=4, warm_start="casadi")
     m = d.model

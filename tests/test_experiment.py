@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 
 import inquire_opt as io
-from inquire_opt.evaluation import auc_table, cost_auc, distance, performance
-from inquire_opt.experiment import RECORD_FIELDS
+from inquire_opt.core.metrics import distance, performance
+from inquire_opt.reporting.curves import auc_table, cost_auc
+from inquire_opt.running.experiment import RECORD_FIELDS
 
-SMALL = dict(n_samples=40, n_weights=12, n_queries=4, runs=2, tests=3)
+SMALL = dict(n_trajectories=40, n_weights=12, n_queries=4, runs=2, n_test_states=3)
 
 
 def _records(**kw):
@@ -89,7 +90,7 @@ def test_cost_auc_steps_at_integer_costs_to_200():
 @pytest.mark.parametrize(
     "kw, match",
     [
-        (dict(n_samples=1), "N"),
+        (dict(n_trajectories=1), "N"),
         (dict(n_weights=0), "M"),
         (dict(n_queries=0), "K"),
         (dict(runs=0), "runs"),

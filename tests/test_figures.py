@@ -9,9 +9,9 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from inquire_opt import evaluation
+from inquire_opt.reporting import curves as evaluation
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.figures import (
+from inquire_opt.reporting.figures import (
     agent_color,
     cost_curve,
     interaction_fractions,

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import inquire_opt as io
-from inquire_opt import gain as G
-from inquire_opt.types import unit_rows
+from inquire_opt.acquisition import information_gain as G
+from inquire_opt.core.types import unit_rows
 
 from . import enumeration
 

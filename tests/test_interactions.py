@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import inquire_opt as io
-from inquire_opt.interactions import InteractionType, Preference
-from inquire_opt.types import unit_rows
+from inquire_opt.core.interactions import InteractionType, Preference
+from inquire_opt.core.types import unit_rows
 
 
 def _r(values):
@@ -121,7 +121,7 @@ def test_bad_answers_are_rejected():
     with pytest.raises(io.ConfigurationError, match="Trajectory"):
         io.Feedback(io.get_interaction("correction").make_query(0, t), 3)
     with pytest.raises(io.ShapeError, match="2 trajectories"):
-        io.Query("preference", None, t)
+        io.Query(io.get_interaction("preference"), None, t)
 
 
 def test_a_fifth_type_plugs_in_through_the_registry():
@@ -142,15 +142,12 @@ def test_a_fifth_type_plugs_in_through_the_registry():
             return x - np.logaddexp.reduce(x, axis=1, keepdims=True)
 
         def make_query(self, index, samples):
-            return io.Query(self.name, samples.state, samples.take([index, index + 1, index + 2]), samples=samples)
+            return io.Query(self, samples.state, samples.take([index, index + 1, index + 2]), samples=samples)
 
         def implication(self, feedback):
             phi = feedback.query.trajectories.phi
             k = feedback.answer
             return phi[[k]], np.delete(phi, k, axis=0)
-
-        def oracle_answer(self, query, teacher, rng):
-            return int(np.argmax(query.trajectories.phi @ teacher.w_star))
 
     io.register_interaction(Triple())
     try:

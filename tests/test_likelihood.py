@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import inquire_opt as io
-from inquire_opt.types import unit_rows
+from inquire_opt.core.types import unit_rows
 
 
 def _random_sets(rng, d=4, k=6):

@@ -8,7 +8,8 @@ import json
 import pytest
 from matplotlib.image import imread
 
-from inquire_opt.campaign import PAPER_AGENTS, PAPER_CONDITIONS
+from inquire_opt.paper import PAPER_AGENTS
+from inquire_opt.running.presets import PAPER_CONDITIONS
 from inquire_opt.cli import main
 
 FIGURES = ("distance.png", "performance.png", "cost.png", "interaction_types.png")

@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 import inquire_opt as io
-from inquire_opt.solver import SOLVERS, SolverWarning, check_result
-from inquire_opt.types import unit_rows
+from inquire_opt.learning.solvers import SOLVERS, SolverWarning, check_result
+from inquire_opt.core.types import unit_rows
 
 pytestmark = pytest.mark.skipif(
     not (SOLVERS.get("ipopt").available() and SOLVERS.get("clarabel").available()),
@@ -36,7 +36,7 @@ def oracle_feedback(seed, k=20, conflict=False, beta=20.0):
     rng = np.random.default_rng(seed)
     domain = io.make_domain("parameter-estimation")
     w_star = domain.random_weights(rng)
-    teacher = io.OracleTeacher(domain, w_star, n_samples=200)
+    teacher = io.OracleTeacher(domain, w_star, n_trajectories=200)
     feedback = []
     for i in range(k):
         samples = domain.sample_trajectories(None, 50, rng)

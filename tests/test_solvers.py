@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import inquire_opt as io
-from inquire_opt.types import unit_rows
+from inquire_opt.core.types import unit_rows
 
 
 def _angle_deg(a, b):
@@ -132,13 +132,13 @@ def test_backtracking_samples_stop_where_a_fixed_step_oscillates():
     limit.  On that same feedback, backtracking (never a longer step) stops."""
     import warnings
 
-    from inquire_opt.solver import SolverWarning
+    from inquire_opt.learning.solvers import SolverWarning
 
     rng = np.random.default_rng(4)
     domain = io.make_domain("parameter-estimation")
-    teacher = io.OracleTeacher(domain, domain.random_weights(rng), n_samples=300)
+    teacher = io.OracleTeacher(domain, domain.random_weights(rng), n_trajectories=300)
     sampler = io.make_belief_sampler("restarts", sample_step_rule="fixed", max_iter=1000)
-    agent = io.make_agent("binary-only", domain, n_samples=300, n_weights=100, sampler=sampler)
+    agent = io.make_agent("binary-only", domain, n_trajectories=300, n_weights=100, belief_sampler=sampler)
     agent.reset(rng)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SolverWarning)

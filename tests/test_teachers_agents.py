@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import inquire_opt as io
-from inquire_opt.types import unit_rows
+from inquire_opt.core.types import unit_rows
 
 
 @pytest.fixture
@@ -14,7 +14,7 @@ def domain():
 
 def _teacher(domain, seed=0, n=200):
     w_star = domain.random_weights(np.random.default_rng(seed))
-    return io.OracleTeacher(domain, w_star, n_samples=n), w_star
+    return io.OracleTeacher(domain, w_star, n_trajectories=n), w_star
 
 
 def test_oracle_preference_picks_higher_reward(domain):
@@ -71,7 +71,7 @@ def test_teacher_rejects_bad_input(domain):
     with pytest.raises(io.ConfigurationError, match="alpha"):
         io.OracleTeacher(domain, np.ones(8), alpha=1.5)
     with pytest.raises(io.ConfigurationError, match="N"):
-        io.OracleTeacher(domain, np.ones(8), n_samples=1)
+        io.OracleTeacher(domain, np.ones(8), n_trajectories=1)
 
 
 def test_type_choice_follows_eq_10_with_and_without_costs(domain, monkeypatch):
@@ -79,13 +79,15 @@ def test_type_choice_follows_eq_10_with_and_without_costs(domain, monkeypatch):
     paper's costs, 0.4 / log 5 = 0.249 beats 0.5 / log 10 = 0.217 and binary wins."""
     rng = np.random.default_rng(5)
     pref, binary = io.get_interaction("preference"), io.get_interaction("binary")
-    monkeypatch.setattr(type(pref), "gains", lambda self, r, ws=None: np.array([0.1, 0.5, 0.2]))
-    monkeypatch.setattr(type(binary), "gains", lambda self, r, ws=None: np.array([0.4, 0.0, 0.1]))
-    plain = io.InquireAgent(domain, ["preference", "binary"], n_samples=3, n_weights=4)
+    from inquire_opt.acquisition.information_gain import GAIN_KERNELS
+
+    monkeypatch.setitem(GAIN_KERNELS, "preference", lambda t, r, ws=None: np.array([0.1, 0.5, 0.2]))
+    monkeypatch.setitem(GAIN_KERNELS, "binary", lambda t, r, ws=None: np.array([0.4, 0.0, 0.1]))
+    plain = io.InquireAgent(domain, ["preference", "binary"], n_trajectories=3, n_weights=4)
     plain.reset(rng)
     sel = plain.select(None, rng)
     assert sel.query.interaction == "preference" and sel.gain == 0.5 and sel.query.index == (0, 2)
-    weighted = io.InquireAgent(domain, ["preference", "binary"], costs=io.PAPER_COSTS, n_samples=3, n_weights=4)
+    weighted = io.InquireAgent(domain, ["preference", "binary"], costs=io.PAPER_COSTS, n_trajectories=3, n_weights=4)
     weighted.reset(rng)
     sel = weighted.select(None, rng)
     assert sel.query.interaction == "binary" and sel.score == pytest.approx(0.4 / math.log(5))
@@ -104,7 +106,7 @@ def test_agent_construction_errors(domain):
     with pytest.raises(io.ConfigurationError, match="M"):
         io.InquireAgent(domain, ["binary"], n_weights=0)
     with pytest.raises(io.ConfigurationError, match="N"):
-        io.InquireAgent(domain, ["binary"], n_samples=1)
+        io.InquireAgent(domain, ["binary"], n_trajectories=1)
     with pytest.raises(io.UnknownNameError, match="Did you mean 'corrections-only'"):
         io.make_agent("correction-only", domain)
 
@@ -112,7 +114,7 @@ def test_agent_construction_errors(domain):
 def test_agent_learns_toward_truth_from_oracle(domain):
     rng = np.random.default_rng(6)
     teacher, w = _teacher(domain, seed=7, n=100)
-    agent = io.make_agent("inquire", domain, n_samples=100, n_weights=30)
+    agent = io.make_agent("inquire", domain, n_trajectories=100, n_weights=30)
     belief = agent.reset(rng)
     start = math.acos(np.clip(belief.w_hat @ w, -1, 1))
     for _ in range(8):

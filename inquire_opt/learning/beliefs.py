@@ -15,11 +15,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .errors import ConfigurationError
-from .likelihood import FeedbackSet
-from .registry import Registry
-from .solver import WeightSolver, check_result
-from .types import Belief
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.core.likelihood import FeedbackSet
+from inquire_opt.registry import Registry
+from inquire_opt.learning.solvers import WeightSolver, check_result
+from inquire_opt.core.types import Belief
 
 __all__ = ["BeliefSampler", "BELIEFS", "make_belief_sampler", "estimate_belief"]
 
@@ -43,8 +43,8 @@ class BeliefSampler(ABC):
 
 
 BELIEFS: Registry[type] = Registry("belief sampler")
-BELIEFS.register("restarts", "solvers.restarts:RestartSampler")
-BELIEFS.register("metropolis", "solvers.metropolis:MetropolisSampler")
+BELIEFS.register("restarts", "inquire_opt.solvers.restarts:RestartSampler")
+BELIEFS.register("metropolis", "inquire_opt.solvers.metropolis:MetropolisSampler")
 
 
 def make_belief_sampler(sampler: "str | BeliefSampler", **options: Any) -> BeliefSampler:

@@ -22,26 +22,9 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["distance", "performance", "auc_table", "COST_AUC_MAX"]
+__all__ = ["auc_table", "cost_auc", "COST_AUC_MAX"]
 
 COST_AUC_MAX = 200
-
-
-def distance(w_hat: np.ndarray, w_star: np.ndarray) -> float:
-    """Angle between the two (normalised) vectors, as a fraction of pi."""
-    a = np.asarray(w_hat, dtype=float)
-    b = np.asarray(w_star, dtype=float)
-    cos = float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
-    return math.acos(min(1.0, max(-1.0, cos))) / math.pi
-
-
-def performance(reward: np.ndarray, reward_min: np.ndarray, reward_max: np.ndarray) -> np.ndarray:
-    """Scaled task reward per test state (see module docstring)."""
-    reward, reward_min, reward_max = (np.asarray(x, dtype=float) for x in (reward, reward_min, reward_max))
-    span = reward_max - reward_min
-    if np.any(span <= 0):
-        raise ValueError(f"optimal and least-optimal rewards coincide or are reversed: {span=}")
-    return (reward - reward_min) / span
 
 
 def _curves(records: Iterable[Mapping], key: str) -> dict[str, np.ndarray]:

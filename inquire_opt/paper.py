@@ -1,4 +1,15 @@
-"""The paper's AUC table (Fig. 4, Appendix C of Fitzgerald et al., CoRL 2022), as facts to compare with.
+"""Every fact of the paper (Fitzgerald et al., CoRL 2022) that the code uses, in one place.
+
+- :data:`PAPER_CONFIG`: the evaluation's configuration (Section 4, Appendix A.5);
+- :data:`PAPER_COSTS`: the interaction costs of footnote 2;
+- :data:`PAPER_AGENTS`: the agents of Section 4, in the order of its tables and figures;
+- :data:`PAPER_CONDITIONS`: the domain conditions (domain, static state), in Fig. 4's order;
+- :data:`PAPER_AUC`: the AUC table (Fig. 4, Appendix C), with :func:`paper_column` and
+  :func:`paper_value` to look a cell up.
+
+This module is a leaf: it holds data and imports nothing of ours.
+
+The AUC table:
 
 Distance and cost: lower is better; performance: higher is better.  The paper's
 INQUIRE distance and performance rows come from its unweighted condition, its
@@ -8,7 +19,67 @@ parameter estimation, so those cells are absent.
 
 from __future__ import annotations
 
-__all__ = ["PAPER_AUC", "paper_column", "paper_value"]
+__all__ = [
+    "PAPER_CONFIG",
+    "PAPER_COSTS",
+    "PAPER_AGENTS",
+    "PAPER_CONDITIONS",
+    "PAPER_COLUMNS",
+    "PAPER_AUC",
+    "condition_name",
+    "paper_column",
+    "paper_value",
+]
+
+#: N trajectories per query, M weight samples, K queries, runs, tasks, test states, beta
+PAPER_CONFIG: dict = {
+    "n_trajectories": 1000,
+    "n_weights": 100,
+    "n_queries": 20,
+    "runs": 10,
+    "tasks": 1,
+    "n_test_states": 10,
+    "beta": 20.0,
+}
+
+#: lambda_i of Eq. 10 (footnote 2)
+PAPER_COSTS: dict[str, float] = {"demonstration": 20.0, "correction": 15.0, "preference": 10.0, "binary": 5.0}
+
+#: the agents of the paper's evaluation (Section 4), in the order its tables and figures use
+PAPER_AGENTS = (
+    "inquire",
+    "inquire-weighted",
+    "dempref",
+    "demo-only",
+    "preferences-only",
+    "corrections-only",
+    "binary-only",
+)
+
+#: (domain, static state): parameter estimation has no state, the others run both ways;
+#: pizza is the paper's fourth domain, without a column in its table
+PAPER_CONDITIONS = (
+    ("parameter-estimation", False),
+    ("lds", True),
+    ("lds", False),
+    ("lander", True),
+    ("lander", False),
+    ("pizza", True),
+    ("pizza", False),
+)
+
+
+def condition_name(domain: str, static_state: bool) -> str:
+    """The name of a domain condition: ``parameter_estimation``, ``lds_static``, ``lander_changing``
+    (a domain without a state, such as parameter estimation, has one condition, named after it)."""
+    base = domain.replace("-", "_")
+    if domain == "parameter-estimation":
+        return base
+    return f"{base}_{'static' if static_state else 'changing'}"
+
+
+#: the paper's table columns (Fig. 4), in its order; the campaign's condition names match them
+PAPER_COLUMNS = ("parameter_estimation", "lds_static", "lds_changing", "lander_static", "lander_changing")
 
 PAPER_AUC: dict[tuple[str, str], dict[str, float]] = {
     ("distance", "binary-only"): {"parameter_estimation": 7.44, "lds_static": 4.87, "lds_changing": 4.91, "lander_static": 6.61, "lander_changing": 6.06, "mean": 5.98},

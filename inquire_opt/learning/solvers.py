@@ -32,9 +32,9 @@ from typing import Any, Callable, ClassVar
 
 import numpy as np
 
-from .errors import ConfigurationError, SolverError
-from .likelihood import FeedbackSet
-from .registry import Registry
+from inquire_opt.errors import ConfigurationError, SolverError
+from inquire_opt.core.likelihood import FeedbackSet
+from inquire_opt.registry import Registry
 
 __all__ = [
     "SolverStatus",
@@ -209,9 +209,9 @@ class WeightSolver(ABC):
 
 
 SOLVERS: Registry[type] = Registry("weight solver")
-SOLVERS.register("gradient-ascent", "solvers.gradient_ascent:GradientAscent")
-SOLVERS.register("ipopt", "solvers.ipopt:Ipopt")
-SOLVERS.register("clarabel", "solvers.clarabel:Clarabel")
+SOLVERS.register("gradient-ascent", "inquire_opt.solvers.gradient_ascent:GradientAscent")
+SOLVERS.register("ipopt", "inquire_opt.solvers.ipopt:Ipopt")
+SOLVERS.register("clarabel", "inquire_opt.solvers.clarabel:Clarabel")
 
 
 def make_solver(solver: "str | WeightSolver", **options: Any) -> WeightSolver:

@@ -15,9 +15,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .errors import ConfigurationError, ShapeError
-from .registry import Registry
-from .types import Trajectory, TrajectorySet
+from inquire_opt.errors import ConfigurationError, ShapeError
+from inquire_opt.core.interactions import INTERACTIONS
+from inquire_opt.registry import Registry
+from inquire_opt.core.types import Trajectory, TrajectorySet
 
 __all__ = ["Domain", "DOMAINS", "make_domain"]
 
@@ -26,8 +27,8 @@ class Domain(ABC):
     """A reward-learning problem with linear reward ``phi(t) . w``."""
 
     name: ClassVar[str]
-    #: names of the interaction types this domain supports
-    interactions: ClassVar[tuple[str, ...]]
+    #: interaction types this domain cannot offer (opt-out: every other registered type is offered)
+    excluded_interactions: ClassVar[tuple[str, ...]] = ()
     #: False for domains without a state (parameter estimation)
     has_state: ClassVar[bool] = True
     #: feature dimension d
@@ -60,6 +61,17 @@ class Domain(ABC):
     def distance(self, trajectories: TrajectorySet, reference: Trajectory) -> np.ndarray:
         """Distance (N,) of each trajectory to ``reference`` (used by corrections, Eq. 71)."""
 
+    @property
+    def interactions(self) -> tuple[str, ...]:
+        """The names of the interaction types this domain offers, in registry order: every
+        registered type that it does not exclude (``excluded_interactions``) and that
+        accepts it (:meth:`InteractionType.applies_to`)."""
+        return tuple(
+            name
+            for name in INTERACTIONS
+            if name not in self.excluded_interactions and INTERACTIONS.get(name).applies_to(self)
+        )
+
     def check_weights(self, w: np.ndarray) -> np.ndarray:
         """``w`` as a finite float array of shape (d,), or a :class:`ShapeError`."""
         w = np.asarray(w, dtype=float)
@@ -78,10 +90,10 @@ class Domain(ABC):
 
 
 DOMAINS: Registry[type] = Registry("domain")
-DOMAINS.register("parameter-estimation", "domains.parameter_estimation:ParameterEstimation")
-DOMAINS.register("lds", "domains.lds:LinearDynamicalSystem")
-DOMAINS.register("lander", "domains.lander:LunarLanderDomain")
-DOMAINS.register("pizza", "domains.pizza:PizzaArrangement")
+DOMAINS.register("parameter-estimation", "inquire_opt.domains.parameter_estimation:ParameterEstimation")
+DOMAINS.register("lds", "inquire_opt.domains.lds:LinearDynamicalSystem")
+DOMAINS.register("lander", "inquire_opt.domains.lander:LunarLanderDomain")
+DOMAINS.register("pizza", "inquire_opt.domains.pizza:PizzaArrangement")
 
 
 def make_domain(domain: "str | Domain", **options: Any) -> Domain:

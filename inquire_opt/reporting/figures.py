@@ -32,9 +32,9 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-from .agents import PAPER_AGENTS
-from .errors import ConfigurationError
-from .evaluation import COST_AUC_MAX
+from inquire_opt.paper import PAPER_AGENTS
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.reporting.curves import COST_AUC_MAX
 
 __all__ = [
     "INTERACTION_TYPES",

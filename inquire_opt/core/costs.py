@@ -11,12 +11,12 @@ from __future__ import annotations
 import math
 from typing import Mapping
 
-from .errors import ConfigurationError
-from .interactions import INTERACTIONS
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.paper import PAPER_COSTS
+from inquire_opt.core.interactions import INTERACTIONS
 
 __all__ = ["PAPER_COSTS", "COST_PRESETS", "parse_costs", "validate_costs"]
 
-PAPER_COSTS: dict[str, float] = {"demonstration": 20.0, "correction": 15.0, "preference": 10.0, "binary": 5.0}
 COST_PRESETS: dict[str, dict[str, float]] = {"paper": PAPER_COSTS}
 
 

@@ -30,10 +30,18 @@ import math
 
 import numpy as np
 
-from .errors import ConfigurationError, ShapeError
-from .types import as_features
+from inquire_opt.core.response import (
+    binary_log_probabilities,
+    correction_log_probabilities,
+    demonstration_log_probabilities,
+    preference_log_probabilities,
+    reward_matrix,
+)
+from inquire_opt.errors import ConfigurationError, ShapeError
 
 __all__ = [
+    "gains",
+    "GAIN_KERNELS",
     "GainWorkspace",
     "reward_matrix",
     "gain_from_log_probabilities",
@@ -85,22 +93,6 @@ class GainWorkspace:
         return sum(b.nbytes for b in self._buffers.values())
 
 
-def reward_matrix(phi, omega, beta: float) -> np.ndarray:
-    """``R = beta * Phi @ Omega.T`` (N, M), after validating shapes and values."""
-    phi = as_features(phi, name="phi")
-    omega = as_features(omega, name="omega")
-    if phi.shape[1] != omega.shape[1]:
-        raise ShapeError(
-            f"feature dimension of phi and omega disagree: {phi.shape=} (N, d) vs {omega.shape=} (M, d)"
-        )
-    if omega.shape[0] < 1:
-        raise ConfigurationError(f"need M >= 1 weight samples, got {omega.shape=}")
-    if phi.shape[0] < 1:
-        raise ConfigurationError(f"need N >= 1 trajectories, got {phi.shape=}")
-    beta = float(beta)
-    if not math.isfinite(beta) or beta < 0:
-        raise ConfigurationError(f"beta must be finite and >= 0, got {beta}")
-    return beta * (phi @ omega.T)
 
 
 def xlogx(s: np.ndarray) -> np.ndarray:
@@ -124,11 +116,6 @@ def gain_from_log_probabilities(log_p: np.ndarray) -> np.ndarray:
     return math.log(m) + (plogp - xlogx(s).sum(axis=1)) / m
 
 
-def demonstration_log_probabilities(r: np.ndarray) -> np.ndarray:
-    """``log P(c | w) = R[c, w] - logsumexp_t R[t, w]`` as (1, N, M) (Eq. 5/51)."""
-    top = r.max(axis=0, keepdims=True)
-    lse = top + np.log(np.exp(r - top).sum(axis=0, keepdims=True))
-    return (r - lse)[None]
 
 
 def demonstration_gain(r: np.ndarray) -> np.ndarray:
@@ -136,38 +123,6 @@ def demonstration_gain(r: np.ndarray) -> np.ndarray:
     return gain_from_log_probabilities(demonstration_log_probabilities(r))
 
 
-def binary_log_probabilities(r: np.ndarray) -> np.ndarray:
-    """Binary log probabilities (N, 2, M), choice 0 = negative, 1 = positive (Eq. 8/63-65).
-
-    ``P(+ | q, w) = e(q) / (e(q) + mean_{j != q} e(j))`` with ``e = exp(R)``; the
-    log of ``sum_{j != q} e(j)`` is taken without cancellation: for every q that
-    is not the column maximum, ``e(q) <= sum/2`` so ``log1p(-e(q)/sum)`` is exact;
-    for the maximum it is recomputed over the other rows directly.
-    """
-    n, m = r.shape
-    if n < 2:
-        raise ConfigurationError(f"binary feedback needs N >= 2 trajectories, got N={n}")
-    top_idx = np.argmax(r, axis=0)
-    top = r[top_idx, np.arange(m)]
-    shifted = np.exp(r - top)
-    total = shifted.sum(axis=0)
-    lse_all = top + np.log(total)
-    ratio = shifted / total
-    ratio[top_idx, np.arange(m)] = 0.0  # handled exactly below
-    lse_others = lse_all + np.log1p(-ratio)
-    # exact lse over j != argmax for the maximal row of every column
-    masked = r.copy()
-    masked[top_idx, np.arange(m)] = -np.inf
-    second = masked.max(axis=0)
-    with np.errstate(under="ignore"):
-        rest = second + np.log(np.exp(masked - second).sum(axis=0))
-    lse_others[top_idx, np.arange(m)] = rest
-    log_mean_others = lse_others - math.log(n - 1)
-    denom = np.logaddexp(r, log_mean_others)
-    out = np.empty((n, 2, m))
-    out[:, 1, :] = r - denom
-    out[:, 0, :] = log_mean_others - denom
-    return out
 
 
 def binary_gains(r: np.ndarray) -> np.ndarray:
@@ -217,13 +172,6 @@ def _correction_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
     return gains
 
 
-def correction_log_probabilities(r: np.ndarray) -> np.ndarray:
-    """Dense (N, N, M) correction log probabilities, for small N (tests, inspection)."""
-    d = r[:, None, :] - r[None, :, :]  # R_q - R_c
-    s = -np.logaddexp(0.0, d)
-    top = s.max(axis=1, keepdims=True)
-    lse = top + np.log(np.exp(s - top).sum(axis=1, keepdims=True))
-    return s - lse
 
 
 def _preference_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
@@ -254,11 +202,6 @@ def _preference_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
     return out
 
 
-def preference_log_probabilities(r: np.ndarray) -> np.ndarray:
-    """Dense (N(N-1)/2, 2, M) preference log probabilities in triu order; choice 0 = i, 1 = j."""
-    i, j = np.triu_indices(r.shape[0], 1)
-    denom = np.logaddexp(r[i], r[j])
-    return np.stack([r[i] - denom, r[j] - denom], axis=1)
 
 
 #: largest per-column spread of R (max - min) for which the factored kernels are used:
@@ -384,3 +327,32 @@ def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
         raise ConfigurationError(f"preference queries need N >= 2 trajectories, got N={n}")
     factored = _pick(r, kernel)
     return _preference_gains_factored(*factored, ws) if factored is not None else _preference_gains_stable(r, ws)
+
+
+def _checked(kernel):
+    def run(interaction, r, workspace):
+        interaction.check_samples(r.shape[0])
+        return kernel(r, workspace)
+
+    return run
+
+
+#: interaction-type name -> ``kernel(interaction, r, workspace)``: the blocked fast path of
+#: the built-in types; any other type's gains come from its dense log probabilities
+GAIN_KERNELS = {
+    "demonstration": lambda interaction, r, workspace: demonstration_gain(r),
+    "preference": _checked(preference_gains),
+    "correction": _checked(correction_gains),
+    "binary": _checked(lambda r, workspace: binary_gains(r)),
+}
+
+
+def gains(interaction, r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
+    """Expected information gain (Eq. 9, divided by M) of every query of ``interaction``,
+    shape (Q,) in its ``query_order``: the blocked kernel of a built-in type, or the
+    dense formula from ``interaction.log_probabilities(r)`` for any other."""
+    kernel = GAIN_KERNELS.get(interaction.name)
+    if kernel is None:
+        return gain_from_log_probabilities(interaction.log_probabilities(r))
+    return kernel(interaction, r, workspace)
+

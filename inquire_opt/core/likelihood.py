@@ -20,8 +20,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import ConfigurationError, ShapeError
-from .types import Feedback, as_features
+from inquire_opt.errors import ConfigurationError, ShapeError
+from inquire_opt.core.types import Feedback, as_features
 
 __all__ = ["FeedbackSet"]
 

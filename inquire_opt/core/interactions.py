@@ -4,9 +4,12 @@ Each type is a small class with one job: it defines its query space over the
 N sampled trajectories T (and the order of its queries), its choice space, the
 response log probabilities from the shared reward matrix
 ``R = beta * Phi @ Omega.T`` (N, M), the expected gain of each query (Eq. 9),
-the implication ``(c+, c-)`` of an answer (Table 1), and how the oracle teacher
-of Appendix B.2 answers it.  Types are found by name through
-:data:`INTERACTIONS`; registering a fifth type needs no edit anywhere else.
+and the implication ``(c+, c-)`` of an answer (Table 1).  How fast each type's
+gains are computed lives in the acquisition layer (blocked kernels for the
+built-in types, the dense formula for any other); how a teacher answers lives
+with the teacher.  Types are found by name through :data:`INTERACTIONS` (or a
+``"package.module:Class"`` reference); registering a fifth type needs no edit
+anywhere else.
 """
 
 from __future__ import annotations
@@ -17,13 +20,13 @@ from typing import TYPE_CHECKING, Any, Callable, ClassVar
 
 import numpy as np
 
-from . import gain as _gain
-from .errors import ConfigurationError, ShapeError
-from .registry import Registry
-from .types import Feedback, Query, Trajectory, TrajectorySet
+from inquire_opt.core import response as _response
+from inquire_opt.errors import ConfigurationError, ShapeError
+from inquire_opt.registry import Registry
+from inquire_opt.core.types import Feedback, Query, Trajectory, TrajectorySet
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .teachers import OracleTeacher
+    from inquire_opt.core.domain import Domain
 
 __all__ = [
     "InteractionType",
@@ -55,9 +58,6 @@ class InteractionType(ABC):
     def log_probabilities(self, r: np.ndarray) -> np.ndarray:
         """Dense log P(c | q, w) as (Q, C, M) from R (N, M); for small N and tests."""
 
-    def gains(self, r: np.ndarray, workspace: _gain.GainWorkspace | None = None) -> np.ndarray:
-        """Expected information gain of every query, shape (Q,), in ``query_order``."""
-        return _gain.gain_from_log_probabilities(self.log_probabilities(r))
 
     @abstractmethod
     def make_query(self, index: int, samples: TrajectorySet) -> Query:
@@ -67,12 +67,14 @@ class InteractionType(ABC):
     def implication(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray]:
         """Feature sets ``(c+, c-)`` of an answer (Table 1)."""
 
-    @abstractmethod
-    def oracle_answer(self, query: Query, teacher: "OracleTeacher", rng: np.random.Generator) -> Any:
-        """The oracle teacher's answer (Appendix B.2)."""
 
     def validate_query(self, query: Query) -> None:
         """Raise if ``query`` does not have the shape this type expects."""
+
+    def applies_to(self, domain: "Domain") -> bool:
+        """Whether ``domain`` can be asked this type (a domain opts out by naming the
+        type in ``excluded_interactions``; a type may refuse domains it cannot serve)."""
+        return True
 
     def make_feedback(self, query: Query, answer: Any, resample: Callable[[], TrajectorySet]) -> Feedback:
         """Feedback from the learner's side; ``resample()`` draws fresh samples T
@@ -108,19 +110,17 @@ class Demonstration(InteractionType):
         return 1
 
     def log_probabilities(self, r: np.ndarray) -> np.ndarray:
-        return _gain.demonstration_log_probabilities(r)
+        return _response.demonstration_log_probabilities(r)
 
     def make_query(self, index: int, samples: TrajectorySet) -> Query:
         if index != 0:
             raise ConfigurationError(f"a demonstration has one query (index 0), got index {index}")
-        return Query(self.name, samples.state, samples, samples=samples, index=0)
+        return Query(self, samples.state, samples, samples=samples, index=0)
 
     def implication(self, feedback: Feedback):
         demo = _expect_trajectory(feedback.answer, self.name)
         return demo.phi[None, :], feedback.query.trajectories.phi
 
-    def oracle_answer(self, query: Query, teacher: "OracleTeacher", rng: np.random.Generator) -> Trajectory:
-        return teacher.domain.optimal_trajectory(query.state, teacher.w_star, rng)
 
 
 class Preference(InteractionType):
@@ -139,11 +139,8 @@ class Preference(InteractionType):
 
     def log_probabilities(self, r: np.ndarray) -> np.ndarray:
         self.check_samples(r.shape[0])
-        return _gain.preference_log_probabilities(r)
+        return _response.preference_log_probabilities(r)
 
-    def gains(self, r: np.ndarray, workspace: _gain.GainWorkspace | None = None) -> np.ndarray:
-        self.check_samples(r.shape[0])
-        return _gain.preference_gains(r, workspace)
 
     @staticmethod
     def pair(index: int, n: int) -> tuple[int, int]:
@@ -162,7 +159,7 @@ class Preference(InteractionType):
 
     def make_query(self, index: int, samples: TrajectorySet) -> Query:
         i, j = self.pair(int(index), len(samples))
-        return Query(self.name, samples.state, samples.take([i, j]), samples=samples, index=(i, j))
+        return Query(self, samples.state, samples.take([i, j]), samples=samples, index=(i, j))
 
     def validate_query(self, query: Query) -> None:
         if len(query.trajectories) != 2:
@@ -175,9 +172,6 @@ class Preference(InteractionType):
         phi = feedback.query.trajectories.phi
         return phi[[choice]], phi[[1 - choice]]
 
-    def oracle_answer(self, query: Query, teacher: "OracleTeacher", rng: np.random.Generator) -> int:
-        rewards = query.trajectories.phi @ teacher.w_star
-        return int(np.argmax(rewards))  # ties go to the first shown
 
 
 class Correction(InteractionType):
@@ -200,14 +194,11 @@ class Correction(InteractionType):
 
     def log_probabilities(self, r: np.ndarray) -> np.ndarray:
         self.check_samples(r.shape[0])
-        return _gain.correction_log_probabilities(r)
+        return _response.correction_log_probabilities(r)
 
-    def gains(self, r: np.ndarray, workspace: _gain.GainWorkspace | None = None) -> np.ndarray:
-        self.check_samples(r.shape[0])
-        return _gain.correction_gains(r, workspace)
 
     def make_query(self, index: int, samples: TrajectorySet) -> Query:
-        return Query(self.name, samples.state, samples.take([int(index)]), samples=samples, index=int(index))
+        return Query(self, samples.state, samples.take([int(index)]), samples=samples, index=int(index))
 
     def validate_query(self, query: Query) -> None:
         if len(query.trajectories) != 1:
@@ -217,42 +208,6 @@ class Correction(InteractionType):
         corrected = _expect_trajectory(feedback.answer, self.name)
         return corrected.phi[None, :], feedback.query.trajectories.phi
 
-    def oracle_answer(self, query: Query, teacher: "OracleTeacher", rng: np.random.Generator) -> Trajectory:
-        """Eq. 69-71: rejection-sample trajectories at least as good as q, then take
-        the best ratio of reward gain to ``exp(distance)``.  The normalisers of
-        Eq. 71 are constants and do not change the argmax; the ratio is
-        compared in log space.  If the sampling budget finds nothing better
-        than q, the domain's optimal trajectory is used when it improves on q,
-        otherwise q itself is returned (a correction that changes nothing);
-        ``teacher.stats`` counts both cases."""
-        q = query.trajectories[0]
-        w = teacher.w_star
-        r_q = float(q.phi @ w)
-        domain, n = teacher.domain, teacher.n_samples
-        kept: list[TrajectorySet] = []
-        count = 0
-        for _ in range(teacher.max_rejection_rounds):
-            batch = domain.sample_trajectories(query.state, n, rng)
-            good = np.flatnonzero(batch.phi @ w > r_q)
-            if good.size:
-                kept.append(batch.take(good[: n - count]))
-                count += min(good.size, n - count)
-            if count >= n:
-                break
-        if count == 0:
-            teacher.stats["correction_fallbacks"] += 1
-            best = domain.optimal_trajectory(query.state, w, rng)
-            return best if float(best.phi @ w) > r_q else q
-        if count < n:
-            teacher.stats["correction_short_samples"] += 1
-        phi = np.concatenate([k.phi for k in kept])
-        score = np.log(phi @ w - r_q) - np.concatenate([domain.distance(k, q) for k in kept])
-        best = int(np.argmax(score))
-        for k in kept:
-            if best < len(k):
-                return k[best]
-            best -= len(k)
-        raise AssertionError("unreachable")  # pragma: no cover
 
 
 class Binary(InteractionType):
@@ -278,10 +233,10 @@ class Binary(InteractionType):
 
     def log_probabilities(self, r: np.ndarray) -> np.ndarray:
         self.check_samples(r.shape[0])
-        return _gain.binary_log_probabilities(r)
+        return _response.binary_log_probabilities(r)
 
     def make_query(self, index: int, samples: TrajectorySet) -> Query:
-        return Query(self.name, samples.state, samples.take([int(index)]), samples=samples, index=int(index))
+        return Query(self, samples.state, samples.take([int(index)]), samples=samples, index=int(index))
 
     def validate_query(self, query: Query) -> None:
         if len(query.trajectories) != 1:
@@ -298,13 +253,6 @@ class Binary(InteractionType):
         q, t = feedback.query.trajectories.phi, feedback.contrast.phi
         return (q, t) if feedback.answer else (t, q)
 
-    def oracle_answer(self, query: Query, teacher: "OracleTeacher", rng: np.random.Generator) -> bool:
-        """Eq. 72: positive iff the query's reward reaches the alpha quantile of the
-        rewards of N fresh samples."""
-        fresh = teacher.domain.sample_trajectories(query.state, teacher.n_samples, rng)
-        rewards = fresh.phi @ teacher.w_star
-        r_q = float(query.trajectories.phi[0] @ teacher.w_star)
-        return bool(np.mean(rewards <= r_q) >= teacher.alpha)
 
 
 INTERACTIONS: Registry[InteractionType] = Registry("interaction type")

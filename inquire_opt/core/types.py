@@ -12,36 +12,10 @@ from typing import Any, Optional, Union
 
 import numpy as np
 
-from .errors import ConfigurationError, ShapeError
+from inquire_opt._arrays import as_features, frozen as _frozen, unit_rows
+from inquire_opt.errors import ConfigurationError, ShapeError
 
 __all__ = ["Trajectory", "TrajectorySet", "Query", "Feedback", "Belief", "as_features", "unit_rows"]
-
-
-def _frozen(array: Any, *, dtype=float) -> np.ndarray:
-    out = np.array(array, dtype=dtype, copy=True)
-    out.setflags(write=False)
-    return out
-
-
-def as_features(phi: Any, *, name: str = "phi", ndim: int = 2) -> np.ndarray:
-    """Return ``phi`` as a finite float array of ``ndim`` dimensions, or raise a clear error."""
-    arr = np.asarray(phi, dtype=float)
-    if arr.ndim != ndim:
-        raise ShapeError(f"{name} must have {ndim} dimension(s), got {arr.shape=}")
-    if arr.size and not np.all(np.isfinite(arr)):
-        bad = np.argwhere(~np.isfinite(arr))
-        raise ConfigurationError(
-            f"{name} contains {len(bad)} non-finite value(s) (NaN or infinite), first at index {tuple(bad[0])}"
-        )
-    return arr
-
-
-def unit_rows(x: np.ndarray) -> np.ndarray:
-    """Rows of ``x`` scaled to unit Euclidean norm (zero rows raise)."""
-    norms = np.linalg.norm(x, axis=-1, keepdims=True)
-    if np.any(norms == 0):
-        raise ConfigurationError("cannot normalise a zero weight vector")
-    return x / norms
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,22 +113,36 @@ class TrajectorySet:
 class Query:
     """A question put to the teacher.
 
-    ``interaction`` names the interaction type; ``trajectories`` are the
-    candidates shown (the whole sample set T for a demonstration, the pair for a
+    ``kind`` is the interaction type (an :class:`~inquire_opt.core.interactions.InteractionType`
+    instance; ``interaction`` is its name); ``trajectories`` are the candidates
+    shown (the whole sample set T for a demonstration, the pair for a
     preference, the one trajectory for a correction or binary query);
-    ``samples`` is the sample set T the query was selected from.
+    ``samples`` is the sample set T the query was selected from.  Build queries
+    with ``kind.make_query(index, samples)``, which checks their shape.
     """
 
-    interaction: str
+    kind: Any
     state: Any
     trajectories: TrajectorySet
     samples: Optional[TrajectorySet] = None
     index: Any = None
 
     def __post_init__(self) -> None:
-        from .interactions import get_interaction  # local: interactions imports this module
+        if not all(hasattr(self.kind, a) for a in ("name", "implication", "validate_query")):
+            raise ConfigurationError(
+                f"a Query's kind must be an interaction type (e.g. get_interaction('preference')), got {self.kind!r}; "
+                "build queries with InteractionType.make_query"
+            )
+        if not isinstance(self.trajectories, TrajectorySet):
+            raise ConfigurationError(f"a Query shows a TrajectorySet, got {type(self.trajectories).__name__}")
+        if self.samples is not None and not isinstance(self.samples, TrajectorySet):
+            raise ConfigurationError(f"a Query's samples must be a TrajectorySet, got {type(self.samples).__name__}")
+        self.kind.validate_query(self)
 
-        get_interaction(self.interaction).validate_query(self)
+    @property
+    def interaction(self) -> str:
+        """The interaction type's name."""
+        return self.kind.name
 
 
 Answer = Union[Trajectory, int, bool]
@@ -178,9 +166,7 @@ class Feedback:
     c_minus: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        from .interactions import get_interaction
-
-        c_plus, c_minus = get_interaction(self.query.interaction).implication(self)
+        c_plus, c_minus = self.query.kind.implication(self)
         c_plus = as_features(c_plus, name="c_plus")
         c_minus = as_features(c_minus, name="c_minus")
         if c_plus.shape[0] < 1 or c_minus.shape[0] < 1:

@@ -22,17 +22,22 @@ import os
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from .agents import PAPER_AGENTS
-from .errors import ConfigurationError
-from .evaluation import auc_table
-from .reference import paper_value
-from .results import atomic_write_text, csv_text, read_csv
+from inquire_opt._io import atomic_write_text, csv_text, read_csv
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.paper import PAPER_AGENTS, PAPER_COLUMNS, paper_value
+from inquire_opt.reporting.curves import auc_table
 
-__all__ = ["auc_by_condition", "auc_rows", "format_auc_markdown", "write_report", "load_records", "PAPER_COLUMNS"]
+__all__ = [
+    "auc_by_condition",
+    "auc_rows",
+    "format_auc_markdown",
+    "write_report",
+    "load_records",
+    "published_units",
+    "rerun_unit",
+]
 
 METRICS = ("distance", "performance", "cost")
-#: the paper's table columns (Fig. 4), in its order; the campaign's condition names match them
-PAPER_COLUMNS = ("parameter_estimation", "lds_static", "lds_changing", "lander_static", "lander_changing")
 _CONDITION_ORDER = PAPER_COLUMNS + ("pizza_static", "pizza_changing")
 _AGENT_ORDER = PAPER_AGENTS
 
@@ -123,7 +128,7 @@ def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timing
                  n_queries: int | None = None, figures: bool = True) -> dict:
     """Write the tables and figures of ``records`` into ``folder``; returns
     ``{"tables": ..., "markdown": ..., "figures": [paths]}``."""
-    from .campaign import CAMPAIGN_RECORD_FIELDS
+    from inquire_opt.running.store import CAMPAIGN_RECORD_FIELDS
 
     path = Path(folder)
     path.mkdir(parents=True, exist_ok=True)
@@ -137,7 +142,7 @@ def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timing
     atomic_write_text(path / "auc.md", md)
     paths = []
     if figures:
-        from .figures import write_figures
+        from inquire_opt.reporting.figures import write_figures
 
         paths = write_figures(records, path / "figures")
     return {"tables": tables, "markdown": md, "figures": paths}
@@ -150,14 +155,14 @@ def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], i
     path = Path(folder)
     if (path / "campaign.json").is_file() and not (path / "units").is_dir() and (path / "records.csv").is_file():
         # a campaign's published results: its tables without the unit files
-        from .campaign import CampaignFolder
+        from inquire_opt.running.store import CampaignFolder
 
         config = CampaignFolder(path).config()
         records = read_csv(path / "records.csv")
         timings = read_csv(path / "units.csv") if (path / "units.csv").is_file() else []
         return records, timings, int(config.base.get("n_queries", 20))
     if (path / "campaign.json").is_file():
-        from .campaign import CampaignFolder
+        from inquire_opt.running.store import CampaignFolder
 
         cf = CampaignFolder(path)
         config = cf.config()
@@ -168,7 +173,7 @@ def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], i
             raise ConfigurationError(f"{str(path)!r} has no finished units yet")
         return records, timings, k
     if (path / "config.json").is_file() and (path / "records.csv").is_file():
-        from .campaign import Condition
+        from inquire_opt.running.config import Condition
 
         try:
             config = json.loads((path / "config.json").read_text(encoding="utf-8"))
@@ -183,3 +188,27 @@ def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], i
     raise ConfigurationError(
         f"{str(path)!r} is neither a campaign folder (campaign.json) nor a run folder (config.json and records.csv)"
     )
+
+
+def published_units(folder: "str | os.PathLike") -> dict[tuple[str, str, int, int], list[dict]]:
+    """(condition, agent, task, run) -> that unit's records (strings, by query index) in a
+    campaign folder's ``records.csv``."""
+    units: dict[tuple[str, str, int, int], list[dict]] = {}
+    for row in read_csv(Path(folder) / "records.csv"):
+        units.setdefault((row["condition"], row["agent"], int(row["task"]), int(row["run"])), []).append(row)
+    for rows in units.values():
+        rows.sort(key=lambda r: int(r["query"]))
+    return units
+
+
+def rerun_unit(folder: "str | os.PathLike", condition: str, agent: str, task: int, run: int) -> list[dict]:
+    """The records of one unit of the campaign in ``folder`` (its ``campaign.json``),
+    computed afresh: a check that the code still gives the published records."""
+    from inquire_opt.running.experiment import Unit, run_unit
+    from inquire_opt.running.store import CampaignFolder
+
+    experiments = CampaignFolder(folder).config().experiments()
+    if condition not in experiments:
+        raise ConfigurationError(f"{condition!r} is not a condition of {folder}; it has {sorted(experiments)}")
+    records, _ = run_unit(experiments[condition], Unit(agent, task, run))
+    return records

@@ -17,16 +17,17 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from .acquisition import Acquisition, get_acquisition
-from .belief import BeliefSampler, make_belief_sampler
-from .costs import validate_costs
-from .domain import Domain
-from .errors import ConfigurationError, UnknownNameError
-from .gain import GainWorkspace, reward_matrix
-from .interactions import INTERACTIONS, get_interaction
-from .likelihood import FeedbackSet
-from .registry import Registry
-from .types import Belief, Feedback, Query, TrajectorySet
+from inquire_opt.acquisition.base import Acquisition, get_acquisition
+from inquire_opt.learning.beliefs import BeliefSampler, make_belief_sampler
+from inquire_opt.core.costs import validate_costs
+from inquire_opt.core.domain import Domain
+from inquire_opt.errors import ConfigurationError, UnknownNameError
+from inquire_opt.paper import PAPER_AGENTS
+from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
+from inquire_opt.core.interactions import INTERACTIONS, get_interaction
+from inquire_opt.core.likelihood import FeedbackSet
+from inquire_opt.registry import Registry
+from inquire_opt.core.types import Belief, Feedback, Query, TrajectorySet
 
 __all__ = [
     "PAPER_AGENTS",
@@ -40,18 +41,6 @@ __all__ = [
     "applicable_agents",
     "make_agent",
 ]
-
-
-#: the agents of the paper's evaluation (Section 4), in the order its tables and figures use
-PAPER_AGENTS = (
-    "inquire",
-    "inquire-weighted",
-    "dempref",
-    "demo-only",
-    "preferences-only",
-    "corrections-only",
-    "binary-only",
-)
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,10 +77,10 @@ class InquireAgent:
         interactions: Sequence[str],
         *,
         costs: Mapping[str, float] | None = None,
-        n_samples: int = 1000,
+        n_trajectories: int = 1000,
         n_weights: int = 100,
         beta: float = 20.0,
-        sampler: "str | BeliefSampler" = "restarts",
+        belief_sampler: "str | BeliefSampler" = "restarts",
         name: str = "inquire",
         workspace: GainWorkspace | None = None,
         acquisition: "str | Acquisition" = "information-gain",
@@ -105,7 +94,7 @@ class InquireAgent:
             raise ConfigurationError(
                 f"{domain.name} does not offer {unsupported}; it offers {list(domain.interactions)}"
             )
-        domain.check_sample_count(n_samples)
+        domain.check_sample_count(n_trajectories)
         if not isinstance(n_weights, (int, np.integer)) or n_weights < 1:
             raise ConfigurationError(f"the number of weight samples M must be an integer >= 1, got {n_weights!r}")
         if not (math.isfinite(beta) and beta >= 0):
@@ -119,10 +108,10 @@ class InquireAgent:
         self.domain = domain
         self.types = types
         self.costs = costs
-        self.n_samples = int(n_samples)
+        self.n_trajectories = int(n_trajectories)
         self.n_weights = int(n_weights)
         self.beta = float(beta)
-        self.sampler = make_belief_sampler(sampler)
+        self.belief_sampler = make_belief_sampler(belief_sampler)
         self.workspace = workspace or GainWorkspace()
         self.belief: Belief | None = None
         self.feedback: list[Feedback] = []
@@ -152,7 +141,7 @@ class InquireAgent:
         if self.belief is None:
             raise ConfigurationError("call reset(rng) before select()")
         if samples is None:
-            samples = self.domain.sample_trajectories(state, self.n_samples, rng)
+            samples = self.domain.sample_trajectories(state, self.n_trajectories, rng)
         elif not isinstance(samples, TrajectorySet):
             raise ConfigurationError(f"samples must be a TrajectorySet, got {type(samples).__name__}")
         r = reward_matrix(samples.phi, self.belief.omega, self.beta)
@@ -176,11 +165,11 @@ class InquireAgent:
             raise ConfigurationError("call reset(rng) before learn()")
         interaction = get_interaction(query.interaction)
         feedback = interaction.make_feedback(
-            query, answer, lambda: self.domain.sample_trajectories(query.state, self.n_samples, rng)
+            query, answer, lambda: self.domain.sample_trajectories(query.state, self.n_trajectories, rng)
         )
         self.feedback.append(feedback)
         self._packed = self._packed.extend(FeedbackSet.from_feedback([feedback], self.beta))
-        self.belief = self.sampler.update(self._packed, self.belief, rng)
+        self.belief = self.belief_sampler.update(self._packed, self.belief, rng)
         return self.belief
 
 

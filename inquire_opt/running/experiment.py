@@ -21,7 +21,7 @@ states and sample sets, and adding an agent changes no other agent's records.
 A unit's inputs that do not depend on the agent are computed by
 :func:`prepare_task` and :func:`prepare_run`; they are pure functions of the
 configuration, so a campaign can compute them once and hand them to its
-workers (:mod:`inquire_opt.campaign`) without changing any record.
+workers (:mod:`inquire_opt.running.campaign`) without changing any record.
 
 Performance (``performance``): ``"optimise"`` scores the domain's optimised
 trajectory under ``w_hat`` against the optimised best and worst under ``w*``;
@@ -41,12 +41,12 @@ from typing import Any, Callable, Iterator, Mapping
 
 import numpy as np
 
-from .agents import agent_spec, applicable_agents, make_agent
-from .costs import PAPER_COSTS, validate_costs
-from .domain import Domain, make_domain
-from .errors import ConfigurationError
-from .evaluation import distance, performance
-from .teachers import OracleTeacher
+from inquire_opt.core.domain import Domain
+from inquire_opt.core.metrics import distance, performance
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.learning.agents import make_agent
+from inquire_opt.running.config import PERFORMANCE_MODES, ExperimentConfig
+from inquire_opt.running.seeds import agent_key, rng_for
 
 __all__ = [
     "ExperimentConfig",
@@ -60,8 +60,6 @@ __all__ = [
     "RECORD_FIELDS",
     "PERFORMANCE_MODES",
 ]
-
-PERFORMANCE_MODES = ("optimise", "samples")
 
 RECORD_FIELDS = (
     "agent",
@@ -80,109 +78,6 @@ RECORD_FIELDS = (
 )
 
 
-def _positive_int(name: str, value: Any, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ConfigurationError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
-@dataclass(frozen=True)
-class ExperimentConfig:
-    """A learning campaign on one domain condition.  Defaults: the paper's configuration
-    (N = 1000, M = 100, K = 20, 10 runs, 1 task, 10 test states, beta = 20)."""
-
-    domain: str = "parameter-estimation"
-    agents: tuple[str, ...] | None = None  # None: INQUIRE and every applicable single-type agent
-    n_samples: int = 1000
-    n_weights: int = 100
-    n_queries: int = 20
-    runs: int = 10
-    tasks: int = 1
-    tests: int = 10
-    beta: float = 20.0
-    costs: Mapping[str, float] = field(default_factory=lambda: dict(PAPER_COSTS))
-    seed: int = 0
-    static_state: bool = False
-    sampler: str = "restarts"
-    sampler_options: Mapping[str, Any] = field(default_factory=dict)
-    solver: str = "gradient-ascent"
-    solver_options: Mapping[str, Any] = field(default_factory=dict)
-    domain_options: Mapping[str, Any] = field(default_factory=dict)
-    performance: str = "optimise"  # or "samples": see the module docstring
-    acquisition: str = "information-gain"
-    agent_options: Mapping[str, Any] = field(default_factory=dict)
-
-    def resolve(self) -> "ExperimentConfig":
-        """A validated copy with ``agents`` filled in; raises :class:`ConfigurationError`."""
-        domain = self.make_domain()
-        _positive_int("N (--trajectories)", self.n_samples, 2)
-        _positive_int("M (--weights)", self.n_weights, 1)
-        _positive_int("K (--queries)", self.n_queries, 1)
-        _positive_int("runs", self.runs, 1)
-        _positive_int("tasks", self.tasks, 1)
-        _positive_int("test states", self.tests, 1)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
-            raise ConfigurationError(f"seed must be a non-negative integer, got {self.seed!r}")
-        if not (isinstance(self.beta, (int, float)) and math.isfinite(self.beta) and self.beta >= 0):
-            raise ConfigurationError(f"beta must be finite and >= 0, got {self.beta!r}")
-        if self.static_state and not domain.has_state:
-            raise ConfigurationError(f"{domain.name} has no state, so it has no static-state condition")
-        costs = validate_costs(self.costs)
-        if self.performance not in PERFORMANCE_MODES:
-            raise ConfigurationError(
-                f"performance must be one of {', '.join(PERFORMANCE_MODES)}, got {self.performance!r}"
-            )
-        from .acquisition import ACQUISITIONS
-
-        ACQUISITIONS.get(self.acquisition)  # unknown name: an error with close matches
-        agents = tuple(self.agents) if self.agents else tuple(applicable_agents(domain))
-        if len(set(agents)) != len(agents):
-            raise ConfigurationError(f"an agent is named twice: {agents}")
-        for name in agents:
-            spec = agent_spec(name)
-            types = spec.interactions if spec.interactions is not None else domain.interactions
-            missing = [t for t in types if t not in domain.interactions]
-            if missing:
-                raise ConfigurationError(
-                    f"agent {name!r} asks {missing} queries, which {domain.name} does not offer "
-                    f"(it offers {list(domain.interactions)})"
-                )
-            no_cost = [t for t in types if t not in costs]
-            if no_cost:
-                raise ConfigurationError(f"no cost given for {no_cost} (needed by agent {name!r})")
-        self.make_sampler()  # unknown sampler, solver or option: fail before any work
-        return ExperimentConfig(**{**asdict(self), "agents": agents, "costs": costs, "beta": float(self.beta)})
-
-    def make_sampler(self):
-        """The belief sampler, with ``solver`` fitting ``w_hat``."""
-        from .belief import make_belief_sampler
-
-        options = {"estimate_solver": self.solver, **dict(self.sampler_options)}
-        if self.solver_options:
-            options["estimate_options"] = dict(self.solver_options)
-        return make_belief_sampler(self.sampler, **options)
-
-    def make_domain(self) -> Domain:
-        return make_domain(self.domain, **dict(self.domain_options))
-
-    def to_json(self) -> dict:
-        d = asdict(self)
-        d["agents"] = list(d["agents"]) if d["agents"] is not None else None
-        return d
-
-    @classmethod
-    def from_json(cls, d: Mapping[str, Any]) -> "ExperimentConfig":
-        """The inverse of :meth:`to_json` (unknown keys are an error)."""
-        known = {f.name for f in fields(cls)}
-        extra = sorted(set(d) - known)
-        if extra:
-            raise ConfigurationError(f"unknown configuration keys {extra}")
-        d = dict(d)
-        if d.get("agents") is not None:
-            d["agents"] = tuple(d["agents"])
-        return cls(**d)
-
-
 @dataclass(frozen=True)
 class Unit:
     """One learning run: an agent on a task's run."""
@@ -190,14 +85,6 @@ class Unit:
     agent: str
     task: int
     run: int
-
-
-def _rng(seed: int, *key: int) -> np.random.Generator:
-    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=key)))
-
-
-def _agent_key(name: str) -> int:
-    return zlib.crc32(name.encode("utf-8"))
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,12 +104,12 @@ class TaskData:
 def prepare_task(config: ExperimentConfig, task: int, domain: Domain | None = None) -> TaskData:
     """A task's ground truth, test states and performance scale (seeds ``(0, task)``, ``(4, task, x)``)."""
     domain = domain or config.make_domain()
-    rng = _rng(config.seed, 0, task)
+    rng = rng_for(config.seed, 0, task)
     w_star = domain.random_weights(rng)
-    states = [domain.random_state(rng) for _ in range(config.tests)]
+    states = [domain.random_state(rng) for _ in range(config.n_test_states)]
     if config.performance == "samples":
         test_phi = [
-            domain.sample_trajectories(s, config.n_samples, _rng(config.seed, 4, task, x)).phi
+            domain.sample_trajectories(s, config.n_trajectories, rng_for(config.seed, 4, task, x)).phi
             for x, s in enumerate(states)
         ]
         rewards = [phi @ w_star for phi in test_phi]
@@ -233,7 +120,7 @@ def prepare_task(config: ExperimentConfig, task: int, domain: Domain | None = No
 
 
 def _query_states(config: ExperimentConfig, domain: Domain, task: int, run: int) -> list:
-    rng = _rng(config.seed, 1, task, run)
+    rng = rng_for(config.seed, 1, task, run)
     if config.static_state:
         return [domain.random_state(rng)] * config.n_queries
     return [domain.random_state(rng) for _ in range(config.n_queries)]
@@ -244,7 +131,7 @@ def prepare_run(config: ExperimentConfig, task: int, run: int, domain: Domain | 
     domain = domain or config.make_domain()
     states = _query_states(config, domain, task, run)
     return [
-        domain.sample_trajectories(state, config.n_samples, _rng(config.seed, 3, task, run, k))
+        domain.sample_trajectories(state, config.n_trajectories, rng_for(config.seed, 3, task, run, k))
         for k, state in enumerate(states)
     ]
 
@@ -265,7 +152,7 @@ def run_unit(
     domain: Domain | None = None,
     task_cache: dict | None = None,
     run_samples: list | None = None,
-    sampler=None,
+    belief_sampler=None,
     on_query: Callable[[], None] | None = None,
 ) -> tuple[list[dict], dict]:
     """Algorithm 3 for one unit: K + 1 records (index 0 before any query) and timing info.
@@ -273,7 +160,7 @@ def run_unit(
     ``config`` must be resolved.  ``task_cache`` (task -> :class:`TaskData`) saves
     recomputing a task's data for every agent and run; ``run_samples`` are the
     run's sample sets from :func:`prepare_run` (computed here when not given);
-    ``sampler`` reuses one belief sampler (and its compiled solvers) across units.
+    ``belief_sampler`` reuses one belief sampler (and its compiled solvers) across units.
     The records do not depend on which of these are given.
     """
     t0 = time.perf_counter()
@@ -286,23 +173,21 @@ def run_unit(
     samples = run_samples if run_samples is not None else prepare_run(config, unit.task, unit.run, domain)
     if len(samples) != len(states):
         raise ConfigurationError(f"run_samples holds {len(samples)} sample sets for {len(states)} queries")
-    seq = np.random.SeedSequence(config.seed, spawn_key=(2, unit.task, unit.run, _agent_key(unit.agent)))
+    seq = np.random.SeedSequence(config.seed, spawn_key=(2, unit.task, unit.run, agent_key(unit.agent)))
     agent_rng, teacher_rng, eval_rng = (np.random.Generator(np.random.PCG64(s)) for s in seq.spawn(3))
     agent = make_agent(
         unit.agent,
         domain,
         costs=config.costs,
-        n_samples=config.n_samples,
+        n_trajectories=config.n_trajectories,
         n_weights=config.n_weights,
         beta=config.beta,
-        sampler=sampler if sampler is not None else config.make_sampler(),
+        belief_sampler=belief_sampler if belief_sampler is not None else config.make_belief_sampler(),
         acquisition=config.acquisition,
         **dict(config.agent_options.get(unit.agent, {})),
     )
     stats_before = dict(getattr(domain, "stats", {}))
-    teacher = OracleTeacher(
-        domain, task.w_star, n_samples=config.n_samples, max_rejection_rounds=domain.rejection_rounds
-    )
+    teacher = config.make_teacher(domain, task.w_star)
     belief = agent.reset(agent_rng)
 
     def test_rewards(w_hat: np.ndarray) -> np.ndarray:
@@ -369,7 +254,7 @@ def run_experiment(
     with each finished unit's records, so a caller can save them as they come."""
     config = config.resolve()
     domain = config.make_domain()
-    sampler = config.make_sampler()
+    belief_sampler = config.make_belief_sampler()
     cache: dict = {}
     records: list[dict] = []
     timings: list[dict] = []
@@ -380,7 +265,7 @@ def run_experiment(
             run_cache.clear()  # units come run by run (iter_units): keep one run
             run_cache[key] = prepare_run(config, unit.task, unit.run, domain)
         unit_records, timing = run_unit(
-            config, unit, domain=domain, task_cache=cache, run_samples=run_cache[key], sampler=sampler, on_query=on_query
+            config, unit, domain=domain, task_cache=cache, run_samples=run_cache[key], belief_sampler=belief_sampler, on_query=on_query
         )
         records += unit_records
         timings.append(timing)

@@ -1,16 +1,4 @@
-"""Acquisition functions: how good each query of one interaction type is.
-
-An acquisition function scores every query of one interaction type from the
-reward matrix ``R = beta * Phi @ Omega.T`` (N, M) (see :func:`gain.reward_matrix`)
-and returns one score per query, in that type's ``query_order`` (the order of
-:meth:`InteractionType.gains` and :meth:`InteractionType.make_query`).  An agent
-asks, per type, the query of highest score and chooses the type by Eq. 10.
-They are found by name through :data:`ACQUISITIONS`:
-
-- ``"information-gain"``: the expected information gain of Eq. 9 (INQUIRE);
-- ``"volume-removal"``: the expected volume removed (Sadigh et al. 2017), which
-  DemPref (Palan et al. 2019) maximises;
-- ``"random"``: uniform random scores, so the best query is a uniformly random one.
+"""Expected volume removal (Sadigh et al. 2017), the acquisition DemPref maximises.
 
 Volume removal.  With ``Pbar(c | q) = (1/M) sum_m P(c | q, w_m)`` the belief
 mass that remains after the answer c is ``Pbar(c | q)``, so the expected
@@ -30,25 +18,13 @@ stable kernel (one ``exp`` per entry) for any spread.
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
-from typing import ClassVar
-
 import numpy as np
 
-from . import gain as _gain
-from .errors import ConfigurationError, ShapeError
-from .gain import GainWorkspace
-from .interactions import Binary, Correction, Demonstration, InteractionType, Preference
-from .registry import Registry
+from inquire_opt.acquisition import information_gain as _gain
+from inquire_opt.acquisition.information_gain import GainWorkspace
+from inquire_opt.errors import ConfigurationError, ShapeError
 
 __all__ = [
-    "Acquisition",
-    "InformationGain",
-    "VolumeRemoval",
-    "RandomAcquisition",
-    "ACQUISITIONS",
-    "get_acquisition",
-    "register_acquisition",
     "expected_removal",
     "volume_removal_from_log_probabilities",
     "demonstration_volume_removal",
@@ -58,7 +34,6 @@ __all__ = [
 ]
 
 
-# --------------------------------------------------------------------------- formulas
 
 
 def expected_removal(pbar: np.ndarray) -> np.ndarray:
@@ -204,119 +179,3 @@ def _stable_sigmoid_block(r_q, r_c, ws: GainWorkspace, shape):
     a, inv, mask = _sigmoid_halves(r_q, r_c, ws, shape)
     np.copyto(a, inv, where=mask)  # sigmoid(D)
     return a
-
-
-# --------------------------------------------------------------------------- the interface
-
-
-class Acquisition(ABC):
-    """Scores every query of one interaction type; the agent asks the highest.
-
-    ``acquisition(interaction, r, workspace=..., rng=...)`` returns a float array of
-    ``interaction.num_queries(N)`` scores in ``interaction.query_order``.
-    ``dense(interaction, r, rng=...)`` is the same from the dense
-    ``interaction.log_probabilities(r)`` (Q, C, M), for small N and tests.
-    """
-
-    name: ClassVar[str]
-
-    @abstractmethod
-    def __call__(
-        self,
-        interaction: InteractionType,
-        r: np.ndarray,
-        *,
-        workspace: GainWorkspace | None = None,
-        rng: np.random.Generator | None = None,
-    ) -> np.ndarray:
-        """One score per query of ``interaction``, in its ``query_order``."""
-
-    def dense(
-        self, interaction: InteractionType, r: np.ndarray, *, rng: np.random.Generator | None = None
-    ) -> np.ndarray:
-        """The scores from the dense log probabilities (small N)."""
-        return self(interaction, r, rng=rng)
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}()"
-
-
-class InformationGain(Acquisition):
-    """Expected information gain (Eq. 9, divided by M):
-    ``(1/M) sum_c sum_m P log(M P / sum_m' P)``, the type's own ``gains``."""
-
-    name = "information-gain"
-
-    def __call__(self, interaction, r, *, workspace=None, rng=None):
-        return interaction.gains(r, workspace)
-
-    def dense(self, interaction, r, *, rng=None):
-        return _gain.gain_from_log_probabilities(interaction.log_probabilities(r))
-
-
-class VolumeRemoval(Acquisition):
-    """Expected volume removed (Sadigh et al. 2017; DemPref, Palan et al. 2019):
-    ``1 - sum_c Pbar(c|q)^2`` with ``Pbar(c|q) = mean over the M samples of P(c|q,w)``.
-
-    Blocked kernels for the four built-in types (``kernel`` as for the gain
-    kernels); any other registered type falls back to its dense
-    ``log_probabilities``.
-    """
-
-    name = "volume-removal"
-
-    def __init__(self, kernel: str = "auto") -> None:
-        if kernel not in _gain.KERNELS:
-            raise ConfigurationError(f"unknown volume-removal kernel {kernel!r}; known: {', '.join(_gain.KERNELS)}")
-        self.kernel = kernel
-
-    def __call__(self, interaction, r, *, workspace=None, rng=None):
-        if isinstance(interaction, Preference):
-            interaction.check_samples(r.shape[0])
-            return preference_volume_removal(r, workspace, kernel=self.kernel)
-        if isinstance(interaction, Correction):
-            interaction.check_samples(r.shape[0])
-            return correction_volume_removal(r, workspace, kernel=self.kernel)
-        if isinstance(interaction, Demonstration):
-            return demonstration_volume_removal(r)
-        if isinstance(interaction, Binary):
-            return binary_volume_removal(r)
-        return self.dense(interaction, r)
-
-    def dense(self, interaction, r, *, rng=None):
-        return volume_removal_from_log_probabilities(interaction.log_probabilities(r))
-
-    def __repr__(self) -> str:
-        return f"VolumeRemoval(kernel={self.kernel!r})"
-
-
-class RandomAcquisition(Acquisition):
-    """Uniform random scores in [0, 1) drawn from ``rng``: the argmax is a uniformly
-    random query of the type.  (Across types, Eq. 10 then favours types with more
-    queries, whose maximum of uniforms is larger.)"""
-
-    name = "random"
-
-    def __call__(self, interaction, r, *, workspace=None, rng=None):
-        if rng is None:
-            raise ConfigurationError("the random acquisition needs an rng (a numpy Generator)")
-        return rng.random(interaction.num_queries(r.shape[0]))
-
-
-ACQUISITIONS: Registry[Acquisition] = Registry("acquisition function")
-
-
-def register_acquisition(acquisition: Acquisition, *, replace: bool = False) -> None:
-    """Add an acquisition function instance to :data:`ACQUISITIONS` under its ``name``."""
-    ACQUISITIONS.register(acquisition.name, acquisition, replace=replace)
-
-
-for _acq in (InformationGain(), VolumeRemoval(), RandomAcquisition()):
-    register_acquisition(_acq)
-
-
-def get_acquisition(acquisition: "str | Acquisition") -> Acquisition:
-    """The registered acquisition function called ``acquisition`` (an instance passes through)."""
-    if isinstance(acquisition, Acquisition):
-        return acquisition
-    return ACQUISITIONS.get(acquisition)

@@ -1,0 +1,35 @@
+"""The two per-query metrics of Algorithm 3.
+
+- distance: ``arccos(w_hat . w*) / pi`` in [0, 1];
+- performance: per test state ``(phi(t).w* - phi(t_min).w*) / (phi(t_max).w* - phi(t_min).w*)``
+  with t the optimal trajectory under ``w_hat``; values above 1 mean the optimiser
+  found a better trajectory under ``w_hat`` than under ``w*`` (a local optimum) and
+  are kept, and counted, not clipped.
+
+Curves and areas under them are the reporting layer's (:mod:`inquire_opt.reporting.curves`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["distance", "performance"]
+
+
+def distance(w_hat: np.ndarray, w_star: np.ndarray) -> float:
+    """Angle between the two (normalised) vectors, as a fraction of pi."""
+    a = np.asarray(w_hat, dtype=float)
+    b = np.asarray(w_star, dtype=float)
+    cos = float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
+    return math.acos(min(1.0, max(-1.0, cos))) / math.pi
+
+
+def performance(reward: np.ndarray, reward_min: np.ndarray, reward_max: np.ndarray) -> np.ndarray:
+    """Scaled task reward per test state (see module docstring)."""
+    reward, reward_min, reward_max = (np.asarray(x, dtype=float) for x in (reward, reward_min, reward_max))
+    span = reward_max - reward_min
+    if np.any(span <= 0):
+        raise ValueError(f"optimal and least-optimal rewards coincide or are reversed: {span=}")
+    return (reward - reward_min) / span

@@ -1,0 +1,65 @@
+"""The teacher interface: whoever answers the learner's queries.
+
+A teacher is built for one task (a domain and, for a simulated teacher, the
+ground truth ``w*``) and has one job, :meth:`Teacher.answer`: the answer to a
+query, in the form the query's interaction type expects (a :class:`Trajectory`
+for a demonstration or correction, the index of the chosen trajectory for a
+preference, a bool for binary feedback).  The oracle of Appendix B.2 is one
+implementation (:mod:`inquire_opt.teachers.oracle`); noisy simulated teachers
+and a person are others.  Teachers are found by name through :data:`TEACHERS`
+or by a ``"package.module:Class"`` reference, and built by :func:`make_teacher`
+as ``cls(domain, w_star, **options)``.
+"""
+
+from __future__ import annotations
+
+import inspect
+from abc import ABC, abstractmethod
+from collections import Counter
+from typing import Any, ClassVar
+
+import numpy as np
+
+from inquire_opt.core.domain import Domain
+from inquire_opt.core.types import Query
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.registry import Registry
+
+__all__ = ["Teacher", "TEACHERS", "make_teacher"]
+
+
+class Teacher(ABC):
+    """Answers queries.  ``stats`` counts what the teacher wants recorded per learning
+    run (answers per type, fallbacks); numeric entries go to the run's unit record."""
+
+    name: ClassVar[str] = "teacher"
+
+    def __init__(self, domain: Domain, w_star: np.ndarray | None = None) -> None:
+        self.domain = domain
+        self.w_star = None if w_star is None else domain.check_weights(w_star)
+        self.stats: Counter = Counter()
+
+    @abstractmethod
+    def answer(self, query: Query, rng: np.random.Generator) -> Any:
+        """The answer to ``query``; every random draw comes from ``rng``."""
+
+    def can_answer(self, interaction: str) -> bool:
+        """Whether this teacher answers queries of the named interaction type."""
+        return True
+
+
+TEACHERS: Registry[type] = Registry("teacher")
+TEACHERS.register("oracle", "inquire_opt.teachers.oracle:OracleTeacher")
+
+
+def make_teacher(teacher: "str | type", domain: Domain, w_star: np.ndarray | None, **options: Any) -> Teacher:
+    """A teacher for ``domain`` and ``w_star`` from a registered name, a
+    ``"module:Class"`` reference or a :class:`Teacher` subclass, with ``options``."""
+    cls = TEACHERS.get(teacher) if isinstance(teacher, str) else teacher
+    if not (isinstance(cls, type) and issubclass(cls, Teacher)):
+        raise ConfigurationError(f"teacher {teacher!r} is not a Teacher subclass (got {cls!r})")
+    try:
+        inspect.signature(cls).bind(domain, w_star, **options)
+    except TypeError as exc:
+        raise ConfigurationError(f"teacher {cls.name!r}: bad options {sorted(options)}: {exc}") from None
+    return cls(domain, w_star, **options)

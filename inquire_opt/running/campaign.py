@@ -1,0 +1,195 @@
+"""Campaigns: domain conditions x agents x tasks x runs, in parallel, resumable.
+
+A campaign is the paper's whole evaluation (or any part of it) as one job:
+
+- a **condition** is a domain in its static- or changing-state form
+  (``lds_static``); each condition gets its own :class:`ExperimentConfig`
+  from the campaign's shared settings, with the agents that apply to it;
+- a **unit** is one learning run (condition, agent, task, run), seeded from the
+  root seed alone (:mod:`inquire_opt.running.experiment`), so its records are the same
+  whichever worker runs it, in whatever order;
+- before the units, the agent-independent inputs are **prepared** once: each
+  task's ground truth and test-state data (:func:`prepare_task`) and each
+  run's sample sets (:func:`prepare_run`), shared by the run's agents.
+
+Execution: ``backend="local"`` (joblib's loky worker processes on this
+machine), ``"ray"`` (Ray tasks on a local Ray instance, or on a cluster
+through ``RAY_ADDRESS``; ``pip install "inquire-opt[ray]"``) or ``"serial"``
+(this process, no pickling).  Results are identical on all three.
+
+Nothing is lost: every finished unit is written to ``units/CONDITION/AGENT-tT-rR.json``
+under a temporary name and renamed into place.  :func:`run_campaign` on an
+existing folder resumes: it checks that ``campaign.json`` is this campaign,
+that every unit file is intact and belongs to it (a corrupt or foreign file is
+reported, never overwritten), then runs only the missing units.  The folder's
+tables and figures are rebuilt from the unit files, so a resumed campaign ends
+with exactly the records of an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Callable
+
+from inquire_opt._io import jsonable
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.running.config import CampaignConfig, ExperimentConfig, iter_campaign_units
+from inquire_opt.running.config import CampaignUnit
+from inquire_opt.running.executors import BACKENDS, make_executor
+from inquire_opt.running.experiment import TaskData, Unit, prepare_run, prepare_task, run_unit
+from inquire_opt.running.store import CampaignFolder
+
+__all__ = ["run_campaign", "CampaignResult"]
+
+
+# --------------------------------------------------------------------------- worker side
+_WORKER: dict[str, tuple] = {}
+
+
+def _worker_parts(config_json: str):
+    """The domain and belief sampler of a configuration, built once per process."""
+    parts = _WORKER.get(config_json)
+    if parts is None:
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+        cfg = ExperimentConfig.from_json(json.loads(config_json))
+        parts = (cfg, cfg.make_domain(), cfg.make_belief_sampler())
+        if len(_WORKER) > 8:
+            _WORKER.clear()
+        _WORKER[config_json] = parts
+    return parts
+
+
+def _prepare_task_job(config_json: str, task: int) -> TaskData:
+    cfg, domain, _ = _worker_parts(config_json)
+    return prepare_task(cfg, task, domain)
+
+
+def _prepare_run_job(config_json: str, task: int, run: int) -> list:
+    cfg, domain, _ = _worker_parts(config_json)
+    return prepare_run(cfg, task, run, domain)
+
+
+def _unit_job(config_json: str, unit: CampaignUnit, task: TaskData, samples: list) -> tuple[CampaignUnit, list, dict]:
+    cfg, domain, belief_sampler = _worker_parts(config_json)
+    records, timing = run_unit(
+        cfg, Unit(unit.agent, unit.task, unit.run), domain=domain, task_cache={unit.task: task}, run_samples=samples, belief_sampler=belief_sampler
+    )
+    return unit, records, timing
+
+
+
+# --------------------------------------------------------------------------- the driver
+def _config_json(cfg: ExperimentConfig) -> str:
+    return json.dumps(cfg.to_json(), sort_keys=True, default=jsonable)
+
+
+@dataclass
+class CampaignResult:
+    folder: Path
+    records: list[dict]
+    timings: list[dict]
+    wall_seconds: float
+    ran_units: int
+    status: str
+
+
+def run_campaign(
+    config: CampaignConfig,
+    out: "str | os.PathLike",
+    *,
+    resume: bool = False,
+    workers: int = 1,
+    backend: str = "local",
+    on_progress: Callable[[int, int, str], None] | None = None,
+    finish: Callable[[CampaignFolder, list[dict], list[dict]], None] | None = None,
+) -> CampaignResult:
+    """Run (or resume) ``config`` into the folder ``out``.
+
+    ``workers`` processes (``backend`` "local" or "ray"; "serial" runs in this
+    process).  ``on_progress(done, total, what)`` is called after every finished
+    unit and prepared input.  ``finish(folder, records, timings)`` writes the
+    derived tables and figures once every unit is done.  A Ctrl-C or a dead
+    worker stops the campaign with the finished units saved; the exception is
+    re-raised after ``campaign.json`` records the status.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ConfigurationError(f"workers must be an integer >= 1, got {workers!r}")
+    experiments = config.experiments()
+    fingerprint = config.fingerprint()
+    folder = CampaignFolder(out)
+    if backend not in BACKENDS:
+        raise ConfigurationError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    done = folder.start(config, resume=resume)
+    all_units = list(iter_campaign_units(experiments))
+    todo = [u for u in all_units if u.key not in done]
+    jsons = {c: _config_json(cfg) for c, cfg in experiments.items()}
+
+    # what to prepare: tasks (shared by a domain's conditions when they agree) and runs of units still to do
+    task_keys = sorted({(u.condition, u.task) for u in todo}, key=lambda k: (list(experiments).index(k[0]), k[1]))
+    # a task does not depend on the state condition or the agents: lds_static and lds_changing share theirs
+    identity = {c: _config_json(replace(cfg, static_state=False, agents=())) for c, cfg in experiments.items()}
+    task_jobs = list(dict.fromkeys((identity[c], t) for c, t in task_keys))
+    run_keys = sorted({(u.condition, u.task, u.run) for u in todo}, key=lambda k: (list(experiments).index(k[0]), k[1], k[2]))
+    total = len(task_jobs) + len(run_keys) + len(todo)
+    count = 0
+    started = time.perf_counter()
+
+    def progress(what: str) -> None:
+        nonlocal count
+        count += 1
+        if on_progress is not None:
+            on_progress(count, total, what)
+
+    ran = 0
+    executor = None
+    try:
+        executor = make_executor(backend, workers)
+        prepared: dict[tuple[str, int], TaskData] = {}
+        calls = [(_prepare_task_job, (ident, t)) for ident, t in task_jobs]
+        for i, data in executor.map_unordered(calls):
+            prepared[task_jobs[i]] = data
+            progress(f"prepared task {task_jobs[i][1]} of {json.loads(task_jobs[i][0])['domain']}")
+        tasks = {(c, t): prepared[(identity[c], t)] for c, t in task_keys}
+        runs: dict[tuple[str, int, int], list] = {}
+        calls = [(_prepare_run_job, (jsons[c], t, r)) for c, t, r in run_keys]
+        for i, data in executor.map_unordered(calls):
+            runs[run_keys[i]] = data
+            progress(f"sampled run {run_keys[i][2]} of {run_keys[i][0]}")
+        remaining = {k: 0 for k in run_keys}
+        for u in todo:
+            remaining[(u.condition, u.task, u.run)] += 1
+        calls = [
+            (_unit_job, (jsons[u.condition], u, tasks[(u.condition, u.task)], runs[(u.condition, u.task, u.run)]))
+            for u in todo
+        ]
+        for _, (unit, records, timing) in executor.map_unordered(calls):
+            folder.write_unit(fingerprint, unit, records, timing)
+            ran += 1
+            key = (unit.condition, unit.task, unit.run)
+            remaining[key] -= 1
+            if remaining[key] == 0:
+                runs.pop(key, None)  # free the run's sample sets
+            progress(f"{unit.key} {timing['seconds']:.0f}s")
+    except KeyboardInterrupt:
+        folder.write_meta(config, status="interrupted", finished_units=len(done) + ran, total_units=len(all_units))
+        raise
+    except Exception as exc:
+        folder.write_meta(
+            config, status=f"failed: {type(exc).__name__}", finished_units=len(done) + ran, total_units=len(all_units)
+        )
+        raise
+    finally:
+        if executor is not None:
+            executor.close()
+    wall = time.perf_counter() - started
+    records, timings = folder.collect(experiments, fingerprint)
+    if finish is not None:
+        finish(folder, records, timings)
+    meta = folder.read_meta()
+    wall_total = float(meta.get("wall_seconds", 0.0)) + wall if resume else wall
+    folder.write_meta(config, status="finished", wall_seconds=wall_total, total_units=len(all_units))
+    return CampaignResult(folder.path, records, timings, wall, ran, "finished")

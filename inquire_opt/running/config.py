@@ -1,0 +1,301 @@
+"""The configuration of a learning experiment on one domain condition (Algorithm 3).
+
+:class:`ExperimentConfig` holds every setting that determines the records;
+``resolve()`` validates it and fills in the agents, ``to_json``/``from_json``
+carry it to worker processes and into run folders.  Names that plugins
+register (domains, agents, interaction types, belief samplers, solvers,
+acquisitions, teachers) may be given as ``"package.module:Name"`` references:
+they travel in the JSON, so a worker imports the same plugin.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any, Iterator, Mapping
+
+import numpy as np
+
+from inquire_opt._validate import positive_int
+from inquire_opt.core.costs import validate_costs
+from inquire_opt.core.domain import Domain, make_domain
+from inquire_opt.core.teacher import make_teacher
+from inquire_opt._io import jsonable
+from inquire_opt.errors import ConfigurationError, InquireError
+from inquire_opt.learning.agents import agent_spec, applicable_agents
+from inquire_opt.paper import PAPER_COSTS, condition_name
+
+__all__ = [
+    "ExperimentConfig",
+    "PERFORMANCE_MODES",
+    "RENAMED_KEYS",
+    "upgrade_keys",
+    "Condition",
+    "CampaignConfig",
+    "CampaignUnit",
+    "CampaignError",
+    "agent_applies",
+    "iter_campaign_units",
+    "CAMPAIGN_FORMAT",
+]
+
+PERFORMANCE_MODES = ("optimise", "samples")
+CAMPAIGN_FORMAT = "inquire-opt campaign v1"
+
+#: configuration keys of earlier versions -> today's names (files written then still load)
+RENAMED_KEYS = {
+    "n_samples": "n_trajectories",
+    "tests": "n_test_states",
+    "sampler": "belief",
+    "sampler_options": "belief_options",
+}
+
+
+def upgrade_keys(d: Mapping[str, Any]) -> dict:
+    """``d`` with the keys of earlier versions renamed (:data:`RENAMED_KEYS`)."""
+    out = {}
+    for key, value in d.items():
+        new = RENAMED_KEYS.get(key, key)
+        if new in out:
+            raise ConfigurationError(f"configuration gives both {key!r} and its new name {new!r}")
+        out[new] = value
+    return out
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """A learning campaign on one domain condition.  Defaults: the paper's configuration
+    (N = 1000, M = 100, K = 20, 10 runs, 1 task, 10 test states, beta = 20)."""
+
+    domain: str = "parameter-estimation"
+    agents: tuple[str, ...] | None = None  # None: INQUIRE and every applicable single-type agent
+    n_trajectories: int = 1000
+    n_weights: int = 100
+    n_queries: int = 20
+    runs: int = 10
+    tasks: int = 1
+    n_test_states: int = 10
+    beta: float = 20.0
+    costs: Mapping[str, float] = field(default_factory=lambda: dict(PAPER_COSTS))
+    seed: int = 0
+    static_state: bool = False
+    belief: str = "restarts"
+    belief_options: Mapping[str, Any] = field(default_factory=dict)
+    solver: str = "gradient-ascent"
+    solver_options: Mapping[str, Any] = field(default_factory=dict)
+    domain_options: Mapping[str, Any] = field(default_factory=dict)
+    performance: str = "optimise"  # or "samples": see the module docstring
+    acquisition: str = "information-gain"
+    agent_options: Mapping[str, Any] = field(default_factory=dict)
+    teacher: str = "oracle"
+    teacher_options: Mapping[str, Any] = field(default_factory=dict)
+
+    def resolve(self) -> "ExperimentConfig":
+        """A validated copy with ``agents`` filled in; raises :class:`ConfigurationError`."""
+        domain = self.make_domain()
+        positive_int("N (--trajectories)", self.n_trajectories, 2)
+        positive_int("M (--weights)", self.n_weights, 1)
+        positive_int("K (--queries)", self.n_queries, 1)
+        positive_int("runs", self.runs, 1)
+        positive_int("tasks", self.tasks, 1)
+        positive_int("test states", self.n_test_states, 1)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ConfigurationError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if not (isinstance(self.beta, (int, float)) and math.isfinite(self.beta) and self.beta >= 0):
+            raise ConfigurationError(f"beta must be finite and >= 0, got {self.beta!r}")
+        if self.static_state and not domain.has_state:
+            raise ConfigurationError(f"{domain.name} has no state, so it has no static-state condition")
+        costs = validate_costs(self.costs)
+        if self.performance not in PERFORMANCE_MODES:
+            raise ConfigurationError(
+                f"performance must be one of {', '.join(PERFORMANCE_MODES)}, got {self.performance!r}"
+            )
+        from inquire_opt.acquisition.base import ACQUISITIONS
+
+        ACQUISITIONS.get(self.acquisition)  # unknown name: an error with close matches
+        agents = tuple(self.agents) if self.agents else tuple(applicable_agents(domain))
+        if len(set(agents)) != len(agents):
+            raise ConfigurationError(f"an agent is named twice: {agents}")
+        for name in agents:
+            spec = agent_spec(name)
+            types = spec.interactions if spec.interactions is not None else domain.interactions
+            missing = [t for t in types if t not in domain.interactions]
+            if missing:
+                raise ConfigurationError(
+                    f"agent {name!r} asks {missing} queries, which {domain.name} does not offer "
+                    f"(it offers {list(domain.interactions)})"
+                )
+            no_cost = [t for t in types if t not in costs]
+            if no_cost:
+                raise ConfigurationError(f"no cost given for {no_cost} (needed by agent {name!r})")
+        self.make_belief_sampler()  # unknown sampler, solver or option: fail before any work
+        return ExperimentConfig(**{**asdict(self), "agents": agents, "costs": costs, "beta": float(self.beta)})
+
+    def make_belief_sampler(self):
+        """The belief sampler, with ``solver`` fitting ``w_hat``."""
+        from inquire_opt.learning.beliefs import make_belief_sampler
+
+        options = {"estimate_solver": self.solver, **dict(self.belief_options)}
+        if self.solver_options:
+            options["estimate_options"] = dict(self.solver_options)
+        return make_belief_sampler(self.belief, **options)
+
+    def make_teacher(self, domain: Domain, w_star):
+        """The teacher of a task (the oracle's own sample set T' has the learner's N unless
+        ``teacher_options`` says otherwise)."""
+        options = dict(self.teacher_options)
+        if self.teacher == "oracle":
+            options.setdefault("n_trajectories", self.n_trajectories)
+        return make_teacher(self.teacher, domain, w_star, **options)
+
+    def make_domain(self) -> Domain:
+        return make_domain(self.domain, **dict(self.domain_options))
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["agents"] = list(d["agents"]) if d["agents"] is not None else None
+        return d
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> "ExperimentConfig":
+        """The inverse of :meth:`to_json` (unknown keys are an error)."""
+        d = upgrade_keys(d)
+        known = {f.name for f in fields(cls)}
+        extra = sorted(set(d) - known)
+        if extra:
+            raise ConfigurationError(f"unknown configuration keys {extra}")
+        d = dict(d)
+        if d.get("agents") is not None:
+            d["agents"] = tuple(d["agents"])
+        return cls(**d)
+
+
+# --------------------------------------------------------------------------- campaigns
+class CampaignError(InquireError):
+    """A run folder that cannot be resumed as asked (another campaign, damaged files)."""
+
+
+@dataclass(frozen=True)
+class Condition:
+    """A domain in its static- or changing-state condition (domains without a state have one)."""
+
+    domain: str
+    static_state: bool = False
+
+    @property
+    def name(self) -> str:
+        return condition_name(self.domain, self.static_state)
+
+    @classmethod
+    def parse(cls, name: str) -> "Condition":
+        """``lds_static`` / ``lander_changing`` / ``parameter_estimation`` -> Condition."""
+        text = name.strip().replace("_", "-")
+        for suffix, static in (("-static", True), ("-changing", False)):
+            if text.endswith(suffix):
+                return cls(text[: -len(suffix)], static)
+        return cls(text, False)
+
+
+def agent_applies(agent: str, domain) -> bool:
+    """Whether ``agent`` can run on ``domain`` (every type it asks is offered)."""
+    spec = agent_spec(agent)
+    types = spec.interactions if spec.interactions is not None else domain.interactions
+    return all(t in domain.interactions for t in types)
+
+
+@dataclass(frozen=True)
+class CampaignUnit:
+    condition: str
+    agent: str
+    task: int
+    run: int
+
+    @property
+    def key(self) -> str:
+        return f"{self.condition}/{self.agent}/t{self.task}/r{self.run}"
+
+    @property
+    def relpath(self) -> str:
+        return f"units/{self.condition}/{self.agent}-t{self.task}-r{self.run}.json"
+
+
+@dataclass(frozen=True)
+class CampaignConfig:
+    """Conditions x agents x tasks x runs with shared settings (``base``: every
+    :class:`ExperimentConfig` field but domain, static state and agents).
+    An agent that does not apply to a condition's domain (demonstrations in
+    parameter estimation) is left out of that condition."""
+
+    conditions: tuple[Condition, ...]
+    agents: tuple[str, ...]
+    base: Mapping[str, Any] = field(default_factory=dict)
+    name: str = "campaign"
+    #: domain name -> options for that domain's constructor (e.g. a smaller lander optimiser)
+    domain_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+
+    def experiments(self) -> dict[str, ExperimentConfig]:
+        """Condition name -> resolved configuration (raises :class:`ConfigurationError`)."""
+        if not self.conditions:
+            raise ConfigurationError("a campaign needs at least one condition")
+        if not self.agents:
+            raise ConfigurationError("a campaign needs at least one agent")
+        for agent in self.agents:
+            agent_spec(agent)  # unknown names fail here, with close matches
+        reserved = {"domain", "static_state", "agents", "domain_options"} & set(self.base)
+        if reserved:
+            raise ConfigurationError(f"campaign settings may not set {sorted(reserved)}: they come from the conditions")
+        out: dict[str, ExperimentConfig] = {}
+        for cond in self.conditions:
+            if cond.name in out:
+                raise ConfigurationError(f"condition {cond.name!r} is named twice")
+            probe = ExperimentConfig(
+                domain=cond.domain,
+                static_state=cond.static_state,
+                domain_options=dict(self.domain_options.get(cond.domain, {})),
+                **dict(self.base),
+            )
+            domain = probe.make_domain()
+            agents = tuple(a for a in self.agents if agent_applies(a, domain))
+            if not agents:
+                raise ConfigurationError(f"none of the agents {list(self.agents)} applies to {cond.name}")
+            out[cond.name] = replace(probe, agents=agents).resolve()
+        return out
+
+    def to_json(self) -> dict:
+        return {
+            "format": CAMPAIGN_FORMAT,
+            "name": self.name,
+            "conditions": [asdict(c) for c in self.conditions],
+            "agents": list(self.agents),
+            "base": json.loads(json.dumps(dict(self.base), default=jsonable)),
+            "domain_options": json.loads(json.dumps({k: dict(v) for k, v in self.domain_options.items()}, default=jsonable)),
+        }
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> "CampaignConfig":
+        if d.get("format") != CAMPAIGN_FORMAT:
+            raise CampaignError(f"not an inquire-opt campaign (format {d.get('format')!r}, expected {CAMPAIGN_FORMAT!r})")
+        return cls(
+            conditions=tuple(Condition(**c) for c in d["conditions"]),
+            agents=tuple(d["agents"]),
+            base=upgrade_keys(d.get("base", {})),
+            name=d.get("name", "campaign"),
+            domain_options=dict(d.get("domain_options", {})),
+        )
+
+    def fingerprint(self) -> str:
+        """A hash of everything that determines the records."""
+        experiments = {k: v.to_json() for k, v in self.experiments().items()}
+        text = json.dumps(experiments, sort_keys=True, default=jsonable)
+        return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def iter_campaign_units(experiments: Mapping[str, ExperimentConfig]) -> Iterator[CampaignUnit]:
+    """Every unit, in the campaign's fixed order (condition, task, run, agent)."""
+    for cond, cfg in experiments.items():
+        for task in range(cfg.tasks):
+            for run in range(cfg.runs):
+                for agent in cfg.agents or ():
+                    yield CampaignUnit(cond, agent, task, run)

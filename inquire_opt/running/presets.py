@@ -1,0 +1,53 @@
+"""Campaign presets: the paper's evaluation and a minutes-long version of the same shape."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from inquire_opt import paper as _paper
+from inquire_opt.paper import PAPER_AGENTS
+from inquire_opt.running.config import CampaignConfig, Condition
+
+__all__ = ["PAPER_CONDITIONS", "paper_campaign", "fast_campaign"]
+
+PAPER_CONDITIONS = tuple(Condition(domain, static) for domain, static in _paper.PAPER_CONDITIONS)
+
+
+def paper_campaign(**overrides: Any) -> CampaignConfig:
+    """The paper's evaluation (Section 4, Figs. 1-4): every domain condition, INQUIRE
+    unweighted and cost-weighted (20/15/10/5), DemPref (3 demonstrations) and the
+    four single-type agents; N = 1000, M = 100, K = 20, 10 runs, 10 test states,
+    beta = 20.  Performance is the reference implementation's metric over a fixed
+    sample set per test state (``performance="samples"``), which is what Fig. 4
+    reports; ``overrides`` replace any shared setting."""
+    base = {
+        **_paper.PAPER_CONFIG,
+        "seed": 0,
+        "performance": "samples",
+        "agent_options": {"dempref": {"n_demonstrations": 3}},
+    }
+    base.update(overrides)
+    return CampaignConfig(PAPER_CONDITIONS, PAPER_AGENTS, base, name="paper")
+
+
+def fast_campaign(**overrides: Any) -> CampaignConfig:
+    """The paper campaign's shape (every condition and agent) at a size that runs in
+    minutes: N = 40, M = 20, K = 6, 2 runs, 2 test states, and a smaller lander optimiser."""
+    base = {
+        "n_trajectories": 40,
+        "n_weights": 20,
+        "n_queries": 6,
+        "runs": 2,
+        "tasks": 1,
+        "n_test_states": 2,
+        "beta": 20.0,
+        "seed": 0,
+        "performance": "samples",
+        "agent_options": {"dempref": {"n_demonstrations": 3}},
+    }
+    base.update(overrides)
+    domain_options = {
+        "lander": {"pool_size": 40, "cem_iterations": 1, "cem_population": 8},
+        "lds": {"n_starts": 1},
+    }
+    return CampaignConfig(PAPER_CONDITIONS, PAPER_AGENTS, base, name="paper-fast", domain_options=domain_options)

@@ -1,0 +1,141 @@
+"""The oracle of Appendix B.2: a teacher that knows ``w*`` exactly.
+
+How the oracle answers each interaction type lives here, in a table keyed by
+the type's name (:meth:`OracleTeacher.register_answer`), not in the types: a
+new interaction type registers its oracle answer beside its definition, and a
+noisy or human teacher answers the same types in its own way.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, ClassVar
+
+import numpy as np
+
+from inquire_opt.core.domain import Domain
+from inquire_opt.core.teacher import Teacher
+from inquire_opt.core.types import Query, Trajectory, TrajectorySet
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.registry import Registry
+
+__all__ = ["OracleTeacher", "ORACLE_ANSWERS"]
+
+#: interaction-type name -> ``answer(teacher, query, rng)``, the oracle's answer
+ORACLE_ANSWERS: Registry[Callable[["OracleTeacher", Query, np.random.Generator], Any]] = Registry("oracle answer")
+
+
+class OracleTeacher(Teacher):
+    """The paper's optimal oracle.
+
+    ``n_trajectories`` is the size of the oracle's own sample set T' (Appendix B.2,
+    resampled for each query); ``alpha`` the quantile of Eq. 72;
+    ``max_rejection_rounds`` bounds the rejection sampling of corrections
+    (Eq. 69) at that many batches of ``n_trajectories`` (default: the domain's
+    ``rejection_rounds``).  ``stats`` counts the answers per type and the
+    corrections that fell back because too few better trajectories were found.
+    """
+
+    name: ClassVar[str] = "oracle"
+
+    def __init__(
+        self,
+        domain: Domain,
+        w_star: np.ndarray,
+        *,
+        n_trajectories: int = 1000,
+        alpha: float = 0.75,
+        max_rejection_rounds: int | None = None,
+    ) -> None:
+        if w_star is None:
+            raise ConfigurationError("the oracle needs the ground truth w_star")
+        super().__init__(domain, w_star)
+        if not 0.0 < alpha < 1.0:
+            raise ConfigurationError(f"alpha must lie in (0, 1), got {alpha}")
+        domain.check_sample_count(n_trajectories)
+        rounds = domain.rejection_rounds if max_rejection_rounds is None else max_rejection_rounds
+        if isinstance(rounds, bool) or not isinstance(rounds, (int, np.integer)) or rounds < 1:
+            raise ConfigurationError(f"max_rejection_rounds must be an integer >= 1, got {rounds!r}")
+        self.n_trajectories = int(n_trajectories)
+        self.alpha = float(alpha)
+        self.max_rejection_rounds = int(rounds)
+
+    @staticmethod
+    def register_answer(interaction: str, answer: Callable, *, replace: bool = False) -> None:
+        """Teach the oracle a new interaction type: ``answer(teacher, query, rng)``."""
+        ORACLE_ANSWERS.register(interaction, answer, replace=replace)
+
+    def can_answer(self, interaction: str) -> bool:
+        return interaction in ORACLE_ANSWERS
+
+    def answer(self, query: Query, rng: np.random.Generator) -> Any:
+        """The oracle's answer to ``query`` (see the functions below)."""
+        if query.interaction not in ORACLE_ANSWERS:
+            raise ConfigurationError(
+                f"the oracle cannot answer {query.interaction!r} queries; teach it with "
+                f"OracleTeacher.register_answer({query.interaction!r}, answer)"
+            )
+        self.stats[query.interaction] += 1
+        return ORACLE_ANSWERS.get(query.interaction)(self, query, rng)
+
+
+def demonstration(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> Trajectory:
+    """The domain's optimal trajectory from the query state under ``w*``."""
+    return teacher.domain.optimal_trajectory(query.state, teacher.w_star, rng)
+
+
+def preference(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> int:
+    """The shown trajectory of higher reward (ties go to the first shown)."""
+    rewards = query.trajectories.phi @ teacher.w_star
+    return int(np.argmax(rewards))
+
+
+def correction(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> Trajectory:
+    """Eq. 69-71: rejection-sample trajectories at least as good as q, then take
+    the best ratio of reward gain to ``exp(distance)``.  The normalisers of
+    Eq. 71 are constants and do not change the argmax; the ratio is compared in
+    log space.  If the sampling budget finds nothing better than q, the domain's
+    optimal trajectory is used when it improves on q, otherwise q itself is
+    returned (a correction that changes nothing); ``teacher.stats`` counts both
+    cases."""
+    q = query.trajectories[0]
+    w = teacher.w_star
+    r_q = float(q.phi @ w)
+    domain, n = teacher.domain, teacher.n_trajectories
+    kept: list[TrajectorySet] = []
+    count = 0
+    for _ in range(teacher.max_rejection_rounds):
+        batch = domain.sample_trajectories(query.state, n, rng)
+        good = np.flatnonzero(batch.phi @ w > r_q)
+        if good.size:
+            kept.append(batch.take(good[: n - count]))
+            count += min(good.size, n - count)
+        if count >= n:
+            break
+    if count == 0:
+        teacher.stats["correction_fallbacks"] += 1
+        best = domain.optimal_trajectory(query.state, w, rng)
+        return best if float(best.phi @ w) > r_q else q
+    if count < n:
+        teacher.stats["correction_short_samples"] += 1
+    phi = np.concatenate([k.phi for k in kept])
+    score = np.log(phi @ w - r_q) - np.concatenate([domain.distance(k, q) for k in kept])
+    best = int(np.argmax(score))
+    for k in kept:
+        if best < len(k):
+            return k[best]
+        best -= len(k)
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def binary(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> bool:
+    """Eq. 72: positive iff the query's reward reaches the alpha quantile of the
+    rewards of N fresh samples."""
+    fresh = teacher.domain.sample_trajectories(query.state, teacher.n_trajectories, rng)
+    rewards = fresh.phi @ teacher.w_star
+    r_q = float(query.trajectories.phi[0] @ teacher.w_star)
+    return bool(np.mean(rewards <= r_q) >= teacher.alpha)
+
+
+for _name, _answer in (("demonstration", demonstration), ("preference", preference),
+                       ("correction", correction), ("binary", binary)):
+    OracleTeacher.register_answer(_name, _answer)
