@@ -114,3 +114,12 @@ def information_gain(
     """
     kind = get_interaction(interaction)
     return _gains(kind, reward_matrix(phi, omega, beta), workspace)
+
+
+def _seal() -> None:
+    from inquire_opt.registry import seal_builtins
+
+    seal_builtins()  # everything registered by now is inquire-opt's own; later registrations are plugins
+
+
+_seal()

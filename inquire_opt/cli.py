@@ -16,6 +16,7 @@ status 2 and no output; Ctrl-C exits with 130, the finished work saved.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from dataclasses import replace
@@ -28,11 +29,12 @@ from inquire_opt.learning.beliefs import BELIEFS
 from inquire_opt.core.costs import PAPER_COSTS, parse_costs
 from inquire_opt.core.domain import DOMAINS
 from inquire_opt.errors import ConfigurationError, InquireError
+from inquire_opt.registry import import_plugins
 from inquire_opt.reporting.curves import auc_table
 from inquire_opt.reporting.tables import write_auc_tables
 from inquire_opt.running.config import ExperimentConfig
 from inquire_opt.running.experiment import RECORD_FIELDS, iter_units, prepare_run, run_unit
-from inquire_opt.core.interactions import INTERACTIONS
+from inquire_opt.core.interactions import INTERACTIONS, get_interaction
 from inquire_opt.running.progress import Progress
 from inquire_opt.running.store import RunFolder
 from inquire_opt.learning.solvers import SOLVERS
@@ -106,6 +108,27 @@ def build_parser() -> argparse.ArgumentParser:
         help="performance metric: optimise (the domain's optimiser under w_hat, scaled by the optimised best and "
         "worst under w*) or samples (the reference's: the best of a fixed set of N samples per test state)",
     )
+    run.add_argument(
+        "--teacher",
+        default="oracle",
+        help="who answers: oracle (Appendix B.2), or a plugin teacher as package.module:Class",
+    )
+    run.add_argument(
+        "--interactions",
+        default=None,
+        help="comma-separated interaction types of the INQUIRE agents (default: every type the domain offers); "
+        "a plugin type as package.module:Class",
+    )
+    for what in ("domain", "teacher", "solver", "belief"):
+        run.add_argument(
+            f"--{what}-option",
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            dest=f"{what}_options",
+            help=f"an option of the {what} (VALUE read as JSON, else as text); repeat for several",
+        )
+    _plugin_argument(run)
     run.add_argument("--seed", type=int, default=0, help="root seed; every draw derives from it")
     run.add_argument("--static-state", action="store_true", help="ask every query from one state (domains with a state)")
     run.add_argument("--out", default=None, help="run folder to create (default: runs/DOMAIN-TIMESTAMP); must not hold files")
@@ -134,6 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--runs", type=int, default=None, help="runs per condition and agent (default: the preset's)")
     rep.add_argument("--seed", type=int, default=None, help="root seed (default 0)")
     rep.add_argument("--quiet", action="store_true", help="no progress display")
+    _plugin_argument(rep)
 
     show = sub.add_parser(
         "report",
@@ -146,7 +170,39 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _plugin_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        dest="plugins",
+        metavar="MODULE",
+        help="import MODULE first (its import registers domains, interaction types, agents, solvers, beliefs, "
+        "acquisitions or teachers by name); repeat for several. Any name option also takes package.module:Name",
+    )
+
+
+def _options(pairs: Sequence[str], what: str) -> dict:
+    """``["key=value", ...]`` -> ``{key: value}``, each value read as JSON when it parses, else as text."""
+    out: dict = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise ConfigurationError(f"--{what}-option takes KEY=VALUE, got {pair!r}")
+        try:
+            out[key.strip()] = json.loads(value)
+        except ValueError:
+            out[key.strip()] = value
+    return out
+
+
 def _config(args: argparse.Namespace) -> ExperimentConfig:
+    import_plugins(args.plugins)  # before any name is looked up
+    interactions = None
+    if args.interactions:
+        interactions = tuple(s.strip() for s in args.interactions.split(",") if s.strip())
+        for name in interactions:
+            get_interaction(name)  # a plugin type registers its name, so --costs can price it
     return ExperimentConfig(
         domain=args.domain,
         agents=tuple(args.agents) if args.agents else None,
@@ -164,6 +220,13 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
         belief=args.belief,
         acquisition=args.acquisition,
         performance=args.performance,
+        teacher=args.teacher,
+        teacher_options=_options(args.teacher_options, "teacher"),
+        domain_options=_options(args.domain_options, "domain"),
+        solver_options=_options(args.solver_options, "solver"),
+        belief_options=_options(args.belief_options, "belief"),
+        interactions=interactions,
+        plugins=tuple(args.plugins),
     ).resolve()
 
 
@@ -217,7 +280,10 @@ def _campaign_config(args: argparse.Namespace):
     from inquire_opt.running.config import Condition
     from inquire_opt.running.presets import fast_campaign, paper_campaign
 
+    import_plugins(args.plugins)
     overrides = {}
+    if args.plugins:
+        overrides["plugins"] = tuple(args.plugins)
     if args.runs is not None:
         overrides["runs"] = args.runs
     if args.seed is not None:

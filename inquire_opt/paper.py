@@ -19,6 +19,8 @@ parameter estimation, so those cells are absent.
 
 from __future__ import annotations
 
+import re
+
 __all__ = [
     "PAPER_CONFIG",
     "PAPER_COSTS",
@@ -72,7 +74,7 @@ PAPER_CONDITIONS = (
 def condition_name(domain: str, static_state: bool) -> str:
     """The name of a domain condition: ``parameter_estimation``, ``lds_static``, ``lander_changing``
     (a domain without a state, such as parameter estimation, has one condition, named after it)."""
-    base = domain.replace("-", "_")
+    base = re.sub(r"[^0-9A-Za-z]+", "_", domain).strip("_")  # a plugin's "pkg.mod:Name" too
     if domain == "parameter-estimation":
         return base
     return f"{base}_{'static' if static_state else 'changing'}"

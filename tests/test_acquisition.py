@@ -141,16 +141,16 @@ def test_agent_with_volume_removal_picks_its_argmax():
     best_type = max(vr, key=lambda t: vr[t].max())
     assert sel.acquisition == "volume-removal"
     assert sel.query.interaction == best_type
-    assert sel.gain == pytest.approx(vr[best_type].max(), rel=1e-12)
+    assert sel.value == pytest.approx(vr[best_type].max(), rel=1e-12)
     want = io.get_interaction(best_type).make_query(int(np.argmax(vr[best_type])), samples)
     assert sel.query.index == want.index
-    assert sel.gains == pytest.approx({t: v.max() for t, v in vr.items()}, rel=1e-12)
-    # the default stays information gain, and Selection.gain is the gain
+    assert sel.values == pytest.approx({t: v.max() for t, v in vr.items()}, rel=1e-12)
+    # the default stays information gain, and Selection.value is the gain
     ig_agent = io.make_agent("inquire", domain, n_trajectories=20, n_weights=8)
     ig_agent.reset(np.random.default_rng(7))
     ig = ig_agent.select(None, np.random.default_rng(8))
     best_ig = max(gains(io.get_interaction(t), r).max() for t in ig_agent.interactions)
-    assert ig.acquisition == "information-gain" and ig.gain == pytest.approx(best_ig, rel=1e-12)
+    assert ig.acquisition == "information-gain" and ig.value == pytest.approx(best_ig, rel=1e-12)
 
 
 def test_select_queries_over_given_samples():
@@ -174,7 +174,7 @@ def test_volume_removal_type_choice_weighs_by_cost():
     )
     agent.reset(np.random.default_rng(9))
     sel = agent.select(None, np.random.default_rng(10))
-    scores = {t: g / math.log(costs[t]) for t, g in sel.gains.items()}
+    scores = {t: g / math.log(costs[t]) for t, g in sel.values.items()}
     assert sel.query.interaction == max(scores, key=scores.get)
     assert sel.score == pytest.approx(max(scores.values()))
 

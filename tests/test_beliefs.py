@@ -77,7 +77,7 @@ def test_beliefs_keep_their_spread_and_informative_queries_after_20_queries(beli
     # measured (seed 2, N=150, M=100, every solver): spread metropolis 0.50, restarts 0.16;
     # gain of the 21st query 0.89 and 0.45 nats
     assert b.spread > (0.2 if belief == "metropolis" else 0.02)
-    assert last.gain > 0.1
+    assert last.value > 0.1
     assert np.arccos(np.clip(b.w_hat @ w_star, -1, 1)) / np.pi < 0.2
 
 
@@ -87,4 +87,4 @@ def test_exact_solves_from_random_starts_collapse():
     """Do not reintroduce this: M restarts solved exactly give M copies of the MLE."""
     b, last, _ = run_inquire("restarts", "ipopt", queries=8, sample_solver="ipopt")
     assert b.spread < 1e-3
-    assert last.gain < 1e-3
+    assert last.value < 1e-3

@@ -86,12 +86,12 @@ def test_type_choice_follows_eq_10_with_and_without_costs(domain, monkeypatch):
     plain = io.InquireAgent(domain, ["preference", "binary"], n_trajectories=3, n_weights=4)
     plain.reset(rng)
     sel = plain.select(None, rng)
-    assert sel.query.interaction == "preference" and sel.gain == 0.5 and sel.query.index == (0, 2)
+    assert sel.query.interaction == "preference" and sel.value == 0.5 and sel.query.index == (0, 2)
     weighted = io.InquireAgent(domain, ["preference", "binary"], costs=io.PAPER_COSTS, n_trajectories=3, n_weights=4)
     weighted.reset(rng)
     sel = weighted.select(None, rng)
     assert sel.query.interaction == "binary" and sel.score == pytest.approx(0.4 / math.log(5))
-    assert sel.gains == {"preference": 0.5, "binary": 0.4}
+    assert sel.values == {"preference": 0.5, "binary": 0.4}
 
 
 def test_agent_construction_errors(domain):

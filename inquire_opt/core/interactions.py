@@ -22,7 +22,7 @@ import numpy as np
 
 from inquire_opt.core import response as _response
 from inquire_opt.errors import ConfigurationError, ShapeError
-from inquire_opt.registry import Registry
+from inquire_opt.registry import Registry, instance_of
 from inquire_opt.core.types import Feedback, Query, Trajectory, TrajectorySet
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -255,7 +255,20 @@ class Binary(InteractionType):
 
 
 
-INTERACTIONS: Registry[InteractionType] = Registry("interaction type")
+def _as_interaction(obj: Any, reference: str) -> InteractionType:
+    """What an interaction-type reference names: an instance, or a class to instantiate.
+    The type is also registered under its own ``name`` (queries, costs and teachers
+    know types by name)."""
+    obj = instance_of(InteractionType)(obj, reference)
+    if obj.name not in INTERACTIONS:
+        INTERACTIONS.register(obj.name, obj)
+    registered = INTERACTIONS.get(obj.name)
+    return registered if type(registered) is type(obj) else obj
+
+
+INTERACTIONS: Registry[InteractionType] = Registry(
+    "interaction type", group="inquire_opt.interactions", coerce=_as_interaction
+)
 
 
 def register_interaction(interaction: InteractionType, *, replace: bool = False) -> None:

@@ -23,7 +23,7 @@ import numpy as np
 from inquire_opt.core.domain import Domain
 from inquire_opt.core.types import Query
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.registry import Registry
+from inquire_opt.registry import Registry, subclass_of
 
 __all__ = ["Teacher", "TEACHERS", "make_teacher"]
 
@@ -48,7 +48,7 @@ class Teacher(ABC):
         return True
 
 
-TEACHERS: Registry[type] = Registry("teacher")
+TEACHERS: Registry[type] = Registry("teacher", group="inquire_opt.teachers", coerce=subclass_of(Teacher))
 TEACHERS.register("oracle", "inquire_opt.teachers.oracle:OracleTeacher")
 
 

@@ -11,6 +11,7 @@ into feedback and updates the belief.
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
@@ -45,18 +46,19 @@ __all__ = [
 
 @dataclass(frozen=True, eq=False)
 class Selection:
-    """The chosen query, its acquisition value ``gain`` and its score (Eq. 10), and
-    the best acquisition value each considered type offered (``gains``).
+    """The chosen query, its acquisition ``value`` and its ``score`` (Eq. 10: the value
+    divided by the log of the type's cost, or the value itself without costs), and the
+    best acquisition value each considered type offered (``values``).
 
-    With the default ``acquisition="information-gain"`` ``gain`` is the query's
-    expected information gain; with another acquisition function it is that
-    function's value (e.g. the expected volume removed), named by ``acquisition``.
+    ``acquisition`` names what the values are: with the default
+    ``"information-gain"`` the expected information gain of Eq. 9, with
+    ``"volume-removal"`` (DemPref) the expected volume removed.
     """
 
     query: Query
-    gain: float
+    value: float
     score: float
-    gains: dict[str, float] = field(default_factory=dict)
+    values: dict[str, float] = field(default_factory=dict)
     acquisition: str = "information-gain"
 
 
@@ -146,17 +148,17 @@ class InquireAgent:
             raise ConfigurationError(f"samples must be a TrajectorySet, got {type(samples).__name__}")
         r = reward_matrix(samples.phi, self.belief.omega, self.beta)
         best: tuple[float, float, Any, int] | None = None
-        gains: dict[str, float] = {}
+        values: dict[str, float] = {}
         for t in self.candidate_types():
-            g = self.acquisition(t, r, workspace=self.workspace, rng=rng)
-            k = int(np.argmax(g))
-            gains[t.name] = float(g[k])
-            score = g[k] / math.log(self.costs[t.name]) if self.costs is not None else g[k]
+            v = self.acquisition(t, r, workspace=self.workspace, rng=rng)
+            k = int(np.argmax(v))
+            values[t.name] = float(v[k])
+            score = v[k] / math.log(self.costs[t.name]) if self.costs is not None else v[k]
             if best is None or score > best[0]:
-                best = (float(score), float(g[k]), t, k)
-        score, gain, t, k = best  # type: ignore[misc]
+                best = (float(score), float(v[k]), t, k)
+        score, value, t, k = best  # type: ignore[misc]
         return Selection(
-            query=t.make_query(k, samples), gain=gain, score=score, gains=gains, acquisition=self.acquisition.name
+            query=t.make_query(k, samples), value=value, score=score, values=values, acquisition=self.acquisition.name
         )
 
     def learn(self, query: Query, answer: Any, rng: np.random.Generator) -> Belief:
@@ -235,7 +237,17 @@ class AgentSpec:
     options: Mapping[str, Any] = field(default_factory=dict)
 
 
-AGENTS: Registry[AgentSpec] = Registry("agent")
+def _as_agent_spec(obj: Any, reference: str) -> AgentSpec:
+    """What an agent reference names: an :class:`AgentSpec`, or an agent class (or any
+    callable ``factory(domain, **options)``) over the types the domain offers."""
+    if isinstance(obj, AgentSpec):
+        return obj
+    if callable(obj):
+        return AgentSpec(reference, None, False, getattr(obj, "__doc__", "") or "", factory=obj)
+    raise ConfigurationError(f"agent reference {reference!r} names {obj!r}, which is neither an AgentSpec nor an agent class")
+
+
+AGENTS: Registry[AgentSpec] = Registry("agent", group="inquire_opt.agents", coerce=_as_agent_spec)
 AGENTS.register("inquire", AgentSpec("inquire", None, False, "INQUIRE over every type the domain offers, unweighted"))
 AGENTS.register(
     "inquire-weighted",
@@ -268,15 +280,19 @@ def agent_names() -> list[str]:
 
 
 def agent_spec(name: str) -> AgentSpec:
-    if name in AGENTS:
-        return AGENTS.get(name)
+    """The spec of a registered agent, a single-type agent, or a ``"module:Name"`` reference."""
     singles = _single_type_specs()
-    if name in singles:
+    if isinstance(name, str) and name in singles and name not in AGENTS:
         return singles[name]
-    probe = Registry("agent")
-    for n in agent_names():
-        probe.register(n, n)
-    raise UnknownNameError(probe.unknown_message(name))
+    try:
+        return AGENTS.get(name)
+    except UnknownNameError:
+        known = agent_names()
+        close = difflib.get_close_matches(str(name), known, n=3, cutoff=0.5)
+        hint = f" Did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+        raise UnknownNameError(
+            f"unknown agent {name!r}.{hint} Known: {', '.join(sorted(known))} (or give a plugin as 'package.module:Name')."
+        ) from None
 
 
 def applicable_agents(domain: Domain) -> list[str]:
@@ -292,6 +308,7 @@ def make_agent(
     *,
     costs: Mapping[str, float] | None = None,
     acquisition: "str | Acquisition | None" = None,
+    interactions: Sequence[str] | None = None,
     **kwargs: Any,
 ) -> InquireAgent:
     """Build the agent called ``name`` for ``domain``; ``costs`` feed a weighted agent.
@@ -309,7 +326,16 @@ def make_agent(
     if chosen is not None:
         options["acquisition"] = chosen
     costs = costs if spec.weighted else None
-    if spec.factory is not None:
-        return spec.factory(domain, costs=costs, name=name, **options)
-    types = spec.interactions if spec.interactions is not None else domain.interactions
-    return InquireAgent(domain, types, costs=costs, name=name, **options)
+    if spec.factory is not None and spec.interactions is not None:
+        return spec.factory(domain, costs=costs, name=name, **options)  # the agent knows its own types
+    types = agent_types(spec, domain, interactions)
+    factory = spec.factory if spec.factory is not None else InquireAgent
+    return factory(domain, interactions=types, costs=costs, name=name, **options)
+
+
+def agent_types(spec: AgentSpec, domain: Domain, interactions: Sequence[str] | None = None) -> tuple[str, ...]:
+    """The interaction types an agent asks: its spec's own, or (for INQUIRE-like agents
+    whose spec leaves them open) ``interactions`` when given, else every type ``domain`` offers."""
+    if spec.interactions is not None:
+        return tuple(spec.interactions)
+    return tuple(interactions) if interactions is not None else domain.interactions

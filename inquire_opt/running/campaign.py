@@ -42,6 +42,7 @@ from inquire_opt.running.config import CampaignUnit
 from inquire_opt.running.executors import BACKENDS, make_executor
 from inquire_opt.running.experiment import TaskData, Unit, prepare_run, prepare_task, run_unit
 from inquire_opt.running.store import CampaignFolder
+from inquire_opt.registry import install_plugins, plugin_snapshot
 
 __all__ = ["run_campaign", "CampaignResult"]
 
@@ -50,8 +51,12 @@ __all__ = ["run_campaign", "CampaignResult"]
 _WORKER: dict[str, tuple] = {}
 
 
-def _worker_parts(config_json: str):
-    """The domain and belief sampler of a configuration, built once per process."""
+def _worker_parts(setup: tuple[str, tuple]):
+    """The domain and belief sampler of a configuration, built once per process.
+    ``setup`` is ``(configuration JSON, plugin snapshot)``: the plugins the caller
+    registered at run time are installed first, so a worker sees what the caller saw."""
+    config_json, plugins = setup
+    install_plugins(plugins)
     parts = _WORKER.get(config_json)
     if parts is None:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -63,23 +68,23 @@ def _worker_parts(config_json: str):
     return parts
 
 
-def _prepare_task_job(config_json: str, task: int) -> TaskData:
-    cfg, domain, _ = _worker_parts(config_json)
+def _prepare_task_job(setup: tuple, task: int) -> TaskData:
+    cfg, domain, _ = _worker_parts(setup)
     return prepare_task(cfg, task, domain)
 
 
-def _prepare_run_job(config_json: str, task: int, run: int) -> list:
-    cfg, domain, _ = _worker_parts(config_json)
+def _prepare_run_job(setup: tuple, task: int, run: int) -> list:
+    cfg, domain, _ = _worker_parts(setup)
     return prepare_run(cfg, task, run, domain)
 
 
-def _unit_job(config_json: str, unit: CampaignUnit, task: TaskData, samples: list) -> tuple[CampaignUnit, list, dict]:
-    cfg, domain, belief_sampler = _worker_parts(config_json)
+def _unit_job(setup: tuple, unit: CampaignUnit, task: TaskData, samples: list) -> tuple[CampaignUnit, list, dict]:
+    cfg, domain, belief_sampler = _worker_parts(setup)
     records, timing = run_unit(
-        cfg, Unit(unit.agent, unit.task, unit.run), domain=domain, task_cache={unit.task: task}, run_samples=samples, belief_sampler=belief_sampler
+        cfg, Unit(unit.agent, unit.task, unit.run), domain=domain, task_cache={unit.task: task},
+        run_samples=samples, belief_sampler=belief_sampler,
     )
     return unit, records, timing
-
 
 
 # --------------------------------------------------------------------------- the driver
@@ -126,12 +131,13 @@ def run_campaign(
     done = folder.start(config, resume=resume)
     all_units = list(iter_campaign_units(experiments))
     todo = [u for u in all_units if u.key not in done]
-    jsons = {c: _config_json(cfg) for c, cfg in experiments.items()}
+    plugins = plugin_snapshot()  # what the caller registered at run time, for the workers
+    setups = {c: (_config_json(cfg), plugins) for c, cfg in experiments.items()}
 
     # what to prepare: tasks (shared by a domain's conditions when they agree) and runs of units still to do
     task_keys = sorted({(u.condition, u.task) for u in todo}, key=lambda k: (list(experiments).index(k[0]), k[1]))
     # a task does not depend on the state condition or the agents: lds_static and lds_changing share theirs
-    identity = {c: _config_json(replace(cfg, static_state=False, agents=())) for c, cfg in experiments.items()}
+    identity = {c: (_config_json(replace(cfg, static_state=False, agents=())), plugins) for c, cfg in experiments.items()}
     task_jobs = list(dict.fromkeys((identity[c], t) for c, t in task_keys))
     run_keys = sorted({(u.condition, u.task, u.run) for u in todo}, key=lambda k: (list(experiments).index(k[0]), k[1], k[2]))
     total = len(task_jobs) + len(run_keys) + len(todo)
@@ -152,10 +158,10 @@ def run_campaign(
         calls = [(_prepare_task_job, (ident, t)) for ident, t in task_jobs]
         for i, data in executor.map_unordered(calls):
             prepared[task_jobs[i]] = data
-            progress(f"prepared task {task_jobs[i][1]} of {json.loads(task_jobs[i][0])['domain']}")
+            progress(f"prepared task {task_jobs[i][1]} of {json.loads(task_jobs[i][0][0])['domain']}")
         tasks = {(c, t): prepared[(identity[c], t)] for c, t in task_keys}
         runs: dict[tuple[str, int, int], list] = {}
-        calls = [(_prepare_run_job, (jsons[c], t, r)) for c, t, r in run_keys]
+        calls = [(_prepare_run_job, (setups[c], t, r)) for c, t, r in run_keys]
         for i, data in executor.map_unordered(calls):
             runs[run_keys[i]] = data
             progress(f"sampled run {run_keys[i][2]} of {run_keys[i][0]}")
@@ -163,7 +169,7 @@ def run_campaign(
         for u in todo:
             remaining[(u.condition, u.task, u.run)] += 1
         calls = [
-            (_unit_job, (jsons[u.condition], u, tasks[(u.condition, u.task)], runs[(u.condition, u.task, u.run)]))
+            (_unit_job, (setups[u.condition], u, tasks[(u.condition, u.task)], runs[(u.condition, u.task, u.run)]))
             for u in todo
         ]
         for _, (unit, records, timing) in executor.map_unordered(calls):

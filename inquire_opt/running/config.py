@@ -23,8 +23,10 @@ from inquire_opt.core.costs import validate_costs
 from inquire_opt.core.domain import Domain, make_domain
 from inquire_opt.core.teacher import make_teacher
 from inquire_opt._io import jsonable
+from inquire_opt.registry import import_plugins
 from inquire_opt.errors import ConfigurationError, InquireError
-from inquire_opt.learning.agents import agent_spec, applicable_agents
+from inquire_opt.core.interactions import get_interaction
+from inquire_opt.learning.agents import agent_spec, agent_types, applicable_agents
 from inquire_opt.paper import PAPER_COSTS, condition_name
 
 __all__ = [
@@ -91,9 +93,18 @@ class ExperimentConfig:
     agent_options: Mapping[str, Any] = field(default_factory=dict)
     teacher: str = "oracle"
     teacher_options: Mapping[str, Any] = field(default_factory=dict)
+    #: the interaction types of INQUIRE-like agents (None: every type the domain offers)
+    interactions: tuple[str, ...] | None = None
+    #: modules imported before anything is built (their import registers plugins)
+    plugins: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        # every process that builds this configuration (a worker too) imports the plugins first
+        import_plugins(self.plugins)
 
     def resolve(self) -> "ExperimentConfig":
-        """A validated copy with ``agents`` filled in; raises :class:`ConfigurationError`."""
+        """A validated copy with ``agents`` and ``interactions`` filled in; raises
+        :class:`ConfigurationError`."""
         domain = self.make_domain()
         positive_int("N (--trajectories)", self.n_trajectories, 2)
         positive_int("M (--weights)", self.n_weights, 1)
@@ -115,12 +126,15 @@ class ExperimentConfig:
         from inquire_opt.acquisition.base import ACQUISITIONS
 
         ACQUISITIONS.get(self.acquisition)  # unknown name: an error with close matches
+        interactions = tuple(self.interactions) if self.interactions is not None else domain.interactions
+        if not interactions:
+            raise ConfigurationError("interactions is empty: an agent needs at least one interaction type")
         agents = tuple(self.agents) if self.agents else tuple(applicable_agents(domain))
         if len(set(agents)) != len(agents):
             raise ConfigurationError(f"an agent is named twice: {agents}")
         for name in agents:
             spec = agent_spec(name)
-            types = spec.interactions if spec.interactions is not None else domain.interactions
+            types = [get_interaction(t).name for t in agent_types(spec, domain, interactions)]
             missing = [t for t in types if t not in domain.interactions]
             if missing:
                 raise ConfigurationError(
@@ -131,7 +145,8 @@ class ExperimentConfig:
             if no_cost:
                 raise ConfigurationError(f"no cost given for {no_cost} (needed by agent {name!r})")
         self.make_belief_sampler()  # unknown sampler, solver or option: fail before any work
-        return ExperimentConfig(**{**asdict(self), "agents": agents, "costs": costs, "beta": float(self.beta)})
+        resolved = {"agents": agents, "costs": costs, "beta": float(self.beta), "interactions": interactions}
+        return ExperimentConfig(**{**asdict(self), **resolved})
 
     def make_belief_sampler(self):
         """The belief sampler, with ``solver`` fitting ``w_hat``."""
@@ -155,7 +170,8 @@ class ExperimentConfig:
 
     def to_json(self) -> dict:
         d = asdict(self)
-        d["agents"] = list(d["agents"]) if d["agents"] is not None else None
+        for key in ("agents", "interactions", "plugins"):
+            d[key] = list(d[key]) if d[key] is not None else None
         return d
 
     @classmethod
@@ -167,8 +183,9 @@ class ExperimentConfig:
         if extra:
             raise ConfigurationError(f"unknown configuration keys {extra}")
         d = dict(d)
-        if d.get("agents") is not None:
-            d["agents"] = tuple(d["agents"])
+        for key in ("agents", "interactions", "plugins"):
+            if d.get(key) is not None:
+                d[key] = tuple(d[key])
         return cls(**d)
 
 
@@ -198,11 +215,11 @@ class Condition:
         return cls(text, False)
 
 
-def agent_applies(agent: str, domain) -> bool:
-    """Whether ``agent`` can run on ``domain`` (every type it asks is offered)."""
-    spec = agent_spec(agent)
-    types = spec.interactions if spec.interactions is not None else domain.interactions
-    return all(t in domain.interactions for t in types)
+def agent_applies(agent: str, domain, interactions=None) -> bool:
+    """Whether ``agent`` can run on ``domain`` (every type it asks is offered); ``interactions``
+    are the types of INQUIRE-like agents (None: every type the domain offers)."""
+    types = agent_types(agent_spec(agent), domain, interactions)
+    return all(get_interaction(t).name in domain.interactions for t in types)
 
 
 @dataclass(frozen=True)
@@ -241,6 +258,9 @@ class CampaignConfig:
             raise ConfigurationError("a campaign needs at least one condition")
         if not self.agents:
             raise ConfigurationError("a campaign needs at least one agent")
+        import_plugins(self.base.get("plugins", ()))
+        for interaction in self.base.get("interactions") or ():
+            get_interaction(interaction)  # a plugin type by reference names its single-type agent
         for agent in self.agents:
             agent_spec(agent)  # unknown names fail here, with close matches
         reserved = {"domain", "static_state", "agents", "domain_options"} & set(self.base)
@@ -257,7 +277,7 @@ class CampaignConfig:
                 **dict(self.base),
             )
             domain = probe.make_domain()
-            agents = tuple(a for a in self.agents if agent_applies(a, domain))
+            agents = tuple(a for a in self.agents if agent_applies(a, domain, probe.interactions))
             if not agents:
                 raise ConfigurationError(f"none of the agents {list(self.agents)} applies to {cond.name}")
             out[cond.name] = replace(probe, agents=agents).resolve()

@@ -184,6 +184,7 @@ def run_unit(
         beta=config.beta,
         belief_sampler=belief_sampler if belief_sampler is not None else config.make_belief_sampler(),
         acquisition=config.acquisition,
+        interactions=config.interactions,
         **dict(config.agent_options.get(unit.agent, {})),
     )
     stats_before = dict(getattr(domain, "stats", {}))
@@ -225,7 +226,7 @@ def run_unit(
         update_time += time.perf_counter() - tu
         cost = config.costs[selection.query.interaction]
         cumulative += cost
-        records.append(record(k, selection.query.interaction, selection.gain, cost, cumulative))
+        records.append(record(k, selection.query.interaction, selection.value, cost, cumulative))
         if on_query is not None:
             on_query()
     timing = {
