@@ -11,15 +11,11 @@ import pytest
 
 from inquire_opt.reporting import curves as evaluation
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.reporting.figures import (
-    agent_color,
-    cost_curve,
-    interaction_fractions,
-    metric_curves,
-    order_conditions,
-    plot_metric_curves,
-    write_figures,
-)
+from inquire_opt.reporting.curves import cost_curve, metric_curves
+from inquire_opt.reporting.figures import plot_metric_curves, write_figures
+from inquire_opt.reporting.heatmaps import interaction_fractions
+from inquire_opt.reporting.ordering import order_conditions
+from inquire_opt.reporting.style import agent_color
 
 COST = {"demonstration": 20, "preference": 10, "correction": 15, "binary": 5}
 
@@ -216,3 +212,29 @@ def test_condition_order_and_fixed_colours():
     assert len({agent_color(a) for a in known}) == len(known)
     assert agent_color("my-agent") == agent_color("my-agent")
     assert agent_color("my-agent").startswith("#")
+
+
+def test_tables_order_conditions_as_the_paper_columns():
+    from inquire_opt.paper import PAPER_COLUMNS
+
+    shuffled = ["pizza_changing", "lander_changing", "lds_static", "pizza_static", "parameter_estimation", "lander_static", "lds_changing"]
+    assert order_conditions(shuffled, static_first=True) == list(PAPER_COLUMNS) + ["pizza_static", "pizza_changing"]
+
+
+def test_campaign_and_figure_curves_agree():
+    from inquire_opt.reporting.tables import auc_by_condition
+
+    records = make_records()
+    tables = auc_by_condition(as_csv(records))
+    assert list(tables) == ["parameter_estimation", "lds_changing"]
+    for (condition, agent) in SEQUENCES:
+        row = tables[condition][agent]
+        assert row["cost"] == pytest.approx(cost_curve(only(records, condition, agent)).sum(), abs=1e-12)
+        mean, _ = metric_curves(records, "distance")[(condition, agent)]
+        assert row["distance"] == pytest.approx(mean.sum(), abs=1e-12)
+
+
+def test_auc_table_needs_one_condition():
+    with pytest.raises(ConfigurationError, match="one condition"):
+        evaluation.auc_table(make_records())
+    assert evaluation.auc_table([]) == {}

@@ -1,0 +1,145 @@
+"""Fig. 1: which interaction type an agent asks at each query.
+
+- :func:`interaction_fractions`: per (condition, agent), the fraction of (task,
+  run) units that asked each type at each query 1..K;
+- :func:`plot_interaction_heatmaps`: those fractions as heatmaps, INQUIRE
+  unweighted and cost-weighted by default.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.ticker import MaxNLocator
+
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.reporting.curves import UnitMap, units
+from inquire_opt.reporting.ordering import select
+from inquire_opt.reporting.style import grid_shape, new_figure, save
+
+__all__ = ["INTERACTION_TYPES", "interaction_fractions", "plot_interaction_heatmaps"]
+
+INTERACTION_TYPES = ("demonstration", "preference", "correction", "binary")
+
+_WEIGHTING_LABELS = {"inquire": "unweighted", "inquire-weighted": "cost-weighted"}
+
+
+def _type_order(types: Iterable[str]) -> tuple[str, ...]:
+    types = set(types) - {""}
+    known = [t for t in INTERACTION_TYPES if t in types]
+    return tuple(known + sorted(types - set(known)))
+
+
+def _fractions(unit_map: UnitMap, types: Sequence[str]) -> np.ndarray:
+    """(len(types), K): ``[j, q - 1]`` the fraction of the units reaching query q that asked ``types[j]``."""
+    k = max(max(u) for u in unit_map.values())
+    out = np.full((len(types), k), math.nan)
+    for q in range(1, k + 1):
+        asked = [u[q]["interaction"] for u in unit_map.values() if q in u]
+        if asked:
+            for j, t in enumerate(types):
+                out[j, q - 1] = sum(a == t for a in asked) / len(asked)
+    return out
+
+
+def _condition_types(by_key: Mapping[tuple[str, str], UnitMap], condition: str) -> tuple[str, ...]:
+    return _type_order(
+        row["interaction"]
+        for (c, _), unit_map in by_key.items()
+        if c == condition
+        for unit in unit_map.values()
+        for q, row in unit.items()
+        if q > 0
+    )
+
+
+def interaction_fractions(
+    records: Sequence[Mapping], agent: str, condition: str, types: Sequence[str] | None = None
+) -> tuple[tuple[str, ...], np.ndarray]:
+    """Fraction of (task, run) units of ``agent`` in ``condition`` that asked each type at each query.
+
+    Returns ``(types, array)`` with ``array[j, q - 1]`` for query q = 1..K; the
+    denominator is the number of units that reached query q (NaN if none).
+    ``types`` defaults to the interaction types that occur in ``condition`` for
+    any agent in ``records``, in the order demonstration, preference,
+    correction, binary (then any others by name)."""
+    by_key = units(records, ("interaction",))
+    if (condition, agent) not in by_key:
+        have = sorted(by_key)
+        raise ConfigurationError(f"no records for agent={agent!r} in condition={condition!r}; have {have}")
+    if types is None:
+        types = _condition_types(by_key, condition)
+    types = tuple(types)
+    return types, _fractions(by_key[(condition, agent)], types)
+
+
+def plot_interaction_heatmaps(
+    records: Sequence[Mapping],
+    path,
+    *,
+    agents: Sequence[str] = ("inquire", "inquire-weighted"),
+    conditions: Sequence[str] | None = None,
+    title: str | None = None,
+):
+    """Fig. 1: per agent (rows; absent agents skipped) and condition (columns), the fraction of
+    (task, run) units that asked each interaction type at each query 1..K.
+
+    If none of ``agents`` is in the records the figure says so instead of failing,
+    so that :func:`figures.write_figures` works for campaigns without INQUIRE agents."""
+    by_key = units(records, ("interaction",))
+    conds, ags = select(by_key, conditions, agents, require_agents=False)
+    ags = [a for a in ags if any((c, a) in by_key for c in conds)]
+    if not ags:
+        fig = new_figure((6, 2))
+        fig.text(
+            0.5, 0.5, f"no records for agent(s) {list(agents)}\nin condition(s) {conds}", ha="center", va="center"
+        )
+        return save(fig, path)
+
+    types_by_cond = {c: _condition_types(by_key, c) for c in conds}
+    # conditions wrap after MAX_COLS columns; each agent gets its own block of rows
+    rows_per_agent, ncols = grid_shape(len(conds))
+    n_types = max(2, max(len(t) for t in types_by_cond.values()))
+    nrows = len(ags) * rows_per_agent
+    fig = new_figure((3.6 * ncols + 1.4, nrows * (0.42 * n_types + 1.3) + 0.6))
+    grid = fig.subplots(nrows, ncols, squeeze=False)
+    cmap = colormaps["viridis"].with_extremes(bad="#dddddd")
+    image = None
+    used = []
+    for i, agent in enumerate(ags):
+        label = f"{agent} ({_WEIGHTING_LABELS[agent]})" if agent in _WEIGHTING_LABELS else agent
+        block = grid[i * rows_per_agent : (i + 1) * rows_per_agent].ravel()
+        for ax in block[len(conds) :]:
+            ax.set_visible(False)
+        for ax, cond in zip(block, conds):
+            used.append(ax)
+            types = types_by_cond[cond]
+            if (cond, agent) not in by_key or not types:
+                ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes, color="0.4")
+                ax.set_xticks([])
+                ax.set_yticks([])
+            else:
+                frac = _fractions(by_key[(cond, agent)], types)
+                k = frac.shape[1]
+                image = ax.imshow(
+                    np.ma.masked_invalid(frac),
+                    cmap=cmap,
+                    vmin=0.0,
+                    vmax=1.0,
+                    aspect="auto",
+                    interpolation="nearest",
+                    extent=(0.5, k + 0.5, len(types) - 0.5, -0.5),
+                )
+                ax.set_yticks(range(len(types)), types)
+                ax.xaxis.set_major_locator(MaxNLocator(integer=True, nbins=min(k, 10)))
+                ax.set_xlim(0.5, k + 0.5)
+                ax.set_xlabel("queries")
+            ax.set_title(f"{cond}\n{label}", fontsize=9)
+    if image is not None:
+        cbar = fig.colorbar(image, ax=used, shrink=0.9)
+        cbar.set_label("fraction of (task, run) units")
+    fig.suptitle(title if title is not None else "interaction type selected per query (unweighted vs cost-weighted)")
+    return save(fig, path)
