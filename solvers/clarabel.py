@@ -134,7 +134,7 @@ class Clarabel(WeightSolver):
             try:
                 with warnings.catch_warnings():  # cvxpy's inaccuracy warning becomes our status
                     warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-                    problem.solve(solver="CLARABEL", **self.config["clarabel_options"])
+                    problem.solve(solver="CLARABEL", **{"warm_start": False, **self.config["clarabel_options"]})
             except Exception as exc:  # cvxpy raises SolverError on numerical failure
                 return None, SolverStatus.FAILED, steps, f"Clarabel raised {type(exc).__name__}: {exc}"
             status = _STATUS.get(problem.status, SolverStatus.FAILED)

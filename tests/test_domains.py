@@ -23,6 +23,7 @@ from inquire_opt.core.domain import DOMAINS, make_domain  # noqa: E402
 from inquire_opt.errors import ConfigurationError, ShapeError, SolverError  # noqa: E402
 from inquire_opt.core.interactions import get_interaction  # noqa: E402
 from inquire_opt.teachers.oracle import OracleTeacher  # noqa: E402
+from inquire_opt.testing import check_domain  # noqa: E402
 
 NAMES = DOMAINS.names()
 #: sample sizes for the "better than random" checks (Lunar Lander rollouts cost ~3 ms)
@@ -55,13 +56,14 @@ def bounds_ok(name, d, samples):
 @pytest.mark.parametrize("name", NAMES)
 def test_features_shape_finite_and_weights_unit(name):
     d = domain(name)
+    # the public checker: (N, d) finite features, unit weights of shape (d,), states, weights
+    # and samples deterministic under a seed and changing with it, distances, weight shapes
+    # (the optimiser is checked at scale below)
+    report = check_domain(d, n=40, seed=1, optimiser=False)
+    assert "sample_trajectories changes with the seed" in report
     g = rng(1)
-    state = d.random_state(g)
-    t = d.sample_trajectories(state, 40, g)
-    assert t.phi.shape == (40, d.dim) and np.all(np.isfinite(t.phi))
+    t = d.sample_trajectories(d.random_state(g), 40, g)
     assert np.ptp(t.phi, axis=0).max() > 0  # samples differ
-    w = d.random_weights(g)
-    assert w.shape == (d.dim,) and np.isclose(np.linalg.norm(w), 1.0)
     assert bounds_ok(name, d, t)
 
 
@@ -70,12 +72,10 @@ def test_determinism_under_a_seed(name):
     d = domain(name)
     a, b = rng(7), rng(7)
     sa, sb = d.random_state(a), d.random_state(b)
-    ta, tb = d.sample_trajectories(sa, 20, a), d.sample_trajectories(sb, 20, b)
-    np.testing.assert_array_equal(ta.phi, tb.phi)
+    np.testing.assert_array_equal(d.sample_trajectories(sa, 20, a).phi, d.sample_trajectories(sb, 20, b).phi)
     w = d.random_weights(a)
+    # stronger than check_domain's rule: the optimiser does not even depend on the rng
     np.testing.assert_array_equal(d.optimal_trajectory(sa, w, rng(1)).phi, d.optimal_trajectory(sb, w, rng(2)).phi)
-    # a different seed gives different samples
-    assert not np.array_equal(d.sample_trajectories(sa, 20, rng(8)).phi, ta.phi)
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -6,6 +6,7 @@ import pytest
 import inquire_opt as io
 from inquire_opt.core.interactions import InteractionType, Preference
 from inquire_opt.core.types import unit_rows
+from inquire_opt.testing import check_interaction
 
 
 def _r(values):
@@ -63,10 +64,10 @@ def test_binary_is_exact_when_one_trajectory_dominates():
 
 @pytest.mark.parametrize("kind", ["demonstration", "preference", "correction", "binary"])
 def test_choice_probabilities_sum_to_one(kind):
-    rng = np.random.default_rng(1)
-    r = io.reward_matrix(5 * rng.standard_normal((9, 4)), unit_rows(rng.standard_normal((6, 4))), 20.0)
-    p = np.exp(io.get_interaction(kind).log_probabilities(r))
-    np.testing.assert_allclose(p.sum(axis=1), 1.0, rtol=1e-12)
+    # the public checker: every (q, w) sums to one within 1e-12, at beta 3 on unit features
+    # and at beta 20 on features 5 * N(0, 1), as here before (N = 9, M = 6, d = 4)
+    report = check_interaction(kind, n=9, m=6, d=4, seed=1, prob_tol=1e-12)
+    assert "each (q, w) is a distribution over the choices at large rewards" in report
 
 
 @pytest.mark.parametrize("n", [2, 3, 10, 57])

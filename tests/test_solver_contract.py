@@ -15,6 +15,7 @@ import pytest
 import inquire_opt as io
 from inquire_opt.learning.solvers import SOLVERS, SolverWarning, WeightSolver, check_result
 from inquire_opt.core.types import unit_rows
+from inquire_opt.testing import check_solver
 
 TIGHT = {"gradient-ascent": {"tol": 1e-10}, "ipopt": {}, "clarabel": {}}
 
@@ -150,17 +151,15 @@ def test_set_valued_c_plus_is_solved_refused_or_reported(name):
 
 
 @pytest.mark.parametrize("name", solver_params())
-def test_unknown_option_is_an_error_naming_it(name):
-    with pytest.raises(io.ConfigurationError, match="no_such_option"):
-        io.make_solver(name, no_such_option=1)
-
-
-@pytest.mark.parametrize("name", solver_params())
-def test_no_feedback_returns_the_starts(name):
-    starts = unit_rows(np.random.default_rng(6).standard_normal((2, 3)))
-    result = make(name).fit(io.FeedbackSet.from_sets([], 20.0), starts)
-    np.testing.assert_allclose(result.w, starts)
-    assert result.status is io.SolverStatus.OPTIMAL
+def test_public_checker_passes(name):
+    """inquire_opt.testing.check_solver: an unknown option is refused with an error naming
+    it, empty feedback returns the starts with status OPTIMAL, unit results, shared statuses,
+    the exhaustive-grid and closed-form optima, determinism."""
+    # Clarabel's refits of a cached cvxpy problem are warm-started: they differ by ~1e-5
+    tolerance = {"clarabel": 1e-4}.get(name, 1e-10)
+    report = check_solver(name, determinism_tolerance=tolerance, **TIGHT.get(name, {}))
+    assert "an unknown option is refused with an error naming it" in report
+    assert "empty feedback gives an OPTIMAL result returning the starts" in report
 
 
 def test_missing_package_gives_install_command_without_importing():

@@ -1,0 +1,122 @@
+"""check_interaction: the contract of an InteractionType plugin, with the gains checked against enumeration."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+import numpy as np
+
+from inquire_opt.acquisition.information_gain import GainWorkspace, gains
+from inquire_opt.core.domain import make_domain
+from inquire_opt.core.interactions import InteractionType, get_interaction
+from inquire_opt.core.response import reward_matrix
+from inquire_opt.core.types import Query
+from inquire_opt.teachers.oracle import OracleTeacher
+from inquire_opt.testing._base import CheckReport, _require, _Rules, _rng, _unit
+from inquire_opt.testing.enumeration import PAPER_KINDS, _paper_probabilities, enumerated_gain
+
+__all__ = ["check_interaction"]
+
+
+def check_interaction(
+    interaction: Any,
+    *,
+    n: int = 6,
+    m: int = 5,
+    d: int = 3,
+    seed: int = 0,
+    beta: float = 3.0,
+    answer: Callable[[Any, np.random.Generator], Any] | None = None,
+    domain: Any = None,
+    rtol: float = 1e-9,
+    atol: float = 1e-12,
+    prob_tol: float = 1e-12,
+) -> CheckReport:
+    """Check an :class:`~inquire_opt.core.interactions.InteractionType` (instance or name)
+    on N = ``n`` samples of ``domain`` (default: parameter estimation in dimension
+    ``d``) and M = ``m`` random unit weights.
+
+    Rules: ``log_probabilities`` is finite of shape (Q, C, M) with Q = num_queries(n);
+    each (q, w) is a distribution (logsumexp over C = 0 within ``prob_tol``), also at
+    large rewards (5x features, beta 20); a built-in type's probabilities follow the
+    paper's model (Eq. 3-8); ``make_query`` gives, for every index, a valid query of
+    this type showing trajectories from the samples; the implication of an answer
+    (from ``answer(query, rng)``, or the oracle when it can answer the type) gives c+
+    and c- of dimension d; ``gains`` agree with the loop enumeration of Eq. 9 from
+    the dense probabilities (``rtol``), at both reward scales, and lie in
+    [0, min(log M, log C)].
+    """
+    rules = _Rules("check_interaction", interaction)
+    with rules.rule("the interaction type can be found"):
+        kind = get_interaction(interaction) if isinstance(interaction, str) else interaction
+        _require(isinstance(kind, InteractionType), f"{kind!r} is not an InteractionType")
+    g = _rng(seed)
+    dom = make_domain("parameter-estimation", dim=d) if domain is None else make_domain(domain)
+    d = dom.dim
+    state = dom.random_state(g)
+    samples = dom.sample_trajectories(state, n, g)
+    omega = _unit(g, m, d)
+    big_phi = 5.0 * g.standard_normal((n, d))
+    with rules.rule("num_queries(n) is a positive integer"):
+        n_q = kind.num_queries(n)
+        _require(isinstance(n_q, (int, np.integer)) and n_q >= 1, f"num_queries({n}) = {n_q!r}")
+    for label, r in (("", reward_matrix(samples.phi, omega, beta)), (" at large rewards", reward_matrix(big_phi, omega, 20.0))):
+        with rules.rule("log_probabilities has shape (Q, C, M) with Q = num_queries(n)" + label):
+            log_p = np.asarray(kind.log_probabilities(r), dtype=float)
+            _require(log_p.ndim == 3 and log_p.shape[0] == n_q and log_p.shape[2] == m and log_p.shape[1] >= 1,
+                     f"shape {log_p.shape}, expected ({n_q}, C, {m})")
+        with rules.rule("log_probabilities are finite" + label):
+            _require(np.all(np.isfinite(log_p)), f"{np.sum(~np.isfinite(log_p))} non-finite entries")
+        with rules.rule("each (q, w) is a distribution over the choices" + label):
+            top = log_p.max(axis=1)
+            lse = top + np.log(np.exp(log_p - top[:, None, :]).sum(axis=1))
+            worst = float(np.max(np.abs(lse)))
+            _require(worst <= prob_tol, f"logsumexp over C is {worst:.3g} away from 0")
+        with rules.rule("gains match the enumeration of Eq. 9 from the dense probabilities" + label):
+            fast = np.asarray(gains(kind, r, GainWorkspace()), dtype=float)
+            slow = enumerated_gain(np.exp(log_p))
+            _require(fast.shape == slow.shape, f"gains have shape {fast.shape}, expected {slow.shape}")
+            bad = ~np.isclose(fast, slow, rtol=rtol, atol=atol)
+            _require(not bad.any(), f"{bad.sum()} of {len(slow)} gains differ, first at query {np.argmax(bad)}: "
+                                    f"{fast[np.argmax(bad)]!r} vs enumeration {slow[np.argmax(bad)]!r}")
+        with rules.rule("0 <= gain <= min(log M, log C)" + label):
+            bound = min(math.log(m), math.log(log_p.shape[1]))
+            _require(np.all(fast >= -1e-12) and np.all(fast <= bound + 1e-9),
+                     f"gains in [{fast.min():.6g}, {fast.max():.6g}], bound {bound:.6g}")
+    if kind.name in PAPER_KINDS:
+        with rules.rule("log_probabilities follow the paper's model (Eq. 3-8)"):
+            r = reward_matrix(samples.phi, omega, beta)
+            want = _paper_probabilities(kind.name, samples.phi, omega, beta)
+            got = np.exp(kind.log_probabilities(r))
+            _require(got.shape == want.shape and np.allclose(got, want, rtol=rtol, atol=atol),
+                     f"largest difference {np.max(np.abs(got - want)) if got.shape == want.shape else got.shape}")
+    rows = {tuple(row) for row in samples.phi.tolist()}
+    queries = []
+    with rules.rule("make_query gives a valid query from the samples for every index"):
+        for index in range(n_q):
+            q = kind.make_query(index, samples)
+            _require(isinstance(q, Query), f"make_query({index}) gave {type(q).__name__}")
+            _require(q.kind is kind or q.interaction == kind.name, f"make_query({index}) gave a {q.interaction!r} query")
+            kind.validate_query(q)
+            shown = [tuple(row) for row in q.trajectories.phi.tolist()]
+            _require(all(s in rows for s in shown), f"make_query({index}) shows trajectories not in the samples")
+            queries.append(q)
+    if answer is None:
+        oracle = OracleTeacher(dom, dom.random_weights(g), n_trajectories=max(n, 20))
+        if oracle.can_answer(kind.name):
+            answer = oracle.answer
+    if answer is None:
+        rules.skip("the implication of an answer gives c+ and c- of dimension d",
+                   f"no answer: pass answer=... or OracleTeacher.register_answer({kind.name!r}, ...)")
+    else:
+        with rules.rule("the implication of an answer gives c+ and c- of dimension d"):
+            for q in {id(x): x for x in (queries[0], queries[len(queries) // 2], queries[-1])}.values():
+                reply = answer(q, g)
+                fb = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g))
+                c_plus, c_minus = kind.implication(fb)
+                for name, c in (("c+", c_plus), ("c-", c_minus)):
+                    c = np.asarray(c, dtype=float)
+                    _require(c.ndim == 2 and c.shape[0] >= 1 and c.shape[1] == d,
+                             f"{name} of the answer {reply!r} to query {q.index!r} has shape {c.shape}, expected (k, {d})")
+    return rules.done()

@@ -1,0 +1,90 @@
+"""check_teacher: the contract of a Teacher plugin."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from inquire_opt.core.domain import make_domain
+from inquire_opt.core.interactions import get_interaction
+from inquire_opt.core.teacher import Teacher, make_teacher
+from inquire_opt.teachers.oracle import OracleTeacher
+from inquire_opt.testing._base import CheckReport, _Broken, _require, _Rules, _rng, _same
+
+__all__ = ["check_teacher"]
+
+
+def check_teacher(
+    teacher: Any,
+    domain: Any,
+    w_star: np.ndarray | None = None,
+    *,
+    interactions: Sequence[str] | None = None,
+    n: int = 8,
+    seed: int = 0,
+    easy_pairs: int | None = None,
+    **teacher_options: Any,
+) -> CheckReport:
+    """Check a :class:`~inquire_opt.core.teacher.Teacher` (an instance, or a name or
+    class built by ``make_teacher(teacher, domain, w_star, **teacher_options)``) on
+    ``domain`` (instance or name).
+
+    Rules, for every type in ``interactions`` (default: those the domain offers) that
+    the teacher can answer (``can_answer``; the others are reported as skipped): the
+    answers to queries made from N = ``n`` sampled trajectories are accepted by the
+    type (``make_feedback`` builds a Feedback whose c+ and c- have dimension d) and
+    are deterministic under a seed.  With ``easy_pairs`` (default 5 for the oracle,
+    else off): on that many best-versus-worst pairs, shown both ways, the preference
+    answers are right at least half the time (never worse than chance).
+    """
+    rules = _Rules("check_teacher", teacher)
+    g = _rng(seed)
+    with rules.rule("the teacher can be built"):
+        dom = make_domain(domain)
+        if w_star is None:
+            w_star = getattr(teacher, "w_star", None)
+        if w_star is None:
+            w_star = dom.random_weights(g)
+        if not isinstance(teacher, Teacher):
+            teacher = make_teacher(teacher, dom, w_star, **teacher_options)
+        _require(isinstance(teacher, Teacher), f"{teacher!r} is not a Teacher")
+    names = list(dom.interactions if interactions is None else interactions)
+    state = dom.random_state(g)
+    samples = dom.sample_trajectories(state, n, g)
+    for name in names:
+        if not teacher.can_answer(name):
+            rules.skip(f"answers to {name} queries", "the teacher cannot answer them")
+            continue
+        kind = get_interaction(name)
+        n_q = kind.num_queries(n)
+        queries = [kind.make_query(i, samples) for i in sorted({0, n_q // 2, n_q - 1})]
+        with rules.rule(f"answers to {name} queries are accepted by the type"):
+            for q in queries:
+                reply = teacher.answer(q, _rng(seed))
+                try:
+                    fb = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, _rng(seed)))
+                except Exception as exc:  # noqa: BLE001
+                    raise _Broken(f"the answer {reply!r} to query {q.index!r} was refused: {exc}") from exc
+                _require(fb.c_plus.shape[1] == dom.dim and fb.c_minus.shape[1] == dom.dim,
+                         f"c+ {fb.c_plus.shape} and c- {fb.c_minus.shape} for d = {dom.dim}")
+        with rules.rule(f"answers to {name} queries are deterministic under a seed"):
+            for q in queries:
+                a, b = teacher.answer(q, _rng(seed)), teacher.answer(q, _rng(seed))
+                _require(_same(a, b), f"two answers to query {q.index!r} from the same seed differ: {a!r} vs {b!r}")
+    if easy_pairs is None and isinstance(teacher, OracleTeacher):
+        easy_pairs = 5
+    if easy_pairs and "preference" in names and teacher.can_answer("preference"):
+        with rules.rule("preference answers beat chance on easy pairs"):
+            pref, right, total = get_interaction("preference"), 0, 0
+            for k in range(easy_pairs):
+                t = dom.sample_trajectories(dom.random_state(g), n, g)
+                order = np.argsort(t.phi @ teacher.domain.check_weights(w_star))
+                for pair in ([order[-1], order[0]], [order[0], order[-1]]):
+                    shown = t.take(pair)
+                    q = pref.make_query(0, shown)
+                    choice = teacher.answer(q, _rng(seed + k))
+                    right += int(int(choice) == (0 if pair[0] == order[-1] else 1))
+                    total += 1
+            _require(right >= total / 2, f"right on {right} of {total} best-versus-worst pairs")
+    return rules.done()
