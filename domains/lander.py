@@ -55,6 +55,7 @@ from collections import Counter, OrderedDict
 
 import numpy as np
 
+from inquire_opt._validate import positive_int
 from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
 from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
@@ -108,8 +109,7 @@ class LunarLanderDomain(Domain):
                                ("pool_size", pool_size, 1), ("pool_cache", pool_cache, 1), ("n_starts", n_starts, 1),
                                ("cem_iterations", cem_iterations, 0), ("cem_population", cem_population, 2),
                                ("cem_elites", cem_elites, 1), ("least_factor", least_factor, 1)):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
-                raise ConfigurationError(f"lander option {key} must be an integer >= {lo}, got {value!r}")
+            positive_int(f"lander option {key}", value, lo)
         self.seed = int(seed)
         self.n_segments, self.frames_per_segment = int(n_segments), int(frames_per_segment)
         self.max_frames = self.n_segments * self.frames_per_segment

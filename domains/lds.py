@@ -42,6 +42,7 @@ from collections import Counter
 
 import numpy as np
 
+from inquire_opt._validate import positive_int
 from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
 from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
@@ -80,8 +81,7 @@ class LinearDynamicalSystem(Domain):
     ) -> None:
         for key, value, lo in (("n_segments", n_segments, 1), ("hold", hold, 1), ("n_starts", n_starts, 1),
                                ("n_candidates", n_candidates, 0), ("max_iter", max_iter, 1), ("seed", seed, 0)):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
-                raise ConfigurationError(f"lds option {key} must be an integer >= {lo}, got {value!r}")
+            positive_int(f"lds option {key}", value, lo)
         for key, value in (("dt", dt), ("a_scale", a_scale), ("eps", eps), ("tol", tol), ("max_seconds", max_seconds)):
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
                 raise ConfigurationError(f"lds option {key} must be a positive number, got {value!r}")

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from inquire_opt._validate import positive_int
 from inquire_opt.core.domain import Domain
-from inquire_opt.errors import ConfigurationError
 from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
 
 __all__ = ["ParameterEstimation"]
@@ -27,9 +27,7 @@ class ParameterEstimation(Domain):
     has_state = False
 
     def __init__(self, dim: int = 8) -> None:
-        if not isinstance(dim, (int, np.integer)) or dim < 2:
-            raise ConfigurationError(f"parameter-estimation dim must be an integer >= 2, got {dim!r}")
-        self.dim = int(dim)
+        self.dim = positive_int("parameter-estimation dim", dim, 2)
 
     def random_state(self, rng: np.random.Generator) -> None:
         return None

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from inquire_opt.learning.beliefs import BeliefSampler, estimate_belief
+from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.learning.solvers import make_solver
@@ -51,8 +52,7 @@ class MetropolisSampler(BeliefSampler):
         super().__init__(**options)
         cfg = self.config
         for key in ("tune", "draws", "window", "estimate_starts"):
-            if not isinstance(cfg[key], (int, np.integer)) or cfg[key] < (0 if key == "tune" else 1):
-                raise ConfigurationError(f"metropolis option {key} must be a positive integer, got {cfg[key]!r}")
+            positive_int(f"metropolis option {key}", cfg[key], 0 if key == "tune" else 1)
         if not 0 < cfg["target_accept"] < 1:
             raise ConfigurationError(f"metropolis target_accept must lie in (0, 1), got {cfg['target_accept']}")
         if not cfg["initial_scale"] > 0:

@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from inquire_opt.learning.beliefs import BeliefSampler, estimate_belief
+from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.learning.solvers import check_result, make_solver
@@ -70,8 +71,7 @@ class RestartSampler(BeliefSampler):
         for key in ("step", "sample_tol", "estimate_tol"):
             if not (isinstance(cfg[key], (int, float)) and cfg[key] > 0):
                 raise ConfigurationError(f"restarts option {key} must be a positive number, got {cfg[key]!r}")
-        if not isinstance(cfg["estimate_starts"], int) or cfg["estimate_starts"] < 1:
-            raise ConfigurationError(f"restarts option estimate_starts must be an integer >= 1, got {cfg['estimate_starts']!r}")
+        positive_int("restarts option estimate_starts", cfg["estimate_starts"], 1)
         if cfg["sample_solver"] == "gradient-ascent":
             self.sampler = GradientAscent(
                 step=cfg["step"], step_rule=cfg["sample_step_rule"], max_iter=cfg["max_iter"], tol=cfg["sample_tol"]

@@ -31,7 +31,7 @@ from inquire_opt.acquisition.volume_removal import (
 )
 from inquire_opt.core.interactions import InteractionType
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.registry import Registry
+from inquire_opt.registry import Registry, instance_of
 
 __all__ = [
     "Acquisition",
@@ -140,7 +140,9 @@ class RandomAcquisition(Acquisition):
         return rng.random(interaction.num_queries(r.shape[0]))
 
 
-ACQUISITIONS: Registry[Acquisition] = Registry("acquisition function")
+ACQUISITIONS: Registry[Acquisition] = Registry(
+    "acquisition function", group="inquire_opt.acquisitions", coerce=instance_of(Acquisition)
+)
 
 
 def register_acquisition(acquisition: Acquisition, *, replace: bool = False) -> None:

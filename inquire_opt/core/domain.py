@@ -15,9 +15,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError, ShapeError
 from inquire_opt.core.interactions import INTERACTIONS
-from inquire_opt.registry import Registry
+from inquire_opt.registry import Registry, subclass_of
 from inquire_opt.core.types import Trajectory, TrajectorySet
 
 __all__ = ["Domain", "DOMAINS", "make_domain"]
@@ -85,11 +86,10 @@ class Domain(ABC):
         raise NotImplementedError(f"{self.name} cannot draw trajectories yet")
 
     def check_sample_count(self, n: int) -> None:
-        if not isinstance(n, (int, np.integer)) or n < 2:
-            raise ConfigurationError(f"the number of sampled trajectories N must be an integer >= 2, got {n!r}")
+        positive_int("the number of sampled trajectories N", n, 2)
 
 
-DOMAINS: Registry[type] = Registry("domain")
+DOMAINS: Registry[type] = Registry("domain", group="inquire_opt.domains", coerce=subclass_of(Domain))
 DOMAINS.register("parameter-estimation", "inquire_opt.domains.parameter_estimation:ParameterEstimation")
 DOMAINS.register("lds", "inquire_opt.domains.lds:LinearDynamicalSystem")
 DOMAINS.register("lander", "inquire_opt.domains.lander:LunarLanderDomain")

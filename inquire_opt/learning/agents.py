@@ -3,7 +3,7 @@
 An agent owns Algorithm 1's loop state (the feedback so far and the belief)
 and is handed its parts: the domain to sample trajectories from, the
 interaction types, optional costs, a belief sampler, and the acquisition
-function that scores queries (:mod:`acquisition`; expected information gain by
+function that scores queries (:mod:`inquire_opt.acquisition`; expected information gain by
 default).  ``select`` is Algorithm 2 (every type's best query by the
 acquisition, then the type by Eq. 10); ``learn`` turns the teacher's answer
 into feedback and updates the belief.
@@ -23,7 +23,7 @@ from inquire_opt.learning.beliefs import BeliefSampler, make_belief_sampler
 from inquire_opt.core.costs import validate_costs
 from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, UnknownNameError
-from inquire_opt.paper import PAPER_AGENTS
+from inquire_opt._validate import positive_int
 from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
 from inquire_opt.core.interactions import INTERACTIONS, get_interaction
 from inquire_opt.core.likelihood import FeedbackSet
@@ -31,7 +31,6 @@ from inquire_opt.registry import Registry
 from inquire_opt.core.types import Belief, Feedback, Query, TrajectorySet
 
 __all__ = [
-    "PAPER_AGENTS",
     "Selection",
     "InquireAgent",
     "DemPrefAgent",
@@ -97,8 +96,7 @@ class InquireAgent:
                 f"{domain.name} does not offer {unsupported}; it offers {list(domain.interactions)}"
             )
         domain.check_sample_count(n_trajectories)
-        if not isinstance(n_weights, (int, np.integer)) or n_weights < 1:
-            raise ConfigurationError(f"the number of weight samples M must be an integer >= 1, got {n_weights!r}")
+        positive_int("the number of weight samples M", n_weights, 1)
         if not (math.isfinite(beta) and beta >= 0):
             raise ConfigurationError(f"beta must be finite and >= 0, got {beta}")
         if costs is not None:
@@ -205,8 +203,7 @@ class DemPrefAgent(InquireAgent):
                 f"(it offers {list(domain.interactions)})"
             )
         n = n_demonstrations
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-            raise ConfigurationError(f"n_demonstrations must be an integer >= 0, got {n_demonstrations!r}")
+        positive_int("n_demonstrations", n, 0)
         super().__init__(domain, self.TYPES, acquisition=acquisition, name=name, **kwargs)
         self.n_demonstrations = int(n_demonstrations)
 

@@ -15,9 +15,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from inquire_opt._validate import check_option_names
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.core.likelihood import FeedbackSet
-from inquire_opt.registry import Registry
+from inquire_opt.registry import Registry, subclass_of
 from inquire_opt.learning.solvers import WeightSolver, check_result
 from inquire_opt.core.types import Belief
 
@@ -31,10 +32,7 @@ class BeliefSampler(ABC):
     options: ClassVar[dict[str, Any]] = {}
 
     def __init__(self, **options: Any) -> None:
-        unknown = sorted(set(options) - set(self.options))
-        if unknown:
-            known = ", ".join(sorted(self.options)) or "none"
-            raise ConfigurationError(f"unknown option(s) {unknown} for belief sampler {self.name!r}; known: {known}")
+        check_option_names(f"belief sampler {self.name!r}", options, self.options)
         self.config = {**self.options, **options}
 
     @abstractmethod
@@ -42,7 +40,7 @@ class BeliefSampler(ABC):
         """The belief after ``feedback`` (all items so far), given the previous belief."""
 
 
-BELIEFS: Registry[type] = Registry("belief sampler")
+BELIEFS: Registry[type] = Registry("belief sampler", group="inquire_opt.beliefs", coerce=subclass_of(BeliefSampler))
 BELIEFS.register("restarts", "inquire_opt.solvers.restarts:RestartSampler")
 BELIEFS.register("metropolis", "inquire_opt.solvers.metropolis:MetropolisSampler")
 

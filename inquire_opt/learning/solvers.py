@@ -32,9 +32,10 @@ from typing import Any, Callable, ClassVar
 
 import numpy as np
 
+from inquire_opt._validate import check_option_names, positive_int
 from inquire_opt.errors import ConfigurationError, SolverError
 from inquire_opt.core.likelihood import FeedbackSet
-from inquire_opt.registry import Registry
+from inquire_opt.registry import Registry, subclass_of
 
 __all__ = [
     "SolverStatus",
@@ -145,10 +146,7 @@ class WeightSolver(ABC):
     handles_set_valued: ClassVar[bool] = True
 
     def __init__(self, **options: Any) -> None:
-        unknown = sorted(set(options) - set(self.options))
-        if unknown:
-            known = ", ".join(sorted(self.options)) or "none"
-            raise ConfigurationError(f"unknown option(s) {unknown} for solver {self.name!r}; known options: {known}")
+        check_option_names(f"solver {self.name!r}", options, self.options)
         missing = self.missing_modules()
         if missing:
             raise SolverError(
@@ -176,10 +174,12 @@ class WeightSolver(ABC):
         positive number (a positive integer with ``integer=True``)."""
         for key in keys:
             value = config[key]
-            kinds = (int, np.integer) if integer else (int, float, np.integer, np.floating)
+            if integer:
+                positive_int(f"{self.name} option {key}", value, 1)
+                continue
+            kinds = (int, float, np.integer, np.floating)
             if isinstance(value, bool) or not isinstance(value, kinds) or not np.isfinite(value) or value <= 0:
-                what = "a positive integer" if integer else "a positive number"
-                raise ConfigurationError(f"{self.name} option {key} must be {what}, got {value!r}")
+                raise ConfigurationError(f"{self.name} option {key} must be a positive number, got {value!r}")
 
     def trivial_result(self, starts: np.ndarray, t0: float) -> SolverResult:
         """The result for empty feedback: the likelihood is constant, every start optimal."""
@@ -208,7 +208,7 @@ class WeightSolver(ABC):
         return f"{type(self).__name__}({opts})"
 
 
-SOLVERS: Registry[type] = Registry("weight solver")
+SOLVERS: Registry[type] = Registry("weight solver", group="inquire_opt.solvers", coerce=subclass_of(WeightSolver))
 SOLVERS.register("gradient-ascent", "inquire_opt.solvers.gradient_ascent:GradientAscent")
 SOLVERS.register("ipopt", "inquire_opt.solvers.ipopt:Ipopt")
 SOLVERS.register("clarabel", "inquire_opt.solvers.clarabel:Clarabel")

@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Callable
 
 from inquire_opt._io import jsonable
+from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.config import CampaignConfig, ExperimentConfig, iter_campaign_units
 from inquire_opt.running.config import CampaignUnit
@@ -121,8 +122,7 @@ def run_campaign(
     worker stops the campaign with the finished units saved; the exception is
     re-raised after ``campaign.json`` records the status.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ConfigurationError(f"workers must be an integer >= 1, got {workers!r}")
+    positive_int("workers", workers, 1)
     experiments = config.experiments()
     fingerprint = config.fingerprint()
     folder = CampaignFolder(out)

@@ -112,8 +112,7 @@ class ExperimentConfig:
         positive_int("runs", self.runs, 1)
         positive_int("tasks", self.tasks, 1)
         positive_int("test states", self.n_test_states, 1)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
-            raise ConfigurationError(f"seed must be a non-negative integer, got {self.seed!r}")
+        positive_int("seed", self.seed, 0)
         if not (isinstance(self.beta, (int, float)) and math.isfinite(self.beta) and self.beta >= 0):
             raise ConfigurationError(f"beta must be finite and >= 0, got {self.beta!r}")
         if self.static_state and not domain.has_state:

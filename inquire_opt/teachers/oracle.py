@@ -15,6 +15,7 @@ import numpy as np
 from inquire_opt.core.domain import Domain
 from inquire_opt.core.teacher import Teacher
 from inquire_opt.core.types import Query, Trajectory, TrajectorySet
+from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import Registry
 
@@ -53,11 +54,9 @@ class OracleTeacher(Teacher):
             raise ConfigurationError(f"alpha must lie in (0, 1), got {alpha}")
         domain.check_sample_count(n_trajectories)
         rounds = domain.rejection_rounds if max_rejection_rounds is None else max_rejection_rounds
-        if isinstance(rounds, bool) or not isinstance(rounds, (int, np.integer)) or rounds < 1:
-            raise ConfigurationError(f"max_rejection_rounds must be an integer >= 1, got {rounds!r}")
+        self.max_rejection_rounds = positive_int("max_rejection_rounds", rounds, 1)
         self.n_trajectories = int(n_trajectories)
         self.alpha = float(alpha)
-        self.max_rejection_rounds = int(rounds)
 
     @staticmethod
     def register_answer(interaction: str, answer: Callable, *, replace: bool = False) -> None:

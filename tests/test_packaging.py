@@ -1,0 +1,167 @@
+"""The wheel: what it holds, and that it works installed on its own.
+
+One wheel is built (from a copy of the sources, so the checkout gets no ``build/``)
+and installed into a fresh venv that sees the system's site-packages (numpy, CasADi,
+...) but takes inquire_opt from the wheel, in a working directory holding decoy
+``domains/`` and ``solvers/`` folders that raise if they are imported.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+import tomllib
+import venv
+import zipfile
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
+PACKAGE_DIR: dict[str, str] = PYPROJECT["tool"]["setuptools"]["package-dir"]
+
+
+def _clean_env() -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
+    env["OPENBLAS_NUM_THREADS"] = "1"
+    return env
+
+
+def _run(cmd, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, capture_output=True, text=True, env=_clean_env(), timeout=600, **kw)
+
+
+def _setuptools_version() -> tuple[int, ...]:
+    try:
+        return tuple(int(p) for p in metadata.version("setuptools").split(".")[:2])
+    except (metadata.PackageNotFoundError, ValueError):
+        return (0,)
+
+
+def _source_copy(dest: Path) -> Path:
+    """The files the build reads, copied to ``dest``."""
+    for name in ("pyproject.toml", "README.md", *PYPROJECT["project"].get("license-files", [])):
+        shutil.copy2(ROOT / name, dest / name)
+    for folder in sorted(set(PACKAGE_DIR.values())):
+        shutil.copytree(ROOT / folder, dest / folder, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    return dest
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    src = _source_copy(tmp_path_factory.mktemp("src"))
+    out = tmp_path_factory.mktemp("wheel")
+    cmd = [sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "-w", str(out)]
+    # pyproject asks for setuptools >= 77: use the installed one if it is that new,
+    # else let pip's build isolation get it from the package index
+    isolated = _setuptools_version() < (77,)
+    if not isolated:
+        cmd.append("--no-build-isolation")
+    done = _run(cmd, cwd=src)
+    if done.returncode != 0:
+        log = done.stdout + done.stderr
+        if "No module named pip" in log or (isolated and "satisfies the requirement setuptools" in log):
+            pytest.skip(f"pip wheel is unavailable here: {log.strip().splitlines()[-1]}")
+        pytest.fail(f"pip wheel failed:\n{log[-4000:]}")
+    (built,) = out.glob("inquire_opt-*.whl")
+    return built
+
+
+def _installed_paths() -> set[str]:
+    """Where each source file lands in the wheel, from pyproject's package-dir."""
+    paths = set()
+    for package, folder in PACKAGE_DIR.items():
+        for path in (ROOT / folder).rglob("*.py"):
+            rel = path.relative_to(ROOT / folder)
+            if "__pycache__" not in rel.parts:
+                paths.add("/".join([*package.split("."), *rel.parts]))
+    return paths
+
+
+def test_wheel_holds_only_the_inquire_opt_package_and_its_metadata(wheel):
+    names = zipfile.ZipFile(wheel).namelist()
+    dist_info = next(n.split("/")[0] for n in names if n.split("/")[0].endswith(".dist-info"))
+    stray = [n for n in names if not (n.startswith("inquire_opt/") or n.startswith(dist_info + "/"))]
+    assert not stray, f"files outside inquire_opt/ in the wheel: {stray}"
+    assert not [n for n in names if n.startswith(("domains/", "solvers/"))]
+    assert {"inquire_opt/__init__.py", "inquire_opt/domains/lds.py", "inquire_opt/solvers/ipopt.py"} <= set(names)
+    missing = sorted(_installed_paths() - set(names))
+    assert not missing, f"source files missing from the wheel (a package not listed in pyproject?): {missing}"
+    licenses = [n for n in names if n.startswith(dist_info + "/") and n.rsplit("/", 1)[-1] == "LICENSE"]
+    assert licenses, f"no LICENSE in {dist_info}: {[n for n in names if n.startswith(dist_info)]}"
+    with zipfile.ZipFile(wheel) as z:
+        assert "Copyright (c) 2026 The inquire-opt developers" in z.read(licenses[0]).decode()
+        meta = z.read(f"{dist_info}/METADATA").decode()
+        entry_points = z.read(f"{dist_info}/entry_points.txt").decode()
+    assert "License-Expression: MIT" in meta or "License: MIT" in meta
+    assert "inquire-opt = inquire_opt.cli:main" in entry_points
+
+
+_DECOY = 'raise RuntimeError("the decoy {name} in the working directory was imported instead of the wheel")\n'
+
+_CHECK = textwrap.dedent(
+    """
+    import json, sys
+    import numpy as np
+    import inquire_opt
+    from inquire_opt import make_domain, make_solver
+
+    domain = make_domain("lds")
+    rng = np.random.default_rng(0)
+    trajectories = domain.sample_trajectories(domain.random_state(rng), 3, rng)
+    solver = make_solver("ipopt")
+    import inquire_opt.domains.lds, inquire_opt.solvers.ipopt
+    print(json.dumps({
+        "package": inquire_opt.__file__,
+        "lds": inquire_opt.domains.lds.__file__,
+        "ipopt": inquire_opt.solvers.ipopt.__file__,
+        "n": len(trajectories),
+        "finite": bool(np.isfinite(trajectories.phi).all()),
+        "solver": solver.name,
+        "top_level": sorted(m for m in ("domains", "solvers") if m in sys.modules),
+        "prefix": sys.prefix,
+    }))
+    """
+)
+
+
+def test_wheel_installs_and_runs_in_a_fresh_venv(wheel, tmp_path):
+    env_dir = tmp_path / "venv"
+    try:
+        venv.EnvBuilder(system_site_packages=True, with_pip=False, symlinks=os.name != "nt").create(env_dir)
+    except Exception as exc:  # noqa: BLE001 - any failure means no venv here
+        pytest.skip(f"venv is unavailable here: {exc}")
+    python = env_dir / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
+    # the system's pip, run by the venv's python, installs into the venv; --ignore-installed
+    # because the system site-packages already has inquire-opt 0.1.0 (the editable checkout)
+    done = _run([str(python), "-m", "pip", "install", "--quiet", "--no-deps", "--ignore-installed", str(wheel)])
+    if "No module named pip" in done.stderr:
+        pytest.skip("no pip reachable from a venv with system site-packages")
+    assert done.returncode == 0, done.stdout + done.stderr
+
+    work = tmp_path / "work"
+    for folder, module in (("domains", "lds"), ("solvers", "ipopt")):
+        (work / folder).mkdir(parents=True)
+        (work / folder / "__init__.py").write_text("")
+        (work / folder / f"{module}.py").write_text(_DECOY.format(name=f"{folder}/{module}.py"))
+    done = _run([str(python), "-c", _CHECK], cwd=work)
+    assert done.returncode == 0, done.stdout + done.stderr
+    report = json.loads(done.stdout.strip().splitlines()[-1])
+
+    venv_root = env_dir.resolve()
+    for key in ("package", "lds", "ipopt"):
+        where = Path(report[key]).resolve()
+        assert where.is_relative_to(venv_root), f"{key} came from {where}, not the venv {venv_root}"
+        assert not where.is_relative_to(ROOT), f"{key} came from the checkout: {where}"
+    package = Path(report["package"]).resolve().parent
+    assert Path(report["lds"]).resolve() == package / "domains" / "lds.py"
+    assert Path(report["ipopt"]).resolve() == package / "solvers" / "ipopt.py"
+    assert report["n"] == 3 and report["finite"] and report["solver"] == "ipopt"
+    assert report["top_level"] == [], "something imported a top-level domains/solvers package"
+    assert Path(report["prefix"]).resolve() == venv_root
