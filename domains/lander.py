@@ -192,6 +192,12 @@ class LunarLanderDomain(Domain):
         controls = np.asarray(controls, dtype=float)
         return TrajectorySet(phi=self.rollout_features(state, controls), state=state, controls=controls)
 
+    def neighbours(self, trajectory, n, rng, *, scale=0.1):
+        """Controls perturbed by ``N(0, (2 scale)^2)`` (the control range is 2), clipped to [-1, 1]."""
+        u = np.asarray(trajectory.controls, dtype=float)
+        noisy = np.clip(u[None] + 2.0 * scale * rng.standard_normal((int(n),) + u.shape), -1.0, 1.0)
+        return self.trajectories(trajectory.state, noisy)
+
     def sample_trajectories(self, state, n: int, rng: np.random.Generator) -> TrajectorySet:
         """N fresh rollouts of uniformly random controls (observations are not kept:
         ``rollout(state, t.controls)`` replays a trajectory exactly)."""

@@ -4,16 +4,31 @@ Dynamics ``dx/dt = A x + B u`` with a random 4 x 4 ``A`` (drawn once per
 domain instance from its ``seed``) and ``B = I``, discretised by
 python-control (zero-order hold, step ``dt``):
 ``x_{t+1} = Ad x_t + Bd u_t``.  ``A`` is drawn as ``N(0, a_scale^2)`` entries
-and shifted by a multiple of the identity so its spectral abscissa is at most
-``-stability_margin``: the open-loop system is stable and no control sequence
-can make a rollout blow up (a rollout that does anyway raises
-:class:`SolverError`).
+and shifted by a multiple of the identity (``dynamics``):
+
+- ``"marginal"`` (the default): the spectral abscissa is exactly 0, so the
+  slowest mode neither decays nor grows: left alone the state does not reach
+  the goal, and control matters (as in the reference's ``x_{t+1} = x_t + u_t``,
+  an integrator).  Zero control then beats no random sample in closeness to the
+  goal, and demonstrations carry information;
+- ``"stable"``: the spectral abscissa is at most ``-stability_margin``; the
+  uncontrolled system decays toward the goal by itself, and on the default
+  start box zero control beats every random control sequence in every feature
+  (the system of earlier versions, kept to compare).
+
+No control sequence of bounded length makes a rollout blow up (a rollout that
+does anyway raises :class:`SolverError`).
 
 A trajectory holds ``n_segments`` piecewise-constant controls
 ``U in [-1, 1]^(S x 4)``, each held for ``hold`` steps (the reference
 implementation: 15 controls held 6 steps, T = 90 steps).  The state is the
-start ``x0``, drawn uniformly from ``[x0_low, x0_high]^4`` (reference:
-``[0, 15]^4``); the goal is the origin.  Features (d = 8), bounded in (0, 1]:
+start ``x0``, drawn uniformly from ``[x0_low, x0_high]^4`` (default
+``[0, 5]^4``; the reference: ``[0, 15]^4``); the goal is the origin.  The
+input matrix is ``B = control_gain * I`` (default 0.1): with limited authority
+the goal is reached only with sustained control, so the optimum trades
+closeness against effort and does not beat every random sample in every
+feature (at the reference's ``B = I`` it does, and a true optimum against the
+samples T then says little about ``w``).  Features (d = 8), bounded in (0, 1]:
 
     phi_i     = (1/T) sum_{t=1..T}   bump(x_t,i - goal_i)   i = 1..4   (closeness to the goal)
     phi_{4+i} = (1/T) sum_{t=0..T-1} bump(u_t,i)            i = 1..4   (small control effort)
@@ -60,6 +75,7 @@ class LinearDynamicalSystem(Domain):
     has_state = True
     n_x = 4
     n_u = 4
+    DYNAMICS = ("marginal", "stable")
 
     def __init__(
         self,
@@ -69,8 +85,10 @@ class LinearDynamicalSystem(Domain):
         dt: float = 1.0,
         a_scale: float = 0.2,
         stability_margin: float = 0.01,
+        dynamics: str = "marginal",
+        control_gain: float = 0.1,
         x0_low: float = 0.0,
-        x0_high: float = 15.0,
+        x0_high: float = 5.0,
         eps: float = 0.05,
         n_starts: int = 4,
         n_candidates: int = 64,
@@ -82,11 +100,14 @@ class LinearDynamicalSystem(Domain):
         for key, value, lo in (("n_segments", n_segments, 1), ("hold", hold, 1), ("n_starts", n_starts, 1),
                                ("n_candidates", n_candidates, 0), ("max_iter", max_iter, 1), ("seed", seed, 0)):
             positive_int(f"lds option {key}", value, lo)
-        for key, value in (("dt", dt), ("a_scale", a_scale), ("eps", eps), ("tol", tol), ("max_seconds", max_seconds)):
+        for key, value in (("dt", dt), ("a_scale", a_scale), ("eps", eps), ("tol", tol), ("max_seconds", max_seconds),
+                           ("control_gain", control_gain)):
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
                 raise ConfigurationError(f"lds option {key} must be a positive number, got {value!r}")
         if not (np.isfinite(x0_low) and np.isfinite(x0_high) and x0_low < x0_high):
             raise ConfigurationError(f"lds needs finite x0_low < x0_high, got {x0_low}, {x0_high}")
+        if dynamics not in self.DYNAMICS:
+            raise ConfigurationError(f"lds option dynamics must be one of {', '.join(self.DYNAMICS)}, got {dynamics!r}")
         if on_failure not in ("fallback", "raise"):
             raise ConfigurationError(f"lds option on_failure must be 'fallback' or 'raise', got {on_failure!r}")
         import control
@@ -103,9 +124,16 @@ class LinearDynamicalSystem(Domain):
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x1D5]))
         a = rng.normal(0.0, a_scale, (self.n_x, self.n_x))
         abscissa = float(np.max(np.linalg.eigvals(a).real))
-        a -= max(0.0, abscissa + stability_margin) * np.eye(self.n_x)
+        if dynamics == "marginal":
+            a -= abscissa * np.eye(self.n_x)
+        else:
+            a -= max(0.0, abscissa + stability_margin) * np.eye(self.n_x)
+        self.dynamics = dynamics
         self.A = a
-        sysd = control.c2d(control.ss(a, np.eye(self.n_u), np.eye(self.n_x), np.zeros((self.n_x, self.n_u))),
+        self.control_gain = float(control_gain)
+        b = self.control_gain * np.eye(self.n_x, self.n_u)
+        self.B = b
+        sysd = control.c2d(control.ss(a, b, np.eye(self.n_x), np.zeros((self.n_x, self.n_u))),
                            self.dt, method="zoh")
         self.Ad = np.asarray(sysd.A, dtype=float)
         self.Bd = np.asarray(sysd.B, dtype=float)
@@ -164,6 +192,12 @@ class LinearDynamicalSystem(Domain):
         x0 = self.check_state(state)
         phi, xs = self.simulate(x0, controls)
         return TrajectorySet(phi=phi, state=state, controls=controls, states=xs)
+
+    def neighbours(self, trajectory, n, rng, *, scale=0.1):
+        """Controls perturbed by ``N(0, (2 scale)^2)`` (the control range is 2), clipped to [-1, 1]."""
+        u = np.asarray(trajectory.controls, dtype=float)
+        noisy = np.clip(u[None] + 2.0 * scale * rng.standard_normal((int(n),) + u.shape), -1.0, 1.0)
+        return self.trajectories(trajectory.state, noisy)
 
     def sample_trajectories(self, state, n: int, rng: np.random.Generator) -> TrajectorySet:
         self.check_sample_count(n)

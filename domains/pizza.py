@@ -130,6 +130,14 @@ class PizzaArrangement(Domain):
             raise ConfigurationError(f"a placement lies off the pizza (|p| > {self.reach} cm)")
         return TrajectorySet(phi=self.features(toppings, points), state=state, controls=points)
 
+    def neighbours(self, trajectory, n, rng, *, scale=0.1):
+        """Placements moved by ``N(0, (scale * 2 reach)^2)`` per axis, pulled back onto the pizza."""
+        p = np.asarray(trajectory.controls, dtype=float).reshape(1, 2)
+        moved = p + 2.0 * self.reach * scale * rng.standard_normal((int(n), 2))
+        norms = np.linalg.norm(moved, axis=1, keepdims=True)
+        moved = np.where(norms > self.reach, moved * (self.reach / np.maximum(norms, 1e-12)), moved)
+        return self.trajectories(trajectory.state, moved)
+
     def sample_trajectories(self, state, n: int, rng: np.random.Generator) -> TrajectorySet:
         self.check_sample_count(n)
         toppings = self.check_state(state)

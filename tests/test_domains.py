@@ -10,6 +10,8 @@ returns a figure.
 
 from __future__ import annotations
 
+import copy
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -112,8 +114,14 @@ def test_oracle_corrections_and_demonstrations(name):
             assert answer.reward(w) > query.trajectories[0].reward(w)
     if "demonstration" in d.interactions:
         demo = get_interaction("demonstration").make_query(0, samples)
+        # the paper's oracle (Eq. 68): the best of its own fresh sample set T'
+        replay = copy.deepcopy(g)
+        own = d.sample_trajectories(state, n, replay)
         shown = teacher.answer(demo, g)
-        assert shown.reward(w) >= (samples.phi @ w).max()
+        np.testing.assert_array_equal(shown.phi, own.phi[int(np.argmax(own.phi @ w))])
+        # the optimiser's demonstration (a named option) beats every sample
+        optimal = OracleTeacher(d, w, n_trajectories=n, demonstration="optimal").answer(demo, g)
+        assert optimal.reward(w) >= (samples.phi @ w).max()
 
 
 @pytest.mark.parametrize("name", [n for n in NAMES if n != "parameter-estimation"])
@@ -232,11 +240,41 @@ def test_lds_dynamics_follow_python_control_discretisation():
     from scipy.linalg import expm
 
     d = make_domain("lds", seed=3)
-    assert np.max(np.linalg.eigvals(d.A).real) <= -0.01 + 1e-12
+    assert abs(np.max(np.linalg.eigvals(d.A).real)) < 1e-12  # marginal: the slowest mode neither decays nor grows
+    stable = make_domain("lds", seed=3, dynamics="stable")
+    assert np.max(np.linalg.eigvals(stable.A).real) <= -0.01 + 1e-12
     np.testing.assert_allclose(d.Ad, expm(d.A * d.dt), atol=1e-10)
     t = d.sample_trajectories(d.random_state(rng()), 3, rng())
     x1 = d.Ad @ t.states[0, 0] + d.Bd @ t.controls[0, 0]
     np.testing.assert_allclose(t.states[0, 1], x1)
+
+
+def _dominations(d, pairs: int = 8, n: int = 1000):
+    """Over ``pairs`` (state, w*) draws: how often zero control, and how often the optimum,
+    is at least as good as every one of n random samples in every feature."""
+    g = rng(11)
+    zero_wins = optimum_wins = 0
+    for _ in range(pairs):
+        x0, w = d.random_state(g), d.random_weights(g)
+        samples = d.sample_trajectories(x0, n, g)
+        zero = d.trajectories(x0, np.zeros((1, d.n_segments, d.n_u))).phi[0]
+        optimum = d.optimal_trajectory(x0, w, g).phi
+        zero_wins += bool(np.all(zero[None] >= samples.phi))
+        optimum_wins += bool(np.all(optimum[None] >= samples.phi))
+    return zero_wins, optimum_wins
+
+
+def test_lds_control_matters():
+    """Left alone the state does not reach the goal, and reaching it costs effort: zero
+    control never beats every random sample in every feature, and the optimum rarely does
+    (measured: 1 of 8 draws).  At the reference's B = I with stable dynamics and starts in
+    [0, 15]^4 the optimum dominates the samples in every draw, so a true optimum scored
+    against the samples says almost nothing about w."""
+    zero, optimum = _dominations(make_domain("lds", n_starts=2))
+    assert zero == 0 and optimum <= 2
+    zero_old, optimum_old = _dominations(
+        make_domain("lds", n_starts=2, dynamics="stable", control_gain=1.0, x0_high=15.0), pairs=4)
+    assert optimum_old == 4
 
 
 # ---------------------------------------------------------------- pizza

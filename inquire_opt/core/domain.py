@@ -73,6 +73,13 @@ class Domain(ABC):
             if name not in self.excluded_interactions and INTERACTIONS.get(name).applies_to(self)
         )
 
+    def neighbours(self, trajectory: Trajectory, n: int, rng: np.random.Generator, *, scale: float = 0.1) -> TrajectorySet:
+        """``n`` trajectories from the same state near ``trajectory`` (its controls perturbed by
+        ``scale`` of their range): alternatives of the trajectory's own quality, against which a
+        learner can compare a near-optimal demonstration.  Optional: a domain without it
+        cannot serve the ``demonstration_contrast="neighbours"`` learner."""
+        raise ConfigurationError(f"{self.name} cannot perturb trajectories (it has no neighbours())")
+
     def check_weights(self, w: np.ndarray) -> np.ndarray:
         """``w`` as a finite float array of shape (d,), or a :class:`ShapeError`."""
         w = np.asarray(w, dtype=float)

@@ -99,7 +99,9 @@ class Demonstration(InteractionType):
     """One query, the whole sample set T; the teacher may answer with any trajectory.
 
     ``log P(c | w) = R[c, w] - logsumexp_t R[t, w]`` (Eq. 5/51).  Implication:
-    c+ = the demonstrated trajectory, c- = the query's samples T.
+    c+ = the demonstrated trajectory, c- = the query's samples T (the paper's), or
+    the feedback's ``contrast`` when the learner compares the demonstration with
+    other alternatives (e.g. its own neighbourhood, for near-optimal demonstrations).
     """
 
     name = "demonstration"
@@ -119,7 +121,8 @@ class Demonstration(InteractionType):
 
     def implication(self, feedback: Feedback):
         demo = _expect_trajectory(feedback.answer, self.name)
-        return demo.phi[None, :], feedback.query.trajectories.phi
+        contrast = feedback.query.trajectories if feedback.contrast is None else feedback.contrast
+        return demo.phi[None, :], contrast.phi
 
 
 

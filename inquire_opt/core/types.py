@@ -209,6 +209,15 @@ class Belief:
         return int(self.omega.shape[0])
 
     @property
+    def mean(self) -> np.ndarray:
+        """The normalised mean of the samples, mean(Omega): the estimate the paper's
+        Algorithms 1 and 3 report (``w_hat`` is the converged maximum-likelihood fit).
+        A mean of zero length (samples that cancel) falls back to ``w_hat``."""
+        m = self.omega.mean(axis=0)
+        norm = float(np.linalg.norm(m))
+        return m / norm if norm > 1e-12 else self.w_hat
+
+    @property
     def spread(self) -> float:
         """Mean distance of the samples to their mean: how far the belief is from collapsed."""
         return float(np.mean(np.linalg.norm(self.omega - self.omega.mean(axis=0), axis=1)))

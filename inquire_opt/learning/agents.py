@@ -23,7 +23,7 @@ from inquire_opt.learning.beliefs import BeliefSampler, make_belief_sampler
 from inquire_opt.core.costs import validate_costs
 from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, UnknownNameError
-from inquire_opt._validate import positive_int
+from inquire_opt._validate import finite_number, positive_int
 from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
 from inquire_opt.core.interactions import INTERACTIONS, get_interaction
 from inquire_opt.core.likelihood import FeedbackSet
@@ -61,6 +61,20 @@ class Selection:
     acquisition: str = "information-gain"
 
 
+#: how the learner scores a demonstration (the c- of its likelihood term): "samples", the
+#: query's sample set T (the paper's); "neighbours", perturbations of the demonstration itself
+#: (``Domain.neighbours``: alternatives of its own quality, for near-optimal demonstrations);
+#: "both", their union
+DEMONSTRATION_CONTRASTS = ("samples", "neighbours", "both")
+
+
+def _same_array(a: Any, b: Any) -> bool:
+    try:
+        return bool(np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float)))
+    except (TypeError, ValueError):
+        return False
+
+
 class InquireAgent:
     """INQUIRE (Algorithms 1 and 2) over ``interactions``.
 
@@ -85,7 +99,24 @@ class InquireAgent:
         name: str = "inquire",
         workspace: GainWorkspace | None = None,
         acquisition: "str | Acquisition" = "information-gain",
+        demonstration_contrast: str = "samples",
+        n_neighbours: int = 100,
+        neighbour_scale: float = 0.1,
+        repeat_demonstrations: bool | None = None,
     ) -> None:
+        if demonstration_contrast not in DEMONSTRATION_CONTRASTS:
+            raise ConfigurationError(
+                f"demonstration_contrast must be one of {', '.join(DEMONSTRATION_CONTRASTS)}, got {demonstration_contrast!r}"
+            )
+        self.demonstration_contrast = demonstration_contrast
+        self.n_neighbours = positive_int("n_neighbours", n_neighbours, 1)
+        self.neighbour_scale = finite_number("neighbour_scale", neighbour_scale, minimum=0.0, strict=True)
+        #: whether a second demonstration may be asked from a state already demonstrated; by
+        #: default only when demonstrations are modelled as draws against T (a fresh T' gives a
+        #: new answer), not when they are modelled as optima (the same state gives the same optimum)
+        self.repeat_demonstrations = (
+            demonstration_contrast == "samples" if repeat_demonstrations is None else bool(repeat_demonstrations)
+        )
         self.acquisition = get_acquisition(acquisition)  # unknown name: error with close matches
         if not interactions:
             raise ConfigurationError("an agent needs at least one interaction type")
@@ -121,12 +152,26 @@ class InquireAgent:
     def interactions(self) -> tuple[str, ...]:
         return tuple(t.name for t in self.types)
 
-    def reset(self, rng: np.random.Generator) -> Belief:
-        """Forget all feedback; the belief becomes M uniform samples."""
+    def reset(self, rng: np.random.Generator, *, initial: Belief | None = None) -> Belief:
+        """Forget all feedback; the belief becomes ``initial`` (M samples of this agent's
+        dimension) or, without it, M uniform samples drawn from ``rng``."""
         self.feedback = []
         self._packed = FeedbackSet.from_sets([], self.beta)
-        self.belief = Belief.uniform(self.domain.dim, self.n_weights, rng)
+        if initial is None:
+            initial = Belief.uniform(self.domain.dim, self.n_weights, rng)
+        elif initial.dim != self.domain.dim or initial.size != self.n_weights:
+            raise ConfigurationError(
+                f"initial belief has {initial.size} samples of dimension {initial.dim}; the agent needs "
+                f"{self.n_weights} of dimension {self.domain.dim}"
+            )
+        self.belief = initial
+        self._demonstrated: list = []
         return self.belief
+
+    def _may_demonstrate(self, state: Any) -> bool:
+        if self.repeat_demonstrations:
+            return True
+        return not any(s is state or _same_array(s, state) for s in self._demonstrated)
 
     def candidate_types(self) -> list:
         """The interaction types ``select`` considers now (all of them; subclasses may narrow)."""
@@ -147,7 +192,10 @@ class InquireAgent:
         r = reward_matrix(samples.phi, self.belief.omega, self.beta)
         best: tuple[float, float, Any, int] | None = None
         values: dict[str, float] = {}
-        for t in self.candidate_types():
+        candidates = self.candidate_types()
+        for t in candidates:
+            if t.name == "demonstration" and len(candidates) > 1 and not self._may_demonstrate(state):
+                continue  # the teacher would repeat the demonstration it gave from this state
             v = self.acquisition(t, r, workspace=self.workspace, rng=rng)
             k = int(np.argmax(v))
             values[t.name] = float(v[k])
@@ -164,9 +212,17 @@ class InquireAgent:
         if self.belief is None:
             raise ConfigurationError("call reset(rng) before learn()")
         interaction = get_interaction(query.interaction)
-        feedback = interaction.make_feedback(
-            query, answer, lambda: self.domain.sample_trajectories(query.state, self.n_trajectories, rng)
-        )
+        if query.interaction == "demonstration":
+            self._demonstrated.append(query.state)
+        if query.interaction == "demonstration" and self.demonstration_contrast != "samples":
+            near = self.domain.neighbours(answer, self.n_neighbours, rng, scale=self.neighbour_scale)
+            if self.demonstration_contrast == "both":
+                near = TrajectorySet(phi=np.vstack([query.trajectories.phi, near.phi]), state=query.state)
+            feedback = Feedback(query=query, answer=answer, contrast=near)
+        else:
+            feedback = interaction.make_feedback(
+                query, answer, lambda: self.domain.sample_trajectories(query.state, self.n_trajectories, rng)
+            )
         self.feedback.append(feedback)
         self._packed = self._packed.extend(FeedbackSet.from_feedback([feedback], self.beta))
         self.belief = self.belief_sampler.update(self._packed, self.belief, rng)

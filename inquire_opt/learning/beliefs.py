@@ -63,7 +63,9 @@ def estimate_belief(
 ) -> Belief:
     """The belief with samples ``omega`` and ``w_hat`` fitted by ``estimator`` from the
     normalised sample mean and the ``n_starts - 1`` most likely samples; the best
-    converged fit is kept.  If that fit failed it raises, if it is inaccurate it warns
+    converged fit is kept.  Its status is recorded as ``"stalled"`` when it
+    converged without a single iteration (a flat likelihood at its start, not a
+    found optimum), and its own iteration count is recorded.  If that fit failed it raises, if it is inaccurate it warns
     (other starts that did not converge do not matter: their points are not used)."""
     mean = omega.mean(axis=0)
     starts = [mean] if np.linalg.norm(mean) > 1e-9 else []
@@ -71,15 +73,19 @@ def estimate_belief(
     estimate = estimator.fit(feedback, np.array(starts))
     best = estimate.best_index
     check_result(estimate, start=best)
+    iterations = int(estimate.iterations[best])
+    status = estimate.status_of(best).value
+    if feedback.size and iterations == 0 and estimate.status_of(best).ok:
+        status = "stalled"  # converged at its start: a flat likelihood there, not a found optimum
     return Belief(
         omega=omega,
         w_hat=estimate.w[best],
         info={
             **info,
             "estimate_solver": estimator.name,
-            "estimate_status": estimate.status_of(best).value,
+            "estimate_status": status,
             "estimate_message": estimate.message,
-            "estimate_iterations": int(estimate.iterations.max()),
+            "estimate_iterations": iterations,
             "estimate_time": estimate.time,
             "log_likelihood": float(estimate.log_likelihood[best]),
         },

@@ -32,6 +32,7 @@ from inquire_opt.paper import PAPER_COSTS, condition_name
 __all__ = [
     "ExperimentConfig",
     "PERFORMANCE_MODES",
+    "ESTIMATES",
     "RENAMED_KEYS",
     "upgrade_keys",
     "Condition",
@@ -44,6 +45,7 @@ __all__ = [
 ]
 
 PERFORMANCE_MODES = ("optimise", "samples")
+ESTIMATES = ("mean", "fit")
 CAMPAIGN_FORMAT = "inquire-opt campaign v1"
 
 #: configuration keys of earlier versions -> today's names (files written then still load)
@@ -93,6 +95,9 @@ class ExperimentConfig:
     agent_options: Mapping[str, Any] = field(default_factory=dict)
     teacher: str = "oracle"
     teacher_options: Mapping[str, Any] = field(default_factory=dict)
+    #: the reported estimate: "mean" (the paper's mean(Omega)) or "fit" (the converged
+    #: maximum-likelihood fit w_hat); the records hold the distance and performance of both
+    estimate: str = "mean"
     #: the interaction types of INQUIRE-like agents (None: every type the domain offers)
     interactions: tuple[str, ...] | None = None
     #: modules imported before anything is built (their import registers plugins)
@@ -118,6 +123,8 @@ class ExperimentConfig:
         if self.static_state and not domain.has_state:
             raise ConfigurationError(f"{domain.name} has no state, so it has no static-state condition")
         costs = validate_costs(self.costs)
+        if self.estimate not in ESTIMATES:
+            raise ConfigurationError(f"estimate must be one of {', '.join(ESTIMATES)}, got {self.estimate!r}")
         if self.performance not in PERFORMANCE_MODES:
             raise ConfigurationError(
                 f"performance must be one of {', '.join(PERFORMANCE_MODES)}, got {self.performance!r}"

@@ -42,6 +42,7 @@ from typing import Any, Callable, Iterator, Mapping
 import numpy as np
 
 from inquire_opt.core.domain import Domain
+from inquire_opt.core.types import Belief
 from inquire_opt.core.metrics import distance, performance
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.agents import make_agent
@@ -75,6 +76,11 @@ RECORD_FIELDS = (
     "above_optimum",
     "spread",
     "estimate_status",
+    "distance_mean",
+    "distance_fit",
+    "performance_mean",
+    "performance_fit",
+    "estimate_iterations",
 )
 
 
@@ -189,7 +195,9 @@ def run_unit(
     )
     stats_before = dict(getattr(domain, "stats", {}))
     teacher = config.make_teacher(domain, task.w_star)
-    belief = agent.reset(agent_rng)
+    # one start for all: every agent of a run begins from the same belief (key (5, task, run))
+    initial = Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, 5, unit.task, unit.run))
+    belief = agent.reset(agent_rng, initial=initial)
 
     def test_rewards(w_hat: np.ndarray) -> np.ndarray:
         if task.test_phi is not None:  # performance="samples": the best of each test state's set under w_hat
@@ -197,8 +205,9 @@ def run_unit(
         return np.array([domain.optimal_trajectory(s, w_hat, eval_rng).reward(task.w_star) for s in task.test_states])
 
     def record(k: int, interaction: str, gain: float, cost: float, cumulative: float) -> dict:
-        w_hat = belief.w_hat
-        perf = performance(test_rewards(w_hat), task.reward_min, task.reward_max)
+        estimates = {"mean": belief.mean, "fit": belief.w_hat}
+        perfs = {e: performance(test_rewards(w), task.reward_min, task.reward_max) for e, w in estimates.items()}
+        perf = perfs[config.estimate]
         return {
             "agent": unit.agent,
             "task": unit.task,
@@ -208,11 +217,16 @@ def run_unit(
             "gain": gain,
             "cost": cost,
             "cumulative_cost": cumulative,
-            "distance": distance(w_hat, task.w_star),
+            "distance": distance(estimates[config.estimate], task.w_star),
             "performance": float(perf.mean()),
             "above_optimum": int(np.count_nonzero(perf > 1 + 1e-9)),
             "spread": belief.spread,
             "estimate_status": belief.info.get("estimate_status", ""),
+            "distance_mean": distance(estimates["mean"], task.w_star),
+            "distance_fit": distance(estimates["fit"], task.w_star),
+            "performance_mean": float(perfs["mean"].mean()),
+            "performance_fit": float(perfs["fit"].mean()),
+            "estimate_iterations": int(belief.info.get("estimate_iterations", 0)),
         }
 
     records = [record(0, "", 0.0, 0.0, 0.0)]

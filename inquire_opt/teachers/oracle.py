@@ -34,7 +34,20 @@ class OracleTeacher(Teacher):
     (Eq. 69) at that many batches of ``n_trajectories`` (default: the domain's
     ``rejection_rounds``).  ``stats`` counts the answers per type and the
     corrections that fell back because too few better trajectories were found.
+
+    ``demonstration`` chooses how a demonstration is produced:
+
+    - ``"samples"`` (the default, the paper's Eq. 68): the best trajectory under
+      ``w*`` of the oracle's own fresh uniform sample set T' from the query state;
+    - ``"optimal"``: the domain optimiser's trajectory (IPOPT on the linear
+      system, the cross-entropy method on the lander).  A true optimum can lie
+      far outside the learner's sample set T: on a system where it beats every
+      sample in every feature, ``P(demo | w)`` against T is near 1 on a large cap
+      of the sphere and the demonstration teaches almost nothing (see DESIGN.md).
     """
+
+    #: how a demonstration is produced (see the class docstring)
+    DEMONSTRATIONS = ("samples", "optimal")
 
     name: ClassVar[str] = "oracle"
 
@@ -46,6 +59,7 @@ class OracleTeacher(Teacher):
         n_trajectories: int = 1000,
         alpha: float = 0.75,
         max_rejection_rounds: int | None = None,
+        demonstration: str = "samples",
     ) -> None:
         if w_star is None:
             raise ConfigurationError("the oracle needs the ground truth w_star")
@@ -57,6 +71,11 @@ class OracleTeacher(Teacher):
         self.max_rejection_rounds = positive_int("max_rejection_rounds", rounds, 1)
         self.n_trajectories = int(n_trajectories)
         self.alpha = float(alpha)
+        if demonstration not in self.DEMONSTRATIONS:
+            raise ConfigurationError(
+                f"oracle option demonstration must be one of {', '.join(self.DEMONSTRATIONS)}, got {demonstration!r}"
+            )
+        self.demonstration = demonstration
 
     @staticmethod
     def register_answer(interaction: str, answer: Callable, *, replace: bool = False) -> None:
@@ -78,8 +97,12 @@ class OracleTeacher(Teacher):
 
 
 def demonstration(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> Trajectory:
-    """The domain's optimal trajectory from the query state under ``w*``."""
-    return teacher.domain.optimal_trajectory(query.state, teacher.w_star, rng)
+    """Eq. 68: the best under ``w*`` of N fresh uniform samples T' from the query state
+    (``demonstration="samples"``), or the domain's optimal trajectory (``"optimal"``)."""
+    if teacher.demonstration == "optimal":
+        return teacher.domain.optimal_trajectory(query.state, teacher.w_star, rng)
+    own = teacher.domain.sample_trajectories(query.state, teacher.n_trajectories, rng)
+    return own[int(np.argmax(own.phi @ teacher.w_star))]
 
 
 def preference(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> int:
@@ -92,10 +115,11 @@ def correction(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -
     """Eq. 69-71: rejection-sample trajectories at least as good as q, then take
     the best ratio of reward gain to ``exp(distance)``.  The normalisers of
     Eq. 71 are constants and do not change the argmax; the ratio is compared in
-    log space.  If the sampling budget finds nothing better than q, the domain's
-    optimal trajectory is used when it improves on q, otherwise q itself is
-    returned (a correction that changes nothing); ``teacher.stats`` counts both
-    cases."""
+    log space.  If the sampling budget finds nothing better than q, q itself is
+    returned (a correction that changes nothing) and counted in
+    ``stats["correction_fallbacks"]``: never the domain's optimum, which on
+    parameter estimation is ``w*`` itself.  A budget that finds some but fewer
+    than N better trajectories is counted in ``stats["correction_short_samples"]``."""
     q = query.trajectories[0]
     w = teacher.w_star
     r_q = float(q.phi @ w)
@@ -112,8 +136,7 @@ def correction(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -
             break
     if count == 0:
         teacher.stats["correction_fallbacks"] += 1
-        best = domain.optimal_trajectory(query.state, w, rng)
-        return best if float(best.phi @ w) > r_q else q
+        return q
     if count < n:
         teacher.stats["correction_short_samples"] += 1
     phi = np.concatenate([k.phi for k in kept])

@@ -1,0 +1,94 @@
+"""Learning quality is a behaviour: small learning curves on every domain, fixed seeds.
+
+These are the tests that would have caught the published linear-system anomaly (a
+demonstration that taught nothing, an estimate that overfit): INQUIRE's mean
+distance to w* after K queries must end below its start and below the same agent
+asking random queries of the same types, under the paper's oracle (demonstrations
+the best of the oracle's own sample set, Eq. 68) and under the optimiser's
+demonstrations; and one demonstration must narrow the belief on the linear system
+and the lander.  Measured values (seed 5, N = 60, M = 20, K = 6, 3 runs) are in
+the comments; the bounds leave a margin for platform differences.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import inquire_opt as io
+
+SMALL = dict(n_trajectories=60, n_weights=20, n_queries=6, runs=3, n_test_states=2, performance="samples", seed=5)
+FAST_OPTIONS = {"lander": {"pool_size": 40, "cem_iterations": 1, "cem_population": 8}, "lds": {"n_starts": 1}}
+
+
+def _distances(domain: str, oracle: str, acquisition: str, agent: str = "inquire", **overrides) -> tuple[float, float]:
+    """Mean distance to w* before any query and after the last, over the runs."""
+    config = io.ExperimentConfig(domain=domain, agents=(agent,), acquisition=acquisition,
+                                 domain_options=FAST_OPTIONS.get(domain, {}),
+                                 teacher_options={"demonstration": oracle}, **{**SMALL, **overrides})
+    records, _ = io.run_experiment(config)
+    k = config.n_queries
+    start = np.mean([r["distance"] for r in records if r["query"] == 0])
+    end = np.mean([r["distance"] for r in records if r["query"] == k])
+    return float(start), float(end)
+
+
+# measured end distance (INQUIRE / random queries), start in parentheses:
+# parameter estimation 0.143 / 0.242 (0.476); lds 0.156 / 0.231 (0.394), optimal oracle 0.189;
+# pizza 0.098 / 0.351 (0.717), optimal 0.101; lander 0.070 / 0.173 (0.467), optimal 0.096
+CASES = [("parameter-estimation", "samples"), ("lds", "samples"), ("lds", "optimal"), ("pizza", "samples"),
+         ("pizza", "optimal"), ("lander", "samples"), ("lander", "optimal")]
+
+
+@pytest.mark.parametrize("domain,oracle", CASES)
+def test_inquire_learns_faster_than_random_queries(domain, oracle):
+    start, inquire = _distances(domain, oracle, "information-gain")
+    _, random = _distances(domain, oracle, "random")
+    assert inquire < 0.6 * start, f"INQUIRE did not learn on {domain}: {start:.3f} -> {inquire:.3f}"
+    assert inquire < random - 0.02, f"INQUIRE {inquire:.3f} is not ahead of random queries {random:.3f} on {domain}"
+
+
+def _spread_after_one_demonstration(domain: str, oracle: str, **agent_options) -> tuple[float, float]:
+    config = io.ExperimentConfig(domain=domain, agents=("demo-only",), domain_options=FAST_OPTIONS.get(domain, {}),
+                                 teacher_options={"demonstration": oracle},
+                                 agent_options={"demo-only": agent_options}, **{**SMALL, "n_queries": 1})
+    records, _ = io.run_experiment(config)
+    before = np.mean([r["spread"] for r in records if r["query"] == 0])
+    after = np.mean([r["spread"] for r in records if r["query"] == 1])
+    return float(before), float(after)
+
+
+# measured spread (mean distance of the samples to their mean), before -> after one
+# demonstration of the paper's oracle: lds 0.964 -> 0.764, lander 0.969 -> 0.695
+@pytest.mark.parametrize("domain", ["lds", "lander"])
+def test_one_demonstration_narrows_the_belief(domain):
+    before, after = _spread_after_one_demonstration(domain, "samples")
+    assert after < before - 0.15, f"one demonstration left the belief on {domain} at {before:.3f} -> {after:.3f}"
+
+
+# measured with the optimiser's demonstrations (seed 5): the default learner (c- = T)
+# 0.964 -> 0.888; comparing the demonstration also with its own neighbourhood
+# (demonstration_contrast="both", scale 0.1) 0.964 -> 0.604
+def test_a_learner_that_compares_optima_with_their_neighbourhood_profits_from_them():
+    before, plain = _spread_after_one_demonstration("lds", "optimal")
+    _, both = _spread_after_one_demonstration("lds", "optimal", demonstration_contrast="both")
+    assert plain > before - 0.15  # a true optimum against random samples says little ...
+    assert both < plain - 0.15  # ... against alternatives of its own quality it says much more
+
+
+def test_no_second_demonstration_from_a_state_when_demonstrations_are_optima():
+    """With demonstrations modelled as optima, the same state gives the same answer again:
+    INQUIRE asks at most one demonstration per state in the static condition (the paper's
+    learner, c- = T with a fresh T' per answer, may ask again)."""
+    def asked(**options):
+        config = io.ExperimentConfig(domain="lds", agents=("inquire",), static_state=True,
+                                     domain_options=FAST_OPTIONS["lds"], teacher_options={"demonstration": "optimal"},
+                                     agent_options={"inquire": options}, **{**SMALL, "n_queries": 8, "runs": 2})
+        records, _ = io.run_experiment(config)
+        return [sum(r["interaction"] == "demonstration" for r in records if r["run"] == run) for run in range(2)]
+
+    assert max(asked()) >= 2  # measured 3 and 2: the paper's learner repeats the optimum's demonstration
+    assert all(n <= 1 for n in asked(demonstration_contrast="both"))
+    assert all(n <= 1 for n in asked(repeat_demonstrations=False))
+    with pytest.raises(io.ConfigurationError, match="demonstration_contrast"):
+        io.make_agent("inquire", io.make_domain("lds"), demonstration_contrast="optimum")
