@@ -98,6 +98,19 @@ def check_png(path):
     assert np.unique(packed).size > 10, "image is (nearly) one flat colour"
 
 
+def test_estimate_figure_draws_both_estimates(tmp_path):
+    """Records that carry the distance of both estimates get estimates.png: the fit's
+    dashed line beside the mean's solid one, per agent and condition."""
+    records = [{**r, "distance_mean": r["distance"], "distance_fit": 0.5 * float(r["distance"])} for r in make_records()]
+    paths = write_figures(records, tmp_path / "figs")
+    assert paths[-1].name == "estimates.png"
+    check_png(paths[-1])
+    from inquire_opt.reporting.figures import plot_estimate_curves
+
+    one = plot_estimate_curves(records, tmp_path / "one.png", conditions=["lds_changing"], agents=["inquire"])
+    check_png(one)
+
+
 @pytest.mark.parametrize("stringly", [False, True], ids=["python-values", "csv-strings"])
 def test_write_figures_writes_four_valid_pngs(tmp_path, stringly):
     records = make_records()

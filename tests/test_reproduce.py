@@ -12,7 +12,7 @@ from inquire_opt.paper import PAPER_AGENTS
 from inquire_opt.running.presets import PAPER_CONDITIONS
 from inquire_opt.cli import main
 
-FIGURES = ("distance.png", "performance.png", "cost.png", "interaction_types.png")
+FIGURES = ("distance.png", "performance.png", "cost.png", "interaction_types.png", "estimates.png")
 
 
 @pytest.fixture(scope="module")

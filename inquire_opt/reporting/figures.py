@@ -38,9 +38,15 @@ from inquire_opt.reporting.curves import (
 )
 from inquire_opt.reporting.heatmaps import plot_interaction_heatmaps
 from inquire_opt.reporting.ordering import select
-from inquire_opt.reporting.style import band, curve_figure, metric_label, save, shared_legend
+from inquire_opt.reporting.style import agent_color, band, curve_figure, metric_label, save, shared_legend
 
-__all__ = ["plot_metric_curves", "plot_cost_curves", "plot_interaction_heatmaps", "write_figures"]
+__all__ = [
+    "plot_metric_curves",
+    "plot_cost_curves",
+    "plot_estimate_curves",
+    "plot_interaction_heatmaps",
+    "write_figures",
+]
 
 
 def plot_metric_curves(
@@ -107,14 +113,50 @@ def plot_cost_curves(
     return save(fig, path)
 
 
+def plot_estimate_curves(
+    records: Sequence[Mapping],
+    path,
+    *,
+    conditions: Sequence[str] | None = None,
+    agents: Sequence[str] | None = None,
+    title: str | None = None,
+) -> Path:
+    """One subplot per condition: the mean distance to w* of the two estimates every record
+    carries, the paper's mean of the belief samples (solid) and the converged maximum-likelihood
+    fit (dashed), by query index, per agent."""
+    by_key = units(records, ("distance_mean", "distance_fit"))
+    conds, ags = select(by_key, conditions, agents)
+    fig, axes = curve_figure(len(conds))
+    for ax, cond in zip(axes, conds):
+        for agent in ags:
+            if (cond, agent) not in by_key:
+                continue
+            for key, style in (("distance_mean", "-"), ("distance_fit", "--")):
+                mean, _, _ = mean_std(query_matrix(by_key[(cond, agent)], key))
+                ax.plot(np.arange(mean.size), mean, style, color=agent_color(agent), lw=1.4,
+                        label=agent if style == "-" else None)
+        ax.set_title(cond)
+        ax.set_xlabel("queries")
+        ax.set_ylabel(metric_label("distance"))
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.grid(alpha=0.3)
+    shared_legend(fig, axes, ags)
+    fig.suptitle(title if title is not None else "mean of the samples (solid), fit (dashed)")
+    return save(fig, path)
+
+
 def write_figures(records: Sequence[Mapping], folder) -> list[Path]:
-    """Write distance.png, performance.png, cost.png and interaction_types.png into ``folder``."""
+    """Write distance.png, performance.png, cost.png and interaction_types.png into ``folder``,
+    and estimates.png when the records carry both estimates' distances."""
     records = check_records(records, ("interaction", "cost", "cumulative_cost", "distance", "performance"))
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    return [
+    paths = [
         plot_metric_curves(records, "distance", folder / "distance.png"),
         plot_metric_curves(records, "performance", folder / "performance.png"),
         plot_cost_curves(records, folder / "cost.png"),
         plot_interaction_heatmaps(records, folder / "interaction_types.png"),
     ]
+    if records and all(str(records[0].get(k, "")) != "" for k in ("distance_mean", "distance_fit")):
+        paths.append(plot_estimate_curves(records, folder / "estimates.png"))
+    return paths
