@@ -157,6 +157,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--runs", type=int, default=None, help="runs per condition and agent (default: the preset's)")
     rep.add_argument("--seed", type=int, default=None, help="root seed (default 0)")
     rep.add_argument("--quiet", action="store_true", help="no progress display")
+    rep.add_argument("--optimal-demonstrations", action="store_true",
+                     help="the oracle demonstrates the domain optimiser's trajectory (not the paper's best of its own "
+                     "sample set), and every agent compares a demonstration also with its own neighbourhood")
     _plugin_argument(rep)
 
     show = sub.add_parser(
@@ -278,7 +281,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def _campaign_config(args: argparse.Namespace):
     from inquire_opt.running.config import Condition
-    from inquire_opt.running.presets import fast_campaign, paper_campaign
+    from inquire_opt.running.presets import fast_campaign, paper_campaign, with_optimal_demonstrations
 
     import_plugins(args.plugins)
     overrides = {}
@@ -289,6 +292,8 @@ def _campaign_config(args: argparse.Namespace):
     if args.seed is not None:
         overrides["seed"] = args.seed
     config = (fast_campaign if args.fast else paper_campaign)(**overrides)
+    if args.optimal_demonstrations:
+        config = with_optimal_demonstrations(config)
     if args.conditions:
         wanted = [Condition.parse(c) for c in args.conditions.split(",") if c.strip()]
         known = {c.name: c for c in config.conditions}
@@ -312,7 +317,8 @@ def _reproduce(args: argparse.Namespace) -> int:
     if workers < 1:
         raise ConfigurationError(f"--workers must be >= 1, got {workers}")
     if args.resume:
-        if args.out or args.fast or args.conditions or args.agents or args.runs is not None or args.seed is not None:
+        if (args.out or args.fast or args.conditions or args.agents or args.runs is not None or args.seed is not None
+                or args.optimal_demonstrations):
             raise ConfigurationError("--resume takes the campaign's own settings: give only --workers/--backend/--quiet")
         out = args.resume
         config = CampaignFolder(out).config()

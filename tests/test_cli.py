@@ -123,3 +123,18 @@ def test_unknown_acquisition_is_refused_before_anything_is_written(tmp_path, cap
     assert main(["run", *SMALL, "--acquisition", "volume-remov", "--out", str(tmp_path / "x")]) == 2
     assert "volume-removal" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_reproduce_with_optimal_demonstrations(tmp_path):
+    """--optimal-demonstrations: the oracle demonstrates the optimiser's trajectory and every
+    agent scores a demonstration against its neighbourhood too; recorded in campaign.json."""
+    import json
+
+    out = tmp_path / "opt"
+    assert main(["reproduce", "--fast", "--optimal-demonstrations", "--conditions", "lds_static", "--agents",
+                 "inquire,demo-only", "--runs", "1", "--workers", "1", "--backend", "serial", "--out", str(out),
+                 "--quiet"]) == 0
+    meta = json.loads((out / "campaign.json").read_text())
+    assert meta["name"] == "paper-fast-optimal" and meta["base"]["teacher_options"] == {"demonstration": "optimal"}
+    assert meta["base"]["agent_options"]["demo-only"] == {"demonstration_contrast": "both"}
+    assert (out / "auc.md").is_file()

@@ -8,7 +8,7 @@ from inquire_opt import paper as _paper
 from inquire_opt.paper import PAPER_AGENTS
 from inquire_opt.running.config import CampaignConfig, Condition
 
-__all__ = ["PAPER_CONDITIONS", "paper_campaign", "fast_campaign"]
+__all__ = ["PAPER_CONDITIONS", "paper_campaign", "fast_campaign", "with_optimal_demonstrations"]
 
 PAPER_CONDITIONS = tuple(Condition(domain, static) for domain, static in _paper.PAPER_CONDITIONS)
 
@@ -51,3 +51,18 @@ def fast_campaign(**overrides: Any) -> CampaignConfig:
         "lds": {"n_starts": 1},
     }
     return CampaignConfig(PAPER_CONDITIONS, PAPER_AGENTS, base, name="paper-fast", domain_options=domain_options)
+
+
+def with_optimal_demonstrations(config: CampaignConfig) -> CampaignConfig:
+    """``config`` with the oracle demonstrating the domain optimiser's trajectory (instead of the
+    paper's best of its own sample set) and every agent comparing a demonstration with the
+    query's samples and the demonstration's own neighbourhood (``demonstration_contrast="both"``),
+    the learner option for near-optimal demonstrations."""
+    base = dict(config.base)
+    agent_options = {a: dict(o) for a, o in dict(base.get("agent_options", {})).items()}
+    for agent in config.agents:
+        agent_options.setdefault(agent, {})["demonstration_contrast"] = "both"
+    base["agent_options"] = agent_options
+    base["teacher_options"] = {**dict(base.get("teacher_options", {})), "demonstration": "optimal"}
+    return CampaignConfig(config.conditions, config.agents, base, name=f"{config.name}-optimal",
+                          domain_options=config.domain_options)
