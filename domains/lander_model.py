@@ -31,6 +31,7 @@ from collections import Counter
 import numpy as np
 
 from inquire_opt.solvers.trajectory import IPOPT_OK, ipopt_options
+import inquire_opt.solvers.trajectory as trajopt
 
 __all__ = ["SimplifiedLander"]
 
@@ -149,8 +150,8 @@ class SimplifiedLander:
             u = np.tile([level, 0.0], (S, 1))
             zs = self.simulate(z0, u)[self.frames_per_segment :: self.frames_per_segment]
             x0 = np.concatenate([u.ravel(), zs.ravel()])
-            sol = solver(x0=x0, p=params, lbx=lbx, ubx=-lbx, lbg=lbg, ubg=ubg)
-            status = solver.stats().get("return_status", "unknown")
+            # an interrupt raises KeyboardInterrupt here instead of dropping this plan
+            sol, status = trajopt.solve_ipopt(solver, x0=x0, p=params, lbx=lbx, ubx=-lbx, lbg=lbg, ubg=ubg)
             self.stats[f"plan_{status}"] += 1
             if status in IPOPT_OK:
                 x = np.asarray(sol["x"], dtype=float).ravel()

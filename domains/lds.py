@@ -62,6 +62,7 @@ from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
 from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
 from inquire_opt.solvers.trajectory import IPOPT_OK, bump, ipopt_options
+import inquire_opt.solvers.trajectory as trajopt
 
 __all__ = ["LinearDynamicalSystem"]
 
@@ -248,8 +249,8 @@ class LinearDynamicalSystem(Domain):
         for u0 in starts:
             _, xs = self.simulate(x0, u0[None])
             z0 = np.concatenate([u0.ravel(), xs[0, self.hold :: self.hold].ravel()])  # vec(U), vec(X): segment-major
-            sol = solver(x0=z0, p=params, lbx=self._lbz, ubx=self._ubz, lbg=0.0, ubg=0.0)
-            status = solver.stats().get("return_status", "unknown")
+            # an interrupt raises KeyboardInterrupt here instead of failing this start
+            sol, status = trajopt.solve_ipopt(solver, x0=z0, p=params, lbx=self._lbz, ubx=self._ubz, lbg=0.0, ubg=0.0)
             statuses.append(status)
             if status in IPOPT_OK:
                 zs = np.asarray(sol["x"], dtype=float).ravel()

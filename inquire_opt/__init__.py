@@ -112,6 +112,11 @@ def information_gain(
     demonstration 1 query; preference the pairs i < j in
     ``numpy.triu_indices(N, 1)`` order; correction and binary q = 0..N-1.
     """
+    if not isinstance(interaction, str):
+        raise ConfigurationError(
+            f"information_gain takes one interaction type by name (e.g. 'preference'), "
+            f"got {type(interaction).__name__} {interaction!r:.60}"
+        )
     kind = get_interaction(interaction)
     return _gains(kind, reward_matrix(phi, omega, beta), workspace)
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from inquire_opt.errors import ConfigurationError
 
-__all__ = ["positive_int", "finite_number", "check_option_names"]
+__all__ = ["positive_int", "finite_number", "check_option_names", "real_array", "real_scalar"]
 
 
 def positive_int(name: str, value: Any, minimum: int = 1) -> int:
@@ -39,3 +39,124 @@ def check_option_names(owner: str, given: Mapping[str, Any], known: Mapping[str,
     if unknown:
         listed = ", ".join(sorted(known)) or "none"
         raise ConfigurationError(f"unknown option(s) {unknown} for {owner}; known: {listed}")
+
+
+def real_array(name: str, value: Any) -> np.ndarray:
+    """``value`` as a float array, or a :class:`ConfigurationError` when it is not an array of
+    real numbers: text (numpy would read ``"1.5"`` as a number), None, ragged nesting,
+    complex or other objects.  A float or integer ndarray passes without a copy."""
+    if isinstance(value, np.ndarray) and value.dtype.kind in "fiub":
+        return value.astype(float, copy=False)
+    if value is None or isinstance(value, (str, bytes)):
+        raise ConfigurationError(f"{name} must be an array of real numbers, got {type(value).__name__} {value!r:.60}")
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError) as exc:  # ragged nesting
+        raise ConfigurationError(f"{name} must be a rectangular array of real numbers: {exc}") from None
+    kinds = {arr.dtype.kind} if arr.dtype.kind != "O" else {np.asarray(x).dtype.kind for x in arr.ravel()}
+    bad = kinds - set("fiub")
+    if bad:
+        what = {"U": "text", "S": "bytes", "c": "complex numbers", "O": "objects", "M": "dates", "m": "time spans"}
+        named = ", ".join(sorted(what.get(k, f"dtype kind {k!r}") for k in bad))
+        raise ConfigurationError(f"{name} must be an array of real numbers, got {named} (dtype {arr.dtype})")
+    return arr.astype(float)
+
+
+def real_scalar(name: str, value: Any) -> Any:
+    """A 0-d numpy array as its scalar; a :class:`ConfigurationError` for any other array
+    (a list, or an ndarray with elements): one value is expected."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return value.item()
+    if isinstance(value, np.ndarray):
+        raise ConfigurationError(f"{name} must be one number, got an array of shape {value.shape}")
+    if isinstance(value, (list, tuple)):
+        raise ConfigurationError(f"{name} must be one number, got a {type(value).__name__} of {len(value)} item(s)")
+    return value
+
+
+# ----------------------------------------------------------------------------- memory
+_MIB = 2**20
+
+
+def estimate_bytes(
+    n_trajectories: int,
+    n_weights: int,
+    n_queries: int,
+    *,
+    dim: int = 8,
+    runs: int = 1,
+    tasks: int = 1,
+    agents: int = 1,
+    workers: int = 1,
+    held_runs: int = 1,
+    trajectory_bytes: int | None = None,
+    block_bytes: int = 4 * _MIB,
+    record_bytes: int = 2048,
+) -> dict[str, int]:
+    """Bytes a learning experiment needs at its peak, by part, with their ``"total"``
+    (exact integers: no overflow for absurd sizes).  N = ``n_trajectories``,
+    M = ``n_weights``, K = ``n_queries``, d = ``dim``.
+
+    Each of ``workers`` processes runs one learning run at a time and holds
+
+    - ``gain_arrays``: the N x M reward matrix and the dense temporaries of the
+      gain kernels (binary feedback's log probabilities: about 12 N x M floats);
+    - ``gain_workspace``: the 6 block buffers of the blocked kernels, each at least
+      one query row of N x M floats (``block_bytes`` otherwise);
+    - ``pair_gains``: one gain per preference pair, N (N - 1) / 2 floats, twice;
+    - ``likelihood``: the feedback rows (up to N per answer, K answers, d floats
+      each) and their rewards under the M samples the belief update ascends;
+
+    and the driver holds ``sample_sets``, the K query sample sets (N trajectories
+    of ``trajectory_bytes``, default d floats) of ``held_runs`` runs, and
+    ``records``, one per agent, task, run and query index 0..K.
+    """
+    n, m, k, d = (int(x) for x in (n_trajectories, n_weights, n_queries, dim))
+    per = int(trajectory_bytes) if trajectory_bytes is not None else 8 * d
+    worker = {
+        "gain_arrays": 12 * 8 * n * m,
+        "gain_workspace": 6 * max(int(block_bytes), 8 * n * m),
+        "pair_gains": 2 * 8 * (n * (n - 1) // 2),
+        "likelihood": 8 * k * n * (d + m),
+    }
+    parts = {key: int(workers) * value for key, value in worker.items()}
+    parts["sample_sets"] = int(held_runs) * k * n * per
+    parts["records"] = int(agents) * int(tasks) * int(runs) * (k + 1) * int(record_bytes)
+    parts["total"] = sum(parts.values())
+    return parts
+
+
+def physical_memory() -> int | None:
+    """This machine's physical memory in bytes (None where the OS does not say)."""
+    import os
+
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def format_bytes(n: int) -> str:
+    """``n`` bytes as a short human-readable size (1.5 GB, 12 TB)."""
+    value = float(n)
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if value < 1000 or unit == "PB":
+            return f"{value:.3g} {unit}"
+        value /= 1000
+    return f"{value:.3g} PB"
+
+
+def check_memory(estimate: Mapping[str, int], *, what: str = "this configuration", available: int | None = None) -> int:
+    """``estimate["total"]``, or a :class:`ConfigurationError` saying how much memory
+    ``what`` needs (and its largest parts) when that is more than ``available``
+    (default: the machine's physical memory; no check where it is unknown)."""
+    total = int(estimate["total"])
+    limit = physical_memory() if available is None else int(available)
+    if limit is not None and total > limit:
+        parts = sorted(((v, k) for k, v in estimate.items() if k != "total"), reverse=True)
+        largest = ", ".join(f"{k.replace('_', ' ')} {format_bytes(v)}" for v, k in parts[:3] if v)
+        raise ConfigurationError(
+            f"{what} needs about {format_bytes(total)} of memory ({largest}), more than this machine's "
+            f"{format_bytes(limit)}; lower N (--trajectories), M (--weights) or K (--queries)"
+        )
+    return total

@@ -26,6 +26,13 @@ reported) -- prefer ipopt for binary feedback.  With
 
 The cvxpy problem is built once per fit, with the linear c+ term as its one
 parameter, so the starts and CCP steps of a fit skip recompilation.
+
+A ball optimum at ``w = 0`` (feedback with no preferred direction, for example
+two answers that cancel) has no direction to report: that start fails (status
+failed, so :func:`~inquire_opt.learning.solvers.check_result` raises a
+``SolverError`` naming Clarabel).  An interrupt is raised by Python as soon as
+Clarabel returns (it does not catch signals).  From an untrusted configuration,
+``clarabel_options`` that print (``verbose``) or name files or paths are refused.
 """
 
 from __future__ import annotations
@@ -53,6 +60,12 @@ _STATUS = {
 }
 
 
+#: a ball solution shorter than this has no direction at all (a constant likelihood: beta = 0, or
+#: c+ equal to c-).  The analytic centre of a symmetric conflict comes back at ||w|| ~ 1e-6, not 0:
+#: a point on the optimal face, reported as optimal_inaccurate (not certified) like any interior one
+_ZERO = 1e-12
+
+
 class Clarabel(WeightSolver):
     name = "clarabel"
     requires = ("cvxpy", "clarabel")
@@ -71,7 +84,20 @@ class Clarabel(WeightSolver):
             raise ConfigurationError(f"clarabel option set_valued must be 'ccp' or 'refuse', got {config['set_valued']!r}")
         self.require_positive(config, "sphere_tol", "ccp_tol")
         self.require_positive(config, "ccp_max_iter", "cache_size", integer=True)
+        if not isinstance(config["clarabel_options"], dict):
+            raise ConfigurationError("clarabel option clarabel_options must be a dict of cvxpy/Clarabel solve options")
         self.cache = ShapeCache(config["cache_size"])
+
+    def unsafe_options(self, config):
+        """cvxpy/Clarabel solve options that print (``verbose``) or name files, paths or libraries."""
+        out = []
+        for key, value in dict(config["clarabel_options"]).items():
+            k = str(key).lower()
+            if any(word in k for word in ("file", "path", "lib", "log")):
+                out.append(f"clarabel_options.{key}")
+            elif k == "verbose" and value:
+                out.append(f"clarabel_options.{key}={value!r}")
+        return out
 
     @property
     def builds(self) -> int:
@@ -140,6 +166,11 @@ class Clarabel(WeightSolver):
             status = _STATUS.get(problem.status, SolverStatus.FAILED)
             if status not in (SolverStatus.OPTIMAL, SolverStatus.OPTIMAL_INACCURATE) or w.value is None:
                 return None, status, steps, f"Clarabel status {problem.status}"
+            if not np.all(np.isfinite(w.value)) or np.linalg.norm(w.value) <= _ZERO:
+                return None, SolverStatus.FAILED, steps, (
+                    f"Clarabel's ball optimum is w = 0 (||w|| = {np.linalg.norm(w.value):.2g}): the feedback "
+                    "prefers no direction, so no unit-norm estimate follows from it"
+                )
             moved = np.linalg.norm(w.value - point)
             point = np.array(w.value, dtype=float)
             if not set_valued or moved < self.config["ccp_tol"]:

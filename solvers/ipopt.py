@@ -16,6 +16,11 @@ segment structure of the feedback -- with the features and beta as
 parameters, and kept in a small cache, so every start, and every later fit
 with the same structure (another run asking the same sequence of types),
 reuses the compiled solver.  IPOPT's banner and iteration output are silenced.
+
+An interrupt (Ctrl-C) during a solve raises ``KeyboardInterrupt``
+(:func:`~inquire_opt.solvers.trajectory.solve_ipopt`), never a failed start.  From an
+untrusted configuration (``trusted=False``: one read from a folder) IPOPT options
+that name files or libraries, or that print, are refused (:meth:`Ipopt.unsafe_options`).
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from inquire_opt.errors import ConfigurationError
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.learning.solvers import ShapeCache, SolverResult, SolverStatus, WeightSolver
 from inquire_opt.core.types import unit_rows
+from inquire_opt.solvers.trajectory import solve_ipopt
 
 __all__ = ["Ipopt"]
 
@@ -43,11 +49,35 @@ _STATUS = {
 }
 
 
+#: IPOPT options that print (print_level above the silent 0 is checked by value)
+_PRINTING = {"print_user_options", "print_options_documentation", "print_info_string",
+             "print_timing_statistics", "print_advanced_options", "print_frequency_iter",
+             "print_frequency_time", "print_options_mode", "file_print_level", "file_append"}
+
+
 class Ipopt(WeightSolver):
     name = "ipopt"
     requires = ("casadi",)
     install = "casadi"
     options = {"tol": 1e-10, "max_iter": 200, "cache_size": 32, "ipopt_options": {}}
+
+    def unsafe_options(self, config):
+        """IPOPT options that name a file or library (``output_file``, ``option_file_name``,
+        ``hsllib``, ...) or change output (``print_level`` > 0, ``sb`` other than "yes",
+        ``print_*``, ``file_print_level``, derivative tests)."""
+        out = []
+        for key, value in dict(config["ipopt_options"]).items():
+            name = f"ipopt_options.{key}"
+            k = str(key).lower()
+            if "file" in k or k.endswith("lib") or "path" in k or k in _PRINTING:
+                out.append(name)
+            elif k == "print_level" and not (isinstance(value, int) and not isinstance(value, bool) and value <= 0):
+                out.append(f"{name}={value!r} (above the silent 0)")
+            elif k == "sb" and value != "yes":
+                out.append(f"{name}={value!r}")
+            elif k == "derivative_test" and value != "none":
+                out.append(f"{name}={value!r} (prints)")
+        return out
 
     def validate_options(self, config):
         self.require_positive(config, "tol")
@@ -105,9 +135,8 @@ class Ipopt(WeightSolver):
         params = np.concatenate([feedback.rows.T.ravel(), [feedback.beta]])
         ws, statuses, iterations, native = [], [], [], []
         for start in starts:
-            sol = solver(x0=start, p=params, lbg=1.0, ubg=1.0)
+            sol, code = solve_ipopt(solver, x0=start, p=params, lbg=1.0, ubg=1.0)
             stats = solver.stats()
-            code = stats.get("return_status", "unknown")
             native.append(code)
             statuses.append(_STATUS.get(code, SolverStatus.FAILED))
             iterations.append(int(stats.get("iter_count", 0)))

@@ -48,7 +48,9 @@ class MetropolisSampler(BeliefSampler):
         "estimate_starts": 4,
     }
 
-    def __init__(self, **options):
+    def __init__(self, *, trusted: bool = True, **options):
+        """``trusted=False``: the options come from a configuration read from a folder, so the
+        estimate solver refuses options that name files or change output."""
         super().__init__(**options)
         cfg = self.config
         for key in ("tune", "draws", "window", "estimate_starts"):
@@ -60,7 +62,7 @@ class MetropolisSampler(BeliefSampler):
         estimate_options = dict(cfg["estimate_options"])
         if cfg["estimate_solver"] == "gradient-ascent":
             estimate_options = {"step_rule": "adaptive", "step": 5e-3, "tol": 1e-5, **estimate_options}
-        self.estimator = make_solver(cfg["estimate_solver"], **estimate_options)
+        self.estimator = make_solver(cfg["estimate_solver"], trusted=trusted, **estimate_options)
 
     def update(self, feedback: FeedbackSet, previous: Belief, rng: np.random.Generator) -> Belief:
         m, d = previous.size, previous.dim

@@ -60,7 +60,9 @@ class RestartSampler(BeliefSampler):
         "sample_step_rule": "backtrack",
     }
 
-    def __init__(self, **options):
+    def __init__(self, *, trusted: bool = True, **options):
+        """``trusted=False``: the options come from a configuration read from a folder, so the
+        estimate solver refuses options that name files or change output."""
         super().__init__(**options)
         cfg = self.config
         if cfg["preset"] not in PRESETS:
@@ -77,12 +79,12 @@ class RestartSampler(BeliefSampler):
                 step=cfg["step"], step_rule=cfg["sample_step_rule"], max_iter=cfg["max_iter"], tol=cfg["sample_tol"]
             )
         else:  # an exact solver from M random starts: the belief collapses (kept to show it)
-            self.sampler = make_solver(cfg["sample_solver"])
+            self.sampler = make_solver(cfg["sample_solver"], trusted=trusted)
         estimate_options = dict(cfg["estimate_options"])
         if cfg["estimate_solver"] == "gradient-ascent":
             estimate_options = {"step": cfg["step"], "step_rule": "adaptive", "max_iter": cfg["max_iter"],
                                 "tol": cfg["estimate_tol"], **estimate_options}
-        self.estimator = make_solver(cfg["estimate_solver"], **estimate_options)
+        self.estimator = make_solver(cfg["estimate_solver"], trusted=trusted, **estimate_options)
 
     def update(self, feedback: FeedbackSet, previous: Belief, rng: np.random.Generator) -> Belief:
         m, d = previous.size, previous.dim

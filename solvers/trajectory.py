@@ -5,23 +5,87 @@
   implementation's ``exp(-|z|)``.  The smoothing makes it twice differentiable,
   so IPOPT optimises the *same* function the rollouts report, not a surrogate.
 - :data:`IPOPT_OK`: the IPOPT return statuses accepted as a solution.
+- :func:`solve_ipopt`: one CasADi ``nlpsol`` call that lets an interrupt through
+  (the IPOPT weight solver and the domains' optimisers all solve through it).
 - :func:`cross_entropy`: the cross-entropy method for box-bounded controls,
   for simulators without useful gradients (Box2D works in float32).
 """
 
 from __future__ import annotations
 
+import signal
+import threading
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
 from inquire_opt.errors import ConfigurationError
 
-__all__ = ["bump", "IPOPT_OK", "CemResult", "cross_entropy", "ipopt_options"]
+__all__ = ["bump", "IPOPT_OK", "IPOPT_STOP", "CemResult", "cross_entropy", "ipopt_options", "solve_ipopt"]
 
 #: IPOPT return statuses that count as a solved trajectory problem
 IPOPT_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+#: IPOPT's status when its iteration callback asked it to stop: CasADi's answer to an interrupt
+IPOPT_STOP = "User_Requested_Stop"
+#: signals whose Python handlers CasADi runs (and swallows what they raise) inside a solve
+_WATCHED = (signal.SIGINT, signal.SIGTERM)
+
+
+class _HandlerWatch:
+    """Notes what the Python signal handlers raise while native code runs.
+
+    CasADi runs the handlers of pending signals (``PyErr_CheckSignals``) inside
+    IPOPT's callbacks, turns the ``KeyboardInterrupt`` they raise into its own
+    ``KeyboardInterruptException``, ends the solve with status
+    ``NonIpopt_Exception_Thrown`` (or ``User_Requested_Stop``) and returns
+    normally: the interrupt is gone.  While the watch is active every callable
+    handler of :data:`_WATCHED` is wrapped to remember the exception it raises,
+    so the caller can raise it again.  Handlers can only be replaced in the
+    main thread; elsewhere nothing is wrapped (and Python runs no handlers)."""
+
+    def __enter__(self) -> "_HandlerWatch":
+        self.raised: list[BaseException] = []
+        self._saved: dict[int, Any] = {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in _WATCHED:
+                old = signal.getsignal(sig)
+                if callable(old):
+                    self._saved[sig] = old
+                    signal.signal(sig, self._wrap(old))
+        return self
+
+    def _wrap(self, old: Callable) -> Callable:
+        def handler(signum, frame):
+            try:
+                old(signum, frame)
+            except BaseException as exc:
+                self.raised.append(exc)
+                raise
+
+        return handler
+
+    def __exit__(self, *exc_info) -> None:
+        for sig, old in self._saved.items():
+            signal.signal(sig, old)
+
+
+def solve_ipopt(solver, **inputs) -> tuple[Any, str]:
+    """``solver(**inputs)`` for a CasADi ``nlpsol`` built with ``error_on_fail=False``,
+    and IPOPT's return status: ``(solution, status)``.
+
+    An interrupt during the solve is not a failed solve: whatever a signal handler
+    raised inside it (``KeyboardInterrupt`` for SIGINT, or for SIGTERM under
+    :func:`inquire_opt.running.executors.terminate_as_interrupt`) is raised again
+    here, and a ``User_Requested_Stop`` status is a ``KeyboardInterrupt`` too."""
+    with _HandlerWatch() as watch:
+        solution = solver(**inputs)
+    status = str(solver.stats().get("return_status", "unknown"))
+    if watch.raised:
+        raise watch.raised[0]
+    if status == IPOPT_STOP:
+        raise KeyboardInterrupt(f"IPOPT stopped at the user's request ({IPOPT_STOP})")
+    return solution, status
 
 
 def bump(z, eps: float, exp=np.exp, sqrt=np.sqrt):

@@ -49,7 +49,7 @@ LAYERS: list[tuple[str, int, tuple[str, ...], tuple[str, ...]]] = [
                                                                      "learning", "teachers", "running", "reporting")),
     ("testing",     7, ("inquire_opt.testing.*",),                  ("errors", "leaves", "core", "acquisition",
                                                                      "learning", "teachers", "running", "testing")),
-    ("top",         8, ("inquire_opt", "inquire_opt.cli"),          ("*",)),
+    ("top",         8, ("inquire_opt", "inquire_opt.cli", "inquire_opt.cli.*"), ("*",)),
 ]
 
 MAX_LINES = 400

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from inquire_opt._arrays import as_features
+from inquire_opt._validate import finite_number, real_array, real_scalar
 from inquire_opt.errors import ConfigurationError, ShapeError
 
 __all__ = [
@@ -27,9 +28,13 @@ __all__ = [
 
 
 def reward_matrix(phi, omega, beta: float) -> np.ndarray:
-    """``R = beta * Phi @ Omega.T`` (N, M), after validating shapes and values."""
-    phi = as_features(phi, name="phi")
-    omega = as_features(omega, name="omega")
+    """``R = beta * Phi @ Omega.T`` (N, M), after validating shapes and values.
+
+    ``R`` must be finite, and so must its spread ``max - min`` per weight sample (the
+    gain kernels take differences of rewards): a beta or feature scale that
+    overflows the float range is a :class:`ConfigurationError` naming both."""
+    phi = as_features(real_array("phi", phi), name="phi")
+    omega = as_features(real_array("omega", omega), name="omega")
     if phi.shape[1] != omega.shape[1]:
         raise ShapeError(
             f"feature dimension of phi and omega disagree: {phi.shape=} (N, d) vs {omega.shape=} (M, d)"
@@ -38,10 +43,20 @@ def reward_matrix(phi, omega, beta: float) -> np.ndarray:
         raise ConfigurationError(f"need M >= 1 weight samples, got {omega.shape=}")
     if phi.shape[0] < 1:
         raise ConfigurationError(f"need N >= 1 trajectories, got {phi.shape=}")
-    beta = float(beta)
-    if not math.isfinite(beta) or beta < 0:
-        raise ConfigurationError(f"beta must be finite and >= 0, got {beta}")
-    return beta * (phi @ omega.T)
+    beta = finite_number("beta", real_scalar("beta", beta), minimum=0.0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        r = beta * (phi @ omega.T)
+        spread = r.max(axis=0) - r.min(axis=0)
+    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(spread))):
+        scale = float(np.max(np.abs(phi))) if phi.size else 0.0
+        with np.errstate(over="ignore"):
+            product = beta * scale
+        raise ConfigurationError(
+            f"the rewards R = beta * phi . w overflow the float range: beta = {beta:g} times features up to "
+            f"|phi| = {scale:g} (beta * |phi| = {product:g}; rewards and their differences must stay below "
+            f"~{np.finfo(float).max / 2:.1e}); lower beta or rescale the features"
+        )
+    return r
 
 
 def demonstration_log_probabilities(r: np.ndarray) -> np.ndarray:

@@ -13,9 +13,30 @@ from typing import Any, Optional, Union
 import numpy as np
 
 from inquire_opt._arrays import as_features, frozen as _frozen, unit_rows
-from inquire_opt.errors import ConfigurationError, ShapeError
+from inquire_opt._validate import real_array
+from inquire_opt.errors import ConfigurationError, InquireError, ShapeError
 
 __all__ = ["Trajectory", "TrajectorySet", "Query", "Feedback", "Belief", "as_features", "unit_rows"]
+
+
+def _features(value: Any, name: str, ndim: int) -> np.ndarray:
+    """Finite real features of ``ndim`` dimensions with at least one feature (d >= 1)."""
+    arr = as_features(real_array(name, value), name=name, ndim=ndim)
+    if arr.shape[-1] < 1:
+        raise ShapeError(f"{name} needs at least one feature (d >= 1), got {arr.shape=}")
+    return arr
+
+
+def _check_index(index: Any) -> None:
+    """A query's index: None, a non-negative integer or a tuple of them."""
+    items = index if isinstance(index, tuple) else (index,)
+    if index is not None and not all(
+        isinstance(i, (int, np.integer)) and not isinstance(i, (bool, np.bool_)) and i >= 0 for i in items
+    ):
+        raise ConfigurationError(
+            f"a Query's index is None, a non-negative integer or a tuple of them, got {index!r:.60}; "
+            "build queries with InteractionType.make_query"
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,7 +50,7 @@ class Trajectory:
     states: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "phi", _frozen(as_features(self.phi, name="Trajectory.phi", ndim=1)))
+        object.__setattr__(self, "phi", _frozen(_features(self.phi, "Trajectory.phi", 1)))
         if self.controls is not None:
             object.__setattr__(self, "controls", _frozen(self.controls))
         if self.states is not None:
@@ -58,7 +79,7 @@ class TrajectorySet:
     states: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
-        phi = as_features(self.phi, name="TrajectorySet.phi", ndim=2)
+        phi = _features(self.phi, "TrajectorySet.phi", 2)
         if phi.shape[0] < 1:
             raise ShapeError(f"a TrajectorySet needs at least one trajectory, got {phi.shape=}")
         object.__setattr__(self, "phi", _frozen(phi))
@@ -137,6 +158,7 @@ class Query:
             raise ConfigurationError(f"a Query shows a TrajectorySet, got {type(self.trajectories).__name__}")
         if self.samples is not None and not isinstance(self.samples, TrajectorySet):
             raise ConfigurationError(f"a Query's samples must be a TrajectorySet, got {type(self.samples).__name__}")
+        _check_index(self.index)
         self.kind.validate_query(self)
 
     @property
@@ -166,7 +188,19 @@ class Feedback:
     c_minus: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        c_plus, c_minus = self.query.kind.implication(self)
+        if not isinstance(self.query, Query):
+            raise ConfigurationError(f"Feedback answers a Query, got {type(self.query).__name__}")
+        try:
+            c_plus, c_minus = self.query.kind.implication(self)
+        except InquireError:
+            raise
+        except (IndexError, KeyError, TypeError, ValueError) as exc:  # an answer of the wrong kind
+            hint = " (an answer that picks a trajectory is an integer index)" if isinstance(
+                self.answer, (float, np.floating)) else ""
+            raise ConfigurationError(
+                f"{self.query.interaction} feedback cannot take the answer {self.answer!r:.60} "
+                f"({type(self.answer).__name__}){hint}: {type(exc).__name__}: {exc}"
+            ) from exc
         c_plus = as_features(c_plus, name="c_plus")
         c_minus = as_features(c_minus, name="c_minus")
         if c_plus.shape[0] < 1 or c_minus.shape[0] < 1:
@@ -191,8 +225,8 @@ class Belief:
     info: dict = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
-        omega = as_features(self.omega, name="Belief.omega")
-        w_hat = as_features(self.w_hat, name="Belief.w_hat", ndim=1)
+        omega = _features(self.omega, "Belief.omega", 2)
+        w_hat = _features(self.w_hat, "Belief.w_hat", 1)
         if omega.shape[0] < 1:
             raise ShapeError(f"a belief needs M >= 1 samples, got {omega.shape=}")
         if omega.shape[1] != w_hat.shape[0]:

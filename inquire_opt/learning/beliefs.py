@@ -31,8 +31,12 @@ class BeliefSampler(ABC):
     name: ClassVar[str]
     options: ClassVar[dict[str, Any]] = {}
 
-    def __init__(self, **options: Any) -> None:
+    def __init__(self, *, trusted: bool = True, **options: Any) -> None:
+        """``trusted=False``: the options come from a configuration read from a folder; a
+        sampler that builds weight solvers passes it on, so they refuse options that name
+        files or change output."""
         check_option_names(f"belief sampler {self.name!r}", options, self.options)
+        self.trusted = bool(trusted)
         self.config = {**self.options, **options}
 
     @abstractmethod
@@ -45,12 +49,13 @@ BELIEFS.register("restarts", "inquire_opt.solvers.restarts:RestartSampler")
 BELIEFS.register("metropolis", "inquire_opt.solvers.metropolis:MetropolisSampler")
 
 
-def make_belief_sampler(sampler: "str | BeliefSampler", **options: Any) -> BeliefSampler:
+def make_belief_sampler(sampler: "str | BeliefSampler", *, trusted: bool = True, **options: Any) -> BeliefSampler:
     if isinstance(sampler, BeliefSampler):
         if options:
             raise ConfigurationError("pass options either to the sampler instance or by name, not both")
         return sampler
-    return BELIEFS.get(sampler)(**options)
+    cls = BELIEFS.get(sampler)
+    return cls(**options) if trusted else cls(trusted=False, **options)
 
 
 def estimate_belief(

@@ -9,7 +9,10 @@ A solver is a small class in the style of cvxpy's solver plugins:
   an error that names it, bad values are errors too;
 - one method, :meth:`WeightSolver.fit`, which runs from S start points and
   returns a :class:`SolverResult` whose native status is mapped onto the shared
-  :class:`SolverStatus` set.
+  :class:`SolverStatus` set;
+- :meth:`WeightSolver.unsafe_options`, the options that name files or change
+  output: a solver built with ``trusted=False`` (from a configuration read from
+  a folder) refuses them; the user's own call (``trusted=True``) may give them.
 
 :func:`check_result` turns a result's status into the library's policy: a
 failure raises :class:`SolverError` naming the solver and what to try, an
@@ -145,7 +148,7 @@ class WeightSolver(ABC):
     #: whether feedback with |c+| > 1 (negative binary feedback) is accepted
     handles_set_valued: ClassVar[bool] = True
 
-    def __init__(self, **options: Any) -> None:
+    def __init__(self, *, trusted: bool = True, **options: Any) -> None:
         check_option_names(f"solver {self.name!r}", options, self.options)
         missing = self.missing_modules()
         if missing:
@@ -156,6 +159,14 @@ class WeightSolver(ABC):
             )
         self.config = {**self.options, **options}
         self.validate_options(self.config)
+        self.trusted = bool(trusted)
+        unsafe = [] if self.trusted else self.unsafe_options(self.config)
+        if unsafe:
+            raise ConfigurationError(
+                f"solver {self.name!r} refuses the option(s) {', '.join(unsafe)} from a configuration read from a "
+                "folder: options that name files or change output are data there, not code paths; "
+                "give them in your own call (make_solver(..., trusted=True)) instead"
+            )
 
     @classmethod
     def missing_modules(cls) -> list[str]:
@@ -168,6 +179,11 @@ class WeightSolver(ABC):
 
     def validate_options(self, config: dict[str, Any]) -> None:
         """Raise :class:`ConfigurationError` for bad option values."""
+
+    def unsafe_options(self, config: dict[str, Any]) -> list[str]:
+        """The options of ``config`` (validated) that name files or libraries or change
+        output, as ``name`` or ``name=value`` strings: refused unless trusted."""
+        return []
 
     def require_positive(self, config: dict[str, Any], *keys: str, integer: bool = False) -> None:
         """Raise :class:`ConfigurationError` unless every option in ``keys`` is a
@@ -214,13 +230,16 @@ SOLVERS.register("ipopt", "inquire_opt.solvers.ipopt:Ipopt")
 SOLVERS.register("clarabel", "inquire_opt.solvers.clarabel:Clarabel")
 
 
-def make_solver(solver: "str | WeightSolver", **options: Any) -> WeightSolver:
-    """A solver instance from a name (with options) or an instance (no options)."""
+def make_solver(solver: "str | WeightSolver", *, trusted: bool = True, **options: Any) -> WeightSolver:
+    """A solver instance from a name (with options) or an instance (no options).
+    ``trusted=False``: the options come from a file, and those that name files or
+    change output are refused (:meth:`WeightSolver.unsafe_options`)."""
     if isinstance(solver, WeightSolver):
         if options:
             raise ConfigurationError("pass options either to the solver instance or by name, not both")
         return solver
-    return SOLVERS.get(solver)(**options)
+    cls = SOLVERS.get(solver)
+    return cls(**options) if trusted else cls(trusted=False, **options)
 
 
 def available_solvers() -> list[str]:

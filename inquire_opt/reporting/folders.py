@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 
 from inquire_opt._io import read_csv
+from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.config import Condition
 from inquire_opt.running.experiment import Unit, run_unit
@@ -24,39 +25,63 @@ __all__ = ["load_records", "published_units", "rerun_unit"]
 
 
 def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], int | None]:
-    """(records, timings, K) of a campaign folder (from its unit files; from its
-    ``records.csv`` when the unit files were left out, as in published results)
-    or of an ``inquire-opt run`` folder."""
+    """(records, timings, K) of a campaign folder (from its unit files, each verified; from
+    its ``records.csv`` when the unit files were left out, as in published results)
+    or of an ``inquire-opt run`` folder.  A malformed folder is a :class:`ConfigurationError`
+    (or :class:`CampaignError`) naming the file."""
     path = Path(folder)
     if (path / "campaign.json").is_file() and not (path / "units").is_dir() and (path / "records.csv").is_file():
         # a campaign's published results: its tables without the unit files
         config = CampaignFolder(path).config()
         records = read_csv(path / "records.csv")
         timings = read_csv(path / "units.csv") if (path / "units.csv").is_file() else []
-        return records, timings, int(config.base.get("n_queries", 20))
+        k = positive_int(f"n_queries of {path / 'campaign.json'}", config.base.get("n_queries", 20))
+        return _nonempty(records, path / "records.csv"), timings, k
     if (path / "campaign.json").is_file():
         cf = CampaignFolder(path)
         config = cf.config()
-        experiments = config.experiments()
-        records, timings = cf.collect(experiments, config.fingerprint())
+        try:
+            experiments = config.experiments()
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"{path / 'campaign.json'}: {exc}") from None
+        records, timings = cf.collect(experiments)
         k = next(iter(experiments.values())).n_queries
         if not records:
             raise ConfigurationError(f"{str(path)!r} has no finished units yet")
         return records, timings, k
     if (path / "config.json").is_file() and (path / "records.csv").is_file():
-        try:
-            config = json.loads((path / "config.json").read_text(encoding="utf-8"))
-        except ValueError as exc:
-            raise ConfigurationError(f"{path / 'config.json'} is corrupt: {exc}") from None
-        condition = Condition(config["domain"], bool(config.get("static_state"))).name
+        config = _run_config(path / "config.json")
+        condition = Condition(config["domain"], config.get("static_state", False)).name
         records = [{"condition": condition, **r} for r in read_csv(path / "records.csv")]
         timings = []
         if (path / "units.csv").is_file():
             timings = [{"condition": condition, **r} for r in read_csv(path / "units.csv")]
-        return records, timings, int(config.get("n_queries", 20))
+        return _nonempty(records, path / "records.csv"), timings, config.get("n_queries", 20)
     raise ConfigurationError(
         f"{str(path)!r} is neither a campaign folder (campaign.json) nor a run folder (config.json and records.csv)"
     )
+
+
+def _run_config(path: Path) -> dict:
+    """A run folder's ``config.json``, checked for what a report reads from it."""
+    try:
+        config = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ConfigurationError(f"{path} is unreadable or corrupt ({type(exc).__name__})") from None
+    if not isinstance(config, dict):
+        raise ConfigurationError(f"{path} is not a run configuration (a JSON {type(config).__name__})")
+    if not isinstance(config.get("domain"), str):
+        raise ConfigurationError(f"{path} names no domain (\"domain\": {config.get('domain')!r})")
+    if not isinstance(config.get("static_state", False), bool):
+        raise ConfigurationError(f"{path}: static_state must be true or false, got {config['static_state']!r}")
+    positive_int(f"n_queries of {path}", config.get("n_queries", 20))
+    return config
+
+
+def _nonempty(records: list[dict], path: Path) -> list[dict]:
+    if not records:
+        raise ConfigurationError(f"{path} holds no records")
+    return records
 
 
 def published_units(folder: "str | os.PathLike") -> dict[tuple[str, str, int, int], list[dict]]:

@@ -18,12 +18,15 @@ through ``RAY_ADDRESS``; ``pip install "inquire-opt[ray]"``) or ``"serial"``
 (this process, no pickling).  Results are identical on all three.
 
 Nothing is lost: every finished unit is written to ``units/CONDITION/AGENT-tT-rR.json``
-under a temporary name and renamed into place.  :func:`run_campaign` on an
-existing folder resumes: it checks that ``campaign.json`` is this campaign,
-that every unit file is intact and belongs to it (a corrupt or foreign file is
-reported, never overwritten), then runs only the missing units.  The folder's
-tables and figures are rebuilt from the unit files, so a resumed campaign ends
-with exactly the records of an uninterrupted one.
+under a temporary name and renamed into place, with the sha256 of its records.
+:func:`run_campaign` on an existing folder resumes: it checks that ``campaign.json``
+is this campaign, that every unit file is intact (complete, its own unit, its
+checksum) and belongs to it (a damaged or foreign file is reported, never
+overwritten; ``rerun_damaged`` moves damaged units aside to ``NAME.damaged`` and
+reruns them), then runs only the missing units.  One process writes a folder at a
+time (an OS lock on ``FOLDER/.lock``).  The folder's tables and figures are
+rebuilt from the unit files, so a resumed campaign ends with exactly the records
+of an uninterrupted one.
 """
 
 from __future__ import annotations
@@ -56,13 +59,13 @@ def _worker_parts(setup: tuple[str, tuple]):
     """The domain and belief sampler of a configuration, built once per process.
     ``setup`` is ``(configuration JSON, plugin snapshot)``: the plugins the caller
     registered at run time are installed first, so a worker sees what the caller saw."""
-    config_json, plugins = setup
+    config_json, plugins, trusted = setup
     install_plugins(plugins)
     parts = _WORKER.get(config_json)
     if parts is None:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         cfg = ExperimentConfig.from_json(json.loads(config_json))
-        parts = (cfg, cfg.make_domain(), cfg.make_belief_sampler())
+        parts = (cfg, cfg.make_domain(), cfg.make_belief_sampler(trusted=trusted))
         if len(_WORKER) > 8:
             _WORKER.clear()
         _WORKER[config_json] = parts
@@ -108,36 +111,53 @@ def run_campaign(
     out: "str | os.PathLike",
     *,
     resume: bool = False,
+    trusted: bool = True,
     workers: int = 1,
     backend: str = "local",
     on_progress: Callable[[int, int, str], None] | None = None,
     finish: Callable[[CampaignFolder, list[dict], list[dict]], None] | None = None,
+    rerun_damaged: bool = False,
 ) -> CampaignResult:
     """Run (or resume) ``config`` into the folder ``out``.
 
     ``workers`` processes (``backend`` "local" or "ray"; "serial" runs in this
     process).  ``on_progress(done, total, what)`` is called after every finished
     unit and prepared input.  ``finish(folder, records, timings)`` writes the
-    derived tables and figures once every unit is done.  A Ctrl-C or a dead
-    worker stops the campaign with the finished units saved; the exception is
+    derived tables and figures once every unit is done.  The folder is locked
+    (``FOLDER/.lock``) for the whole call: a second process on it is refused.
+    ``trusted=False``: ``config`` was read from a folder (a resume), so solver options
+    that name files or change output are refused.  ``rerun_damaged`` (with ``resume``) moves damaged unit files aside to
+    ``NAME.damaged`` and reruns them.  A Ctrl-C, a dead worker or a failing
+    report stops the campaign with the finished units saved; the exception is
     re-raised after ``campaign.json`` records the status.
     """
     positive_int("workers", workers, 1)
     experiments = config.experiments()
-    fingerprint = config.fingerprint()
-    folder = CampaignFolder(out)
     if backend not in BACKENDS:
         raise ConfigurationError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    done = folder.start(config, resume=resume)
+    if rerun_damaged and not resume:
+        raise ConfigurationError("rerun_damaged applies to a resumed campaign only")
+    folder = CampaignFolder(out)
+    done = folder.start(config, resume=resume, rerun_damaged=rerun_damaged)  # locks the folder
+    try:
+        return _run_locked(config, experiments, folder, done, resume, workers, backend, on_progress, finish, trusted)
+    finally:
+        folder.close()
+
+
+def _run_locked(config, experiments, folder, done, resume, workers, backend, on_progress, finish, trusted=True) -> CampaignResult:
+    fingerprint = folder.campaign_id
     all_units = list(iter_campaign_units(experiments))
     todo = [u for u in all_units if u.key not in done]
     plugins = plugin_snapshot()  # what the caller registered at run time, for the workers
-    setups = {c: (_config_json(cfg), plugins) for c, cfg in experiments.items()}
+    setups = {c: (_config_json(cfg), plugins, trusted) for c, cfg in experiments.items()}
 
     # what to prepare: tasks (shared by a domain's conditions when they agree) and runs of units still to do
     task_keys = sorted({(u.condition, u.task) for u in todo}, key=lambda k: (list(experiments).index(k[0]), k[1]))
     # a task does not depend on the state condition or the agents: lds_static and lds_changing share theirs
-    identity = {c: (_config_json(replace(cfg, static_state=False, agents=())), plugins) for c, cfg in experiments.items()}
+    identity = {
+        c: (_config_json(replace(cfg, static_state=False, agents=())), plugins, trusted) for c, cfg in experiments.items()
+    }
     task_jobs = list(dict.fromkeys((identity[c], t) for c, t in task_keys))
     run_keys = sorted({(u.condition, u.task, u.run) for u in todo}, key=lambda k: (list(experiments).index(k[0]), k[1], k[2]))
     total = len(task_jobs) + len(run_keys) + len(todo)
@@ -180,22 +200,30 @@ def run_campaign(
             if remaining[key] == 0:
                 runs.pop(key, None)  # free the run's sample sets
             progress(f"{unit.key} {timing['seconds']:.0f}s")
+        executor.close()
+        executor = None
+        wall = time.perf_counter() - started
+        records, timings = folder.collect(experiments, fingerprint)
+        if finish is not None:
+            finish(folder, records, timings)  # the report: inside the error handling too
+        meta = folder.read_meta()
+        previous = meta.get("wall_seconds", 0.0) if resume else 0.0
+        wall_total = (float(previous) if isinstance(previous, (int, float)) else 0.0) + wall
+        folder.write_meta(config, status="finished", wall_seconds=wall_total, total_units=len(all_units))
     except KeyboardInterrupt:
-        folder.write_meta(config, status="interrupted", finished_units=len(done) + ran, total_units=len(all_units))
+        _write_status(folder, config, "interrupted", len(done) + ran, len(all_units))
         raise
     except Exception as exc:
-        folder.write_meta(
-            config, status=f"failed: {type(exc).__name__}", finished_units=len(done) + ran, total_units=len(all_units)
-        )
+        _write_status(folder, config, f"failed: {type(exc).__name__}: {exc}"[:300], len(done) + ran, len(all_units))
         raise
     finally:
         if executor is not None:
             executor.close()
-    wall = time.perf_counter() - started
-    records, timings = folder.collect(experiments, fingerprint)
-    if finish is not None:
-        finish(folder, records, timings)
-    meta = folder.read_meta()
-    wall_total = float(meta.get("wall_seconds", 0.0)) + wall if resume else wall
-    folder.write_meta(config, status="finished", wall_seconds=wall_total, total_units=len(all_units))
     return CampaignResult(folder.path, records, timings, wall, ran, "finished")
+
+
+def _write_status(folder: CampaignFolder, config: CampaignConfig, status: str, finished: int, total: int) -> None:
+    try:
+        folder.write_meta(config, status=status, finished_units=finished, total_units=total)
+    except OSError:  # the folder itself is failing (disk full, removed): the original error matters more
+        pass

@@ -13,12 +13,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from typing import Any, Iterator, Mapping
 
 import numpy as np
 
-from inquire_opt._validate import positive_int
+from inquire_opt._validate import check_memory, estimate_bytes, positive_int
 from inquire_opt.core.costs import validate_costs
 from inquire_opt.core.domain import Domain, make_domain
 from inquire_opt.core.teacher import make_teacher
@@ -42,11 +42,15 @@ __all__ = [
     "agent_applies",
     "iter_campaign_units",
     "CAMPAIGN_FORMAT",
+    "FINGERPRINT_SCHEMA",
 ]
 
 PERFORMANCE_MODES = ("optimise", "samples")
 ESTIMATES = ("mean", "fit")
 CAMPAIGN_FORMAT = "inquire-opt campaign v1"
+#: version of :meth:`CampaignConfig.fingerprint`'s recipe (1: the resolved JSON of every field).
+#: Bump it when a default changes what the records are.
+FINGERPRINT_SCHEMA = 2
 
 #: configuration keys of earlier versions -> today's names (files written then still load)
 RENAMED_KEYS = {
@@ -150,18 +154,25 @@ class ExperimentConfig:
             no_cost = [t for t in types if t not in costs]
             if no_cost:
                 raise ConfigurationError(f"no cost given for {no_cost} (needed by agent {name!r})")
+        check_memory(
+            estimate_bytes(self.n_trajectories, self.n_weights, self.n_queries, dim=domain.dim, runs=self.runs,
+                           tasks=self.tasks, agents=len(agents), held_runs=self.runs * self.tasks),
+            what=f"N={self.n_trajectories}, M={self.n_weights}, K={self.n_queries}",
+        )
         self.make_belief_sampler()  # unknown sampler, solver or option: fail before any work
         resolved = {"agents": agents, "costs": costs, "beta": float(self.beta), "interactions": interactions}
         return ExperimentConfig(**{**asdict(self), **resolved})
 
-    def make_belief_sampler(self):
-        """The belief sampler, with ``solver`` fitting ``w_hat``."""
+    def make_belief_sampler(self, *, trusted: bool = True):
+        """The belief sampler, with ``solver`` fitting ``w_hat``.  ``trusted=False`` for a
+        configuration read from a folder: solver options that name files or change output
+        are then refused."""
         from inquire_opt.learning.beliefs import make_belief_sampler
 
         options = {"estimate_solver": self.solver, **dict(self.belief_options)}
         if self.solver_options:
             options["estimate_options"] = dict(self.solver_options)
-        return make_belief_sampler(self.belief, **options)
+        return make_belief_sampler(self.belief, trusted=trusted, **options)
 
     def make_teacher(self, domain: Domain, w_star):
         """The teacher of a task (the oracle's own sample set T' has the learner's N unless
@@ -301,21 +312,60 @@ class CampaignConfig:
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> "CampaignConfig":
+        """The inverse of :meth:`to_json`; a malformed description is a :class:`CampaignError`."""
+        if not isinstance(d, Mapping):
+            raise CampaignError(f"not an inquire-opt campaign (a JSON {type(d).__name__}, expected an object)")
         if d.get("format") != CAMPAIGN_FORMAT:
             raise CampaignError(f"not an inquire-opt campaign (format {d.get('format')!r}, expected {CAMPAIGN_FORMAT!r})")
+        conditions, agents = d.get("conditions"), d.get("agents")
+        base, domain_options = d.get("base", {}), d.get("domain_options", {})
+        if not isinstance(conditions, list) or not all(
+            isinstance(c, Mapping) and isinstance(c.get("domain"), str) and set(c) <= {"domain", "static_state"}
+            and isinstance(c.get("static_state", False), bool) for c in conditions
+        ):
+            raise CampaignError(f"campaign conditions must be a list of {{domain, static_state}}, got {conditions!r}")
+        if not isinstance(agents, list) or not all(isinstance(a, str) for a in agents):
+            raise CampaignError(f"campaign agents must be a list of names, got {agents!r}")
+        if not isinstance(base, Mapping) or not isinstance(domain_options, Mapping) or not all(
+            isinstance(v, Mapping) for v in domain_options.values()
+        ):
+            raise CampaignError("campaign base and domain_options must be JSON objects")
+        base = upgrade_keys(base)
+        unknown = sorted(set(base) - {f.name for f in fields(ExperimentConfig)})
+        if unknown:
+            raise CampaignError(f"unknown campaign settings {unknown}")
         return cls(
-            conditions=tuple(Condition(**c) for c in d["conditions"]),
-            agents=tuple(d["agents"]),
-            base=upgrade_keys(d.get("base", {})),
-            name=d.get("name", "campaign"),
-            domain_options=dict(d.get("domain_options", {})),
+            conditions=tuple(Condition(c["domain"], c.get("static_state", False)) for c in conditions),
+            agents=tuple(agents),
+            base=base,
+            name=str(d.get("name", "campaign")),
+            domain_options=dict(domain_options),
         )
 
     def fingerprint(self) -> str:
-        """A hash of everything that determines the records."""
-        experiments = {k: v.to_json() for k, v in self.experiments().items()}
-        text = json.dumps(experiments, sort_keys=True, default=jsonable)
+        """A hash of what determines the records: per condition, the resolved value of
+        every :class:`ExperimentConfig` field that differs from its default, with
+        :data:`FINGERPRINT_SCHEMA`; a new field whose default keeps the old behaviour
+        leaves the fingerprints of existing campaigns as they were."""
+        defaults = {f.name: _canonical(_field_default(f)) for f in fields(ExperimentConfig)}
+        experiments = {}
+        for name, cfg in self.experiments().items():
+            values = _canonical(cfg.to_json())
+            experiments[name] = {k: v for k, v in values.items() if k not in defaults or v != defaults[k]}
+        text = json.dumps({"schema": FINGERPRINT_SCHEMA, "experiments": experiments}, sort_keys=True,
+                          separators=(",", ":"), default=jsonable)
         return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def _field_default(f) -> Any:
+    if f.default_factory is not MISSING:  # type: ignore[misc]
+        return f.default_factory()
+    return None if f.default is MISSING else f.default
+
+
+def _canonical(value: Any) -> Any:
+    """``value`` as plain JSON data (tuples as lists, arrays as lists)."""
+    return json.loads(json.dumps(value, sort_keys=True, default=jsonable))
 
 
 def iter_campaign_units(experiments: Mapping[str, ExperimentConfig]) -> Iterator[CampaignUnit]:

@@ -4,16 +4,42 @@
 processes on this machine (one BLAS thread each); ``ray`` as Ray tasks on a
 local Ray instance or the cluster at ``RAY_ADDRESS``.  Each yields
 ``(index, result)`` as calls complete, so the driver can save results as they come.
+
+:func:`terminate_as_interrupt` makes SIGTERM end the work like Ctrl-C does
+(``KeyboardInterrupt`` in the main thread), so a terminated run takes the same
+way out: finished work saved, the folder marked interrupted.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
+import threading
 from typing import Any, Callable, Iterator, Sequence
 
 from inquire_opt.errors import ConfigurationError
 
-__all__ = ["BACKENDS", "Executor", "make_executor"]
+__all__ = ["BACKENDS", "Executor", "make_executor", "terminate_as_interrupt"]
+
+
+@contextlib.contextmanager
+def terminate_as_interrupt() -> Iterator[None]:
+    """Within the block, SIGTERM raises ``KeyboardInterrupt`` in the main thread (as
+    SIGINT does); the previous SIGTERM handler is restored afterwards.  Outside the
+    main thread (where handlers cannot be installed) the block runs unchanged."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt(f"terminated by signal {signal.Signals(signum).name}")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
 
 BACKENDS = ("local", "ray", "serial")
 

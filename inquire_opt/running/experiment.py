@@ -119,10 +119,23 @@ def prepare_task(config: ExperimentConfig, task: int, domain: Domain | None = No
             for x, s in enumerate(states)
         ]
         rewards = [phi @ w_star for phi in test_phi]
-        return TaskData(task, w_star, states, np.array([r.max() for r in rewards]), np.array([r.min() for r in rewards]), test_phi)
+        r_max, r_min = np.array([r.max() for r in rewards]), np.array([r.min() for r in rewards])
+        return TaskData(task, w_star, states, *_finite_scale(domain, task, r_max, r_min), test_phi)
     r_max = np.array([domain.optimal_trajectory(s, w_star, rng).reward(w_star) for s in states])
     r_min = np.array([domain.least_optimal_trajectory(s, w_star, rng).reward(w_star) for s in states])
-    return TaskData(task, w_star, states, r_max, r_min)
+    return TaskData(task, w_star, states, *_finite_scale(domain, task, r_max, r_min))
+
+
+def _finite_scale(domain: Domain, task: int, r_max: np.ndarray, r_min: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The performance scale, or a :class:`ConfigurationError` when a reward under ``w*`` is
+    not finite (performance would be NaN in every record)."""
+    bad = [x for x in range(len(r_max)) if not (math.isfinite(r_max[x]) and math.isfinite(r_min[x]))]
+    if bad:
+        raise ConfigurationError(
+            f"{domain.name}: the rewards under w* of task {task} are not finite at test state(s) {bad} "
+            f"(best {r_max[bad[0]]!r}, worst {r_min[bad[0]]!r}): the domain's features overflow or are NaN"
+        )
+    return r_max, r_min
 
 
 def _query_states(config: ExperimentConfig, domain: Domain, task: int, run: int) -> list:

@@ -1,0 +1,47 @@
+"""The ``inquire-opt`` command.
+
+- ``inquire-opt run`` runs Algorithm 3 for a set of agents on one domain
+  condition, shows progress, writes a run folder (see :mod:`inquire_opt.running.store`)
+  and prints the AUC table beside the paper's values.
+- ``inquire-opt reproduce [--fast]`` runs the paper's whole evaluation as a
+  campaign (:mod:`inquire_opt.running.campaign`): every domain condition and agent,
+  in parallel, resumable with ``--resume``; it writes the AUC tables and the
+  figures (:mod:`inquire_opt.reporting.report`).
+- ``inquire-opt report FOLDER`` redraws the tables and figures from saved records.
+
+Every option is checked before anything is written: a bad value exits with
+status 2 and no output; Ctrl-C exits with 130, the finished work saved.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Sequence
+
+from inquire_opt.cli.commands import report_command, reproduce_command, run_command
+from inquire_opt.cli.parser import build_parser
+from inquire_opt.errors import InquireError
+from inquire_opt.running.executors import terminate_as_interrupt
+
+__all__ = ["main", "build_parser"]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        with terminate_as_interrupt():  # SIGTERM stops the work like Ctrl-C, the finished part saved
+            if args.command == "run":
+                return run_command(args)
+            if args.command == "reproduce":
+                return reproduce_command(args)
+            if args.command == "report":
+                return report_command(args)
+    except (InquireError, OSError) as exc:  # OSError: a folder that cannot be written, named by the error
+        print(f"inquire-opt: error: {exc}", file=sys.stderr)
+        return 2
+    parser.error(f"unknown command {args.command!r}")  # pragma: no cover
+    return 2

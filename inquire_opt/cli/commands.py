@@ -1,0 +1,204 @@
+"""The ``run``, ``reproduce`` and ``report`` commands: each checks every option before it writes anything."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import replace
+from datetime import datetime
+from pathlib import Path
+
+from inquire_opt.core.costs import parse_costs
+from inquire_opt.errors import ConfigurationError, InquireError
+from inquire_opt.registry import import_plugins
+from inquire_opt.reporting.curves import auc_table
+from inquire_opt.reporting.tables import write_auc_tables
+from inquire_opt.running.config import ExperimentConfig
+from inquire_opt.running.experiment import RECORD_FIELDS, iter_units, prepare_run, run_unit
+from inquire_opt.core.interactions import get_interaction
+from inquire_opt.running.progress import Progress
+from inquire_opt.running.store import CampaignFolder, RunFolder
+from inquire_opt.cli.parser import parse_options
+
+__all__ = ["run_command", "reproduce_command", "report_command"]
+
+
+def _config(args: argparse.Namespace) -> ExperimentConfig:
+    import_plugins(args.plugins)  # before any name is looked up
+    interactions = None
+    if args.interactions:
+        interactions = tuple(s.strip() for s in args.interactions.split(",") if s.strip())
+        for name in interactions:
+            get_interaction(name)  # a plugin type registers its name, so --costs can price it
+    return ExperimentConfig(
+        domain=args.domain,
+        agents=tuple(args.agents) if args.agents else None,
+        n_trajectories=args.trajectories,
+        n_weights=args.weights,
+        n_queries=args.queries,
+        runs=args.runs,
+        tasks=args.tasks,
+        n_test_states=args.tests,
+        beta=args.beta,
+        costs=parse_costs(args.costs),
+        seed=args.seed,
+        static_state=args.static_state,
+        solver=args.solver,
+        belief=args.belief,
+        acquisition=args.acquisition,
+        performance=args.performance,
+        teacher=args.teacher,
+        teacher_options=parse_options(args.teacher_options, "teacher"),
+        domain_options=parse_options(args.domain_options, "domain"),
+        solver_options=parse_options(args.solver_options, "solver"),
+        belief_options=parse_options(args.belief_options, "belief"),
+        interactions=interactions,
+        plugins=tuple(args.plugins),
+    ).resolve()
+
+
+def _run(args: argparse.Namespace) -> int:
+    config = _config(args)  # every check happens here, before anything is written
+    out = args.out or str(Path("runs") / f"{config.domain}-{datetime.now():%Y%m%d-%H%M%S}")
+    folder = RunFolder.create(out)  # locked until the run ends
+    settings = config.to_json()
+    units = list(iter_units(config))
+    progress = Progress(len(units) * config.n_queries, label="queries", enabled=not args.quiet)
+    records, timings, cache, run_samples, started = [], [], {}, {}, time.perf_counter()
+    try:
+        folder.write_config(settings, status="running")
+        domain, belief_sampler = config.make_domain(), config.make_belief_sampler()
+        for unit in units:
+            progress.status = f"{unit.agent} task {unit.task} run {unit.run}"
+            if (unit.task, unit.run) not in run_samples:  # units come run by run: keep one run's sample sets
+                run_samples = {(unit.task, unit.run): prepare_run(config, unit.task, unit.run, domain)}
+            unit_records, timing = run_unit(
+                config, unit, domain=domain, task_cache=cache, run_samples=run_samples[(unit.task, unit.run)],
+                belief_sampler=belief_sampler, on_query=progress.advance,
+            )
+            records += unit_records
+            timings.append(timing)
+            folder.write_records(records, RECORD_FIELDS)
+            folder.write_units(timings)
+        wall = time.perf_counter() - started
+        md = write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state)
+        folder.write_config({**settings, "wall_seconds": wall}, status="finished")
+    except KeyboardInterrupt:
+        folder.write_config({**settings, "finished_units": len(timings)}, status="interrupted")
+        print(f"\ninterrupted: {len(timings)} of {len(units)} runs finished and saved in {folder.path}", file=sys.stderr)
+        return 130
+    except Exception as exc:  # the folder says how the run ended
+        folder.write_config({**settings, "finished_units": len(timings)}, status=f"failed: {type(exc).__name__}: {exc}")
+        raise
+    finally:
+        folder.close()
+    condition = " (static state)" if config.static_state else ""
+    print(f"AUC on {config.domain}{condition}: {config.tasks} task(s) x {config.runs} run(s), K={config.n_queries}, "
+          f"N={config.n_trajectories}, M={config.n_weights}; wall time {wall:.1f} s")
+    print(md, end="")
+    if config.n_queries != 20:
+        print(f"note: the paper's AUCs sum K + 1 = 21 points; these sum {config.n_queries + 1}, so they compare only in shape.")
+    print(f"results: {folder.path}")
+    return 0
+
+
+def _campaign_config(args: argparse.Namespace):
+    from inquire_opt.running.config import Condition
+    from inquire_opt.running.presets import fast_campaign, paper_campaign, with_optimal_demonstrations
+
+    import_plugins(args.plugins)
+    overrides = {}
+    if args.plugins:
+        overrides["plugins"] = tuple(args.plugins)
+    if args.runs is not None:
+        overrides["runs"] = args.runs
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    config = (fast_campaign if args.fast else paper_campaign)(**overrides)
+    if args.optimal_demonstrations:
+        config = with_optimal_demonstrations(config)
+    if args.conditions:
+        wanted = [Condition.parse(c) for c in args.conditions.split(",") if c.strip()]
+        known = {c.name: c for c in config.conditions}
+        unknown = [c.name for c in wanted if c.name not in known]
+        if unknown:
+            raise ConfigurationError(f"unknown conditions {unknown}; known: {', '.join(known)}")
+        config = replace(config, conditions=tuple(known[c.name] for c in wanted))
+    if args.agents:
+        config = replace(config, agents=tuple(a.strip() for a in args.agents.split(",") if a.strip()))
+    return config
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    import os
+
+    from inquire_opt.running.campaign import run_campaign
+    from inquire_opt.reporting.report import write_report
+
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    if workers < 1:
+        raise ConfigurationError(f"--workers must be >= 1, got {workers}")
+    if args.resume and (args.out or args.fast or args.conditions or args.agents or args.runs is not None
+                        or args.seed is not None or args.optimal_demonstrations):
+        raise ConfigurationError("--resume takes the campaign's own settings: give only --workers/--backend/--quiet")
+    if args.rerun_damaged and not args.resume:
+        raise ConfigurationError("--rerun-damaged applies to --resume FOLDER only")
+    if args.resume:
+        out = args.resume
+        config = CampaignFolder(out).config()
+    else:
+        config = _campaign_config(args)
+        stamp = f"{datetime.now():%Y%m%d-%H%M%S}"
+        out = args.out or str(Path("runs") / f"reproduce{'-fast' if args.fast else ''}-{stamp}")
+    experiments = config.experiments()  # every check before anything is written
+    k = next(iter(experiments.values())).n_queries
+    n_units = sum(len(c.agents) * c.runs * c.tasks for c in experiments.values())
+    if not args.quiet:
+        print(f"{config.name}: {len(experiments)} conditions, {n_units} learning runs, {workers} worker(s) "
+              f"({args.backend}); folder {out}", file=sys.stderr)
+    progress: dict = {}
+
+    def on_progress(done: int, total: int, what: str) -> None:
+        if args.quiet:
+            return
+        bar = progress.get("bar")
+        if bar is None:
+            bar = progress["bar"] = Progress(total, label="steps", interval=60.0)
+        bar.advance(status=what)
+
+    def finish(folder, records, timings) -> None:
+        write_report(folder.path, records, timings, n_queries=k, write_records=True)
+
+    try:
+        result = run_campaign(config, out, resume=bool(args.resume), trusted=not args.resume, workers=workers,
+                              backend=args.backend,
+                              on_progress=on_progress, finish=finish, rerun_damaged=args.rerun_damaged)
+    except InquireError:
+        raise
+    except (KeyboardInterrupt, Exception) as exc:  # a dead worker, a lost Ray node, a failed report
+        saved = (Path(out) / "campaign.json").is_file()  # a folder that was never made holds nothing to resume
+        hint = f"finished units are saved; continue with: inquire-opt reproduce --resume {out}" if saved else "nothing was saved"
+        if isinstance(exc, KeyboardInterrupt):
+            print(f"\ninterrupted: {hint}", file=sys.stderr)
+            return 130
+        print(f"inquire-opt: the campaign stopped ({type(exc).__name__}: {exc}); {hint}", file=sys.stderr)
+        return 1
+    md = (Path(result.folder) / "auc.md").read_text(encoding="utf-8")
+    print(f"{config.name}: {result.ran_units} learning runs in {result.wall_seconds:.1f} s wall time "
+          f"({workers} worker(s), {args.backend})")
+    print(md, end="")
+    print(f"results and figures: {result.folder}")
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from inquire_opt.reporting.report import report_folder
+
+    report = report_folder(args.folder, args.out)  # never rewrites records; --out only into a report folder
+    print(report["markdown"], end="")
+    print(f"figures: {', '.join(str(p) for p in report['figures'])}")
+    return 0
+
+
+run_command, reproduce_command, report_command = _run, _reproduce, _report

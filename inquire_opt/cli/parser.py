@@ -1,0 +1,175 @@
+"""The argument parser of the ``inquire-opt`` command (every option, its default and its help)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Sequence
+
+from inquire_opt.learning.agents import agent_names
+from inquire_opt.learning.beliefs import BELIEFS
+from inquire_opt.core.costs import PAPER_COSTS
+from inquire_opt.core.domain import DOMAINS
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.core.interactions import INTERACTIONS
+from inquire_opt.learning.solvers import SOLVERS
+
+__all__ = ["build_parser"]
+
+
+def _paper_costs_text() -> str:
+    return ", ".join(f"{k} {v:g}" for k, v in PAPER_COSTS.items())
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="inquire-opt",
+        description="INQUIRE: active reward learning that chooses the kind of question and the question "
+        "by expected information gain (Fitzgerald et al., CoRL 2022).",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    run = sub.add_parser(
+        "run",
+        help="run learning experiments (Algorithm 3) and print the AUC table",
+        description="Run Algorithm 3: for every task, agent and run, ask K queries of an oracle teacher, "
+        "refit the weights after each, and record distance, performance and cost. Defaults are the "
+        "paper's configuration (N=1000, M=100, K=20, 10 runs, 1 task, 10 test states, beta=20).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    run.add_argument("--domain", default="parameter-estimation", help=f"domain: {', '.join(DOMAINS.names())}")
+    run.add_argument(
+        "--agent",
+        action="append",
+        dest="agents",
+        metavar="AGENT",
+        help=f"agent to run; repeat for several. Known: {', '.join(agent_names())}. "
+        "Default: inquire and every single-type agent the domain supports",
+    )
+    run.add_argument("-N", "--trajectories", type=int, default=1000, help="N, trajectories sampled per query (>= 2)")
+    run.add_argument("-M", "--weights", type=int, default=100, help="M, weight samples in the belief (>= 1)")
+    run.add_argument("--queries", type=int, default=20, help="K, queries per run")
+    run.add_argument("--runs", type=int, default=10, help="runs per task and agent")
+    run.add_argument("--tasks", type=int, default=1, help="tasks (ground-truth weights)")
+    run.add_argument("--tests", type=int, default=10, help="test states per task for the performance metric")
+    run.add_argument("--beta", type=float, default=20.0, help="rationality beta of the learner's response model")
+    run.add_argument(
+        "--costs",
+        default="paper",
+        help=f"interaction costs, each > 1: 'paper' ({_paper_costs_text()}) or 'type=value,...' "
+        f"(types: {', '.join(INTERACTIONS.names())}; unnamed types keep the paper's cost). Used by the "
+        "cost metric and by the inquire-weighted agent",
+    )
+    run.add_argument(
+        "--solver",
+        default="gradient-ascent",
+        help=f"weight solver for the estimate w_hat: {', '.join(SOLVERS.names())}",
+    )
+    run.add_argument(
+        "--belief",
+        default="restarts",
+        help=f"belief sampler for the weight samples: {', '.join(BELIEFS.names())} (restarts: the paper's "
+        "early-stopped gradient ascent from M random starts; metropolis: random-walk Metropolis on the sphere)",
+    )
+    run.add_argument(
+        "--acquisition",
+        default="information-gain",
+        help="how queries are scored: information-gain (Eq. 9), volume-removal (expected volume removed, as in "
+        "DemPref) or random; DemPref always uses volume-removal",
+    )
+    run.add_argument(
+        "--performance",
+        default="optimise",
+        choices=("optimise", "samples"),
+        help="performance metric: optimise (the domain's optimiser under w_hat, scaled by the optimised best and "
+        "worst under w*) or samples (the reference's: the best of a fixed set of N samples per test state)",
+    )
+    run.add_argument(
+        "--teacher",
+        default="oracle",
+        help="who answers: oracle (Appendix B.2), or a plugin teacher as package.module:Class",
+    )
+    run.add_argument(
+        "--interactions",
+        default=None,
+        help="comma-separated interaction types of the INQUIRE agents (default: every type the domain offers); "
+        "a plugin type as package.module:Class",
+    )
+    for what in ("domain", "teacher", "solver", "belief"):
+        run.add_argument(
+            f"--{what}-option",
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            dest=f"{what}_options",
+            help=f"an option of the {what} (VALUE read as JSON, else as text); repeat for several",
+        )
+    _plugin_argument(run)
+    run.add_argument("--seed", type=int, default=0, help="root seed; every draw derives from it")
+    run.add_argument("--static-state", action="store_true", help="ask every query from one state (domains with a state)")
+    run.add_argument("--out", default=None, help="run folder to create (default: runs/DOMAIN-TIMESTAMP); must not hold files")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    rep = sub.add_parser(
+        "reproduce",
+        help="run the paper's whole evaluation (Figs. 1-4) as a parallel, resumable campaign",
+        description="Run the paper's evaluation: parameter estimation, the linear system, Lunar Lander and pizza "
+        "(static and changing state), INQUIRE unweighted and cost-weighted, DemPref and the single-type agents, "
+        "at the paper's configuration (N=1000, M=100, K=20, 10 runs, 10 test states). Writes the AUC tables beside "
+        "the paper's and the figures. --fast runs the same shape in minutes.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    rep.add_argument("--fast", action="store_true", help="a minutes-long preset of the same shape (N=40, M=20, K=6, 2 runs)")
+    rep.add_argument("--out", default=None, help="campaign folder (default: runs/reproduce[-fast]-TIMESTAMP)")
+    rep.add_argument("--resume", metavar="FOLDER", default=None,
+                     help="resume the campaign in FOLDER: run only its missing units (its own settings are used)")
+    rep.add_argument("--rerun-damaged", action="store_true", help="with --resume: move damaged units aside (.damaged), rerun them")
+    rep.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
+    rep.add_argument("--backend", default="local", choices=("local", "ray", "serial"),
+                     help="local: joblib worker processes; ray: joblib's Ray backend (RAY_ADDRESS for a cluster); "
+                     "serial: this process")
+    rep.add_argument("--conditions", default=None,
+                     help="comma-separated subset of the conditions (e.g. lds_static,lander_changing)")
+    rep.add_argument("--agents", default=None, help="comma-separated subset of the agents")
+    rep.add_argument("--runs", type=int, default=None, help="runs per condition and agent (default: the preset's)")
+    rep.add_argument("--seed", type=int, default=None, help="root seed (default 0)")
+    rep.add_argument("--quiet", action="store_true", help="no progress display")
+    rep.add_argument("--optimal-demonstrations", action="store_true",
+                     help="the oracle demonstrates the domain optimiser's trajectory (not the paper's best of its own "
+                     "sample set), and every agent compares a demonstration also with its own neighbourhood")
+    _plugin_argument(rep)
+
+    show = sub.add_parser(
+        "report",
+        help="redraw the AUC tables and figures of a run or campaign folder from its saved records",
+        description="Read the records of FOLDER (a reproduce campaign, finished or not, or a run folder) and "
+        "write auc.csv, auc.md and figures/ into it (never its records), or into --out with a copy of the records.",
+    )
+    show.add_argument("folder", metavar="FOLDER")
+    show.add_argument("--out", default=None, help="write the report here instead of into FOLDER (empty, new, or made by report)")
+    return parser
+
+
+def _plugin_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        dest="plugins",
+        metavar="MODULE",
+        help="import MODULE first (its import registers domains, interaction types, agents, solvers, beliefs, "
+        "acquisitions or teachers by name); repeat for several. Any name option also takes package.module:Name",
+    )
+
+
+def parse_options(pairs: Sequence[str], what: str) -> dict:
+    """``["key=value", ...]`` -> ``{key: value}``, each value read as JSON when it parses, else as text."""
+    out: dict = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise ConfigurationError(f"--{what}-option takes KEY=VALUE, got {pair!r}")
+        try:
+            out[key.strip()] = json.loads(value)
+        except ValueError:
+            out[key.strip()] = value
+    return out
