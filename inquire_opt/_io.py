@@ -21,6 +21,8 @@ from typing import Any, Mapping, Sequence
 from inquire_opt.errors import ConfigurationError
 
 __all__ = [
+    "atomic_write",
+    "check_inside",
     "atomic_write_text",
     "atomic_write_bytes",
     "csv_text",
@@ -49,12 +51,19 @@ def jsonable(x: Any) -> Any:
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to a temporary name beside ``path`` (``.NAME.PID.tmp``), flush it
     to disk, and rename it into place: a reader sees the old file or the new one."""
+    atomic_write(path, lambda fh: fh.write(data))
+
+
+def atomic_write(path: Path, write) -> None:
+    """``write(fh)`` into a binary temporary file beside ``path`` (``.NAME.PID.tmp``, with the
+    process's ordinary file mode), flushed to disk and renamed into place; on any failure the
+    temporary file is removed.  The one atomic writer of the project (records, tables, figures)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         with open(tmp, "wb") as fh:
-            fh.write(data)
+            write(fh)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -165,3 +174,12 @@ def read_csv(path: "str | os.PathLike") -> list[dict]:
         raise ConfigurationError(f"{path} is not a readable CSV file ({exc})") from None
     except OSError as exc:
         raise ConfigurationError(f"cannot read {path}: {exc.strerror or exc}") from None
+
+
+def check_inside(root: Path, path: Path) -> Path:
+    """``path`` if it resolves (symbolic links followed) inside ``root``; else a ``ValueError``
+    naming both: a folder's derived files are never written through a link that leaves it."""
+    root_real, real = Path(root).resolve(), Path(path).resolve()
+    if real != root_real and root_real not in real.parents:
+        raise ValueError(f"{str(path)!r} leads outside {str(root)!r} (to {str(real)!r}); refusing to write through it")
+    return path

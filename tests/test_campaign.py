@@ -240,3 +240,33 @@ def test_a_killed_worker_stops_the_campaign_and_resume_completes_it(tmp_path):
     assert status.startswith("failed"), status
     resumed = run_campaign(tiny(**KILL_SIZE), out, resume=True, backend="local", workers=2)
     assert resumed.records == reference
+
+
+def test_sigterm_stops_the_campaign_and_its_workers_and_resume_completes_it(tmp_path):
+    """SIGTERM to the driver alone (as a scheduler or `kill` sends it) is handled like Ctrl-C:
+    status "interrupted", no loky worker left running, and resume gives the uninterrupted records."""
+    reference = run_campaign(tiny(**KILL_SIZE), tmp_path / "ref", backend="serial").records
+    out = tmp_path / "c"
+    code = _CHILD.replace("\nrun_campaign(", "\nfrom inquire_opt.running.executors import terminate_as_interrupt\n"
+                          "with terminate_as_interrupt():\n    run_campaign(")
+    assert "terminate_as_interrupt():" in code
+    code = code.format(tests=str(ROOT / "tests"), out=str(out), resume=False, kill_size=KILL_SIZE)
+    proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    _wait_for_units(out, 3, proc)
+    workers = [pid for pid in _children(proc.pid) if b"loky" in Path(f"/proc/{pid}/cmdline").read_bytes()]
+    assert workers, "no worker processes found"
+    os.kill(proc.pid, signal.SIGTERM)
+    proc.communicate(timeout=120)
+    total = len(list(iter_campaign_units(tiny(**KILL_SIZE).experiments())))
+    finished = len(list((out / "units").rglob("*.json")))
+    assert finished < total, "the campaign finished before SIGTERM; the test proves nothing"
+    assert json.loads((out / "campaign.json").read_text())["status"] == "interrupted"
+    deadline = time.time() + 30
+    while time.time() < deadline and any(Path(f"/proc/{pid}").exists() for pid in workers):
+        time.sleep(0.5)
+    alive = [pid for pid in workers if Path(f"/proc/{pid}").exists()
+             and b"loky" in Path(f"/proc/{pid}/cmdline").read_bytes()]
+    assert not alive, f"loky workers still running after SIGTERM: {alive}"
+    resumed = run_campaign(tiny(**KILL_SIZE), out, resume=True, backend="local", workers=2)
+    assert resumed.records == reference

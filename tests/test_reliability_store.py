@@ -340,3 +340,59 @@ def test_reproduce_with_an_unwritable_out_does_not_offer_a_resume(tmp_path, caps
                  "--backend", "serial", "--quiet", "--out", str(tmp_path / "afile" / "c")]) == 2
     err = capsys.readouterr().err
     assert "finished units are saved" not in err and "--resume" not in err
+
+
+def test_report_refuses_to_write_through_a_link_out_of_the_folder(tmp_path):
+    """A folder received from someone else may hold a figures/ link to elsewhere: report
+    writes nothing through it."""
+    run = tmp_path / "run"
+    assert main(["run", "--domain", "parameter-estimation", "-N", "10", "-M", "4", "--queries", "2", "--runs", "1",
+                 "--tests", "1", "--out", str(run), "--quiet"]) == 0
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (run / "figures").symlink_to(elsewhere, target_is_directory=True)
+    assert main(["report", str(run)]) == 2
+    assert list(elsewhere.iterdir()) == []
+
+
+def test_figures_are_written_with_the_ordinary_file_mode(tmp_path):
+    """Figures go through the one atomic writer: no 0600 files, no temporary files left."""
+    import os
+    import stat
+
+    run = tmp_path / "run"
+    assert main(["run", "--domain", "parameter-estimation", "-N", "10", "-M", "4", "--queries", "2", "--runs", "1",
+                 "--tests", "1", "--out", str(run), "--quiet"]) == 0
+    assert main(["report", str(run)]) == 0
+    umask = os.umask(0)
+    os.umask(umask)
+    for png in (run / "figures").iterdir():
+        assert png.suffix == ".png", png.name
+        assert stat.S_IMODE(png.stat().st_mode) == 0o666 & ~umask
+
+
+def test_a_full_disk_is_a_message_and_keeps_the_last_complete_records(tmp_path):
+    """A run folder on a 64 KB tmpfs: the disk fills while records are saved; the command ends
+    with a message (no traceback) and the folder keeps the last complete records.csv."""
+    import csv
+    import shutil
+
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(disk)], capture_output=True)
+    if mounted.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here: {mounted.stderr.decode().strip()}")
+    try:
+        out = disk / "run"
+        proc = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "run", "--domain", "parameter-estimation",
+                               "-N", "10", "-M", "4", "--queries", "20", "--runs", "10", "--tests", "1",
+                               "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 2, proc.stderr[-2000:]
+        assert "No space left" in proc.stderr and "Traceback" not in proc.stderr
+        with open(out / "records.csv", newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        assert rows and len(rows) % 21 == 0  # whole units only: K + 1 records each
+        assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
+    finally:
+        subprocess.run(["umount", str(disk)], capture_output=True)
+        shutil.rmtree(disk, ignore_errors=True)

@@ -139,6 +139,10 @@ def _reproduce(args: argparse.Namespace) -> int:
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     if workers < 1:
         raise ConfigurationError(f"--workers must be >= 1, got {workers}")
+    cores = os.cpu_count() or 1
+    if workers > cores and args.backend == "local" and not args.quiet:
+        print(f"note: {workers} worker processes on {cores} cores: they share the cores, so the campaign "
+              f"takes no less time than with {cores}", file=sys.stderr)
     if args.resume and (args.out or args.fast or args.conditions or args.agents or args.runs is not None
                         or args.seed is not None or args.optimal_demonstrations):
         raise ConfigurationError("--resume takes the campaign's own settings: give only --workers/--backend/--quiet")

@@ -29,7 +29,7 @@ import os
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from inquire_opt._io import atomic_write_bytes, atomic_write_text, csv_text
+from inquire_opt._io import atomic_write_bytes, atomic_write_text, check_inside, csv_text
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.reporting.folders import load_records, published_units, rerun_unit
 from inquire_opt.reporting.tables import auc_by_condition, auc_rows, format_auc_markdown
@@ -51,6 +51,8 @@ def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timing
     md = format_auc_markdown(tables, n_queries=n_queries)
     try:
         path.mkdir(parents=True, exist_ok=True)
+        for derived in ("records.csv", "units.csv", "auc.csv", "auc.md", "figures"):
+            check_inside(path, path / derived)  # no symbolic link out of the folder
         if write_records:
             fields = list(dict.fromkeys([*CAMPAIGN_RECORD_FIELDS, *(k for r in records for k in r)]))
             atomic_write_text(path / "records.csv", csv_text(records, fields))
@@ -65,6 +67,8 @@ def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timing
             paths = write_figures(records, path / "figures")
     except OSError as exc:
         raise ConfigurationError(f"cannot write the report into {str(path)!r}: {exc.strerror or exc}") from None
+    except ValueError as exc:  # check_inside
+        raise ConfigurationError(str(exc)) from None
     return {"tables": tables, "markdown": md, "figures": paths}
 
 

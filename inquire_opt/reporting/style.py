@@ -7,14 +7,14 @@ never touch pyplot, so they leave the user's backend and global state alone.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 import zlib
 from pathlib import Path
 from typing import Sequence
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from inquire_opt._io import atomic_write
 
 __all__ = ["DPI", "MAX_COLS", "agent_color", "metric_label", "grid_shape", "new_figure", "curve_figure",
            "shared_legend", "band", "save"]
@@ -100,18 +100,5 @@ def band(ax, x, mean, std, agent: str, step: bool = False) -> None:
 def save(fig: Figure, path) -> Path:
     """Write ``fig`` as PNG to ``path`` atomically (temp file in the same folder, then os.replace)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=DPI)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=DPI))
     return path
