@@ -119,6 +119,9 @@ def test_oracle_corrections_and_demonstrations(name):
         own = d.sample_trajectories(state, n, replay)
         shown = teacher.answer(demo, g)
         np.testing.assert_array_equal(shown.phi, own.phi[int(np.argmax(own.phi @ w))])
+        # "query": the best of the learner's own sample set T (one of the alternatives it compares with)
+        best_of_query = OracleTeacher(d, w, n_trajectories=n, demonstration="query").answer(demo, g)
+        np.testing.assert_array_equal(best_of_query.phi, samples.phi[int(np.argmax(samples.phi @ w))])
         # the optimiser's demonstration (a named option) beats every sample
         optimal = OracleTeacher(d, w, n_trajectories=n, demonstration="optimal").answer(demo, g)
         assert optimal.reward(w) >= (samples.phi @ w).max()

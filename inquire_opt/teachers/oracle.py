@@ -39,6 +39,8 @@ class OracleTeacher(Teacher):
 
     - ``"samples"`` (the default, the paper's Eq. 68): the best trajectory under
       ``w*`` of the oracle's own fresh uniform sample set T' from the query state;
+    - ``"query"``: the best under ``w*`` of the query's own sample set T (the learner's),
+      so the demonstration is one of the alternatives its likelihood compares it with;
     - ``"optimal"``: the domain optimiser's trajectory (IPOPT on the linear
       system, the cross-entropy method on the lander).  A true optimum can lie
       far outside the learner's sample set T: on a system where it beats every
@@ -47,7 +49,7 @@ class OracleTeacher(Teacher):
     """
 
     #: how a demonstration is produced (see the class docstring)
-    DEMONSTRATIONS = ("samples", "optimal")
+    DEMONSTRATIONS = ("samples", "query", "optimal")
 
     name: ClassVar[str] = "oracle"
 
@@ -101,6 +103,9 @@ def demonstration(teacher: OracleTeacher, query: Query, rng: np.random.Generator
     (``demonstration="samples"``), or the domain's optimal trajectory (``"optimal"``)."""
     if teacher.demonstration == "optimal":
         return teacher.domain.optimal_trajectory(query.state, teacher.w_star, rng)
+    if teacher.demonstration == "query":
+        shown = query.trajectories
+        return shown[int(np.argmax(shown.phi @ teacher.w_star))]
     own = teacher.domain.sample_trajectories(query.state, teacher.n_trajectories, rng)
     return own[int(np.argmax(own.phi @ teacher.w_star))]
 
