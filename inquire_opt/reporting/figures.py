@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from inquire_opt.errors import ConfigurationError
@@ -49,6 +50,28 @@ __all__ = [
 ]
 
 
+def _panels(by_key, conditions, agents, draw, *, xlabel: str, ylabel: str, title: str, xlim=None) -> Figure:
+    """One subplot per condition, ``draw(ax, unit_map, condition, agent)`` for every agent that
+    has records there, then the shared axes labels, grid, legend and title."""
+    conds, ags = select(by_key, conditions, agents)
+    fig, axes = curve_figure(len(conds))
+    for ax, cond in zip(axes, conds):
+        for agent in ags:
+            if (cond, agent) in by_key:
+                draw(ax, by_key[(cond, agent)], cond, agent)
+        ax.set_title(cond)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        if xlim is None:
+            ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        else:
+            ax.set_xlim(*xlim)
+        ax.grid(alpha=0.3)
+    shared_legend(fig, axes, ags)
+    fig.suptitle(title)
+    return fig
+
+
 def plot_metric_curves(
     records: Sequence[Mapping],
     metric: str,
@@ -61,22 +84,14 @@ def plot_metric_curves(
     """One subplot per condition: mean +-1 std over (task, run) of ``metric`` by query index, per agent."""
     if not isinstance(metric, str) or not metric:
         raise ConfigurationError(f"metric must be a record column name, got {metric!r}")
-    by_key = units(records, (metric,))
-    conds, ags = select(by_key, conditions, agents)
-    fig, axes = curve_figure(len(conds))
-    for ax, cond in zip(axes, conds):
-        for agent in ags:
-            if (cond, agent) not in by_key:
-                continue
-            mean, std, _ = mean_std(query_matrix(by_key[(cond, agent)], metric))
-            band(ax, np.arange(mean.size), mean, std, agent)
-        ax.set_title(cond)
-        ax.set_xlabel("queries")
-        ax.set_ylabel(metric_label(metric))
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-        ax.grid(alpha=0.3)
-    shared_legend(fig, axes, ags)
-    fig.suptitle(title if title is not None else f"{metric_label(metric)} by query (mean \u00b1 1 std)")
+
+    def draw(ax, unit_map, cond, agent):
+        mean, std, _ = mean_std(query_matrix(unit_map, metric))
+        band(ax, np.arange(mean.size), mean, std, agent)
+
+    label = metric_label(metric)
+    fig = _panels(units(records, (metric,)), conditions, agents, draw, xlabel="queries", ylabel=label,
+                  title=title if title is not None else f"{label} by query (mean \u00b1 1 std)")
     return save(fig, path)
 
 
@@ -93,23 +108,14 @@ def plot_cost_curves(
     mean +-1 std over (task, run), per agent."""
     max_cost = check_max_cost(max_cost)
     grid = np.arange(max_cost + 1)
-    by_key = units(records, ("cumulative_cost", "distance"))
-    conds, ags = select(by_key, conditions, agents)
-    fig, axes = curve_figure(len(conds))
-    for ax, cond in zip(axes, conds):
-        for agent in ags:
-            if (cond, agent) not in by_key:
-                continue
-            steps = cost_steps(by_key[(cond, agent)], max_cost, describe(cond, agent))
-            mean, std, _ = mean_std(steps)
-            band(ax, grid, mean, std, agent, step=True)
-        ax.set_title(cond)
-        ax.set_xlabel("cumulative cost")
-        ax.set_ylabel(metric_label("distance"))
-        ax.set_xlim(0, max(max_cost, 1))
-        ax.grid(alpha=0.3)
-    shared_legend(fig, axes, ags)
-    fig.suptitle(title if title is not None else "distance to w* by cumulative cost (mean \u00b1 1 std)")
+
+    def draw(ax, unit_map, cond, agent):
+        mean, std, _ = mean_std(cost_steps(unit_map, max_cost, describe(cond, agent)))
+        band(ax, grid, mean, std, agent, step=True)
+
+    fig = _panels(units(records, ("cumulative_cost", "distance")), conditions, agents, draw,
+                  xlabel="cumulative cost", ylabel=metric_label("distance"), xlim=(0, max(max_cost, 1)),
+                  title=title if title is not None else "distance to w* by cumulative cost (mean \u00b1 1 std)")
     return save(fig, path)
 
 
@@ -124,24 +130,16 @@ def plot_estimate_curves(
     """One subplot per condition: the mean distance to w* of the two estimates every record
     carries, the paper's mean of the belief samples (solid) and the converged maximum-likelihood
     fit (dashed), by query index, per agent."""
-    by_key = units(records, ("distance_mean", "distance_fit"))
-    conds, ags = select(by_key, conditions, agents)
-    fig, axes = curve_figure(len(conds))
-    for ax, cond in zip(axes, conds):
-        for agent in ags:
-            if (cond, agent) not in by_key:
-                continue
-            for key, style in (("distance_mean", "-"), ("distance_fit", "--")):
-                mean, _, _ = mean_std(query_matrix(by_key[(cond, agent)], key))
-                ax.plot(np.arange(mean.size), mean, style, color=agent_color(agent), lw=1.4,
-                        label=agent if style == "-" else None)
-        ax.set_title(cond)
-        ax.set_xlabel("queries")
-        ax.set_ylabel(metric_label("distance"))
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-        ax.grid(alpha=0.3)
-    shared_legend(fig, axes, ags)
-    fig.suptitle(title if title is not None else "mean of the samples (solid), fit (dashed)")
+
+    def draw(ax, unit_map, cond, agent):
+        for key, style in (("distance_mean", "-"), ("distance_fit", "--")):
+            mean, _, _ = mean_std(query_matrix(unit_map, key))
+            ax.plot(np.arange(mean.size), mean, style, color=agent_color(agent), lw=1.4,
+                    label=agent if style == "-" else None)
+
+    fig = _panels(units(records, ("distance_mean", "distance_fit")), conditions, agents, draw, xlabel="queries",
+                  ylabel=metric_label("distance"),
+                  title=title if title is not None else "mean of the samples (solid), fit (dashed)")
     return save(fig, path)
 
 
