@@ -138,3 +138,19 @@ def test_reproduce_with_optimal_demonstrations(tmp_path):
     assert meta["name"] == "paper-fast-optimal" and meta["base"]["teacher_options"] == {"demonstration": "optimal"}
     assert meta["base"]["agent_options"]["demo-only"] == {"demonstration_contrast": "both"}
     assert (out / "auc.md").is_file()
+
+
+def test_run_reports_the_chosen_estimate(tmp_path):
+    """--estimate fit reports the fit's distance; both estimates are in every record."""
+    import csv
+
+    for estimate in ("mean", "fit"):
+        out = tmp_path / estimate
+        assert main(["run", "--domain", "parameter-estimation", "-N", "20", "-M", "8", "--queries", "3", "--runs", "1",
+                     "--tests", "1", "--estimate", estimate, "--out", str(out), "--quiet"]) == 0
+        with open(out / "records.csv", newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        assert all(r["distance"] == r[f"distance_{estimate}"] for r in rows)
+    with pytest.raises(SystemExit):  # argparse refuses an unknown choice
+        main(["run", "--estimate", "median", "--out", str(tmp_path / "bad")])
+    assert not (tmp_path / "bad").exists()

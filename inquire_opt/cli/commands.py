@@ -48,6 +48,7 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
         belief=args.belief,
         acquisition=args.acquisition,
         performance=args.performance,
+        estimate=args.estimate,
         teacher=args.teacher,
         teacher_options=parse_options(args.teacher_options, "teacher"),
         domain_options=parse_options(args.domain_options, "domain"),

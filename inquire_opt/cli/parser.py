@@ -84,6 +84,13 @@ def build_parser() -> argparse.ArgumentParser:
         "worst under w*) or samples (the reference's: the best of a fixed set of N samples per test state)",
     )
     run.add_argument(
+        "--estimate",
+        default="mean",
+        choices=("mean", "fit"),
+        help="the reported estimate: mean (the paper's mean of the belief samples) or fit (the converged "
+        "maximum-likelihood fit); the records hold the distance and performance of both",
+    )
+    run.add_argument(
         "--teacher",
         default="oracle",
         help="who answers: oracle (Appendix B.2), or a plugin teacher as package.module:Class",
