@@ -29,18 +29,11 @@ from inquire_opt.testing import (
     check_teacher,
 )
 
+from .test_solver_contract import solver_params  # one list of the installed solvers
+
 #: small domain options (as in fast_campaign) so the whole built-in pass stays fast
 SMALL = {"lander": {"pool_size": 40, "cem_iterations": 1, "cem_population": 8}, "lds": {"n_starts": 1}}
 KINDS = ["demonstration", "preference", "correction", "binary"]
-
-
-def solver_params():
-    out = []
-    for name in SOLVERS:
-        cls = SOLVERS.get(name)
-        mark = pytest.mark.skipif(not cls.available(), reason=f"{name} needs {cls.missing_modules()}")
-        out.append(pytest.param(name, marks=mark, id=name))
-    return out
 
 
 def test_contract_error_is_an_inquire_error_and_an_assertion():
