@@ -396,3 +396,16 @@ def test_a_full_disk_is_a_message_and_keeps_the_last_complete_records(tmp_path):
     finally:
         subprocess.run(["umount", str(disk)], capture_output=True)
         shutil.rmtree(disk, ignore_errors=True)
+
+
+def test_folders_record_their_provenance(tmp_path):
+    """config.json (and campaign.json) say what produced them: the package and library
+    versions, Python, the core count, and the git commit when run from a checkout."""
+    run = tmp_path / "run"
+    assert main(["run", "--domain", "parameter-estimation", "-N", "10", "-M", "4", "--queries", "2", "--runs", "1",
+                 "--tests", "1", "--out", str(run), "--quiet"]) == 0
+    prov = json.loads((run / "config.json").read_text())["provenance"]
+    assert prov["inquire_opt"] and prov["python"] and prov["cores"] >= 1
+    assert prov["packages"]["numpy"] and prov["packages"]["casadi"]
+    if (Path(__file__).resolve().parents[1] / ".git").exists():
+        assert len(prov["git_commit"]) == 40 and isinstance(prov["git_dirty"], bool)

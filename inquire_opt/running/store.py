@@ -45,7 +45,8 @@ from inquire_opt.running.config import (
 )
 from inquire_opt.running.experiment import RECORD_FIELDS
 
-__all__ = ["RunFolder", "CampaignFolder", "UNIT_FORMAT", "CAMPAIGN_RECORD_FIELDS", "records_checksum"]
+__all__ = [
+    "provenance","RunFolder", "CampaignFolder", "UNIT_FORMAT", "CAMPAIGN_RECORD_FIELDS", "records_checksum"]
 
 UNIT_FORMAT = "inquire-opt unit v2"
 #: unit files of earlier versions, still read (they carry no checksum)
@@ -74,6 +75,44 @@ def _create_empty(path: Path, hint: str) -> FolderLock:
     return lock
 
 
+#: distributions whose versions determine the records
+_KEY_PACKAGES = ("numpy", "casadi", "cvxpy", "clarabel", "control", "gymnasium", "box2d", "joblib")
+
+
+def provenance() -> dict:
+    """What produced a folder: inquire-opt's version and git commit (when it runs from a
+    checkout), Python and the key libraries' versions (read from their metadata, nothing
+    imported), the machine's core count and platform."""
+    import platform
+    import subprocess
+    import sys
+    from importlib import metadata
+
+    def version(dist: str) -> str | None:
+        try:
+            return metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            return None
+
+    out = {"inquire_opt": version("inquire-opt"), "python": platform.python_version(),
+           "packages": {d: version(d) for d in _KEY_PACKAGES}, "cores": os.cpu_count(),
+           "platform": platform.platform(), "executable": sys.executable}
+    source = Path(__file__).resolve().parents[2]  # the checkout, when running from one
+    try:
+        if not (source / ".git").exists():
+            return out
+        commit = subprocess.run(["git", "-C", str(source), "rev-parse", "HEAD"], capture_output=True, text=True,
+                                timeout=5)
+        if commit.returncode == 0:
+            dirty = subprocess.run(["git", "-C", str(source), "status", "--porcelain", "--untracked-files=no"],
+                                   capture_output=True, text=True, timeout=5)
+            out["git_commit"] = commit.stdout.strip()
+            out["git_dirty"] = bool(dirty.stdout.strip())
+    except (OSError, subprocess.SubprocessError):
+        pass  # not a checkout, or no git: the version says what ran
+    return out
+
+
 class RunFolder:
     """A results folder.  ``create`` refuses a folder that already holds files and
     locks the folder until :meth:`close` (or the process ends)."""
@@ -94,7 +133,8 @@ class RunFolder:
             self.lock = None
 
     def write_config(self, config: Mapping, status: str) -> None:
-        atomic_write_text(self.path / "config.json", json.dumps({**config, "status": status}, indent=2, default=str) + "\n")
+        body = {**config, "status": status, "provenance": provenance()}
+        atomic_write_text(self.path / "config.json", json.dumps(body, indent=2, default=str) + "\n")
 
     def write_records(self, records: Sequence[Mapping], fields: Sequence[str]) -> None:
         atomic_write_text(self.path / "records.csv", csv_text(records, fields))
@@ -175,7 +215,8 @@ class CampaignFolder:
         cid = self.campaign_id if (self.path / "campaign.json").is_file() else config.fingerprint()
         self._campaign_id = cid
         schema = FINGERPRINT_SCHEMA if cid == config.fingerprint() else 1
-        body = {**config.to_json(), "fingerprint": cid, "fingerprint_schema": schema, "status": status, **extra}
+        body = {**config.to_json(), "fingerprint": cid, "fingerprint_schema": schema, "status": status, **extra,
+                "provenance": provenance()}
         atomic_write_text(self.path / "campaign.json", json.dumps(body, indent=2, default=jsonable) + "\n")
 
     def read_meta(self) -> dict:
