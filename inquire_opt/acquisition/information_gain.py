@@ -32,9 +32,7 @@ import numpy as np
 
 from inquire_opt.core.response import (
     binary_log_probabilities,
-    correction_log_probabilities,
     demonstration_log_probabilities,
-    preference_log_probabilities,
     reward_matrix,
 )
 from inquire_opt.errors import ConfigurationError, ShapeError

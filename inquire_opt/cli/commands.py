@@ -59,7 +59,7 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
     ).resolve()
 
 
-def _run(args: argparse.Namespace) -> int:
+def run_command(args: argparse.Namespace) -> int:
     config = _config(args)  # every check happens here, before anything is written
     out = args.out or str(Path("runs") / f"{config.domain}-{datetime.now():%Y%m%d-%H%M%S}")
     folder = RunFolder.create(out)  # locked until the run ends
@@ -131,7 +131,7 @@ def _campaign_config(args: argparse.Namespace):
     return config
 
 
-def _reproduce(args: argparse.Namespace) -> int:
+def reproduce_command(args: argparse.Namespace) -> int:
     import os
 
     from inquire_opt.running.campaign import run_campaign
@@ -197,13 +197,10 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def _report(args: argparse.Namespace) -> int:
+def report_command(args: argparse.Namespace) -> int:
     from inquire_opt.reporting.report import report_folder
 
     report = report_folder(args.folder, args.out)  # never rewrites records; --out only into a report folder
     print(report["markdown"], end="")
     print(f"figures: {', '.join(str(p) for p in report['figures'])}")
     return 0
-
-
-run_command, reproduce_command, report_command = _run, _reproduce, _report

@@ -16,8 +16,6 @@ import math
 from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from typing import Any, Iterator, Mapping
 
-import numpy as np
-
 from inquire_opt._validate import check_memory, estimate_bytes, positive_int
 from inquire_opt.core.costs import validate_costs
 from inquire_opt.core.domain import Domain, make_domain

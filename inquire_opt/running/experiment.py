@@ -35,9 +35,8 @@ from __future__ import annotations
 
 import math
 import time
-import zlib
-from dataclasses import asdict, dataclass, field, fields
-from typing import Any, Callable, Iterator, Mapping
+from dataclasses import dataclass
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -219,7 +218,11 @@ def run_unit(
 
     def record(k: int, interaction: str, gain: float, cost: float, cumulative: float) -> dict:
         estimates = {"mean": belief.mean, "fit": belief.w_hat}
-        perfs = {e: performance(test_rewards(w), task.reward_min, task.reward_max) for e, w in estimates.items()}
+        perfs = {"mean": performance(test_rewards(estimates["mean"]), task.reward_min, task.reward_max)}
+        # the two coincide before any feedback: one optimiser pass per test state, not two
+        same = np.array_equal(estimates["mean"], estimates["fit"])
+        perfs["fit"] = perfs["mean"] if same else performance(test_rewards(estimates["fit"]), task.reward_min,
+                                                                task.reward_max)
         perf = perfs[config.estimate]
         return {
             "agent": unit.agent,
