@@ -25,6 +25,14 @@ import inquire_opt as io  # noqa: E402
 from inquire_opt.reporting.curves import metric_curves  # noqa: E402
 
 
+def _value(text: str):
+    """A number when the text is one, else the text."""
+    try:
+        return float(text) if any(c in text for c in ".e") else int(text)
+    except ValueError:
+        return text
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--domain", default="lds")
@@ -37,17 +45,27 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--agents", default="inquire,preferences-only,demo-only")
     p.add_argument("--oracles", default="samples,optimal")
+    p.add_argument("--beta", type=float, default=20.0, help="the learner's rationality (the paper's 20)")
+    p.add_argument("--agent-option", action="append", default=[], metavar="AGENT:KEY=VALUE",
+                   help="an option of one agent, e.g. inquire:demonstration_contrast=both")
     p.add_argument("--domain-option", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--curves", action="store_true", help="also print the mean distance curve per agent")
     args = p.parse_args(argv)
     agents = tuple(a for a in args.agents.split(",") if a)
     domain_options = {k: float(v) if v.replace(".", "", 1).isdigit() else v
                       for k, _, v in (o.partition("=") for o in args.domain_option)}
+    agent_options: dict = {}
+    for option in args.agent_option:
+        agent, _, rest = option.partition(":")
+        key, _, value = rest.partition("=")
+        agent_options.setdefault(agent, {})[key] = _value(value)
     rows = []
     for oracle in args.oracles.split(","):
         config = io.ExperimentConfig(
             domain=args.domain, agents=agents, n_trajectories=args.N, n_weights=args.M, n_queries=args.queries,
             runs=args.runs, n_test_states=args.tests, seed=args.seed, static_state=args.static,
-            performance="samples", teacher_options={"demonstration": oracle}, domain_options=domain_options,
+            performance="samples", beta=args.beta, agent_options=agent_options,
+            teacher_options={"demonstration": oracle}, domain_options=domain_options,
         )
         t0 = time.perf_counter()
         records, _ = io.run_experiment(config)
@@ -57,8 +75,14 @@ def main(argv=None) -> int:
             curves = metric_curves(records, f"distance_{estimate}")
             aucs = {agent: float(curves[("probe", agent)][0].sum()) for agent in agents}
             rows.append((oracle, estimate, aucs, seconds))
+            if args.curves and estimate == "mean":
+                for agent in agents:
+                    types = [r["interaction"][:4] for r in records if r["agent"] == agent and r["run"] == 0]
+                    print(f"{oracle} {agent:18s}", " ".join(f"{v:.3f}" for v in curves[("probe", agent)][0]),
+                          "| run 0:", " ".join(t or "-" for t in types))
     cond = f"{args.domain} {'static' if args.static else 'changing'}"
-    print(f"distance AUC on {cond}, N={args.N}, M={args.M}, K={args.queries}, {args.runs} runs (lower is better)")
+    print(f"distance AUC on {cond}, beta={args.beta:g}, {agent_options or ''} N={args.N}, M={args.M}, "
+          f"K={args.queries}, {args.runs} runs (lower is better)")
     print("| oracle | estimate | " + " | ".join(agents) + " | seconds |")
     print("|---|---|" + "---:|" * (len(agents) + 1))
     for oracle, estimate, aucs, seconds in rows:

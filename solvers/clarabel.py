@@ -127,12 +127,13 @@ class Clarabel(WeightSolver):
         import cvxpy as cp
 
         d = feedback.dim
+        offsets = feedback.row_offsets  # the rows' log-weights (constants)
         w = cp.Variable(d)
         plus_lin = cp.Parameter(d)  # sum of beta * phi(c+) over singleton items, plus CCP tangents
         objective = plus_lin @ w
         for k in range(feedback.size):
             a, c = int(feedback.bounds[2 * k]), int(feedback.bounds[2 * k + 2])
-            objective = objective - cp.log_sum_exp(feedback.beta * feedback.rows[a:c] @ w)
+            objective = objective - cp.log_sum_exp(feedback.beta * feedback.rows[a:c] @ w + offsets[a:c])
         problem = cp.Problem(cp.Maximize(objective), [cp.norm(w, 2) <= 1])
         return problem, w, plus_lin
 
@@ -140,12 +141,14 @@ class Clarabel(WeightSolver):
         """Sum over items of the (sub)gradient of the c+ term: beta phi(c+) for a
         singleton, the tangent of log_sum_exp(beta P[c+] w) at ``at`` otherwise."""
         g = np.zeros(feedback.dim)
+        offsets = feedback.row_offsets
         for k in range(feedback.size):
             plus, _ = feedback.item(k)
             if len(plus) == 1:
                 g += feedback.beta * plus[0]
             else:
-                z = feedback.beta * plus @ at
+                a = int(feedback.bounds[2 * k])
+                z = feedback.beta * plus @ at + offsets[a : a + len(plus)]
                 p = np.exp(z - z.max())
                 g += feedback.beta * (p / p.sum()) @ plus
         return g

@@ -100,10 +100,10 @@ class Ipopt(WeightSolver):
 
         d, n_rows = feedback.dim, int(feedback.bounds[-1])
         w = ca.MX.sym("w", d)
-        p = ca.MX.sym("p", n_rows * d + 1)
+        p = ca.MX.sym("p", n_rows * d + 1 + n_rows)
         rows = ca.reshape(p[: n_rows * d], n_rows, d)  # column-major: pass rows.T.ravel()
         beta = p[n_rows * d]
-        z = beta * ca.mtimes(rows, w)
+        z = beta * ca.mtimes(rows, w) + p[n_rows * d + 1 :]  # the rows' log-weights
         bounds = feedback.bounds
         terms = []
         for k in range(feedback.size):
@@ -132,7 +132,7 @@ class Ipopt(WeightSolver):
             return self.trivial_result(starts, t0)
         tol = float(self.config["tol"] if tol is None else tol)
         solver = self._solver(feedback, tol)
-        params = np.concatenate([feedback.rows.T.ravel(), [feedback.beta]])
+        params = np.concatenate([feedback.rows.T.ravel(), [feedback.beta], feedback.row_offsets])
         ws, statuses, iterations, native = [], [], [], []
         for start in starts:
             sol, code = solve_ipopt(solver, x0=start, p=params, lbg=1.0, ubg=1.0)

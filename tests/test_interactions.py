@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import inquire_opt as io
-from inquire_opt.core.interactions import InteractionType, Preference
+from inquire_opt.core.interactions import Binary, InteractionType, Preference
 from inquire_opt.core.types import unit_rows
 from inquire_opt.testing import check_interaction
 
@@ -160,3 +160,51 @@ def test_a_fifth_type_plugs_in_through_the_registry():
         np.testing.assert_array_equal(f.c_plus, phi[[3]])
     finally:
         io.INTERACTIONS._entries.pop("triple-test")
+
+
+@pytest.mark.parametrize("answer", [True, False])
+def test_binary_update_is_the_model_its_gain_assumes(answer):
+    """update="mean" (the default): the likelihood that the update maximises is Eq. 8's
+    P(+ | w) = e(q) / (e(q) + mean_T e(t)), the probability the gain computed, here
+    with q's comparison set T the fresh contrast; "softmax" is Table 1's e(q) / (e(q) + sum_T e(t))."""
+    t, fresh = _samples(), _samples(seed=3)
+    rng = np.random.default_rng(4)
+    w = rng.standard_normal((5, t.phi.shape[1]))
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    beta = 7.0
+    q = io.get_interaction("binary").make_query(1, t)
+    got = io.FeedbackSet.from_feedback([io.Feedback(q, answer, contrast=fresh)], beta).log_likelihood(w)
+    e_q = np.exp(beta * t.phi[1] @ w.T)
+    e_t = np.exp(beta * fresh.phi @ w.T)
+    p_plus = e_q / (e_q + e_t.mean(axis=0))
+    np.testing.assert_allclose(got, np.log(p_plus if answer else 1 - p_plus), rtol=1e-9, atol=1e-14)
+    # the selection's own probabilities for a query whose T is the contrast plus q
+    joint = np.vstack([t.phi[[1]], fresh.phi])
+    r = beta * joint @ w.T
+    gain_p = np.exp(io.get_interaction("binary").log_probabilities(r))[0, 1]  # P(+) of q = row 0
+    np.testing.assert_allclose(gain_p, e_q / (e_q + e_t.sum(axis=0) / (len(joint) - 1)), rtol=1e-12)
+
+    softmax = Binary(update="softmax")
+    q = softmax.make_query(1, t)
+    got = io.FeedbackSet.from_feedback([io.Feedback(q, answer, contrast=fresh)], beta).log_likelihood(w)
+    p_demo = e_q / (e_q + e_t.sum(axis=0))
+    np.testing.assert_allclose(got, np.log(p_demo if answer else 1 - p_demo), rtol=1e-9, atol=1e-14)
+
+
+def test_an_agent_chooses_its_binary_model():
+    domain = io.make_domain("parameter-estimation", dim=3)
+    default = io.InquireAgent(domain, ["binary"], n_trajectories=20, n_weights=5)
+    table = io.InquireAgent(domain, ["binary"], n_trajectories=20, n_weights=5, binary_update="softmax")
+    assert default.types[0].update == "mean" and table.types[0].update == "softmax"
+    rng = np.random.default_rng(0)
+    table.reset(rng)
+    selection = table.select(None, rng)
+    assert selection.query.kind is table.types[0]
+    table.learn(selection.query, True, rng)
+    assert table._packed.offsets is None  # Table 1's sets carry no weights
+    default.reset(rng)
+    selection = default.select(None, rng)
+    default.learn(selection.query, True, rng)
+    np.testing.assert_allclose(default._packed.offsets[1:], -np.log(20))
+    with pytest.raises(io.ConfigurationError, match="binary update"):
+        io.InquireAgent(domain, ["binary"], n_trajectories=20, n_weights=5, binary_update="best")

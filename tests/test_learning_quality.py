@@ -92,3 +92,22 @@ def test_no_second_demonstration_from_a_state_when_demonstrations_are_optima():
     assert all(n <= 1 for n in asked(repeat_demonstrations=False))
     with pytest.raises(io.ConfigurationError, match="demonstration_contrast"):
         io.make_agent("inquire", io.make_domain("lds"), demonstration_contrast="optimum")
+
+
+def test_binary_answers_read_by_the_gains_model_teach_more_than_table_1s_sets():
+    """A positive binary answer means "q is in the top quarter of T'" (Eq. 72).  Read as a
+    demonstration of q among T (Table 1's sets, ``binary_update="softmax"``) it claims
+    too much and binary-only learning on the linear system stalls; read by the model the
+    gain assumed (Eq. 8: q against the mean of T, the default) it keeps learning.
+    Measured (seed 5, N = 60, M = 20, K = 10, 4 runs): distance AUC 3.23 against 4.00,
+    last distance 0.319 against 0.380.  At the paper's scale (10 runs, lds changing):
+    4.95 against 6.39 (the paper: 4.91)."""
+    def auc(update: str) -> float:
+        config = io.ExperimentConfig(domain="lds", agents=("binary-only",), domain_options=FAST_OPTIONS["lds"],
+                                     agent_options={"binary-only": {"binary_update": update}},
+                                     **{**SMALL, "n_queries": 10, "runs": 4})
+        records, _ = io.run_experiment(config)
+        return float(sum(np.mean([r["distance"] for r in records if r["query"] == k]) for k in range(11)))
+
+    mean, softmax = auc("mean"), auc("softmax")
+    assert mean < softmax - 0.3, f"binary-only AUC {mean:.2f} (mean) is not below {softmax:.2f} (softmax)"

@@ -127,9 +127,10 @@ def test_restart_belief_without_feedback_is_uniform():
 
 
 def test_backtracking_samples_stop_where_a_fixed_step_oscillates():
-    """Binary-only learning at beta = 20 with the original's fixed step 0.005: at some
-    update (query 16 for this seed) almost every sample oscillates until the iteration
-    limit.  On that same feedback, backtracking (never a longer step) stops."""
+    """Binary-only learning at beta = 20 with the original's fixed step 0.005 and Table 1's
+    binary sets (``binary_update="softmax"``, whose positive answers pull hardest): at
+    some update almost every sample oscillates until the iteration limit.  On that same
+    feedback, backtracking (never a longer step) stops."""
     import warnings
 
     from inquire_opt.learning.solvers import SolverWarning
@@ -138,7 +139,8 @@ def test_backtracking_samples_stop_where_a_fixed_step_oscillates():
     domain = io.make_domain("parameter-estimation")
     teacher = io.OracleTeacher(domain, domain.random_weights(rng), n_trajectories=300)
     sampler = io.make_belief_sampler("restarts", sample_step_rule="fixed", max_iter=1000)
-    agent = io.make_agent("binary-only", domain, n_trajectories=300, n_weights=100, belief_sampler=sampler)
+    agent = io.make_agent("binary-only", domain, n_trajectories=300, n_weights=100, belief_sampler=sampler,
+                          binary_update="softmax")
     agent.reset(rng)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SolverWarning)

@@ -67,6 +67,11 @@ class InteractionType(ABC):
     def implication(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray]:
         """Feature sets ``(c+, c-)`` of an answer (Table 1)."""
 
+    def log_weights(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray] | None:
+        """Log-weights of the rows of ``(c+, c-)`` in the likelihood, or None (all 0):
+        ``P(c | w) = sum_{c+} a_t e(t) / sum_{c+ u c-} a_t e(t)`` with ``log a_t`` these."""
+        return None
+
 
     def validate_query(self, query: Query) -> None:
         """Raise if ``query`` does not have the shape this type expects."""
@@ -217,15 +222,32 @@ class Binary(InteractionType):
     """Query q in T; the teacher says good (True) or bad (False).
 
     With ``p = P_demo(q | w)`` the paper's model (Eq. 8/63-65) is
-    ``P(+ | w) = p / ((1 - p)/(N - 1) + p) = e(q) / (e(q) + mean_{j != q} e(j))``;
-    choice 0 is negative, 1 positive.  Implication with T sampled afresh from
-    the query state: + gives c+ = q, c- = T; - gives c+ = T, c- = q.
+    ``P(+ | w) = p / ((1 - p)/(N - 1) + p) = e(q) / (e(q) + mean_{j != q} e(j))``:
+    q compared with the average trajectory of T; choice 0 is negative, 1 positive.
+    The update judges the answer against T sampled afresh from the query state, and
+    ``update`` says by which model:
 
-    Known mismatch, kept on purpose to follow the paper: the oracle answers by
-    a 75th-percentile threshold (Eq. 72) and the update uses a softmax against
-    fresh samples, while selection uses the formula above; the three models of
-    a binary answer are not the same model.
+    - ``"mean"`` (the default): the selection's own model, Eq. 8 with the fresh T,
+      so Eq. 11 maximises the likelihood of the answer that the gain assumed:
+      ``P(+ | w) = e(q) / (e(q) + mean_T e(t))``, ``P(- | w) = 1 - P(+ | w)``.
+      As sets: c+ = q, c- = T for a positive answer (c+ = T, c- = q for a negative
+      one) with every row of T weighted ``1/|T|`` (:meth:`log_weights`);
+    - ``"softmax"``: Table 1's sets without weights: a positive answer becomes
+      ``e(q) / (e(q) + sum_T e(t))``, the likelihood of a demonstration of q among
+      T.  It claims more than the oracle said (Eq. 72: q is in the top quarter of
+      T', not the best of T); measured at the paper's scale on the linear system
+      (changing state, 10 runs) binary-only reaches distance AUC 6.39 with it and
+      4.95 with ``"mean"`` (the paper: 4.91), INQUIRE 3.65 and 3.07.
+
+    The oracle's threshold answer (Eq. 72) is a third model; neither matches it exactly.
     """
+
+    UPDATES = ("mean", "softmax")
+
+    def __init__(self, update: str = "mean") -> None:
+        if update not in self.UPDATES:
+            raise ConfigurationError(f"binary update must be one of {', '.join(self.UPDATES)}, got {update!r}")
+        self.update = update
 
     name = "binary"
     agent_name = "binary-only"
@@ -255,6 +277,17 @@ class Binary(InteractionType):
             raise ConfigurationError("binary feedback needs the contrast set T (fresh samples from the query state)")
         q, t = feedback.query.trajectories.phi, feedback.contrast.phi
         return (q, t) if feedback.answer else (t, q)
+
+    def log_weights(self, feedback: Feedback):
+        """``update="mean"``: the rows of T weigh ``-log |T|`` (their mean, Eq. 63), q weighs 0."""
+        if self.update == "softmax":
+            return None
+        n = len(feedback.contrast.phi)
+        q, t = np.zeros(1), np.full(n, -math.log(n))
+        return (q, t) if feedback.answer else (t, q)
+
+    def __repr__(self) -> str:
+        return f"Binary(update={self.update!r})"
 
 
 

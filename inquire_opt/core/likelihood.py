@@ -11,6 +11,10 @@ one row matrix, c+ rows then c- rows per item, so evaluating l and its gradient
 at S weight vectors is one matrix product and a few segment reductions, with no
 Python loop over items or trajectories.  Each segment uses its own maximum, so
 no ``exp`` can overflow and no ``log`` sees 0, whatever beta and the features.
+
+Rows may carry log-weights ``log a_t`` (``offsets``): every ``beta phi(t).w`` above
+becomes ``beta phi(t).w + log a_t``, so a set can enter as a weighted sum of its
+``exp`` (binary feedback's mean over T, Eq. 8/63).  Without them all weights are 1.
 """
 
 from __future__ import annotations
@@ -32,29 +36,37 @@ class FeedbackSet:
 
     ``rows`` (R, d) holds every item's c+ rows followed by its c- rows;
     ``bounds`` (2K + 1,) are the segment boundaries ``[s_0, s_0 + |c+_0|, s_1, ...]``
-    with ``s_{k+1}`` the start of item k + 1.
+    with ``s_{k+1}`` the start of item k + 1; ``offsets`` (R,) the rows' log-weights
+    or None (all 0).
     """
 
     rows: np.ndarray
     bounds: np.ndarray
     beta: float
     interactions: tuple[str, ...] = ()
+    offsets: np.ndarray | None = None
     _sizes: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.beta) or self.beta < 0:
             raise ConfigurationError(f"beta must be finite and >= 0, got {self.beta}")
+        if self.offsets is not None and np.shape(self.offsets) != (int(self.bounds[-1]),):
+            raise ShapeError(f"offsets must have one log-weight per row ({int(self.bounds[-1])}), got {np.shape(self.offsets)}")
         object.__setattr__(self, "_sizes", np.diff(self.bounds))
 
     @classmethod
     def from_feedback(cls, feedback: Sequence[Feedback], beta: float) -> "FeedbackSet":
-        return cls.from_sets([(f.c_plus, f.c_minus) for f in feedback], beta, tuple(f.interaction for f in feedback))
+        return cls.from_sets([(f.c_plus, f.c_minus, f.log_weights) for f in feedback], beta,
+                             tuple(f.interaction for f in feedback))
 
     @classmethod
     def from_sets(cls, sets, beta: float, interactions: tuple[str, ...] = ()) -> "FeedbackSet":
-        """From a sequence of ``(c_plus, c_minus)`` feature arrays."""
-        blocks, bounds, start, dim = [], [], 0, None
-        for k, (plus, minus) in enumerate(sets):
+        """From a sequence of ``(c_plus, c_minus)`` feature arrays, or of
+        ``(c_plus, c_minus, log_weights)`` with ``log_weights`` None or a pair of arrays."""
+        blocks, bounds, offsets, start, dim = [], [], [], 0, None
+        for k, item in enumerate(sets):
+            plus, minus = item[0], item[1]
+            weights = item[2] if len(item) > 2 else None
             plus = as_features(plus, name=f"c_plus[{k}]")
             minus = as_features(minus, name=f"c_minus[{k}]")
             if len(plus) == 0 or len(minus) == 0:
@@ -65,9 +77,18 @@ class FeedbackSet:
             blocks += [plus, minus]
             bounds += [start, start + len(plus)]
             start += len(plus) + len(minus)
+            if weights is None:
+                offsets.append(np.zeros(len(plus) + len(minus)))
+            else:
+                wp, wm = (np.asarray(x, dtype=float).ravel() for x in weights)
+                if len(wp) != len(plus) or len(wm) != len(minus):
+                    raise ShapeError(f"feedback item {k}: log-weights {len(wp)}/{len(wm)} for {len(plus)}/{len(minus)} rows")
+                offsets.append(np.concatenate([wp, wm]))
         bounds.append(start)
         rows = np.concatenate(blocks) if blocks else np.zeros((0, 0))
-        return cls(rows=rows, bounds=np.asarray(bounds, dtype=np.intp), beta=float(beta), interactions=interactions)
+        weighted = any(np.any(o) for o in offsets)
+        return cls(rows=rows, bounds=np.asarray(bounds, dtype=np.intp), beta=float(beta), interactions=interactions,
+                   offsets=np.concatenate(offsets) if weighted else None)
 
     @property
     def size(self) -> int:
@@ -90,6 +111,11 @@ class FeedbackSet:
         return self.rows[a:b], self.rows[b:c]
 
     @property
+    def row_offsets(self) -> np.ndarray:
+        """The rows' log-weights (R,), zeros when there are none."""
+        return np.zeros(int(self.bounds[-1])) if self.offsets is None else self.offsets
+
+    @property
     def dim(self) -> int:
         return int(self.rows.shape[1]) if self.size else 0
 
@@ -106,6 +132,8 @@ class FeedbackSet:
         log-sum-exp of c+ and of c- per item (S, K).  Rows run along the last,
         contiguous axis, where ``reduceat`` is several times faster."""
         z = self.beta * (w @ self.rows.T)
+        if self.offsets is not None:
+            z += self.offsets
         starts = self.bounds[:-1]
         top = np.maximum.reduceat(z, starts, axis=1)  # c+ and c- maxima alternate
         z -= np.repeat(top, self._sizes, axis=1)
@@ -153,9 +181,11 @@ class FeedbackSet:
         if other.dim != self.dim:
             raise ShapeError(f"cannot join feedback of dimension {self.dim} and {other.dim}")
         bounds = np.concatenate([self.bounds[:-1], other.bounds + self.bounds[-1]])
+        weighted = self.offsets is not None or other.offsets is not None
         return FeedbackSet(
             rows=np.concatenate([self.rows, other.rows]),
             bounds=bounds,
             beta=self.beta,
             interactions=self.interactions + other.interactions,
+            offsets=np.concatenate([self.row_offsets, other.row_offsets]) if weighted else None,
         )

@@ -178,7 +178,9 @@ class Feedback:
     index (0 or 1) of the chosen trajectory for a preference, and a bool for
     binary feedback.  ``contrast`` is the freshly sampled set T that binary
     feedback is judged against.  ``c_plus`` (k+, d) and ``c_minus`` (k-, d) are
-    the accepted and rejected feature sets that enter the likelihood (Eq. 11).
+    the accepted and rejected feature sets that enter the likelihood (Eq. 11);
+    ``log_weights`` is None or the log-weights of their rows (the type's
+    ``log_weights``, e.g. binary feedback's mean over T).
     """
 
     query: Query
@@ -186,6 +188,7 @@ class Feedback:
     contrast: Optional[TrajectorySet] = None
     c_plus: np.ndarray = field(init=False, repr=False)
     c_minus: np.ndarray = field(init=False, repr=False)
+    log_weights: Optional[tuple[np.ndarray, np.ndarray]] = field(init=False, repr=False, default=None)
 
     def __post_init__(self) -> None:
         if not isinstance(self.query, Query):
@@ -209,6 +212,15 @@ class Feedback:
             raise ShapeError(f"c+ and c- disagree in feature dimension: {c_plus.shape=} {c_minus.shape=}")
         object.__setattr__(self, "c_plus", _frozen(c_plus))
         object.__setattr__(self, "c_minus", _frozen(c_minus))
+        weights = getattr(self.query.kind, "log_weights", lambda _: None)(self)
+        if weights is not None:
+            plus_w, minus_w = (np.asarray(x, dtype=float) for x in weights)
+            if plus_w.shape != (len(c_plus),) or minus_w.shape != (len(c_minus),):
+                raise ShapeError(f"log-weights {plus_w.shape}/{minus_w.shape} do not match c+ {c_plus.shape} "
+                                 f"and c- {c_minus.shape}")
+            if not (np.all(np.isfinite(plus_w)) and np.all(np.isfinite(minus_w))):
+                raise ConfigurationError("feedback log-weights must be finite")
+            object.__setattr__(self, "log_weights", (_frozen(plus_w), _frozen(minus_w)))
 
     @property
     def interaction(self) -> str:

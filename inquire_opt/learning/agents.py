@@ -25,7 +25,7 @@ from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, UnknownNameError
 from inquire_opt._validate import finite_number, positive_int
 from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
-from inquire_opt.core.interactions import INTERACTIONS, get_interaction
+from inquire_opt.core.interactions import INTERACTIONS, Binary, get_interaction
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.registry import Registry
 from inquire_opt.core.types import Belief, Feedback, Query, TrajectorySet
@@ -84,6 +84,9 @@ class InquireAgent:
     ``costs`` the type maximising ``score / log(cost)`` is asked (Eq. 10; costs
     must exceed 1); without, the plain maximum.  A single-type agent is this
     class with one interaction type.
+
+    ``binary_update``: the learner's model of a binary answer (``"mean"``, the default, or
+    ``"softmax"``; see :class:`~inquire_opt.core.interactions.Binary`).
     """
 
     def __init__(
@@ -103,6 +106,7 @@ class InquireAgent:
         n_neighbours: int = 100,
         neighbour_scale: float = 0.1,
         repeat_demonstrations: bool | None = None,
+        binary_update: str | None = None,
     ) -> None:
         if demonstration_contrast not in DEMONSTRATION_CONTRASTS:
             raise ConfigurationError(
@@ -121,6 +125,8 @@ class InquireAgent:
         if not interactions:
             raise ConfigurationError("an agent needs at least one interaction type")
         types = [get_interaction(i) for i in interactions]
+        if binary_update is not None:  # the learner's model of a binary answer (see Binary)
+            types = [Binary(update=binary_update) if isinstance(t, Binary) else t for t in types]
         unsupported = [t.name for t in types if t.name not in domain.interactions]
         if unsupported:
             raise ConfigurationError(
@@ -211,7 +217,7 @@ class InquireAgent:
         """Add the teacher's ``answer`` to the feedback and update the belief."""
         if self.belief is None:
             raise ConfigurationError("call reset(rng) before learn()")
-        interaction = get_interaction(query.interaction)
+        interaction = query.kind  # the type that asked (an agent's own variant, e.g. its binary update)
         if query.interaction == "demonstration":
             self._demonstrated.append(query.state)
         if query.interaction == "demonstration" and self.demonstration_contrast != "samples":

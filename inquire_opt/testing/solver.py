@@ -110,6 +110,17 @@ def check_solver(
         result3 = fit(FeedbackSet.from_sets(sets3, 5.0), _unit(g, 3, 3))
         _require(result3.status.ok, f"status {result3.status.value}: {result3.message}")
         _require(_angle_deg(result3.best, u) <= angle_tolerance, f"{_angle_deg(result3.best, u):.4g} degrees from u")
+    with rules.rule("log-weighted rows are fitted like repeated rows (weight log 2 = the row twice)"):
+        extra = [(g.standard_normal((1, 2)), g.standard_normal((3, 2))) for _ in range(2)]
+        weighted = FeedbackSet.from_sets(sets + [(p, m, (np.zeros(1), np.array([np.log(2.0), 0.0, 0.0])))
+                                                 for p, m in extra], 3.0)
+        repeated = FeedbackSet.from_sets(sets + [(p, np.vstack([m[:1], m])) for p, m in extra], 3.0)
+        _require(np.allclose(weighted.log_likelihood(starts), repeated.log_likelihood(starts)),
+                 "FeedbackSet log-weights disagree with repeated rows")
+        got, want = fit(weighted, starts), fit(repeated, starts)
+        _require(got.status.ok and want.status.ok, f"statuses {got.status.value}, {want.status.value}")
+        _require(_angle_deg(got.best, want.best) <= angle_tolerance,
+                 f"{_angle_deg(got.best, want.best):.4g} degrees between the weighted and the repeated fit")
     with rules.rule("a fit is deterministic"):
         again = fit(circle, starts)
         gap = float(np.max(np.abs(again.w - result.w)))
