@@ -21,6 +21,7 @@ QUICK = {
     "bench_solvers": ["--quick"],
     "bench_domains": ["--quick"],
     "bench_campaign": ["--conditions", "parameter_estimation,lds_static", "--runs", "1"],
+    "bench_lander": ["--quick"],
 }
 
 
@@ -33,7 +34,7 @@ def load(name: str):
 
 def main(argv=None) -> None:
     quick = "--quick" in (sys.argv[1:] if argv is None else argv)
-    for name in ("bench_gain", "bench_solvers", "bench_domains", "bench_campaign"):
+    for name in ("bench_gain", "bench_solvers", "bench_domains", "bench_campaign", "bench_lander"):
         if not (HERE / f"{name}.py").exists():
             continue
         print(f"\n=== {name} ===", flush=True)

@@ -45,6 +45,13 @@ used in place of fresh samples: ``sample_trajectories`` always rolls out new
 random controls.
 
 Distance (corrections): ``||U - U_q||_F / sqrt(S)``, as in the linear system.
+
+Simulator (``simulator``): ``"fast"`` (the default) rolls out with
+:class:`~inquire_opt.domains.lander_fast.FastLander`, which builds gymnasium's Box2D
+world once per state and steps it without gymnasium's per-step Python work; its
+observations are gymnasium's bit for bit (``tests/test_lander_fast.py``), so the
+features, records and optimiser are unchanged.  ``"gymnasium"`` steps gymnasium's
+environment itself, the reference; rendering always does.
 """
 
 from __future__ import annotations
@@ -61,7 +68,11 @@ from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
 from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
 from inquire_opt.solvers.trajectory import cross_entropy
 
-__all__ = ["LunarLanderDomain"]
+__all__ = ["LunarLanderDomain", "SIMULATORS"]
+
+#: ``"fast"``: :mod:`inquire_opt.domains.lander_fast` (the same observations bit for bit,
+#: about twice as fast); ``"gymnasium"``: gymnasium's environment itself (the reference)
+SIMULATORS = ("fast", "gymnasium")
 
 _MAX_SEED = 2**31 - 1
 _BLOWUP = 1e3  # |observation| beyond this is an unstable simulation
@@ -104,6 +115,7 @@ class LunarLanderDomain(Domain):
         cem_elites: int = 6,
         warm_start: str = "none",
         least_factor: int = 3,
+        simulator: str = "fast",
     ) -> None:
         for key, value, lo in (("seed", seed, 0), ("n_segments", n_segments, 1), ("frames_per_segment", frames_per_segment, 1),
                                ("pool_size", pool_size, 1), ("pool_cache", pool_cache, 1), ("n_starts", n_starts, 1),
@@ -120,6 +132,10 @@ class LunarLanderDomain(Domain):
         if warm_start not in ("casadi", "none"):
             raise ConfigurationError(f"lander option warm_start must be 'casadi' or 'none', got {warm_start!r}")
         self.warm_start = warm_start
+        if simulator not in SIMULATORS:
+            raise ConfigurationError(f"lander option simulator must be one of {', '.join(SIMULATORS)}, got {simulator!r}")
+        self.simulator = simulator
+        self._fast = None
         self._model = None
         self.dim = 4
         self._env = None
@@ -162,6 +178,13 @@ class LunarLanderDomain(Domain):
             raise ShapeError(f"lander controls must be ({self.n_segments}, {self.n_u}), got {u.shape}")
         if not np.all(np.isfinite(u)) or np.any(np.abs(u) > 1 + 1e-9):
             raise ConfigurationError("lander controls must be finite and lie in [-1, 1]")
+        if env is None and self.simulator == "fast":
+            if self._fast is None:
+                from inquire_opt.domains.lander_fast import FastLander
+
+                self._fast = FastLander(self.max_frames, self.frames_per_segment)
+            obs32, outcome = self._fast.run(seed, u, full=True)
+            return self._checked(obs32, seed, outcome)
         if env is None:
             env = self._env = self._env or self._make_env()
         obs0, _ = env.reset(seed=seed)
@@ -179,6 +202,9 @@ class LunarLanderDomain(Domain):
                 un = env.unwrapped
                 outcome = "crashed" if un.game_over else "left" if abs(obs[0]) >= 1.0 else "rested"
                 break
+        return self._checked(out, seed, outcome)
+
+    def _checked(self, out, seed: int, outcome: str) -> tuple[np.ndarray, np.ndarray, str]:
         obs = np.asarray(out, dtype=float)
         if not np.all(np.isfinite(obs)) or np.max(np.abs(obs)) > _BLOWUP:
             raise SolverError(f"lander simulation is unstable (non-finite or |obs| > {_BLOWUP:g}) at state {seed}")

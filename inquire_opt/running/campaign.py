@@ -72,21 +72,39 @@ def _worker_parts(setup: tuple[str, tuple]):
     return parts
 
 
-def _prepare_task_job(setup: tuple, task: int) -> TaskData:
+def _prepare_task_job(setup: tuple, task: int) -> tuple[TaskData, float]:
     cfg, domain, _ = _worker_parts(setup)
-    return prepare_task(cfg, task, domain)
+    t0 = time.perf_counter()
+    return prepare_task(cfg, task, domain), time.perf_counter() - t0
 
 
-def _prepare_run_job(setup: tuple, task: int, run: int) -> list:
+def _prepare_run_job(setup: tuple, task: int, run: int) -> tuple[list, float]:
     cfg, domain, _ = _worker_parts(setup)
-    return prepare_run(cfg, task, run, domain)
+    t0 = time.perf_counter()
+    return prepare_run(cfg, task, run, domain), time.perf_counter() - t0
+
+
+#: (configuration JSON, task, run) -> the oracle's common sample sets of that run drawn in
+#: this process, for the run's next agent here (the last few runs only)
+_ORACLE_SETS: dict[tuple, dict] = {}
+
+
+def _oracle_sets(setup: tuple, task: int, run: int) -> dict:
+    key = (setup[0], task, run)
+    sets = _ORACLE_SETS.pop(key, None)
+    if sets is None:
+        sets = {}
+        while len(_ORACLE_SETS) >= 3:
+            _ORACLE_SETS.pop(next(iter(_ORACLE_SETS)))
+    _ORACLE_SETS[key] = sets  # most recently used last
+    return sets
 
 
 def _unit_job(setup: tuple, unit: CampaignUnit, task: TaskData, samples: list) -> tuple[CampaignUnit, list, dict]:
     cfg, domain, belief_sampler = _worker_parts(setup)
     records, timing = run_unit(
         cfg, Unit(unit.agent, unit.task, unit.run), domain=domain, task_cache={unit.task: task},
-        run_samples=samples, belief_sampler=belief_sampler,
+        run_samples=samples, belief_sampler=belief_sampler, oracle_samples=_oracle_sets(setup, unit.task, unit.run),
     )
     return unit, records, timing
 
@@ -117,6 +135,7 @@ def run_campaign(
     on_progress: Callable[[int, int, str], None] | None = None,
     finish: Callable[[CampaignFolder, list[dict], list[dict]], None] | None = None,
     rerun_damaged: bool = False,
+    progress=None,
 ) -> CampaignResult:
     """Run (or resume) ``config`` into the folder ``out``.
 
@@ -129,7 +148,12 @@ def run_campaign(
     that name files or change output are refused.  ``rerun_damaged`` (with ``resume``) moves damaged unit files aside to
     ``NAME.damaged`` and reruns them.  A Ctrl-C, a dead worker or a failing
     report stops the campaign with the finished units saved; the exception is
-    re-raised after ``campaign.json`` records the status.
+    re-raised after ``campaign.json`` records the status.  ``progress`` (a
+    :class:`~inquire_opt.running.progress.Progress`) is told the plan, the key
+    ``(condition, agent)`` and measured seconds of every step, so its time remaining
+    is the expected cost of the remaining units, learned from the finished ones.
+    The first run of every condition goes first, so every (condition, agent) cost
+    is measured early (the order changes no record).
     """
     positive_int("workers", workers, 1)
     experiments = config.experiments()
@@ -140,12 +164,14 @@ def run_campaign(
     folder = CampaignFolder(out)
     done = folder.start(config, resume=resume, rerun_damaged=rerun_damaged)  # locks the folder
     try:
-        return _run_locked(config, experiments, folder, done, resume, workers, backend, on_progress, finish, trusted)
+        return _run_locked(config, experiments, folder, done, resume, workers, backend, on_progress, finish, trusted,
+                           progress)
     finally:
         folder.close()
 
 
-def _run_locked(config, experiments, folder, done, resume, workers, backend, on_progress, finish, trusted=True) -> CampaignResult:
+def _run_locked(config, experiments, folder, done, resume, workers, backend, on_progress, finish, trusted=True,
+                bar=None) -> CampaignResult:
     fingerprint = folder.campaign_id
     all_units = list(iter_campaign_units(experiments))
     todo = [u for u in all_units if u.key not in done]
@@ -164,27 +190,36 @@ def _run_locked(config, experiments, folder, done, resume, workers, backend, on_
     count = 0
     started = time.perf_counter()
 
-    def progress(what: str) -> None:
+    def progress(what: str, key=None, seconds=None) -> None:
         nonlocal count
         count += 1
         if on_progress is not None:
             on_progress(count, total, what)
+        if bar is not None:
+            bar.advance(status=what, key=key, seconds=seconds)
+
+    todo = _first_runs_first(todo)
 
     ran = 0
     executor = None
     try:
         executor = make_executor(backend, workers)
+        if bar is not None:
+            bar.plan([("prepare task", json.loads(ident[0])["domain"]) for ident, _ in task_jobs]
+                     + [("sample run", c) for c, _, _ in run_keys] + [(u.condition, u.agent) for u in todo],
+                     parallel=executor.parallelism)
         prepared: dict[tuple[str, int], TaskData] = {}
         calls = [(_prepare_task_job, (ident, t)) for ident, t in task_jobs]
-        for i, data in executor.map_unordered(calls):
+        for i, (data, seconds) in executor.map_unordered(calls):
             prepared[task_jobs[i]] = data
-            progress(f"prepared task {task_jobs[i][1]} of {json.loads(task_jobs[i][0][0])['domain']}")
+            name = json.loads(task_jobs[i][0][0])["domain"]
+            progress(f"prepared task {task_jobs[i][1]} of {name}", ("prepare task", name), seconds)
         tasks = {(c, t): prepared[(identity[c], t)] for c, t in task_keys}
         runs: dict[tuple[str, int, int], list] = {}
         calls = [(_prepare_run_job, (setups[c], t, r)) for c, t, r in run_keys]
-        for i, data in executor.map_unordered(calls):
+        for i, (data, seconds) in executor.map_unordered(calls):
             runs[run_keys[i]] = data
-            progress(f"sampled run {run_keys[i][2]} of {run_keys[i][0]}")
+            progress(f"sampled run {run_keys[i][2]} of {run_keys[i][0]}", ("sample run", run_keys[i][0]), seconds)
         remaining = {k: 0 for k in run_keys}
         for u in todo:
             remaining[(u.condition, u.task, u.run)] += 1
@@ -199,7 +234,7 @@ def _run_locked(config, experiments, folder, done, resume, workers, backend, on_
             remaining[key] -= 1
             if remaining[key] == 0:
                 runs.pop(key, None)  # free the run's sample sets
-            progress(f"{unit.key} {timing['seconds']:.0f}s")
+            progress(f"{unit.key} {timing['seconds']:.0f}s", (unit.condition, unit.agent), timing["seconds"])
         executor.close()
         executor = None
         wall = time.perf_counter() - started
@@ -220,6 +255,15 @@ def _run_locked(config, experiments, folder, done, resume, workers, backend, on_
         if executor is not None:
             executor.close()
     return CampaignResult(folder.path, records, timings, wall, ran, "finished")
+
+
+def _first_runs_first(units: list) -> list:
+    """The units of each condition's first (task, run) first, then the rest, each part in
+    its order (a run's agents stay together, so a worker's oracle sets serve its next agent)."""
+    first: dict = {}
+    for u in units:
+        first.setdefault(u.condition, (u.task, u.run))
+    return sorted(units, key=lambda u: (u.task, u.run) != first[u.condition])
 
 
 def _write_status(folder: CampaignFolder, config: CampaignConfig, status: str, finished: int, total: int) -> None:

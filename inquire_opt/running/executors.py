@@ -45,7 +45,10 @@ BACKENDS = ("local", "ray", "serial")
 
 
 class Executor:
-    """Runs calls ``f(*args)`` and yields ``(index, result)`` as they complete."""
+    """Runs calls ``f(*args)`` and yields ``(index, result)`` as they complete;
+    ``parallelism`` calls at a time."""
+
+    parallelism = 1
 
     def map_unordered(self, calls: Sequence[tuple[Callable, tuple]]) -> Iterator[tuple[int, Any]]:
         for i, (f, args) in enumerate(calls):
@@ -61,6 +64,7 @@ class _JoblibExecutor(Executor):
     def __init__(self, workers: int) -> None:
         import joblib
 
+        self.parallelism = int(workers)
         self._parallel = joblib.Parallel(
             n_jobs=workers, backend="loky", return_as="generator_unordered", inner_max_num_threads=1
         )
@@ -94,6 +98,8 @@ class _RayExecutor(Executor):
             )
             self._started = True
         self._remote = ray.remote(num_cpus=1)(_indexed)
+        # a task takes one CPU: as many run at once as the instance (or cluster) has CPUs
+        self.parallelism = max(1, int(ray.cluster_resources().get("CPU", workers)))
 
     def map_unordered(self, calls):
         ray = self.ray

@@ -19,17 +19,62 @@ from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import Registry
 
-__all__ = ["OracleTeacher", "ORACLE_ANSWERS"]
+__all__ = ["OracleTeacher", "ORACLE_ANSWERS", "CommonSamples"]
 
 #: interaction-type name -> ``answer(teacher, query, rng)``, the oracle's answer
 ORACLE_ANSWERS: Registry[Callable[["OracleTeacher", Query, np.random.Generator], Any]] = Registry("oracle answer")
+
+#: what an oracle sample set T' is for: its place in the seed key of :class:`CommonSamples`
+PURPOSES = {"demonstration": 0, "binary": 1, "correction": 2}
+
+
+class CommonSamples:
+    """The oracle's uniform sample sets T' of one learning run, common to the run's agents.
+
+    The set for the oracle's ``k``-th answer (query index k = 1..K), ``purpose``
+    (:data:`PURPOSES`) and rejection-sampling round ``attempt`` is drawn with the generator
+    of ``SeedSequence(seed, spawn_key=key + (k, purpose, attempt))``: every agent's
+    oracle sees the same T' at query k of the run (common random numbers, as the
+    agents' own sample sets), and one oracle sees independent uniform sets at
+    different queries, purposes and rounds (also when the state repeats).
+    ``cache`` (a dict shared by the run's units in one process) keeps the sets it
+    draws when they hold at most ``max_bytes``, so the run draws each of them once;
+    a hit is only used for the same state, count and domain class.
+    """
+
+    def __init__(self, seed: int, key: tuple, cache: dict | None = None, max_bytes: int = 1 << 20) -> None:
+        self.seed, self.key = int(seed), tuple(int(k) for k in key)
+        self.cache = cache
+        self.max_bytes = int(max_bytes)
+
+    def draw(self, domain: Domain, state: Any, n: int, k: int, purpose: str, attempt: int = 0) -> TrajectorySet:
+        spawn = self.key + (int(k), PURPOSES[purpose], int(attempt))
+        entry = None if self.cache is None else self.cache.get((spawn, int(n), type(domain).__name__))
+        if entry is not None and _same_state(entry.state, state):
+            return entry
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(self.seed, spawn_key=spawn)))
+        drawn = domain.sample_trajectories(state, n, rng)
+        size = sum(a.nbytes for a in (drawn.phi, drawn.controls, drawn.states) if isinstance(a, np.ndarray))
+        if self.cache is not None and size <= self.max_bytes:
+            self.cache[(spawn, int(n), type(domain).__name__)] = drawn
+        return drawn
+
+
+def _same_state(a: Any, b: Any) -> bool:
+    if a is b:
+        return True
+    try:
+        return bool(np.array_equal(np.asarray(a), np.asarray(b)))
+    except (TypeError, ValueError):  # pragma: no cover - states numpy cannot compare
+        return False
 
 
 class OracleTeacher(Teacher):
     """The paper's optimal oracle.
 
     ``n_trajectories`` is the size of the oracle's own sample set T' (Appendix B.2,
-    resampled for each query); ``alpha`` the quantile of Eq. 72;
+    resampled for each query; in an experiment the run's common sets, see
+    :meth:`share_samples`); ``alpha`` the quantile of Eq. 72;
     ``max_rejection_rounds`` bounds the rejection sampling of corrections
     (Eq. 69) at that many batches of ``n_trajectories`` (default: the domain's
     ``rejection_rounds``).  ``stats`` counts the answers per type and the
@@ -78,6 +123,20 @@ class OracleTeacher(Teacher):
                 f"oracle option demonstration must be one of {', '.join(self.DEMONSTRATIONS)}, got {demonstration!r}"
             )
         self.demonstration = demonstration
+        self.common: CommonSamples | None = None
+        self.answers = 0
+
+    def share_samples(self, common: CommonSamples | None) -> None:
+        """Draw T' from ``common`` (the run's common sample sets; the n-th answer uses
+        query index n) instead of the ``rng`` given to :meth:`answer`; ``None`` undoes it."""
+        self.common = common
+
+    def own_samples(self, query: Query, purpose: str, rng: np.random.Generator, attempt: int = 0) -> TrajectorySet:
+        """A uniform sample set T' of ``n_trajectories`` from the query's state: the run's
+        common set for this answer (:meth:`share_samples`), else drawn from ``rng``."""
+        if self.common is not None:
+            return self.common.draw(self.domain, query.state, self.n_trajectories, self.answers, purpose, attempt)
+        return self.domain.sample_trajectories(query.state, self.n_trajectories, rng)
 
     @staticmethod
     def register_answer(interaction: str, answer: Callable, *, replace: bool = False) -> None:
@@ -95,6 +154,7 @@ class OracleTeacher(Teacher):
                 f"OracleTeacher.register_answer({query.interaction!r}, answer)"
             )
         self.stats[query.interaction] += 1
+        self.answers += 1
         return ORACLE_ANSWERS.get(query.interaction)(self, query, rng)
 
 
@@ -106,7 +166,7 @@ def demonstration(teacher: OracleTeacher, query: Query, rng: np.random.Generator
     if teacher.demonstration == "query":
         shown = query.trajectories
         return shown[int(np.argmax(shown.phi @ teacher.w_star))]
-    own = teacher.domain.sample_trajectories(query.state, teacher.n_trajectories, rng)
+    own = teacher.own_samples(query, "demonstration", rng)
     return own[int(np.argmax(own.phi @ teacher.w_star))]
 
 
@@ -131,8 +191,8 @@ def correction(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -
     domain, n = teacher.domain, teacher.n_trajectories
     kept: list[TrajectorySet] = []
     count = 0
-    for _ in range(teacher.max_rejection_rounds):
-        batch = domain.sample_trajectories(query.state, n, rng)
+    for attempt in range(teacher.max_rejection_rounds):
+        batch = teacher.own_samples(query, "correction", rng, attempt)
         good = np.flatnonzero(batch.phi @ w > r_q)
         if good.size:
             kept.append(batch.take(good[: n - count]))
@@ -157,7 +217,7 @@ def correction(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -
 def binary(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> bool:
     """Eq. 72: positive iff the query's reward reaches the alpha quantile of the
     rewards of N fresh samples."""
-    fresh = teacher.domain.sample_trajectories(query.state, teacher.n_trajectories, rng)
+    fresh = teacher.own_samples(query, "binary", rng)
     rewards = fresh.phi @ teacher.w_star
     r_q = float(query.trajectories.phi[0] @ teacher.w_star)
     return bool(np.mean(rewards <= r_q) >= teacher.alpha)
