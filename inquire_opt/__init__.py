@@ -12,6 +12,9 @@ The public API is small:
   evaluation over conditions, agents, tasks and runs, parallel and resumable;
 - the data types :class:`Trajectory`, :class:`TrajectorySet`, :class:`Query`,
   :class:`Feedback`, :class:`Belief`, and :class:`FeedbackSet` for the likelihood;
+- :func:`load_records`, :func:`write_report`, :func:`report_folder`, :func:`report_campaign`
+  -- reading a run or campaign folder back and writing its tables and figures;
+  :class:`QueryRecord` -- what ``on_query`` receives after every query;
 - the registries ``INTERACTIONS``, ``DOMAINS``, ``SOLVERS``, ``BELIEFS``.
 """
 
@@ -34,9 +37,11 @@ from inquire_opt.learning.beliefs import BELIEFS, BeliefSampler, make_belief_sam
 from inquire_opt.learning.solvers import SOLVERS, SolverResult, SolverStatus, WeightSolver, make_solver
 from inquire_opt.paper import PAPER_COSTS
 from inquire_opt.reporting.curves import auc_table
+from inquire_opt.reporting.report import load_records, report_campaign, report_folder, write_report
 from inquire_opt.running.campaign import run_campaign
 from inquire_opt.running.config import CampaignConfig, Condition, ExperimentConfig
 from inquire_opt.running.experiment import run_experiment
+from inquire_opt.running.records import QueryRecord
 from inquire_opt.running.presets import fast_campaign, paper_campaign
 from inquire_opt.teachers.oracle import OracleTeacher
 
@@ -62,7 +67,12 @@ __all__ = [
     "make_teacher",
     "ExperimentConfig",
     "run_experiment",
+    "QueryRecord",
     "auc_table",
+    "load_records",
+    "write_report",
+    "report_folder",
+    "report_campaign",
     "Trajectory",
     "TrajectorySet",
     "Query",

@@ -15,7 +15,8 @@ def test_run_writes_folder_and_prints_auc_table(tmp_path, capsys):
     assert main(["run", "--domain", "parameter-estimation", *SMALL, "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "| inquire |" in printed and "| binary-only |" in printed
-    assert "2.98" in printed  # the paper's INQUIRE distance AUC beside ours
+    # intended change: a run of another scale shows no paper value, and says why
+    assert "2.98" not in printed and "K = 3 (paper 20), N = 30 (paper 1000)" in printed
     config = json.loads((out / "config.json").read_text())
     assert config["status"] == "finished" and config["n_trajectories"] == 30 and config["runs"] == 2
     with open(out / "records.csv", newline="") as fh:

@@ -7,6 +7,7 @@ import inquire_opt as io
 from inquire_opt.core.metrics import distance, performance
 from inquire_opt.reporting.curves import auc_table, cost_auc
 from inquire_opt.running.experiment import RECORD_FIELDS
+from inquire_opt.running.records import QUERY_FIELDS
 
 SMALL = dict(n_trajectories=40, n_weights=12, n_queries=4, runs=2, n_test_states=3)
 
@@ -21,7 +22,8 @@ def test_same_seed_gives_identical_records():
     b, _ = _records(seed=3)
     assert a == b
     assert len(a) == 4 * 2 * (4 + 1)  # 4 agents x 2 runs x (K + 1) indices
-    assert set(a[0]) == set(RECORD_FIELDS)
+    # intended change: records now also hold what was asked and learned (QUERY_FIELDS)
+    assert set(a[0]) == set(RECORD_FIELDS) | set(QUERY_FIELDS)
 
 
 def test_different_seed_gives_different_records():

@@ -103,8 +103,8 @@ def test_estimate_figure_draws_both_estimates(tmp_path):
     dashed line beside the mean's solid one, per agent and condition."""
     records = [{**r, "distance_mean": r["distance"], "distance_fit": 0.5 * float(r["distance"])} for r in make_records()]
     paths = write_figures(records, tmp_path / "figs")
-    assert paths[-1].name == "estimates.png"
-    check_png(paths[-1])
+    assert paths[-3].name == "estimates.png"
+    check_png(paths[-3])
     from inquire_opt.reporting.figures import plot_estimate_curves
 
     one = plot_estimate_curves(records, tmp_path / "one.png", conditions=["lds_changing"], agents=["inquire"])
@@ -112,14 +112,17 @@ def test_estimate_figure_draws_both_estimates(tmp_path):
 
 
 @pytest.mark.parametrize("stringly", [False, True], ids=["python-values", "csv-strings"])
-def test_write_figures_writes_four_valid_pngs(tmp_path, stringly):
+def test_write_figures_writes_five_valid_pngs_with_pdf_and_svg(tmp_path, stringly):
+    # intended change: one heatmap figure per INQUIRE agent (was both in interaction_types.png),
+    # and every figure also as PDF and SVG
     records = make_records()
     if stringly:
         records = as_csv(records)
     folder = tmp_path / "figs"
     paths = write_figures(records, folder)
-    assert [p.name for p in paths] == ["distance.png", "performance.png", "cost.png", "interaction_types.png"]
-    for p in paths:
+    stems = ["distance", "performance", "cost", "interaction_types_inquire", "interaction_types_inquire-weighted"]
+    assert [p.name for p in paths] == [f"{s}.{fmt}" for s in stems for fmt in ("png", "pdf", "svg")]
+    for p in paths[::3]:
         assert p.parent == folder
         check_png(p)
     assert sorted(p.name for p in folder.iterdir()) == sorted(p.name for p in paths), "temp files left behind"

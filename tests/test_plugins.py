@@ -132,7 +132,8 @@ def test_cli_runs_a_domain_type_teacher_and_solver_of_a_users_package(tmp_path):
     assert config["domain_options"] == {"spread": 0.5} and config["solver_options"] == {"candidates": 400}
     assert config["interactions"][-1] == "choice-of-three" and config["plugins"] == ["labplugins.triple"]
     rows = (out / "records.csv").read_text().splitlines()
-    assert any(",choice-of-three," in r for r in rows if r.startswith("choice-of-three-only"))
+    # records.csv leads with the condition column (intended: run folders carry it too)
+    assert any(",choice-of-three," in r for r in rows if r.split(",")[1] == "choice-of-three-only")
     # an unknown plugin module is a message, not a traceback
     bad = subprocess.run(cmd[:4] + ["--plugin", "labplugins.nope", "--out", str(tmp_path / "x")],
                          capture_output=True, text=True, env=_env(), timeout=60, cwd=str(ROOT))

@@ -38,7 +38,8 @@ def test_readme_extension_example_runs_from_the_cli_and_a_two_worker_campaign(tm
                           capture_output=True, text=True, env=_env(tmp_path), cwd=str(tmp_path), timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     records = (out / "records.csv").read_text().splitlines()
-    assert any(",best-of-three," in r for r in records if r.startswith("best-of-three-only"))
+    # records.csv leads with the condition column (intended: run folders carry it too)
+    assert any(",best-of-three," in r for r in records if r.split(",")[1] == "best-of-three-only")
     checked = subprocess.run([sys.executable, "-c", "import mylab\nfrom inquire_opt.testing import check_domain, "
                               "check_interaction\ncheck_domain(mylab.Reach())\ncheck_interaction(mylab.BestOfThree())"],
                              capture_output=True, text=True, env=_env(tmp_path), cwd=str(tmp_path), timeout=300)
@@ -58,3 +59,7 @@ def test_readme_extension_example_runs_from_the_cli_and_a_two_worker_campaign(tm
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     assert result["same"] and result["n"] == 2 * 2 * 2 * 7
     assert "best-of-three" in result["types"]
+    # the example's finish=io.report_campaign wrote the campaign's report
+    folder = tmp_path / "runs" / "mylab-campaign"
+    assert (folder / "auc.md").is_file() and (folder / "times.csv").is_file()
+    assert (folder / "figures" / "distance.png").is_file() and (folder / "figures" / "distance.svg").is_file()

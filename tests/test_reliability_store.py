@@ -367,7 +367,7 @@ def test_figures_are_written_with_the_ordinary_file_mode(tmp_path):
     umask = os.umask(0)
     os.umask(umask)
     for png in (run / "figures").iterdir():
-        assert png.suffix == ".png", png.name
+        assert png.suffix in (".png", ".pdf", ".svg"), png.name  # no temporary file left
         assert stat.S_IMODE(png.stat().st_mode) == 0o666 & ~umask
 
 

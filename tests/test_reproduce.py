@@ -12,7 +12,8 @@ from inquire_opt.paper import PAPER_AGENTS
 from inquire_opt.running.presets import PAPER_CONDITIONS
 from inquire_opt.cli import main
 
-FIGURES = ("distance.png", "performance.png", "cost.png", "interaction_types.png", "estimates.png")
+FIGURES = ("distance.png", "performance.png", "cost.png", "interaction_types_inquire.png",
+           "interaction_types_inquire-weighted.png", "estimates.png")
 
 
 @pytest.fixture(scope="module")
@@ -50,15 +51,35 @@ def test_fast_reproduce_has_the_paper_shape(fast_run):
     assert [r["interaction"] for r in sorted(dempref, key=lambda r: int(r["query"]))][1:] == ["demonstration"] * 3 + ["preference"] * 3
 
 
-def test_fast_reproduce_tables_sit_beside_the_paper(fast_run):
+def test_fast_reproduce_tables_compare_like_with_like(fast_run):
+    # intended change: the fast preset (K = 6, N = 40, M = 20, 2 runs) is not the paper's scale,
+    # so no paper value stands beside its cells, and the table and auc.csv say why
     md = (fast_run / "auc.md").read_text()
-    assert "(2.98)" in md  # INQUIRE's distance AUC on parameter estimation in the paper
+    assert "(2.98)" not in md and "K = 6 (paper 20), N = 40 (paper 1000), M = 20 (paper 100), runs = 2" in md
     with open(fast_run / "auc.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     cell = [r for r in rows if (r["condition"], r["agent"], r["metric"]) == ("lander_static", "binary-only", "distance")]
-    assert len(cell) == 1 and float(cell[0]["paper"]) == 6.61 and float(cell[0]["value"]) > 0
-    weighted = [r for r in rows if r["agent"] == "inquire-weighted" and r["metric"] == "cost" and r["condition"] == "lds_static"]
-    assert float(weighted[0]["paper"]) == 36.39
+    assert len(cell) == 1 and cell[0]["paper"] == "" and float(cell[0]["value"]) > 0
+    assert cell[0]["paper_note"].startswith("not the paper's scale: K = 6 (paper 20)")
+    pizza = [r for r in rows if r["condition"] == "pizza_static" and r["agent"] == "inquire"]
+    assert pizza and all(r["paper_note"] == "no paper value" for r in pizza)
+
+
+def test_tables_at_the_papers_scale_sit_beside_the_paper():
+    from inquire_opt.reporting.tables import auc_rows, format_auc_markdown
+
+    tables = {"lander_static": {"binary-only": {"distance": 6.0, "performance": 17.0, "cost": 60.0}},
+              "lds_static": {"inquire-weighted": {"distance": 3.0, "performance": 18.0, "cost": 30.0}}}
+    paper = {"n_queries": 20, "n_trajectories": 1000, "n_weights": 100, "runs": 10}
+    scales = {c: {a: paper for a in t} for c, t in tables.items()}
+    rows = {(r["condition"], r["agent"], r["metric"]): r for r in auc_rows(tables, scales)}
+    assert rows[("lander_static", "binary-only", "distance")]["paper"] == 6.61
+    assert rows[("lds_static", "inquire-weighted", "cost")]["paper"] == 36.39
+    assert "6.00 (6.61)" in format_auc_markdown(tables, scales=scales)
+    fewer = {c: {a: {**paper, "runs": 9} for a in t} for c, t in tables.items()}
+    row = [r for r in auc_rows(tables, fewer) if r["metric"] == "distance" and r["agent"] == "binary-only"][0]
+    assert row["paper"] is None and row["paper_note"] == "not the paper's scale: runs = 9 (paper 10)"
+    assert "(6.61)" not in format_auc_markdown(tables, scales=fewer)
 
 
 def test_report_redraws_the_same_tables(fast_run, tmp_path, capsys):

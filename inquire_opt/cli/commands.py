@@ -13,9 +13,12 @@ from inquire_opt.core.costs import parse_costs
 from inquire_opt.errors import ConfigurationError, InquireError
 from inquire_opt.registry import import_plugins
 from inquire_opt.reporting.curves import auc_table
-from inquire_opt.reporting.tables import write_auc_tables
+from inquire_opt._io import read_csv
+from inquire_opt.paper import condition_name
+from inquire_opt.reporting.tables import auc_scales, write_auc_tables
 from inquire_opt.running.config import ExperimentConfig
-from inquire_opt.running.experiment import RECORD_FIELDS, iter_units, prepare_run, run_unit
+from inquire_opt.running.experiment import iter_units, prepare_run, run_unit
+from inquire_opt.running.records import record_fields
 from inquire_opt.core.interactions import get_interaction
 from inquire_opt.running.progress import Progress
 from inquire_opt.running.store import CampaignFolder, RunFolder
@@ -59,35 +62,77 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
     ).resolve()
 
 
+#: what ``run --resume`` keeps of a folder's config.json besides the configuration itself
+_RUN_STATUS_KEYS = ("status", "provenance", "wall_seconds", "finished_units")
+
+
+def _resumed(args: argparse.Namespace):
+    """(config, folder, records, timings, earlier times, earlier wall seconds) of ``run --resume FOLDER``:
+    the folder's own configuration and the units it finished (a unit counts once units.csv has it)."""
+    from inquire_opt.cli.parser import build_parser
+
+    defaults = vars(build_parser().parse_args(["run"]))
+    given = [k for k, v in vars(args).items() if k not in ("resume", "quiet", "command") and v != defaults.get(k)]
+    if given:
+        raise ConfigurationError(f"--resume takes the run's own settings (its config.json): drop {sorted(given)}")
+    folder = RunFolder.open(args.resume)  # locked until the run ends
+    try:
+        saved = folder.read_config()
+        import_plugins(saved.get("plugins") or ())
+        config = ExperimentConfig.from_json({k: v for k, v in saved.items() if k not in _RUN_STATUS_KEYS}).resolve()
+        done = {(r["agent"], r["task"], r["run"]) for r in (read_csv(folder.path / "units.csv")
+                                                           if (folder.path / "units.csv").is_file() else [])}
+        records = [r for r in (read_csv(folder.path / "records.csv") if (folder.path / "records.csv").is_file() else [])
+                   if (r["agent"], r["task"], r["run"]) in done]
+        timings = [t for t in read_csv(folder.path / "units.csv")] if done else []
+        times = [t for t in (read_csv(folder.path / "times.csv") if (folder.path / "times.csv").is_file() else [])
+                 if (t["agent"], t["task"], t["run"]) in done]
+        wall = float(saved.get("wall_seconds") or 0.0) if isinstance(saved.get("wall_seconds"), (int, float)) else 0.0
+    except BaseException:
+        folder.close()
+        raise
+    return config, folder, records, timings, times, wall
+
+
 def run_command(args: argparse.Namespace) -> int:
-    config = _config(args)  # every check happens here, before anything is written
-    out = args.out or str(Path("runs") / f"{config.domain}-{datetime.now():%Y%m%d-%H%M%S}")
-    folder = RunFolder.create(out)  # locked until the run ends
+    if args.resume:
+        config, folder, records, timings, times, wall_before = _resumed(args)
+    else:
+        config = _config(args)  # every check happens here, before anything is written
+        out = args.out or str(Path("runs") / f"{config.domain}-{datetime.now():%Y%m%d-%H%M%S}")
+        folder = RunFolder.create(out)  # locked until the run ends
+        records, timings, times, wall_before = [], [], [], 0.0
     settings = config.to_json()
-    units = list(iter_units(config))
-    progress = Progress(len(units) * config.n_queries, label="queries", enabled=not args.quiet)
-    records, timings, cache, run_samples, started = [], [], {}, {}, time.perf_counter()
+    condition = condition_name(config.domain, config.static_state)
+    records = [{"condition": condition, **r} for r in records]  # a folder of an earlier version has none
+    finished = {(str(t["agent"]), str(t["task"]), str(t["run"])) for t in timings}
+    units = [u for u in iter_units(config) if (u.agent, str(u.task), str(u.run)) not in finished]
+    progress = Progress(max(1, len(units) * config.n_queries), label="queries", enabled=not args.quiet)
+    cache, run_samples, started = {}, {}, time.perf_counter()
+    n_before = len(timings)
     try:
         folder.write_config(settings, status="running")
-        domain, belief_sampler = config.make_domain(), config.make_belief_sampler()
+        domain, belief_sampler = config.make_domain(), config.make_belief_sampler(trusted=not args.resume)
         for unit in units:
             progress.status = f"{unit.agent} task {unit.task} run {unit.run}"
             if (unit.task, unit.run) not in run_samples:  # units come run by run: keep one run's sample sets
                 run_samples = {(unit.task, unit.run): prepare_run(config, unit.task, unit.run, domain)}
             unit_records, timing = run_unit(
                 config, unit, domain=domain, task_cache=cache, run_samples=run_samples[(unit.task, unit.run)],
-                belief_sampler=belief_sampler, on_query=progress.advance,
+                belief_sampler=belief_sampler, on_query=lambda record: progress.advance(),
             )
-            records += unit_records
+            records += [{"condition": condition, **r} for r in unit_records]
             timings.append(timing)
-            folder.write_records(records, RECORD_FIELDS)
-            folder.write_units(timings)
-        wall = time.perf_counter() - started
-        md = write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state)
+            folder.write_records(records, record_fields(records))
+            folder.write_units(timings, earlier_times=times)
+        wall = wall_before + time.perf_counter() - started
+        scales = auc_scales(records, {condition: settings})[condition]
+        md = write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state, scales)
         folder.write_config({**settings, "wall_seconds": wall}, status="finished")
     except KeyboardInterrupt:
         folder.write_config({**settings, "finished_units": len(timings)}, status="interrupted")
-        print(f"\ninterrupted: {len(timings)} of {len(units)} runs finished and saved in {folder.path}", file=sys.stderr)
+        print(f"\ninterrupted: {len(timings)} of {n_before + len(units)} runs finished and saved in {folder.path}; "
+              f"continue with: inquire-opt run --resume {folder.path}", file=sys.stderr)
         return 130
     except Exception as exc:  # the folder says how the run ended
         folder.write_config({**settings, "finished_units": len(timings)}, status=f"failed: {type(exc).__name__}: {exc}")
@@ -98,8 +143,6 @@ def run_command(args: argparse.Namespace) -> int:
     print(f"AUC on {config.domain}{condition}: {config.tasks} task(s) x {config.runs} run(s), K={config.n_queries}, "
           f"N={config.n_trajectories}, M={config.n_weights}; wall time {wall:.1f} s")
     print(md, end="")
-    if config.n_queries != 20:
-        print(f"note: the paper's AUCs sum K + 1 = 21 points; these sum {config.n_queries + 1}, so they compare only in shape.")
     print(f"results: {folder.path}")
     return 0
 
@@ -135,7 +178,7 @@ def reproduce_command(args: argparse.Namespace) -> int:
     import os
 
     from inquire_opt.running.campaign import run_campaign
-    from inquire_opt.reporting.report import write_report
+    from inquire_opt.reporting.report import report_campaign
 
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     if workers < 1:
@@ -157,28 +200,17 @@ def reproduce_command(args: argparse.Namespace) -> int:
         stamp = f"{datetime.now():%Y%m%d-%H%M%S}"
         out = args.out or str(Path("runs") / f"reproduce{'-fast' if args.fast else ''}-{stamp}")
     experiments = config.experiments()  # every check before anything is written
-    k = next(iter(experiments.values())).n_queries
     n_units = sum(len(c.agents) * c.runs * c.tasks for c in experiments.values())
     if not args.quiet:
         print(f"{config.name}: {len(experiments)} conditions, {n_units} learning runs, {workers} worker(s) "
               f"({args.backend}); folder {out}", file=sys.stderr)
-    progress: dict = {}
-
-    def on_progress(done: int, total: int, what: str) -> None:
-        if args.quiet:
-            return
-        bar = progress.get("bar")
-        if bar is None:
-            bar = progress["bar"] = Progress(total, label="steps", interval=60.0)
-        bar.advance(status=what)
-
-    def finish(folder, records, timings) -> None:
-        write_report(folder.path, records, timings, n_queries=k, write_records=True)
+    # time remaining from the expected cost of each remaining unit (per condition and agent)
+    bar = Progress(1, label="steps", interval=60.0, enabled=not args.quiet)
 
     try:
         result = run_campaign(config, out, resume=bool(args.resume), trusted=not args.resume, workers=workers,
                               backend=args.backend,
-                              on_progress=on_progress, finish=finish, rerun_damaged=args.rerun_damaged)
+                              progress=bar, finish=report_campaign, rerun_damaged=args.rerun_damaged)
     except InquireError:
         raise
     except (KeyboardInterrupt, Exception) as exc:  # a dead worker, a lost Ray node, a failed report
@@ -200,7 +232,15 @@ def reproduce_command(args: argparse.Namespace) -> int:
 def report_command(args: argparse.Namespace) -> int:
     from inquire_opt.reporting.report import report_folder
 
-    report = report_folder(args.folder, args.out)  # never rewrites records; --out only into a report folder
+    def names(text):
+        return tuple(n.strip() for n in text.split(",") if n.strip()) if text else None
+
+    options = {"conditions": names(args.conditions), "agents": names(args.agents), "formats": names(args.formats)}
+    # never rewrites records; --out only into a report folder
+    report = report_folder(args.folder, args.out, figure_options=options)
     print(report["markdown"], end="")
-    print(f"figures: {', '.join(str(p) for p in report['figures'])}")
+    figures = report["figures"]
+    if figures:
+        kinds = ", ".join(dict.fromkeys(p.suffix.lstrip(".") for p in figures))
+        print(f"figures ({kinds}): {figures[0].parent}: {', '.join(dict.fromkeys(p.stem for p in figures))}")
     return 0

@@ -18,7 +18,8 @@ run or a campaign and possibly read back from CSV (so every value may be a
 string).  A *unit* is one (task, run) of one agent in one condition; records
 without a ``condition`` (those of ``inquire-opt run``) are one condition, "".
 Means and standard deviations are over units, ignoring missing (NaN) values;
-standard deviations are population ones (ddof=0).
+standard deviations are population ones (ddof=0) unless asked otherwise (the figures'
+bands use the sample standard deviation, ddof=1).
 """
 
 from __future__ import annotations
@@ -172,16 +173,17 @@ def cost_steps(unit_map: UnitMap, max_cost: int = COST_AUC_MAX, where: str = "")
     return steps
 
 
-def mean_std(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Column mean, population std and count of the finite values of ``x`` (units, points);
-    NaN where a column has none, without empty-slice warnings."""
+def mean_std(x: np.ndarray, ddof: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Column mean, standard deviation (population with ``ddof=0``, sample with ``ddof=1``) and
+    count of the finite values of ``x`` (units, points); NaN where a column has too few values,
+    without empty-slice warnings."""
     valid = np.isfinite(x)
     n = valid.sum(axis=0)
     filled = np.where(valid, x, 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.where(n > 0, filled.sum(axis=0) / np.maximum(n, 1), math.nan)
         dev = np.where(valid, x - mean, 0.0)
-        std = np.where(n > 0, np.sqrt((dev**2).sum(axis=0) / np.maximum(n, 1)), math.nan)
+        std = np.where(n > ddof, np.sqrt((dev**2).sum(axis=0) / np.maximum(n - ddof, 1)), math.nan)
     return mean, std, n
 
 

@@ -21,7 +21,24 @@ from inquire_opt.running.config import Condition
 from inquire_opt.running.experiment import Unit, run_unit
 from inquire_opt.running.store import CampaignFolder
 
-__all__ = ["load_records", "published_units", "rerun_unit"]
+__all__ = ["load_records", "load_configs", "published_units", "rerun_unit"]
+
+
+def load_configs(folder: "str | os.PathLike") -> dict[str, dict]:
+    """condition -> the resolved settings (``ExperimentConfig.to_json()`` of a campaign's
+    condition, or a run folder's ``config.json``) of a campaign or run folder; the tables
+    read N and M from them.  A malformed folder is a :class:`ConfigurationError`."""
+    path = Path(folder)
+    if (path / "campaign.json").is_file():
+        try:
+            experiments = CampaignFolder(path).config().experiments()
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"{path / 'campaign.json'}: {exc}") from None
+        return {c: cfg.to_json() for c, cfg in experiments.items()}
+    if (path / "config.json").is_file():
+        config = _run_config(path / "config.json")
+        return {Condition(config["domain"], config.get("static_state", False)).name: config}
+    raise ConfigurationError(f"{str(path)!r} has neither campaign.json nor config.json")
 
 
 def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], int | None]:

@@ -2,8 +2,10 @@
 
 - :func:`interaction_fractions`: per (condition, agent), the fraction of (task,
   run) units that asked each type at each query 1..K;
-- :func:`plot_interaction_heatmaps`: those fractions as heatmaps, INQUIRE
-  unweighted and cost-weighted by default.
+- :func:`plot_interaction_heatmaps`: those fractions as heatmaps, a block of panels per
+  agent (one agent per figure in :func:`figures.write_figures`), every panel with the
+  same rows: the types asked in any drawn condition, grey where no agent asked a type in
+  that condition.
 """
 
 from __future__ import annotations
@@ -18,13 +20,14 @@ from matplotlib.ticker import MaxNLocator
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.reporting.curves import UnitMap, units
 from inquire_opt.reporting.ordering import select
-from inquire_opt.reporting.style import grid_shape, new_figure, save
+from inquire_opt.reporting.style import agent_label, condition_label, grid_shape, n_text, new_figure, save, titled
 
-__all__ = ["INTERACTION_TYPES", "interaction_fractions", "plot_interaction_heatmaps"]
+__all__ = ["INTERACTION_TYPES", "HEATMAP_AGENTS", "interaction_fractions", "plot_interaction_heatmaps"]
 
 INTERACTION_TYPES = ("demonstration", "preference", "correction", "binary")
 
-_WEIGHTING_LABELS = {"inquire": "unweighted", "inquire-weighted": "cost-weighted"}
+#: the agents whose heatmaps the report draws: INQUIRE unweighted and cost-weighted (Fig. 1)
+HEATMAP_AGENTS = ("inquire", "inquire-weighted")
 
 
 def _type_order(types: Iterable[str]) -> tuple[str, ...]:
@@ -80,12 +83,15 @@ def plot_interaction_heatmaps(
     records: Sequence[Mapping],
     path,
     *,
-    agents: Sequence[str] = ("inquire", "inquire-weighted"),
+    agents: Sequence[str] = HEATMAP_AGENTS,
     conditions: Sequence[str] | None = None,
     title: str | None = None,
+    also: Sequence[str] = (),
 ):
-    """Fig. 1: per agent (rows; absent agents skipped) and condition (columns), the fraction of
-    (task, run) units that asked each interaction type at each query 1..K.
+    """Fig. 1: per agent (a block of rows; absent agents skipped) and condition (panels), the
+    fraction of (task, run) units that asked each interaction type at each query 1..K.  Every
+    panel has the same rows (the types asked in any drawn condition); a type no agent asked in
+    a condition is grey there.  Written to ``path`` and in the formats ``also`` beside it.
 
     If none of ``agents`` is in the records the figure says so instead of failing,
     so that :func:`figures.write_figures` works for campaigns without INQUIRE agents."""
@@ -97,32 +103,35 @@ def plot_interaction_heatmaps(
         fig.text(
             0.5, 0.5, f"no records for agent(s) {list(agents)}\nin condition(s) {conds}", ha="center", va="center"
         )
-        return save(fig, path)
+        return save(fig, path, also)
 
-    types_by_cond = {c: _condition_types(by_key, c) for c in conds}
+    asked_by_cond = {c: set(_condition_types(by_key, c)) for c in conds}
+    types = _type_order(t for asked in asked_by_cond.values() for t in asked)  # the same rows in every panel
     # conditions wrap after MAX_COLS columns; each agent gets its own block of rows
     rows_per_agent, ncols = grid_shape(len(conds))
-    n_types = max(2, max(len(t) for t in types_by_cond.values()))
+    n_types = max(2, len(types))
     nrows = len(ags) * rows_per_agent
-    fig = new_figure((3.6 * ncols + 1.4, nrows * (0.42 * n_types + 1.3) + 0.6))
+    fig = new_figure((3.4 * ncols + 2.6, nrows * (0.42 * n_types + 1.3) + 1.4))
     grid = fig.subplots(nrows, ncols, squeeze=False)
     cmap = colormaps["viridis"].with_extremes(bad="#dddddd")
     image = None
     used = []
+    counts = []
     for i, agent in enumerate(ags):
-        label = f"{agent} ({_WEIGHTING_LABELS[agent]})" if agent in _WEIGHTING_LABELS else agent
+        label = agent_label(agent)
         block = grid[i * rows_per_agent : (i + 1) * rows_per_agent].ravel()
         for ax in block[len(conds) :]:
             ax.set_visible(False)
         for ax, cond in zip(block, conds):
             used.append(ax)
-            types = types_by_cond[cond]
             if (cond, agent) not in by_key or not types:
                 ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes, color="0.4")
                 ax.set_xticks([])
                 ax.set_yticks([])
             else:
                 frac = _fractions(by_key[(cond, agent)], types)
+                frac[[t not in asked_by_cond[cond] for t in types]] = math.nan  # not asked there: grey
+                counts.append(len(by_key[(cond, agent)]))
                 k = frac.shape[1]
                 image = ax.imshow(
                     np.ma.masked_invalid(frac),
@@ -137,9 +146,12 @@ def plot_interaction_heatmaps(
                 ax.xaxis.set_major_locator(MaxNLocator(integer=True, nbins=min(k, 10)))
                 ax.set_xlim(0.5, k + 0.5)
                 ax.set_xlabel("queries")
-            ax.set_title(f"{cond}\n{label}", fontsize=9)
+            ax.set_title(condition_label(cond) + (f"\n{label}" if len(ags) > 1 else ""), fontsize=9)
     if image is not None:
         cbar = fig.colorbar(image, ax=used, shrink=0.9)
-        cbar.set_label("fraction of (task, run) units")
-    fig.suptitle(title if title is not None else "interaction type selected per query (unweighted vs cost-weighted)")
-    return save(fig, path)
+        cbar.set_label("fraction of runs")
+    names = " and ".join(agent_label(a) for a in ags)
+    caption = (f"Colour: the fraction of the {n_text(counts or [0])} that asked the type at that "
+               "query; grey: no agent asked that type in that condition.")
+    titled(fig, title if title is not None else f"Interaction type {names} asks at each query", caption)
+    return save(fig, path, also)

@@ -2,10 +2,12 @@
 
 :func:`write_report` writes the derived files into a folder:
 
-    auc.csv         condition, agent, metric, value, paper: the AUC of every curve beside Fig. 4
+    auc.csv         condition, agent, metric, value, paper, paper_note: the AUC of every curve
+                    beside Fig. 4 (the paper's value only for cells of its scale; the note says why not)
     auc.md          the same as Markdown: one table per metric, a column per condition,
                     each cell "ours (paper)"
-    figures/        distance.png, performance.png, cost.png (Figs. 2-3), interaction_types.png (Fig. 1)
+    figures/        the curves (Figs. 2-3) and the interaction-type heatmaps (Fig. 1), each as
+                    PNG, PDF and SVG (:func:`inquire_opt.reporting.figures.write_figures`)
 
 and, only when asked (``write_records``: a campaign writing its own folder, or a
 report folder made by :func:`report_folder`), ``records.csv`` (every column of
@@ -18,7 +20,7 @@ is empty, absent, or a report folder it made before (marked by
 
 The tables are :mod:`inquire_opt.reporting.tables`', the figures
 :mod:`inquire_opt.reporting.figures`'.  :func:`load_records`,
-:func:`published_units` and :func:`rerun_unit` (which read folders back) live in
+:func:`published_units` and :func:`rerun_unit` and :func:`load_configs` (which read folders back) live in
 :mod:`inquire_opt.reporting.folders` and are importable from here too.
 """
 
@@ -31,40 +33,59 @@ from typing import Mapping, Sequence
 
 from inquire_opt._io import atomic_write_bytes, atomic_write_text, check_inside, csv_text
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.reporting.folders import load_records, published_units, rerun_unit
-from inquire_opt.reporting.tables import auc_by_condition, auc_rows, format_auc_markdown
-from inquire_opt.running.store import CAMPAIGN_RECORD_FIELDS
+from inquire_opt.reporting.folders import load_configs, load_records, published_units, rerun_unit
+from inquire_opt.reporting.tables import auc_by_condition, auc_rows, auc_scales, format_auc_markdown
+from inquire_opt.running.records import TIME_FIELDS, record_fields, time_rows, unit_rows
 
-__all__ = ["write_report", "report_folder", "REPORT_MARKER", "load_records", "published_units", "rerun_unit"]
+__all__ = ["write_report", "report_folder", "report_campaign", "REPORT_MARKER", "load_records", "load_configs",
+           "published_units", "rerun_unit"]
 
 #: the file that marks a folder made by ``inquire-opt report --out``
 REPORT_MARKER = ".inquire-opt-report"
 
 
 def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timings: Sequence[Mapping] = (), *,
-                 n_queries: int | None = None, figures: bool = True, write_records: bool = False) -> dict:
+                 n_queries: int | None = None, figures: bool = True, write_records: bool = False,
+                 configs: Mapping[str, Mapping] | None = None, figure_options: Mapping | None = None) -> dict:
     """Write the tables and figures of ``records`` into ``folder`` (and ``records.csv`` /
-    ``units.csv`` only with ``write_records``); returns
-    ``{"tables": ..., "markdown": ..., "figures": [paths]}``."""
+    ``units.csv`` / ``times.csv`` only with ``write_records``); returns
+    ``{"tables": ..., "markdown": ..., "figures": [paths]}``.
+
+    ``configs`` (condition -> its configuration, e.g. :func:`load_configs`) gives N and M,
+    without which no paper value is shown (a table compares like with like);
+    ``figure_options`` go to :func:`inquire_opt.reporting.figures.write_figures`
+    (``conditions``, ``agents``, ``formats``)."""
     path = Path(folder)
     tables = auc_by_condition(records)  # bad records fail here, before anything is written
-    md = format_auc_markdown(tables, n_queries=n_queries)
+    scales = auc_scales(records, configs)
+    if figures and figure_options:  # so do bad figure options
+        from inquire_opt.reporting.figures import check_figure_options
+
+        check_figure_options(records, **dict(figure_options))
+    md = format_auc_markdown(tables, n_queries=n_queries, scales=scales)
     try:
         path.mkdir(parents=True, exist_ok=True)
-        for derived in ("records.csv", "units.csv", "auc.csv", "auc.md", "figures"):
+        for derived in ("records.csv", "units.csv", "times.csv", "auc.csv", "auc.md", "figures"):
             check_inside(path, path / derived)  # no symbolic link out of the folder
         if write_records:
-            fields = list(dict.fromkeys([*CAMPAIGN_RECORD_FIELDS, *(k for r in records for k in r)]))
+            fields = record_fields(records)
             atomic_write_text(path / "records.csv", csv_text(records, fields))
             if timings:
-                atomic_write_text(path / "units.csv", csv_text(timings, list(dict.fromkeys(k for t in timings for k in t))))
-        atomic_write_text(path / "auc.csv", csv_text(auc_rows(tables), ["condition", "agent", "metric", "value", "paper"]))
+                rows = unit_rows(timings)
+                atomic_write_text(path / "units.csv", csv_text(rows, list(dict.fromkeys(k for t in rows for k in t))))
+                times = time_rows(timings)
+                if times:
+                    atomic_write_text(path / "times.csv", csv_text(times, ["condition", "agent", "task", "run",
+                                                                          *TIME_FIELDS]))
+        atomic_write_text(path / "auc.csv", csv_text(auc_rows(tables, scales),
+                                                         ["condition", "agent", "metric", "value", "paper",
+                                                          "paper_note"]))
         atomic_write_text(path / "auc.md", md)
         paths = []
         if figures:
             from inquire_opt.reporting.figures import write_figures  # matplotlib only when drawing
 
-            paths = write_figures(records, path / "figures")
+            paths = write_figures(records, path / "figures", **dict(figure_options or {}))
     except OSError as exc:
         raise ConfigurationError(f"cannot write the report into {str(path)!r}: {exc.strerror or exc}") from None
     except ValueError as exc:  # check_inside
@@ -72,7 +93,18 @@ def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timing
     return {"tables": tables, "markdown": md, "figures": paths}
 
 
-def report_folder(folder: "str | os.PathLike", out: "str | os.PathLike | None" = None, *, figures: bool = True) -> dict:
+def report_campaign(folder, records: Sequence[Mapping], timings: Sequence[Mapping]) -> dict:
+    """The ``finish`` of :func:`inquire_opt.run_campaign` that ``inquire-opt reproduce`` uses:
+    the campaign's tables, figures, ``records.csv``, ``units.csv`` and ``times.csv`` in its
+    folder (``folder``: a :class:`CampaignFolder` or a path)."""
+    path = Path(getattr(folder, "path", folder))
+    configs = load_configs(path)
+    k = max((c.get("n_queries", 0) for c in configs.values()), default=None)
+    return write_report(path, records, timings, n_queries=k, write_records=True, configs=configs)
+
+
+def report_folder(folder: "str | os.PathLike", out: "str | os.PathLike | None" = None, *, figures: bool = True,
+                  figure_options: Mapping | None = None) -> dict:
     """``inquire-opt report FOLDER [--out OUT]``: the report of ``folder``'s records, in
     place (derived files only) or into ``out`` (see the module docstring)."""
     source = Path(folder)
@@ -81,8 +113,9 @@ def report_folder(folder: "str | os.PathLike", out: "str | os.PathLike | None" =
     if not in_place:
         _check_report_out(target)
     records, timings, k = load_records(source)
+    options = {"n_queries": k, "figures": figures, "configs": load_configs(source), "figure_options": figure_options}
     if in_place:
-        return write_report(source, records, timings, n_queries=k, figures=figures)
+        return write_report(source, records, timings, **options)
     try:
         target.mkdir(parents=True, exist_ok=True)
         atomic_write_text(target / REPORT_MARKER, json.dumps({"report_of": str(source.resolve())}) + "\n")
@@ -90,12 +123,12 @@ def report_folder(folder: "str | os.PathLike", out: "str | os.PathLike | None" =
             copy = False  # records from unit files: written from them below
         else:  # a copy of the saved records, byte for byte (every column kept)
             copy = True
-            for name in ("records.csv", "units.csv"):
+            for name in ("records.csv", "units.csv", "times.csv"):
                 if (source / name).is_file():
                     atomic_write_bytes(target / name, (source / name).read_bytes())
     except OSError as exc:
         raise ConfigurationError(f"cannot write the report into {str(target)!r}: {exc.strerror or exc}") from None
-    return write_report(target, records, timings, n_queries=k, figures=figures, write_records=not copy)
+    return write_report(target, records, timings, write_records=not copy, **options)
 
 
 def _check_report_out(target: Path) -> None:

@@ -12,7 +12,10 @@ AUCs are those of :mod:`inquire_opt.reporting.curves`).
   condition column), :func:`format_auc_table` (a row per agent, each metric
   beside the paper's value) and :func:`write_auc_tables`.
 
-Every paper value comes from :func:`paper_cell`.
+Every paper value comes from :func:`paper_cell`, and it is shown only beside a cell of
+the paper's scale (:func:`paper_mismatch`: K, N, M and the number of runs as in
+:data:`inquire_opt.paper.PAPER_CONFIG`); elsewhere the ``paper`` column is empty and
+``paper_note`` says why.  The scale of each cell comes from :func:`auc_scales`.
 """
 
 from __future__ import annotations
@@ -23,13 +26,15 @@ from typing import Mapping, Sequence
 
 from inquire_opt._io import atomic_write_text, csv_text
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.paper import PAPER_COLUMNS, condition_name, paper_value
+from inquire_opt.paper import PAPER_COLUMNS, PAPER_CONFIG, condition_name, paper_value
 from inquire_opt.reporting.curves import describe, unit_auc, units
 from inquire_opt.reporting.ordering import order_agents, order_conditions
 
 __all__ = [
     "METRICS",
     "paper_cell",
+    "paper_mismatch",
+    "auc_scales",
     "auc_by_condition",
     "auc_rows",
     "format_auc_markdown",
@@ -43,6 +48,56 @@ _BETTER = {"distance": "lower is better", "performance": "higher is better", "co
 
 #: condition -> agent -> metric -> AUC
 Tables = Mapping[str, Mapping[str, Mapping[str, float]]]
+#: condition -> agent -> {"n_queries", "n_trajectories", "n_weights", "runs"}
+Scales = Mapping[str, Mapping[str, Mapping[str, int | None]]]
+
+#: what must equal the paper's for its value to stand beside ours, and its short name
+_SCALE = (("n_queries", "K"), ("n_trajectories", "N"), ("n_weights", "M"), ("runs", "runs"))
+_PAPER_SCALE = {**{k: PAPER_CONFIG[k] for k in ("n_queries", "n_trajectories", "n_weights")},
+                "runs": PAPER_CONFIG["runs"] * PAPER_CONFIG["tasks"]}
+
+
+def paper_mismatch(scale: Mapping[str, int | None] | None) -> str:
+    """Why the paper's value cannot stand beside a cell of ``scale`` (K ``n_queries``, N
+    ``n_trajectories``, M ``n_weights``, and ``runs``: the learning runs, tasks x runs, the
+    cell averages); ``""`` when all four are the paper's (K = 20, N = 1000, M = 100, 10 runs)."""
+    if scale is None:
+        return "scale unknown (K, N, M, runs)"
+    diffs = [f"{label} = {'?' if scale.get(key) is None else scale.get(key)} (paper {_PAPER_SCALE[key]})"
+             for key, label in _SCALE if scale.get(key) != _PAPER_SCALE[key]]
+    return ", ".join(diffs)
+
+
+def auc_scales(records: Sequence[Mapping], configs: Mapping[str, Mapping] | None = None) -> dict:
+    """condition -> agent -> scale of that cell: K (the largest query index) and runs (the
+    (task, run) units) counted in ``records``, N and M from ``configs`` (condition -> a mapping
+    with ``n_trajectories`` and ``n_weights``, e.g. an :class:`ExperimentConfig`'s ``to_json()``;
+    None where unknown)."""
+    configs = configs or {}
+    out: dict = {}
+    for (cond, agent), unit_map in units(records, ("distance",), purpose="AUC tables").items():
+        config = configs.get(cond, {})
+        out.setdefault(cond, {})[agent] = {
+            "n_queries": max(max(u) for u in unit_map.values()),
+            "n_trajectories": config.get("n_trajectories"),
+            "n_weights": config.get("n_weights"),
+            "runs": len(unit_map),
+        }
+    return out
+
+
+def _shown_paper(scales: Scales | None, metric: str, agent: str, cond: str) -> tuple[float | None, str]:
+    """(the paper's value to show, or None; the note of an empty paper cell)."""
+    paper = paper_cell(metric, agent, cond)
+    if paper is None:
+        return None, "no paper value"
+    if cond == "mean":
+        why = sorted({paper_mismatch((scales or {}).get(c, {}).get(agent)) for c in PAPER_COLUMNS
+                      if paper_cell(metric, agent, c) is not None} - {""})
+        why = "; ".join(why)
+    else:
+        why = paper_mismatch((scales or {}).get(cond, {}).get(agent))
+    return (paper, "") if not why else (None, f"not the paper's scale: {why}")
 
 
 def paper_cell(metric: str, agent: str, condition: str) -> float | None:
@@ -74,22 +129,24 @@ def _our_mean(tables: Tables, metric: str, agent: str) -> float | None:
     return sum(tables[c][agent][metric] for c in cells) / len(cells)
 
 
-def auc_rows(tables: Tables) -> list[dict]:
-    """Long rows: condition, agent, metric, value, paper (the mean rows use condition "mean")."""
+def auc_rows(tables: Tables, scales: Scales | None = None) -> list[dict]:
+    """Long rows: condition, agent, metric, value, paper, paper_note (the mean rows use
+    condition "mean"); ``paper`` is empty unless the cell's scale (``scales``, from
+    :func:`auc_scales`) is the paper's, and ``paper_note`` then says why."""
     rows = []
     agents = order_agents(a for t in tables.values() for a in t)
     for metric in METRICS:
         for agent in agents:
             for cond, table in tables.items():
                 if agent in table:
-                    rows.append(
-                        {"condition": cond, "agent": agent, "metric": metric, "value": table[agent].get(metric),
-                         "paper": paper_cell(metric, agent, cond)}
-                    )
+                    paper, note = _shown_paper(scales, metric, agent, cond)
+                    rows.append({"condition": cond, "agent": agent, "metric": metric,
+                                 "value": table[agent].get(metric), "paper": paper, "paper_note": note})
             mean = _our_mean(tables, metric, agent)
             if mean is not None:
+                paper, note = _shown_paper(scales, metric, agent, "mean")
                 rows.append({"condition": "mean", "agent": agent, "metric": metric, "value": mean,
-                             "paper": paper_cell(metric, agent, "mean")})
+                             "paper": paper, "paper_note": note})
     return rows
 
 
@@ -97,9 +154,21 @@ def _number(x) -> str:
     return "" if x is None else f"{x:.2f}"
 
 
-def format_auc_markdown(tables: Tables, *, n_queries: int | None = None) -> str:
+def _scale_note(tables: Tables, scales: Scales | None) -> str | None:
+    """The sentence under a table whose paper values are (partly) withheld, or None."""
+    why = sorted({paper_mismatch((scales or {}).get(c, {}).get(a)) for c, t in tables.items() for a in t
+                  if any(paper_cell(m, a, c) is not None for m in METRICS)} - {""})
+    if not why:
+        return None
+    return ("The paper's values are shown only beside cells of its scale (K = 20 queries, N = 1000, M = 100, "
+            f"10 runs); these cells have {'; '.join(why)}, so their paper values are left out.")
+
+
+def format_auc_markdown(tables: Tables, *, n_queries: int | None = None, scales: Scales | None = None) -> str:
     """One Markdown table per metric: a row per agent, a column per condition (and
-    the mean over the paper's columns when all are present), cells "ours (paper)"."""
+    the mean over the paper's columns when all are present), cells "ours (paper)" where
+    the cell has the paper's scale (``scales``), "ours" alone elsewhere, with a sentence
+    saying why.  ``n_queries`` is not used (the scales hold K); kept for callers."""
     conditions = list(tables)
     agents = order_agents(a for t in tables.values() for a in t)
     show_mean = all(c in tables for c in PAPER_COLUMNS)
@@ -117,52 +186,64 @@ def format_auc_markdown(tables: Tables, *, n_queries: int | None = None) -> str:
         out.append("| " + " | ".join(head) + " |")
         out.append("|---|" + "---:|" * (len(head) - 1))
         for agent in agents:
-            cells = [cell(tables[c].get(agent, {}).get(metric), paper_cell(metric, agent, c)) for c in conditions]
+            cells = [cell(tables[c].get(agent, {}).get(metric), _shown_paper(scales, metric, agent, c)[0])
+                     for c in conditions]
             if show_mean:
-                cells.append(cell(_our_mean(tables, metric, agent), paper_cell(metric, agent, "mean")))
+                cells.append(cell(_our_mean(tables, metric, agent), _shown_paper(scales, metric, agent, "mean")[0]))
             out.append(f"| {agent} | " + " | ".join(cells) + " |")
         out.append("")
     out.append(
         "AUC: the mean curve summed over query indices 0..K; cost: distance summed over cumulative costs 0..200. "
         "The paper's INQUIRE cost value is its cost-weighted condition, shown on inquire-weighted."
     )
-    if n_queries is not None and n_queries != 20:
-        out.append(f"These runs have K = {n_queries} queries, the paper's 20: the sums compare in shape only.")
+    note = _scale_note(tables, scales)
+    if note:
+        out.append(note)
     return "\n".join(out) + "\n"
 
 
 # ----------------------------------------------------------------- one condition (a run folder)
 
 
-def condition_rows(table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool) -> list[dict]:
-    """Rows (agent, metric, value, paper) of one condition's ``table`` (agent -> metric -> AUC):
-    :func:`auc_rows` of that condition alone, by agent in ``table``'s order, then by metric."""
+def condition_rows(table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool,
+                   scales: Mapping[str, Mapping] | None = None) -> list[dict]:
+    """Rows (agent, metric, value, paper, paper_note) of one condition's ``table`` (agent ->
+    metric -> AUC; ``scales``: agent -> scale): :func:`auc_rows` of that condition alone, by
+    agent in ``table``'s order, then by metric."""
     condition = condition_name(domain, static_state)
     agents = list(table)
-    rows = [r for r in auc_rows({condition: table}) if r["condition"] == condition]
+    rows = [r for r in auc_rows({condition: table}, {condition: scales or {}}) if r["condition"] == condition]
     rows.sort(key=lambda r: (agents.index(r["agent"]), METRICS.index(r["metric"])))
-    return [{k: r[k] for k in ("agent", "metric", "value", "paper")} for r in rows]
+    return [{k: r[k] for k in ("agent", "metric", "value", "paper", "paper_note")} for r in rows]
 
 
-def format_auc_table(table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool) -> str:
-    """A Markdown table: one row per agent, each metric beside the paper's value."""
+def format_auc_table(table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool,
+                     scales: Mapping[str, Mapping] | None = None) -> str:
+    """A Markdown table: one row per agent, each metric beside the paper's value where the
+    agent's runs have the paper's scale (``scales``: agent -> scale), with a sentence saying
+    why the others are empty."""
     head = "| agent | " + " | ".join(f"{m} | paper" for m in METRICS) + " |"
     rule = "|---|" + "---:|---:|" * len(METRICS)
     cells: dict[str, list[str]] = {}
-    for r in condition_rows(table, domain, static_state):
+    for r in condition_rows(table, domain, static_state, scales):
         cells.setdefault(r["agent"], []).extend([_number(r["value"]), _number(r["paper"])])
     lines = [head, rule] + [f"| {agent} | " + " | ".join(c) + " |" for agent, c in cells.items()]
     lines.append("")
     lines.append("AUC over query indices 0..K (distance: lower is better; performance: higher is better);")
     lines.append("cost: distance summed over cumulative costs 0..200 (lower is better).")
+    note = _scale_note({condition_name(domain, static_state): table},
+                       {condition_name(domain, static_state): scales or {}})
+    if note:
+        lines.append(note)
     return "\n".join(lines) + "\n"
 
 
-def write_auc_tables(folder, table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool) -> str:
+def write_auc_tables(folder, table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool,
+                     scales: Mapping[str, Mapping] | None = None) -> str:
     """Write ``auc.csv`` and ``auc.md`` of one condition into ``folder``; returns the Markdown."""
     path = Path(folder)
-    md = format_auc_table(table, domain, static_state)
-    rows = condition_rows(table, domain, static_state)
-    atomic_write_text(path / "auc.csv", csv_text(rows, ["agent", "metric", "value", "paper"]))
+    md = format_auc_table(table, domain, static_state, scales)
+    rows = condition_rows(table, domain, static_state, scales)
+    atomic_write_text(path / "auc.csv", csv_text(rows, ["agent", "metric", "value", "paper", "paper_note"]))
     atomic_write_text(path / "auc.md", md)
     return md

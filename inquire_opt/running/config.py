@@ -92,7 +92,9 @@ class ExperimentConfig:
     solver: str = "gradient-ascent"
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     domain_options: Mapping[str, Any] = field(default_factory=dict)
-    performance: str = "optimise"  # or "samples": see the module docstring
+    #: "samples" (the paper's metric, the default of run and reproduce alike) or "optimise":
+    #: see :mod:`inquire_opt.running.experiment`
+    performance: str = "samples"
     acquisition: str = "information-gain"
     agent_options: Mapping[str, Any] = field(default_factory=dict)
     teacher: str = "oracle"
@@ -346,6 +348,7 @@ class CampaignConfig:
         :data:`FINGERPRINT_SCHEMA`; a new field whose default keeps the old behaviour
         leaves the fingerprints of existing campaigns as they were."""
         defaults = {f.name: _canonical(_field_default(f)) for f in fields(ExperimentConfig)}
+        defaults.update(_FINGERPRINT_DEFAULTS)  # defaults that changed: hashed as before
         experiments = {}
         for name, cfg in self.experiments().items():
             values = _canonical(cfg.to_json())
@@ -353,6 +356,11 @@ class CampaignConfig:
         text = json.dumps({"schema": FINGERPRINT_SCHEMA, "experiments": experiments}, sort_keys=True,
                           separators=(",", ":"), default=jsonable)
         return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+#: defaults the fingerprint keeps as they were when a default changed, so the fingerprints
+#: of existing campaigns stay valid (performance was "optimise" before it became "samples")
+_FINGERPRINT_DEFAULTS = {"performance": "optimise"}
 
 
 def _field_default(f) -> Any:

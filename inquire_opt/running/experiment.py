@@ -13,7 +13,11 @@ are for, so the records do not depend on the order units run in:
 - ``(3, task, run, k)``: the N trajectories sampled from query state k of a run,
   shared by every agent (common random numbers: agents are compared on the
   same sample sets, and a campaign samples each set once, not once per agent);
-- ``(4, task, x)``: the N trajectories of test state x (``performance="samples"``).
+- ``(4, task, x)``: the N trajectories of test state x (``performance="samples"``);
+- ``(6, task, run, k, purpose, round)``: the oracle's own uniform sample sets T' at
+  query k of a run (demonstration, binary threshold, each rejection-sampling round
+  of a correction), shared by every agent's oracle in the run (common random
+  numbers, :class:`~inquire_opt.teachers.oracle.CommonSamples`).
 
 Every agent thus sees the same tasks, test states, ground truths, query
 states and sample sets, and adding an agent changes no other agent's records.
@@ -46,7 +50,9 @@ from inquire_opt.core.metrics import distance, performance
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.agents import make_agent
 from inquire_opt.running.config import PERFORMANCE_MODES, ExperimentConfig
+from inquire_opt.running.records import RECORD_FIELDS, OnQuery, QueryRecord, query_columns
 from inquire_opt.running.seeds import agent_key, rng_for
+from inquire_opt.teachers.oracle import CommonSamples
 
 __all__ = [
     "ExperimentConfig",
@@ -59,28 +65,8 @@ __all__ = [
     "run_experiment",
     "RECORD_FIELDS",
     "PERFORMANCE_MODES",
+    "QueryRecord",
 ]
-
-RECORD_FIELDS = (
-    "agent",
-    "task",
-    "run",
-    "query",
-    "interaction",
-    "gain",
-    "cost",
-    "cumulative_cost",
-    "distance",
-    "performance",
-    "above_optimum",
-    "spread",
-    "estimate_status",
-    "distance_mean",
-    "distance_fit",
-    "performance_mean",
-    "performance_fit",
-    "estimate_iterations",
-)
 
 
 @dataclass(frozen=True)
@@ -171,14 +157,20 @@ def run_unit(
     task_cache: dict | None = None,
     run_samples: list | None = None,
     belief_sampler=None,
-    on_query: Callable[[], None] | None = None,
+    on_query: OnQuery | None = None,
+    oracle_samples: dict | None = None,
 ) -> tuple[list[dict], dict]:
     """Algorithm 3 for one unit: K + 1 records (index 0 before any query) and timing info.
+
+    The records' columns are described in :mod:`inquire_opt.running.records`;
+    ``on_query(record)`` is called with a :class:`QueryRecord` after every query.
 
     ``config`` must be resolved.  ``task_cache`` (task -> :class:`TaskData`) saves
     recomputing a task's data for every agent and run; ``run_samples`` are the
     run's sample sets from :func:`prepare_run` (computed here when not given);
-    ``belief_sampler`` reuses one belief sampler (and its compiled solvers) across units.
+    ``belief_sampler`` reuses one belief sampler (and its compiled solvers) across units;
+    ``oracle_samples`` is a dict shared by the units of one run, where the oracle keeps
+    the run's common sample sets T' it draws (key ``(6, ...)``) for the next agent.
     The records do not depend on which of these are given.
     """
     t0 = time.perf_counter()
@@ -207,6 +199,8 @@ def run_unit(
     )
     stats_before = dict(getattr(domain, "stats", {}))
     teacher = config.make_teacher(domain, task.w_star)
+    if callable(getattr(teacher, "share_samples", None)):  # the oracle: T' common to the run's agents
+        teacher.share_samples(CommonSamples(config.seed, (6, unit.task, unit.run), cache=oracle_samples))
     # one start for all: every agent of a run begins from the same belief (key (5, task, run))
     initial = Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, 5, unit.task, unit.run))
     belief = agent.reset(agent_rng, initial=initial)
@@ -216,7 +210,8 @@ def run_unit(
             return np.array([phi[int(np.argmax(phi @ w_hat))] @ task.w_star for phi in task.test_phi])
         return np.array([domain.optimal_trajectory(s, w_hat, eval_rng).reward(task.w_star) for s in task.test_states])
 
-    def record(k: int, interaction: str, gain: float, cost: float, cumulative: float) -> dict:
+    def record(k: int, interaction: str, gain: float, cost: float, cumulative: float, selection=None,
+               answer=None) -> dict:
         estimates = {"mean": belief.mean, "fit": belief.w_hat}
         perfs = {"mean": performance(test_rewards(estimates["mean"]), task.reward_min, task.reward_max)}
         # the two coincide before any feedback: one optimiser pass per test state, not two
@@ -243,28 +238,36 @@ def run_unit(
             "performance_mean": float(perfs["mean"].mean()),
             "performance_fit": float(perfs["fit"].mean()),
             "estimate_iterations": int(belief.info.get("estimate_iterations", 0)),
+            **query_columns(selection, answer, belief, task.w_star),
         }
 
     records = [record(0, "", 0.0, 0.0, 0.0)]
     cumulative = 0.0
-    update_time = 0.0
+    select_times: list[float] = []
+    update_times: list[float] = []
     for k, (state, sample_set) in enumerate(zip(states, samples), start=1):
+        ts = time.perf_counter()
         selection = agent.select(state, agent_rng, samples=sample_set)
+        select_times.append(time.perf_counter() - ts)
         answer = teacher.answer(selection.query, teacher_rng)
         tu = time.perf_counter()
         belief = agent.learn(selection.query, answer, agent_rng)
-        update_time += time.perf_counter() - tu
+        update_times.append(time.perf_counter() - tu)
         cost = config.costs[selection.query.interaction]
         cumulative += cost
-        records.append(record(k, selection.query.interaction, selection.value, cost, cumulative))
+        records.append(record(k, selection.query.interaction, selection.value, cost, cumulative, selection, answer))
         if on_query is not None:
-            on_query()
+            on_query(QueryRecord(unit.agent, unit.task, unit.run, k, selection, answer, belief, records[-1],
+                                 select_times[-1], update_times[-1]))
     timing = {
         "agent": unit.agent,
         "task": unit.task,
         "run": unit.run,
         "seconds": time.perf_counter() - t0,
-        "update_seconds": update_time,
+        "select_seconds": sum(select_times),
+        "update_seconds": sum(update_times),
+        "query_select_seconds": select_times,  # the per-query clock: times.csv, not the records
+        "query_update_seconds": update_times,
         "correction_fallbacks": teacher.stats["correction_fallbacks"],
         "correction_short_samples": teacher.stats["correction_short_samples"],
     }
@@ -278,7 +281,7 @@ def run_unit(
 def run_experiment(
     config: ExperimentConfig,
     *,
-    on_query: Callable[[], None] | None = None,
+    on_query: OnQuery | None = None,
     on_unit: Callable[[Unit, list[dict], dict], None] | None = None,
 ) -> tuple[list[dict], list[dict]]:
     """Run every unit in order; returns (records, timings).  ``on_unit`` is called
@@ -295,8 +298,10 @@ def run_experiment(
         if key not in run_cache:
             run_cache.clear()  # units come run by run (iter_units): keep one run
             run_cache[key] = prepare_run(config, unit.task, unit.run, domain)
+            oracle_cache: dict = {}  # the oracle's common sets of this run
         unit_records, timing = run_unit(
-            config, unit, domain=domain, task_cache=cache, run_samples=run_cache[key], belief_sampler=belief_sampler, on_query=on_query
+            config, unit, domain=domain, task_cache=cache, run_samples=run_cache[key], belief_sampler=belief_sampler, on_query=on_query,
+            oracle_samples=oracle_cache
         )
         records += unit_records
         timings.append(timing)

@@ -4,8 +4,9 @@ Layout of a run folder::
 
     .lock           the writer's lock (fcntl.flock) and PID: one writer per folder
     config.json     the resolved configuration and the run's status
-    records.csv     one row per (agent, task, run, query index), columns RECORD_FIELDS
+    records.csv     one row per (condition, agent, task, run, query): :mod:`inquire_opt.running.records`
     units.csv       one row per finished unit: wall time and teacher statistics
+    times.csv       one row per query: the seconds of its selection and its update
     auc.csv         AUC per agent and metric, beside the paper's value
     auc.md          the same as a Markdown table
 
@@ -44,6 +45,7 @@ from inquire_opt.running.config import (
     iter_campaign_units,
 )
 from inquire_opt.running.experiment import RECORD_FIELDS
+from inquire_opt.running.records import TIME_FIELDS, time_rows, unit_rows
 
 __all__ = [
     "provenance","RunFolder", "CampaignFolder", "UNIT_FORMAT", "CAMPAIGN_RECORD_FIELDS", "records_checksum"]
@@ -127,10 +129,30 @@ class RunFolder:
         folder.lock = _create_empty(folder.path, "choose another --out")
         return folder
 
+    @classmethod
+    def open(cls, path: "str | os.PathLike") -> "RunFolder":
+        """An existing run folder (``inquire-opt run --resume``), locked until :meth:`close`."""
+        folder = cls(path)
+        if not (folder.path / "config.json").is_file():
+            raise ConfigurationError(f"{str(folder.path)!r} has no config.json: it is not a run folder to resume")
+        folder.lock = FolderLock(folder.path).acquire()
+        return folder
+
     def close(self) -> None:
         if self.lock is not None:
             self.lock.release()
             self.lock = None
+
+    def read_config(self) -> dict:
+        """``config.json`` as written by :meth:`write_config`; a corrupt one is a :class:`ConfigurationError`."""
+        path = self.path / "config.json"
+        try:
+            config = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            config = exc
+        if not isinstance(config, dict):
+            raise ConfigurationError(f"{path} is unreadable or not a run configuration ({type(config).__name__})")
+        return config
 
     def write_config(self, config: Mapping, status: str) -> None:
         body = {**config, "status": status, "provenance": provenance()}
@@ -139,16 +161,22 @@ class RunFolder:
     def write_records(self, records: Sequence[Mapping], fields: Sequence[str]) -> None:
         atomic_write_text(self.path / "records.csv", csv_text(records, fields))
 
-    def write_units(self, units: Sequence[Mapping]) -> None:
-        fields = list(dict.fromkeys(k for u in units for k in u)) or ["agent", "task", "run", "seconds"]
-        atomic_write_text(self.path / "units.csv", csv_text(units, fields))
+    def write_units(self, units: Sequence[Mapping], earlier_times: Sequence[Mapping] = ()) -> None:
+        """``units.csv`` (one row per unit) and ``times.csv`` (one row per query: ``earlier_times``,
+        rows read back from a resumed folder, then those of ``units``)."""
+        rows = unit_rows(units)
+        fields = list(dict.fromkeys(k for u in rows for k in u)) or ["agent", "task", "run", "seconds"]
+        atomic_write_text(self.path / "units.csv", csv_text(rows, fields))
+        times = [*earlier_times, *time_rows(units)]
+        keys = [k for k in ("condition", "agent", "task", "run") if any(k in t for t in times)]
+        atomic_write_text(self.path / "times.csv", csv_text(times, [*keys, *TIME_FIELDS]))
 
     def read_records(self) -> list[dict]:
         return read_csv(self.path / "records.csv")
 
 
 #: top-level files and folders a campaign writes besides the unit files; all rebuilt from the units
-_DERIVED = {"campaign.json", "records.csv", "units.csv", "auc.csv", "auc.md", "figures", "units", LOCK_NAME}
+_DERIVED = {"campaign.json", "records.csv", "units.csv", "times.csv", "auc.csv", "auc.md", "figures", "units", LOCK_NAME}
 _DAMAGED = re.compile(r"^(?P<name>.+\.json)\.damaged(\.\d+)?$")
 
 
