@@ -49,6 +49,9 @@ LAYERS: list[tuple[str, int, tuple[str, ...], tuple[str, ...]]] = [
                                                                      "learning", "teachers", "running", "reporting")),
     ("testing",     7, ("inquire_opt.testing.*",),                  ("errors", "leaves", "core", "acquisition",
                                                                      "learning", "teachers", "running", "testing")),
+    ("teach",       8, ("inquire_opt.teach.*",),                  ("errors", "leaves", "core", "acquisition", "learning",
+                                                                     "teachers", "running", "reporting", "domains",
+                                                                     "teach")),
     ("top",         8, ("inquire_opt", "inquire_opt.cli", "inquire_opt.cli.*"), ("*",)),
 ]
 

@@ -40,6 +40,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return reproduce_command(args)
             if args.command == "report":
                 return report_command(args)
+            if args.command == "teach":
+                from inquire_opt.teach.cli import teach_command
+
+                return teach_command(args)
     except (InquireError, OSError) as exc:  # OSError: a folder that cannot be written, named by the error
         print(f"inquire-opt: error: {exc}", file=sys.stderr)
         return 2

@@ -21,6 +21,18 @@ def _paper_costs_text() -> str:
     return ", ".join(f"{k} {v:g}" for k, v in PAPER_COSTS.items())
 
 
+class _Help(argparse.HelpFormatter):
+    """Adds "(default: X)" to an option's help once: not when the help already names its
+    default, nor for a default that says nothing (None, False, an empty list)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if "default" in text.lower() or default in (None, False, [], argparse.SUPPRESS) or not action.option_strings:
+            return text
+        return f"{text} (default: {default})"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="inquire-opt",
@@ -34,7 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run Algorithm 3: for every task, agent and run, ask K queries of an oracle teacher, "
         "refit the weights after each, and record distance, performance and cost. Defaults are the "
         "paper's configuration (N=1000, M=100, K=20, 10 runs, 1 task, 10 test states, beta=20).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=_Help,
     )
     run.add_argument("--domain", default="parameter-estimation", help=f"domain: {', '.join(DOMAINS.names())}")
     run.add_argument(
@@ -78,10 +90,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--performance",
-        default="optimise",
-        choices=("optimise", "samples"),
-        help="performance metric: optimise (the domain's optimiser under w_hat, scaled by the optimised best and "
-        "worst under w*) or samples (the reference's: the best of a fixed set of N samples per test state)",
+        default="samples",
+        choices=("samples", "optimise"),
+        help="performance metric, the same default as reproduce: samples (the paper's and its reference "
+        "implementation's: the best of a fixed set of N samples per test state under w_hat, scaled between that "
+        "set's worst and best under w*; no optimiser per query) or optimise (the domain's optimiser under w_hat, "
+        "scaled by the optimised best and worst under w*)",
     )
     run.add_argument(
         "--estimate",
@@ -108,12 +122,16 @@ def build_parser() -> argparse.ArgumentParser:
             default=[],
             metavar="KEY=VALUE",
             dest=f"{what}_options",
-            help=f"an option of the {what} (VALUE read as JSON, else as text); repeat for several",
+            help=f"an option of the {what} (VALUE read as JSON, else as text); repeat for several. "
+            f"@FILE.json reads every option of the {what} from a JSON object",
         )
     _plugin_argument(run)
     run.add_argument("--seed", type=int, default=0, help="root seed; every draw derives from it")
     run.add_argument("--static-state", action="store_true", help="ask every query from one state (domains with a state)")
     run.add_argument("--out", default=None, help="run folder to create (default: runs/DOMAIN-TIMESTAMP); must not hold files")
+    run.add_argument("--resume", metavar="FOLDER", default=None,
+                     help="continue the run in FOLDER (after Ctrl-C or a crash) with its own settings: only the "
+                     "learning runs it has not finished are run, and its records end as an uninterrupted run's")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
 
     rep = sub.add_parser(
@@ -122,10 +140,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run the paper's evaluation: parameter estimation, the linear system, Lunar Lander and pizza "
         "(static and changing state), INQUIRE unweighted and cost-weighted, DemPref and the single-type agents, "
         "at the paper's configuration (N=1000, M=100, K=20, 10 runs, 10 test states). Writes the AUC tables beside "
-        "the paper's and the figures. --fast runs the same shape in minutes.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        "the paper's (where the scale is the paper's) and the figures. --fast runs a smaller campaign of the same shape.",
+        formatter_class=_Help,
     )
-    rep.add_argument("--fast", action="store_true", help="a minutes-long preset of the same shape (N=40, M=20, K=6, 2 runs)")
+    rep.add_argument("--fast", action="store_true", help="a smaller preset of the same shape (N=40, M=20, K=6, 2 runs; about 40 s on 2 cores)")
     rep.add_argument("--out", default=None, help="campaign folder (default: runs/reproduce[-fast]-TIMESTAMP)")
     rep.add_argument("--resume", metavar="FOLDER", default=None,
                      help="resume the campaign in FOLDER: run only its missing units (its own settings are used)")
@@ -138,7 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="comma-separated subset of the conditions (e.g. lds_static,lander_changing)")
     rep.add_argument("--agents", default=None, help="comma-separated subset of the agents")
     rep.add_argument("--runs", type=int, default=None, help="runs per condition and agent (default: the preset's)")
-    rep.add_argument("--seed", type=int, default=None, help="root seed (default 0)")
+    rep.add_argument("--seed", type=int, default=None, help="root seed (default: 0)")
     rep.add_argument("--quiet", action="store_true", help="no progress display")
     rep.add_argument("--optimal-demonstrations", action="store_true",
                      help="the oracle demonstrates the domain optimiser's trajectory (not the paper's best of its own "
@@ -150,9 +168,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="redraw the AUC tables and figures of a run or campaign folder from its saved records",
         description="Read the records of FOLDER (a reproduce campaign, finished or not, or a run folder) and "
         "write auc.csv, auc.md and figures/ into it (never its records), or into --out with a copy of the records.",
+        formatter_class=_Help,
     )
     show.add_argument("folder", metavar="FOLDER")
     show.add_argument("--out", default=None, help="write the report here instead of into FOLDER (empty, new, or made by report)")
+    show.add_argument("--conditions", default=None,
+                      help="comma-separated conditions to draw, in this order (default: all, in the paper's order)")
+    show.add_argument("--agents", default=None,
+                      help="comma-separated agents of the curve figures, in this order (default: all, in the paper's order)")
+    show.add_argument("--formats", default="png,pdf,svg", help="comma-separated figure formats")
+    from inquire_opt.teach.cli import add_parser as add_teach_parser  # needs no web package until it serves
+
+    add_teach_parser(sub)
     return parser
 
 
@@ -169,9 +196,13 @@ def _plugin_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def parse_options(pairs: Sequence[str], what: str) -> dict:
-    """``["key=value", ...]`` -> ``{key: value}``, each value read as JSON when it parses, else as text."""
+    """``["key=value", ...]`` -> ``{key: value}``, each value read as JSON when it parses, else as
+    text; ``"@FILE"`` adds every key of the JSON object in FILE (later pairs override)."""
     out: dict = {}
     for pair in pairs:
+        if pair.startswith("@"):
+            out.update(_options_file(pair[1:], what))
+            continue
         key, sep, value = pair.partition("=")
         if not sep or not key.strip():
             raise ConfigurationError(f"--{what}-option takes KEY=VALUE, got {pair!r}")
@@ -180,3 +211,16 @@ def parse_options(pairs: Sequence[str], what: str) -> dict:
         except ValueError:
             out[key.strip()] = value
     return out
+
+
+def _options_file(path: str, what: str) -> dict:
+    try:
+        with open(path, encoding="utf-8") as fh:
+            options = json.load(fh)
+    except OSError as exc:
+        raise ConfigurationError(f"--{what}-option @{path}: cannot read it ({exc.strerror or exc})") from None
+    except ValueError as exc:
+        raise ConfigurationError(f"--{what}-option @{path} is not JSON ({exc})") from None
+    if not isinstance(options, dict):
+        raise ConfigurationError(f"--{what}-option @{path} must hold a JSON object, got a {type(options).__name__}")
+    return options

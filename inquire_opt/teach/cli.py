@@ -1,0 +1,202 @@
+"""``inquire-opt teach``: serve a study in the browser, export it, or teach at the terminal.
+
+    inquire-opt teach --study pilot --domain pizza --queries 10 --sessions 3   # serve (127.0.0.1:8765)
+    inquire-opt teach export pilot --out runs/pilot                              # records + AUC tables
+    inquire-opt teach --terminal --domain lds -N 200 --queries 5                  # preference/binary at the prompt
+"""
+
+from __future__ import annotations
+
+import argparse
+import ipaddress
+import json
+import sys
+import time
+from dataclasses import replace
+from datetime import datetime
+from pathlib import Path
+
+from inquire_opt.core.costs import parse_costs
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.registry import import_plugins
+
+__all__ = ["add_parser", "teach_command"]
+
+DEFAULT_DB = "teach.sqlite"
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """The ``teach`` sub-command (its own ``export`` sub-command) on the ``inquire-opt`` parser."""
+    teach = sub.add_parser(
+        "teach", help="a person as the teacher: a browser study app (or --terminal)",
+        description="Serve a study: every participant link runs one learning run (the agent of the study) with the "
+        "person answering in the browser; answers are saved in SQLite and a session resumes where it stopped. "
+        "'teach export STUDY' writes the records and AUC tables like 'run'.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    teach.add_argument("--db", default=DEFAULT_DB, help="the study database (SQLite)")
+    teach.add_argument("--study", default=None, help="study name (default: the domain's name); created if new, "
+                       "served as it was made when it exists and no study option is given")
+    teach.add_argument("--domain", default="lds", help="domain (lds, lander, pizza, or package.module:Class)")
+    teach.add_argument("--agent", action="append", dest="agents", metavar="AGENT",
+                       help="agent of the study; repeat for several (participants get them in turn). Default inquire")
+    teach.add_argument("-N", "--trajectories", type=int, default=1000, help="N, trajectories sampled per query")
+    teach.add_argument("-M", "--weights", type=int, default=100, help="M, weight samples in the belief")
+    teach.add_argument("--queries", type=int, default=20, help="K, queries per participant")
+    teach.add_argument("--tests", type=int, default=3, help="test states for the performance metric")
+    teach.add_argument("--costs", default="paper", help="interaction costs: 'paper' or 'type=value,...'")
+    teach.add_argument("--interactions", default=None, help="comma-separated interaction types (default: all)")
+    teach.add_argument("--seed", type=int, default=0, help="root seed")
+    teach.add_argument("--static-state", action="store_true", help="ask every query from one state")
+    teach.add_argument("--domain-option", action="append", default=[], dest="domain_options", metavar="KEY=VALUE")
+    teach.add_argument("--plugin", action="append", default=[], dest="plugins", metavar="MODULE")
+    teach.add_argument("--sessions", type=int, default=None,
+                       help="participant sessions to create now (default: 1 when the study has none)")
+    teach.add_argument("--host", default="127.0.0.1", help="address to bind; anything but loopback exposes the study")
+    teach.add_argument("--port", type=int, default=8765)
+    teach.add_argument("--terminal", action="store_true", help="answer preference and binary queries at the terminal")
+    teach.add_argument("--out", default=None, help="--terminal: the run folder to write (default runs/teach-...)")
+    tsub = teach.add_subparsers(dest="teach_command", metavar="ACTION")
+    export = tsub.add_parser("export", help="write a study's records and AUC tables as a run folder")
+    export.add_argument("study", metavar="STUDY")
+    export.add_argument("--db", default=argparse.SUPPRESS, help=f"the study database (default {DEFAULT_DB})")
+    export.add_argument("--out", default=argparse.SUPPRESS, help="folder to create (default runs/STUDY-TIMESTAMP)")
+    return teach
+
+
+def _config(args):
+    from inquire_opt.core.interactions import get_interaction
+    from inquire_opt.teach.study import study_config
+
+    import_plugins(args.plugins)
+    interactions = None
+    if args.interactions:
+        interactions = tuple(s.strip() for s in args.interactions.split(",") if s.strip())
+        for name in interactions:
+            get_interaction(name)
+    if args.terminal:
+        from inquire_opt.teach.terminal import TERMINAL_INTERACTIONS
+
+        interactions = tuple(t for t in (interactions or TERMINAL_INTERACTIONS) if t in TERMINAL_INTERACTIONS)
+        if not interactions:
+            raise ConfigurationError("--terminal answers preference and binary queries only")
+    return study_config(args.domain, agents=tuple(args.agents or ("inquire",)), n_trajectories=args.trajectories,
+                        n_weights=args.weights, n_queries=args.queries, n_test_states=args.tests,
+                        costs=parse_costs(args.costs), seed=args.seed, static_state=args.static_state,
+                        interactions=interactions, domain_options=_options(args.domain_options),
+                        plugins=tuple(args.plugins))
+
+
+#: the study options and their defaults: a study that exists is served as it was made
+#: when none of them is given
+_CONFIG_DEFAULTS = {"domain": "lds", "agents": None, "trajectories": 1000, "weights": 100, "queries": 20, "tests": 3,
+                    "costs": "paper", "interactions": None, "seed": 0, "static_state": False, "domain_options": [],
+                    "plugins": []}
+
+
+def _options(pairs) -> dict:
+    """``["key=value", ...]`` -> ``{key: value}``, each value read as JSON when it parses, else as text."""
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise ConfigurationError(f"--domain-option takes KEY=VALUE, got {pair!r}")
+        try:
+            out[key.strip()] = json.loads(value)
+        except ValueError:
+            out[key.strip()] = value
+    return out
+
+
+def teach_command(args: argparse.Namespace) -> int:
+    from inquire_opt.teach.study import Store
+
+    if args.teach_command == "export":
+        from inquire_opt.teach.export import export_study
+
+        store = Store(getattr(args, "db", DEFAULT_DB))
+        out = getattr(args, "out", None) or str(Path("runs") / f"{args.study}-{datetime.now():%Y%m%d-%H%M%S}")
+        folder, done, unfinished = export_study(store, args.study, out)
+        print(f"study {args.study}: {done} finished session(s) exported to {folder}"
+              + (f"; {unfinished} unfinished left out (their answers are in answers.csv)" if unfinished else ""))
+        print((Path(folder) / "auc.md").read_text(encoding="utf-8"), end="")
+        return 0
+    if args.terminal:
+        return _terminal(args)
+    return _serve(args, Store)
+
+
+def _serve(args, Store) -> int:
+    try:
+        loopback = ipaddress.ip_address(args.host).is_loopback
+    except ValueError:
+        loopback = args.host == "localhost"
+    store = Store(args.db)
+    given = [k for k, v in _CONFIG_DEFAULTS.items() if getattr(args, k) != v]
+    if args.study and args.study in store.study_names() and not given:
+        name, config = args.study, store.study(args.study)  # serve it as it was made
+    else:
+        config = _config(args)
+        name = args.study or config.domain.replace(":", "-").replace("/", "-")
+    rtoken = store.create_study(name, config)
+    n_new = args.sessions if args.sessions is not None else (0 if store.sessions(name) else 1)
+    if n_new < 0:
+        raise ConfigurationError(f"--sessions must be >= 0, got {n_new}")
+    for _ in range(n_new):
+        store.create_session(name)
+    base = f"http://{args.host}:{args.port}"
+    print(f"study {name} in {args.db}: {config.domain}, K={config.n_queries}, N={config.n_trajectories}, "
+          f"M={config.n_weights}, agents {', '.join(config.agents)}")
+    print(f"researcher view: {base}/r/{rtoken}")
+    for s in store.sessions(name):
+        state = "finished" if s.finished else f"{store.count_answers(s.token)} answered"
+        print(f"participant {s.run} ({s.agent}, {state}): {base}/s/{s.token}")
+    if not loopback:
+        print(f"warning: bound to {args.host}: anyone who can reach it and has a link can answer", file=sys.stderr)
+    sys.stdout.flush()
+    import uvicorn
+
+    from inquire_opt.teach.app import create_app
+
+    uvicorn.run(create_app(store), host=args.host, port=args.port, log_level="warning")
+    return 0
+
+
+def _terminal(args) -> int:
+    from inquire_opt.reporting.curves import auc_table
+    from inquire_opt.reporting.tables import write_auc_tables
+    from inquire_opt.running.experiment import RECORD_FIELDS, Unit, run_unit
+    from inquire_opt.running.store import RunFolder
+    from inquire_opt.teach.terminal import TerminalTeacher
+
+    from inquire_opt.learning.agents import agent_spec, agent_types
+    from inquire_opt.teach.terminal import TERMINAL_INTERACTIONS
+
+    config = _config(args)
+    if len(config.agents) != 1:
+        raise ConfigurationError("--terminal runs one agent (one --agent)")
+    asked = agent_types(agent_spec(config.agents[0]), config.make_domain(), config.interactions)
+    if not set(asked) <= set(TERMINAL_INTERACTIONS):
+        raise ConfigurationError(f"--terminal answers preference and binary queries; agent {config.agents[0]!r} "
+                                 f"asks {', '.join(asked)}")
+    out = args.out or str(Path("runs") / f"teach-{config.domain}-{datetime.now():%Y%m%d-%H%M%S}")
+    folder = RunFolder.create(out)
+    settings = {**config.to_json(), "teacher": "terminal"}
+    started = time.perf_counter()
+    try:
+        folder.write_config(settings, status="running")
+        person = replace(config, teacher=TerminalTeacher, teacher_options={"total": config.n_queries})
+        print(f"{config.domain}: {config.n_queries} queries; type the number of the better trajectory, or y/n")
+        records, timing = run_unit(person, Unit(config.agents[0], 0, 0))
+        folder.write_records(records, RECORD_FIELDS)
+        folder.write_units([timing])
+        md = write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state)
+        folder.write_config({**settings, "wall_seconds": time.perf_counter() - started}, status="finished")
+    except KeyboardInterrupt:
+        folder.write_config(settings, status="interrupted")
+        print(f"\ninterrupted: nothing recorded in {folder.path}", file=sys.stderr)
+        return 130
+    finally:
+        folder.close()
+    print(md, end="")
+    print(f"results: {folder.path}")
+    return 0

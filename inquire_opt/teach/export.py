@@ -1,0 +1,80 @@
+"""``inquire-opt teach export STUDY``: a study as a run folder, like ``inquire-opt run`` writes.
+
+Each finished session is one run (its records are those :func:`run_unit` returned when the
+session finished: the same fields and metrics as ``run``), with two more columns per
+query: ``answer_seconds`` (from the query first shown on the page, or ready when it was
+never viewed, to the answer) and ``compute_seconds`` (from the previous answer, or the
+session's creation, to this query being ready: what the person waited).  ``answers.csv``
+holds every saved answer, of unfinished sessions too.  ``inquire-opt report FOLDER``
+works on the result.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from inquire_opt._io import atomic_write_text, csv_text
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.reporting.curves import auc_table
+from inquire_opt.reporting.tables import write_auc_tables
+from inquire_opt.running.experiment import RECORD_FIELDS
+from inquire_opt.running.store import RunFolder
+from inquire_opt.teach.study import Store
+
+__all__ = ["export_study", "TIMING_FIELDS"]
+
+TIMING_FIELDS = ("session_label", "answer_seconds", "compute_seconds")
+
+
+def _timed(records: list[dict], answers: list[dict], label: str, created: float) -> list[dict]:
+    by_k = {a["k"]: a for a in answers}
+    out = []
+    for r in records:
+        k = int(r["query"])
+        row = {**r, "session_label": label, "answer_seconds": "", "compute_seconds": ""}
+        a = by_k.get(k)
+        if a is not None:
+            shown = a["viewed_at"] or a["ready_at"]
+            if shown is not None:
+                row["answer_seconds"] = round(a["answered_at"] - shown, 3)
+            before = by_k[k - 1]["answered_at"] if k - 1 in by_k else created
+            if a["ready_at"] is not None:
+                row["compute_seconds"] = round(max(a["ready_at"] - before, 0.0), 3)
+        out.append(row)
+    return out
+
+
+def export_study(store: Store, study: str, out: "str | Path") -> tuple[Path, int, int]:
+    """Write ``study`` to the new folder ``out``; returns (folder, finished sessions, unfinished)."""
+    config = store.study(study)
+    sessions = store.sessions(study)
+    records, timings, all_answers, unfinished = [], [], [], 0
+    for s in sessions:
+        answers = store.answers(s.token)
+        all_answers += [{"run": s.run, "label": s.label, "agent": s.agent, "k": a["k"], "interaction": a["interaction"],
+                         "answer": json.dumps(a["answer"]), "ready_at": a["ready_at"], "viewed_at": a["viewed_at"],
+                         "answered_at": a["answered_at"]} for a in answers]
+        result = store.results(s.token)
+        if result is None:
+            unfinished += 1
+            continue
+        unit_records, timing = result
+        records += _timed(unit_records, answers, s.label, s.created)
+        timings.append({**timing, "session_label": s.label})
+    if not records:
+        raise ConfigurationError(f"study {study!r} has no finished session yet ({len(sessions)} started)")
+    folder = RunFolder.create(out)
+    try:
+        settings = {**config.to_json(), "teacher": "person", "runs": len(timings), "study": study,
+                    "unfinished_sessions": unfinished}
+        folder.write_config(settings, status="finished")
+        keys = [k for r in records for k in r if k not in TIMING_FIELDS]
+        folder.write_records(records, list(dict.fromkeys([*RECORD_FIELDS, *keys, *TIMING_FIELDS])))
+        folder.write_units(timings)
+        fields = ["run", "label", "agent", "k", "interaction", "answer", "ready_at", "viewed_at", "answered_at"]
+        atomic_write_text(folder.path / "answers.csv", csv_text(all_answers, fields))
+        write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state)
+    finally:
+        folder.close()
+    return folder.path, len(timings), unfinished

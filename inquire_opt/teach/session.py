@@ -1,0 +1,255 @@
+"""A participant's session: the experiment's own learning run with a person as the teacher.
+
+:class:`SessionRunner` runs :func:`inquire_opt.running.experiment.run_unit` (Algorithm 3,
+unchanged: the same seeds, agent, belief updates and records as ``inquire-opt run``) in a
+thread, with a :class:`PersonTeacher` whose ``answer`` waits for the person.  Answers
+already saved are given back at once, in order, so a session restarted from the seed
+replays to exactly the query it stopped at (the learner's draws are seeded; the teacher
+draws nothing).  The page reads the pending query, the belief it was chosen under (a
+belief sampler that remembers the latest belief, :class:`WatchedBeliefs`) and what the
+thread is doing (``phase``).
+
+Sample sets are drawn as the run reaches them (:class:`LazySamples`, each from its own
+seed exactly as :func:`~inquire_opt.running.experiment.prepare_run` draws it), and the
+next one is drawn in the background while the person answers, on a second domain
+instance, so the expensive rollouts of Lunar Lander do not delay the next query.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, replace
+from typing import Any, Callable
+
+import numpy as np
+
+from inquire_opt.core.domain import Domain
+from inquire_opt.core.teacher import Teacher
+from inquire_opt.core.types import Belief, Query, Trajectory
+from inquire_opt.learning.beliefs import BeliefSampler
+from inquire_opt.running.config import ExperimentConfig
+from inquire_opt.running.experiment import Unit, _query_states, prepare_task, run_unit
+from inquire_opt.running.seeds import rng_for
+
+__all__ = ["PersonTeacher", "SessionRunner", "Pending", "LazySamples", "WatchedBeliefs", "StudyShared"]
+
+
+class PersonTeacher(Teacher):
+    """A teacher whose answers come from ``ask(query)`` (a person, through the app)."""
+
+    name = "person"
+
+    def __init__(self, domain: Domain, w_star=None, *, ask: Callable[[Query], Any]) -> None:
+        super().__init__(domain, None)  # a person has no w*
+        self._ask = ask
+
+    def answer(self, query: Query, rng: np.random.Generator) -> Any:
+        self.stats[f"answers_{query.interaction}"] += 1
+        return self._ask(query)
+
+
+class WatchedBeliefs(BeliefSampler):
+    """A belief sampler that delegates to ``inner`` and remembers the latest belief."""
+
+    name = "watched"
+
+    def __init__(self, inner: BeliefSampler, initial: Belief, on_phase: Callable[[str], None] = lambda text: None) -> None:
+        self.inner, self.latest, self.on_phase = inner, initial, on_phase
+        self.trusted, self.config = inner.trusted, inner.config
+
+    def update(self, feedback, previous, rng):
+        self.on_phase("updating the belief")
+        self.latest = self.inner.update(feedback, previous, rng)
+        self.on_phase("choosing the next query")
+        return self.latest
+
+
+class LazySamples:
+    """The K sample sets of a run, each drawn when the run reaches it from the seed
+    ``(3, task, run, k)`` (as :func:`prepare_run` draws it); :meth:`prefetch_next` draws
+    the next one in the background on ``spare`` (a second domain instance)."""
+
+    def __init__(self, config: ExperimentConfig, domain: Domain, spare: Domain, task: int, run: int,
+                 on_wait: Callable[[int], None] = lambda k: None) -> None:
+        self.config, self.domain, self.task, self.run = config, domain, task, run
+        self.states = _query_states(config, domain, task, run)
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="inquire-samples")
+        self._spare, self._futures, self._on_wait = spare, {}, on_wait
+
+    def _draw(self, k: int, domain: Domain):
+        rng = rng_for(self.config.seed, 3, self.task, self.run, k)
+        return domain.sample_trajectories(self.states[k], self.config.n_trajectories, rng)
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+    def __iter__(self):
+        for k in range(len(self.states)):
+            self._next = k + 1
+            future = self._futures.pop(k, None)
+            if future is None:
+                self._on_wait(k)
+                samples = self._draw(k, self.domain)
+            else:
+                if not future.done():
+                    self._on_wait(k)
+                samples = future.result()
+            yield samples
+        self._pool.shutdown(wait=False)
+
+    def prefetch_next(self) -> None:
+        """Start drawing the next sample set in the background (called while the person
+        answers, so the drawing does not compete with the learner's own work)."""
+        k = getattr(self, "_next", 0)
+        if k < len(self.states) and k not in self._futures:
+            self._futures[k] = self._pool.submit(self._draw, k, self._spare)
+
+
+@dataclass(frozen=True, eq=False)
+class Pending:
+    """Query ``k`` (1-based) waiting for the person, with the belief it was chosen under."""
+
+    k: int
+    query: Query
+    belief: Belief
+    ready_at: float
+
+    @property
+    def best(self) -> Trajectory:
+        """The robot's current best trajectory: the best of the query's sample set under its estimate."""
+        samples = self.query.samples if self.query.samples is not None else self.query.trajectories
+        return samples[int(np.argmax(samples.phi @ self.belief.mean))]
+
+
+class StudyShared:
+    """What the sessions of one study share: the configuration and the task's data
+    (``w*``, test states; computed once, under a lock)."""
+
+    def __init__(self, name: str, config: ExperimentConfig) -> None:
+        self.name, self.config = name, config
+        self._lock = threading.Lock()
+        self.task_cache: dict = {}
+
+    def task(self, domain: Domain):
+        with self._lock:
+            if 0 not in self.task_cache:
+                self.task_cache[0] = prepare_task(self.config, 0, domain)
+            return self.task_cache[0]
+
+
+class SessionRunner:
+    """One participant's learning run in a thread; ``decode(saved_answer, query, domain)``
+    turns a saved answer back into the learner's form (the same function checks live ones)."""
+
+    def __init__(self, shared: StudyShared, session, store, decode: Callable[[Any, Query, Domain], Any]) -> None:
+        self.shared, self.session, self.store, self.decode = shared, session, store, decode
+        self.token = session.token
+        self.saved = [a["answer"] for a in store.answers(self.token)]
+        self.k_total = shared.config.n_queries
+        self._cond = threading.Condition()
+        self.pending: Pending | None = None
+        self._answer: Any = None
+        self.asked = 0
+        self.done = session.finished is not None
+        self.error: str | None = None
+        self.phase = "starting"
+        self._thread: threading.Thread | None = None
+
+    # ------------------------------------------------------------ the thread
+    def start(self) -> "SessionRunner":
+        if not self.done and self._thread is None:
+            self._thread = threading.Thread(target=self._main, name=f"inquire-session-{self.session.run}", daemon=True)
+            self._thread.start()
+        return self
+
+    def _set_phase(self, text: str) -> None:
+        with self._cond:
+            self.phase = text
+            self._cond.notify_all()
+
+    def _main(self) -> None:
+        config = self.shared.config
+        try:
+            domain, spare = config.make_domain(), config.make_domain()
+            self.domain = domain
+            self._set_phase("preparing the task")
+            self.shared.task(domain)
+            initial = Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, 5, 0, self.session.run))
+            watched = WatchedBeliefs(config.make_belief_sampler(), initial,
+                                     on_phase=self._set_phase)
+            self.beliefs = watched
+            self.samples = samples = LazySamples(config, domain, spare, 0, self.session.run,
+                                  on_wait=lambda k: self._set_phase(f"simulating {config.n_trajectories} trajectories"))
+            person = replace(config, teacher=PersonTeacher, teacher_options={"ask": self._ask})
+            records, timing = run_unit(person, Unit(self.session.agent, 0, self.session.run), domain=domain,
+                                       task_cache=self.shared.task_cache, run_samples=samples, belief_sampler=watched)
+            self.store.finish(self.token, records, timing)
+            with self._cond:
+                self.done, self.phase = True, "finished"
+                self._cond.notify_all()
+        except BaseException as exc:  # shown on the page and to the researcher
+            with self._cond:
+                self.error = f"{type(exc).__name__}: {exc}"
+                self.phase = "failed"
+                self._cond.notify_all()
+
+    def _ask(self, query: Query) -> Any:
+        """Called by the teacher in the session thread: a saved answer, or wait for the person."""
+        with self._cond:
+            self.asked += 1
+            k = self.asked
+            if k <= len(self.saved):
+                self.phase = f"replaying saved answer {k} of {len(self.saved)}"
+                return self.decode(self.saved[k - 1], query, self.domain)
+        self.store.mark_ready(self.token, k)
+        with self._cond:
+            self.pending = Pending(k, query, self.beliefs.latest, time.time())
+            self.phase = "waiting for the answer"
+            self._cond.notify_all()
+        self.samples.prefetch_next()
+        with self._cond:
+            while self._answer is None:
+                self._cond.wait()
+            answer, self._answer = self._answer, None
+            return answer
+
+    # ------------------------------------------------------------ the app
+    def submit(self, k: int, payload: Any, check: Callable[[Pending], Any]) -> None:
+        """Check and save the person's answer ``payload`` to query ``k``, then hand it over.
+
+        ``check(pending)`` returns the learner's form of the answer or raises; nothing is
+        saved unless it passes.  The answer is committed before the learner sees it."""
+        from inquire_opt.teach.answers import AnswerError
+
+        with self._cond:
+            pending = self.pending
+            if self.done:
+                raise AnswerError(409, "this session is finished")
+            if pending is None:
+                raise AnswerError(409, "no query is waiting for an answer yet; reload the page")
+            if k != pending.k:
+                raise AnswerError(409, f"this answers query {k}, but the current query is {pending.k} "
+                                       "(an old or repeated answer); reload the page")
+            answer = check(pending)
+            self.store.save_answer(self.token, k, pending.query.interaction, payload)
+            self.saved.append(payload)
+            self._answer, self.pending = answer, None  # a second answer to query k now finds no query
+            self.phase = "updating the belief"
+            self._cond.notify_all()
+
+    def wait_ready(self, timeout: float) -> bool:
+        """Wait until a query is pending, the session finished or failed (True), or ``timeout``."""
+        end = time.monotonic() + timeout
+        with self._cond:
+            while self.pending is None and not self.done and self.error is None:
+                left = end - time.monotonic()
+                if left <= 0:
+                    return False
+                self._cond.wait(left)
+            return True
+
+    @property
+    def answered(self) -> int:
+        return len(self.saved)

@@ -1,0 +1,205 @@
+"""Studies, sessions and answers in SQLite (WAL): the study app's only state on disk.
+
+A study is a name, an :class:`~inquire_opt.running.config.ExperimentConfig` (domain,
+agents, N, M, K, costs, seed, ...; its teacher is ``"person"``) and a researcher token.
+A session is one participant: an unguessable token (``secrets.token_urlsafe``), the run
+index it plays (run r of task 0, so the participants of a study are the runs of an
+experiment), and its agent (the study's agents in turn, a between-subjects design).
+Every answer is one row, committed before the next query is computed or shown;
+a session is resumed by replaying its answers from the seed (the learner's draws are
+seeded, so the replay reaches the same next query).
+
+Tables::
+
+    studies  (name, config JSON, researcher token, created)
+    sessions (token, study, run, agent, label, created, finished, records JSON, timing JSON)
+    answers  (token, k, interaction, answer JSON, ready_at, viewed_at, answered_at)
+    shown    (token, k, ready_at, viewed_at): when query k was first ready and first seen
+"""
+
+from __future__ import annotations
+
+import json
+import secrets
+import sqlite3
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from inquire_opt._io import jsonable
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.running.config import ExperimentConfig
+
+__all__ = ["Store", "SessionRow", "study_config", "new_token"]
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS studies (name TEXT PRIMARY KEY, config TEXT NOT NULL, researcher_token TEXT NOT NULL UNIQUE,
+                                    created REAL NOT NULL);
+CREATE TABLE IF NOT EXISTS sessions (token TEXT PRIMARY KEY, study TEXT NOT NULL REFERENCES studies(name),
+                                     run INTEGER NOT NULL, agent TEXT NOT NULL, label TEXT NOT NULL DEFAULT '',
+                                     created REAL NOT NULL, finished REAL, records TEXT, timing TEXT,
+                                     UNIQUE (study, run));
+CREATE TABLE IF NOT EXISTS answers (token TEXT NOT NULL REFERENCES sessions(token), k INTEGER NOT NULL,
+                                    interaction TEXT NOT NULL, answer TEXT NOT NULL, ready_at REAL,
+                                    viewed_at REAL, answered_at REAL NOT NULL, PRIMARY KEY (token, k));
+CREATE TABLE IF NOT EXISTS shown (token TEXT NOT NULL, k INTEGER NOT NULL, ready_at REAL, viewed_at REAL,
+                                  PRIMARY KEY (token, k));
+"""
+
+
+def new_token() -> str:
+    """An unguessable link token (192 random bits)."""
+    return secrets.token_urlsafe(24)
+
+
+def study_config(domain: str, *, agents=("inquire",), n_trajectories: int = 1000, n_weights: int = 100,
+                 n_queries: int = 20, n_test_states: int = 3, **options: Any) -> ExperimentConfig:
+    """A study's resolved configuration: an experiment whose runs are the participants.
+
+    Performance is the sample-set metric (``performance="samples"``: no optimiser per
+    answer); distance and performance are measured against the domain's reference
+    weights of task 0 (what participants are asked to teach; see the README).  The teacher is
+    ``"person"``: the app gives each session its :class:`~inquire_opt.teach.session.PersonTeacher`."""
+    options.setdefault("performance", "samples")
+    config = ExperimentConfig(domain=domain, agents=tuple(agents), n_trajectories=n_trajectories,
+                              n_weights=n_weights, n_queries=n_queries, n_test_states=n_test_states, runs=1,
+                              teacher="person", **options).resolve()
+    return config
+
+
+@dataclass(frozen=True)
+class SessionRow:
+    token: str
+    study: str
+    run: int
+    agent: str
+    label: str
+    created: float
+    finished: float | None
+
+
+class Store:
+    """The SQLite file of a study app; safe to use from several threads (one connection, a lock)."""
+
+    def __init__(self, path: "str | Path") -> None:
+        self.path = Path(path)
+        self._lock = threading.RLock()
+        self._db = sqlite3.connect(str(self.path), check_same_thread=False, isolation_level=None, timeout=30)
+        self._db.execute("PRAGMA journal_mode=WAL")
+        self._db.execute("PRAGMA synchronous=FULL")
+        self._db.execute("PRAGMA foreign_keys=ON")
+        self._db.executescript(_SCHEMA)
+
+    def close(self) -> None:
+        with self._lock:
+            self._db.close()
+
+    def _rows(self, sql: str, args: tuple = ()) -> list[tuple]:
+        with self._lock:
+            return self._db.execute(sql, args).fetchall()
+
+    def _write(self, sql: str, args: tuple = ()) -> int:
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                cur = self._db.execute(sql, args)
+                self._db.execute("COMMIT")
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+            return cur.rowcount
+
+    # ------------------------------------------------------------------ studies
+    def create_study(self, name: str, config: ExperimentConfig) -> str:
+        """Create study ``name`` (its researcher token is returned); an existing study
+        with the same configuration is kept, one with another is an error."""
+        if not name or not all(c.isalnum() or c in "-_." for c in name):
+            raise ConfigurationError(f"a study name is letters, digits, '-', '_' or '.', got {name!r}")
+        body = json.dumps(config.to_json(), sort_keys=True, default=jsonable)
+        found = self._rows("SELECT config, researcher_token FROM studies WHERE name = ?", (name,))
+        if found:
+            if json.loads(found[0][0]) != json.loads(body):
+                raise ConfigurationError(
+                    f"study {name!r} exists in {self.path} with another configuration; choose another --study name")
+            return found[0][1]
+        token = new_token()
+        self._write("INSERT INTO studies VALUES (?, ?, ?, ?)", (name, body, token, time.time()))
+        return token
+
+    def study_names(self) -> list[str]:
+        return [r[0] for r in self._rows("SELECT name FROM studies ORDER BY created")]
+
+    def study(self, name: str) -> ExperimentConfig:
+        found = self._rows("SELECT config FROM studies WHERE name = ?", (name,))
+        if not found:
+            raise ConfigurationError(f"no study {name!r} in {self.path}; it has {self.study_names() or 'none'}")
+        return ExperimentConfig.from_json(json.loads(found[0][0]))
+
+    def researcher_token(self, name: str) -> str:
+        self.study(name)
+        return self._rows("SELECT researcher_token FROM studies WHERE name = ?", (name,))[0][0]
+
+    def study_of_researcher(self, token: str) -> str | None:
+        found = self._rows("SELECT name FROM studies WHERE researcher_token = ?", (token,))
+        return found[0][0] if found else None
+
+    # ----------------------------------------------------------------- sessions
+    def create_session(self, study: str, label: str = "") -> SessionRow:
+        """A new participant: the next run index, the study's agents in turn."""
+        config = self.study(study)
+        with self._lock:
+            run = self._rows("SELECT COALESCE(MAX(run) + 1, 0) FROM sessions WHERE study = ?", (study,))[0][0]
+            agent = config.agents[run % len(config.agents)]
+            token = new_token()
+            self._write("INSERT INTO sessions (token, study, run, agent, label, created) VALUES (?, ?, ?, ?, ?, ?)",
+                        (token, study, run, agent, str(label)[:80], time.time()))
+        return self.session(token)
+
+    def session(self, token: str) -> SessionRow | None:
+        found = self._rows("SELECT token, study, run, agent, label, created, finished FROM sessions WHERE token = ?",
+                           (str(token),))
+        return SessionRow(*found[0]) if found else None
+
+    def sessions(self, study: str) -> list[SessionRow]:
+        rows = self._rows("SELECT token, study, run, agent, label, created, finished FROM sessions WHERE study = ? "
+                          "ORDER BY run", (study,))
+        return [SessionRow(*r) for r in rows]
+
+    def finish(self, token: str, records: list[dict], timing: dict) -> None:
+        self._write("UPDATE sessions SET finished = ?, records = ?, timing = ? WHERE token = ? AND finished IS NULL",
+                    (time.time(), json.dumps(records, default=jsonable), json.dumps(timing, default=jsonable), token))
+
+    def results(self, token: str) -> tuple[list[dict], dict] | None:
+        found = self._rows("SELECT records, timing FROM sessions WHERE token = ? AND finished IS NOT NULL", (token,))
+        return (json.loads(found[0][0]), json.loads(found[0][1])) if found else None
+
+    # ------------------------------------------------------------------ answers
+    def answers(self, token: str) -> list[dict]:
+        rows = self._rows("SELECT k, interaction, answer, ready_at, viewed_at, answered_at FROM answers "
+                          "WHERE token = ? ORDER BY k", (token,))
+        return [{"k": k, "interaction": i, "answer": json.loads(a), "ready_at": r, "viewed_at": v, "answered_at": t}
+                for k, i, a, r, v, t in rows]
+
+    def count_answers(self, token: str) -> int:
+        return self._rows("SELECT COUNT(*) FROM answers WHERE token = ?", (token,))[0][0]
+
+    def save_answer(self, token: str, k: int, interaction: str, answer: Any) -> None:
+        """Commit answer ``k`` (1-based) of a session; it must be the next one."""
+        with self._lock:
+            have = self.count_answers(token)
+            if k != have + 1:
+                raise ConfigurationError(f"answer {k} of a session that has {have} answers")
+            shown = self._rows("SELECT ready_at, viewed_at FROM shown WHERE token = ? AND k = ?", (token, k))
+            ready, viewed = shown[0] if shown else (None, None)
+            self._write("INSERT INTO answers VALUES (?, ?, ?, ?, ?, ?, ?)",
+                        (token, k, interaction, json.dumps(answer, default=jsonable), ready, viewed, time.time()))
+
+    def mark_ready(self, token: str, k: int) -> None:
+        """Query ``k`` is computed and can be shown (the first time counts)."""
+        self._write("INSERT OR IGNORE INTO shown (token, k, ready_at) VALUES (?, ?, ?)", (token, k, time.time()))
+
+    def mark_viewed(self, token: str, k: int) -> None:
+        self._write("UPDATE shown SET viewed_at = ? WHERE token = ? AND k = ? AND viewed_at IS NULL",
+                    (time.time(), token, k))

@@ -1,0 +1,301 @@
+"""The study app in real Chromium (Debian's /usr/bin/chromium driven by Playwright).
+
+Every interaction type is clicked through on each of the three domains (the study's
+single-type agents are given to its participants in turn, so each session asks one
+type), the server is killed mid-session and the session resumes at the same query with
+the records of an uninterrupted one, bad answers are refused, and two participants
+answer at once without reaching each other's session.  Screenshots go to the test's
+folder, or to ``$INQUIRE_SCREENSHOTS`` when set (docs/teach/ holds one of each).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+CHROMIUM = os.environ.get("INQUIRE_CHROMIUM", "/usr/bin/chromium")
+if not os.path.exists(CHROMIUM):
+    pytest.skip(f"browser tests need Chromium at {CHROMIUM} (apt-get install chromium)", allow_module_level=True)
+sync_api = pytest.importorskip("playwright.sync_api", reason="browser tests need the playwright package")
+
+SMALL = ["-N", "12", "-M", "8", "--tests", "1"]
+SINGLE = ["--agent", "preferences-only", "--agent", "binary-only", "--agent", "corrections-only", "--agent", "demo-only"]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Server:
+    """``inquire-opt teach`` in a subprocess; ``links`` maps participant run -> URL."""
+
+    def __init__(self, db: Path, *args: str, port: int | None = None) -> None:
+        self.port = port or _free_port()
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
+        self.log = db.parent / f"server-{self.port}-{time.monotonic_ns()}.log"
+        with open(self.log, "w") as out:
+            self.proc = subprocess.Popen([sys.executable, "-m", "inquire_opt.cli", "teach", "--db", str(db),
+                                          "--port", str(self.port), *args], stdout=out, stderr=subprocess.STDOUT,
+                                         text=True, env=env)
+        self.links: dict[int, str] = {}
+        self.researcher = ""
+        base = f"http://127.0.0.1:{self.port}/"
+        for _ in range(600):
+            text = self.log.read_text()
+            self.researcher = (re.findall(r"researcher view: (\S+)", text) or [""])[0]
+            self.links = {int(run): url for run, url in re.findall(r"participant (\d+) .*: (http\S+)", text)}
+            try:
+                urllib.request.urlopen(base, timeout=1).close()
+                break
+            except OSError:
+                assert self.proc.poll() is None, f"the server stopped: {text}"
+                time.sleep(0.05)
+        assert self.links and self.researcher, f"the server printed no links: {self.log.read_text()}"
+
+    def kill(self) -> None:
+        self.proc.send_signal(signal.SIGKILL)
+        self.proc.wait(10)
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.kill()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def shots(tmp_path):
+    folder = Path(os.environ.get("INQUIRE_SCREENSHOTS") or tmp_path / "screenshots")
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def _post(url: str, body: bytes | str) -> tuple[int, dict]:
+    data = body.encode() if isinstance(body, str) else body
+    req = urllib.request.Request(url, data=data, headers={"Content-Type": "application/json"}, method="POST")
+    try:
+        with urllib.request.urlopen(req, timeout=30) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as e:
+        return e.code, json.loads(e.read() or b"{}")
+
+
+def _get_json(url: str) -> dict:
+    with urllib.request.urlopen(url, timeout=30) as r:
+        return json.loads(r.read())
+
+
+def _wait_query(page, k: int | None = None):
+    """Wait for a query page (query k when given) or the final page; (k, type, fingerprint) or None."""
+    page.wait_for_selector("#query, #finished, #failed", timeout=60_000)
+    if page.locator("#failed").count():
+        raise AssertionError(page.inner_text("#failed"))
+    if page.locator("#finished").count():
+        return None
+    main = page.locator("#query")
+    got = int(main.get_attribute("data-k"))
+    if k is not None:
+        assert got == k
+    return got, main.get_attribute("data-interaction"), main.get_attribute("data-fingerprint")
+
+
+def _answer(page, domain: str, kind: str, shots: Path | None = None, step: int = 0) -> None:
+    """Answer the shown query as a person would: click, drag, or move sliders and submit."""
+    if shots is not None:
+        page.screenshot(path=str(shots / f"{domain}-{kind}.png"), full_page=True)
+    if kind == "preference":
+        click = "#option-1 button"
+    elif kind == "binary":
+        click = "#good" if step % 2 == 0 else "#bad"
+    elif domain == "pizza":
+        box = page.locator("#pizza-edit").bounding_box()
+        page.mouse.move(box["x"] + box["width"] * 0.3, box["y"] + box["height"] * 0.45)
+        page.mouse.down()
+        page.mouse.move(box["x"] + box["width"] * 0.35, box["y"] + box["height"] * 0.5, steps=4)
+        page.mouse.up()
+        assert "topping at" in page.inner_text("#point-text")
+        click = "#submit"
+    else:
+        before = page.evaluate("document.body.dataset.previews || '0'")
+        if kind == "correction" and page.locator("button.alt").count():
+            page.click("button.alt >> nth=0")
+        slider = page.locator("input.u").first
+        slider.fill("0.5")
+        page.wait_for_function(f"(document.body.dataset.previews || '0') !== '{before}'", timeout=30_000)
+        assert page.inner_text("#preview-summary")
+        if shots is not None:
+            page.screenshot(path=str(shots / f"{domain}-{kind}-preview.png"), full_page=True)
+        click = "#submit"
+    with page.expect_navigation(timeout=30_000):  # the page reloads once the answer is saved
+        page.click(click)
+
+
+@pytest.mark.parametrize("domain", ["lds", "pizza", "lander"])
+def test_every_interaction_type_in_the_browser(tmp_path, browser, shots, domain):
+    queries = 1 if domain == "lander" else 2  # the lander's animations take longest
+    server = Server(tmp_path / "t.sqlite", "--study", f"types-{domain}", "--domain", domain, *SMALL,
+                    "--queries", str(queries), *SINGLE, "--sessions", "4")
+    try:
+        page = browser.new_page(viewport={"width": 1200, "height": 900})
+        seen = []
+        for run, link in sorted(server.links.items()):
+            page.goto(link)
+            for k in range(1, queries + 1):
+                _, kind, _ = _wait_query(page, k)
+                seen.append(kind)
+                assert page.locator("#belief .bars rect.bar").count() > 0  # what the robot believes
+                assert f"Query {k} of {queries}" in page.inner_text("#progress")
+                _answer(page, domain, kind, shots if k == 1 else None, step=k)
+            assert _wait_query(page) is None
+        assert sorted(set(seen)) == ["binary", "correction", "demonstration", "preference"]
+        status = _get_json(server.researcher + "/sessions.json")
+        assert [s["answered"] for s in status["sessions"]] == [queries] * 4
+        assert {s["state"] for s in status["sessions"]} == {"finished"}
+        page.goto(server.researcher)
+        page.screenshot(path=str(shots / f"{domain}-researcher.png"), full_page=True)
+    finally:
+        server.stop()
+
+
+def _records(folder: Path) -> list[dict]:
+    with open(folder / "records.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    for r in rows:
+        for key in ("answer_seconds", "compute_seconds", "session_label"):
+            r.pop(key)
+    return rows
+
+
+def test_killed_server_resumes_the_same_query_with_identical_records(tmp_path, browser, shots):
+    args = [*SMALL, "--domain", "lds", "--queries", "4", "--agent", "inquire", "--sessions", "1"]
+    db = tmp_path / "t.sqlite"
+    server = Server(db, "--study", "killed", *args)
+    page = browser.new_page(viewport={"width": 1200, "height": 900})
+    try:
+        page.goto(server.links[0])
+        answered = []
+        for k in (1, 2):
+            _, kind, _ = _wait_query(page, k)
+            _answer(page, "lds", kind, step=k)
+            answered.append(kind)
+        _, kind3, before = _wait_query(page, 3)
+        server.kill()  # SIGKILL: no clean-up, mid-session
+        server = Server(db, "--study", "killed", "--sessions", "0", port=server.port)  # served as it was made
+        page.goto(server.links[0])  # the same link, a new process: replayed from the seed and the saved answers
+        assert _wait_query(page, 3) == (3, kind3, before)
+        for k in (3, 4):
+            _, kind, _ = _wait_query(page, k)
+            _answer(page, "lds", kind, step=k)
+        assert _wait_query(page) is None
+        # the same answers without interruption in a second study of the same configuration
+        server.stop()
+        server = Server(db, "--study", "uninterrupted", *args)
+        page.goto(server.links[0])
+        for k in (1, 2, 3, 4):
+            _, kind, _ = _wait_query(page, k)
+            _answer(page, "lds", kind, step=k)
+        assert _wait_query(page) is None
+    finally:
+        server.stop()
+    outs = []
+    for study in ("killed", "uninterrupted"):
+        out = tmp_path / study
+        done = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "teach", "export", study, "--db", str(db),
+                               "--out", str(out)], capture_output=True, text=True, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+        assert done.returncode == 0, done.stderr
+        outs.append(_records(out))
+    assert len(outs[0]) == 5 and outs[0] == outs[1]
+
+
+def test_bad_answers_are_refused_and_change_nothing(tmp_path, browser, shots):
+    server = Server(tmp_path / "t.sqlite", "--study", "bad", "--domain", "lds", *SMALL, "--queries", "3",
+                    "--agent", "corrections-only", "--agent", "preferences-only", "--sessions", "2")
+    try:
+        page = browser.new_page(viewport={"width": 1200, "height": 900})
+        for run, kind in ((0, "correction"), (1, "preference")):
+            link = server.links[run]
+            page.goto(link)
+            k, shown, finger = _wait_query(page, 1)
+            assert shown == kind
+            cases = [("{not json", 400), (json.dumps({"choice": 0}), 422), (json.dumps([1, 2]), 400),
+                     (json.dumps({"query": 1, "choice": 2}), 422), (json.dumps({"query": 1, "good": "yes"}), 422),
+                     (json.dumps({"query": 1, "controls": [[2.0] * 4] * 15}), 422),
+                     (json.dumps({"query": 1, "controls": [[0.0] * 4] * 14}), 422),
+                     (json.dumps({"query": 1, "controls": "left"}), 422),
+                     (json.dumps({"query": 2, "choice": 0}), 409), (json.dumps({"query": 0, "choice": 0}), 409)]
+            for body, code in cases:
+                status, reply = _post(link + "/answer", body)
+                assert status == code and reply["error"], (body, status, reply)
+            assert _get_json(link + "/status")["answered"] == 0
+            page.reload()
+            assert _wait_query(page, 1) == (1, kind, finger)  # nothing changed
+            if kind == "preference":  # a refused click in the page shows the message
+                page.evaluate("send({choice: 5})")
+                page.wait_for_function("document.getElementById('error').textContent.length > 0")
+                page.screenshot(path=str(shots / "lds-refused-answer.png"), full_page=True)
+            _answer(page, "lds", kind)
+            _wait_query(page, 2)
+            status, reply = _post(link + "/answer", json.dumps({"query": 1, "choice": 0}))  # a replayed old answer
+            assert status == 409 and "old or repeated" in reply["error"]
+            assert _get_json(link + "/status")["answered"] == 1
+    finally:
+        server.stop()
+
+
+def test_two_participants_at_once_reach_only_their_own_session(tmp_path, browser, shots):
+    server = Server(tmp_path / "t.sqlite", "--study", "two", "--domain", "lander", *SMALL, "--queries", "2",
+                    "--agent", "preferences-only", "--sessions", "2")
+    try:
+        a, b = browser.new_context().new_page(), browser.new_context().new_page()
+        a.goto(server.links[0])
+        b.goto(server.links[1])
+        qa, qb = _wait_query(a, 1), _wait_query(b, 1)
+        assert qa[2] != qb[2]  # different runs, different queries
+        token_a, token_b = server.links[0].rsplit("/", 1)[1], server.links[1].rsplit("/", 1)[1]
+        media_a = a.locator("img.lander").first.get_attribute("src")
+        assert token_a in media_a
+        with urllib.request.urlopen(server.links[0].rsplit("/s/", 1)[0] + media_a) as r:
+            assert r.headers["Content-Type"] == "image/webp" and r.read(4) == b"RIFF"
+        base = server.links[0].rsplit("/s/", 1)[0]
+        for url in (base + media_a.replace(token_a, token_b), base + "/s/not-a-token", base + "/s/not-a-token/status",
+                    base + "/r/" + token_a, base + "/r/" + token_b + "/sessions.json"):
+            with pytest.raises(urllib.error.HTTPError) as err:
+                urllib.request.urlopen(url)
+            assert err.value.code == 404, url
+        assert _post(base + "/s/not-a-token/answer", json.dumps({"query": 1, "choice": 0}))[0] == 404
+        _answer(a, "lander", "preference", shots)
+        assert _wait_query(a, 2)[0] == 2
+        assert _get_json(server.links[1] + "/status")["answered"] == 0  # b's session did not move
+        b.reload()
+        assert _wait_query(b, 1) == qb
+        _answer(b, "lander", "preference")
+        _answer(a, "lander", "preference")
+        assert _wait_query(b, 2)[0] == 2 and _wait_query(a) is None
+        _answer(b, "lander", "preference")
+        assert _wait_query(b) is None
+    finally:
+        server.stop()
