@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
+import json
 import math
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from inquire_opt.errors import ConfigurationError
 
-__all__ = ["positive_int", "finite_number", "check_option_names", "real_array", "real_scalar"]
+__all__ = ["positive_int", "finite_number", "check_option_names", "real_array", "real_scalar", "parse_options"]
 
 
 def positive_int(name: str, value: Any, minimum: int = 1) -> int:
@@ -160,3 +161,34 @@ def check_memory(estimate: Mapping[str, int], *, what: str = "this configuration
             f"{format_bytes(limit)}; lower N (--trajectories), M (--weights) or K (--queries)"
         )
     return total
+
+
+def parse_options(pairs: Sequence[str], what: str) -> dict:
+    """``["key=value", ...]`` -> ``{key: value}``, each value read as JSON when it parses, else as
+    text; ``"@FILE"`` adds every key of the JSON object in FILE (later pairs override)."""
+    out: dict = {}
+    for pair in pairs:
+        if pair.startswith("@"):
+            out.update(_options_file(pair[1:], what))
+            continue
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise ConfigurationError(f"--{what}-option takes KEY=VALUE, got {pair!r}")
+        try:
+            out[key.strip()] = json.loads(value)
+        except ValueError:
+            out[key.strip()] = value
+    return out
+
+
+def _options_file(path: str, what: str) -> dict:
+    try:
+        with open(path, encoding="utf-8") as fh:
+            options = json.load(fh)
+    except OSError as exc:
+        raise ConfigurationError(f"--{what}-option @{path}: cannot read it ({exc.strerror or exc})") from None
+    except ValueError as exc:
+        raise ConfigurationError(f"--{what}-option @{path} is not JSON ({exc})") from None
+    if not isinstance(options, dict):
+        raise ConfigurationError(f"--{what}-option @{path} must hold a JSON object, got a {type(options).__name__}")
+    return options

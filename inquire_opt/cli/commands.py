@@ -22,7 +22,7 @@ from inquire_opt.running.records import record_fields
 from inquire_opt.core.interactions import get_interaction
 from inquire_opt.running.progress import Progress
 from inquire_opt.running.store import CampaignFolder, RunFolder
-from inquire_opt.cli.parser import parse_options
+from inquire_opt._validate import parse_options
 
 __all__ = ["run_command", "reproduce_command", "report_command"]
 

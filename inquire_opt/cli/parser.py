@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
-from typing import Sequence
 
 from inquire_opt.learning.agents import agent_names
 from inquire_opt.learning.beliefs import BELIEFS
 from inquire_opt.core.costs import PAPER_COSTS
 from inquire_opt.core.domain import DOMAINS
-from inquire_opt.errors import ConfigurationError
 from inquire_opt.core.interactions import INTERACTIONS
 from inquire_opt.learning.solvers import SOLVERS
 
@@ -193,34 +190,3 @@ def _plugin_argument(parser: argparse.ArgumentParser) -> None:
         help="import MODULE first (its import registers domains, interaction types, agents, solvers, beliefs, "
         "acquisitions or teachers by name); repeat for several. Any name option also takes package.module:Name",
     )
-
-
-def parse_options(pairs: Sequence[str], what: str) -> dict:
-    """``["key=value", ...]`` -> ``{key: value}``, each value read as JSON when it parses, else as
-    text; ``"@FILE"`` adds every key of the JSON object in FILE (later pairs override)."""
-    out: dict = {}
-    for pair in pairs:
-        if pair.startswith("@"):
-            out.update(_options_file(pair[1:], what))
-            continue
-        key, sep, value = pair.partition("=")
-        if not sep or not key.strip():
-            raise ConfigurationError(f"--{what}-option takes KEY=VALUE, got {pair!r}")
-        try:
-            out[key.strip()] = json.loads(value)
-        except ValueError:
-            out[key.strip()] = value
-    return out
-
-
-def _options_file(path: str, what: str) -> dict:
-    try:
-        with open(path, encoding="utf-8") as fh:
-            options = json.load(fh)
-    except OSError as exc:
-        raise ConfigurationError(f"--{what}-option @{path}: cannot read it ({exc.strerror or exc})") from None
-    except ValueError as exc:
-        raise ConfigurationError(f"--{what}-option @{path} is not JSON ({exc})") from None
-    if not isinstance(options, dict):
-        raise ConfigurationError(f"--{what}-option @{path} must hold a JSON object, got a {type(options).__name__}")
-    return options

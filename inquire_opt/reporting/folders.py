@@ -10,7 +10,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
@@ -19,7 +18,7 @@ from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.config import Condition
 from inquire_opt.running.experiment import Unit, run_unit
-from inquire_opt.running.store import CampaignFolder
+from inquire_opt.running.store import CampaignFolder, RunFolder
 
 __all__ = ["load_records", "load_configs", "published_units", "rerun_unit"]
 
@@ -81,12 +80,7 @@ def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], i
 
 def _run_config(path: Path) -> dict:
     """A run folder's ``config.json``, checked for what a report reads from it."""
-    try:
-        config = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise ConfigurationError(f"{path} is unreadable or corrupt ({type(exc).__name__})") from None
-    if not isinstance(config, dict):
-        raise ConfigurationError(f"{path} is not a run configuration (a JSON {type(config).__name__})")
+    config = RunFolder(path.parent).read_config()
     if not isinstance(config.get("domain"), str):
         raise ConfigurationError(f"{path} names no domain (\"domain\": {config.get('domain')!r})")
     if not isinstance(config.get("static_state", False), bool):

@@ -149,9 +149,9 @@ class RunFolder:
         try:
             config = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
-            config = exc
+            raise ConfigurationError(f"{path} is unreadable or corrupt ({type(exc).__name__})") from None
         if not isinstance(config, dict):
-            raise ConfigurationError(f"{path} is unreadable or not a run configuration ({type(config).__name__})")
+            raise ConfigurationError(f"{path} is not a run configuration (a JSON {type(config).__name__})")
         return config
 
     def write_config(self, config: Mapping, status: str) -> None:

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import argparse
 import ipaddress
-import json
 import sys
 import time
 from dataclasses import replace
 from datetime import datetime
 from pathlib import Path
 
+from inquire_opt._validate import parse_options
 from inquire_opt.core.costs import parse_costs
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import import_plugins
@@ -82,7 +82,7 @@ def _config(args):
     return study_config(args.domain, agents=tuple(args.agents or ("inquire",)), n_trajectories=args.trajectories,
                         n_weights=args.weights, n_queries=args.queries, n_test_states=args.tests,
                         costs=parse_costs(args.costs), seed=args.seed, static_state=args.static_state,
-                        interactions=interactions, domain_options=_options(args.domain_options),
+                        interactions=interactions, domain_options=parse_options(args.domain_options, "domain"),
                         plugins=tuple(args.plugins))
 
 
@@ -91,20 +91,6 @@ def _config(args):
 _CONFIG_DEFAULTS = {"domain": "lds", "agents": None, "trajectories": 1000, "weights": 100, "queries": 20, "tests": 3,
                     "costs": "paper", "interactions": None, "seed": 0, "static_state": False, "domain_options": [],
                     "plugins": []}
-
-
-def _options(pairs) -> dict:
-    """``["key=value", ...]`` -> ``{key: value}``, each value read as JSON when it parses, else as text."""
-    out = {}
-    for pair in pairs:
-        key, sep, value = pair.partition("=")
-        if not sep or not key.strip():
-            raise ConfigurationError(f"--domain-option takes KEY=VALUE, got {pair!r}")
-        try:
-            out[key.strip()] = json.loads(value)
-        except ValueError:
-            out[key.strip()] = value
-    return out
 
 
 def teach_command(args: argparse.Namespace) -> int:
