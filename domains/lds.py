@@ -1,10 +1,11 @@
 """Linear dynamical system (Appendix B.1, domain 2).
 
 Dynamics ``dx/dt = A x + B u`` with a random 4 x 4 ``A`` (drawn once per
-domain instance from its ``seed``) and ``B = I``, discretised by
+domain instance from its ``seed``) and ``B = control_gain * I``, discretised by
 python-control (zero-order hold, step ``dt``):
 ``x_{t+1} = Ad x_t + Bd u_t``.  ``A`` is drawn as ``N(0, a_scale^2)`` entries
-and shifted by a multiple of the identity (``dynamics``):
+(default 0.02: weakly coupled) and shifted by a multiple of the identity
+(``dynamics``):
 
 - ``"marginal"`` (the default): the spectral abscissa is exactly 0, so the
   slowest mode neither decays nor grows: left alone the state does not reach
@@ -24,11 +25,20 @@ A trajectory holds ``n_segments`` piecewise-constant controls
 implementation: 15 controls held 6 steps, T = 90 steps).  The state is the
 start ``x0``, drawn uniformly from ``[x0_low, x0_high]^4`` (default
 ``[0, 5]^4``; the reference: ``[0, 15]^4``); the goal is the origin.  The
-input matrix is ``B = control_gain * I`` (default 0.1): with limited authority
+input matrix is ``B = control_gain * I`` (default 0.2): with limited authority
 the goal is reached only with sustained control, so the optimum trades
-closeness against effort and does not beat every random sample in every
+closeness against effort and mostly does not beat every random sample in every
 feature (at the reference's ``B = I`` it does, and a true optimum against the
-samples T then says little about ``w``).  Features (d = 8), bounded in (0, 1]:
+samples T then says little about ``w``).
+
+The coupling decides whether the four closeness weights can be learned at all.
+With strong coupling (``a_scale=0.2``, ``control_gain=0.1``, the defaults
+before) the slowest mode integrates the random controls and carries the state
+along one direction, so the closeness features of the random samples move
+together (mean absolute pairwise correlation 0.92 over 8 states, some pairs
+0.99): no answer tells their weights apart, and every agent levels off about
+0.08-0.15 from ``w*``.  At the defaults the correlation is 0.21, as in the
+reference's decoupled integrator ``x + u``.  Features (d = 8), bounded in (0, 1]:
 
     phi_i     = (1/T) sum_{t=1..T}   bump(x_t,i - goal_i)   i = 1..4   (closeness to the goal)
     phi_{4+i} = (1/T) sum_{t=0..T-1} bump(u_t,i)            i = 1..4   (small control effort)
@@ -84,10 +94,10 @@ class LinearDynamicalSystem(Domain):
         n_segments: int = 15,
         hold: int = 6,
         dt: float = 1.0,
-        a_scale: float = 0.2,
+        a_scale: float = 0.02,
         stability_margin: float = 0.01,
         dynamics: str = "marginal",
-        control_gain: float = 0.1,
+        control_gain: float = 0.2,
         x0_low: float = 0.0,
         x0_high: float = 5.0,
         eps: float = 0.05,

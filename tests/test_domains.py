@@ -102,7 +102,8 @@ def test_oracle_corrections_and_demonstrations(name):
     w = d.random_weights(g)
     state = d.random_state(g)
     n = 30 if name == "lander" else 200
-    teacher = OracleTeacher(d, w, n_trajectories=n, max_rejection_rounds=d.rejection_rounds)
+    # resample="query": each answer draws its T' from the stream, so the replay below sees it
+    teacher = OracleTeacher(d, w, n_trajectories=n, max_rejection_rounds=d.rejection_rounds, resample="query")
     samples = d.sample_trajectories(state, n, g)
     corr = get_interaction("correction")
     order = np.argsort(samples.phi @ w)
@@ -267,14 +268,34 @@ def _dominations(d, pairs: int = 8, n: int = 1000):
     return zero_wins, optimum_wins
 
 
+def _closeness_correlation(d, states: int = 8, n: int = 1000) -> float:
+    """The mean absolute pairwise correlation of the four closeness features over random
+    samples, averaged over ``states`` random states."""
+    g = rng(12)
+    values = []
+    for _ in range(states):
+        phi = d.sample_trajectories(d.random_state(g), n, g).phi[:, : d.n_x]
+        values.append(np.abs(np.corrcoef(phi.T))[np.triu_indices(d.n_x, 1)].mean())
+    return float(np.mean(values))
+
+
+def test_lds_closeness_features_are_not_collinear():
+    """Answers can tell the closeness weights apart only if the closeness features of the
+    samples vary apart.  With strong coupling (the earlier defaults) the slowest mode carries
+    the state along one direction and they move together; every agent then levelled off
+    0.08-0.15 from w*.  Measured: 0.21 at the defaults, 0.92 with the old coupling."""
+    assert _closeness_correlation(make_domain("lds")) < 0.4
+    assert _closeness_correlation(make_domain("lds", a_scale=0.2, control_gain=0.1)) > 0.8
+
+
 def test_lds_control_matters():
     """Left alone the state does not reach the goal, and reaching it costs effort: zero
-    control never beats every random sample in every feature, and the optimum rarely does
-    (measured: 1 of 8 draws).  At the reference's B = I with stable dynamics and starts in
-    [0, 15]^4 the optimum dominates the samples in every draw, so a true optimum scored
-    against the samples says almost nothing about w."""
+    control never beats every random sample in every feature, and the optimum does in a
+    minority of draws (measured: 3 of 8).  At the reference's B = I with stable dynamics and
+    starts in [0, 15]^4 the optimum dominates the samples in every draw, so a true optimum
+    scored against the samples says almost nothing about w."""
     zero, optimum = _dominations(make_domain("lds", n_starts=2))
-    assert zero == 0 and optimum <= 2
+    assert zero == 0 and optimum <= 3
     zero_old, optimum_old = _dominations(
         make_domain("lds", n_starts=2, dynamics="stable", control_gain=1.0, x0_high=15.0), pairs=4)
     assert optimum_old == 4

@@ -8,6 +8,7 @@ import pytest
 import inquire_opt as io
 from inquire_opt.core.domain import make_domain
 from inquire_opt.core.interactions import get_interaction
+from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.experiment import Unit, run_unit
 from inquire_opt.running.seeds import rng_for
 from inquire_opt.teachers.oracle import CommonSamples, OracleTeacher
@@ -44,13 +45,14 @@ def test_every_agents_oracle_sees_the_same_set_at_a_query(lds):
     w = lds.random_weights(np.random.default_rng(1))
     demos = []
     for agent_seed in (10, 11):  # two agents: their own rngs differ, the run's key does not
-        oracle = OracleTeacher(lds, w, n_trajectories=50)
+        oracle = OracleTeacher(lds, w, n_trajectories=50, resample="query")
         oracle.share_samples(CommonSamples(7, (6, 0, 0)))
         q = _query(lds, "demonstration", state, np.random.default_rng(agent_seed))
         demos.append([oracle.answer(q, np.random.default_rng(agent_seed)).controls for _ in range(3)])
     for k in range(3):
         assert np.array_equal(demos[0][k], demos[1][k])
-    # and one oracle's sets are independent draws from query to query, even from one state
+    # and with resample="query" one oracle's sets are independent draws from query to query,
+    # even from one state
     assert not np.array_equal(demos[0][0], demos[0][1])
     # each is the uniform set of its own seed-tree key, the domain's own sampler
     expected = lds.sample_trajectories(state, 50, rng_for(7, 6, 0, 0, 2, 0, 0))
@@ -96,7 +98,8 @@ def test_records_are_the_same_with_or_without_the_shared_sets():
     domain.calls = 0
     alone = [run_unit(config, Unit(a, 0, 0), domain=domain)[0] for a in config.agents]
     assert shared == alone
-    assert calls_shared == domain.calls - 3  # DemPref's 3 demonstrations came from demo-only's sets
+    # one T' per purpose for the static state: DemPref's demonstrations came from demo-only's set
+    assert calls_shared == domain.calls - 1
     assert cache  # and kept the oracle's sets of the run
 
 
@@ -104,8 +107,41 @@ def test_the_oracle_without_common_sets_draws_from_its_rng(lds):
     w = lds.random_weights(np.random.default_rng(1))
     state = lds.random_state(np.random.default_rng(0))
     q = _query(lds, "binary", state, np.random.default_rng(2))
-    oracle = OracleTeacher(lds, w, n_trajectories=40)
+    oracle = OracleTeacher(lds, w, n_trajectories=40, resample="query")
     assert oracle.common is None
     fresh = lds.sample_trajectories(state, 40, np.random.default_rng(9)).phi @ w
     expected = bool(np.mean(fresh <= float(q.trajectories.phi[0] @ w)) >= 0.75)
     assert oracle.answer(q, np.random.default_rng(9)) is expected
+
+
+@pytest.mark.parametrize("common", [False, True])
+def test_by_default_a_state_asked_again_gets_the_same_set(lds, common):
+    """The paper's T' is "resampled for each query state" (Appendix B.2): the same state gets
+    the same set for every purpose and round, a new state a new one; with or without the
+    run's common sets, and the first visit's set is the one a fresh oracle draws."""
+    w = lds.random_weights(np.random.default_rng(1))
+    g = np.random.default_rng(0)
+    a, b = lds.random_state(g), lds.random_state(g)
+
+    def oracle():
+        o = OracleTeacher(lds, w, n_trajectories=50)
+        if common:
+            o.share_samples(CommonSamples(7, (6, 0, 0)))
+        return o
+
+    o, rng = oracle(), np.random.default_rng(5)
+    demo = [o.answer(_query(lds, "demonstration", s, g), rng).controls for s in (a, a, b, a)]
+    assert np.array_equal(demo[0], demo[1]) and np.array_equal(demo[0], demo[3])
+    assert not np.array_equal(demo[0], demo[2])
+    threshold = [o.own_samples(_query(lds, "binary", s, g), "binary", rng).phi for s in (a, b, a)]
+    assert np.array_equal(threshold[0], threshold[2]) and not np.array_equal(threshold[0], threshold[1])
+    assert not np.array_equal(o.own_samples(_query(lds, "binary", a, g), "correction", rng, attempt=1).phi,
+                              o.own_samples(_query(lds, "binary", a, g), "correction", rng, attempt=0).phi)
+    # another oracle with the same stream (or the same run's sets) starts from the same set
+    again = oracle().answer(_query(lds, "demonstration", a, g), np.random.default_rng(5)).controls
+    assert np.array_equal(again, demo[0])
+
+
+def test_resample_must_be_known(lds):
+    with pytest.raises(ConfigurationError, match="resample must be one of state, query"):
+        OracleTeacher(lds, lds.random_weights(np.random.default_rng(1)), resample="always")

@@ -116,8 +116,8 @@ class InquireAgent:
         self.n_neighbours = positive_int("n_neighbours", n_neighbours, 1)
         self.neighbour_scale = finite_number("neighbour_scale", neighbour_scale, minimum=0.0, strict=True)
         #: whether a second demonstration may be asked from a state already demonstrated; by
-        #: default only when demonstrations are modelled as draws against T (a fresh T' gives a
-        #: new answer), not when they are modelled as optima (the same state gives the same optimum)
+        #: default with the paper's learner (c- = T, which never asks whether it was answered
+        #: before), not when demonstrations are modelled as optima (the same state, the same optimum)
         self.repeat_demonstrations = (
             demonstration_contrast == "samples" if repeat_demonstrations is None else bool(repeat_demonstrations)
         )

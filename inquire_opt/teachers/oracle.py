@@ -36,7 +36,8 @@ class CommonSamples:
     of ``SeedSequence(seed, spawn_key=key + (k, purpose, attempt))``: every agent's
     oracle sees the same T' at query k of the run (common random numbers, as the
     agents' own sample sets), and one oracle sees independent uniform sets at
-    different queries, purposes and rounds (also when the state repeats).
+    different queries, purposes and rounds.  (With the oracle's ``resample="state"``
+    a state asked again is given the ``k`` of its first answer, so the same set.)
     ``cache`` (a dict shared by the run's units in one process) keeps the sets it
     draws when they hold at most ``max_bytes``, so the run draws each of them once;
     a hit is only used for the same state, count and domain class.
@@ -72,9 +73,9 @@ def _same_state(a: Any, b: Any) -> bool:
 class OracleTeacher(Teacher):
     """The paper's optimal oracle.
 
-    ``n_trajectories`` is the size of the oracle's own sample set T' (Appendix B.2,
-    resampled for each query; in an experiment the run's common sets, see
-    :meth:`share_samples`); ``alpha`` the quantile of Eq. 72;
+    ``n_trajectories`` is the size of the oracle's own sample set T' (Appendix B.2; in
+    an experiment the run's common sets, see :meth:`share_samples`); ``alpha`` the
+    quantile of Eq. 72;
     ``max_rejection_rounds`` bounds the rejection sampling of corrections
     (Eq. 69) at that many batches of ``n_trajectories`` (default: the domain's
     ``rejection_rounds``).  ``stats`` counts the answers per type and the
@@ -91,10 +92,25 @@ class OracleTeacher(Teacher):
       far outside the learner's sample set T: on a system where it beats every
       sample in every feature, ``P(demo | w)`` against T is near 1 on a large cap
       of the sphere and the demonstration teaches almost nothing (see DESIGN.md).
+
+    ``resample`` chooses when T' is drawn anew (for every purpose: the demonstration's
+    set, the binary threshold's, the rejection-sampling rounds'):
+
+    - ``"state"`` (the default, the paper's: T' is "resampled for each query state",
+      Appendix B.2): once per query state, so a state asked again gets the same T', and
+      in the static-state condition every demonstration is the same trajectory (the
+      paper's demo-only agent is much weaker there than with a changing state: 4.26
+      against 2.10 distance AUC on the linear system, 3.35 against 1.91 on the lander);
+    - ``"query"``: a fresh T' at every answer, also when the state repeats.
+
+    A domain without a state (parameter estimation) has no query state to repeat: there
+    every answer draws a fresh T' either way.
     """
 
     #: how a demonstration is produced (see the class docstring)
     DEMONSTRATIONS = ("samples", "query", "optimal")
+    #: when T' is drawn anew (see the class docstring)
+    RESAMPLE = ("state", "query")
 
     name: ClassVar[str] = "oracle"
 
@@ -107,6 +123,7 @@ class OracleTeacher(Teacher):
         alpha: float = 0.75,
         max_rejection_rounds: int | None = None,
         demonstration: str = "samples",
+        resample: str = "state",
     ) -> None:
         if w_star is None:
             raise ConfigurationError("the oracle needs the ground truth w_star")
@@ -123,6 +140,13 @@ class OracleTeacher(Teacher):
                 f"oracle option demonstration must be one of {', '.join(self.DEMONSTRATIONS)}, got {demonstration!r}"
             )
         self.demonstration = demonstration
+        if resample not in self.RESAMPLE:
+            raise ConfigurationError(f"oracle option resample must be one of {', '.join(self.RESAMPLE)}, got {resample!r}")
+        self.resample = resample
+        #: (state, first answer index, seed) of every state answered from, for ``resample="state"``
+        self._visits: list[tuple[Any, int, int | None]] = []
+        self._kept: dict = {}  # (purpose, attempt) -> T' of the latest visit, ``_kept_for``
+        self._kept_for: tuple | None = None
         self.common: CommonSamples | None = None
         self.answers = 0
 
@@ -134,9 +158,26 @@ class OracleTeacher(Teacher):
     def own_samples(self, query: Query, purpose: str, rng: np.random.Generator, attempt: int = 0) -> TrajectorySet:
         """A uniform sample set T' of ``n_trajectories`` from the query's state: the run's
         common set for this answer (:meth:`share_samples`), else drawn from ``rng``."""
+        if self.resample == "query" or not self.domain.has_state:  # no state to repeat
+            return self._draw(query.state, self.answers, None, purpose, attempt, rng)
+        # the set of the state's first answer, again; the latest state's sets are kept
+        visit = next((v for v in self._visits if _same_state(v[0], query.state)), None)
+        if visit is None:
+            visit = (query.state, self.answers, None if self.common is not None else int(rng.integers(2**63)))
+            self._visits.append(visit)
+        if self._kept_for is not visit:
+            self._kept, self._kept_for = {}, visit
+        if (purpose, attempt) not in self._kept:
+            self._kept[purpose, attempt] = self._draw(query.state, visit[1], visit[2], purpose, attempt, rng)
+        return self._kept[purpose, attempt]
+
+    def _draw(self, state, k: int, seed: int | None, purpose: str, attempt: int, rng) -> TrajectorySet:
         if self.common is not None:
-            return self.common.draw(self.domain, query.state, self.n_trajectories, self.answers, purpose, attempt)
-        return self.domain.sample_trajectories(query.state, self.n_trajectories, rng)
+            return self.common.draw(self.domain, state, self.n_trajectories, k, purpose, attempt)
+        if seed is not None:
+            spawn = (PURPOSES[purpose], int(attempt))
+            rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=spawn)))
+        return self.domain.sample_trajectories(state, self.n_trajectories, rng)
 
     @staticmethod
     def register_answer(interaction: str, answer: Callable, *, replace: bool = False) -> None:
