@@ -8,7 +8,7 @@ import numpy as np
 
 from inquire_opt.errors import ConfigurationError, ShapeError
 
-__all__ = ["as_features", "unit_rows", "frozen"]
+__all__ = ["as_features", "unit_rows", "frozen", "same_array"]
 
 
 def frozen(array: Any, *, dtype=float) -> np.ndarray:
@@ -37,3 +37,11 @@ def unit_rows(x: np.ndarray) -> np.ndarray:
     if np.any(norms == 0):
         raise ConfigurationError("cannot normalise a zero weight vector")
     return x / norms
+
+
+def same_array(a: Any, b: Any) -> bool:
+    """Whether ``a`` and ``b`` are equal float arrays (False for anything numpy cannot compare)."""
+    try:
+        return bool(np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float)))
+    except (TypeError, ValueError):
+        return False

@@ -104,7 +104,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--teacher",
         default="oracle",
-        help="who answers: oracle (Appendix B.2), or a plugin teacher as package.module:Class",
+        help="who answers: oracle (Appendix B.2); noisy, the oracle with a noise model per interaction type, "
+        "options inline (noisy:beta=5, noisy:model=error,epsilon=0.1, noisy:binary.beta=1) or by --teacher-option; "
+        "or a plugin teacher as package.module:Class",
     )
     run.add_argument(
         "--interactions",
@@ -174,7 +176,10 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--agents", default=None,
                       help="comma-separated agents of the curve figures, in this order (default: all, in the paper's order)")
     show.add_argument("--formats", default="png,pdf,svg", help="comma-separated figure formats")
+    from inquire_opt.cli.robustness import add_parser as add_robustness_parser
     from inquire_opt.teach.cli import add_parser as add_teach_parser  # needs no web package until it serves
+
+    add_robustness_parser(sub)
 
     add_teach_parser(sub)
     return parser

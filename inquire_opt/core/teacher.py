@@ -25,7 +25,7 @@ from inquire_opt.core.types import Query
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import Registry, subclass_of
 
-__all__ = ["Teacher", "TEACHERS", "make_teacher"]
+__all__ = ["Teacher", "TEACHERS", "make_teacher", "split_teacher"]
 
 
 class Teacher(ABC):
@@ -50,6 +50,7 @@ class Teacher(ABC):
 
 TEACHERS: Registry[type] = Registry("teacher", group="inquire_opt.teachers", coerce=subclass_of(Teacher))
 TEACHERS.register("oracle", "inquire_opt.teachers.oracle:OracleTeacher")
+TEACHERS.register("noisy", "inquire_opt.teachers.noisy:NoisyTeacher")
 
 
 def make_teacher(teacher: "str | type", domain: Domain, w_star: np.ndarray | None, **options: Any) -> Teacher:
@@ -63,3 +64,30 @@ def make_teacher(teacher: "str | type", domain: Domain, w_star: np.ndarray | Non
     except TypeError as exc:
         raise ConfigurationError(f"teacher {cls.name!r}: bad options {sorted(options)}: {exc}") from None
     return cls(domain, w_star, **options)
+
+
+def split_teacher(text: str) -> tuple[str, dict]:
+    """``"noisy:beta=2,binary.epsilon=0.3"`` -> ``("noisy", {"beta": 2, "binary.epsilon": 0.3})``:
+    a teacher name with inline options (each VALUE read as JSON, else as text).  A
+    ``"package.module:Class"`` reference (no ``=`` after the colon) is returned whole."""
+    import json
+
+    name, sep, rest = str(text).partition(":")
+    if not sep or "=" not in rest:
+        return str(text), {}
+    pairs: list[str] = []
+    for piece in rest.split(","):
+        if "=" in piece or not pairs:
+            pairs.append(piece)
+        else:  # a comma inside a JSON value
+            pairs[-1] += "," + piece
+    options: dict = {}
+    for pair in pairs:
+        key, eq, value = pair.partition("=")
+        if not eq or not key.strip():
+            raise ConfigurationError(f"--teacher {text!r}: inline options are KEY=VALUE, got {pair!r}")
+        try:
+            options[key.strip()] = json.loads(value)
+        except ValueError:
+            options[key.strip()] = value.strip()
+    return name.strip(), options

@@ -20,6 +20,8 @@ import numpy as np
 
 from inquire_opt.acquisition.base import Acquisition, get_acquisition
 from inquire_opt.learning.beliefs import BeliefSampler, make_belief_sampler
+from inquire_opt.learning.rationality import TypeBetas
+from inquire_opt._arrays import same_array
 from inquire_opt.core.costs import validate_costs
 from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, UnknownNameError
@@ -49,10 +51,8 @@ class Selection:
     divided by the log of the type's cost, or the value itself without costs), and the
     best acquisition value each considered type offered (``values``).
 
-    ``acquisition`` names what the values are: with the default
-    ``"information-gain"`` the expected information gain of Eq. 9, with
-    ``"volume-removal"`` (DemPref) the expected volume removed.
-    """
+    ``acquisition`` names what the values are: with the default ``"information-gain"`` the
+    expected information gain of Eq. 9, with ``"volume-removal"`` (DemPref) the volume removed."""
 
     query: Query
     value: float
@@ -68,13 +68,6 @@ class Selection:
 DEMONSTRATION_CONTRASTS = ("samples", "neighbours", "both")
 
 
-def _same_array(a: Any, b: Any) -> bool:
-    try:
-        return bool(np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float)))
-    except (TypeError, ValueError):
-        return False
-
-
 class InquireAgent:
     """INQUIRE (Algorithms 1 and 2) over ``interactions``.
 
@@ -86,7 +79,8 @@ class InquireAgent:
     class with one interaction type.
 
     ``binary_update``: the learner's model of a binary answer (``"mean"``, the default, or
-    ``"softmax"``; see :class:`~inquire_opt.core.interactions.Binary`).
+    ``"softmax"``; see :class:`~inquire_opt.core.interactions.Binary`).  ``betas``: a beta per
+    type in the likelihood and the gain, or ``"estimate"`` (:mod:`~inquire_opt.learning.rationality`).
     """
 
     def __init__(
@@ -107,6 +101,7 @@ class InquireAgent:
         neighbour_scale: float = 0.1,
         repeat_demonstrations: bool | None = None,
         binary_update: str | None = None,
+        betas: "Mapping[str, float] | str | None" = None,
     ) -> None:
         if demonstration_contrast not in DEMONSTRATION_CONTRASTS:
             raise ConfigurationError(
@@ -148,6 +143,7 @@ class InquireAgent:
         self.n_trajectories = int(n_trajectories)
         self.n_weights = int(n_weights)
         self.beta = float(beta)
+        self.betas = TypeBetas(self.beta, betas, [t.name for t in types])
         self.belief_sampler = make_belief_sampler(belief_sampler)
         self.workspace = workspace or GainWorkspace()
         self.belief: Belief | None = None
@@ -171,13 +167,14 @@ class InquireAgent:
                 f"{self.n_weights} of dimension {self.domain.dim}"
             )
         self.belief = initial
+        self.betas.reset(rng, self.domain.dim)
         self._demonstrated: list = []
         return self.belief
 
     def _may_demonstrate(self, state: Any) -> bool:
         if self.repeat_demonstrations:
             return True
-        return not any(s is state or _same_array(s, state) for s in self._demonstrated)
+        return not any(s is state or same_array(s, state) for s in self._demonstrated)
 
     def candidate_types(self) -> list:
         """The interaction types ``select`` considers now (all of them; subclasses may narrow)."""
@@ -202,7 +199,7 @@ class InquireAgent:
         for t in candidates:
             if t.name == "demonstration" and len(candidates) > 1 and not self._may_demonstrate(state):
                 continue  # the teacher would repeat the demonstration it gave from this state
-            v = self.acquisition(t, r, workspace=self.workspace, rng=rng)
+            v = self.acquisition(t, self.betas.rewards(t.name, r), workspace=self.workspace, rng=rng)
             k = int(np.argmax(v))
             values[t.name] = float(v[k])
             score = v[k] / math.log(self.costs[t.name]) if self.costs is not None else v[k]
@@ -230,8 +227,8 @@ class InquireAgent:
                 query, answer, lambda: self.domain.sample_trajectories(query.state, self.n_trajectories, rng)
             )
         self.feedback.append(feedback)
-        self._packed = self._packed.extend(FeedbackSet.from_feedback([feedback], self.beta))
-        self.belief = self.belief_sampler.update(self._packed, self.belief, rng)
+        self._packed = self.betas.pack(self.feedback, self._packed)  # each type at its beta
+        self.belief = self.betas.annotate(self.belief_sampler.update(self._packed, self.belief, rng))
         return self.belief
 
 
@@ -264,8 +261,7 @@ class DemPrefAgent(InquireAgent):
                 f"DemPref needs demonstration and preference queries; {domain.name} does not offer {missing} "
                 f"(it offers {list(domain.interactions)})"
             )
-        n = n_demonstrations
-        positive_int("n_demonstrations", n, 0)
+        positive_int("n_demonstrations", n_demonstrations, 0)
         super().__init__(domain, self.TYPES, acquisition=acquisition, name=name, **kwargs)
         self.n_demonstrations = int(n_demonstrations)
 
@@ -284,8 +280,9 @@ class AgentSpec:
     """How to build a named agent: its types (``None``: all the domain offers),
     whether it weighs gains by cost, its acquisition function (``None``: the
     caller's choice, information gain by default), and, for agents that are not
-    a plain :class:`InquireAgent`, a ``factory`` called as
-    ``factory(domain, **options)`` with ``options`` its default keyword options."""
+    a plain :class:`InquireAgent`, a ``factory`` called as ``factory(domain, **options)``
+    with ``options`` its default keyword options; ``stream``: the agent whose random
+    streams it shares in an experiment (paired with it; default its own name)."""
 
     name: str
     interactions: tuple[str, ...] | None
@@ -294,6 +291,7 @@ class AgentSpec:
     acquisition: str | None = None
     factory: Callable[..., InquireAgent] | None = None
     options: Mapping[str, Any] = field(default_factory=dict)
+    stream: str | None = None
 
 
 def _as_agent_spec(obj: Any, reference: str) -> AgentSpec:
@@ -312,6 +310,8 @@ AGENTS.register(
     "inquire-weighted",
     AgentSpec("inquire-weighted", None, True, "INQUIRE over every type the domain offers, gains weighted by cost"),
 )
+AGENTS.register("inquire-betas", AgentSpec("inquire-betas", None, False, "INQUIRE with a beta per interaction type, "
+                                           "estimated", options={"betas": "estimate"}, stream="inquire"))
 AGENTS.register(
     "dempref",
     AgentSpec(

@@ -35,6 +35,7 @@ MAX_COLS = 4  # panels (conditions) per row before wrapping
 _PALETTE = {
     "inquire": "#1f77b4",
     "inquire-weighted": "#17becf",
+    "inquire-betas": "#e377c2",
     "dempref": "#ff7f0e",
     "demo-only": "#2ca02c",
     "preferences-only": "#d62728",
@@ -63,6 +64,7 @@ CONDITION_LABELS = {
 AGENT_LABELS = {
     "inquire": "INQUIRE",
     "inquire-weighted": "INQUIRE, cost-weighted",
+    "inquire-betas": "INQUIRE, per-type betas",
     "dempref": "DemPref",
     "demo-only": "demonstrations only",
     "preferences-only": "preferences only",

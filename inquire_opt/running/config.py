@@ -16,10 +16,13 @@ import math
 from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from typing import Any, Iterator, Mapping
 
+import numpy as np
+
 from inquire_opt._validate import check_memory, estimate_bytes, positive_int
 from inquire_opt.core.costs import validate_costs
 from inquire_opt.core.domain import Domain, make_domain
-from inquire_opt.core.teacher import make_teacher
+from inquire_opt.core.teacher import make_teacher, split_teacher
+from inquire_opt.teachers.oracle import oracle_like
 from inquire_opt._io import jsonable
 from inquire_opt.registry import import_plugins
 from inquire_opt.errors import ConfigurationError, InquireError
@@ -161,7 +164,13 @@ class ExperimentConfig:
         )
         self.make_belief_sampler()  # unknown sampler, solver or option: fail before any work
         resolved = {"agents": agents, "costs": costs, "beta": float(self.beta), "interactions": interactions}
-        return ExperimentConfig(**{**asdict(self), **resolved})
+        if isinstance(self.teacher, str):  # "noisy:beta=2" -> "noisy" and its options
+            name, inline = split_teacher(self.teacher)
+            resolved.update(teacher=name, teacher_options={**inline, **dict(self.teacher_options)})
+        out = ExperimentConfig(**{**asdict(self), **resolved})
+        if oracle_like(out.teacher):  # a simulated teacher: bad options fail here, before any work
+            out.make_teacher(domain, domain.random_weights(np.random.default_rng(0)))
+        return out
 
     def make_belief_sampler(self, *, trusted: bool = True):
         """The belief sampler, with ``solver`` fitting ``w_hat``.  ``trusted=False`` for a
@@ -178,7 +187,7 @@ class ExperimentConfig:
         """The teacher of a task (the oracle's own sample set T' has the learner's N unless
         ``teacher_options`` says otherwise)."""
         options = dict(self.teacher_options)
-        if self.teacher == "oracle":
+        if oracle_like(self.teacher):  # the oracle and the noisy teachers built on it
             options.setdefault("n_trajectories", self.n_trajectories)
         return make_teacher(self.teacher, domain, w_star, **options)
 

@@ -37,6 +37,7 @@ campaign can afford it every query; it stays in [0, 1]).
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass
@@ -48,7 +49,7 @@ from inquire_opt.core.domain import Domain
 from inquire_opt.core.types import Belief
 from inquire_opt.core.metrics import distance, performance
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.learning.agents import make_agent
+from inquire_opt.learning.agents import agent_spec, make_agent
 from inquire_opt.running.config import PERFORMANCE_MODES, ExperimentConfig
 from inquire_opt.running.records import RECORD_FIELDS, OnQuery, QueryRecord, query_columns
 from inquire_opt.running.seeds import agent_key, rng_for
@@ -183,7 +184,8 @@ def run_unit(
     samples = run_samples if run_samples is not None else prepare_run(config, unit.task, unit.run, domain)
     if len(samples) != len(states):
         raise ConfigurationError(f"run_samples holds {len(samples)} sample sets for {len(states)} queries")
-    seq = np.random.SeedSequence(config.seed, spawn_key=(2, unit.task, unit.run, agent_key(unit.agent)))
+    stream = agent_spec(unit.agent).stream or unit.agent  # an agent paired with another shares its streams
+    seq = np.random.SeedSequence(config.seed, spawn_key=(2, unit.task, unit.run, agent_key(stream)))
     agent_rng, teacher_rng, eval_rng = (np.random.Generator(np.random.PCG64(s)) for s in seq.spawn(3))
     agent = make_agent(
         unit.agent,
@@ -239,6 +241,8 @@ def run_unit(
             "performance_fit": float(perfs["fit"].mean()),
             "estimate_iterations": int(belief.info.get("estimate_iterations", 0)),
             **query_columns(selection, answer, belief, task.w_star),
+            # an agent with per-type betas (betas="estimate" or a mapping): each type's beta after query k
+            **({"betas": json.dumps(belief.info["betas"], sort_keys=True)} if "betas" in belief.info else {}),
         }
 
     records = [record(0, "", 0.0, 0.0, 0.0)]
@@ -271,6 +275,7 @@ def run_unit(
         "correction_fallbacks": teacher.stats["correction_fallbacks"],
         "correction_short_samples": teacher.stats["correction_short_samples"],
     }
+    timing.update({f"noise_{t}": teacher.stats[f"noise_{t}"] for t in getattr(teacher, "noise", ())})  # its errors
     # the domain's own counters (optimiser fallbacks, unfinished searches, ...) for this unit
     for key, value in dict(getattr(domain, "stats", {})).items():
         if isinstance(value, (int, float)):

@@ -13,13 +13,13 @@ from typing import Any, Callable, ClassVar
 import numpy as np
 
 from inquire_opt.core.domain import Domain
-from inquire_opt.core.teacher import Teacher
+from inquire_opt.core.teacher import TEACHERS, Teacher
 from inquire_opt.core.types import Query, Trajectory, TrajectorySet
 from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import Registry
 
-__all__ = ["OracleTeacher", "ORACLE_ANSWERS", "CommonSamples"]
+__all__ = ["OracleTeacher", "ORACLE_ANSWERS", "CommonSamples", "correction_candidates", "oracle_like"]
 
 #: interaction-type name -> ``answer(teacher, query, rng)``, the oracle's answer
 ORACLE_ANSWERS: Registry[Callable[["OracleTeacher", Query, np.random.Generator], Any]] = Registry("oracle answer")
@@ -199,6 +199,16 @@ class OracleTeacher(Teacher):
         return ORACLE_ANSWERS.get(query.interaction)(self, query, rng)
 
 
+def oracle_like(teacher: Any) -> bool:
+    """Whether ``teacher`` (a registered name or a class) is the oracle or a teacher built on it
+    (a noisy teacher): one that takes the oracle's options and can be built for any ``w*``."""
+    if isinstance(teacher, str):
+        if teacher not in TEACHERS:
+            return False
+        teacher = TEACHERS.get(teacher)
+    return isinstance(teacher, type) and issubclass(teacher, OracleTeacher)
+
+
 def demonstration(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> Trajectory:
     """Eq. 68: the best under ``w*`` of N fresh uniform samples T' from the query state
     (``demonstration="samples"``), or the domain's optimal trajectory (``"optimal"``)."""
@@ -226,6 +236,19 @@ def correction(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -
     ``stats["correction_fallbacks"]``: never the domain's optimum, which on
     parameter estimation is ``w*`` itself.  A budget that finds some but fewer
     than N better trajectories is counted in ``stats["correction_short_samples"]``."""
+    found = correction_candidates(teacher, query, rng)
+    if found is None:
+        return query.trajectories[0]
+    candidates, score = found
+    return candidates[int(np.argmax(score))]
+
+
+def correction_candidates(
+    teacher: OracleTeacher, query: Query, rng: np.random.Generator
+) -> tuple[TrajectorySet, np.ndarray] | None:
+    """The rejection-sampled trajectories better than q under ``w*`` (Eq. 69) and their
+    log-ratio scores ``log(r(c) - r(q)) - distance(c, q)`` (Eq. 71), or None when the
+    budget finds none (counted as a fallback)."""
     q = query.trajectories[0]
     w = teacher.w_star
     r_q = float(q.phi @ w)
@@ -242,17 +265,24 @@ def correction(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -
             break
     if count == 0:
         teacher.stats["correction_fallbacks"] += 1
-        return q
+        return None
     if count < n:
         teacher.stats["correction_short_samples"] += 1
-    phi = np.concatenate([k.phi for k in kept])
+    phi = np.concatenate([k.phi for k in kept])  # as one matrix: the scores of every earlier version
     score = np.log(phi @ w - r_q) - np.concatenate([domain.distance(k, q) for k in kept])
-    best = int(np.argmax(score))
-    for k in kept:
-        if best < len(k):
-            return k[best]
-        best -= len(k)
-    raise AssertionError("unreachable")  # pragma: no cover
+    return _joined(kept), score
+
+
+def _joined(parts: list[TrajectorySet]) -> TrajectorySet:
+    """One set of the trajectories of ``parts`` (all from the same state), in order."""
+    if len(parts) == 1:
+        return parts[0]
+
+    def cat(name):
+        arrays = [getattr(p, name) for p in parts]
+        return None if any(a is None for a in arrays) else np.concatenate(arrays)
+
+    return TrajectorySet(phi=cat("phi"), state=parts[0].state, controls=cat("controls"), states=cat("states"))
 
 
 def binary(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> bool:
