@@ -22,6 +22,7 @@ import numpy as np
 
 from inquire_opt.core.domain import Domain
 from inquire_opt.core.types import Query
+from inquire_opt._validate import parse_options
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import Registry, subclass_of
 
@@ -68,26 +69,16 @@ def make_teacher(teacher: "str | type", domain: Domain, w_star: np.ndarray | Non
 
 def split_teacher(text: str) -> tuple[str, dict]:
     """``"noisy:beta=2,binary.epsilon=0.3"`` -> ``("noisy", {"beta": 2, "binary.epsilon": 0.3})``:
-    a teacher name with inline options (each VALUE read as JSON, else as text).  A
-    ``"package.module:Class"`` reference (no ``=`` after the colon) is returned whole."""
-    import json
-
+    a teacher name with inline options, read as ``--teacher-option`` reads them (each VALUE as
+    JSON, else as text).  A ``"package.module:Class"`` reference (no ``=`` after the colon)
+    is returned whole."""
     name, sep, rest = str(text).partition(":")
     if not sep or "=" not in rest:
         return str(text), {}
     pairs: list[str] = []
     for piece in rest.split(","):
         if "=" in piece or not pairs:
-            pairs.append(piece)
+            pairs.append(piece.strip())
         else:  # a comma inside a JSON value
             pairs[-1] += "," + piece
-    options: dict = {}
-    for pair in pairs:
-        key, eq, value = pair.partition("=")
-        if not eq or not key.strip():
-            raise ConfigurationError(f"--teacher {text!r}: inline options are KEY=VALUE, got {pair!r}")
-        try:
-            options[key.strip()] = json.loads(value)
-        except ValueError:
-            options[key.strip()] = value.strip()
-    return name.strip(), options
+    return name.strip(), parse_options(pairs, "teacher")

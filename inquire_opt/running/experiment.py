@@ -61,6 +61,7 @@ __all__ = [
     "TaskData",
     "prepare_task",
     "prepare_run",
+    "query_states",
     "run_unit",
     "iter_units",
     "run_experiment",
@@ -124,7 +125,8 @@ def _finite_scale(domain: Domain, task: int, r_max: np.ndarray, r_min: np.ndarra
     return r_max, r_min
 
 
-def _query_states(config: ExperimentConfig, domain: Domain, task: int, run: int) -> list:
+def query_states(config: ExperimentConfig, domain: Domain, task: int, run: int) -> list:
+    """The K query states of a run (seed ``(1, task, run)``; one state K times when static)."""
     rng = rng_for(config.seed, 1, task, run)
     if config.static_state:
         return [domain.random_state(rng)] * config.n_queries
@@ -134,7 +136,7 @@ def _query_states(config: ExperimentConfig, domain: Domain, task: int, run: int)
 def prepare_run(config: ExperimentConfig, task: int, run: int, domain: Domain | None = None) -> list:
     """The K sample sets of a run's query states, shared by its agents (seeds ``(3, task, run, k)``)."""
     domain = domain or config.make_domain()
-    states = _query_states(config, domain, task, run)
+    states = query_states(config, domain, task, run)
     return [
         domain.sample_trajectories(state, config.n_trajectories, rng_for(config.seed, 3, task, run, k))
         for k, state in enumerate(states)
@@ -180,7 +182,7 @@ def run_unit(
     if unit.task not in cache:
         cache[unit.task] = prepare_task(config, unit.task, domain)
     task: TaskData = cache[unit.task]
-    states = _query_states(config, domain, unit.task, unit.run)
+    states = query_states(config, domain, unit.task, unit.run)
     samples = run_samples if run_samples is not None else prepare_run(config, unit.task, unit.run, domain)
     if len(samples) != len(states):
         raise ConfigurationError(f"run_samples holds {len(samples)} sample sets for {len(states)} queries")

@@ -30,7 +30,7 @@ from inquire_opt.core.teacher import Teacher
 from inquire_opt.core.types import Belief, Query, Trajectory
 from inquire_opt.learning.beliefs import BeliefSampler
 from inquire_opt.running.config import ExperimentConfig
-from inquire_opt.running.experiment import Unit, _query_states, prepare_task, run_unit
+from inquire_opt.running.experiment import Unit, prepare_task, query_states, run_unit
 from inquire_opt.running.seeds import rng_for
 
 __all__ = ["PersonTeacher", "SessionRunner", "Pending", "LazySamples", "WatchedBeliefs", "StudyShared"]
@@ -74,7 +74,7 @@ class LazySamples:
     def __init__(self, config: ExperimentConfig, domain: Domain, spare: Domain, task: int, run: int,
                  on_wait: Callable[[int], None] = lambda k: None) -> None:
         self.config, self.domain, self.task, self.run = config, domain, task, run
-        self.states = _query_states(config, domain, task, run)
+        self.states = query_states(config, domain, task, run)
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="inquire-samples")
         self._spare, self._futures, self._on_wait = spare, {}, on_wait
 
