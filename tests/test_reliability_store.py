@@ -215,7 +215,7 @@ def test_a_folder_of_the_previous_schema_reports_and_resumes_as_finished(old, ca
 
 
 def test_published_results_stay_readable():
-    records, _, k = load_records(ROOT / "results" / "paper")  # old key names (n_samples, tests)
+    records, _, k = load_records(ROOT / "results" / "paper")
     assert k == 20 and len(records) > 1000
 
 
