@@ -15,6 +15,7 @@ maximum-likelihood fit), so one run gives both rows.  Prints the distance AUC
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -26,9 +27,10 @@ from inquire_opt.reporting.curves import metric_curves  # noqa: E402
 
 
 def _value(text: str):
-    """A number when the text is one, else the text."""
+    """The value a command-line text stands for: JSON when it parses (numbers, true/false,
+    lists), else the text itself."""
     try:
-        return float(text) if any(c in text for c in ".e") else int(text)
+        return json.loads(text)
     except ValueError:
         return text
 
