@@ -60,6 +60,17 @@ def _os_message(exc: OSError) -> str:
     return exc.strerror or str(exc)
 
 
+def _read_object(path: Path, error: type[Exception], kind: str, note: str = "") -> dict:
+    """The JSON object in ``path``; else ``error``: unreadable or corrupt, or not ``kind``."""
+    try:
+        body = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise error(f"{path} is unreadable or corrupt ({type(exc).__name__}){note}") from None
+    if not isinstance(body, dict):
+        raise error(f"{path} is not {kind} (a JSON {type(body).__name__}){note}")
+    return body
+
+
 def _create_empty(path: Path, hint: str) -> FolderLock:
     """Create ``path`` (or take it empty) and lock it; refuses a folder with files, before
     and after taking the lock (two processes starting on one folder: one wins)."""
@@ -145,14 +156,7 @@ class RunFolder:
 
     def read_config(self) -> dict:
         """``config.json`` as written by :meth:`write_config`; a corrupt one is a :class:`ConfigurationError`."""
-        path = self.path / "config.json"
-        try:
-            config = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise ConfigurationError(f"{path} is unreadable or corrupt ({type(exc).__name__})") from None
-        if not isinstance(config, dict):
-            raise ConfigurationError(f"{path} is not a run configuration (a JSON {type(config).__name__})")
-        return config
+        return _read_object(self.path / "config.json", ConfigurationError, "a run configuration")
 
     def write_config(self, config: Mapping, status: str) -> None:
         body = {**config, "status": status, "provenance": provenance()}
@@ -251,13 +255,7 @@ class CampaignFolder:
         path = self.path / "campaign.json"
         if not path.is_file():
             raise CampaignError(f"{str(self.path)!r} has no campaign.json: it is not a campaign folder")
-        try:
-            meta = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise CampaignError(f"{path} is unreadable or corrupt ({type(exc).__name__}); not touching it") from None
-        if not isinstance(meta, dict):
-            raise CampaignError(f"{path} is not a campaign description (a JSON {type(meta).__name__}); not touching it")
-        return meta
+        return _read_object(path, CampaignError, "a campaign description", "; not touching it")
 
     def config(self) -> CampaignConfig:
         try:
