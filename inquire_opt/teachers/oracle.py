@@ -145,7 +145,7 @@ class OracleTeacher(Teacher):
         self.resample = resample
         #: (state, first answer index, seed) of every state answered from, for ``resample="state"``
         self._visits: list[tuple[Any, int, int | None]] = []
-        self._kept: dict = {}  # (purpose, attempt) -> T' of the latest visit, ``_kept_for``
+        self._kept: dict = {}  # (purpose, attempt) -> T' of the slot ``_kept_for`` (an answer or a state)
         self._kept_for: tuple | None = None
         self.common: CommonSamples | None = None
         self.answers = 0
@@ -157,18 +157,23 @@ class OracleTeacher(Teacher):
 
     def own_samples(self, query: Query, purpose: str, rng: np.random.Generator, attempt: int = 0) -> TrajectorySet:
         """A uniform sample set T' of ``n_trajectories`` from the query's state: the run's
-        common set for this answer (:meth:`share_samples`), else drawn from ``rng``."""
-        if self.resample == "query" or not self.domain.has_state:  # no state to repeat
-            return self._draw(query.state, self.answers, None, purpose, attempt, rng)
-        # the set of the state's first answer, again; the latest state's sets are kept
-        visit = next((v for v in self._visits if _same_state(v[0], query.state)), None)
-        if visit is None:
-            visit = (query.state, self.answers, None if self.common is not None else int(rng.integers(2**63)))
-            self._visits.append(visit)
-        if self._kept_for is not visit:
-            self._kept, self._kept_for = {}, visit
+        common set for this answer (:meth:`share_samples`), else drawn from ``rng``.  Asked
+        again for the same purpose and round, it returns the same set: within one answer, and
+        with ``resample="state"`` whenever the state repeats (the latest state's sets are kept)."""
+        k, seed = self.answers, None
+        slot: tuple = ("answer", self.answers)
+        if self.resample == "state" and self.domain.has_state:  # the set of the state's first answer
+            index = next((i for i, v in enumerate(self._visits) if _same_state(v[0], query.state)), None)
+            if index is None:
+                index = len(self._visits)
+                self._visits.append((query.state, self.answers, None if self.common is not None else
+                                     int(rng.integers(2**63))))
+            _, k, seed = self._visits[index]
+            slot = ("state", index)
+        if self._kept_for != slot:
+            self._kept, self._kept_for = {}, slot
         if (purpose, attempt) not in self._kept:
-            self._kept[purpose, attempt] = self._draw(query.state, visit[1], visit[2], purpose, attempt, rng)
+            self._kept[purpose, attempt] = self._draw(query.state, k, seed, purpose, attempt, rng)
         return self._kept[purpose, attempt]
 
     def _draw(self, state, k: int, seed: int | None, purpose: str, attempt: int, rng) -> TrajectorySet:
