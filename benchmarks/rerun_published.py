@@ -13,9 +13,12 @@ if any unit differs.
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import sys
 import time
 
+from inquire_opt._io import csv_text
 from inquire_opt.reporting.report import published_units, rerun_unit
 
 
@@ -37,13 +40,15 @@ def main(argv=None) -> int:
             failed += 1
             continue
         t0 = time.perf_counter()
-        got = rerun_unit(args.folder, condition, agent, task, run)
+        records = rerun_unit(args.folder, condition, agent, task, run)
         seconds = time.perf_counter() - t0
+        # the cells as records.csv writes them (floats by repr, None empty), read back as text
+        got = list(csv.DictReader(io.StringIO(csv_text(records, list(expected[0])))))
         diffs = [
             f"query {e['query']} {f}: published {e[f]!r}, now {g.get(f)!r}"
             for e, g in zip(expected, got)
             for f in e
-            if f != "condition" and str(g.get(f, "")) != e[f]
+            if f != "condition" and g.get(f) != e[f]
         ]
         if len(got) != len(expected):
             diffs.insert(0, f"{len(got)} records, published {len(expected)}")
