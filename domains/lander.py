@@ -151,6 +151,12 @@ class LunarLanderDomain(Domain):
             raise ConfigurationError(f"a lander state is an integer reset seed in [0, {_MAX_SEED}], got {state!r}")
         return int(state)
 
+    state_description = "horizontal speed after the initial push"
+
+    def describe_state(self, state) -> float:
+        obs = self.rollout(state, np.zeros((self.n_segments, self.n_u)))[1]
+        return float(abs(obs[0][2]))  # the reset's observation: x, y, vx, vy, ...
+
     def random_weights(self, rng: np.random.Generator) -> np.ndarray:
         """The reference ground truth, fixed: ``[0.55, 0.55, 0.41, 0.48]`` normalised."""
         return unit_rows(np.array([[0.55, 0.55, 0.41, 0.48]]))[0]

@@ -165,6 +165,11 @@ class LinearDynamicalSystem(Domain):
         x0.setflags(write=False)
         return x0
 
+    state_description = "distance of x0 to the goal"
+
+    def describe_state(self, state) -> float:
+        return float(np.linalg.norm(self.check_state(state) - self.goal))
+
     def check_state(self, state) -> np.ndarray:
         x0 = np.asarray(state, dtype=float)
         if x0.shape != (self.n_x,):

@@ -98,6 +98,11 @@ class PizzaArrangement(Domain):
         k = int(rng.integers(self.min_toppings, self.max_toppings + 1))
         return PizzaState(self._uniform_disc(k, rng))
 
+    state_description = "toppings already placed"
+
+    def describe_state(self, state) -> float:
+        return float(len(self.check_state(state)))
+
     def check_state(self, state) -> np.ndarray:
         if not isinstance(state, PizzaState):
             raise ConfigurationError(f"a pizza state is a PizzaState, got {type(state).__name__}")

@@ -149,7 +149,8 @@ def run_command(args: argparse.Namespace) -> int:
 
 def _campaign_config(args: argparse.Namespace):
     from inquire_opt.running.config import Condition
-    from inquire_opt.running.presets import fast_campaign, paper_campaign, with_optimal_demonstrations
+    from inquire_opt.running.presets import (fast_campaign, paper_campaign, state_selection_campaign,
+                                             with_optimal_demonstrations)
 
     import_plugins(args.plugins)
     overrides = {}
@@ -159,7 +160,10 @@ def _campaign_config(args: argparse.Namespace):
         overrides["runs"] = args.runs
     if args.seed is not None:
         overrides["seed"] = args.seed
-    config = (fast_campaign if args.fast else paper_campaign)(**overrides)
+    if args.study == "states":
+        config = state_selection_campaign(fast=args.fast, **overrides)
+    else:
+        config = (fast_campaign if args.fast else paper_campaign)(**overrides)
     if args.optimal_demonstrations:
         config = with_optimal_demonstrations(config)
     if args.conditions:
@@ -188,7 +192,7 @@ def reproduce_command(args: argparse.Namespace) -> int:
         print(f"note: {workers} worker processes on {cores} cores: they share the cores, so the campaign "
               f"takes no less time than with {cores}", file=sys.stderr)
     if args.resume and (args.out or args.fast or args.conditions or args.agents or args.runs is not None
-                        or args.seed is not None or args.optimal_demonstrations):
+                        or args.seed is not None or args.optimal_demonstrations or args.study != "paper"):
         raise ConfigurationError("--resume takes the campaign's own settings: give only --workers/--backend/--quiet")
     if args.rerun_damaged and not args.resume:
         raise ConfigurationError("--rerun-damaged applies to --resume FOLDER only")
@@ -198,7 +202,8 @@ def reproduce_command(args: argparse.Namespace) -> int:
     else:
         config = _campaign_config(args)
         stamp = f"{datetime.now():%Y%m%d-%H%M%S}"
-        out = args.out or str(Path("runs") / f"reproduce{'-fast' if args.fast else ''}-{stamp}")
+        study = "" if args.study == "paper" else f"-{args.study}"
+        out = args.out or str(Path("runs") / f"reproduce{study}{'-fast' if args.fast else ''}-{stamp}")
     experiments = config.experiments()  # every check before anything is written
     n_units = sum(len(c.agents) * c.runs * c.tasks for c in experiments.values())
     if not args.quiet:

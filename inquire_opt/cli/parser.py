@@ -157,6 +157,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--runs", type=int, default=None, help="runs per condition and agent (default: the preset's)")
     rep.add_argument("--seed", type=int, default=None, help="root seed (default: 0)")
     rep.add_argument("--quiet", action="store_true", help="no progress display")
+    rep.add_argument("--study", default="paper", choices=("paper", "states"),
+                     help="paper: the paper's evaluation; states: INQUIRE choosing its query state among S = 1, 4, "
+                     "16 candidates (unweighted and cost-weighted) beside the single-type agents, on the linear "
+                     "system, the lander and pizza (changing state)")
     rep.add_argument("--optimal-demonstrations", action="store_true",
                      help="the oracle demonstrates the domain optimiser's trajectory (not the paper's best of its own "
                      "sample set), and every agent compares a demonstration also with its own neighbourhood")

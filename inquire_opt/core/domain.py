@@ -37,6 +37,8 @@ class Domain(ABC):
     #: batches of N samples the oracle may draw when rejection-sampling a correction (Eq. 69);
     #: a domain whose rollouts are expensive lowers it
     rejection_rounds: ClassVar[int] = 50
+    #: what :meth:`describe_state` measures, for figures of the states an agent chose ("" if nothing)
+    state_description: ClassVar[str] = ""
 
     @abstractmethod
     def random_state(self, rng: np.random.Generator) -> Any:
@@ -91,6 +93,11 @@ class Domain(ABC):
         """A matplotlib figure showing ``trajectory`` to a person (``w``: optional
         weights to annotate the reward).  Returns the figure."""
         raise NotImplementedError(f"{self.name} cannot draw trajectories yet")
+
+    def describe_state(self, state: Any) -> float | None:
+        """One number that characterises a query state (:attr:`state_description`, e.g. its
+        distance to the goal), for figures of the states an agent chooses; None if the domain says nothing."""
+        return None
 
     def check_sample_count(self, n: int) -> None:
         positive_int("the number of sampled trajectories N", n, 2)

@@ -32,17 +32,8 @@ from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.registry import Registry
 from inquire_opt.core.types import Belief, Feedback, Query, TrajectorySet
 
-__all__ = [
-    "Selection",
-    "InquireAgent",
-    "DemPrefAgent",
-    "AgentSpec",
-    "AGENTS",
-    "agent_names",
-    "agent_spec",
-    "applicable_agents",
-    "make_agent",
-]
+__all__ = ["Selection", "InquireAgent", "DemPrefAgent", "AgentSpec", "AGENTS", "agent_names", "agent_spec",
+           "applicable_agents", "make_agent"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -312,6 +303,8 @@ AGENTS.register(
 )
 AGENTS.register("inquire-betas", AgentSpec("inquire-betas", None, False, "INQUIRE with a beta per interaction type, "
                                            "estimated", options={"betas": "estimate"}, stream="inquire"))
+for _name in ("inquire-s4", "inquire-s16", "inquire-weighted-s4", "inquire-weighted-s16"):  # choosing the state too
+    AGENTS.register(_name, "inquire_opt.learning.states:" + _name.upper().replace("-", "_"))
 AGENTS.register(
     "dempref",
     AgentSpec(

@@ -6,6 +6,8 @@
                     beside Fig. 4 (the paper's value only for cells of its scale; the note says why not)
     auc.md          the same as Markdown: one table per metric, a column per condition,
                     each cell "ours (paper)"
+    states.md       only for agents that chose their query state: the state-selection study's
+                    table (:mod:`inquire_opt.reporting.states`, with figures/states.*)
     figures/        the curves (Figs. 2-3) and the interaction-type heatmaps (Fig. 1), each as
                     PNG, PDF and SVG (:func:`inquire_opt.reporting.figures.write_figures`)
 
@@ -34,6 +36,7 @@ from typing import Mapping, Sequence
 from inquire_opt._io import atomic_write_bytes, atomic_write_text, check_inside, csv_text
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.reporting.folders import load_configs, load_records, published_units, rerun_unit
+from inquire_opt.reporting.states import chooses_states, state_descriptions, write_states_report
 from inquire_opt.reporting.tables import auc_by_condition, auc_rows, auc_scales, format_auc_markdown
 from inquire_opt.running.records import TIME_FIELDS, record_fields, time_rows, unit_rows
 
@@ -86,6 +89,9 @@ def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timing
             from inquire_opt.reporting.figures import write_figures  # matplotlib only when drawing
 
             paths = write_figures(records, path / "figures", **dict(figure_options or {}))
+        if chooses_states(records):  # agents that chose their query state: the study's table and figure
+            paths += write_states_report(path, records, timings, figures=figures,
+                                         descriptions=state_descriptions(configs))[1:]
     except OSError as exc:
         raise ConfigurationError(f"cannot write the report into {str(path)!r}: {exc.strerror or exc}") from None
     except ValueError as exc:  # check_inside

@@ -14,6 +14,10 @@ are for, so the records do not depend on the order units run in:
   shared by every agent (common random numbers: agents are compared on the
   same sample sets, and a campaign samples each set once, not once per agent);
 - ``(4, task, x)``: the N trajectories of test state x (``performance="samples"``);
+- ``(7, task, run, k)``: the extra candidate query states of query k, for an agent that
+  chooses its query state among S (:mod:`inquire_opt.learning.states`; the first
+  candidate is the run's query state k, so the other agents are asked from it), and
+  ``(8, task, run, k, j)``: the N trajectories of candidate j >= 1;
 - ``(6, task, run, k, purpose, round)``: the oracle's own uniform sample sets T' at
   query k of a run (demonstration, binary threshold, each rejection-sampling round
   of a correction), shared by every agent's oracle in the run (common random
@@ -62,6 +66,7 @@ __all__ = [
     "prepare_task",
     "prepare_run",
     "query_states",
+    "candidate_states",
     "run_unit",
     "iter_units",
     "run_experiment",
@@ -133,6 +138,35 @@ def query_states(config: ExperimentConfig, domain: Domain, task: int, run: int) 
     return [domain.random_state(rng) for _ in range(config.n_queries)]
 
 
+def candidate_states(config: ExperimentConfig, domain: Domain, task: int, run: int, n: int) -> list[list]:
+    """The candidate query states of a run beyond the first: for each of the K queries, ``n - 1``
+    states drawn from seed ``(7, task, run, k)`` (in the static condition, those of k = 0 at every
+    query: the robot chooses among the same S states throughout).  The first candidate is
+    :func:`query_states`' state; the first ``m - 1`` of ``n - 1`` are those of ``m - 1``."""
+    out = []
+    for k in range(config.n_queries):
+        rng = rng_for(config.seed, 7, task, run, 0 if config.static_state else k)
+        out.append([domain.random_state(rng) for _ in range(n - 1)])
+    return out
+
+
+def _candidates(config, domain, unit, k: int, state, sample_set, extra: list, cache: dict | None) -> list:
+    """Query k's candidates as (state, sample set) pairs: the run's own first, then ``extra``, whose
+    sets (seed ``(8, task, run, k, j)``) the run's units in one process share through ``cache``."""
+    out = [(state, sample_set)]
+    for j, other in enumerate(extra, start=1):
+        key = ("candidate", k, j, config.n_trajectories)
+        drawn = None if cache is None else cache.get(key)
+        if drawn is None:
+            drawn = domain.sample_trajectories(other, config.n_trajectories,
+                                               rng_for(config.seed, 8, unit.task, unit.run, k, j))
+            size = sum(a.nbytes for a in (drawn.phi, drawn.controls, drawn.states) if isinstance(a, np.ndarray))
+            if cache is not None and size <= 1 << 20:
+                cache[key] = drawn
+        out.append((other, drawn))
+    return out
+
+
 def prepare_run(config: ExperimentConfig, task: int, run: int, domain: Domain | None = None) -> list:
     """The K sample sets of a run's query states, shared by its agents (seeds ``(3, task, run, k)``)."""
     domain = domain or config.make_domain()
@@ -173,7 +207,8 @@ def run_unit(
     run's sample sets from :func:`prepare_run` (computed here when not given);
     ``belief_sampler`` reuses one belief sampler (and its compiled solvers) across units;
     ``oracle_samples`` is a dict shared by the units of one run, where the oracle keeps
-    the run's common sample sets T' it draws (key ``(6, ...)``) for the next agent.
+    the run's common sample sets T' it draws (key ``(6, ...)``) for the next agent, and a
+    state-choosing agent the candidate states' sample sets (key ``(8, ...)``).
     The records do not depend on which of these are given.
     """
     t0 = time.perf_counter()
@@ -251,9 +286,20 @@ def run_unit(
     cumulative = 0.0
     select_times: list[float] = []
     update_times: list[float] = []
+    choosing = callable(getattr(agent, "select_state", None))  # chooses its query state too
+    extra = candidate_states(config, domain, unit.task, unit.run, agent.n_states) if choosing else None
+    candidate_seconds = 0.0  # drawing the extra candidates' sample sets (not in the selection's clock)
     for k, (state, sample_set) in enumerate(zip(states, samples), start=1):
+        if choosing:
+            tc = time.perf_counter()
+            offered = _candidates(config, domain, unit, k - 1, state, sample_set, extra[k - 1], oracle_samples)
+            summaries = [domain.describe_state(s) for s, _ in offered]
+            candidate_seconds += time.perf_counter() - tc
         ts = time.perf_counter()
-        selection = agent.select(state, agent_rng, samples=sample_set)
+        if choosing:
+            index, selection = agent.select_state(offered, agent_rng)
+        else:
+            selection = agent.select(state, agent_rng, samples=sample_set)
         select_times.append(time.perf_counter() - ts)
         answer = teacher.answer(selection.query, teacher_rng)
         tu = time.perf_counter()
@@ -262,6 +308,11 @@ def run_unit(
         cost = config.costs[selection.query.interaction]
         cumulative += cost
         records.append(record(k, selection.query.interaction, selection.value, cost, cumulative, selection, answer))
+        if choosing:  # which of the S candidates it chose, and what the domain says of them
+            known = None not in summaries
+            records[-1].update(state_index=index, state_candidates=len(offered),
+                               state_summary=summaries[index] if known else None,
+                               state_summary_mean=float(np.mean(summaries)) if known else None)
         if on_query is not None:
             on_query(QueryRecord(unit.agent, unit.task, unit.run, k, selection, answer, belief, records[-1],
                                  select_times[-1], update_times[-1]))
@@ -274,6 +325,7 @@ def run_unit(
         "update_seconds": sum(update_times),
         "query_select_seconds": select_times,  # the per-query clock: times.csv, not the records
         "query_update_seconds": update_times,
+        **({"candidate_seconds": candidate_seconds} if choosing else {}),
         "correction_fallbacks": teacher.stats["correction_fallbacks"],
         "correction_short_samples": teacher.stats["correction_short_samples"],
     }

@@ -8,7 +8,8 @@ from inquire_opt import paper as _paper
 from inquire_opt.paper import PAPER_AGENTS
 from inquire_opt.running.config import CampaignConfig, Condition
 
-__all__ = ["PAPER_CONDITIONS", "paper_campaign", "fast_campaign", "with_optimal_demonstrations"]
+__all__ = ["PAPER_CONDITIONS", "STATE_STUDY_AGENTS", "STATE_STUDY_CONDITIONS", "paper_campaign", "fast_campaign",
+           "state_selection_campaign", "with_optimal_demonstrations"]
 
 PAPER_CONDITIONS = tuple(Condition(domain, static) for domain, static in _paper.PAPER_CONDITIONS)
 
@@ -66,3 +67,20 @@ def with_optimal_demonstrations(config: CampaignConfig) -> CampaignConfig:
     base["teacher_options"] = {**dict(base.get("teacher_options", {})), "demonstration": "optimal"}
     return CampaignConfig(config.conditions, config.agents, base, name=f"{config.name}-optimal",
                           domain_options=config.domain_options)
+
+
+#: the state-selection study (issue: choosing the query state too): INQUIRE with S = 1, 4, 16
+#: candidate states, unweighted and cost-weighted, beside the single-type agents
+STATE_STUDY_AGENTS = ("inquire", "inquire-s4", "inquire-s16", "inquire-weighted", "inquire-weighted-s4",
+                      "inquire-weighted-s16", "demo-only", "preferences-only", "corrections-only", "binary-only")
+STATE_STUDY_CONDITIONS = (Condition("lds", False), Condition("lander", False), Condition("pizza", False))
+
+
+def state_selection_campaign(*, fast: bool = False, **overrides: Any) -> CampaignConfig:
+    """The state-selection study: the paper's configuration (``fast``: the fast preset's
+    size) on the linear system, Lunar Lander and pizza in the changing-state condition, with
+    :data:`STATE_STUDY_AGENTS`.  The agents that do not choose are asked from the first
+    candidate, the run's own query state, so their records are the paper campaign's."""
+    config = (fast_campaign if fast else paper_campaign)(**overrides)
+    return CampaignConfig(STATE_STUDY_CONDITIONS, STATE_STUDY_AGENTS, config.base,
+                          name=f"states{'-fast' if fast else ''}", domain_options=config.domain_options)
