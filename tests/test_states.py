@@ -147,3 +147,22 @@ def test_the_report_has_the_state_study_table_and_figure(tmp_path):
     plain = tmp_path / "plain"
     write_report(plain, [r for r in records if r["agent"] != "inquire-s4"], figures=False)
     assert not (plain / "states.md").exists()
+
+
+@pytest.mark.parametrize("static", [False, True])
+def test_candidate_states_come_from_the_seed_and_grow_by_prefix(static):
+    from inquire_opt.running.experiment import candidate_states, query_states
+
+    config = _small("pizza", ("inquire",), static_state=static).resolve()
+    domain = config.make_domain()
+    four = candidate_states(config, domain, 0, 1, 4)
+    sixteen = candidate_states(config, domain, 0, 1, 16)
+    assert len(four) == config.n_queries and all(len(c) == 3 for c in four)
+    for k in range(config.n_queries):
+        assert [s.toppings.tolist() for s in sixteen[k][:3]] == [s.toppings.tolist() for s in four[k]]
+    again = candidate_states(config, domain, 0, 1, 4)
+    assert [s.toppings.tolist() for c in again for s in c] == [s.toppings.tolist() for c in four for s in c]
+    firsts = [c[0].toppings.tolist() for c in four]
+    assert (len({str(f) for f in firsts}) == 1) == static  # static: the same S states at every query
+    own = query_states(config, domain, 0, 1)[0].toppings.tolist()
+    assert own not in firsts  # the extra candidates are other states than the run's own
