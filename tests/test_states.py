@@ -166,3 +166,13 @@ def test_candidate_states_come_from_the_seed_and_grow_by_prefix(static):
     assert (len({str(f) for f in firsts}) == 1) == static  # static: the same S states at every query
     own = query_states(config, domain, 0, 1)[0].toppings.tolist()
     assert own not in firsts  # the extra candidates are other states than the run's own
+
+
+def test_a_campaign_leaves_state_choosers_out_of_stateless_domains():
+    from inquire_opt.running.config import CampaignConfig, Condition
+
+    campaign = CampaignConfig((Condition("parameter-estimation"), Condition("lds")), ("inquire", "inquire-s4"),
+                              {"n_trajectories": 30, "n_weights": 10, "n_queries": 2, "runs": 1})
+    experiments = campaign.experiments()
+    assert experiments["parameter_estimation"].agents == ("inquire",)
+    assert experiments["lds_changing"].agents == ("inquire", "inquire-s4")

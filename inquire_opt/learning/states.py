@@ -56,6 +56,9 @@ class StateSelectingAgent(InquireAgent):
     """INQUIRE that also chooses the query state among ``states`` candidates (see the module
     docstring).  ``select`` (one state) is INQUIRE's; :meth:`select_state` chooses among several."""
 
+    #: a campaign leaves it out of domains without a query state (parameter estimation)
+    needs_state = True
+
     def __init__(self, domain, interactions, *, states: int = 4, **options: Any) -> None:
         self.n_states = positive_int("states", states, 1)
         if self.n_states > 1 and not domain.has_state:

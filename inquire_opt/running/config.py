@@ -242,9 +242,13 @@ class Condition:
 
 
 def agent_applies(agent: str, domain, interactions=None) -> bool:
-    """Whether ``agent`` can run on ``domain`` (every type it asks is offered); ``interactions``
+    """Whether ``agent`` can run on ``domain`` (every type it asks is offered, and a state to choose
+    for an agent that chooses its query state); ``interactions``
     are the types of INQUIRE-like agents (None: every type the domain offers)."""
-    types = agent_types(agent_spec(agent), domain, interactions)
+    spec = agent_spec(agent)
+    if getattr(spec.factory, "needs_state", False) and not domain.has_state:
+        return False  # it chooses among query states: none to choose on parameter estimation
+    types = agent_types(spec, domain, interactions)
     return all(get_interaction(t).name in domain.interactions for t in types)
 
 
