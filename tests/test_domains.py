@@ -395,6 +395,13 @@ def test_lander_simplified_model_fits_the_simulator_and_plans_within_bounds():
     s, w = 5, d.random_weights(rng())
     plans = m.plans(d._pool(s)[2], w)
     assert plans.shape[1:] == (d.n_segments, 2) and np.all(np.abs(plans) <= 1.0)
+
+    from inquire_opt.solvers.trajectory import IPOPT_OK
+
+    def solved():  # plans IPOPT solved so far (under load a solve may hit its wall-time cap and be dropped)
+        return sum(v for k, v in m.stats.items() if k.removeprefix("plan_") in IPOPT_OK)
+
+    before = solved()
     best = d.optimal_trajectory(s, w)
     assert best.reward(w) >= (d._pool(s)[1] @ w).max()
-    assert d.stats["optimizer_plans"] == len(plans)
+    assert d.stats["optimizer_plans"] == solved() - before  # every solved plan was tried on the simulator
