@@ -3,16 +3,17 @@ folders (lds and pizza; the lander's state-choosing agents), plus the published 
 campaign's lander_changing records of the agents not re-run there (same seeds and code path:
 they are asked from the first candidate, the run's own query state).
 
-    python results/states/assemble.py results/states STUDY_LDS_PIZZA STUDY_LANDER results/paper
+    python results/states/assemble.py results/states results/paper STUDY_FOLDER [STUDY_FOLDER ...]
 """
 import shutil, sys
 from pathlib import Path
 from inquire_opt.reporting.folders import load_records, load_configs
 from inquire_opt.reporting.report import write_report
 
-out = Path(sys.argv[1]); a, b, paper = (Path(p) for p in sys.argv[2:5])
+out, paper = Path(sys.argv[1]), Path(sys.argv[2])
+studies = [Path(p) for p in sys.argv[3:]]
 records, timings = [], []
-for folder in (a, b):
+for folder in studies:
     r, t, _ = load_records(folder)
     records += r; timings += t
 pr, pt, _ = load_records(paper)
@@ -21,10 +22,12 @@ pub = [r for r in pr if r["condition"] == "lander_changing" and r["agent"] in
 pubt = [t for t in pt if t.get("condition") == "lander_changing" and t["agent"] in
         ("inquire-weighted", "demo-only", "preferences-only", "corrections-only", "binary-only")]
 records += pub; timings += pubt
-configs = {**load_configs(a), **load_configs(b)}
+configs = {}
+for folder in studies:
+    configs.update(load_configs(folder))
 out.mkdir(parents=True, exist_ok=True)
 rep = write_report(out, records, timings, n_queries=20, write_records=True, configs=configs)
-for folder, name in ((a, "campaign_lds_pizza.json"), (b, "campaign_lander.json")):
-    shutil.copy(folder / "campaign.json", out / name)
+for i, folder in enumerate(studies, start=1):
+    shutil.copy(folder / "campaign.json", out / f"campaign_{i}.json")
 print(rep["markdown"])
 print((out / "states.md").read_text())
