@@ -95,6 +95,11 @@ class TrajectorySet:
         return int(self.phi.shape[0])
 
     @property
+    def nbytes(self) -> int:
+        """Bytes held by its arrays (features, controls, state paths): what a cache of sets weighs."""
+        return sum(a.nbytes for a in (self.phi, self.controls, self.states) if isinstance(a, np.ndarray))
+
+    @property
     def dim(self) -> int:
         return int(self.phi.shape[1])
 

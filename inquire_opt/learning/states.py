@@ -35,7 +35,7 @@ from inquire_opt.core.types import TrajectorySet
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.agents import AgentSpec, InquireAgent, Selection
 
-__all__ = ["StateSelectingAgent", "choose_state", "STATE_AGENTS"]
+__all__ = ["StateSelectingAgent", "choose_state"]
 
 
 def choose_state(agent: InquireAgent, candidates: Sequence[tuple[Any, TrajectorySet]],
@@ -84,4 +84,3 @@ def _spec(states: int, weighted: bool) -> AgentSpec:
 #: the registered state-selecting agents (``learning.agents`` registers them by these names)
 INQUIRE_S4, INQUIRE_S16 = _spec(4, False), _spec(16, False)
 INQUIRE_WEIGHTED_S4, INQUIRE_WEIGHTED_S16 = _spec(4, True), _spec(16, True)
-STATE_AGENTS = ("inquire-s4", "inquire-s16", "inquire-weighted-s4", "inquire-weighted-s16")

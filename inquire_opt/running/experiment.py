@@ -160,8 +160,7 @@ def _candidates(config, domain, unit, k: int, state, sample_set, extra: list, ca
         if drawn is None:
             drawn = domain.sample_trajectories(other, config.n_trajectories,
                                                rng_for(config.seed, 8, unit.task, unit.run, k, j))
-            size = sum(a.nbytes for a in (drawn.phi, drawn.controls, drawn.states) if isinstance(a, np.ndarray))
-            if cache is not None and size <= 1 << 20:
+            if cache is not None and drawn.nbytes <= 1 << 20:
                 cache[key] = drawn
         out.append((other, drawn))
     return out

@@ -55,8 +55,7 @@ class CommonSamples:
             return entry
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(self.seed, spawn_key=spawn)))
         drawn = domain.sample_trajectories(state, n, rng)
-        size = sum(a.nbytes for a in (drawn.phi, drawn.controls, drawn.states) if isinstance(a, np.ndarray))
-        if self.cache is not None and size <= self.max_bytes:
+        if self.cache is not None and drawn.nbytes <= self.max_bytes:
             self.cache[(spawn, int(n), type(domain).__name__)] = drawn
         return drawn
 
