@@ -149,6 +149,30 @@ def test_the_report_has_the_state_study_table_and_figure(tmp_path):
     assert not (plain / "states.md").exists()
 
 
+def test_a_column_with_fewer_runs_is_compared_on_the_same_runs():
+    from inquire_opt.reporting.states import states_markdown
+
+    config = _small("lds", ("inquire", "inquire-s4"))
+    records, _ = io.run_experiment(config)
+    records = [{"condition": "lds_changing", **r} for r in records]
+    fewer = [r for r in records if r["agent"] == "inquire" or r["run"] == 0]  # S = 4: run 0 only
+
+    def auc(agent, runs):
+        rows = [r for r in fewer if r["agent"] == agent and r["run"] in runs]
+        return sum(r["distance"] for r in rows) / len(runs)
+
+    row = next(line for line in states_markdown(fewer).splitlines() if line.startswith("| Linear system"))
+    cell = [c.strip() for c in row.strip("|").split("|")][3]
+    assert float(cell.split()[0]) == pytest.approx(auc("inquire-s4", (0,)), abs=0.006)
+    assert "(1 runs;" in cell and cell.endswith("on the same 1)")
+    change, before = cell.split("; ")[1].split(" from S = 1's ")
+    assert float(before.split()[0]) == pytest.approx(auc("inquire", (0,)), abs=0.006)
+    assert float(change) == pytest.approx(auc("inquire-s4", (0,)) - auc("inquire", (0,)), abs=0.011)
+    assert auc("inquire", (0,)) != pytest.approx(auc("inquire", (0, 1)), abs=0.01)  # the pairing matters here
+    full = next(line for line in states_markdown(records).splitlines() if line.startswith("| Linear system"))
+    assert "runs;" not in full
+
+
 @pytest.mark.parametrize("static", [False, True])
 def test_candidate_states_come_from_the_seed_and_grow_by_prefix(static):
     from inquire_opt.running.experiment import candidate_states, query_states

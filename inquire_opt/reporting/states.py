@@ -97,8 +97,26 @@ def _per_query(timings: Sequence[Mapping], column: str, queries: Mapping[str, in
     return {key: s / n for key, (s, n) in total.items() if n}
 
 
+def _runs(records: Sequence[Mapping]) -> dict[tuple[str, str], frozenset]:
+    """(condition, agent) -> its learning runs, as (task, run) pairs."""
+    out: dict[tuple[str, str], set] = defaultdict(set)
+    for r in records:
+        out[(r.get("condition", ""), r["agent"])].add((str(r.get("task", "")), str(r.get("run", ""))))
+    return {key: frozenset(v) for key, v in out.items()}
+
+
+def _distance_auc(records: Sequence[Mapping], condition: str, agent: str, runs: frozenset) -> float | None:
+    """The distance AUC of ``agent`` in ``condition`` over ``runs`` only."""
+    subset = [r for r in records if r.get("condition", "") == condition and r["agent"] == agent
+              and (str(r.get("task", "")), str(r.get("run", ""))) in runs]
+    return auc_by_condition(subset)[condition][agent].get("distance") if subset else None
+
+
 def states_markdown(records: Sequence[Mapping], timings: Sequence[Mapping] = ()) -> str:
+    """The study's table.  An S whose agent ran fewer runs than its family's S = 1 agent is
+    compared on the runs both have (the change in parentheses is paired, and says how many)."""
     tables = auc_by_condition(records)
+    runs = _runs(records)
     families = state_families(records)
     sizes = sorted({s for by_s in families.values() for s in by_s})
     queries: dict[str, int] = defaultdict(int)
@@ -111,7 +129,7 @@ def states_markdown(records: Sequence[Mapping], timings: Sequence[Mapping] = ())
              "In parentheses: the change from S = 1. Seconds: the selection's mean time per query "
              "(the state-choosing agent's S selections and gains) + the time of drawing and describing the S - 1 "
              "extra candidates' sample sets (shared by the run's agents in one worker, so the first agent of a run "
-             "pays it), from the units' clocks.", ""]
+             "pays it), from the units' clocks. A cell with fewer runs than S = 1 compares with S = 1 on the same runs.", ""]
     head = " | ".join(f"S = {s}" for s in sizes)
     lines += [f"| condition | agent | {head} | best single type | " + " | ".join(f"s/query S = {s}" for s in sizes)
               + " |", "|---|---|" + "---:|" * (2 * len(sizes) + 1)]
@@ -129,6 +147,13 @@ def states_markdown(records: Sequence[Mapping], timings: Sequence[Mapping] = ())
                     cells.append("")
                 else:
                     change = f" ({value - base:+.2f})" if base is not None and s != 1 else ""
+                    own, full = runs.get((condition, agent), frozenset()), runs.get((condition, by_s.get(1, "")))
+                    if base is not None and s != 1 and full is not None and own != full and own & full:
+                        common = own & full
+                        paired = _distance_auc(records, condition, agent, common)
+                        before = _distance_auc(records, condition, by_s[1], common)
+                        change = (f" ({len(own)} runs; {paired - before:+.2f} from S = 1's {before:.2f} "
+                                  f"on the same {len(common)})")
                     cells.append(f"{value:.2f}{change}")
                 seconds = clock.get((condition, agent)) if agent else None
                 drawn = sampling.get((condition, agent)) if agent else None
