@@ -337,11 +337,13 @@ def test_robustness_study_runs_resumes_and_reports(tmp_path):
                              agents=["inquire", "inquire-betas", "binary-only"])
     out = tmp_path / "study"
     report = run_robustness(study, out, report=write_robustness_report)
-    for name in ("auc.csv", "auc.md", "type_mix.csv", "figures/auc_vs_noise.png", "figures/type_mix.png",
+    for name in ("auc.csv", "auc.md", "paired.csv", "type_mix.csv", "figures/auc_vs_noise.png", "figures/type_mix.png",
                  "perfect/campaign.json", "binary-strong/campaign.json", "study.json"):
         assert (out / name).is_file(), name
     assert len(report["rows"]) == 2 * 3  # levels x agents
     assert "Best agent per noise level" in report["markdown"]
+    assert [r["level"] for r in report["paired"]] == ["perfect", "binary-strong"]
+    assert "paired by run" in report["markdown"]
     again = run_robustness(study, out, resume=True)  # nothing left to run: the same records
     assert again["records"] == report["records"]
     with pytest.raises(ConfigurationError, match="holds files"):
@@ -354,6 +356,30 @@ def test_robustness_study_runs_resumes_and_reports(tmp_path):
     assert plain["records"]["perfect"] == report["records"]["perfect"]
     with pytest.raises(ConfigurationError, match="unknown noise levels"):
         robustness_study(levels=["nope"])
+
+
+def test_the_paired_comparison_pairs_runs_and_averages_conditions():
+    from inquire_opt.reporting.robustness import _paired_markdown, paired_difference
+
+    def rows(agent, condition, run, distances):
+        return [{"agent": agent, "condition": condition, "task": 0, "run": run, "query": k, "distance": d}
+                for k, d in enumerate(distances)]
+
+    # run 0: per-type ahead by 0.3 on pe, behind by 0.1 on lds -> +(-0.3 + 0.1) / 2 = -0.1
+    # run 1: equal on both; run 2 has no reference row on lds: its pe difference alone, +0.4
+    recs = (rows("inquire", "pe", 0, [1.0, 0.5]) + rows("inquire-betas", "pe", 0, [1.0, 0.2])
+            + rows("inquire", "lds", 0, [1.0, 0.3]) + rows("inquire-betas", "lds", 0, [1.0, 0.4])
+            + rows("inquire", "pe", 1, [1.0, 0.5]) + rows("inquire-betas", "pe", 1, [1.0, 0.5])
+            + rows("inquire", "lds", 1, [0.7]) + rows("inquire-betas", "lds", 1, [0.7])
+            + rows("inquire", "pe", 2, [1.0]) + rows("inquire-betas", "pe", 2, [1.4])
+            + rows("inquire-betas", "lds", 2, [9.0]) + rows("binary-only", "pe", 0, [5.0]))
+    (row,) = paired_difference({"mild": recs})
+    d = np.array([-0.1, 0.0, 0.4])
+    assert row["level"] == "mild" and row["runs"] == 3
+    assert row["difference"] == pytest.approx(d.mean()) and row["se"] == pytest.approx(d.std(ddof=1) / np.sqrt(3))
+    assert (row["ahead"], row["behind"], row["equal"]) == (1, 1, 1)
+    assert "| mild | +0.100 +- 0.153 | 3 | 1 | 1 | 1 |" in "\n".join(_paired_markdown([row]))
+    assert paired_difference({"none": rows("inquire", "pe", 0, [1.0])}) == []
 
 
 @pytest.mark.slow

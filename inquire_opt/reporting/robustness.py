@@ -5,7 +5,10 @@ noise level's campaign (:mod:`inquire_opt.running.robustness`):
 
     auc.csv, auc.md     level, condition, agent: the distance AUC (sum over queries 0..K of
                         the mean distance curve), its standard deviation over runs, and the
-                        best agent of every level and condition
+                        best agent of every level and condition; auc.md also the paired
+                        comparison below
+    paired.csv          level: INQUIRE with per-type betas minus INQUIRE with one beta, paired
+                        by run, mean over the conditions (:func:`paired_difference`)
     type_mix.csv        level, condition, agent, type: the fraction of queries 1..K that asked it
     figures/auc_vs_noise.png   distance AUC against the noise level, a panel per condition, a line per agent
     figures/type_mix.png       the types INQUIRE (one beta, per-type betas) asks at each noise level
@@ -25,7 +28,7 @@ from inquire_opt._io import atomic_write_text, csv_text
 from inquire_opt.reporting.heatmaps import interaction_fractions
 from inquire_opt.reporting.style import agent_color, agent_label, condition_label, new_figure, save, titled
 
-__all__ = ["auc_by_level", "type_mix", "write_robustness_report", "TYPE_MIX_AGENTS"]
+__all__ = ["auc_by_level", "paired_difference", "type_mix", "write_robustness_report", "TYPE_MIX_AGENTS"]
 
 #: the agents whose type mix is drawn
 TYPE_MIX_AGENTS = ("inquire", "inquire-betas")
@@ -47,6 +50,46 @@ def auc_by_level(records: Mapping[str, Sequence[Mapping]]) -> list[dict]:
     return rows
 
 
+def paired_difference(records: Mapping[str, Sequence[Mapping]], agent: str = "inquire-betas",
+                      reference: str = "inquire") -> list[dict]:
+    """One row per level: ``agent``'s distance AUC minus ``reference``'s, paired by learning run
+    (the same task, run and hence the same states, ground truth and teacher draws), averaged over
+    the conditions both ran; its mean over runs, standard error, and how many runs ``agent`` was
+    ahead (lower AUC), behind, or equal (within 1e-9)."""
+    rows = []
+    for level, recs in records.items():
+        sums: dict[tuple[str, str, tuple], float] = defaultdict(float)
+        for r in recs:
+            if r["agent"] in (agent, reference):
+                sums[(str(r["agent"]), str(r["condition"]), (r["task"], r["run"]))] += float(r["distance"])
+        per_run: dict[tuple, list[float]] = defaultdict(list)
+        for (a, condition, unit), value in sums.items():
+            if a == agent and (reference, condition, unit) in sums:
+                per_run[unit].append(value - sums[(reference, condition, unit)])
+        if not per_run:
+            continue
+        d = np.array([np.mean(v) for v in per_run.values()])
+        rows.append({"level": level, "difference": float(d.mean()),
+                     "se": float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else math.nan, "runs": len(d),
+                     "ahead": int(np.sum(d < -1e-9)), "behind": int(np.sum(d > 1e-9)),
+                     "equal": int(np.sum(np.abs(d) <= 1e-9))})
+    return rows
+
+
+def _paired_markdown(rows: list[dict]) -> list[str]:
+    if not rows:
+        return []
+    out = ["## Per-type betas against one beta, paired by run", "",
+           "INQUIRE with per-type betas minus INQUIRE with one beta: the distance AUC of each learning run "
+           "(the same states, ground truth and teacher draws for both), averaged over the conditions; mean over "
+           "runs +- standard error, and the runs in which per-type betas were ahead (lower), behind or equal.", "",
+           "| level | difference | runs | ahead | behind | equal |", "|---|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        out.append(f"| {r['level']} | {r['difference']:+.3f} +- {r['se']:.3f} | {r['runs']} | {r['ahead']} | "
+                   f"{r['behind']} | {r['equal']} |")
+    return out + [""]
+
+
 def type_mix(records: Mapping[str, Sequence[Mapping]], agents: Sequence[str] = TYPE_MIX_AGENTS) -> list[dict]:
     """One row per (level, condition, agent, type): the fraction of queries 1..K of the agent's
     runs that asked the type (the mean over queries of the heatmaps' fractions); NaN for a
@@ -66,7 +109,8 @@ def type_mix(records: Mapping[str, Sequence[Mapping]], agents: Sequence[str] = T
     return rows
 
 
-def _markdown(rows: list[dict], levels: Sequence[str], descriptions: Mapping[str, str]) -> str:
+def _markdown(rows: list[dict], levels: Sequence[str], descriptions: Mapping[str, str],
+              paired: Sequence[dict] = ()) -> str:
     conditions = list(dict.fromkeys(r["condition"] for r in rows))
     agents = list(dict.fromkeys(r["agent"] for r in rows))
     cell = {(r["level"], r["condition"], r["agent"]): r for r in rows}
@@ -107,7 +151,7 @@ def _markdown(rows: list[dict], levels: Sequence[str], descriptions: Mapping[str
             vals = [cell[(lv, c, a)]["distance_auc"] for c in conditions if (lv, c, a) in cell]
             means.append(f"{np.mean(vals):.3f}" if vals else "")
         out.append(f"| {lv} | " + " | ".join(cells + means) + " |")
-    return "\n".join(out) + "\n"
+    return "\n".join(out + [""] + _paired_markdown(paired)).rstrip("\n") + "\n"
 
 
 def _type_mix_markdown(rows: list[dict], levels: Sequence[str]) -> str:
@@ -199,9 +243,12 @@ def write_robustness_report(folder, records: Mapping[str, Sequence[Mapping]], de
     levels = list(records)
     rows = auc_by_level(records)
     mix = type_mix(records)
-    md = _markdown(rows, levels, descriptions)
+    paired = paired_difference(records)
+    md = _markdown(rows, levels, descriptions, paired)
     atomic_write_text(path / "auc.csv", csv_text(rows, ["level", "condition", "agent", "distance_auc", "std", "runs"]))
     atomic_write_text(path / "auc.md", md)
+    atomic_write_text(path / "paired.csv", csv_text(paired, ["level", "difference", "se", "runs", "ahead", "behind",
+                                                             "equal"]))
     atomic_write_text(path / "type_mix.csv", csv_text(mix, ["level", "condition", "agent", "type", "fraction"]))
     atomic_write_text(path / "type_mix.md", _type_mix_markdown(mix, levels))
     paths = []
@@ -209,4 +256,4 @@ def write_robustness_report(folder, records: Mapping[str, Sequence[Mapping]], de
         (path / "figures").mkdir(parents=True, exist_ok=True)
         paths = [_auc_figure(rows, levels, path / "figures" / "auc_vs_noise.png"),
                  _type_mix_figure(mix, levels, path / "figures" / "type_mix.png")]
-    return {"rows": rows, "type_mix": mix, "markdown": md, "figures": paths}
+    return {"rows": rows, "paired": paired, "type_mix": mix, "markdown": md, "figures": paths}
