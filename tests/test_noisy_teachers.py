@@ -378,7 +378,7 @@ def test_the_paired_comparison_pairs_runs_and_averages_conditions():
     assert row["level"] == "mild" and row["runs"] == 3
     assert row["difference"] == pytest.approx(d.mean()) and row["se"] == pytest.approx(d.std(ddof=1) / np.sqrt(3))
     assert (row["ahead"], row["behind"], row["equal"]) == (1, 1, 1)
-    assert "| mild | +0.100 +- 0.153 | 3 | 1 | 1 | 1 |" in "\n".join(_paired_markdown([row]))
+    assert "| mild | +0.1000 +- 0.1528 | 3 | 1 | 1 | 1 |" in "\n".join(_paired_markdown([row]))
     assert paired_difference({"none": rows("inquire", "pe", 0, [1.0])}) == []
 
 

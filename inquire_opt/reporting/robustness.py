@@ -85,7 +85,7 @@ def _paired_markdown(rows: list[dict]) -> list[str]:
            "runs +- standard error, and the runs in which per-type betas were ahead (lower), behind or equal.", "",
            "| level | difference | runs | ahead | behind | equal |", "|---|---:|---:|---:|---:|---:|"]
     for r in rows:
-        out.append(f"| {r['level']} | {r['difference']:+.3f} +- {r['se']:.3f} | {r['runs']} | {r['ahead']} | "
+        out.append(f"| {r['level']} | {r['difference']:+.4f} +- {r['se']:.4f} | {r['runs']} | {r['ahead']} | "
                    f"{r['behind']} | {r['equal']} |")
     return out + [""]
 
