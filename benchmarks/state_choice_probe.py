@@ -30,7 +30,8 @@ If state selection works, ``B`` grows with S; a winner's curse shows as ``A - B`
 with S while ``B`` does not. If ``B`` grows but ``closer`` does not, the choice finds more
 information gain, but gain that does not bring the estimate nearer to w*.
 
-    python benchmarks/state_choice_probe.py [--domains pizza,lds] [--runs 3] [--checkpoints 0,2,5,10] [--quick]
+    python benchmarks/state_choice_probe.py [--domains pizza,lds] [--runs 3] [--checkpoints 0,2,5,10]
+                                            [--belief metropolis] [--quick]
 """
 
 from __future__ import annotations
@@ -81,9 +82,10 @@ def _distance_after(agent, query, teacher, w_star, rng) -> float:
     return distance(agent.belief_sampler.update(packed, agent.belief, rng).mean, w_star)
 
 
-def probe(domain_name: str, runs: int, checkpoints: list[int], n: int, m: int, k_max: int, seed: int) -> dict:
+def probe(domain_name: str, runs: int, checkpoints: list[int], n: int, m: int, k_max: int, seed: int,
+          belief: str = "restarts") -> dict:
     config = io.ExperimentConfig(domain=domain_name, agents=("inquire",), n_trajectories=n, n_weights=m,
-                                 n_queries=k_max, runs=runs, seed=seed).resolve()
+                                 n_queries=k_max, runs=runs, seed=seed, belief=belief).resolve()
     domain = config.make_domain()
     task = prepare_task(config, 0, domain)
     rows = {s: [] for s in SIZES}
@@ -135,17 +137,19 @@ def main(argv=None) -> None:
     p.add_argument("-N", type=int, default=1000)
     p.add_argument("-M", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--belief", default="restarts", help="the belief sampler (default: the paper's restarts)")
     p.add_argument("--quick", action="store_true", help="N = 100, M = 20, 2 runs, checkpoints 0, 2")
     args = p.parse_args(argv)
     n, m, runs, checkpoints = args.N, args.M, args.runs, [int(c) for c in args.checkpoints.split(",")]
     if args.quick:
         n, m, runs, checkpoints = 100, 20, 2, [0, 2]
-    print(f"N = {n}, M = {m}, {runs} runs, checkpoints {checkpoints}; gains in nats, means over runs and checkpoints")
+    print(f"N = {n}, M = {m}, {runs} runs, checkpoints {checkpoints}, belief {args.belief}; gains in nats, "
+          "means over runs and checkpoints")
     print(f"{'domain':8s} {'S':>3s} {'A':>7s} {'B':>7s} {'A - B':>7s} {'B-best':>7s} {'demo':>5s} {'closer':>8s}"
           "   (B minus S = 1's B +- SE; closer minus S = 1's +- SE)")
     for name in args.domains.split(","):
         t0 = time.perf_counter()
-        rows = probe(name, runs, checkpoints, n, m, max(checkpoints) + 1, args.seed)
+        rows = probe(name, runs, checkpoints, n, m, max(checkpoints) + 1, args.seed, args.belief)
         base = rows[1][:, 1]
         for size in SIZES:
             a, b, best, demo, drop = rows[size].T
