@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -35,15 +35,20 @@ TYPE_MIX_AGENTS = ("inquire", "inquire-betas")
 TYPES = ("demonstration", "preference", "correction", "binary")
 
 
+def _unit_aucs(recs: Iterable[Mapping]) -> dict[tuple[str, str], dict[tuple, float]]:
+    """(condition, agent) -> (task, run) -> the learning run's distance AUC (the sum over queries)."""
+    sums: dict[tuple[str, str], dict[tuple, float]] = defaultdict(lambda: defaultdict(float))
+    for r in recs:
+        sums[(str(r["condition"]), str(r["agent"]))][(r["task"], r["run"])] += float(r["distance"])
+    return sums
+
+
 def auc_by_level(records: Mapping[str, Sequence[Mapping]]) -> list[dict]:
     """One row per (level, condition, agent): the mean distance AUC over its runs (the sum over
     queries 0..K of the distance), its sample standard deviation and the number of runs."""
     rows = []
     for level, recs in records.items():
-        sums: dict[tuple[str, str], dict[tuple, float]] = defaultdict(lambda: defaultdict(float))
-        for r in recs:
-            sums[(str(r["condition"]), str(r["agent"]))][(r["task"], r["run"])] += float(r["distance"])
-        for (condition, agent), by_unit in sums.items():
+        for (condition, agent), by_unit in _unit_aucs(recs).items():
             values = np.array(list(by_unit.values()))
             rows.append({"level": level, "condition": condition, "agent": agent, "distance_auc": float(values.mean()),
                          "std": float(values.std(ddof=1)) if len(values) > 1 else 0.0, "runs": len(values)})
@@ -58,14 +63,12 @@ def paired_difference(records: Mapping[str, Sequence[Mapping]], agent: str = "in
     ahead (lower AUC), behind, or equal (within 1e-9)."""
     rows = []
     for level, recs in records.items():
-        sums: dict[tuple[str, str, tuple], float] = defaultdict(float)
-        for r in recs:
-            if r["agent"] in (agent, reference):
-                sums[(str(r["agent"]), str(r["condition"]), (r["task"], r["run"]))] += float(r["distance"])
+        aucs = _unit_aucs(r for r in recs if r["agent"] in (agent, reference))
         per_run: dict[tuple, list[float]] = defaultdict(list)
-        for (a, condition, unit), value in sums.items():
-            if a == agent and (reference, condition, unit) in sums:
-                per_run[unit].append(value - sums[(reference, condition, unit)])
+        for (condition, a), by_unit in aucs.items():
+            theirs = aucs.get((condition, reference), {}) if a == agent else {}
+            for unit in (u for u in by_unit if u in theirs):  # in record order: a reproducible mean
+                per_run[unit].append(by_unit[unit] - theirs[unit])
         if not per_run:
             continue
         d = np.array([np.mean(v) for v in per_run.values()])

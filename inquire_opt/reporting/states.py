@@ -97,18 +97,22 @@ def _per_query(timings: Sequence[Mapping], column: str, queries: Mapping[str, in
     return {key: s / n for key, (s, n) in total.items() if n}
 
 
+def _unit(r: Mapping) -> tuple[str, str]:
+    """A record's learning run: (task, run), as strings (records read from CSV hold strings)."""
+    return str(r.get("task", "")), str(r.get("run", ""))
+
+
 def _runs(records: Sequence[Mapping]) -> dict[tuple[str, str], frozenset]:
-    """(condition, agent) -> its learning runs, as (task, run) pairs."""
+    """(condition, agent) -> its learning runs (:func:`_unit`)."""
     out: dict[tuple[str, str], set] = defaultdict(set)
     for r in records:
-        out[(r.get("condition", ""), r["agent"])].add((str(r.get("task", "")), str(r.get("run", ""))))
+        out[(r.get("condition", ""), r["agent"])].add(_unit(r))
     return {key: frozenset(v) for key, v in out.items()}
 
 
 def _distance_auc(records: Sequence[Mapping], condition: str, agent: str, runs: frozenset) -> float | None:
     """The distance AUC of ``agent`` in ``condition`` over ``runs`` only."""
-    subset = [r for r in records if r.get("condition", "") == condition and r["agent"] == agent
-              and (str(r.get("task", "")), str(r.get("run", ""))) in runs]
+    subset = [r for r in records if r.get("condition", "") == condition and r["agent"] == agent and _unit(r) in runs]
     return auc_by_condition(subset)[condition][agent].get("distance") if subset else None
 
 
