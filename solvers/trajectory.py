@@ -77,9 +77,16 @@ def solve_ipopt(solver, **inputs) -> tuple[Any, str]:
     An interrupt during the solve is not a failed solve: whatever a signal handler
     raised inside it (``KeyboardInterrupt`` for SIGINT, or for SIGTERM under
     :func:`inquire_opt.running.executors.terminate_as_interrupt`) is raised again
-    here, and a ``User_Requested_Stop`` status is a ``KeyboardInterrupt`` too."""
+    here, and a ``User_Requested_Stop`` status is a ``KeyboardInterrupt`` too.  That
+    holds also when the signal lands outside IPOPT's iterations, where CasADi turns
+    the handler's exception into a ``RuntimeError``."""
     with _HandlerWatch() as watch:
-        solution = solver(**inputs)
+        try:
+            solution = solver(**inputs)
+        except RuntimeError as error:  # CasADi wraps what a handler raised outside IPOPT's loop
+            if watch.raised:
+                raise watch.raised[0] from error
+            raise
     status = str(solver.stats().get("return_status", "unknown"))
     if watch.raised:
         raise watch.raised[0]

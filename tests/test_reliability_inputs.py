@@ -229,6 +229,43 @@ def test_sigint_during_an_ipopt_solve_raises_keyboard_interrupt(work):
     assert seconds < 2.0, proc.stdout  # at the point it is seen, not after the work
 
 
+class _WrappingSolver:
+    """Stands in for a CasADi solver hit by SIGINT outside IPOPT's loop: the handler's
+    KeyboardInterrupt comes back as a RuntimeError (seen on CI, stop 22)."""
+
+    def __call__(self, **inputs):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1.0)  # the handler runs here
+        except KeyboardInterrupt:
+            raise RuntimeError("Error in Function::call for 'inquire_mle' [IpoptInterface]: KeyboardInterrupt")
+        raise AssertionError("the SIGINT handler did not run")
+
+    def stats(self):
+        return {"return_status": "Solve_Succeeded"}
+
+
+def test_an_interrupt_casadi_reports_as_a_runtime_error_is_a_keyboard_interrupt():
+    from inquire_opt.solvers.trajectory import solve_ipopt
+
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            solve_ipopt(_WrappingSolver())
+        with pytest.raises(RuntimeError, match="singular"):  # other errors pass through unchanged
+            solve_ipopt(_Raising(RuntimeError("singular KKT")))
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
+class _Raising:
+    def __init__(self, error):
+        self.error = error
+
+    def __call__(self, **inputs):
+        raise self.error
+
+
 def test_a_swallowing_handler_watch_restores_the_handlers():
     from inquire_opt.solvers.trajectory import _HandlerWatch
 
