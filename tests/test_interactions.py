@@ -205,6 +205,37 @@ def test_an_agent_chooses_its_binary_model():
     default.reset(rng)
     selection = default.select(None, rng)
     default.learn(selection.query, True, rng)
-    np.testing.assert_allclose(default._packed.offsets[1:], -np.log(20))
+    np.testing.assert_allclose(default._packed.offsets[1:], -np.log(19))  # the mean over T \\ q
+    fresh = io.InquireAgent(domain, ["binary"], n_trajectories=20, n_weights=5, binary_contrast="fresh")
+    assert fresh.types[0].contrast == "fresh" and fresh.types[0].update == "mean"
+    fresh.reset(rng)
+    fresh.learn(fresh.select(None, rng).query, False, rng)
+    np.testing.assert_allclose(fresh._packed.offsets[:20], -np.log(20))  # 20 fresh samples, c+ for a "no"
     with pytest.raises(io.ConfigurationError, match="binary update"):
         io.InquireAgent(domain, ["binary"], n_trajectories=20, n_weights=5, binary_update="best")
+    with pytest.raises(io.ConfigurationError, match="binary contrast"):
+        io.InquireAgent(domain, ["binary"], n_trajectories=20, n_weights=5, binary_contrast="all")
+
+
+@pytest.mark.parametrize("answer", [True, False])
+def test_by_default_a_binary_answer_is_judged_against_the_rest_of_its_sample_set(answer):
+    """Table 1: c+ = q, c- = T \\ q (or the reverse), with T the set q was chosen from, so the
+    update's likelihood is the probability the selection's gain used, to rounding."""
+    t = _samples()
+    rng = np.random.default_rng(4)
+    w = rng.standard_normal((5, t.phi.shape[1]))
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    beta = 7.0
+    binary = io.get_interaction("binary")
+    assert binary.contrast == "query"
+    q = binary.make_query(2, t)
+    fb = binary.make_feedback(q, answer, lambda: pytest.fail("the default draws no fresh samples"))
+    rest = np.delete(t.phi, 2, axis=0)
+    np.testing.assert_array_equal(fb.c_minus if answer else fb.c_plus, rest)
+    got = io.FeedbackSet.from_feedback([fb], beta).log_likelihood(w)
+    want = binary.log_probabilities(beta * t.phi @ w.T)[2, int(answer)]  # (query, choice 0 = "no", M)
+    np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-13)
+    drawn = Binary(contrast="fresh").make_feedback(q, answer, lambda: _samples(seed=3))
+    assert len(drawn.contrast) == len(_samples(seed=3))
+    with pytest.raises(io.ConfigurationError, match="sample set"):
+        binary.make_feedback(io.Query(binary, None, t.take([0])), answer, lambda: t)

@@ -224,30 +224,41 @@ class Binary(InteractionType):
     With ``p = P_demo(q | w)`` the paper's model (Eq. 8/63-65) is
     ``P(+ | w) = p / ((1 - p)/(N - 1) + p) = e(q) / (e(q) + mean_{j != q} e(j))``:
     q compared with the average trajectory of T; choice 0 is negative, 1 positive.
-    The update judges the answer against T sampled afresh from the query state, and
+    The update judges the answer against a contrast set C; ``contrast`` says which:
+
+    - ``"query"`` (the default, the paper's Table 1): C = T \\ q, the rest of the
+      sample set the query was chosen from.  That is the set the selection's gain
+      (Eq. 8) compares q with, and it costs no new trajectories;
+    - ``"fresh"``: C = N trajectories sampled afresh from the query state, as the
+      original implementation does (one more sample set per binary answer).
+
     ``update`` says by which model:
 
-    - ``"mean"`` (the default): the selection's own model, Eq. 8 with the fresh T,
+    - ``"mean"`` (the default): the selection's own model, Eq. 8,
       so Eq. 11 maximises the likelihood of the answer that the gain assumed:
-      ``P(+ | w) = e(q) / (e(q) + mean_T e(t))``, ``P(- | w) = 1 - P(+ | w)``.
-      As sets: c+ = q, c- = T for a positive answer (c+ = T, c- = q for a negative
-      one) with every row of T weighted ``1/|T|`` (:meth:`log_weights`);
+      ``P(+ | w) = e(q) / (e(q) + mean_C e(t))``, ``P(- | w) = 1 - P(+ | w)``.
+      As sets: c+ = q, c- = C for a positive answer (c+ = C, c- = q for a negative
+      one) with every row of C weighted ``1/|C|`` (:meth:`log_weights`);
     - ``"softmax"``: Table 1's sets without weights: a positive answer becomes
-      ``e(q) / (e(q) + sum_T e(t))``, the likelihood of a demonstration of q among
-      T.  It claims more than the oracle said (Eq. 72: q is in the top quarter of
-      T', not the best of T); measured at the paper's scale on the linear system
-      (changing state, 10 runs) binary-only reaches distance AUC 6.39 with it and
-      4.95 with ``"mean"`` (the paper: 4.91), INQUIRE 3.65 and 3.07.
+      ``e(q) / (e(q) + sum_C e(t))``, the likelihood of a demonstration of q among
+      C.  It claims more than the oracle said (Eq. 72: q is in the top quarter of
+      T', not the best of C); measured at the paper's scale on the linear system
+      (changing state, 10 runs, fresh C) binary-only reaches distance AUC 6.39 with it
+      and 4.95 with ``"mean"`` (the paper: 4.91), INQUIRE 3.65 and 3.07.
 
     The oracle's threshold answer (Eq. 72) is a third model; neither matches it exactly.
     """
 
     UPDATES = ("mean", "softmax")
+    CONTRASTS = ("query", "fresh")
 
-    def __init__(self, update: str = "mean") -> None:
+    def __init__(self, update: str = "mean", contrast: str = "query") -> None:
         if update not in self.UPDATES:
             raise ConfigurationError(f"binary update must be one of {', '.join(self.UPDATES)}, got {update!r}")
+        if contrast not in self.CONTRASTS:
+            raise ConfigurationError(f"binary contrast must be one of {', '.join(self.CONTRASTS)}, got {contrast!r}")
         self.update = update
+        self.contrast = contrast
 
     name = "binary"
     agent_name = "binary-only"
@@ -268,13 +279,24 @@ class Binary(InteractionType):
             raise ShapeError(f"a binary query shows 1 trajectory, got {len(query.trajectories)}")
 
     def make_feedback(self, query: Query, answer: Any, resample: Callable[[], TrajectorySet]) -> Feedback:
-        return Feedback(query=query, answer=answer, contrast=resample())
+        if self.contrast == "fresh":
+            return Feedback(query=query, answer=answer, contrast=resample())
+        samples = query.samples
+        if samples is None or query.index is None:
+            raise ConfigurationError(
+                "a binary answer judged against T \\ q needs the query's sample set: build the query with "
+                "Binary.make_query(index, samples), or use Binary(contrast='fresh')"
+            )
+        if len(samples) < 2:
+            raise ConfigurationError("a binary answer judged against T \\ q needs at least 2 trajectories in T")
+        rest = np.delete(np.arange(len(samples)), int(query.index))
+        return Feedback(query=query, answer=answer, contrast=samples.take(rest))
 
     def implication(self, feedback: Feedback):
         if not isinstance(feedback.answer, (bool, np.bool_)):
             raise ConfigurationError(f"a binary answer is a bool, got {feedback.answer!r}")
         if feedback.contrast is None:
-            raise ConfigurationError("binary feedback needs the contrast set T (fresh samples from the query state)")
+            raise ConfigurationError("binary feedback needs its contrast set (T \\ q, or fresh samples from the query state)")
         q, t = feedback.query.trajectories.phi, feedback.contrast.phi
         return (q, t) if feedback.answer else (t, q)
 
@@ -287,7 +309,7 @@ class Binary(InteractionType):
         return (q, t) if feedback.answer else (t, q)
 
     def __repr__(self) -> str:
-        return f"Binary(update={self.update!r})"
+        return f"Binary(update={self.update!r}, contrast={self.contrast!r})"
 
 
 

@@ -69,8 +69,9 @@ class InquireAgent:
     must exceed 1); without, the plain maximum.  A single-type agent is this
     class with one interaction type.
 
-    ``binary_update``: the learner's model of a binary answer (``"mean"``, the default, or
-    ``"softmax"``; see :class:`~inquire_opt.core.interactions.Binary`).  ``betas``: a beta per
+    ``binary_update`` / ``binary_contrast``: the learner's model of a binary answer (``"mean"``
+    or ``"softmax"``) and the set it is judged against (``"query"``: T \\ q, or ``"fresh"``); see
+    :class:`~inquire_opt.core.interactions.Binary`.  ``betas``: a beta per
     type in the likelihood and the gain, or ``"estimate"`` (:mod:`~inquire_opt.learning.rationality`).
     """
 
@@ -92,6 +93,7 @@ class InquireAgent:
         neighbour_scale: float = 0.1,
         repeat_demonstrations: bool | None = None,
         binary_update: str | None = None,
+        binary_contrast: str | None = None,
         betas: "Mapping[str, float] | str | None" = None,
     ) -> None:
         if demonstration_contrast not in DEMONSTRATION_CONTRASTS:
@@ -111,8 +113,9 @@ class InquireAgent:
         if not interactions:
             raise ConfigurationError("an agent needs at least one interaction type")
         types = [get_interaction(i) for i in interactions]
-        if binary_update is not None:  # the learner's model of a binary answer (see Binary)
-            types = [Binary(update=binary_update) if isinstance(t, Binary) else t for t in types]
+        if binary_update is not None or binary_contrast is not None:  # the learner's binary model (see Binary)
+            types = [Binary(update=binary_update or t.update, contrast=binary_contrast or t.contrast)
+                     if isinstance(t, Binary) else t for t in types]
         unsupported = [t.name for t in types if t.name not in domain.interactions]
         if unsupported:
             raise ConfigurationError(
