@@ -119,6 +119,28 @@ def test_binary_answers_read_by_the_gains_model_teach_more_than_table_1s_sets():
     assert mean < softmax - 0.3, f"binary-only AUC {mean:.2f} (mean) is not below {softmax:.2f} (softmax)"
 
 
+@pytest.mark.parametrize("domain", ["parameter-estimation", "lds", "pizza"])
+def test_binary_answers_judged_against_the_rest_of_the_query_set_still_teach(domain):
+    """The default binary contrast is T \\ q (Table 1: the rest of the set q was chosen
+    from), not N fresh samples (the original implementation).  It must keep binary-only
+    learning, about as fast as with fresh samples.  Measured (seed 5, N = 60, M = 20,
+    K = 10, 8 runs), AUC T \\ q / fresh and end / start distance with T \\ q:
+    parameter estimation 4.31 / 3.95, 0.288 / 0.487; lds 3.23 / 3.11, 0.271 / 0.488;
+    pizza 3.63 / 3.75, 0.144 / 0.542.  At the paper's scale (10 runs) binary-only's
+    five-column mean went from 5.58 (fresh) to 5.42 (T \\ q)."""
+    def curve(contrast: str) -> tuple[float, float, float]:
+        config = io.ExperimentConfig(domain=domain, agents=("binary-only",), domain_options=FAST_OPTIONS.get(domain, {}),
+                                     agent_options={"binary-only": {"binary_contrast": contrast}},
+                                     **{**SMALL, "n_queries": 10, "runs": 8})
+        records, _ = io.run_experiment(config)
+        mean = [np.mean([r["distance"] for r in records if r["query"] == k]) for k in range(11)]
+        return float(sum(mean)), float(mean[0]), float(mean[-1])
+
+    (auc, start, end), (fresh_auc, _, _) = curve("query"), curve("fresh")
+    assert end < 0.7 * start, f"binary-only with T \\ q did not learn on {domain}: {start:.3f} -> {end:.3f}"
+    assert auc < fresh_auc + 0.6, f"binary-only AUC {auc:.2f} with T \\ q, {fresh_auc:.2f} with fresh samples"
+
+
 def test_in_the_static_state_the_papers_oracle_repeats_its_demonstration():
     """T' is "resampled for each query state" (Appendix B.2): from the static state every
     demonstration is the same trajectory, so demo-only stalls after its first one (the
