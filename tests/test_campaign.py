@@ -97,6 +97,32 @@ def test_resume_runs_only_missing_units(serial_records, tmp_path):
     assert not list(out.rglob("*.tmp"))
 
 
+def test_a_campaign_is_not_resumed_under_other_code_defaults(serial_records, tmp_path):
+    """campaign.json keeps the code-defaults version its records were made with; a resume that
+    would add units made under other defaults is refused, naming both versions."""
+    from inquire_opt.running.config import DEFAULTS_VERSION
+
+    out = tmp_path / "c"
+    run_campaign(tiny(), out, backend="serial")
+    meta_path = out / "campaign.json"
+    assert json.loads(meta_path.read_text())["defaults_version"] == DEFAULTS_VERSION
+    next(iter(sorted((out / "units").rglob("*.json")))).unlink()
+    meta = json.loads(meta_path.read_text())
+    meta["defaults_version"] = DEFAULTS_VERSION - 1
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(CampaignError, match=f"version {DEFAULTS_VERSION - 1}.*1 missing units"):
+        run_campaign(tiny(), out, resume=True, backend="serial")
+    del meta["defaults_version"]  # a folder written before the version was kept: version 1
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(CampaignError, match="version 1"):
+        run_campaign(tiny(), out, resume=True, backend="serial")
+    meta["defaults_version"] = DEFAULTS_VERSION
+    meta_path.write_text(json.dumps(meta))
+    result = run_campaign(tiny(), out, resume=True, backend="serial")
+    assert result.ran_units == 1 and result.records == serial_records
+    assert json.loads(meta_path.read_text())["defaults_version"] == DEFAULTS_VERSION
+
+
 def test_a_corrupt_unit_file_is_reported_not_overwritten(tmp_path):
     out = tmp_path / "c"
     run_campaign(tiny(), out, backend="serial")

@@ -212,6 +212,7 @@ def test_a_folder_of_the_previous_schema_reports_and_resumes_as_finished(old, ca
     assert "0 learning runs" in capsys.readouterr().out
     meta = json.loads((old / "campaign.json").read_text())
     assert meta["status"] == "finished" and meta["fingerprint"] == "005be0292827937d"
+    assert meta["defaults_version"] == 1  # finished: resumed, but it keeps the defaults it was made with
 
 
 def test_published_results_stay_readable():

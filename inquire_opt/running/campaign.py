@@ -41,7 +41,8 @@ from typing import Callable
 from inquire_opt._io import jsonable
 from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.running.config import CampaignConfig, ExperimentConfig, iter_campaign_units
+from inquire_opt.running.config import DEFAULTS_VERSION, CampaignConfig, CampaignError, ExperimentConfig
+from inquire_opt.running.config import iter_campaign_units
 from inquire_opt.running.config import CampaignUnit
 from inquire_opt.running.executors import BACKENDS, make_executor
 from inquire_opt.running.experiment import TaskData, Unit, prepare_run, prepare_task, run_unit
@@ -50,6 +51,9 @@ from inquire_opt.registry import install_plugins, plugin_snapshot
 
 __all__ = ["run_campaign", "CampaignResult"]
 
+
+#: what changed in the code defaults at each :data:`~inquire_opt.running.config.DEFAULTS_VERSION`
+DEFAULTS_CHANGED = "since version 2 a binary answer is judged against T \\ q, not fresh samples"
 
 # --------------------------------------------------------------------------- worker side
 _WORKER: dict[str, tuple] = {}
@@ -175,6 +179,15 @@ def _run_locked(config, experiments, folder, done, resume, workers, backend, on_
     fingerprint = folder.campaign_id
     all_units = list(iter_campaign_units(experiments))
     todo = [u for u in all_units if u.key not in done]
+    made_with = folder.read_meta().get("defaults_version", 1)
+    if resume and todo and made_with != DEFAULTS_VERSION:  # its missing units would not match its finished ones
+        commit = (folder.read_meta().get("provenance") or {}).get("git_commit") or "unknown"
+        raise CampaignError(
+            f"{str(folder.path)!r} was started under the code defaults of version {made_with} (last written by "
+            f"commit {commit}); this code has version {DEFAULTS_VERSION} ({DEFAULTS_CHANGED}), so its "
+            f"{len(todo)} missing units would be made differently: finish it with the code that started it, "
+            "or start a new folder"
+        )
     plugins = plugin_snapshot()  # what the caller registered at run time, for the workers
     setups = {c: (_config_json(cfg), plugins, trusted) for c, cfg in experiments.items()}
 

@@ -44,6 +44,7 @@ __all__ = [
     "iter_campaign_units",
     "CAMPAIGN_FORMAT",
     "FINGERPRINT_SCHEMA",
+    "DEFAULTS_VERSION",
 ]
 
 PERFORMANCE_MODES = ("optimise", "samples")
@@ -52,6 +53,9 @@ CAMPAIGN_FORMAT = "inquire-opt campaign v1"
 #: version of :meth:`CampaignConfig.fingerprint`'s recipe (1: the resolved JSON of every field).
 #: Bump it when a default changes what the records are.
 FINGERPRINT_SCHEMA = 2
+#: version of the code defaults that decide the records, kept in ``campaign.json``: a campaign is
+#: not resumed under other defaults (2: a binary answer judged against T \\ q, not fresh samples)
+DEFAULTS_VERSION = 2
 
 #: configuration keys of earlier versions -> today's names (files written then still load)
 RENAMED_KEYS = {

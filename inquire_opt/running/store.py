@@ -37,7 +37,7 @@ from inquire_opt._io import LOCK_NAME, FolderLock, atomic_write_text, csv_text, 
 from inquire_opt._io import temp_file_parts
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.config import (
-    FINGERPRINT_SCHEMA,
+    DEFAULTS_VERSION, FINGERPRINT_SCHEMA,
     CampaignConfig,
     CampaignError,
     CampaignUnit,
@@ -244,11 +244,13 @@ class CampaignFolder:
         return self._campaign_id
 
     def write_meta(self, config: CampaignConfig, status: str, **extra: Any) -> None:
-        cid = self.campaign_id if (self.path / "campaign.json").is_file() else config.fingerprint()
+        exists = (self.path / "campaign.json").is_file()
+        cid = self.campaign_id if exists else config.fingerprint()
         self._campaign_id = cid
         schema = FINGERPRINT_SCHEMA if cid == config.fingerprint() else 1
-        body = {**config.to_json(), "fingerprint": cid, "fingerprint_schema": schema, "status": status, **extra,
-                "provenance": provenance()}
+        defaults = self.read_meta().get("defaults_version", 1) if exists else DEFAULTS_VERSION  # the first write's
+        body = {**config.to_json(), "fingerprint": cid, "fingerprint_schema": schema, "defaults_version": defaults,
+                "status": status, **extra, "provenance": provenance()}
         atomic_write_text(self.path / "campaign.json", json.dumps(body, indent=2, default=jsonable) + "\n")
 
     def read_meta(self) -> dict:
