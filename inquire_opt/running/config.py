@@ -51,7 +51,7 @@ PERFORMANCE_MODES = ("optimise", "samples")
 ESTIMATES = ("mean", "fit")
 CAMPAIGN_FORMAT = "inquire-opt campaign v1"
 #: version of :meth:`CampaignConfig.fingerprint`'s recipe (1: the resolved JSON of every field).
-#: A code default that changes what the records are bumps :data:`DEFAULTS_VERSION` instead.
+#: A code default that changes what the records are bumps ``DEFAULTS_VERSION`` instead.
 FINGERPRINT_SCHEMA = 2
 #: version of the code defaults that decide the records, kept in ``campaign.json``: a campaign is
 #: not resumed under other defaults (2: a binary answer judged against T \\ q, not fresh samples)
