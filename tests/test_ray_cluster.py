@@ -55,6 +55,16 @@ def _free_ports(n: int) -> list[int]:
     return ports
 
 
+def _worker_port_base(taken: list[int], rng: random.Random) -> int:
+    """The first of 200 worker ports (100 per node) that holds none of ``taken``.  Ray refuses
+    to start when a worker port is also one of its other ports, and ``_free_ports`` hands out
+    ephemeral ports (32768-60999 on Linux), so the range is taken from below them."""
+    while True:
+        base = rng.randrange(10000, 32000, 200)
+        if not any(base <= p < base + 200 for p in taken):
+            return base
+
+
 def _node_args(ports: list[int], worker_base: int) -> list[str]:
     manager, objects, agent, agent_grpc, runtime_env, metrics = ports
     return [
@@ -76,7 +86,7 @@ class Cluster:
             pytest.skip("the ray command is not installed")
         self.temp = tempfile.mkdtemp(prefix="rayiq", dir="/tmp")  # short: Ray's socket paths have a length limit
         gcs, *ports = _free_ports(13)
-        base = random.Random(os.getpid()).randrange(30000, 50000, 200)
+        base = _worker_port_base([gcs, *ports], random.Random(os.getpid()))
         self.address = f"127.0.0.1:{gcs}"
         self.env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", "OPENBLAS_NUM_THREADS": "1"}
         self.env.pop("RAY_ADDRESS", None)
@@ -211,3 +221,14 @@ def test_a_campaign_on_a_two_node_ray_cluster_equals_the_serial_one(tmp_path):
     records, _ = folder.collect(config.experiments(), config.fingerprint())
     assert records == serial.records
     print(f"ray cluster: started in {started:.1f} s, campaign {info['seconds']:.1f} s")
+
+
+def test_the_worker_ports_never_hold_the_nodes_other_ports():
+    """The cluster test once failed because a node's agent port (43939, ephemeral) fell inside
+    the worker range 43900-43999 it had drawn; the range now comes from below the ephemeral ports."""
+    rng = random.Random(0)
+    for _ in range(200):
+        taken = _free_ports(13) + [10000 + 200 * rng.randrange(110) + rng.randrange(200)]  # one in the low range too
+        base = _worker_port_base(taken, rng)
+        assert 10000 <= base and base + 200 <= 32000
+        assert not any(base <= p < base + 200 for p in taken)
