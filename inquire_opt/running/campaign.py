@@ -179,9 +179,10 @@ def _run_locked(config, experiments, folder, done, resume, workers, backend, on_
     fingerprint = folder.campaign_id
     all_units = list(iter_campaign_units(experiments))
     todo = [u for u in all_units if u.key not in done]
-    made_with = folder.read_meta().get("defaults_version", 1)
-    if resume and todo and made_with != DEFAULTS_VERSION:  # its missing units would not match its finished ones
-        commit = (folder.read_meta().get("provenance") or {}).get("git_commit") or "unknown"
+    meta = folder.read_meta() if resume and todo else {}
+    made_with = meta.get("defaults_version", 1)
+    if meta and made_with != DEFAULTS_VERSION:  # its missing units would not match its finished ones
+        commit = (meta.get("provenance") or {}).get("git_commit") or "unknown"
         raise CampaignError(
             f"{str(folder.path)!r} was started under the code defaults of version {made_with} (last written by "
             f"commit {commit}); this code has version {DEFAULTS_VERSION} ({DEFAULTS_CHANGED}), so its "
