@@ -108,6 +108,7 @@ DOMAINS.register("parameter-estimation", "inquire_opt.domains.parameter_estimati
 DOMAINS.register("lds", "inquire_opt.domains.lds:LinearDynamicalSystem")
 DOMAINS.register("lander", "inquire_opt.domains.lander:LunarLanderDomain")
 DOMAINS.register("pizza", "inquire_opt.domains.pizza:PizzaArrangement")
+DOMAINS.register("gymnasium", "inquire_opt.domains.gymnasium:GymnasiumDomain")
 
 
 def make_domain(domain: "str | Domain", **options: Any) -> Domain:
