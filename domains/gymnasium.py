@@ -283,6 +283,13 @@ class GymnasiumDomain(Domain):
         obs = self.rollout(trajectory.state, trajectory.controls)[1]
         return np.asarray(obs, dtype=float).reshape(len(obs), -1)
 
+    def control_editor(self) -> dict:
+        """How a person sets controls: one slider per segment and action channel, in the
+        controls' range (Box: [-1, 1], step 0.05; discrete: the integers 0 .. n - 1)."""
+        c = self.controls
+        return {"kind": "sliders", "segments": self.segments, "channels": list(c.channels), "low": c.lower,
+                "high": c.upper, "step": 1 if c.discrete else 0.05}
+
     def render(self, trajectory: Trajectory, *, w=None, ax=None, n_frames: int = 5):
         """A filmstrip of ``n_frames`` frames (or the observations over time, when the environment
         cannot render frames) and the features as bars; the reward in the title with ``w``."""

@@ -59,7 +59,7 @@ def env_factory(env: Any, env_options: dict | None = None) -> Callable[[str | No
                     raise ConfigurationError(f"env={env!r}: cannot import its module ({exc})") from None
 
         return make
-    if callable(env) and not hasattr(env, "step"):
+    if callable(env) and (isinstance(env, type) or not hasattr(env, "step")):
 
         def make(render_mode=None):
             kwargs = dict(options)
