@@ -22,6 +22,12 @@ identities (with ``D = R_a - R_b``, ``softplus(D) = log(1 + e^D)``)
 
 evaluated stably from ``a = exp(-|D|)`` alone, so each tensor entry costs
 one ``exp`` and one ``log1p``.
+
+Precision (``GainWorkspace(precision=...)``): ``"float64"`` (the default) returns
+every gain in float64; ``"float32-screened"`` computes the preference and
+correction gains in float32 and rescores in float64 the queries that can be the
+best (:mod:`.screening`): the argmax and the maximum are bit for bit those of
+float64, the other values are screening values.
 """
 
 from __future__ import annotations
@@ -30,6 +36,17 @@ import math
 
 import numpy as np
 
+from inquire_opt.acquisition import screening
+from inquire_opt.acquisition._blocks import scatter_triu as _scatter_triu
+from inquire_opt.acquisition._blocks import xlogx
+from inquire_opt.acquisition.float32 import correction_screen, factor32, preference_screen
+from inquire_opt.acquisition.factored import (
+    FACTORED_RANGE,
+    KERNELS,
+    correction_gains_factored as _correction_gains_factored,
+    pick as _pick,
+    preference_gains_factored as _preference_gains_factored,
+)
 from inquire_opt.core.response import (
     binary_log_probabilities,
     demonstration_log_probabilities,
@@ -58,19 +75,31 @@ DEFAULT_BLOCK_BYTES = 4 * 2**20
 
 
 class GainWorkspace:
-    """Reusable scratch buffers for the blocked gain kernels.
+    """Reusable scratch buffers for the blocked gain kernels, and their precision.
 
     ``get(name, shape, dtype)`` returns a view of a buffer that is allocated on
     first use and only re-allocated when a larger one is needed, so repeated
     queries at the same (N, M) allocate nothing (and pay no first-touch page
     faults).  ``block_bytes`` bounds the size of each buffer and so the memory
     of query generation.
+
+    ``precision``: ``"float64"`` (every gain exact to float64), or
+    ``"float32-screened"`` for callers that use only the argmax and the maximum of
+    the gains, as agents do: the preference and correction kernels screen in float32
+    and decide in float64 (:mod:`.screening`); ``last_screening`` then tells what the
+    last screened call rescored.
     """
 
-    def __init__(self, block_bytes: int = DEFAULT_BLOCK_BYTES) -> None:
+    def __init__(self, block_bytes: int = DEFAULT_BLOCK_BYTES, *, precision: str = "float64") -> None:
         if block_bytes < 8:
             raise ConfigurationError(f"block_bytes must be >= 8, got {block_bytes}")
+        if precision not in screening.PRECISIONS:
+            raise ConfigurationError(
+                f"unknown gain precision {precision!r}; known: {', '.join(screening.PRECISIONS)}"
+            )
         self.block_bytes = int(block_bytes)
+        self.precision = precision
+        self.last_screening: screening.Screening | None = None
         self._buffers: dict[str, np.ndarray] = {}
 
     def get(self, name: str, shape: tuple[int, ...], dtype=np.float64) -> np.ndarray:
@@ -91,15 +120,6 @@ class GainWorkspace:
         return sum(b.nbytes for b in self._buffers.values())
 
 
-
-
-def xlogx(s: np.ndarray) -> np.ndarray:
-    """``s * log(s)`` with the limit 0 at s = 0, without warnings."""
-    s = np.asarray(s, dtype=float)
-    out = np.zeros_like(s)
-    np.log(s, out=out, where=s > 0)
-    out *= s
-    return out
 
 
 def gain_from_log_probabilities(log_p: np.ndarray) -> np.ndarray:
@@ -202,98 +222,6 @@ def _preference_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
 
 
 
-#: largest per-column spread of R (max - min) for which the factored kernels are used:
-#: ``u = exp(R - max)`` then stays a normal double (e^-600 ~ 3e-261), so no ratio of u's
-#: loses precision; beyond it the difference-based kernels are exact for any range
-FACTORED_RANGE = 600.0
-KERNELS = ("auto", "factored", "stable")
-
-
-def _factor(r: np.ndarray):
-    """``u = exp(R - max_t R)`` (N, M) and ``log u``, or None when R's spread is too wide."""
-    spread = float(np.max(r.max(axis=0) - r.min(axis=0)))
-    if spread > FACTORED_RANGE:
-        return None
-    log_u = r - r.max(axis=0, keepdims=True)
-    return np.exp(log_u), log_u
-
-
-def _pick(r: np.ndarray, kernel: str):
-    if kernel not in KERNELS:
-        raise ConfigurationError(f"unknown gain kernel {kernel!r}; known: {', '.join(KERNELS)}")
-    factored = _factor(r) if kernel != "stable" else None
-    if kernel == "factored" and factored is None:
-        raise ConfigurationError(
-            f"the factored kernel needs a reward spread <= {FACTORED_RANGE} per weight sample; use 'stable' or 'auto'"
-        )
-    return factored
-
-
-def _correction_gains_factored(u: np.ndarray, log_u: np.ndarray, ws: GainWorkspace) -> np.ndarray:
-    """Correction gains with ``e^{R_c - R_q} = u_c / u_q``: per entry one add, one log,
-    one division and three fused multiply-sums (einsum), no exp.
-
-    With ``s = u_c + u_q``: ``sigma = u_c / s``, ``log sigma = log u_c - log s``,
-    ``Z = sum_c sigma``, ``sum_c P log P = (sum_c sigma log sigma) / Z - log Z`` and
-    ``S_c = sum_m sigma / Z``.
-    """
-    n, m = u.shape
-    b = min(n, ws.rows_per_block(n * m))
-    sig_buf, log_buf = ws.get("f_sig", (b, n, m)), ws.get("f_log", (b, n, m))
-    gains = np.empty(n)
-    log_m = math.log(m)
-    for q0 in range(0, n, b):
-        q1 = min(n, q0 + b)
-        sig, logs = sig_buf[: q1 - q0], log_buf[: q1 - q0]
-        np.add(u[None, :, :], u[q0:q1, None, :], out=sig)  # s = u_c + u_q
-        np.log(sig, out=logs)
-        np.divide(u[None, :, :], sig, out=sig)  # sigma
-        z = sig.sum(axis=1)  # (k, M), >= 1/2 thanks to c = q
-        slogs = np.einsum("bcm,cm->bm", sig, log_u) - np.einsum("bcm,bcm->bm", sig, logs)
-        plogp = (slogs / z - np.log(z)).sum(axis=1)
-        s = np.einsum("bcm,bm->bc", sig, 1.0 / z)
-        gains[q0:q1] = log_m + (plogp - xlogx(s).sum(axis=1)) / m
-    return gains
-
-
-def _preference_gains_factored(u: np.ndarray, log_u: np.ndarray, ws: GainWorkspace) -> np.ndarray:
-    """Preference gains of the pairs i < j with ``P(i) = u_i / (u_i + u_j)``: per entry
-    one add, one log, one reciprocal and fused multiply-sums (einsum), no exp.
-
-    With ``s = u_i + u_j`` and ``a = u log u``:
-    ``sum_c P log P = (a_i + a_j) / s - log s``, ``S_i = sum_m u_i / s``, ``S_j = sum_m u_j / s``.
-    """
-    n, m = u.shape
-    b = min(n, ws.rows_per_block(n * m))
-    a = u * log_u
-    au = np.stack([a, u], axis=2)  # (N, M, 2): a and u side by side for one batched matmul
-    out = np.empty(n * (n - 1) // 2)
-    log_m = math.log(m)
-    for i0 in range(0, n - 1, b):
-        i1 = min(n - 1, i0 + b)
-        shape = (i1 - i0, n - i0 - 1, m)  # contiguous views: einsum's fast paths need them
-        inv, logs = ws.get("f_sig", shape), ws.get("f_log", shape)
-        np.add(u[None, i0 + 1 :, :], u[i0:i1, None, :], out=inv)  # s = u_i + u_j, j > i0
-        np.log(inv, out=logs)
-        log_sum = logs.sum(axis=2)
-        np.reciprocal(inv, out=inv)
-        own = np.matmul(inv, au[i0:i1])  # (k, J, 2): sums over m of a_i / s and u_i / s
-        a_j = np.einsum("bjm,jm->bj", inv, a[i0 + 1 :])  # sum over m of a_j / s
-        s_j = np.einsum("bjm,jm->bj", inv, u[i0 + 1 :])  # sum over m of u_j / s
-        plogp = own[..., 0] + a_j - log_sum
-        _scatter_triu(out, n, i0, log_m + (plogp - xlogx(own[..., 1]) - xlogx(s_j)) / m)
-    return out
-
-
-def _scatter_triu(out: np.ndarray, n: int, i0: int, block: np.ndarray) -> None:
-    """Write rows i0.. of the pair gains (block[r, c] is pair (i0 + r, i0 + 1 + c)) into
-    ``out`` in ``numpy.triu_indices(n, 1)`` order, keeping only pairs j > i."""
-    for r in range(block.shape[0]):
-        i = i0 + r
-        start = i * (2 * n - i - 1) // 2
-        out[start : start + n - 1 - i] = block[r, r:]
-
-
 def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, kernel: str = "auto") -> np.ndarray:
     """Gain of every correction query q in T, shape (N,) (Eq. 7/62, normalised).
 
@@ -304,12 +232,21 @@ def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
 
     ``kernel``: ``"factored"`` (fast; needs a reward spread <= FACTORED_RANGE per
     sample), ``"stable"`` (any spread) or ``"auto"`` (factored when it applies).
+    With a ``"float32-screened"`` workspace the factored kernel screens in float32
+    (spreads <= screening.FLOAT32_RANGE) and only the argmax and maximum are exact.
     """
     ws = workspace or GainWorkspace()
     factored = _pick(r, kernel)
-    if factored is not None:
+    if factored is None:
+        return _correction_gains_stable(r, ws)
+    f32 = factor32(*factored) if ws.precision == "float32-screened" else None
+    if f32 is None:
         return _correction_gains_factored(*factored, ws)
-    return _correction_gains_stable(r, ws)
+    n, m = r.shape
+    bound = screening.correction_bound(n, m, f32.spread) + screening.correction_bound(n, m, f32.spread, float64=True)
+    return screening.decide(ws, "correction", correction_screen(f32, ws), bound,
+                            lambda rows: _correction_gains_factored(*factored, ws, rows=rows),
+                            lambda: _correction_gains_factored(*factored, ws))
 
 
 def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, kernel: str = "auto") -> np.ndarray:
@@ -324,7 +261,16 @@ def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
     if n < 2:
         raise ConfigurationError(f"preference queries need N >= 2 trajectories, got N={n}")
     factored = _pick(r, kernel)
-    return _preference_gains_factored(*factored, ws) if factored is not None else _preference_gains_stable(r, ws)
+    if factored is None:
+        return _preference_gains_stable(r, ws)
+    f32 = factor32(*factored) if ws.precision == "float32-screened" else None
+    if f32 is None:
+        return _preference_gains_factored(*factored, ws)
+    m = r.shape[1]
+    bound = screening.preference_bound(m, f32.spread) + screening.preference_bound(m, f32.spread, float64=True)
+    return screening.decide(ws, "preference", preference_screen(f32, ws), bound,
+                            lambda pairs: _preference_gains_factored(*factored, ws, pairs=pairs),
+                            lambda: _preference_gains_factored(*factored, ws))
 
 
 def _checked(kernel):
