@@ -4,7 +4,10 @@ lander's animation from gymnasium's own rendered frames.
 - :func:`curves_svg`: the linear system's states and piecewise-constant controls over time;
 - :func:`pizza_svg`: the pizza from above, the existing toppings and the candidate;
 - :func:`bars_svg`: weights (or features) as signed horizontal bars;
-- :func:`lander_animation`: an animated WebP of the episode (``render_mode="rgb_array"``).
+- :func:`lander_animation`: an animated WebP of the episode (``render_mode="rgb_array"``);
+- :func:`frames_animation`: an animated WebP of any list of rendered frames (the lander's path generalised);
+- :func:`crop_box`: the part of a domain's frames that ever differs from the background;
+- :func:`series_svg`: every observation dimension of a rollout over time (environments without frames).
 """
 
 from __future__ import annotations
@@ -15,7 +18,8 @@ from html import escape
 
 import numpy as np
 
-__all__ = ["curves_svg", "pizza_svg", "bars_svg", "lander_animation", "COLORS"]
+__all__ = ["curves_svg", "pizza_svg", "bars_svg", "lander_animation", "frames_animation", "crop_box", "series_svg",
+           "COLORS"]
 
 COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
 
@@ -162,3 +166,76 @@ def lander_animation(domain, env, state, controls, *, every: int = 3, size: tupl
     images[0].save(out, format="WEBP", save_all=True, append_images=images[1:], duration=durations, loop=0,
                    quality=70, method=0)
     return out.getvalue(), outcome
+
+
+def frames_animation(frames, *, fps: float, every: int = 1, size: tuple[int, int] | None = None,
+                     hold_ms: int = 1000) -> bytes:
+    """Animated WebP bytes of ``frames`` (H x W x 3 arrays, one per ``every`` environment steps,
+    shown in real time at the environment's ``fps``), the last frame held ``hold_ms``; ``size``
+    (width, height) resizes, keeping the aspect ratio when one of them is 0."""
+    from PIL import Image
+
+    images = [Image.fromarray(np.asarray(f, dtype=np.uint8)) for f in frames]
+    if not images:
+        raise ValueError("frames_animation needs at least one frame")
+    if size is not None:
+        w, h = size
+        w0, h0 = images[0].size
+        w, h = (w or round(w0 * h / h0)), (h or round(h0 * w / w0))
+        images = [im.resize((int(w), int(h))) for im in images]
+    step_ms = max(20, int(round(1000 * every / max(float(fps), 1e-6))))
+    durations = [step_ms] * (len(images) - 1) + [int(hold_ms)]
+    out = io.BytesIO()
+    images[0].save(out, format="WEBP", save_all=True, append_images=images[1:], duration=durations, loop=0,
+                   quality=70, method=0)
+    return out.getvalue()
+
+
+def crop_box(frames, *, pad: int = 8, min_side: int = 48) -> tuple[int, int, int, int] | None:
+    """(r0, r1, c0, c1): the bounding box (padded by ``pad``, at least ``min_side`` pixels a side) of
+    every pixel that differs from the top-left pixel's colour in any of ``frames``, or None when
+    none does.  A pendulum drawn small in the middle of a white 500 x 500 canvas fills its box."""
+    arr = [np.asarray(f) for f in frames]
+    if not arr:
+        return None
+    h, w = arr[0].shape[:2]
+    mask = np.zeros((h, w), dtype=bool)
+    for f in arr:
+        mask |= np.any(f != f[:1, :1], axis=-1)
+    if not mask.any():
+        return None
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    (r0, r1), (c0, c1) = _span(rows[0], rows[-1], h, pad, min_side), _span(cols[0], cols[-1], w, pad, min_side)
+    return r0, r1, c0, c1
+
+
+def _span(lo: int, hi: int, size: int, pad: int, min_side: int) -> tuple[int, int]:
+    lo, hi = max(0, int(lo) - pad), min(size, int(hi) + 1 + pad)
+    grow = max(0, min(min_side, size) - (hi - lo))
+    lo = max(0, lo - grow // 2)
+    return lo, min(size, max(hi, lo + min(min_side, size)))
+
+
+def series_svg(observations, *, names=None, width: int = 380, height: int = 200) -> str:
+    """Every column of ``observations`` (L + 1, n) over the steps, each scaled to its own range
+    (the range in the legend), for environments that render no frames."""
+    obs = np.asarray(observations, dtype=float).reshape(len(observations), -1)
+    n = obs.shape[1]
+    names = list(names) if names is not None else [f"obs {i + 1}" for i in range(n)]
+    left, right, top, bottom = 8, width - 8, 8, height - 34
+    t_max = max(len(obs) - 1, 1)
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" class="series" width="{width}" height="{height}" '
+             f'viewBox="0 0 {width} {height}" role="img" aria-label="observations over time">',
+             f'<rect x="{left}" y="{top}" width="{right - left}" height="{bottom - top}" fill="#fafafa" stroke="#ccc"/>']
+    for i in range(n):
+        lo, hi = float(obs[:, i].min()), float(obs[:, i].max())
+        span = hi - lo if hi - lo > 1e-12 else 1.0
+        xs = left + (right - left) * np.arange(len(obs)) / t_max
+        ys = bottom - (bottom - top) * (obs[:, i] - lo) / span
+        color = COLORS[i % len(COLORS)]
+        parts.append(_polyline(xs, ys, color))
+        parts.append(f'<text x="{left + 4 + (i % 3) * ((right - left) // 3)}" y="{bottom + 13 + 11 * (i // 3)}" '
+                     f'font-size="9" fill="{color}">{escape(str(names[i]))} [{lo:.2g}, {hi:.2g}]</text>')
+    parts.append(f'<text x="{right}" y="{top + 10}" font-size="9" text-anchor="end">step {len(obs) - 1}</text>')
+    parts.append("</svg>")
+    return "".join(parts)

@@ -8,7 +8,10 @@ it).  The three built-in domains have editors:
 - :class:`LanderView`: an animation of gymnasium's rendered frames; S x 2 sliders;
 - :class:`PizzaView`: the pizza from above; the person clicks or drags the topping.
 
-Any other domain (:class:`FeatureView`) shows its trajectories by ``Domain.render`` when it
+A domain that offers ``frames(trajectory)`` and ``observations(trajectory)`` (the gymnasium
+adapter, :class:`FramesView`) is shown as an animation of its rendered frames, or its observations
+over time when it renders none, beside its features as bars; ``control_editor()``, when it has
+one, gives the sliders.  Any other domain (:class:`FeatureView`) shows its trajectories by ``Domain.render`` when it
 has one (else their features as bars), and the person corrects or demonstrates by picking
 among alternatives (``Domain.neighbours`` of the shown trajectory, else samples of T).
 """
@@ -30,9 +33,10 @@ from inquire_opt.core.types import Query, Trajectory, TrajectorySet
 from inquire_opt.errors import InquireError
 from inquire_opt.running.seeds import rng_for
 from inquire_opt.teach.answers import AnswerError
-from inquire_opt.teach.draw import bars_svg, curves_svg, lander_animation, pizza_svg
+from inquire_opt.teach.draw import (bars_svg, crop_box, curves_svg, frames_animation, lander_animation, pizza_svg,
+                                    series_svg)
 
-__all__ = ["View", "CurvesView", "LanderView", "PizzaView", "FeatureView", "make_view", "N_ALTERNATIVES"]
+__all__ = ["View", "CurvesView", "LanderView", "PizzaView", "FeatureView", "FramesView", "make_view", "N_ALTERNATIVES"]
 
 #: nearby alternatives offered with a correction
 N_ALTERNATIVES = 4
@@ -240,6 +244,109 @@ class PizzaView(View):
         return f"topping at ({traj.controls[0]:.1f}, {traj.controls[1]:.1f}) cm, {d:.1f} cm from the nearest"
 
 
+class FramesView(View):
+    """A domain with ``frames(trajectory)`` (rendered images or None) and ``observations(trajectory)``:
+    an animation of the frames (served by the app's media route), else the observations over
+    time; the features as bars beneath; sliders when the domain has ``control_editor()``."""
+
+    #: frames in one animation at most (every k-th step is shown beyond that)
+    max_frames = 60
+    width = 240
+
+    def __init__(self, domain):
+        super().__init__(domain)
+        self.feature_names = list(getattr(domain, "feature_names", self.feature_names))
+        self._editor = domain.control_editor() if callable(getattr(domain, "control_editor", None)) else None
+        self.editor = "sliders" if self._editor else None
+        self._cache: OrderedDict = OrderedDict()
+        self._box: tuple[int, int, int, int] | None = None
+
+    def _traj(self, state, controls) -> Trajectory:
+        return Trajectory(phi=np.zeros(self.domain.dim), state=state, controls=np.asarray(controls, dtype=float))
+
+    def animation(self, state, controls) -> tuple[bytes, str]:
+        key = _key(state, controls)
+        with self.lock:
+            if key not in self._cache:
+                every = max(1, -(-int(getattr(self.domain, "horizon", self.max_frames)) // self.max_frames))
+                frames = self.domain.frames(self._traj(state, controls), every=every)
+                if not frames:
+                    raise AnswerError(404, f"{self.domain.name} renders no frames")
+                fps = float(getattr(self.domain, "render_fps", 30) or 30)
+                r0, r1, c0, c1 = self._crop(state, every, frames)
+                frames = [f[r0:r1, c0:c1] for f in frames]
+                self._cache[key] = (frames_animation(frames, fps=fps, every=every, size=(self.width, 0)), "")
+                if len(self._cache) > 64:
+                    self._cache.popitem(last=False)
+            return self._cache[key]
+
+    def _crop(self, state, every: int, frames: list) -> tuple[int, int, int, int]:
+        """One crop box for every picture of the study (pictures that are compared share a scale):
+        where the frames of a few random rollouts from the first state shown ever differ from the
+        background (with ``rng_for(0, 7, 0xC0)``); the whole frame when that is nearly all of it."""
+        if self._box is None:
+            rng = rng_for(0, 7, 0xC0)
+            with self.lock:
+                sample = self.domain.sample_trajectories(state, 4, rng)
+                seen = [f for i in range(len(sample)) for f in self.domain.frames(sample[i], every=every)]
+            h, w = frames[0].shape[:2]
+            box = crop_box(seen + list(frames)) or (0, h, 0, w)
+            self._box = box if (box[1] - box[0]) * (box[3] - box[2]) < 0.8 * h * w else (0, h, 0, w)
+        return self._box
+
+    def _bars(self, traj) -> str:
+        phi = np.asarray(traj.phi, dtype=float)
+        return bars_svg(phi / max(1.0, float(np.max(np.abs(phi)))), self.feature_names, width=self.width + 60)
+
+    def picture(self, traj, media, *, scale=None):
+        if getattr(self.domain, "renders_frames", True):
+            if media is None:  # inline (previews)
+                data, _ = self.animation(traj.state, traj.controls)
+                src = "data:image/webp;base64," + base64.b64encode(data).decode()
+            else:
+                src = media(traj)
+            shown = f'<img class="frames" width="{self.width}" alt="episode" src="{src}">'
+        else:
+            with self.lock:
+                shown = series_svg(self.domain.observations(traj), width=self.width + 60)
+        return f'<div class="episode">{shown}<br>{self._bars(traj)}</div>'
+
+    def state_picture(self, state, media):
+        if self._editor is None:
+            return f"reset seed {state}"
+        zero = np.full((self._editor["segments"], len(self._editor["channels"])), float(self._editor["low"]))
+        if self._editor["low"] < 0 < self._editor["high"]:
+            zero[:] = 0.0
+        with self.lock:
+            traj = self.domain.trajectories(state, zero[None])[0]
+        return f"reset seed {state} (controls at {zero.flat[0]:g} shown):<br>" + self.picture(traj, media)
+
+    def describe(self, traj):
+        with self.lock:
+            _, obs, act = self.domain.rollout(traj.state, np.asarray(traj.controls))
+        feats = ", ".join(f"{n} {v:.2f}" for n, v in zip(self.feature_names, traj.phi))
+        return f"{len(act)} of {getattr(self.domain, 'horizon', len(act))} steps; {feats}"
+
+    def editor_spec(self, state):
+        return dict(self._editor) if self._editor else None
+
+    def make(self, state, controls):
+        if not self._editor:
+            return super().make(state, controls)
+        shape = (self._editor["segments"], len(self._editor["channels"]))
+        try:
+            u = np.array(controls, dtype=float)
+        except (TypeError, ValueError):
+            raise AnswerError(422, f"controls must be a {shape[0]} x {shape[1]} array of numbers") from None
+        if u.shape != shape:
+            raise AnswerError(422, f"controls must have shape {shape[0]} x {shape[1]}, got {'x'.join(map(str, u.shape))}")
+        try:
+            with self.lock:
+                return self.domain.trajectories(state, u[None])[0]
+        except InquireError as exc:
+            raise AnswerError(422, str(exc)) from None
+
+
 def make_view(domain: Domain) -> View:
     """The view of ``domain``: an editor for the built-in domains, alternatives for others."""
     from inquire_opt.domains.lander import LunarLanderDomain
@@ -249,4 +356,6 @@ def make_view(domain: Domain) -> View:
     for cls, view in ((LinearDynamicalSystem, CurvesView), (LunarLanderDomain, LanderView), (PizzaArrangement, PizzaView)):
         if type(domain) is cls:
             return view(domain)
+    if callable(getattr(domain, "frames", None)) and callable(getattr(domain, "observations", None)):
+        return FramesView(domain)
     return FeatureView(domain)
