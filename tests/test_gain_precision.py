@@ -15,18 +15,23 @@ import inquire_opt as io
 from inquire_opt.acquisition import factored as F
 from inquire_opt.acquisition import information_gain as G
 from inquire_opt.acquisition import screening as S
-from inquire_opt.acquisition.float32 import correction_screen, factor32, preference_screen
+from inquire_opt.acquisition.float32 import correction_screen, dense_screen, factor32, preference_screen
+from inquire_opt.core.response import binary_log_probabilities
 from inquire_opt.core.types import unit_rows
 
-KERNELS = {"correction": G.correction_gains, "preference": G.preference_gains}
-SCREENS = {"correction": correction_screen, "preference": preference_screen}
+KERNELS = {"correction": G.correction_gains, "preference": G.preference_gains, "binary": G.binary_gains}
 
 
-def _bound(kind: str, r: np.ndarray, spread: float) -> float:
+def _screen_and_bound(kind: str, r: np.ndarray, ws) -> tuple[np.ndarray, float]:
+    """The raw float32 screen of ``kind`` on ``r`` and its stated bound (float32 + float64)."""
     n, m = r.shape
+    if kind == "binary":
+        return dense_screen(binary_log_probabilities(r)), S.dense_bound(2, m) + S.dense_bound(2, m, float64=True)
+    f32 = factor32(*F.factor(r))
     if kind == "correction":
-        return S.correction_bound(n, m, spread) + S.correction_bound(n, m, spread, float64=True)
-    return S.preference_bound(m, spread) + S.preference_bound(m, spread, float64=True)
+        bound = S.correction_bound(n, m, f32.spread) + S.correction_bound(n, m, f32.spread, float64=True)
+        return correction_screen(f32, ws), bound
+    return preference_screen(f32, ws), S.preference_bound(m, f32.spread) + S.preference_bound(m, f32.spread, float64=True)
 
 
 def _rewards(rng, n, m, d=4, beta=20.0, scale=1.0, duplicates=0, jitter=0.0):
@@ -43,9 +48,7 @@ def _check_decision(kind, r, block_bytes=G.DEFAULT_BLOCK_BYTES):
     v = KERNELS[kind](r, ws)
     k = int(np.argmax(exact))
     assert int(np.argmax(v)) == k and v[k] == exact[k]  # the decision, bit for bit, first index of ties
-    f32 = factor32(*F.factor(r))
-    screen = SCREENS[kind](f32, G.GainWorkspace(block_bytes))
-    bound = _bound(kind, r, f32.spread)
+    screen, bound = _screen_and_bound(kind, r, G.GainWorkspace(block_bytes))
     assert np.max(np.abs(screen - exact)) <= bound  # the stated bound holds
     rows = S.candidates(screen, bound)
     best = np.flatnonzero(exact == exact.max())
@@ -73,13 +76,13 @@ ADVERSARIAL = {
 
 
 @pytest.mark.parametrize("case", list(ADVERSARIAL))
-@pytest.mark.parametrize("kind", ["correction", "preference"])
+@pytest.mark.parametrize("kind", ["correction", "preference", "binary"])
 def test_float64_best_is_always_rescored_on_adversarial_inputs(kind, case):
     for seed in range(3):
         _check_decision(kind, _rewards(np.random.default_rng(seed), **ADVERSARIAL[case]))
 
 
-@pytest.mark.parametrize("kind", ["correction", "preference"])
+@pytest.mark.parametrize("kind", ["correction", "preference", "binary"])
 def test_decision_equals_float64_over_many_seeds_shapes_and_blocks(kind):
     rng = np.random.default_rng(42)
     for _ in range(60):
@@ -104,6 +107,29 @@ def test_rescoring_any_rows_reproduces_the_whole_float64_pass_bit_for_bit(block_
     np.testing.assert_array_equal(F.preference_gains_factored(u, log_u, ws, pairs=pairs), pairs_whole[pairs])
     np.testing.assert_array_equal(F.preference_gains_factored(u, log_u, ws, pairs=np.arange(len(pairs_whole))),
                                   pairs_whole)
+    log_p = binary_log_probabilities(r)
+    np.testing.assert_array_equal(G._dense_gains(log_p[rows]), G._dense_gains(log_p)[rows])
+
+
+@pytest.mark.parametrize("choices", [2, 3, 7])
+def test_dense_formula_screened_decides_as_float64(choices):
+    """The fallback of types without a fast kernel: any (Q, C, M) log probabilities,
+    near-ties (repeated queries) and peaked ones (logits ranging over hundreds) included."""
+    rng = np.random.default_rng(choices)
+    for scale in (0.01, 1.0, 30.0, 300.0):
+        logits = scale * rng.standard_normal((50, choices, 40))
+        logits[25:] = logits[:25] + rng.choice([0.0, 1e-12], size=(25, 1, 1))
+        log_p = logits - np.logaddexp.reduce(logits, axis=1, keepdims=True)
+        exact = G.gain_from_log_probabilities(log_p)
+        ws = G.GainWorkspace(precision="float32-screened")
+        v = G.gain_from_log_probabilities(log_p, ws)
+        k = int(np.argmax(exact))
+        assert int(np.argmax(v)) == k and v[k] == exact[k]
+        bound = S.dense_bound(choices, 40) + S.dense_bound(choices, 40, float64=True)
+        assert np.max(np.abs(dense_screen(log_p) - exact)) <= bound
+        rows = S.candidates(dense_screen(log_p), bound)
+        np.testing.assert_array_equal(v[rows], exact[rows])
+        assert np.isin(np.flatnonzero(exact == exact.max()), rows).all()
 
 
 def test_paper_scale_screen_rescoring_few_and_within_bound():
@@ -116,12 +142,15 @@ def test_paper_scale_screen_rescoring_few_and_within_bound():
     assert rec.margin < 5e-3
 
 
-def test_float32_log_is_within_the_assumed_four_ulps():
-    """The bound assumes numpy's float32 log within 4 ulps (8u relative) on this build."""
+def test_float32_log_and_exp_are_within_the_assumed_four_ulps():
+    """The bounds assume numpy's float32 log and exp within 4 ulps (8u relative) on this build."""
     x = np.concatenate([np.exp(np.linspace(-87.0, 0.7, 400_001)), np.linspace(1e-3, 2.0, 400_001)]).astype(np.float32)
     exact = np.log(x.astype(np.float64))
     err = np.abs(np.log(x).astype(np.float64) - exact) / np.abs(exact).clip(1e-300)
     assert np.max(err[exact != 0]) <= S.LOG_RELATIVE * S.U32
+    y = np.concatenate([np.linspace(-87.0, 88.0, 400_001), np.linspace(-1.0, 1.0, 400_001)]).astype(np.float32)
+    exact = np.exp(y.astype(np.float64))
+    assert np.max(np.abs(np.exp(y).astype(np.float64) - exact) / exact) <= S.EXP_RELATIVE * S.U32
 
 
 @pytest.mark.parametrize("kind", ["correction", "preference"])

@@ -17,7 +17,7 @@ import numpy as np
 from inquire_opt.acquisition._blocks import scatter_triu, xlogx
 from inquire_opt.acquisition.screening import FLOAT32_RANGE
 
-__all__ = ["Factored32", "factor32", "correction_screen", "preference_screen"]
+__all__ = ["Factored32", "factor32", "correction_screen", "preference_screen", "dense_screen"]
 
 F32 = np.float32
 
@@ -105,3 +105,15 @@ def preference_screen(f: Factored32, ws) -> np.ndarray:
         plogp = own[..., 0] + a_j - log_sum
         scatter_triu(out, n, i0, log_m + (plogp - xlogx(own[..., 1]) - xlogx(s_j)) / m)
     return out
+
+
+def dense_screen(log_p: np.ndarray) -> np.ndarray:
+    """Screening values (Q,) of the dense formula from float64 log probabilities (Q, C, M):
+    ``p = exp(log p)`` and its sums in float32 (the sums as matrix-vector products)."""
+    q, c, m = log_p.shape
+    lp = log_p.astype(F32)
+    p = np.exp(lp)
+    s = np.matmul(p.reshape(q * c, m), np.ones(m, F32)).reshape(q, c)
+    np.multiply(p, lp, out=lp)
+    plogp = np.matmul(lp.reshape(q, c * m), np.ones(c * m, F32)).astype(np.float64)
+    return math.log(m) + (plogp - xlogx(s).sum(axis=1)) / m

@@ -39,7 +39,7 @@ import numpy as np
 from inquire_opt.acquisition import screening
 from inquire_opt.acquisition._blocks import scatter_triu as _scatter_triu
 from inquire_opt.acquisition._blocks import xlogx
-from inquire_opt.acquisition.float32 import correction_screen, factor32, preference_screen
+from inquire_opt.acquisition.float32 import correction_screen, dense_screen, factor32, preference_screen
 from inquire_opt.acquisition.factored import (
     FACTORED_RANGE,
     KERNELS,
@@ -122,11 +122,23 @@ class GainWorkspace:
 
 
 
-def gain_from_log_probabilities(log_p: np.ndarray) -> np.ndarray:
-    """Gains (Q,) from log choice probabilities ``log_p`` (Q, C, M), all finite."""
+def gain_from_log_probabilities(log_p: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
+    """Gains (Q,) from log choice probabilities ``log_p`` (Q, C, M), all finite.
+
+    With a ``"float32-screened"`` workspace the formula screens in float32 and only the
+    argmax and maximum are exact (:mod:`.screening`)."""
     log_p = np.asarray(log_p, dtype=float)
     if log_p.ndim != 3:
         raise ShapeError(f"log probabilities must be (Q, C, M), got {log_p.shape=}")
+    if workspace is None or workspace.precision != "float32-screened" or log_p.shape[0] < 2:
+        return _dense_gains(log_p)
+    _, c, m = log_p.shape
+    bound = screening.dense_bound(c, m) + screening.dense_bound(c, m, float64=True)
+    return screening.decide(workspace, "dense", dense_screen(log_p), bound,
+                            lambda rows: _dense_gains(log_p[rows]), lambda: _dense_gains(log_p))
+
+
+def _dense_gains(log_p: np.ndarray) -> np.ndarray:
     m = log_p.shape[2]
     p = np.exp(log_p)
     s = p.sum(axis=2)
@@ -143,9 +155,10 @@ def demonstration_gain(r: np.ndarray) -> np.ndarray:
 
 
 
-def binary_gains(r: np.ndarray) -> np.ndarray:
-    """Gain of every binary query q in T, shape (N,)."""
-    return gain_from_log_probabilities(binary_log_probabilities(r))
+def binary_gains(r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
+    """Gain of every binary query q in T, shape (N,); ``workspace`` gives the precision of
+    the gain formula (its log probabilities stay float64: N x M entries, not N^2 M)."""
+    return gain_from_log_probabilities(binary_log_probabilities(r), workspace)
 
 
 def _sigmoid_softplus(d, a, sp, inv, mask, tmp):

@@ -52,6 +52,14 @@ At N = 1000, M = 100, rho = 40 (beta = 20, unit features): E_corr = 1.8e-3, E_pr
 float64's ``u = 2**-53`` covers the float64 kernels' own error (``E64``, ~1e-12); the
 margin uses ``E32 + E64``.  Second-order terms are covered by a factor 1.01.
 
+Dense formula (``gain_from_log_probabilities``: the binary type's kernel and any type
+without a fast kernel; C choices): from ``log p`` rounded to float32 (``u |log p|``
+relative on p, plus the exp's ``8u``) and ``sum_c p |log p| <= log C``,
+``p log^2 p <= 4/e^2``, ``p <= S_c``:
+
+    E_dense = (gamma_CM + 10u) log C + (gamma_M + 8u) (2 + log MC)
+              + u (log C (1 + log M) + 2 (4/e^2) C).
+
 Where float32 is not safe the kernels keep float64: a spread above
 :data:`FLOAT32_RANGE` (``exp(-rho)`` must stay a normal float32, > 1.2e-38 = e^-87.3;
 beyond it the float64 stable kernel is exact for any range), non-finite screening
@@ -73,6 +81,7 @@ __all__ = [
     "Screening",
     "correction_bound",
     "preference_bound",
+    "dense_bound",
     "candidates",
     "decide",
 ]
@@ -86,6 +95,7 @@ SCREEN_LIMIT = 0.05
 U32 = 2.0**-24
 U64 = 2.0**-53
 LOG_RELATIVE = 8.0  # float32 log: 4 ulps <= 8u relative
+EXP_RELATIVE = 8.0  # float32 exp: likewise
 SECOND_ORDER = 1.01
 
 
@@ -114,6 +124,18 @@ def preference_bound(m: int, spread: float, *, float64: bool = False) -> float:
     u = U64 * (2 * rho + 4) if float64 else U32
     g = _gamma(m, u)
     return SECOND_ORDER * ((2 * g + (4 + LOG_RELATIVE) * u) * rho + 2 * u + (g + 4 * u) * (2.0 + math.log(2.0 * m)))
+
+
+def dense_bound(c: int, m: int, *, float64: bool = False) -> float:
+    """Bound on ``|g - gain|`` for every query of the dense formula from log probabilities
+    (C choices, M samples; ``gain_from_log_probabilities``): float32, or with ``float64``
+    its float64 evaluation (module docstring)."""
+    u = U64 if float64 else U32
+    log_c = math.log(c) if c > 1 else 0.0
+    plog2p = 4.0 / math.e**2 * c  # p log^2 p <= 4 / e^2 per entry
+    a = (_gamma(c * m, u) + (2 + EXP_RELATIVE) * u) * log_c + u * plog2p
+    t = (_gamma(m, u) + EXP_RELATIVE * u) * (2.0 + math.log(m * c)) + u * (log_c * (1 + math.log(m)) + plog2p)
+    return SECOND_ORDER * (a + t) + c * 1e-35  # + entries below float32's normal range (p < 1.2e-38)
 
 
 @dataclass(frozen=True)
