@@ -30,7 +30,7 @@ from inquire_opt.core.interactions import INTERACTIONS, InteractionType, get_int
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.core.response import reward_matrix
 from inquire_opt.core.teacher import TEACHERS, Teacher, make_teacher
-from inquire_opt.core.types import Belief, Feedback, Query, Trajectory, TrajectorySet
+from inquire_opt.core.types import SKIP, Belief, Feedback, Query, Trajectory, TrajectorySet
 from inquire_opt.errors import ConfigurationError, InquireError, ShapeError, SolverError, UnknownNameError
 from inquire_opt.learning.agents import DemPrefAgent, InquireAgent, agent_names, make_agent
 from inquire_opt.learning.beliefs import BELIEFS, BeliefSampler, make_belief_sampler
@@ -49,6 +49,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "information_gain",
+    "SKIP",
     "InquireAgent",
     "DemPrefAgent",
     "make_agent",

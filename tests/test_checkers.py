@@ -98,11 +98,12 @@ def test_the_oracle_passes(name, options):
     assert "preference answers beat chance on easy pairs" in report
 
 
-def test_a_fifth_type_without_an_oracle_answer_is_checked_with_a_given_answer():
+def test_a_fifth_type_is_checked_with_the_generic_oracle_or_a_given_answer():
     class Triple(InteractionType):
         name = "triple-checker-test"
         agent_name = "triple-checker-test-only"
         query_order = "consecutive triples (q, q+1, q+2)"
+        with_index = True
 
         def num_queries(self, n):
             return n - 2
@@ -112,15 +113,20 @@ def test_a_fifth_type_without_an_oracle_answer_is_checked_with_a_given_answer():
             return x - np.logaddexp.reduce(x, axis=1, keepdims=True)
 
         def make_query(self, index, samples):
-            return io.Query(self, samples.state, samples.take([index, index + 1, index + 2]), samples=samples)
+            return io.Query(self, samples.state, samples.take([index, index + 1, index + 2]), samples=samples,
+                            index=index if self.with_index else None)
 
         def implication(self, feedback):
             phi = feedback.query.trajectories.phi
             return phi[[feedback.answer]], np.delete(phi, feedback.answer, axis=0)
 
-    report = check_interaction(Triple())
-    assert report.skipped and "implication" in report.skipped[0]
-    report = check_interaction(Triple(), answer=lambda query, rng: 1)
+    report = check_interaction(Triple())  # the generic oracle: the most likely of the three under w*
+    assert "the implication of an answer gives c+ and c- of dimension d" in report and not report.skipped
+    without = Triple()
+    without.with_index = False  # the generic hooks find a query's row by its index: a clear refusal
+    with pytest.raises(ContractError, match="need the query's index"):
+        check_interaction(without)
+    report = check_interaction(without, answer=lambda query, rng: 1, hooks=False)
     assert "the implication of an answer gives c+ and c- of dimension d" in report and not report.skipped
 
 
@@ -203,7 +209,8 @@ def test_interaction_whose_probabilities_do_not_sum_to_one_fails():
 
 
 def test_interaction_whose_fast_gains_disagree_with_enumeration_fails(monkeypatch):
-    monkeypatch.setitem(G.GAIN_KERNELS, "preference", lambda kind, r, ws: 1.01 * G.preference_gains(r, ws))
+    monkeypatch.setattr(io.get_interaction("preference"), "gain_kernel",
+                        lambda kind, r, ws: 1.01 * G.preference_gains(r, ws))
     with broken("gains match the enumeration of Eq. 9 from the dense probabilities"):
         check_interaction("preference")
 

@@ -1,9 +1,17 @@
 """The wheel: what it holds, and that it works installed on its own.
 
 One wheel is built (from a copy of the sources, so the checkout gets no ``build/``)
-and installed into a fresh venv that sees the system's site-packages (numpy, CasADi,
-...) but takes inquire_opt from the wheel, in a working directory holding decoy
-``domains/`` and ``solvers/`` folders that raise if they are imported.
+and installed into a fresh venv that sees the site-packages of the environment the
+tests run in (numpy, CasADi, ...: whatever that environment is, the system's Python, a
+virtualenv or a conda env) but takes inquire_opt from the wheel, in a working directory
+holding decoy ``domains/`` and ``solvers/`` folders that raise if they are imported.
+
+The fresh venv is not built with ``system_site_packages=True``: from a virtualenv's
+Python that gives the *base* interpreter's packages, not the virtualenv's, and the test
+failed in every virtualenv (``ModuleNotFoundError: matplotlib``).  Instead a ``.pth`` file
+in the fresh venv lists the site directories of the running interpreter.  Paths that a
+``.pth`` file adds are not scanned for ``.pth`` files of their own, so the checkout's
+editable install (a ``.pth`` finder) stays invisible there.
 """
 
 from __future__ import annotations
@@ -11,6 +19,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import site
 import subprocess
 import sys
 import textwrap
@@ -131,18 +140,55 @@ _CHECK = textwrap.dedent(
 )
 
 
+def _site_directories() -> list[str]:
+    """The running interpreter's site directories (its venv's, a conda env's or the
+    system's, and the user site), never the checkout."""
+    dirs = [*site.getsitepackages(), *([site.getusersitepackages()] if site.ENABLE_USER_SITE else [])]
+    dirs += [p for p in sys.path if p.endswith(("site-packages", "dist-packages"))]
+    out: list[str] = []
+    for d in dirs:
+        path = Path(d).resolve()
+        if path.is_dir() and not path.is_relative_to(ROOT) and str(path) not in out:
+            out.append(str(path))
+    return out
+
+
+def _fresh_venv(env_dir: Path) -> Path:
+    """A venv at ``env_dir`` whose Python sees the running environment's packages; its python."""
+    venv.EnvBuilder(system_site_packages=False, with_pip=False, symlinks=os.name != "nt").create(env_dir)
+    python = env_dir / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
+    purelib = _run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"])
+    assert purelib.returncode == 0, purelib.stderr
+    Path(purelib.stdout.strip(), "outer-environment.pth").write_text("\n".join(_site_directories()) + "\n")
+    return python
+
+
+def test_the_fresh_venv_sees_the_test_environment_and_not_the_checkout(tmp_path):
+    python = _fresh_venv(tmp_path / "venv")
+    done = _run([str(python), "-c", "import matplotlib, numpy, sys; print(numpy.__file__); print(sys.prefix)"],
+                cwd=tmp_path)
+    assert done.returncode == 0, done.stdout + done.stderr
+    numpy_file, prefix = done.stdout.strip().splitlines()[-2:]
+    import numpy
+
+    assert Path(numpy_file).resolve() == Path(numpy.__file__).resolve()
+    assert Path(prefix).resolve() == (tmp_path / "venv").resolve()
+    done = _run([str(python), "-c", "import inquire_opt"], cwd=tmp_path)
+    assert done.returncode != 0 and "No module named 'inquire_opt'" in done.stderr, (
+        "the checkout's editable install leaked into the fresh venv")
+
+
 def test_wheel_installs_and_runs_in_a_fresh_venv(wheel, tmp_path):
     env_dir = tmp_path / "venv"
     try:
-        venv.EnvBuilder(system_site_packages=True, with_pip=False, symlinks=os.name != "nt").create(env_dir)
+        python = _fresh_venv(env_dir)
     except Exception as exc:  # noqa: BLE001 - any failure means no venv here
         pytest.skip(f"venv is unavailable here: {exc}")
-    python = env_dir / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
-    # the system's pip, run by the venv's python, installs into the venv; --ignore-installed
-    # because the system site-packages already has inquire-opt 0.1.0 (the editable checkout)
+    # the running environment's pip, run by the venv's python, installs into the venv;
+    # --ignore-installed because that environment already has inquire-opt (the editable checkout)
     done = _run([str(python), "-m", "pip", "install", "--quiet", "--no-deps", "--ignore-installed", str(wheel)])
     if "No module named pip" in done.stderr:
-        pytest.skip("no pip reachable from a venv with system site-packages")
+        pytest.skip("no pip in the environment the tests run in")
     assert done.returncode == 0, done.stdout + done.stderr
 
     work = tmp_path / "work"

@@ -21,6 +21,7 @@ from inquire_opt.teach.answers import AnswerError, learner_answer, parse_body  #
 from inquire_opt.teach.session import SessionRunner, StudyShared  # noqa: E402
 from inquire_opt.teach.study import Store, study_config  # noqa: E402
 from inquire_opt.teach.terminal import TerminalTeacher  # noqa: E402
+from inquire_opt.core.types import SKIP  # noqa: E402
 from inquire_opt.teach.views import make_view  # noqa: E402
 
 SMALL = dict(n_trajectories=12, n_weights=8, n_queries=3, n_test_states=1)
@@ -145,7 +146,7 @@ def test_terminal_teacher_and_export_then_report(tmp_path):
            "--queries", "3", "--tests", "1", "--out", str(out)]
     done = subprocess.run(cmd, input="x\n1\ny\n2\nn\n1\n", capture_output=True, text=True, env=env, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert "please type one of" in done.stdout and "topping at" in done.stdout
+    assert "(or s to skip)" in done.stdout and "topping at" in done.stdout
     rows = (out / "records.csv").read_text().splitlines()
     assert len(rows) == 1 + 4 and {r.split(",")[4] for r in rows[2:]} <= {"preference", "binary"}
     assert json.loads((out / "config.json").read_text())["status"] == "finished"
@@ -188,6 +189,12 @@ def test_terminal_teacher_reads_until_a_valid_answer():
     assert "final distance to goal" in out.getvalue() and teacher.can_answer("binary") and not teacher.can_answer("correction")
     with pytest.raises(KeyboardInterrupt):
         teacher.answer(get_interaction("binary").make_query(0, samples), np.random.default_rng(0))
+    # any finite choice set is answered by its own words, and "s" skips
+    teacher = TerminalTeacher(domain, stdin=io.StringIO("4\n3\ns\n"), stdout=out)
+    weak = get_interaction("weak-preference")
+    assert teacher.answer(weak.make_query(0, samples), np.random.default_rng(0)) == 2  # "about equal"
+    assert teacher.answer(weak.make_query(1, samples), np.random.default_rng(0)) is SKIP
+    assert "3 = About equal" in out.getvalue()
 
 
 @pytest.mark.filterwarnings("ignore:Using `httpx`")  # starlette 1.x test client: httpx is deprecated there

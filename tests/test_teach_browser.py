@@ -127,10 +127,13 @@ def _answer(page, domain: str, kind: str, shots: Path | None = None, step: int =
     """Answer the shown query as a person would: click, drag, or move sliders and submit."""
     if shots is not None:
         page.screenshot(path=str(shots / f"{domain}-{kind}.png"), full_page=True)
-    if kind == "preference":
-        click = "#option-1 button"
-    elif kind == "binary":
-        click = "#good" if step % 2 == 0 else "#bad"
+    if page.locator("button.choice").count():  # a finite choice set (the generic widget)
+        good = 1 if step % 2 == 0 else 0  # binary feedback: alternately good and not good
+        click = f"#choice-{good if kind == 'binary' else 1}"
+    elif page.locator("button.pick").count():  # a ranking: click them best first, then submit
+        for i in range(page.locator("button.pick").count() - 1):
+            page.click(f"button.pick >> nth={i}")
+        click = "#order-submit"
     elif domain == "pizza":
         box = page.locator("#pizza-edit").bounding_box()
         page.mouse.move(box["x"] + box["width"] * 0.3, box["y"] + box["height"] * 0.45)

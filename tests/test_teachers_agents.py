@@ -79,10 +79,8 @@ def test_type_choice_follows_eq_10_with_and_without_costs(domain, monkeypatch):
     paper's costs, 0.4 / log 5 = 0.249 beats 0.5 / log 10 = 0.217 and binary wins."""
     rng = np.random.default_rng(5)
     pref, binary = io.get_interaction("preference"), io.get_interaction("binary")
-    from inquire_opt.acquisition.information_gain import GAIN_KERNELS
-
-    monkeypatch.setitem(GAIN_KERNELS, "preference", lambda t, r, ws=None: np.array([0.1, 0.5, 0.2]))
-    monkeypatch.setitem(GAIN_KERNELS, "binary", lambda t, r, ws=None: np.array([0.4, 0.0, 0.1]))
+    monkeypatch.setattr(pref, "gain_kernel", lambda t, r, ws=None: np.array([0.1, 0.5, 0.2]))
+    monkeypatch.setattr(binary, "gain_kernel", lambda t, r, ws=None: np.array([0.4, 0.0, 0.1]))
     plain = io.InquireAgent(domain, ["preference", "binary"], n_trajectories=3, n_weights=4)
     plain.reset(rng)
     sel = plain.select(None, rng)
@@ -101,8 +99,11 @@ def test_agent_construction_errors(domain):
         io.InquireAgent(domain, ["binary"], costs={"binary": 1.0})
     with pytest.raises(io.ConfigurationError, match="> 1"):
         io.InquireAgent(domain, ["binary"], costs={"binary": 0.5})
-    with pytest.raises(io.ConfigurationError, match="none for"):
-        io.InquireAgent(domain, ["binary", "preference"], costs={"binary": 5.0})
+    # a type without a given cost costs its own default_cost (the paper's, for the paper's types)
+    assert io.InquireAgent(domain, ["binary", "preference"], costs={"binary": 6.0}).costs == {
+        "binary": 6.0, "preference": 10.0}
+    with pytest.raises(io.ConfigurationError, match="unknown agent option 'binary_updat'; did you mean"):
+        io.InquireAgent(domain, ["binary"], binary_updat="mean")
     with pytest.raises(io.ConfigurationError, match="M"):
         io.InquireAgent(domain, ["binary"], n_weights=0)
     with pytest.raises(io.ConfigurationError, match="N"):

@@ -1,9 +1,9 @@
 """Acquisition functions: how good each query of one interaction type is.
 
 An acquisition function scores every query of one interaction type from the
-reward matrix ``R = beta * Phi @ Omega.T`` (N, M) (see :func:`gain.reward_matrix`)
+reward matrix ``R = beta * Phi @ Omega.T`` (N, M) (see :func:`~inquire_opt.core.response.reward_matrix`)
 and returns one score per query, in that type's ``query_order`` (the order of
-:meth:`InteractionType.gains` and :meth:`InteractionType.make_query`).  An agent
+:func:`~inquire_opt.acquisition.information_gain.gains` and :meth:`InteractionType.make_query`).  An agent
 asks, per type, the query of highest score and chooses the type by Eq. 10.
 They are found by name through :data:`ACQUISITIONS`:
 
@@ -22,13 +22,7 @@ import numpy as np
 
 from inquire_opt.acquisition import information_gain as _gain
 from inquire_opt.acquisition.information_gain import GainWorkspace
-from inquire_opt.acquisition.volume_removal import (
-    binary_volume_removal,
-    correction_volume_removal,
-    demonstration_volume_removal,
-    preference_volume_removal,
-    volume_removal_from_log_probabilities,
-)
+from inquire_opt.acquisition.volume_removal import volume_removal_from_log_probabilities
 from inquire_opt.core.interactions import InteractionType
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import Registry, instance_of
@@ -96,9 +90,9 @@ class VolumeRemoval(Acquisition):
     """Expected volume removed (Sadigh et al. 2017; DemPref, Palan et al. 2019):
     ``1 - sum_c Pbar(c|q)^2`` with ``Pbar(c|q) = mean over the M samples of P(c|q,w)``.
 
-    Blocked kernels for the four built-in types (``kernel`` as for the gain
-    kernels); any other registered type falls back to its dense
-    ``log_probabilities``.
+    A type's own fast kernel when it names one (its ``volume_kernel``; ``kernel`` as for
+    the gain kernels: ``"auto"``, ``"factored"`` or ``"stable"``); any other type falls back
+    to its dense ``log_probabilities``.
     """
 
     name = "volume-removal"
@@ -109,16 +103,10 @@ class VolumeRemoval(Acquisition):
         self.kernel = kernel
 
     def __call__(self, interaction, r, *, workspace=None, rng=None):
-        name = interaction.name
-        if name in ("preference", "correction"):
-            interaction.check_samples(r.shape[0])
-            kernel = preference_volume_removal if name == "preference" else correction_volume_removal
-            return kernel(r, workspace, kernel=self.kernel)
-        if name == "demonstration":
-            return demonstration_volume_removal(r)
-        if name == "binary":
-            return binary_volume_removal(r)
-        return self.dense(interaction, r)
+        reference = _gain.kernel_reference(interaction, "volume_kernel")
+        if reference is None:
+            return self.dense(interaction, r)
+        return _gain.resolve_kernel(reference)(interaction, r, workspace, kernel=self.kernel)
 
     def dense(self, interaction, r, *, rng=None):
         return volume_removal_from_log_probabilities(interaction.log_probabilities(r))

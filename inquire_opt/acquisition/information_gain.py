@@ -32,6 +32,7 @@ float64, the other values are screening values.
 
 from __future__ import annotations
 
+import inspect
 import math
 
 import numpy as np
@@ -53,10 +54,12 @@ from inquire_opt.core.response import (
     reward_matrix,
 )
 from inquire_opt.errors import ConfigurationError, ShapeError
+from inquire_opt.registry import load_entry_point
 
 __all__ = [
     "gains",
-    "GAIN_KERNELS",
+    "resolve_kernel",
+    "kernel_reference",
     "GainWorkspace",
     "reward_matrix",
     "gain_from_log_probabilities",
@@ -287,29 +290,51 @@ def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
 
 
 def _checked(kernel):
-    def run(interaction, r, workspace):
+    def run(interaction, r, workspace=None):
         interaction.check_samples(r.shape[0])
         return kernel(r, workspace)
 
     return run
 
 
-#: interaction-type name -> ``kernel(interaction, r, workspace)``: the blocked fast path of
-#: the built-in types; any other type's gains come from its dense log probabilities
-GAIN_KERNELS = {
-    "demonstration": lambda interaction, r, workspace: demonstration_gain(r),
-    "preference": _checked(preference_gains),
-    "correction": _checked(correction_gains),
-    "binary": _checked(lambda r, workspace: binary_gains(r)),
-}
+# The fast kernels of the paper's four types, named by the types' own ``gain_kernel``
+# references: ``kernel(interaction, r, workspace) -> (Q,) gains`` in the type's query order.
+def demonstration_kernel(interaction, r, workspace=None):
+    return demonstration_gain(r)
+
+
+preference_kernel = _checked(preference_gains)
+correction_kernel = _checked(correction_gains)
+binary_kernel = _checked(binary_gains)
+
+_RESOLVED: dict[str, object] = {}
+
+
+def resolve_kernel(reference):
+    """A kernel from a callable or a ``"module:attr"`` reference (imported once, then cached)."""
+    if callable(reference):
+        return reference
+    if reference not in _RESOLVED:
+        kernel = load_entry_point(str(reference))
+        if not callable(kernel):
+            raise ConfigurationError(f"the gain kernel reference {reference!r} names {kernel!r}, which is not callable")
+        _RESOLVED[reference] = kernel
+    return _RESOLVED[reference]
 
 
 def gains(interaction, r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
     """Expected information gain (Eq. 9, divided by M) of every query of ``interaction``,
-    shape (Q,) in its ``query_order``: the blocked kernel of a built-in type, or the
-    dense formula from ``interaction.log_probabilities(r)`` for any other."""
-    kernel = GAIN_KERNELS.get(interaction.name)
-    if kernel is None:
-        return gain_from_log_probabilities(interaction.log_probabilities(r))
-    return kernel(interaction, r, workspace)
+    shape (Q,) in its ``query_order``: the type's own fast kernel (its ``gain_kernel``), or
+    the dense formula from ``interaction.log_probabilities(r)`` for a type that names none."""
+    reference = kernel_reference(interaction, "gain_kernel")
+    if reference is None:
+        return gain_from_log_probabilities(interaction.log_probabilities(r), workspace)
+    return resolve_kernel(reference)(interaction, r, workspace)
 
+
+def kernel_reference(interaction, attribute: str):
+    """The type's kernel attribute as written (a function set in a class body is not bound)."""
+    reference = inspect.getattr_static(interaction, attribute, None)
+    if isinstance(reference, (staticmethod, classmethod)):
+        reference = reference.__get__(None, type(interaction))
+    return reference

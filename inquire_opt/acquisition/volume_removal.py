@@ -179,3 +179,23 @@ def _stable_sigmoid_block(r_q, r_c, ws: GainWorkspace, shape):
     a, inv, mask = _sigmoid_halves(r_q, r_c, ws, shape)
     np.copyto(a, inv, where=mask)  # sigmoid(D)
     return a
+
+
+# The fast kernels of the paper's four types, named by the types' own ``volume_kernel``
+# references: ``kernel(interaction, r, workspace, kernel=...) -> (Q,)`` in the type's query order.
+def demonstration_kernel(interaction, r, workspace=None, **_):
+    return demonstration_volume_removal(r)
+
+
+def binary_kernel(interaction, r, workspace=None, **_):
+    return binary_volume_removal(r)
+
+
+def preference_kernel(interaction, r, workspace=None, *, kernel: str = "auto"):
+    interaction.check_samples(r.shape[0])
+    return preference_volume_removal(r, workspace, kernel=kernel)
+
+
+def correction_kernel(interaction, r, workspace=None, *, kernel: str = "auto"):
+    interaction.check_samples(r.shape[0])
+    return correction_volume_removal(r, workspace, kernel=kernel)

@@ -15,7 +15,7 @@ from inquire_opt.errors import ConfigurationError
 from inquire_opt.paper import PAPER_COSTS
 from inquire_opt.core.interactions import INTERACTIONS
 
-__all__ = ["PAPER_COSTS", "COST_PRESETS", "parse_costs", "validate_costs"]
+__all__ = ["PAPER_COSTS", "COST_PRESETS", "parse_costs", "validate_costs", "complete_costs", "cost_of"]
 
 COST_PRESETS: dict[str, dict[str, float]] = {"paper": PAPER_COSTS}
 
@@ -41,7 +41,8 @@ def validate_costs(costs: Mapping[str, float]) -> dict[str, float]:
 def parse_costs(spec: "str | Mapping[str, float]") -> dict[str, float]:
     """Costs from a preset name (``"paper"``), ``"name=value,..."`` or a mapping.
 
-    Types not named in a ``"name=value"`` string keep the paper's cost.
+    Types not named in a ``"name=value"`` string keep the paper's cost; a type named
+    nowhere costs its own ``default_cost`` (:func:`cost_of`).
     """
     if isinstance(spec, Mapping):
         return validate_costs(spec)
@@ -59,3 +60,21 @@ def parse_costs(spec: "str | Mapping[str, float]") -> dict[str, float]:
             raise ConfigurationError(f"cost entry {part!r} must look like 'type=value'")
         costs[name.strip()] = value.strip()  # type: ignore[assignment]
     return validate_costs(costs)
+
+
+def cost_of(costs: "Mapping[str, float] | None", interaction) -> float:
+    """The cost of ``interaction`` (a type or its name): the one in ``costs``, else the
+    type's own ``default_cost``."""
+    kind = INTERACTIONS.get(interaction) if isinstance(interaction, str) else interaction
+    if costs is not None and kind.name in costs:
+        return float(costs[kind.name])
+    return float(kind.default_cost)
+
+
+def complete_costs(costs: Mapping[str, float], names) -> dict[str, float]:
+    """``costs`` with every type of ``names`` that has none given at its ``default_cost``."""
+    out = dict(costs)
+    for name in names:
+        if name not in out:
+            out[name] = cost_of(None, name)
+    return out

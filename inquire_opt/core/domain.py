@@ -66,8 +66,15 @@ class Domain(ABC):
 
     @property
     def interactions(self) -> tuple[str, ...]:
-        """The names of the interaction types this domain offers, in registry order: every
-        registered type that it does not exclude (``excluded_interactions``) and that
+        """The names of the interaction types this domain offers by default (INQUIRE asks
+        them all), in registry order: every registered type that is offered by default
+        (:attr:`InteractionType.offered_by_default`) among :attr:`supported_interactions`."""
+        return tuple(name for name in self.supported_interactions if INTERACTIONS.get(name).offered_by_default)
+
+    @property
+    def supported_interactions(self) -> tuple[str, ...]:
+        """The names of every interaction type this domain can be asked, in registry order:
+        every registered type that it does not exclude (``excluded_interactions``) and that
         accepts it (:meth:`InteractionType.applies_to`)."""
         return tuple(
             name

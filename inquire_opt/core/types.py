@@ -16,7 +16,7 @@ from inquire_opt._arrays import as_features, frozen as _frozen, unit_rows
 from inquire_opt._validate import real_array
 from inquire_opt.errors import ConfigurationError, InquireError, ShapeError
 
-__all__ = ["Trajectory", "TrajectorySet", "Query", "Feedback", "Belief", "as_features", "unit_rows"]
+__all__ = ["Trajectory", "TrajectorySet", "Query", "Feedback", "Belief", "SKIP", "Skip", "as_features", "unit_rows"]
 
 
 def _features(value: Any, name: str, ndim: int) -> np.ndarray:
@@ -171,6 +171,27 @@ class Query:
         """The interaction type's name."""
         return self.kind.name
 
+
+class Skip:
+    """The answer of a teacher who declines a question (:data:`SKIP`, the only instance):
+    the query and its cost are recorded, and the learner's belief does not change."""
+
+    _instance: "Skip | None" = None
+
+    def __new__(cls) -> "Skip":
+        if cls._instance is None:
+            cls._instance = super().__new__(cls)
+        return cls._instance
+
+    def __repr__(self) -> str:
+        return "SKIP"
+
+    def __reduce__(self):
+        return (Skip, ())
+
+
+#: a declined question (see :class:`Skip`)
+SKIP = Skip()
 
 Answer = Union[Trajectory, int, bool]
 

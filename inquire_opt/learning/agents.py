@@ -22,15 +22,15 @@ from inquire_opt.acquisition.base import Acquisition, get_acquisition
 from inquire_opt.learning.beliefs import BeliefSampler, make_belief_sampler
 from inquire_opt.learning.rationality import TypeBetas
 from inquire_opt._arrays import same_array
-from inquire_opt.core.costs import validate_costs
+from inquire_opt.core.costs import cost_of, validate_costs
 from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, UnknownNameError
-from inquire_opt._validate import finite_number, positive_int
+from inquire_opt._validate import positive_int
 from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
-from inquire_opt.core.interactions import INTERACTIONS, Binary, get_interaction
+from inquire_opt.core.interactions import INTERACTIONS, FeedbackContext, get_interaction
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.registry import Registry
-from inquire_opt.core.types import Belief, Feedback, Query, TrajectorySet
+from inquire_opt.core.types import SKIP, Belief, Feedback, Query, TrajectorySet
 
 __all__ = ["Selection", "InquireAgent", "DemPrefAgent", "AgentSpec", "AGENTS", "agent_names", "agent_spec",
            "applicable_agents", "make_agent"]
@@ -52,13 +52,6 @@ class Selection:
     acquisition: str = "information-gain"
 
 
-#: how the learner scores a demonstration (the c- of its likelihood term): "samples", the
-#: query's sample set T (the paper's); "neighbours", perturbations of the demonstration itself
-#: (``Domain.neighbours``: alternatives of its own quality, for near-optimal demonstrations);
-#: "both", their union
-DEMONSTRATION_CONTRASTS = ("samples", "neighbours", "both")
-
-
 class InquireAgent:
     """INQUIRE (Algorithms 1 and 2) over ``interactions``.
 
@@ -66,13 +59,20 @@ class InquireAgent:
     :data:`acquisition.ACQUISITIONS` or an :class:`acquisition.Acquisition`;
     expected information gain by default) and its best query kept.  With
     ``costs`` the type maximising ``score / log(cost)`` is asked (Eq. 10; costs
-    must exceed 1); without, the plain maximum.  A single-type agent is this
-    class with one interaction type.
+    must exceed 1; a type without a given cost costs its ``default_cost``); without,
+    the plain maximum.  A single-type agent is this class with one interaction type.
 
-    ``binary_update`` / ``binary_contrast``: the learner's model of a binary answer (``"mean"``
-    or ``"softmax"``) and the set it is judged against (``"query"``: T \\ q, or ``"fresh"``); see
-    :class:`~inquire_opt.core.interactions.Binary`.  ``betas``: a beta per
-    type in the likelihood and the gain, or ``"estimate"`` (:mod:`~inquire_opt.learning.rationality`).
+    ``type_options``: options of the interaction types, by the names the types declare
+    (:attr:`InteractionType.learner_options`), applied to every type that takes them: the
+    demonstration's ``demonstration_contrast``, ``repeat_demonstrations``, ``n_neighbours``
+    and ``neighbour_scale``, the binary feedback's ``binary_update`` and ``binary_contrast``
+    (see :class:`~inquire_opt.core.interactions.Demonstration` and
+    :class:`~inquire_opt.core.interactions.Binary`), or a plugin type's own; an option of a
+    type the agent does not ask is ignored, an option no registered type declares is an error.  ``betas``: a beta per type in the likelihood and
+    the gain, or ``"estimate"`` (:mod:`~inquire_opt.learning.rationality`).
+
+    A teacher may decline a question (:data:`~inquire_opt.core.types.SKIP`): :meth:`learn`
+    then records the skip (:attr:`skips`) and leaves the belief as it was.
     """
 
     def __init__(
@@ -88,38 +88,28 @@ class InquireAgent:
         name: str = "inquire",
         workspace: GainWorkspace | None = None,
         acquisition: "str | Acquisition" = "information-gain",
-        demonstration_contrast: str = "samples",
-        n_neighbours: int = 100,
-        neighbour_scale: float = 0.1,
-        repeat_demonstrations: bool | None = None,
-        binary_update: str | None = None,
-        binary_contrast: str | None = None,
         betas: "Mapping[str, float] | str | None" = None,
+        **type_options: Any,
     ) -> None:
-        if demonstration_contrast not in DEMONSTRATION_CONTRASTS:
-            raise ConfigurationError(
-                f"demonstration_contrast must be one of {', '.join(DEMONSTRATION_CONTRASTS)}, got {demonstration_contrast!r}"
-            )
-        self.demonstration_contrast = demonstration_contrast
-        self.n_neighbours = positive_int("n_neighbours", n_neighbours, 1)
-        self.neighbour_scale = finite_number("neighbour_scale", neighbour_scale, minimum=0.0, strict=True)
-        #: whether a second demonstration may be asked from a state already demonstrated; by
-        #: default with the paper's learner (c- = T, which never asks whether it was answered
-        #: before), not when demonstrations are modelled as optima (the same state, the same optimum)
-        self.repeat_demonstrations = (
-            demonstration_contrast == "samples" if repeat_demonstrations is None else bool(repeat_demonstrations)
-        )
         self.acquisition = get_acquisition(acquisition)  # unknown name: error with close matches
         if not interactions:
             raise ConfigurationError("an agent needs at least one interaction type")
         types = [get_interaction(i) for i in interactions]
-        if binary_update is not None or binary_contrast is not None:  # the learner's binary model (see Binary)
-            types = [Binary(update=binary_update or t.update, contrast=binary_contrast or t.contrast)
-                     if isinstance(t, Binary) else t for t in types]
-        unsupported = [t.name for t in types if t.name not in domain.interactions]
+        known = {opt for t in types for opt in t.learner_options}
+        known |= {opt for n in INTERACTIONS for opt in INTERACTIONS.get(n).learner_options}
+        unknown = sorted(set(type_options) - known)  # options of types the agent does not ask are ignored
+        if unknown:
+            hint = difflib.get_close_matches(unknown[0], sorted(known), n=2, cutoff=0.5)
+            raise ConfigurationError(
+                f"unknown agent option {unknown[0]!r}"
+                + (f"; did you mean {' or '.join(map(repr, hint))}?" if hint else "")
+                + f" (the agent's own: costs, n_trajectories, n_weights, beta, belief_sampler, acquisition, "
+                  f"betas; the interaction types': {', '.join(sorted(known))})")
+        types = [t.configured(type_options) for t in types]  # the learner's own variant of each type
+        unsupported = [t.name for t in types if t.name not in domain.supported_interactions]
         if unsupported:
             raise ConfigurationError(
-                f"{domain.name} does not offer {unsupported}; it offers {list(domain.interactions)}"
+                f"{domain.name} does not offer {unsupported}; it offers {list(domain.supported_interactions)}"
             )
         domain.check_sample_count(n_trajectories)
         positive_int("the number of weight samples M", n_weights, 1)
@@ -127,9 +117,7 @@ class InquireAgent:
             raise ConfigurationError(f"beta must be finite and >= 0, got {beta}")
         if costs is not None:
             costs = validate_costs(costs)
-            missing = [t.name for t in types if t.name not in costs]
-            if missing:
-                raise ConfigurationError(f"costs given but none for {missing}")
+            costs = {t.name: cost_of(costs, t) for t in types}
         self.name = name
         self.domain = domain
         self.types = types
@@ -142,6 +130,7 @@ class InquireAgent:
         self.workspace = workspace or GainWorkspace()
         self.belief: Belief | None = None
         self.feedback: list[Feedback] = []
+        self.skips: list[Query] = []
         self._packed = FeedbackSet.from_sets([], self.beta)
 
     @property
@@ -152,6 +141,7 @@ class InquireAgent:
         """Forget all feedback; the belief becomes ``initial`` (M samples of this agent's
         dimension) or, without it, M uniform samples drawn from ``rng``."""
         self.feedback = []
+        self.skips = []
         self._packed = FeedbackSet.from_sets([], self.beta)
         if initial is None:
             initial = Belief.uniform(self.domain.dim, self.n_weights, rng)
@@ -162,13 +152,15 @@ class InquireAgent:
             )
         self.belief = initial
         self.betas.reset(rng, self.domain.dim)
-        self._demonstrated: list = []
+        self._answered: dict[str, list] = {}
         return self.belief
 
-    def _may_demonstrate(self, state: Any) -> bool:
-        if self.repeat_demonstrations:
+    def _may_ask(self, kind, state: Any) -> bool:
+        """Whether ``kind`` may be asked from ``state`` (a type asked once per state is not
+        asked again from a state it was answered from)."""
+        if not kind.asks_once_per_state:
             return True
-        return not any(s is state or same_array(s, state) for s in self._demonstrated)
+        return not any(s is state or same_array(s, state) for s in self._answered.get(kind.name, ()))
 
     def candidate_types(self) -> list:
         """The interaction types ``select`` considers now (all of them; subclasses may narrow)."""
@@ -191,8 +183,8 @@ class InquireAgent:
         values: dict[str, float] = {}
         candidates = self.candidate_types()
         for t in candidates:
-            if t.name == "demonstration" and len(candidates) > 1 and not self._may_demonstrate(state):
-                continue  # the teacher would repeat the demonstration it gave from this state
+            if len(candidates) > 1 and not self._may_ask(t, state):
+                continue  # the teacher would repeat the answer it gave from this state
             v = self.acquisition(t, self.betas.rewards(t.name, r), workspace=self.workspace, rng=rng)
             k = int(np.argmax(v))
             values[t.name] = float(v[k])
@@ -205,21 +197,19 @@ class InquireAgent:
         )
 
     def learn(self, query: Query, answer: Any, rng: np.random.Generator) -> Belief:
-        """Add the teacher's ``answer`` to the feedback and update the belief."""
+        """Add the teacher's ``answer`` to the feedback and update the belief (a skipped
+        question, ``answer is SKIP``, is recorded in :attr:`skips` and changes nothing else)."""
         if self.belief is None:
             raise ConfigurationError("call reset(rng) before learn()")
+        if answer is SKIP:
+            self.skips.append(query)
+            return self.belief
         interaction = query.kind  # the type that asked (an agent's own variant, e.g. its binary update)
-        if query.interaction == "demonstration":
-            self._demonstrated.append(query.state)
-        if query.interaction == "demonstration" and self.demonstration_contrast != "samples":
-            near = self.domain.neighbours(answer, self.n_neighbours, rng, scale=self.neighbour_scale)
-            if self.demonstration_contrast == "both":
-                near = TrajectorySet(phi=np.vstack([query.trajectories.phi, near.phi]), state=query.state)
-            feedback = Feedback(query=query, answer=answer, contrast=near)
-        else:
-            feedback = interaction.make_feedback(
-                query, answer, lambda: self.domain.sample_trajectories(query.state, self.n_trajectories, rng)
-            )
+        if interaction.asks_once_per_state:
+            self._answered.setdefault(interaction.name, []).append(query.state)
+        context = FeedbackContext(
+            lambda: self.domain.sample_trajectories(query.state, self.n_trajectories, rng), self.domain, rng)
+        feedback = interaction.make_feedback(query, answer, context)
         self.feedback.append(feedback)
         self._packed = self.betas.pack(self.feedback, self._packed)  # each type at its beta
         self.belief = self.betas.annotate(self.belief_sampler.update(self._packed, self.belief, rng))

@@ -17,6 +17,7 @@ import numpy as np
 from matplotlib import colormaps
 from matplotlib.ticker import MaxNLocator
 
+from inquire_opt.core.interactions import PAPER_INTERACTIONS
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.reporting.curves import UnitMap, units
 from inquire_opt.reporting.ordering import select
@@ -24,7 +25,8 @@ from inquire_opt.reporting.style import agent_label, condition_label, grid_shape
 
 __all__ = ["INTERACTION_TYPES", "HEATMAP_AGENTS", "interaction_fractions", "plot_interaction_heatmaps"]
 
-INTERACTION_TYPES = ("demonstration", "preference", "correction", "binary")
+#: the paper's four types, in the order of its tables; any other type follows, by name
+INTERACTION_TYPES = tuple(t.name for t in PAPER_INTERACTIONS)
 
 #: the agents whose heatmaps the report draws: INQUIRE unweighted and cost-weighted (Fig. 1)
 HEATMAP_AGENTS = ("inquire", "inquire-weighted")

@@ -25,14 +25,14 @@ from typing import Iterable, Mapping, Sequence
 import numpy as np
 
 from inquire_opt._io import atomic_write_text, csv_text
-from inquire_opt.reporting.heatmaps import interaction_fractions
+from inquire_opt.reporting.heatmaps import INTERACTION_TYPES, interaction_fractions
 from inquire_opt.reporting.style import agent_color, agent_label, condition_label, new_figure, save, titled
 
 __all__ = ["auc_by_level", "paired_difference", "type_mix", "write_robustness_report", "TYPE_MIX_AGENTS"]
 
 #: the agents whose type mix is drawn
 TYPE_MIX_AGENTS = ("inquire", "inquire-betas")
-TYPES = ("demonstration", "preference", "correction", "binary")
+TYPES = INTERACTION_TYPES  # the paper's four, in its order
 
 
 def _unit_aucs(recs: Iterable[Mapping]) -> dict[tuple[str, str], dict[tuple, float]]:

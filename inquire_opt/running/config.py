@@ -19,7 +19,7 @@ from typing import Any, Iterator, Mapping
 import numpy as np
 
 from inquire_opt._validate import check_memory, estimate_bytes, positive_int
-from inquire_opt.core.costs import validate_costs
+from inquire_opt.core.costs import complete_costs, validate_costs
 from inquire_opt.core.domain import Domain, make_domain
 from inquire_opt.core.teacher import make_teacher, split_teacher
 from inquire_opt.teachers.oracle import oracle_like
@@ -152,15 +152,13 @@ class ExperimentConfig:
         for name in agents:
             spec = agent_spec(name)
             types = [get_interaction(t).name for t in agent_types(spec, domain, interactions)]
-            missing = [t for t in types if t not in domain.interactions]
+            missing = [t for t in types if t not in domain.supported_interactions]
             if missing:
                 raise ConfigurationError(
                     f"agent {name!r} asks {missing} queries, which {domain.name} does not offer "
-                    f"(it offers {list(domain.interactions)})"
+                    f"(it offers {list(domain.supported_interactions)})"
                 )
-            no_cost = [t for t in types if t not in costs]
-            if no_cost:
-                raise ConfigurationError(f"no cost given for {no_cost} (needed by agent {name!r})")
+            costs = complete_costs(costs, types)  # a type without a given cost: its default_cost
         check_memory(
             estimate_bytes(self.n_trajectories, self.n_weights, self.n_queries, dim=domain.dim, runs=self.runs,
                            tasks=self.tasks, agents=len(agents), held_runs=self.runs * self.tasks),
@@ -253,7 +251,7 @@ def agent_applies(agent: str, domain, interactions=None) -> bool:
     if getattr(spec.factory, "needs_state", False) and not domain.has_state:
         return False  # it chooses among query states: none to choose on parameter estimation
     types = agent_types(spec, domain, interactions)
-    return all(get_interaction(t).name in domain.interactions for t in types)
+    return all(get_interaction(t).name in domain.supported_interactions for t in types)
 
 
 @dataclass(frozen=True)

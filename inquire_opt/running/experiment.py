@@ -41,6 +41,8 @@ campaign can afford it every query; it stays in [0, 1]).
 
 from __future__ import annotations
 
+from collections import Counter
+
 import json
 import math
 import time
@@ -58,6 +60,7 @@ from inquire_opt.running.config import PERFORMANCE_MODES, ExperimentConfig
 from inquire_opt.running.records import RECORD_FIELDS, OnQuery, QueryRecord, query_columns
 from inquire_opt.running.seeds import agent_key, rng_for
 from inquire_opt.teachers.oracle import CommonSamples
+from inquire_opt.core.costs import cost_of
 
 __all__ = [
     "ExperimentConfig",
@@ -304,7 +307,7 @@ def run_unit(
         tu = time.perf_counter()
         belief = agent.learn(selection.query, answer, agent_rng)
         update_times.append(time.perf_counter() - tu)
-        cost = config.costs[selection.query.interaction]
+        cost = cost_of(config.costs, selection.query.kind)  # a skipped question costs its cost too
         cumulative += cost
         records.append(record(k, selection.query.interaction, selection.value, cost, cumulative, selection, answer))
         if choosing:  # which of the S candidates it chose, and what the domain says of them
@@ -328,7 +331,11 @@ def run_unit(
         "correction_fallbacks": teacher.stats["correction_fallbacks"],
         "correction_short_samples": teacher.stats["correction_short_samples"],
     }
-    timing.update({f"noise_{t}": teacher.stats[f"noise_{t}"] for t in getattr(teacher, "noise", ())})  # its errors
+    asked = set(agent.interactions) | set(domain.interactions)
+    noisy = [t for t in getattr(teacher, "noise", ()) if t in asked]
+    timing.update({f"noise_{t}": teacher.stats[f"noise_{t}"] for t in noisy})  # its errors
+    skipped = Counter(q.interaction for q in agent.skips)
+    timing.update({f"skips_{t}": n for t, n in skipped.items()})  # the questions the teacher declined
     # the domain's own counters (optimiser fallbacks, unfinished searches, ...) for this unit
     for key, value in dict(getattr(domain, "stats", {})).items():
         if isinstance(value, (int, float)):

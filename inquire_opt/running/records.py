@@ -8,7 +8,9 @@ A record (one dict per agent, task, run and query index 0..K) holds
 - the query columns :data:`QUERY_FIELDS`: which trajectories were shown
   (``shown``: indices into the query's sample set T_k, which
   :func:`inquire_opt.running.experiment.prepare_run` recomputes from the seed, and
-  ``shown_phi``: their features), the answer (``answer``, ``answer_phi``), the
+  ``shown_phi``: their features), the answer (``answer``, ``answer_phi``: the type's
+  :meth:`~inquire_opt.core.interactions.InteractionType.answer_columns`, which may add
+  columns of its own; ``skipped`` = 1 in the record of a declined question), the
   estimates ``w_hat`` (the fit) and ``w_mean`` (the belief's mean), and ``w_star``;
   vectors are lists of floats (JSON in a unit file, the same text in a CSV cell);
 - ``value_TYPE``: the best acquisition value each considered interaction type offered
@@ -28,7 +30,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from inquire_opt.core.types import Belief, Query, Trajectory
+from inquire_opt.core.types import SKIP, Belief, Query
 from inquire_opt.learning.agents import Selection
 
 __all__ = [
@@ -114,35 +116,31 @@ def _shown(query: Query) -> tuple[list[int] | None, list[list[float]] | None]:
     return [int(i) for i in index], phi
 
 
-def _answer(answer: Any) -> tuple[int | None, list[float] | None]:
-    """``(answer, answer_phi)``: an index or a bool as an int (binary: 1 yes, 0 no), a trajectory
-    as its features."""
-    if isinstance(answer, Trajectory):
-        return None, _vector(answer.phi)
-    if isinstance(answer, (bool, np.bool_, int, np.integer)):
-        return int(answer), None
-    return None, None
-
-
 def query_columns(selection: Selection | None, answer: Any, belief: Belief, w_star: np.ndarray) -> dict:
     """The :data:`QUERY_FIELDS` and ``value_TYPE`` columns of one record (``selection`` None:
     the record before any query)."""
-    shown, shown_phi, n_shown, value, answer_phi, values = None, None, 0, None, None, {}
+    shown, shown_phi, n_shown, values = None, None, 0, {}
+    answer_cols: dict = {"answer": None, "answer_phi": None}
     if selection is not None:
         shown, shown_phi = _shown(selection.query)
         n_shown = len(selection.query.trajectories)
-        value, answer_phi = _answer(answer)
+        if answer is SKIP:
+            answer_cols["skipped"] = 1
+        else:  # the type's own columns (the paper's four: an index or bool as an int, a trajectory's features)
+            answer_cols = dict(selection.query.kind.answer_columns(selection.query, answer))
         values = {VALUE_PREFIX + t: float(v) for t, v in selection.values.items()}
+    extra = {k: v for k, v in answer_cols.items() if k not in ("answer", "answer_phi")}
     return {
         "n_shown": n_shown,
         "shown": shown,
-        "answer": value,
+        "answer": answer_cols.get("answer"),
         "shown_phi": shown_phi,
-        "answer_phi": answer_phi,
+        "answer_phi": answer_cols.get("answer_phi"),
         "w_hat": _vector(belief.w_hat),
         "w_mean": _vector(belief.mean),
         "w_star": _vector(w_star),
         **values,
+        **extra,
     }
 
 

@@ -35,10 +35,11 @@ from starlette.responses import HTMLResponse, JSONResponse, RedirectResponse, Re
 from starlette.routing import Route
 
 from inquire_opt.teach.answers import AnswerError, learner_answer, parse_body
-from inquire_opt.teach.pages import PROMPTS, templates
+from inquire_opt.teach.pages import templates
 from inquire_opt.teach.session import Pending, SessionRunner, StudyShared
 from inquire_opt.teach.study import Store
 from inquire_opt.teach.views import View, make_view
+from inquire_opt.teach.widgets import widget_of
 
 __all__ = ["TeachApp", "create_app"]
 
@@ -133,32 +134,25 @@ def create_app(store: Store, **options: Any) -> Starlette:
 
     def query_page(runner: SessionRunner, shared: StudyShared, view: View, pending: Pending) -> str:
         token, q = runner.token, pending.query
+        kind, widget = q.kind, widget_of(q.kind)
         media = lambda traj: teach.media_url(token, traj)  # noqa: E731
-        shown = [q.trajectories[i] for i in range(len(q.trajectories))] if q.interaction != "demonstration" else []
+        shows_all = q.samples is not None and len(q.trajectories) == len(q.samples) and widget.needs_editor
+        shown = [] if shows_all else [q.trajectories[i] for i in range(len(q.trajectories))]  # a demonstration: the state
         scale = view.scale(shown + [pending.best]) if shown else None
         pictures = [view.picture(t, media, scale=scale) for t in shown]
-        editor = view.editor_spec(q.state) if q.interaction in ("correction", "demonstration") else None
-        alternatives, start, preview, summary = [], None, "", ""
-        if q.interaction in ("correction", "demonstration"):
-            if editor is None or (q.interaction == "correction" and editor["kind"] == "sliders"):
-                alts = teach.alternatives(token, shared, view, q, pending.k)
-                alternatives = [{"picture": view.picture(alts[i], media, scale=scale),
-                                 "controls": json.dumps(view.controls_of(alts[i]))} for i in range(len(alts))]
-            if editor is not None:
-                if q.interaction == "correction":  # start from the shown trajectory
-                    start = view.controls_of(q.trajectories[0])
-                elif editor["kind"] == "sliders":  # a demonstration starts with every control at 0
-                    start = np.zeros((editor["segments"], len(editor["channels"]))).tolist()
-                if editor["kind"] == "point":  # the interactive pizza
-                    preview = view.editable_picture(q.state, start)
-                else:
-                    preview = view.picture(view.make(q.state, start), media, scale=scale)
+        context: dict[str, Any] = {"pictures": pictures, "letters": [_letter(i) for i in range(max(len(shown), 1))],
+                                   "interaction": kind, "prompt": kind.prompt, "labels": [], "editor": None,
+                                   "alternatives": [], "start": None, "preview": "", "summary": "", "state_picture": ""}
+        if widget.needs_editor:
+            context.update(_editor_context(teach, token, shared, view, pending, media, scale))
+        else:
+            context["labels"] = kind.choice_labels(q)
         return templates.get_template("query").render(
             domain=shared.config.domain, k=pending.k, total=runner.k_total, remaining=runner.k_total - pending.k,
-            interaction=q.interaction, prompt=PROMPTS.get(q.interaction, f"Answer this {q.interaction} query."),
-            pictures=pictures, editor=editor, start=start, preview=preview, summary=summary,
-            state_picture=view.state_picture(q.state, media) if q.interaction == "demonstration" else "",
-            alternatives=alternatives, fingerprint=fingerprint(q), agent=runner.session.agent,
+            name=kind.name, prompt=kind.prompt or f"Answer this {kind.label or kind.name}.",
+            widget_html=templates.from_string(widget.template).render(**context),
+            widget_script=templates.from_string(widget.script).render(**context) if widget.script else "",
+            editor=context["editor"], start=context["start"], fingerprint=fingerprint(q), agent=runner.session.agent,
             bars=_bars(view, pending), best=view.picture(pending.best, media, scale=scale), base=f"/s/{token}")
 
     def session_page(request: Request) -> Response:
@@ -297,3 +291,32 @@ def _bars(view: View, pending: Pending) -> str:
     from inquire_opt.teach.draw import bars_svg
 
     return bars_svg(pending.belief.mean, view.feature_names)
+
+
+def _letter(i: int) -> str:
+    return chr(65 + i) if i < 26 else str(i + 1)
+
+
+def _editor_context(teach: TeachApp, token: str, shared: StudyShared, view: View, pending: Pending, media,
+                    scale) -> dict:
+    """The editor widget's context: the domain's editor starting from the shown trajectory
+    (a type that ``edits_shown``) or from rest, and alternatives to pick among."""
+    q = pending.query
+    edits_shown = bool(getattr(q.kind, "edits_shown", False))
+    editor = view.editor_spec(q.state)
+    out: dict[str, Any] = {"editor": editor, "alternatives": [], "start": None, "preview": "", "summary": "",
+                           "state_picture": "" if edits_shown else view.state_picture(q.state, media)}
+    if editor is None or (edits_shown and editor["kind"] == "sliders"):
+        alts = teach.alternatives(token, shared, view, q, pending.k)
+        out["alternatives"] = [{"picture": view.picture(alts[i], media, scale=scale),
+                                "controls": json.dumps(view.controls_of(alts[i]))} for i in range(len(alts))]
+    if editor is not None:
+        if edits_shown:  # start from the shown trajectory
+            out["start"] = view.controls_of(q.trajectories[0])
+        elif editor["kind"] == "sliders":  # a demonstration starts with every control at 0
+            out["start"] = np.zeros((editor["segments"], len(editor["channels"]))).tolist()
+        if editor["kind"] == "point":  # the interactive pizza
+            out["preview"] = view.editable_picture(q.state, out["start"])
+        else:
+            out["preview"] = view.picture(view.make(q.state, out["start"]), media, scale=scale)
+    return out

@@ -64,6 +64,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _config(args):
+    from inquire_opt.core.domain import make_domain
     from inquire_opt.core.interactions import get_interaction
     from inquire_opt.teach.study import study_config
 
@@ -74,11 +75,13 @@ def _config(args):
         for name in interactions:
             get_interaction(name)
     if args.terminal:
-        from inquire_opt.teach.terminal import TERMINAL_INTERACTIONS
+        from inquire_opt.teach.terminal import terminal_interactions
 
-        interactions = tuple(t for t in (interactions or TERMINAL_INTERACTIONS) if t in TERMINAL_INTERACTIONS)
+        offered = interactions or make_domain(args.domain, **parse_options(args.domain_options, "domain")).interactions
+        interactions = terminal_interactions(offered)
         if not interactions:
-            raise ConfigurationError("--terminal answers preference and binary queries only")
+            raise ConfigurationError(f"--terminal answers questions with a finite choice set; none of "
+                                     f"{', '.join(offered)} has one (a trajectory is made in the study app)")
     return study_config(args.domain, agents=tuple(args.agents or ("inquire",)), n_trajectories=args.trajectories,
                         n_weights=args.weights, n_queries=args.queries, n_test_states=args.tests,
                         costs=parse_costs(args.costs), seed=args.seed, static_state=args.static_state,
@@ -155,14 +158,14 @@ def _terminal(args) -> int:
     from inquire_opt.teach.terminal import TerminalTeacher
 
     from inquire_opt.learning.agents import agent_spec, agent_types
-    from inquire_opt.teach.terminal import TERMINAL_INTERACTIONS
+    from inquire_opt.teach.terminal import terminal_interactions
 
     config = _config(args)
     if len(config.agents) != 1:
         raise ConfigurationError("--terminal runs one agent (one --agent)")
     asked = agent_types(agent_spec(config.agents[0]), config.make_domain(), config.interactions)
-    if not set(asked) <= set(TERMINAL_INTERACTIONS):
-        raise ConfigurationError(f"--terminal answers preference and binary queries; agent {config.agents[0]!r} "
+    if set(asked) - set(terminal_interactions(asked)):
+        raise ConfigurationError(f"--terminal answers questions with a finite choice set; agent {config.agents[0]!r} "
                                  f"asks {', '.join(asked)}")
     out = args.out or str(Path("runs") / f"teach-{config.domain}-{datetime.now():%Y%m%d-%H%M%S}")
     folder = RunFolder.create(out)
@@ -171,7 +174,7 @@ def _terminal(args) -> int:
     try:
         folder.write_config(settings, status="running")
         person = replace(config, teacher=TerminalTeacher, teacher_options={"total": config.n_queries})
-        print(f"{config.domain}: {config.n_queries} queries; type the number of the better trajectory, or y/n")
+        print(f"{config.domain}: {config.n_queries} queries; type the answer each question lists, or s to skip")
         records, timing = run_unit(person, Unit(config.agents[0], 0, 0))
         folder.write_records(records, RECORD_FIELDS)
         folder.write_units([timing])

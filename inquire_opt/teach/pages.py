@@ -1,18 +1,13 @@
 """The study app's pages: Jinja2 templates (autoescaped; the pictures are SVG or <img>
-markup that :mod:`inquire_opt.teach.draw` builds from numbers) and the page's script."""
+markup that :mod:`inquire_opt.teach.draw` builds from numbers) and the page's script.  The
+question card itself is the interaction type's widget (:mod:`inquire_opt.teach.widgets`)."""
 
 from __future__ import annotations
 
 from jinja2 import DictLoader, Environment, select_autoescape
 
-__all__ = ["templates", "PROMPTS"]
+__all__ = ["templates"]
 
-PROMPTS = {
-    "preference": "Which of these two does the task better? Pick one.",
-    "binary": "Is this a good way to do the task?",
-    "correction": "Improve this trajectory: change it until it does the task better, then submit your correction.",
-    "demonstration": "Show the robot how to do the task from this start: set it up, check the preview, then submit.",
-}
 
 _BASE = """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>{% block title %}Teach the robot{% endblock %}</title>
@@ -38,35 +33,11 @@ table.list td,table.list th{padding:3px 8px;border-bottom:1px solid #ddd;font-si
 _QUERY = """{% extends "base" %}{% block body %}
 <header><b>Teach the robot ({{ domain }})</b>
 <span id="progress">Query {{ k }} of {{ total }} &middot; <span id="remaining">{{ remaining }}</span> more after this one</span></header>
-<main id="query" data-k="{{ k }}" data-interaction="{{ interaction }}" data-fingerprint="{{ fingerprint }}">
+<main id="query" data-k="{{ k }}" data-interaction="{{ name }}" data-fingerprint="{{ fingerprint }}">
 <section class="card ask">
 <p class="prompt" id="prompt">{{ prompt }}</p>
-{% if interaction == "preference" %}
-<div class="options">{% for pic in pictures %}<div class="option" id="option-{{ loop.index0 }}">{{ pic|safe }}<br>
-<button class="primary" data-answer='{"choice": {{ loop.index0 }}}'>I prefer {{ "the left" if loop.index0 == 0 else "the right" }} one</button></div>{% endfor %}</div>
-{% elif interaction == "binary" %}
-<div class="options"><div class="option">{{ pictures[0]|safe }}<br>
-<button class="primary" id="good" data-answer='{"good": true}'>Good</button>
-<button id="bad" data-answer='{"good": false}'>Not good</button></div></div>
-{% elif editor %}
-<div class="options">
-{% if interaction == "correction" %}<div class="option"><b>shown</b><br>{{ pictures[0]|safe }}</div>{% else %}
-<div class="option"><b>start</b><br>{{ state_picture|safe }}</div>{% endif %}
-<div class="option"><b>yours</b> (preview)<br><div id="preview">{{ preview|safe }}</div><div id="preview-summary">{{ summary }}</div></div>
-</div>
-{% if editor.kind == "sliders" %}
-<p>Controls: one slider per segment ({{ editor.segments }} segments, each held for a while), values in [-1, 1].</p>
-<table class="sliders vertical" id="sliders">{% for c in editor.channels %}{% set ci = loop.index0 %}<tr><td>{{ c }}</td>
-{% for s in range(editor.segments) %}<td><input type="range" class="u" name="u-{{ s }}-{{ ci }}" min="{{ editor.low }}"
-max="{{ editor.high }}" step="{{ editor.step }}" value="{{ start[s][ci] }}" aria-label="{{ c }} segment {{ s + 1 }}"></td>{% endfor %}</tr>{% endfor %}</table>
-{% else %}<p>Click or drag on the pizza to place the new topping (green). <span id="point-text"></span></p>{% endif %}
-{% if alternatives %}<p>Or start from a nearby alternative:</p><div class="alts">{% for alt in alternatives %}
-<div class="option">{{ alt.picture|safe }}<br><button class="alt" data-controls='{{ alt.controls }}'>start from this</button></div>{% endfor %}</div>{% endif %}
-<button class="primary" id="submit">Submit {{ interaction }}</button>
-{% else %}
-<div class="options">{% for alt in alternatives %}<div class="option">{{ alt.picture|safe }}<br>
-<button class="primary" data-answer='{"alternative": {{ loop.index0 }}}'>pick this one</button></div>{% endfor %}</div>
-{% endif %}
+{{ widget_html|safe }}
+<p><button id="skip" class="skip" data-answer='{"skip": true}'>Skip this question</button></p>
 <p class="error" id="error"></p>
 </section>
 <section class="card belief" id="belief"><h3>What the robot believes</h3>
@@ -136,7 +107,7 @@ const submit = document.getElementById("submit");
 if (submit) submit.addEventListener("click", () => {
   const u = controls(); if (!u) { err.textContent = "place the topping first"; return; } send({controls: u});
 });
-</script>{% endblock %}"""
+</script>{% if widget_script %}<script>{{ widget_script|safe }}</script>{% endif %}{% endblock %}"""
 
 _WAIT = """{% extends "base" %}{% block body %}
 <header><b>Teach the robot</b><span>{{ answered }} of {{ total }} answered</span></header>

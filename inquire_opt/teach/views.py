@@ -84,7 +84,7 @@ class View:
         """Alternatives a person may pick as a correction or demonstration (deterministic per query)."""
         rng = rng_for(seed, 7, run, k)
         base = query.trajectories[0]
-        if query.interaction == "correction":
+        if getattr(query.kind, "edits_shown", False):  # a correction: variations of the shown trajectory
             try:
                 with self.lock:
                     return self.domain.neighbours(base, N_ALTERNATIVES, rng, scale=0.15)

@@ -1,9 +1,11 @@
 """The oracle of Appendix B.2: a teacher that knows ``w*`` exactly.
 
-How the oracle answers each interaction type lives here, in a table keyed by
-the type's name (:meth:`OracleTeacher.register_answer`), not in the types: a
-new interaction type registers its oracle answer beside its definition, and a
-noisy or human teacher answers the same types in its own way.
+How the oracle answers a kind of question lives with the type
+(:meth:`InteractionType.oracle_answer`: the paper's answers for its four types, the most
+likely choice under ``w*`` for any other); the oracle owns what the answers draw on: its
+own sample sets T' (:meth:`OracleTeacher.own_samples`, common to the agents of a run) and
+its options (``alpha``, ``demonstration``, the rejection-sampling budget).
+:meth:`OracleTeacher.register_answer` still overrides a type's answer by name.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from typing import Any, Callable, ClassVar
 import numpy as np
 
 from inquire_opt.core.domain import Domain
+from inquire_opt.core.interactions import correction_candidates, purpose_key
 from inquire_opt.core.teacher import TEACHERS, Teacher
 from inquire_opt.core.types import Query, Trajectory, TrajectorySet
 from inquire_opt._validate import positive_int
@@ -21,18 +24,16 @@ from inquire_opt.registry import Registry
 
 __all__ = ["OracleTeacher", "ORACLE_ANSWERS", "CommonSamples", "correction_candidates", "oracle_like"]
 
-#: interaction-type name -> ``answer(teacher, query, rng)``, the oracle's answer
+#: interaction-type name -> ``answer(teacher, query, rng)``: answers that override the type's own
+#: :meth:`~inquire_opt.core.interactions.InteractionType.oracle_answer` (empty unless registered)
 ORACLE_ANSWERS: Registry[Callable[["OracleTeacher", Query, np.random.Generator], Any]] = Registry("oracle answer")
-
-#: what an oracle sample set T' is for: its place in the seed key of :class:`CommonSamples`
-PURPOSES = {"demonstration": 0, "binary": 1, "correction": 2}
 
 
 class CommonSamples:
     """The oracle's uniform sample sets T' of one learning run, common to the run's agents.
 
     The set for the oracle's ``k``-th answer (query index k = 1..K), ``purpose``
-    (:data:`PURPOSES`) and rejection-sampling round ``attempt`` is drawn with the generator
+    (:func:`~inquire_opt.core.interactions.purpose_key`) and rejection-sampling round ``attempt`` is drawn with the generator
     of ``SeedSequence(seed, spawn_key=key + (k, purpose, attempt))``: every agent's
     oracle sees the same T' at query k of the run (common random numbers, as the
     agents' own sample sets), and one oracle sees independent uniform sets at
@@ -49,7 +50,7 @@ class CommonSamples:
         self.max_bytes = int(max_bytes)
 
     def draw(self, domain: Domain, state: Any, n: int, k: int, purpose: str, attempt: int = 0) -> TrajectorySet:
-        spawn = self.key + (int(k), PURPOSES[purpose], int(attempt))
+        spawn = self.key + (int(k), purpose_key(purpose), int(attempt))
         entry = None if self.cache is None else self.cache.get((spawn, int(n), type(domain).__name__))
         if entry is not None and _same_state(entry.state, state):
             return entry
@@ -179,28 +180,27 @@ class OracleTeacher(Teacher):
         if self.common is not None:
             return self.common.draw(self.domain, state, self.n_trajectories, k, purpose, attempt)
         if seed is not None:
-            spawn = (PURPOSES[purpose], int(attempt))
+            spawn = (purpose_key(purpose), int(attempt))
             rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=spawn)))
         return self.domain.sample_trajectories(state, self.n_trajectories, rng)
 
     @staticmethod
     def register_answer(interaction: str, answer: Callable, *, replace: bool = False) -> None:
-        """Teach the oracle a new interaction type: ``answer(teacher, query, rng)``."""
+        """Override the oracle's answer to the named type: ``answer(teacher, query, rng)``
+        (a type's own :meth:`~inquire_opt.core.interactions.InteractionType.oracle_answer`
+        is the usual place)."""
         ORACLE_ANSWERS.register(interaction, answer, replace=replace)
 
     def can_answer(self, interaction: str) -> bool:
-        return interaction in ORACLE_ANSWERS
+        return True  # every type has an oracle answer (its own, or the generic most likely choice)
 
     def answer(self, query: Query, rng: np.random.Generator) -> Any:
-        """The oracle's answer to ``query`` (see the functions below)."""
-        if query.interaction not in ORACLE_ANSWERS:
-            raise ConfigurationError(
-                f"the oracle cannot answer {query.interaction!r} queries; teach it with "
-                f"OracleTeacher.register_answer({query.interaction!r}, answer)"
-            )
+        """The oracle's answer to ``query``: the type's own (:meth:`InteractionType.oracle_answer`)."""
         self.stats[query.interaction] += 1
         self.answers += 1
-        return ORACLE_ANSWERS.get(query.interaction)(self, query, rng)
+        if query.interaction in ORACLE_ANSWERS:
+            return ORACLE_ANSWERS.get(query.interaction)(self, query, rng)
+        return query.kind.oracle_answer(self, query, rng)
 
 
 def oracle_like(teacher: Any) -> bool:
@@ -211,93 +211,3 @@ def oracle_like(teacher: Any) -> bool:
             return False
         teacher = TEACHERS.get(teacher)
     return isinstance(teacher, type) and issubclass(teacher, OracleTeacher)
-
-
-def demonstration(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> Trajectory:
-    """Eq. 68: the best under ``w*`` of N fresh uniform samples T' from the query state
-    (``demonstration="samples"``), or the domain's optimal trajectory (``"optimal"``)."""
-    if teacher.demonstration == "optimal":
-        return teacher.domain.optimal_trajectory(query.state, teacher.w_star, rng)
-    if teacher.demonstration == "query":
-        shown = query.trajectories
-        return shown[int(np.argmax(shown.phi @ teacher.w_star))]
-    own = teacher.own_samples(query, "demonstration", rng)
-    return own[int(np.argmax(own.phi @ teacher.w_star))]
-
-
-def preference(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> int:
-    """The shown trajectory of higher reward (ties go to the first shown)."""
-    rewards = query.trajectories.phi @ teacher.w_star
-    return int(np.argmax(rewards))
-
-
-def correction(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> Trajectory:
-    """Eq. 69-71: rejection-sample trajectories at least as good as q, then take
-    the best ratio of reward gain to ``exp(distance)``.  The normalisers of
-    Eq. 71 are constants and do not change the argmax; the ratio is compared in
-    log space.  If the sampling budget finds nothing better than q, q itself is
-    returned (a correction that changes nothing) and counted in
-    ``stats["correction_fallbacks"]``: never the domain's optimum, which on
-    parameter estimation is ``w*`` itself.  A budget that finds some but fewer
-    than N better trajectories is counted in ``stats["correction_short_samples"]``."""
-    found = correction_candidates(teacher, query, rng)
-    if found is None:
-        return query.trajectories[0]
-    candidates, score = found
-    return candidates[int(np.argmax(score))]
-
-
-def correction_candidates(
-    teacher: OracleTeacher, query: Query, rng: np.random.Generator
-) -> tuple[TrajectorySet, np.ndarray] | None:
-    """The rejection-sampled trajectories better than q under ``w*`` (Eq. 69) and their
-    log-ratio scores ``log(r(c) - r(q)) - distance(c, q)`` (Eq. 71), or None when the
-    budget finds none (counted as a fallback)."""
-    q = query.trajectories[0]
-    w = teacher.w_star
-    r_q = float(q.phi @ w)
-    domain, n = teacher.domain, teacher.n_trajectories
-    kept: list[TrajectorySet] = []
-    count = 0
-    for attempt in range(teacher.max_rejection_rounds):
-        batch = teacher.own_samples(query, "correction", rng, attempt)
-        good = np.flatnonzero(batch.phi @ w > r_q)
-        if good.size:
-            kept.append(batch.take(good[: n - count]))
-            count += min(good.size, n - count)
-        if count >= n:
-            break
-    if count == 0:
-        teacher.stats["correction_fallbacks"] += 1
-        return None
-    if count < n:
-        teacher.stats["correction_short_samples"] += 1
-    phi = np.concatenate([k.phi for k in kept])  # as one matrix: the scores of every earlier version
-    score = np.log(phi @ w - r_q) - np.concatenate([domain.distance(k, q) for k in kept])
-    return _joined(kept), score
-
-
-def _joined(parts: list[TrajectorySet]) -> TrajectorySet:
-    """One set of the trajectories of ``parts`` (all from the same state), in order."""
-    if len(parts) == 1:
-        return parts[0]
-
-    def cat(name):
-        arrays = [getattr(p, name) for p in parts]
-        return None if any(a is None for a in arrays) else np.concatenate(arrays)
-
-    return TrajectorySet(phi=cat("phi"), state=parts[0].state, controls=cat("controls"), states=cat("states"))
-
-
-def binary(teacher: OracleTeacher, query: Query, rng: np.random.Generator) -> bool:
-    """Eq. 72: positive iff the query's reward reaches the alpha quantile of the
-    rewards of N fresh samples."""
-    fresh = teacher.own_samples(query, "binary", rng)
-    rewards = fresh.phi @ teacher.w_star
-    r_q = float(query.trajectories.phi[0] @ teacher.w_star)
-    return bool(np.mean(rewards <= r_q) >= teacher.alpha)
-
-
-for _name, _answer in (("demonstration", demonstration), ("preference", preference),
-                       ("correction", correction), ("binary", binary)):
-    OracleTeacher.register_answer(_name, _answer)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any, Callable
 
@@ -9,9 +10,10 @@ import numpy as np
 
 from inquire_opt.acquisition.information_gain import GainWorkspace, gains
 from inquire_opt.core.domain import make_domain
-from inquire_opt.core.interactions import InteractionType, get_interaction
+from inquire_opt.core.interactions import INTERACTIONS, InteractionType, get_interaction
 from inquire_opt.core.response import reward_matrix
-from inquire_opt.core.types import Query
+from inquire_opt.core.types import SKIP, Query
+from inquire_opt.registry import load_entry_point
 from inquire_opt.teachers.oracle import OracleTeacher
 from inquire_opt.testing._base import CheckReport, _require, _Rules, _rng, _unit
 from inquire_opt.testing.enumeration import PAPER_KINDS, _paper_probabilities, enumerated_gain
@@ -32,6 +34,7 @@ def check_interaction(
     rtol: float = 1e-9,
     atol: float = 1e-12,
     prob_tol: float = 1e-12,
+    hooks: bool = True,
 ) -> CheckReport:
     """Check an :class:`~inquire_opt.core.interactions.InteractionType` (instance or name)
     on N = ``n`` samples of ``domain`` (default: parameter estimation in dimension
@@ -46,6 +49,13 @@ def check_interaction(
     and c- of dimension d; ``gains`` agree with the loop enumeration of Eq. 9 from
     the dense probabilities (``rtol``), at both reward scales, and lie in
     [0, min(log M, log C)].
+
+    With ``hooks`` (the default) every hook of the type is exercised too: ``default_cost``
+    exceeds 1; the noisy teacher answers by both noise models and skips (answers its
+    implication accepts); and for a type a person answers by text: one label per choice,
+    ``parse_text`` of a choice's number gives that choice's answer, and ``choice_of_answer``
+    inverts ``answer_of_choice``; ``describe_answer`` gives words and ``answer_columns`` the
+    ``answer`` and ``answer_phi`` columns; the widget reference names a widget.
     """
     rules = _Rules("check_interaction", interaction)
     with rules.rule("the interaction type can be found"):
@@ -119,4 +129,51 @@ def check_interaction(
                     c = np.asarray(c, dtype=float)
                     _require(c.ndim == 2 and c.shape[0] >= 1 and c.shape[1] == d,
                              f"{name} of the answer {reply!r} to query {q.index!r} has shape {c.shape}, expected (k, {d})")
+    if hooks:
+        _check_hooks(rules, kind, dom, samples, queries, g, n)
     return rules.done()
+
+
+def _check_hooks(rules: _Rules, kind: InteractionType, dom, samples, queries, g, n: int) -> None:
+    from inquire_opt.teachers.noisy import NoisyTeacher, TypeNoise
+
+    picked = list({id(x): x for x in (queries[0], queries[len(queries) // 2], queries[-1])}.values())
+    with rules.rule("default_cost is a number > 1"):
+        _require(isinstance(kind.default_cost, (int, float)) and kind.default_cost > 1, f"{kind.default_cost!r}")
+    w = dom.random_weights(g)
+    oracle = OracleTeacher(dom, w, n_trajectories=max(n, 20))
+    extra = {k: spec[0] for k, spec in dict(kind.noise_parameters).items()}
+    for label, noise in (("Boltzmann", TypeNoise("boltzmann", beta=2.0, extra=extra)),
+                         ("error", TypeNoise("error", epsilon=1.0, extra=extra))):
+        with rules.rule(f"noisy_answer answers what the implication accepts ({label})"):
+            for q in picked:
+                exact, reply = kind.noisy_answer(oracle, q, g, noise)
+                _require(isinstance(exact, (bool, np.bool_)), f"noisy_answer's first value is {exact!r:.40}, not a bool")
+                kind.implication(kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g)))
+    if kind.name in INTERACTIONS and INTERACTIONS.get(kind.name) is kind:
+        with rules.rule("the noisy teacher skips with skip=1"):
+            teacher = NoisyTeacher(dom, w, n_trajectories=max(n, 20), **{f"{kind.name}.skip": 1.0})
+            reply = teacher.answer(picked[0], g)
+            _require(reply is SKIP, f"skip=1 answered {reply!r:.60}, not SKIP")
+    for q in picked:
+        if kind.answers_in_terminal:
+            with rules.rule("a person's choices: labels, text answers and answer_of_choice agree"):
+                labels, count = kind.choice_labels(q), kind.n_choices(q)
+                _require(len(labels) == count and all(isinstance(x, str) and x for x in labels),
+                         f"{len(labels)} labels for {count} choices: {labels!r:.80}")
+                for c in range(count):
+                    a = kind.answer_of_choice(q, c)
+                    _require(kind.choice_of_answer(q, a) == c, f"choice_of_answer(answer_of_choice({c})) != {c}")
+                    typed = kind.parse_text(str(c + 1), q)
+                    _require(typed == a, f"parse_text({str(c + 1)!r}) gave {typed!r}, answer_of_choice({c}) {a!r}")
+        with rules.rule("describe_answer gives words and answer_columns the record columns"):
+            a = OracleTeacher(dom, w, n_trajectories=max(n, 20)).answer(q, g)
+            words = kind.describe_answer(q, a)
+            _require(isinstance(words, str) and words, f"describe_answer gave {words!r:.60}")
+            cols = kind.answer_columns(q, a)
+            _require({"answer", "answer_phi"} <= set(cols), f"answer_columns gave {sorted(cols)}")
+            json.dumps(cols)
+    with rules.rule("the widget reference names a study-app widget"):
+        ref = kind.widget
+        widget = load_entry_point(ref) if isinstance(ref, str) else ref
+        _require(all(hasattr(widget, a) for a in ("template", "script", "needs_editor")), f"{ref!r} names {widget!r:.60}")
