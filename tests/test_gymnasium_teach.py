@@ -60,13 +60,15 @@ def test_the_sliders_build_trajectories_and_refuse_bad_controls():
 
 
 @pytest.mark.filterwarnings("ignore:Using `httpx`")  # starlette 1.x test client: httpx is deprecated there
-def test_a_study_session_asks_every_type_of_question(tmp_path):
+@pytest.mark.parametrize("env", ["InquireToyBox-v0", "InquireToyDiscrete-v0"])
+def test_a_study_session_asks_every_type_of_question(tmp_path, env):
+    """Box actions with frames (an animation by URL), discrete ones without (observations over time)."""
     from starlette.testclient import TestClient
 
     from inquire_opt.teach.app import create_app
 
     config = study_config("gymnasium", agents=SINGLE, n_trajectories=10, n_weights=6, n_queries=1, n_test_states=1,
-                          domain_options={"env": f"{HERE}:InquireToyBox-v0", "features": f"{HERE}:toy_features",
+                          domain_options={"env": f"{HERE}:{env}", "features": f"{HERE}:toy_features",
                                           "pool_size": 10, "cem_iterations": 1})
     store = Store(tmp_path / "s.sqlite")
     store.create_study("gym", config)
@@ -77,17 +79,22 @@ def test_a_study_session_asks_every_type_of_question(tmp_path):
             page = client.get(f"/s/{token}").text
             kind = page.split('data-interaction="')[1].split('"')[0]
             seen.append(kind)
-            assert 'class="bars"' in page and "/media/" in page  # features, and the animation by URL
-            media = page.split('src="/s/')[1].split('"')[0]
-            got = client.get("/s/" + media)
-            assert got.status_code == 200 and got.headers["content-type"] == "image/webp"
+            assert 'class="bars"' in page
+            if env == "InquireToyBox-v0":  # the animation, by URL
+                media = page.split('src="/s/')[1].split('"')[0]
+                got = client.get("/s/" + media)
+                assert got.status_code == 200 and got.headers["content-type"] == "image/webp"
+            else:
+                assert "/media/" not in page and 'class="series"' in page
+            good, bad = ([[0.5]] * 3, [[3.0]] * 3) if env == "InquireToyBox-v0" else ([[2.0]] * 3, [[0.5]] * 3)
             if kind in ("correction", "demonstration"):
                 assert 'class="sliders vertical"' in page
-                preview = client.post(f"/s/{token}/preview", json={"query": 1, "controls": [[0.5]] * 3})
+                preview = client.post(f"/s/{token}/preview", json={"query": 1, "controls": good})
                 assert preview.status_code == 200 and "of 60 steps" in preview.json()["summary"]
-                bad = client.post(f"/s/{token}/answer", json={"query": 1, "controls": [[3.0]] * 3})
-                assert bad.status_code == 422 and "[-1, 1]" in bad.json()["error"]
-                body = {"query": 1, "controls": [[0.5]] * 3}
+                refused = client.post(f"/s/{token}/answer", json={"query": 1, "controls": bad})
+                assert refused.status_code == 422 and ("[-1, 1]" in refused.json()["error"]
+                                                       or "integers" in refused.json()["error"])
+                body = {"query": 1, "controls": good}
             else:
                 body = {"query": 1, "choice": 1} if kind == "preference" else {"query": 1, "good": True}
             assert client.post(f"/s/{token}/answer", json=body).status_code == 200
