@@ -51,7 +51,11 @@ import numpy as np  # noqa: E402
 
 import inquire_opt as io  # noqa: E402
 from inquire_opt.acquisition import gains  # noqa: E402
-from inquire_opt.acquisition.information_gain import GainWorkspace, gain_from_log_probabilities  # noqa: E402
+from inquire_opt.acquisition.information_gain import (  # noqa: E402
+    GainWorkspace,
+    binary_gains,
+    gain_from_log_probabilities,
+)
 from inquire_opt.core.types import unit_rows  # noqa: E402
 
 TRANSCENDENTALS = 2  # the kernels need a log (and an exp or a division) per entry
@@ -100,6 +104,16 @@ def _beliefs(m: int, rng) -> dict[str, np.ndarray]:
             "collapsed": unit_rows(w + 0.03 * rng.standard_normal((m, 8)))}
 
 
+def _kernel(kind: str):
+    """What an agent's selection runs for ``kind`` with a workspace: the dispatch
+    (``acquisition.gains``), but for binary its kernel with the workspace (the
+    dispatch passes none to it yet; with float64 both are the same computation)."""
+    if kind == "binary":
+        return lambda r, ws: binary_gains(r, ws)
+    interaction = io.get_interaction(kind)
+    return lambda r, ws: gains(interaction, r, ws)
+
+
 def _timed(fn):
     t0 = time.perf_counter()
     out = fn()
@@ -120,15 +134,15 @@ def precision_table(n: int, m: int, rounds: int) -> None:
         times = {kind: {"f64": [], "scr": []} for kind in KINDS}
         facts = {}
         for kind in KINDS:  # warm both workspaces' buffers, as every query after the first finds them
-            gains(io.get_interaction(kind), r, plain), gains(io.get_interaction(kind), r, screened)
+            _kernel(kind)(r, plain), _kernel(kind)(r, screened)
         for k in range(rounds):
             for kind in KINDS:
-                interaction = io.get_interaction(kind)
+                kernel = _kernel(kind)
                 order = [("f64", plain), ("scr", screened)][:: 1 if k % 2 == 0 else -1]
                 out = {}
                 for label, ws in order:
                     ws.last_screening = None
-                    out[label], seconds = _timed(lambda: gains(interaction, r, ws))
+                    out[label], seconds = _timed(lambda: kernel(r, ws))
                     times[kind][label].append(seconds)
                 info = screened.last_screening
                 exact, v = out["f64"], out["scr"]

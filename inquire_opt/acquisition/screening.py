@@ -47,10 +47,10 @@ Preference (two choices, sums over the M samples only, in the factored form
 
     E_pref = (2 gamma_M + 12u) rho' + 2u + (gamma_M + 4u) (2 + log 2M).
 
-At N = 1000, M = 100, rho = 40 (beta = 20, unit features): E_corr = 1.8e-3, E_pref =
-7.9e-4 (measured errors: about 4e-7 and 1e-5).  A bound of the same form with
-float64's ``u = 2**-53`` covers the float64 kernels' own error (``E64``, ~1e-12); the
-margin uses ``E32 + E64``.  Second-order terms are covered by a factor 1.01.
+A bound of the same form with float64's ``u = 2**-53`` (times ``2 rho + 4``: the float64
+kernels take ``exp(R - max)`` themselves, and sum ``sigma log u_c`` and ``sigma log s``
+apart) covers the float64 kernels' own error, ``E64``; the margin is ``2 (E32 + E64)``.
+Second-order terms are covered by a factor 1.01.
 
 Dense formula (``gain_from_log_probabilities``: the binary type's kernel and any type
 without a fast kernel; C choices): from ``log p`` rounded to float32 (``u |log p|``
@@ -59,6 +59,12 @@ relative on p, plus the exp's ``8u``) and ``sum_c p |log p| <= log C``,
 
     E_dense = (gamma_CM + 10u) log C + (gamma_M + 8u) (2 + log MC)
               + u (log C (1 + log M) + 2 (4/e^2) C).
+
+At N = 1000, M = 100, rho = 40 (beta = 20, unit features): E_corr = 1.9e-3, E_pref =
+5.7e-4, E_dense (binary) = 5.7e-5, each E64 below 1.1e-9; the largest errors measured
+there are about 2e-6 (correction), 7e-6 (preference) and 8e-7 (binary): the bounds are
+worst cases, hundreds of times the typical error, yet the margins still leave
+about one query in a thousand to rescore at the paper's size (benchmarks/bench_gain.py).
 
 Where float32 is not safe the kernels keep float64: a spread above
 :data:`FLOAT32_RANGE` (``exp(-rho)`` must stay a normal float32, > 1.2e-38 = e^-87.3;
