@@ -115,13 +115,13 @@ def test_the_checker_exercises_every_hook_of_a_type_with_none(best_of_three):
     assert not report.skipped
 
 
-@pytest.mark.parametrize("name", [*(t.name for t in PAPER_INTERACTIONS), "weak-preference"])
+@pytest.mark.parametrize("name", [*(t.name for t in PAPER_INTERACTIONS), "weak-preference", "ranking"])
 def test_the_checker_passes_on_every_built_in_type(name):
     check_interaction(name)
 
 
 # ------------------------------------------------------------------ what is type-specific lives with the type
-NAMES = {t.name for t in PAPER_INTERACTIONS} | {"weak-preference"}
+NAMES = {t.name for t in PAPER_INTERACTIONS} | {"weak-preference", "ranking"}
 #: modules outside a type's own that still name a built-in type, each with its reason
 ALLOWED = {
     "inquire_opt/paper.py": "the paper's costs (footnote 2), a table of its facts by type",
@@ -246,3 +246,81 @@ def test_skip_zero_changes_no_record_and_an_agent_learns_nothing_from_a_skip():
     before = agent.reset(rng)
     sel = agent.select(domain.random_state(rng), rng)
     assert agent.learn(sel.query, SKIP, rng) is before and agent.skips == [sel.query] and not agent.feedback
+
+
+# ------------------------------------------------------------------ ranking of k (Plackett-Luce)
+def _plackett_luce_loops(x, orders):
+    """P(order | w) for the (k, M) rewards x, by plain loops in linear space."""
+    out = np.zeros((len(orders), x.shape[1]))
+    for o, order in enumerate(orders):
+        for k in range(x.shape[1]):
+            p = 1.0
+            for j in range(len(order) - 1):
+                p *= math.exp(x[order[j], k]) / sum(math.exp(x[order[l], k]) for l in range(j, len(order)))
+            out[o, k] = p
+    return out
+
+
+@pytest.mark.parametrize("k", [2, 3, 4])
+def test_ranking_probabilities_and_gains_equal_enumeration(k):
+    rng = np.random.default_rng(k)
+    phi, omega = rng.normal(size=(9, 3)), io.Belief.uniform(3, 6, rng).omega
+    kind = io.get_interaction("ranking").with_options(k=k, candidates=5)
+    r = io.reward_matrix(phi, omega, 1.5)
+    log_p = kind.log_probabilities(r)
+    sets = kind._sets(9)
+    want = np.array([_plackett_luce_loops(r[list(s)], kind.orders) for s in sets])
+    np.testing.assert_allclose(np.exp(log_p), want, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(io.acquisition.information_gain.gains(kind, r), enumerated_gain(want), rtol=1e-9)
+    assert len(kind.orders) == math.factorial(k) and all(len(set(s)) == k for s in sets)
+
+
+def test_greedy_candidates_find_the_best_triple_on_small_sets():
+    """On N = 12 the best of every C(12, 3) = 220 triples, by enumeration, is among the 20
+    greedy candidates (measured: 100 % of 40 draws at N = 12 and 16, 98 % at N = 20, the worst
+    98 % of the best gain)."""
+    from inquire_opt.core.interactions.ranking import _mutual_information, plackett_luce_log_probabilities
+
+    kind = io.get_interaction("ranking")
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        domain = io.make_domain("pizza")
+        samples = domain.sample_trajectories(domain.random_state(rng), 12, rng)
+        r = io.reward_matrix(samples.phi, io.Belief.uniform(domain.dim, 20, rng).omega, 20.0)
+        triples = np.array(list(itertools.combinations(range(12), 3)))
+        every = _mutual_information(plackett_luce_log_probabilities(r[triples], kind.orders))
+        greedy = io.acquisition.information_gain.gains(kind, r)
+        assert greedy.max() == pytest.approx(every.max(), rel=1e-12)
+
+
+def test_a_ranking_is_k_minus_1_likelihood_terms_equal_to_plackett_luce():
+    rng = np.random.default_rng(8)
+    domain = io.make_domain("parameter-estimation", dim=3)
+    samples = domain.sample_trajectories(None, 10, rng)
+    kind = io.get_interaction("ranking")
+    omega = io.Belief.uniform(3, 7, rng).omega
+    r = io.reward_matrix(samples.phi, omega, 20.0)
+    kind.log_probabilities(r)
+    q = kind.make_query(3, samples)
+    for order in [(2, 0, 1), (0, 1, 2)]:
+        made = kind.make_feedback(q, order, lambda: None)
+        assert len(made) == 2
+        got = FeedbackSet.from_feedback(made, 20.0).log_likelihood(omega)
+        want = kind.query_log_probabilities(q, r)[kind.choice_of_answer(q, order)]
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
+    assert kind.parse_text("C > A > B", q) == (2, 0, 1) and kind.parse_answer({"order": [1, 2, 0]}, q, None) == (1, 2, 0)
+    with pytest.raises(ValueError):
+        kind.parse_answer({"order": [1, 1, 0]}, q, None)
+    teacher = io.OracleTeacher(domain, domain.random_weights(rng), n_trajectories=10)
+    best_first = tuple(int(i) for i in np.argsort(-(q.trajectories.phi @ teacher.w_star)))
+    assert teacher.answer(q, rng) == best_first  # the generic oracle: the order by reward
+
+
+def test_rankings_learn_and_record_their_order():
+    records, _ = run_experiment(_tiny(domain="pizza", n_queries=6, runs=3, agents=("rankings-only",),
+                                      n_trajectories=30))
+    first = np.mean([r["distance"] for r in records if r["query"] == 0])
+    last = np.mean([r["distance"] for r in records if r["query"] == 6])
+    assert last < 0.8 * first
+    asked = [r for r in records if r["query"] > 0]
+    assert all(sorted(r["answer_order"]) == [0, 1, 2] and r["n_shown"] == 3 for r in asked)

@@ -184,6 +184,46 @@ def test_every_interaction_type_in_the_browser(tmp_path, browser, shots, domain)
         server.stop()
 
 
+def test_new_kinds_of_question_and_skips_in_the_browser(tmp_path, browser, shots, monkeypatch):
+    """A type defined in a test module with no hooks (the generic widget: one button per choice),
+    the weak preference (three buttons) and the ranking (the ordering widget), each answered
+    once and skipped once."""
+    monkeypatch.setenv("INQUIRE_TEST_TYPES", "1")  # tests/test_interaction_hooks.py registers its type
+    server = Server(tmp_path / "t.sqlite", "--study", "new-types", "--domain", "pizza", *SMALL, "--queries", "2",
+                    "--plugin", "tests.test_interaction_hooks", "--agent", "best-of-three-test-only",
+                    "--agent", "weak-preferences-only", "--agent", "rankings-only", "--sessions", "3")
+    try:
+        page = browser.new_page(viewport={"width": 1200, "height": 900})
+        seen = {}
+        for run, link in sorted(server.links.items()):
+            page.goto(link)
+            _, kind, _ = _wait_query(page, 1)
+            seen[kind] = page.locator("button.choice").count(), page.locator("button.pick").count()
+            page.screenshot(path=str(shots / f"pizza-{kind}.png"), full_page=True)
+            _answer(page, "pizza", kind, step=1)
+            _wait_query(page, 2)
+            with page.expect_navigation(timeout=30_000):
+                page.click("#skip")
+            assert _wait_query(page) is None
+        assert seen == {"best-of-three-test": (3, 0), "weak-preference": (3, 0), "ranking": (0, 3)}
+        status = _get_json(server.researcher + "/sessions.json")
+        assert [s["answered"] for s in status["sessions"]] == [2, 2, 2]
+    finally:
+        server.stop()
+    db = tmp_path / "t.sqlite"
+    out = tmp_path / "export"
+    done = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "teach", "--plugin", "tests.test_interaction_hooks",
+                           "export", "new-types", "--db", str(db), "--out", str(out)], capture_output=True,
+                          text=True, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"}, timeout=300)
+    assert done.returncode == 0, done.stderr
+    rows = _records(out)
+    answered = [r for r in rows if r["query"] == "1"]
+    skipped = [r for r in rows if r["query"] == "2"]
+    assert len(answered) == len(skipped) == 3
+    assert all(r["skipped"] == "1" and r["answer"] == "" for r in skipped)
+    assert all(r["skipped"] == "" and r["answer"] != "" for r in answered)
+
+
 def _records(folder: Path) -> list[dict]:
     with open(folder / "records.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))

@@ -209,9 +209,10 @@ class InquireAgent:
             self._answered.setdefault(interaction.name, []).append(query.state)
         context = FeedbackContext(
             lambda: self.domain.sample_trajectories(query.state, self.n_trajectories, rng), self.domain, rng)
-        feedback = interaction.make_feedback(query, answer, context)
-        self.feedback.append(feedback)
-        self._packed = self.betas.pack(self.feedback, self._packed)  # each type at its beta
+        made = interaction.make_feedback(query, answer, context)
+        for feedback in made if isinstance(made, (list, tuple)) else [made]:  # a ranking: k - 1 terms
+            self.feedback.append(feedback)
+            self._packed = self.betas.pack(self.feedback, self._packed)  # each type at its beta
         self.belief = self.betas.annotate(self.belief_sampler.update(self._packed, self.belief, rng))
         return self.belief
 

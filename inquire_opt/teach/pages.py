@@ -21,6 +21,8 @@ main{display:flex;gap:18px;padding:14px 18px;flex-wrap:wrap}
 .options{display:flex;gap:14px;flex-wrap:wrap}.option{text-align:center}
 button{font-size:15px;padding:7px 14px;margin:6px 4px;border-radius:6px;border:1px solid #567;background:#eef;cursor:pointer}
 button.primary{background:#2a6;color:#fff;border-color:#185}
+button:disabled{opacity:.4;cursor:not-allowed} button.skip{background:#fff;color:#555;border-color:#aaa}
+.choices{margin-top:8px} b.letter{font-size:16px}
 .error{color:#b00;font-weight:bold;min-height:1.2em}.prompt{font-size:18px;margin:4px 0 10px}
 table.sliders td{padding:0 2px;text-align:center;font-size:11px} input[type=range]{width:70px}
 .vertical input[type=range]{writing-mode:vertical-lr;direction:rtl;width:18px;height:80px}

@@ -123,9 +123,8 @@ def check_interaction(
         with rules.rule("the implication of an answer gives c+ and c- of dimension d"):
             for q in {id(x): x for x in (queries[0], queries[len(queries) // 2], queries[-1])}.values():
                 reply = answer(q, g)
-                fb = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g))
-                c_plus, c_minus = kind.implication(fb)
-                for name, c in (("c+", c_plus), ("c-", c_minus)):
+                made = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g))
+                for name, c in ((name, c) for fb in _items(made) for name, c in zip(("c+", "c-"), kind.implication(fb))):
                     c = np.asarray(c, dtype=float)
                     _require(c.ndim == 2 and c.shape[0] >= 1 and c.shape[1] == d,
                              f"{name} of the answer {reply!r} to query {q.index!r} has shape {c.shape}, expected (k, {d})")
@@ -149,7 +148,8 @@ def _check_hooks(rules: _Rules, kind: InteractionType, dom, samples, queries, g,
             for q in picked:
                 exact, reply = kind.noisy_answer(oracle, q, g, noise)
                 _require(isinstance(exact, (bool, np.bool_)), f"noisy_answer's first value is {exact!r:.40}, not a bool")
-                kind.implication(kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g)))
+                for fb in _items(kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g))):
+                    kind.implication(fb)
     if kind.name in INTERACTIONS and INTERACTIONS.get(kind.name) is kind:
         with rules.rule("the noisy teacher skips with skip=1"):
             teacher = NoisyTeacher(dom, w, n_trajectories=max(n, 20), **{f"{kind.name}.skip": 1.0})
@@ -177,3 +177,8 @@ def _check_hooks(rules: _Rules, kind: InteractionType, dom, samples, queries, g,
         ref = kind.widget
         widget = load_entry_point(ref) if isinstance(ref, str) else ref
         _require(all(hasattr(widget, a) for a in ("template", "script", "needs_editor")), f"{ref!r} names {widget!r:.60}")
+
+
+def _items(made) -> list:
+    """The feedback items of a ``make_feedback`` result (one item, or a list of terms)."""
+    return list(made) if isinstance(made, (list, tuple)) else [made]

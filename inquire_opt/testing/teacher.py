@@ -8,6 +8,7 @@ import numpy as np
 
 from inquire_opt.core.domain import make_domain
 from inquire_opt.core.interactions import get_interaction
+from inquire_opt.core.types import SKIP
 from inquire_opt.core.teacher import Teacher, make_teacher
 from inquire_opt.teachers.oracle import OracleTeacher
 from inquire_opt.testing._base import CheckReport, _Broken, _require, _Rules, _rng, _same
@@ -62,12 +63,15 @@ def check_teacher(
         with rules.rule(f"answers to {name} queries are accepted by the type"):
             for q in queries:
                 reply = teacher.answer(q, _rng(seed))
+                if reply is SKIP:  # a teacher may decline
+                    continue
                 try:
-                    fb = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, _rng(seed)))
+                    made = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, _rng(seed)))
                 except Exception as exc:  # noqa: BLE001
                     raise _Broken(f"the answer {reply!r} to query {q.index!r} was refused: {exc}") from exc
-                _require(fb.c_plus.shape[1] == dom.dim and fb.c_minus.shape[1] == dom.dim,
-                         f"c+ {fb.c_plus.shape} and c- {fb.c_minus.shape} for d = {dom.dim}")
+                for fb in made if isinstance(made, (list, tuple)) else [made]:
+                    _require(fb.c_plus.shape[1] == dom.dim and fb.c_minus.shape[1] == dom.dim,
+                             f"c+ {fb.c_plus.shape} and c- {fb.c_minus.shape} for d = {dom.dim}")
         with rules.rule(f"answers to {name} queries are deterministic under a seed"):
             for q in queries:
                 a, b = teacher.answer(q, _rng(seed)), teacher.answer(q, _rng(seed))

@@ -25,6 +25,7 @@ from inquire_opt.core.interactions.binary import Binary
 from inquire_opt.core.interactions.correction import Correction, correction_candidates
 from inquire_opt.core.interactions.demonstration import Demonstration
 from inquire_opt.core.interactions.preference import Preference
+from inquire_opt.core.interactions.ranking import Ranking
 from inquire_opt.core.interactions.weak_preference import WeakPreference
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import Registry, instance_of
@@ -37,6 +38,7 @@ __all__ = [
     "Correction",
     "Binary",
     "WeakPreference",
+    "Ranking",
     "INTERACTIONS",
     "PAPER_INTERACTIONS",
     "get_interaction",
@@ -84,7 +86,7 @@ def register_interaction(interaction: InteractionType, *, replace: bool = False)
 
 #: the paper's four kinds of question (Table 1), in the order of its tables
 PAPER_INTERACTIONS = tuple(cls() for cls in (Demonstration, Preference, Correction, Binary))
-for _interaction in (*PAPER_INTERACTIONS, WeakPreference()):
+for _interaction in (*PAPER_INTERACTIONS, WeakPreference(), Ranking()):
     register_interaction(_interaction)
 
 

@@ -197,9 +197,10 @@ class InteractionType(ABC):
         type in ``excluded_interactions``; a type may refuse domains it cannot serve)."""
         return True
 
-    def make_feedback(self, query: Query, answer: Any, context: FeedbackContext) -> Feedback:
-        """Feedback from the learner's side; ``context()`` draws fresh samples T from the
-        query state, ``context.domain`` and ``context.rng`` are the learner's."""
+    def make_feedback(self, query: Query, answer: Any, context: FeedbackContext) -> "Feedback | list[Feedback]":
+        """Feedback from the learner's side (one item, or a list of likelihood terms, as a
+        ranking's); ``context()`` draws fresh samples T from the query state, ``context.domain``
+        and ``context.rng`` are the learner's."""
         return Feedback(query=query, answer=answer)
 
     def check_samples(self, n: int) -> None:
