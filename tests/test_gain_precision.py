@@ -29,8 +29,10 @@ def _screen_and_bound(kind: str, r: np.ndarray, ws) -> tuple[np.ndarray, float]:
         return dense_screen(binary_log_probabilities(r)), S.dense_bound(2, m) + S.dense_bound(2, m, float64=True)
     f32 = factor32(*F.factor(r))
     if kind == "correction":
-        bound = S.correction_bound(n, m, f32.spread) + S.correction_bound(n, m, f32.spread, float64=True)
-        return correction_screen(f32, ws), bound
+        screen, h, kt = correction_screen(f32, ws)
+        bound = S.correction_bound(n, m, f32.spread, h=h, kt=kt) + S.correction_bound(n, m, f32.spread, float64=True)
+        assert bound <= S.correction_bound(n, m, f32.spread) + S.correction_bound(n, m, f32.spread, float64=True)
+        return screen, bound
     return preference_screen(f32, ws), S.preference_bound(m, f32.spread) + S.preference_bound(m, f32.spread, float64=True)
 
 

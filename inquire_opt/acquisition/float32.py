@@ -48,8 +48,11 @@ def _rows_per_block(ws, row_entries: int) -> int:
     return max(1, ws.block_bytes // (4 * max(1, row_entries)))
 
 
-def correction_screen(f: Factored32, ws) -> np.ndarray:
-    """Screening values (N,) of the correction gains (float32 entries, float64 result).
+def correction_screen(f: Factored32, ws) -> tuple[np.ndarray, float, float]:
+    """Screening values (N,) of the correction gains (float32 entries, float64 result),
+    with the two data terms of their bound (:func:`.screening.correction_bound`): the
+    largest ``|B| / Z`` over queries and samples and the largest
+    ``(1/M) sum_c S_c |1 + log S_c|`` over queries, as computed.
 
     Per entry: ``s = u_c + u_q``, ``log s``, ``sigma = u_c / s`` and
     ``log sigma = log u_c - log s`` (one sum of same-signed terms
@@ -65,6 +68,7 @@ def correction_screen(f: Factored32, ws) -> np.ndarray:
     ones = np.ones((1, n), F32)
     gains = np.empty(n)
     log_m = math.log(m)
+    h = kt = 0.0
     for q0 in range(0, n, b):
         q1 = min(n, q0 + b)
         sig, logs = sig_buf[: q1 - q0], log_buf[: q1 - q0]
@@ -75,9 +79,12 @@ def correction_screen(f: Factored32, ws) -> np.ndarray:
         z = np.matmul(ones, sig)[:, 0, :].astype(np.float64)  # (k, M), >= 1/2 thanks to c = q
         slogs = np.einsum("bcm,bcm->bm", sig, logs).astype(np.float64)
         plogp = (slogs / z - np.log(z)).sum(axis=1)
-        s = np.matmul(sig, (1.0 / z).astype(F32)[:, :, None])[:, :, 0]  # S_c = sum_m sigma / Z
-        gains[q0:q1] = log_m + (plogp - xlogx(s).sum(axis=1)) / m
-    return gains
+        s = np.matmul(sig, (1.0 / z).astype(F32)[:, :, None])[:, :, 0].astype(np.float64)  # S_c
+        slog = xlogx(s)
+        gains[q0:q1] = log_m + (plogp - slog.sum(axis=1)) / m
+        h = max(h, float(np.max(np.abs(slogs) / z)))
+        kt = max(kt, float(np.max(np.abs(slog + s).sum(axis=1))) / m)
+    return gains, h, kt
 
 
 def preference_screen(f: Factored32, ws) -> np.ndarray:

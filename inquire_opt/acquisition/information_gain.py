@@ -259,8 +259,10 @@ def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
     if f32 is None:
         return _correction_gains_factored(*factored, ws)
     n, m = r.shape
-    bound = screening.correction_bound(n, m, f32.spread) + screening.correction_bound(n, m, f32.spread, float64=True)
-    return screening.decide(ws, "correction", correction_screen(f32, ws), bound,
+    screen, h, kt = correction_screen(f32, ws)
+    bound = screening.correction_bound(n, m, f32.spread, h=h, kt=kt) + screening.correction_bound(
+        n, m, f32.spread, float64=True)
+    return screening.decide(ws, "correction", screen, bound,
                             lambda rows: _correction_gains_factored(*factored, ws, rows=rows),
                             lambda: _correction_gains_factored(*factored, ws))
 

@@ -40,7 +40,13 @@ relative; ``A = B / Z - log Z`` by ``2 zeta H + zeta + u (10 rho' + 2)``;
 ``S_c = sum_m sigma / Z`` by ``s = gamma_M + zeta + 6u`` relative, and
 ``(1/M) sum_c S_c |1 + log S_c| <= 2 + log(M N)``, so
 
-    E_corr = 2 zeta H + zeta + u (10 rho' + 2) + s (2 + log(M N)).
+    E_corr = 2 zeta H + zeta + u (10 rho' + 2) + s K,   K = 2 + log(M N).
+
+``H`` and ``K`` are a-priori bounds; the float32 kernel also returns the largest
+``|B| / Z`` and ``(1/M) sum_c S_c |1 + log S_c|`` it computed (N x M and N values
+per query, no extra pass over the tensor), and those, enlarged to cover their own
+rounding, replace ``H`` and ``K`` when smaller (typically 2.4 and 1.3-3.3 instead of
+7.6 and 13.5 at N = 1000, M = 100: a bound 3.5x tighter).
 
 Preference (two choices, sums over the M samples only, in the factored form
 ``sum_c P log P = (a_i + a_j) / s - log s`` whose pieces are up to ``rho`` large):
@@ -60,8 +66,9 @@ relative on p, plus the exp's ``8u``) and ``sum_c p |log p| <= log C``,
     E_dense = (gamma_CM + 10u) log C + (gamma_M + 8u) (2 + log MC)
               + u (log C (1 + log M) + 2 (4/e^2) C).
 
-At N = 1000, M = 100, rho = 40 (beta = 20, unit features): E_corr = 1.9e-3, E_pref =
-5.7e-4, E_dense (binary) = 5.7e-5, each E64 below 1.1e-9; the largest errors measured
+At N = 1000, M = 100, rho = 40 (beta = 20, unit features): E_corr = 1.9e-3 a priori
+(5.0e-4 to 5.9e-4 with the computed ``H`` and ``K``), E_pref = 5.7e-4, E_dense
+(binary) = 5.7e-5, each E64 below 1.1e-9; the largest errors measured
 there are about 2e-6 (correction), 7e-6 (preference) and 8e-7 (binary): the bounds are
 worst cases, hundreds of times the typical error, yet the margins still leave
 about one query in a thousand to rescore at the paper's size (benchmarks/bench_gain.py).
@@ -109,18 +116,26 @@ def _gamma(k: int, u: float) -> float:
     return k * u / (1.0 - k * u)
 
 
-def correction_bound(n: int, m: int, spread: float, *, float64: bool = False) -> float:
+def correction_bound(n: int, m: int, spread: float, *, h: float | None = None, kt: float | None = None,
+                     float64: bool = False) -> float:
     """Bound on ``|g - gain|`` for every correction query: of the float32 kernel, or with
-    ``float64`` of the float64 factored kernel (module docstring)."""
+    ``float64`` of the float64 factored kernel (module docstring).  ``h`` and ``kt``: the
+    largest ``|B| / Z`` and ``(1/M) sum_c S_c |1 + log S_c|`` as the float32 kernel
+    computed them, which replace their a-priori bounds ``log 2N`` and ``2 + log MN``
+    (after covering their own error) when smaller."""
     rho = spread + math.log(2.0)
     u = U64 * (2 * rho + 4) if float64 else U32  # float64: exp(R - max) is taken in that precision
     zeta = _gamma(n, u) + 4 * u
-    h = math.log(2.0 * n)
     s = _gamma(m, u) + zeta + 6 * u
     log_err = u * ((2 + LOG_RELATIVE) * rho + 2)
     if float64:  # the float64 kernel sums sigma log u_c and sigma log s apart: terms up to rho
         log_err += 2 * zeta * rho
-    return SECOND_ORDER * (2 * zeta * h + zeta + log_err + s * (2.0 + math.log(m * n)))
+    big_h, big_kt = math.log(2.0 * n), 2.0 + math.log(m * n)
+    if h is not None:  # |B/Z - computed| <= 2 zeta H + log_err
+        big_h = min(big_h, (h + log_err) / (1.0 - 2 * zeta))
+    if kt is not None:  # |d(x |1 + log x|)| <= (2 + |log x|) |dx|, |dS| <= s S
+        big_kt = min(big_kt, (kt + 2 * s * (1 + s)) / (1.0 - s * (1 + s)))
+    return SECOND_ORDER * (2 * zeta * big_h + zeta + log_err + s * big_kt)
 
 
 def preference_bound(m: int, spread: float, *, float64: bool = False) -> float:
