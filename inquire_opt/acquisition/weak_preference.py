@@ -1,9 +1,11 @@
 """Gains and volume removal of weak-preference queries (Davidson's tie model), row by row.
 
-A pair's three probabilities depend only on ``u = (R_i - R_j) / 2`` (see
-:func:`~inquire_opt.core.interactions.weak_preference.davidson_log_probabilities`), so
-row i of the triangle, every pair (i, j > i), is one (N - i - 1, M) computation into
-buffers of the workspace: N^2 M / 2 entries in all, with memory N M.
+A pair's three probabilities depend only on ``u = (R_i - R_j) / 2``: with ``a = |u|`` and
+``t = e^-a``, ``D = 1 + t^2 + nu t``, the more likely of the two answers has probability
+``1 / D``, the other ``t^2 / D`` and the tie ``nu t / D`` (see
+:func:`~inquire_opt.core.interactions.weak_preference.davidson_log_probabilities`), so each
+entry costs one ``exp`` and one ``log1p``.  Row i of the triangle, every pair (i, j > i), is
+one (N - i - 1, M) computation: N^2 M / 2 entries in all, with memory N M.
 """
 
 from __future__ import annotations
@@ -13,43 +15,55 @@ import math
 import numpy as np
 
 from inquire_opt.acquisition.information_gain import GainWorkspace
-from inquire_opt.core.interactions.weak_preference import davidson_log_probabilities
 
 __all__ = ["weak_preference_kernel", "weak_preference_volume_kernel"]
 
 
-def _rows(r: np.ndarray, log_nu: float, score) -> np.ndarray:
+def _probabilities(u: np.ndarray, nu: float):
+    """(P(first), P(second), P(tie), sum_c P log P) of every entry of ``u``."""
+    a = np.abs(u)
+    t = np.exp(-a)
+    t2 = t * t
+    inv = 1.0 / (1.0 + t2 + nu * t)
+    log_d = np.log1p(t2 + nu * t)
+    hi, lo, tie = inv, t2 * inv, nu * t * inv
+    first = np.where(u >= 0, hi, lo)
+    plogp = -log_d - a * (2.0 * lo + tie) + tie * math.log(nu)
+    return first, hi + lo - first, tie, plogp
+
+
+def _rows(r: np.ndarray, nu: float, score) -> np.ndarray:
     n, m = r.shape
     out = np.empty(n * (n - 1) // 2)
     start = 0
     for i in range(n - 1):
-        log_p = davidson_log_probabilities(0.5 * (r[i] - r[i + 1:]), log_nu)  # (n-i-1, M, 3)
-        out[start:start + n - i - 1] = score(log_p, m)
+        out[start:start + n - i - 1] = score(*_probabilities(0.5 * (r[i] - r[i + 1:]), nu), m)
         start += n - i - 1
     return out
 
 
-def _gain(log_p: np.ndarray, m: int) -> np.ndarray:
-    p = np.exp(log_p)
-    s = p.sum(axis=1)  # (rows, 3): sum over the M samples
+def _xlogx(s: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
-        s_log_s = np.where(s > 0, s * np.log(s), 0.0).sum(axis=1)
-    return math.log(m) + ((p * log_p).sum(axis=(1, 2)) - s_log_s) / m
+        return np.where(s > 0, s * np.log(s), 0.0)
 
 
-def _volume(log_p: np.ndarray, m: int) -> np.ndarray:
-    mean = np.exp(log_p).mean(axis=1)
-    return 1.0 - (mean * mean).sum(axis=1)
+def _gain(first, second, tie, plogp, m: int) -> np.ndarray:
+    s_log_s = sum(_xlogx(p.sum(axis=1)) for p in (first, second, tie))
+    return math.log(m) + (plogp.sum(axis=1) - s_log_s) / m
+
+
+def _volume(first, second, tie, plogp, m: int) -> np.ndarray:
+    return 1.0 - sum(p.mean(axis=1) ** 2 for p in (first, second, tie))
 
 
 def weak_preference_kernel(interaction, r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
     """Expected information gain (Eq. 9 / M) of every pair i < j in triu order."""
     interaction.check_samples(r.shape[0])
-    return _rows(r, math.log(interaction.tie), _gain)
+    return _rows(r, interaction.tie, _gain)
 
 
 def weak_preference_volume_kernel(interaction, r: np.ndarray, workspace: GainWorkspace | None = None,
                                   **_: object) -> np.ndarray:
     """Expected volume removed, ``1 - sum_c Pbar(c)^2``, of every pair i < j in triu order."""
     interaction.check_samples(r.shape[0])
-    return _rows(r, math.log(interaction.tie), _volume)
+    return _rows(r, interaction.tie, _volume)

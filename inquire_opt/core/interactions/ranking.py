@@ -9,6 +9,7 @@ app's ordering widget.  The query space cannot be every k-subset of T (C(1000, 3
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import math
 import threading
@@ -55,12 +56,14 @@ def pair_gains(r: np.ndarray) -> np.ndarray:
     return out
 
 
-def greedy_candidates(r: np.ndarray, k: int, count: int, orders: np.ndarray) -> list[tuple[int, ...]]:
-    """``count`` k-subsets of T: each of the ``count`` best pairs by comparison gain, completed
-    one trajectory at a time by the one that maximises the ranking's gain (ties: the lowest
-    index), as sorted index tuples in the order of their pairs."""
+def greedy_candidates(r: np.ndarray, k: int, count: int, orders: np.ndarray,
+                      gains: np.ndarray | None = None) -> list[tuple[int, ...]]:
+    """``count`` k-subsets of T: each of the ``count`` best pairs by comparison gain (``gains``,
+    in triu order; default :func:`pair_gains`), completed one trajectory at a time by the one
+    that maximises the ranking's gain (ties: the lowest index), as sorted index tuples in the
+    order of their pairs."""
     n = r.shape[0]
-    gains = pair_gains(r)
+    gains = pair_gains(r) if gains is None else gains
     best = np.argsort(-gains, kind="stable")[:count]
     rows, cols = np.triu_indices(n, 1)
     out = []
@@ -70,11 +73,24 @@ def greedy_candidates(r: np.ndarray, k: int, count: int, orders: np.ndarray) -> 
             rest = np.setdiff1d(np.arange(n), chosen)
             sets = np.concatenate([np.broadcast_to(chosen, (len(rest), len(chosen))), rest[:, None]], axis=1)
             size = len(chosen) + 1
-            sub = orders_of(size) if size < k else orders
-            g = _mutual_information(plackett_luce_log_probabilities(r[sets], sub))
+            if size == 3:  # the common case, without the general accumulation
+                g = _mutual_information(_triple_log_probabilities(r[sets[0, 0]], r[sets[0, 1]], r[rest]))
+            else:
+                g = _mutual_information(plackett_luce_log_probabilities(r[sets], orders_of(size)))
             chosen.append(int(rest[int(np.argmax(g))]))
         out.append(tuple(sorted(chosen)))
     return out
+
+
+def _triple_log_probabilities(ra: np.ndarray, rb: np.ndarray, rc: np.ndarray) -> np.ndarray:
+    """:func:`plackett_luce_log_probabilities` of the triples (a, b, c_l), (L, 6, M), with
+    ``ra``, ``rb`` (M,) and ``rc`` (L, M): ``log P(x, y, z) = R_x + R_y - L3 - logaddexp(R_y, R_z)``
+    in the order of :func:`orders_of` (3)."""
+    ra, rb = np.broadcast_to(ra, rc.shape), np.broadcast_to(rb, rc.shape)
+    l3 = np.logaddexp(np.logaddexp(ra, rb), rc)
+    l_bc, l_ac, l_ab = np.logaddexp(rb, rc), np.logaddexp(ra, rc), np.logaddexp(ra, rb)
+    return np.stack([ra + rb - l_bc, ra + rc - l_bc, rb + ra - l_ac, rb + rc - l_ac, rc + ra - l_ab, rc + rb - l_ab],
+                    axis=1) - l3[:, None, :]
 
 
 def orders_of(k: int) -> np.ndarray:
@@ -92,8 +108,9 @@ class Ranking(InteractionType):
 
     The query space is ``candidates`` k-subsets (default 20), rebuilt from the reward matrix
     whenever the gains or probabilities are computed (:func:`greedy_candidates`: the best
-    pairs by comparison gain, each completed greedily by the ranking's gain); ``make_query``
-    takes its index into the latest list of this thread.  Before any reward matrix (a random
+    pairs by comparison gain, each completed greedily by the ranking's gain; the same R, by
+    content, gives the same list however it is scored); ``make_query`` takes its index into the
+    latest list of this thread.  Before any reward matrix (a random
     acquisition), the candidates are the windows (q, q+1, ..., q+k-1).
     """
 
@@ -102,6 +119,7 @@ class Ranking(InteractionType):
     label = "ranking"
     query_order = "the candidate k-subsets of the latest reward matrix (greedy from the best pairs)"
     widget = "inquire_opt.teach.widgets:ORDER"
+    gain_kernel = "inquire_opt.acquisition.ranking:ranking_kernel"
     prompt = "Put these in order, from the one that does the task best to the one that does it worst."
     #: beyond the paper: INQUIRE asks it when it is named (``--interactions``), not by default
     offered_by_default = False
@@ -133,10 +151,18 @@ class Ranking(InteractionType):
             return latest[1]
         return [tuple((q + j) % n for j in range(self.k)) for q in range(self.num_queries(n))]
 
-    def log_probabilities(self, r: np.ndarray) -> np.ndarray:
+    def log_probabilities(self, r: np.ndarray, pair_gains: np.ndarray | None = None) -> np.ndarray:
+        """Dense (Q, k!, M) over the candidates built from ``r`` (``pair_gains``: the pairs'
+        comparison gains when the caller has them, e.g. from the fast preference kernel)."""
         n = r.shape[0]
         self.check_samples(n)
-        sets = greedy_candidates(r, self.k, self.num_queries(n), self.orders)
+        key = (r.shape, hashlib.blake2b(np.ascontiguousarray(r).tobytes(), digest_size=16).digest())
+        latest = getattr(self._latest, "built", None)
+        if latest is not None and latest[0] == key:  # the same R again: the same candidates, however built
+            sets = latest[1]
+        else:
+            sets = greedy_candidates(r, self.k, self.num_queries(n), self.orders, pair_gains)
+            self._latest.built = (key, sets)
         self._latest.sets = (n, sets)
         return plackett_luce_log_probabilities(r[np.array(sets)], self.orders)
 
