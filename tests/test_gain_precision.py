@@ -164,8 +164,10 @@ def test_float64_where_float32_is_not_safe_or_asked_for(kind):
     np.testing.assert_array_equal(KERNELS[kind](wide, ws), KERNELS[kind](wide))
     assert ws.last_screening is None
     r = _rewards(rng, 20, 6)
+    KERNELS[kind](r, ws)
+    assert ws.last_screening is not None
     np.testing.assert_array_equal(KERNELS[kind](r, ws, kernel="stable"), KERNELS[kind](r, kernel="stable"))
-    assert ws.last_screening is None
+    assert ws.last_screening is None  # each call says whether it screened
     plain = G.GainWorkspace(precision="float64")
     np.testing.assert_array_equal(KERNELS[kind](r, plain), KERNELS[kind](r, G.GainWorkspace()))
     with pytest.raises(io.ConfigurationError, match="unknown gain precision 'float16'"):
@@ -185,7 +187,7 @@ class _CountingWorkspace(G.GainWorkspace):
 
 
 FAST_OPTIONS = {"lander": {"pool_size": 40, "cem_iterations": 1, "cem_population": 8}, "lds": {"n_starts": 1}}
-AGENTS = ("inquire", "inquire-weighted", "preferences-only", "corrections-only")
+AGENTS = ("inquire", "inquire-weighted")  # every kernel, and the type choice with and without costs
 TINY = dict(n_trajectories=40, n_weights=12, n_queries=4, runs=2, n_test_states=2, seed=7)
 
 

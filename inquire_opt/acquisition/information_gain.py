@@ -125,6 +125,15 @@ class GainWorkspace:
 
 
 
+def _screens(ws) -> bool:
+    """Whether ``ws`` asks for float32 screening; if so its ``last_screening`` is reset
+    (the call sets it again when it screens)."""
+    if getattr(ws, "precision", "float64") != "float32-screened":
+        return False
+    ws.last_screening = None
+    return True
+
+
 def gain_from_log_probabilities(log_p: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
     """Gains (Q,) from log choice probabilities ``log_p`` (Q, C, M), all finite.
 
@@ -133,7 +142,7 @@ def gain_from_log_probabilities(log_p: np.ndarray, workspace: GainWorkspace | No
     log_p = np.asarray(log_p, dtype=float)
     if log_p.ndim != 3:
         raise ShapeError(f"log probabilities must be (Q, C, M), got {log_p.shape=}")
-    if workspace is None or workspace.precision != "float32-screened" or log_p.shape[0] < 2:
+    if workspace is None or not _screens(workspace) or log_p.shape[0] < 2:
         return _dense_gains(log_p)
     _, c, m = log_p.shape
     bound = screening.dense_bound(c, m) + screening.dense_bound(c, m, float64=True)
@@ -252,10 +261,11 @@ def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
     (spreads <= screening.FLOAT32_RANGE) and only the argmax and maximum are exact.
     """
     ws = workspace or GainWorkspace()
+    screens = _screens(ws)
     factored = _pick(r, kernel)
     if factored is None:
         return _correction_gains_stable(r, ws)
-    f32 = factor32(*factored) if ws.precision == "float32-screened" else None
+    f32 = factor32(*factored) if screens else None
     if f32 is None:
         return _correction_gains_factored(*factored, ws)
     n, m = r.shape
@@ -278,10 +288,11 @@ def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
     n = r.shape[0]
     if n < 2:
         raise ConfigurationError(f"preference queries need N >= 2 trajectories, got N={n}")
+    screens = _screens(ws)
     factored = _pick(r, kernel)
     if factored is None:
         return _preference_gains_stable(r, ws)
-    f32 = factor32(*factored) if ws.precision == "float32-screened" else None
+    f32 = factor32(*factored) if screens else None
     if f32 is None:
         return _preference_gains_factored(*factored, ws)
     m = r.shape[1]

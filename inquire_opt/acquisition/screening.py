@@ -75,8 +75,10 @@ about one query in a thousand to rescore at the paper's size (benchmarks/bench_g
 
 Where float32 is not safe the kernels keep float64: a spread above
 :data:`FLOAT32_RANGE` (``exp(-rho)`` must stay a normal float32, > 1.2e-38 = e^-87.3;
-beyond it the float64 stable kernel is exact for any range), non-finite screening
-values, or a bound above :data:`SCREEN_LIMIT` (nothing left to screen).
+beyond it the plain float64 kernels run: factored up to ``FACTORED_RANGE``, stable beyond),
+an explicit ``kernel="stable"``, non-finite screening values, or a bound above
+:data:`SCREEN_LIMIT` (nothing left to screen).  The demonstration's single query
+is never screened.
 """
 
 from __future__ import annotations
