@@ -28,9 +28,10 @@ function does not (use the string forms for parallel campaigns).
   difference in any observation is a :class:`ConfigurationError`.
 - **Optimal and least-optimal trajectories**: the cross-entropy method over the segments
   (:mod:`inquire_opt.domains.gymnasium_optimise`; categorical for discrete actions), started
-  from the best ``n_starts`` of a per-state pool of ``pool_size`` random and 5 constant control
-  sequences; ``cem_iterations x cem_population`` rollouts (``least_factor`` times the
-  iterations for the least optimal one).  The CEM noise is seeded from (seed, state, w): the
+  from the best ``n_starts`` of a per-state pool of ``pool_size`` random and the constant control
+  sequences (21 levels; discrete: every value), ``cem_iterations x cem_population`` rollouts
+  (``least_factor`` times the iterations for the least optimal one), then ``polish_rounds`` rounds
+  of ``cem_population`` local steps from the best found.  The CEM noise is seeded from (seed, state, w): the
   optimiser is a pure function of (state, w), and never worse than the pool's best.
 - **Corrections**: distance over the controls (Box: ``||U - U'||_F / sqrt(S)``; discrete: the
   fraction of entries that differ); ``neighbours`` perturb them.
@@ -95,20 +96,22 @@ class GymnasiumDomain(Domain):
         cem_population: int = 48,
         cem_elites: int = 6,
         least_factor: int = 2,
+        polish_rounds: int = 2,
         rejection_rounds: int = 3,
     ) -> None:
         self._options = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
         for key, value, lo in (("seed", seed, 0), ("pool_size", pool_size, 1), ("pool_cache", pool_cache, 1),
                                ("n_starts", n_starts, 1), ("cem_iterations", cem_iterations, 0),
                                ("cem_population", cem_population, 2), ("cem_elites", cem_elites, 1),
-                               ("least_factor", least_factor, 1), ("rejection_rounds", rejection_rounds, 1)):
+                               ("least_factor", least_factor, 1), ("polish_rounds", polish_rounds, 0),
+                               ("rejection_rounds", rejection_rounds, 1)):
             positive_int(f"gymnasium option {key}", value, lo)
         if env_options is not None and not isinstance(env_options, dict):
             raise ConfigurationError(f"gymnasium option env_options must be a dict of keyword arguments, got {env_options!r}")
         self.seed, self.pool_size, self.pool_cache, self.n_starts = int(seed), int(pool_size), int(pool_cache), int(n_starts)
         self.cem_iterations, self.cem_population = int(cem_iterations), int(cem_population)
         self.cem_elites, self.least_factor = min(int(cem_elites), self.cem_population), int(least_factor)
-        self.rejection_rounds = int(rejection_rounds)
+        self.rejection_rounds, self.polish_rounds = int(rejection_rounds), int(polish_rounds)
         self.env_id = env if isinstance(env, str) else getattr(env, "__name__", type(env).__name__)
         self._make = env_factory(env, env_options)
         self._features = closeness_features if features is None else resolve_features(features)
@@ -250,7 +253,8 @@ class GymnasiumDomain(Domain):
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, seed, key]))
         result = optimise_controls(lambda u: self.rollout_features(seed, u) @ w, self.controls, pool_u, pool_phi @ w,
                                    rng=rng, n_starts=self.n_starts, iterations=iterations,
-                                   population=self.cem_population, elites=self.cem_elites)
+                                   population=self.cem_population, elites=self.cem_elites,
+                                   polish_rounds=self.polish_rounds)
         self.stats["optimizer_calls"] += 1
         self.stats["optimizer_rollouts"] += result.evaluations
         u = np.asarray(result.controls, dtype=float)

@@ -141,8 +141,13 @@ class BoxControls:
         return np.clip(u[None] + 2.0 * scale * rng.standard_normal((int(n),) + u.shape), -1.0, 1.0)
 
     def constant_starts(self) -> np.ndarray:
-        """A few constant control sequences (per channel: -1, 0, 1 for all channels together): (C, k)."""
-        return np.stack([np.full(self.width, v) for v in (-1.0, -0.5, 0.0, 0.5, 1.0)])
+        """Constant control sequences (C, k): 21 levels in [-1, 1] on every channel together, and with
+        k > 1 each channel alone at -1 and 1 (the others 0).  A chaotic rollout (a pendulum) can
+        have its best plan near a constant one that random sequences almost never come close to."""
+        levels = [np.full(self.width, v) for v in np.linspace(-1.0, 1.0, 21)]
+        if self.width > 1:
+            levels += [np.where(np.arange(self.width) == j, v, 0.0) for j in range(self.width) for v in (-1.0, 1.0)]
+        return np.stack(levels)
 
 
 class DiscreteControls:

@@ -8,8 +8,11 @@ cross-entropy method over the control segments, on the real environment.
   frequencies.
 
 Both start from the best ``n_starts`` members (under ``w``) of a per-state pool (``pool_size``
-random control sequences and the constant ones), and return the best rollout evaluated, so
-the result is never worse than the pool's best.
+random control sequences and the constant ones), then polish the best point found by
+:func:`polish`, small local steps the CEM's broad Gaussians (initial spread 0.5) rarely take
+(seen on Pendulum-v1 with the default features: from a constant plan the CEM found nothing
+better in 6 x 48 rollouts, while one of 2000 random sequences was better by 0.0003), and return the best rollout evaluated, so the result is never worse than the
+pool's best.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import numpy as np
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.solvers.trajectory import CemResult, cross_entropy
 
-__all__ = ["categorical_cross_entropy", "optimise_controls"]
+__all__ = ["categorical_cross_entropy", "optimise_controls", "polish"]
 
 
 def categorical_cross_entropy(
@@ -85,17 +88,50 @@ def categorical_cross_entropy(
     return CemResult(best_u, best_s, evals)
 
 
+def polish(score: Callable[[np.ndarray], np.ndarray], controls, best: CemResult, *, rng: np.random.Generator,
+           rounds: int, population: int) -> CemResult:
+    """``rounds`` rounds of ``population`` candidates near the best point so far, keeping any that
+    scores higher.  Box controls: Gaussian steps of 0.2, 0.1, 0.05 and 0.02 (a quarter of the
+    round each), clipped; discrete controls: one entry (segment, action dimension) changed to
+    another value, chosen at random without repeating within a round."""
+    u, value, evals = np.asarray(best.controls, dtype=float), float(best.score), best.evaluations
+    for _ in range(rounds):
+        if controls.discrete:
+            flat = u.reshape(-1)
+            n = np.tile(controls.n, u.shape[0])
+            options = [(i, v) for i in range(flat.size) for v in range(int(n[i])) if v != flat[i]]
+            if not options:
+                break
+            picks = rng.permutation(len(options))[:population]
+            cand = np.repeat(flat[None], len(picks), axis=0)
+            for row, j in enumerate(picks):
+                cand[row, options[j][0]] = options[j][1]
+            cand = cand.reshape((len(picks),) + u.shape)
+        else:
+            scales = np.repeat([0.2, 0.1, 0.05, 0.02], -(-population // 4))[:population]
+            noise = rng.standard_normal((population,) + u.shape) * scales[:, None, None]
+            cand = np.clip(u[None] + noise, -1.0, 1.0)
+        sc = np.asarray(score(cand), dtype=float)
+        evals += len(cand)
+        i = int(np.argmax(sc))
+        if sc[i] > value:
+            u, value = cand[i].copy(), float(sc[i])
+    return CemResult(u, value, evals)
+
+
 def optimise_controls(score: Callable[[np.ndarray], np.ndarray], controls, pool: np.ndarray, pool_scores: np.ndarray,
                       *, rng: np.random.Generator, n_starts: int, iterations: int, population: int,
-                      elites: int) -> CemResult:
+                      elites: int, polish_rounds: int = 2) -> CemResult:
     """The CEM for ``controls`` (a Box or discrete adapter), started from the pool's best
-    ``n_starts`` (``pool`` (P, S, k) with scores (P,) already evaluated)."""
+    ``n_starts`` (``pool`` (P, S, k) with scores (P,) already evaluated), then :func:`polish`."""
     order = np.argsort(-pool_scores, kind="stable")[: max(1, n_starts)]
     incumbent = (pool[order[0]], float(pool_scores[order[0]]))
     if iterations == 0:
         return CemResult(pool[order[0]].copy(), incumbent[1], 0)
     if controls.discrete:
-        return categorical_cross_entropy(score, pool[order], controls.n, rng=rng, iterations=iterations,
-                                         population=population, elites=elites, incumbent=incumbent)
-    return cross_entropy(score, pool[order], lower=-1.0, upper=1.0, rng=rng, iterations=iterations,
-                         population=population, elites=elites, incumbent=incumbent)
+        found = categorical_cross_entropy(score, pool[order], controls.n, rng=rng, iterations=iterations,
+                                          population=population, elites=elites, incumbent=incumbent)
+    else:
+        found = cross_entropy(score, pool[order], lower=-1.0, upper=1.0, rng=rng, iterations=iterations,
+                              population=population, elites=elites, incumbent=incumbent)
+    return polish(score, controls, found, rng=rng, rounds=polish_rounds, population=population)
