@@ -11,12 +11,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import os
 import re
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 from inquire_opt.errors import ConfigurationError
 
@@ -125,16 +126,44 @@ class FolderLock:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
-            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
+            holder = _holder(fd)
             os.close(fd)
             raise ConfigurationError(
-                f"{str(self.folder)!r} is in use by another inquire-opt process (PID {holder}, lock file "
+                f"{str(self.folder)!r} is in use by another inquire-opt process ({holder}, lock file "
                 f"{self.path}); wait for it to end, or stop it, before writing into this folder"
             ) from None
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
         self._fd = fd
         return self
+
+    @contextlib.contextmanager
+    def shared(self) -> Iterator[None]:
+        """Within the block, hold a shared lock for reading: refused (a
+        :class:`ConfigurationError` naming the writer) while a writer holds the folder; readers
+        do not exclude each other, and a writer cannot start meanwhile.  A folder that no writer
+        ever locked (no ``.lock``, e.g. published results) is read without a lock."""
+        import fcntl
+
+        try:
+            fd = os.open(self.path, os.O_RDONLY)
+        except OSError:  # no lock file (or no folder: the reader's own check names it)
+            yield
+            return
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            holder = _holder(fd)
+            os.close(fd)
+            raise ConfigurationError(
+                f"{str(self.folder)!r} is in use by another inquire-opt process ({holder}) that is writing it; "
+                "read it when that process has ended"
+            ) from None
+        try:
+            yield
+        finally:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            os.close(fd)
 
     def release(self) -> None:
         if self._fd is not None:
@@ -149,6 +178,14 @@ class FolderLock:
 
     def __exit__(self, *exc) -> None:
         self.release()
+
+
+def _holder(fd: int) -> str:
+    """Who holds the lock on ``fd``: the PID its writer wrote, when that process still runs."""
+    text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+    if text.isdigit() and pid_alive(int(text)):
+        return f"PID {text}"
+    return "a process reading it, such as inquire-opt report" if text else "PID unknown"
 
 
 def csv_text(rows: Sequence[Mapping], fields: Sequence[str]) -> str:

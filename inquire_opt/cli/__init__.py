@@ -22,7 +22,7 @@ from typing import Sequence
 from inquire_opt.cli.commands import report_command, reproduce_command, run_command
 from inquire_opt.cli.parser import build_parser
 from inquire_opt.errors import InquireError
-from inquire_opt.running.executors import terminate_as_interrupt
+from inquire_opt.running.executors import interrupts_ignored, terminate_as_interrupt
 
 __all__ = ["main", "build_parser"]
 
@@ -33,6 +33,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
+    from inquire_opt.cli.resume import explicit_options
+
+    args.given = explicit_options(argv)  # what the user typed, told from the parser's defaults
     try:
         with terminate_as_interrupt():  # SIGTERM stops the work like Ctrl-C, the finished part saved
             if args.command == "run":
@@ -50,7 +53,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
                 return teach_command(args)
     except (InquireError, OSError) as exc:  # OSError: a folder that cannot be written, named by the error
-        print(f"inquire-opt: error: {exc}", file=sys.stderr)
+        with interrupts_ignored():
+            print(f"inquire-opt: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # one not handled by the command (the finished work is saved as it went)
+        with interrupts_ignored():  # nor does a second one print a traceback on the way out
+            print("\ninterrupted", file=sys.stderr)
+        return 130
     parser.error(f"unknown command {args.command!r}")  # pragma: no cover
     return 2

@@ -13,7 +13,6 @@ from inquire_opt.core.costs import parse_costs
 from inquire_opt.errors import ConfigurationError, InquireError
 from inquire_opt.registry import import_plugins
 from inquire_opt.reporting.curves import auc_table
-from inquire_opt._io import read_csv
 from inquire_opt.paper import condition_name
 from inquire_opt.reporting.tables import auc_scales, write_auc_tables
 from inquire_opt.running.config import ExperimentConfig
@@ -21,6 +20,7 @@ from inquire_opt.running.experiment import iter_units, prepare_run, run_unit
 from inquire_opt.running.records import record_fields
 from inquire_opt.core.interactions import get_interaction
 from inquire_opt.running.progress import Progress
+from inquire_opt.running.executors import cap_workers, interrupts_ignored
 from inquire_opt.running.store import CampaignFolder, RunFolder
 from inquire_opt._validate import parse_options
 
@@ -62,43 +62,34 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
     ).resolve()
 
 
-#: what ``run --resume`` keeps of a folder's config.json besides the configuration itself
-_RUN_STATUS_KEYS = ("status", "provenance", "wall_seconds", "finished_units")
+def _preflight(config: ExperimentConfig, *, trusted: bool):
+    """The domain and belief sampler of ``config``, and its teacher looked up: every part that can
+    be refused is built before a file is written."""
+    from inquire_opt.core.teacher import TEACHERS
 
-
-def _resumed(args: argparse.Namespace):
-    """(config, folder, records, timings, earlier times, earlier wall seconds) of ``run --resume FOLDER``:
-    the folder's own configuration and the units it finished (a unit counts once units.csv has it)."""
-    from inquire_opt.cli.parser import build_parser
-
-    defaults = vars(build_parser().parse_args(["run"]))
-    given = [k for k, v in vars(args).items() if k not in ("resume", "quiet", "command") and v != defaults.get(k)]
-    if given:
-        raise ConfigurationError(f"--resume takes the run's own settings (its config.json): drop {sorted(given)}")
-    folder = RunFolder.open(args.resume)  # locked until the run ends
-    try:
-        saved = folder.read_config()
-        import_plugins(saved.get("plugins") or ())
-        config = ExperimentConfig.from_json({k: v for k, v in saved.items() if k not in _RUN_STATUS_KEYS}).resolve()
-        done = {(r["agent"], r["task"], r["run"]) for r in (read_csv(folder.path / "units.csv")
-                                                           if (folder.path / "units.csv").is_file() else [])}
-        records = [r for r in (read_csv(folder.path / "records.csv") if (folder.path / "records.csv").is_file() else [])
-                   if (r["agent"], r["task"], r["run"]) in done]
-        timings = [t for t in read_csv(folder.path / "units.csv")] if done else []
-        times = [t for t in (read_csv(folder.path / "times.csv") if (folder.path / "times.csv").is_file() else [])
-                 if (t["agent"], t["task"], t["run"]) in done]
-        wall = float(saved.get("wall_seconds") or 0.0) if isinstance(saved.get("wall_seconds"), (int, float)) else 0.0
-    except BaseException:
-        folder.close()
-        raise
-    return config, folder, records, timings, times, wall
+    domain, belief_sampler = config.make_domain(), config.make_belief_sampler(trusted=trusted)
+    if isinstance(config.teacher, str):
+        TEACHERS.get(config.teacher)  # an unknown teacher: an error with close matches
+    return domain, belief_sampler
 
 
 def run_command(args: argparse.Namespace) -> int:
+    from inquire_opt.cli.resume import resumed_run
+
     if args.resume:
-        config, folder, records, timings, times, wall_before = _resumed(args)
+        config, folder, state, wall_before = resumed_run(args)
+        records, timings, times = state.records, state.timings, state.times
+        try:
+            domain, belief_sampler = _preflight(config, trusted=False)
+        except BaseException:
+            folder.close()
+            raise
+        if not state.checksummed:  # even with --quiet: the folder is trusted less than a new one
+            print(f"note: {folder.path} was written before records carried checksums: its {len(timings)} finished "
+                  "units were checked for completeness only, and carry checksums from now on", file=sys.stderr)
     else:
         config = _config(args)  # every check happens here, before anything is written
+        domain, belief_sampler = _preflight(config, trusted=True)
         out = args.out or str(Path("runs") / f"{config.domain}-{datetime.now():%Y%m%d-%H%M%S}")
         folder = RunFolder.create(out)  # locked until the run ends
         records, timings, times, wall_before = [], [], [], 0.0
@@ -112,7 +103,6 @@ def run_command(args: argparse.Namespace) -> int:
     n_before = len(timings)
     try:
         folder.write_config(settings, status="running")
-        domain, belief_sampler = config.make_domain(), config.make_belief_sampler(trusted=not args.resume)
         for unit in units:
             progress.status = f"{unit.agent} task {unit.task} run {unit.run}"
             if (unit.task, unit.run) not in run_samples:  # units come run by run: keep one run's sample sets
@@ -130,9 +120,10 @@ def run_command(args: argparse.Namespace) -> int:
         md = write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state, scales)
         folder.write_config({**settings, "wall_seconds": wall}, status="finished")
     except KeyboardInterrupt:
-        folder.write_config({**settings, "finished_units": len(timings)}, status="interrupted")
-        print(f"\ninterrupted: {len(timings)} of {n_before + len(units)} runs finished and saved in {folder.path}; "
-              f"continue with: inquire-opt run --resume {folder.path}", file=sys.stderr)
+        with interrupts_ignored():  # a second Ctrl-C does not break the saving of the status
+            folder.write_config({**settings, "finished_units": len(timings)}, status="interrupted")
+            print(f"\ninterrupted: {len(timings)} of {n_before + len(units)} runs finished and saved in {folder.path}; "
+                  f"continue with: inquire-opt run --resume {folder.path}", file=sys.stderr)
         return 130
     except Exception as exc:  # the folder says how the run ended
         folder.write_config({**settings, "finished_units": len(timings)}, status=f"failed: {type(exc).__name__}: {exc}")
@@ -184,21 +175,20 @@ def reproduce_command(args: argparse.Namespace) -> int:
     from inquire_opt.running.campaign import run_campaign
     from inquire_opt.reporting.report import report_campaign
 
-    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
-    if workers < 1:
-        raise ConfigurationError(f"--workers must be >= 1, got {workers}")
-    cores = os.cpu_count() or 1
-    if workers > cores and args.backend == "local" and not args.quiet:
-        print(f"note: {workers} worker processes on {cores} cores: they share the cores, so the campaign "
-              f"takes no less time than with {cores}", file=sys.stderr)
-    if args.resume and (args.out or args.fast or args.conditions or args.agents or args.runs is not None
-                        or args.seed is not None or args.optimal_demonstrations or args.study != "paper"):
-        raise ConfigurationError("--resume takes the campaign's own settings: give only --workers/--backend/--quiet")
+    from inquire_opt.cli.resume import check_resume_options
+
+    requested = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    workers, note = cap_workers(requested, args.backend)
+    if note:  # even with --quiet: the option asked for more than is started
+        print(f"note: {note}", file=sys.stderr)
+    if args.resume:
+        check_resume_options(args, None, "campaign")
     if args.rerun_damaged and not args.resume:
         raise ConfigurationError("--rerun-damaged applies to --resume FOLDER only")
     if args.resume:
         out = args.resume
-        config = CampaignFolder(out).config()
+        import_plugins(args.plugins)
+        config = CampaignFolder(out).verified_config(plugins=None if args.trust_folder_plugins else args.plugins)
     else:
         config = _campaign_config(args)
         stamp = f"{datetime.now():%Y%m%d-%H%M%S}"
@@ -222,7 +212,8 @@ def reproduce_command(args: argparse.Namespace) -> int:
         saved = (Path(out) / "campaign.json").is_file()  # a folder that was never made holds nothing to resume
         hint = f"finished units are saved; continue with: inquire-opt reproduce --resume {out}" if saved else "nothing was saved"
         if isinstance(exc, KeyboardInterrupt):
-            print(f"\ninterrupted: {hint}", file=sys.stderr)
+            with interrupts_ignored():
+                print(f"\ninterrupted: {hint}", file=sys.stderr)
             return 130
         print(f"inquire-opt: the campaign stopped ({type(exc).__name__}: {exc}); {hint}", file=sys.stderr)
         return 1
@@ -241,8 +232,10 @@ def report_command(args: argparse.Namespace) -> int:
         return tuple(n.strip() for n in text.split(",") if n.strip()) if text else None
 
     options = {"conditions": names(args.conditions), "agents": names(args.agents), "formats": names(args.formats)}
+    import_plugins(args.plugins)
     # never rewrites records; --out only into a report folder
-    report = report_folder(args.folder, args.out, figure_options=options)
+    report = report_folder(args.folder, args.out, figure_options=options,
+                           plugins=None if args.trust_folder_plugins else tuple(args.plugins))
     print(report["markdown"], end="")
     figures = report["figures"]
     if figures:

@@ -180,6 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--agents", default=None,
                       help="comma-separated agents of the curve figures, in this order (default: all, in the paper's order)")
     show.add_argument("--formats", default="png,pdf,svg", help="comma-separated figure formats")
+    _plugin_argument(show)
     from inquire_opt.cli.robustness import add_parser as add_robustness_parser
     from inquire_opt.teach.cli import add_parser as add_teach_parser  # needs no web package until it serves
 
@@ -197,5 +198,12 @@ def _plugin_argument(parser: argparse.ArgumentParser) -> None:
         dest="plugins",
         metavar="MODULE",
         help="import MODULE first (its import registers domains, interaction types, agents, solvers, beliefs, "
-        "acquisitions or teachers by name); repeat for several. Any name option also takes package.module:Name",
+        "acquisitions or teachers by name); repeat for several. Any name option also takes package.module:Name. "
+        "A folder read back (--resume, report) imports only the plugin modules named here",
+    )
+    parser.add_argument(
+        "--trust-folder-plugins",
+        action="store_true",
+        help="with --resume or report: import every plugin module the folder's configuration names (a folder is "
+        "data: without this, its modules are imported only when named again with --plugin)",
     )

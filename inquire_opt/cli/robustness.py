@@ -32,12 +32,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, help="worker processes")
     p.add_argument("--backend", default="local", choices=("local", "ray", "serial"))
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    from inquire_opt.cli.parser import _plugin_argument
+
+    _plugin_argument(p)
     return p
 
 
 def robustness_command(args: argparse.Namespace) -> int:
-    import json
-
     from inquire_opt.errors import ConfigurationError
     from inquire_opt.reporting.report import report_campaign
     from inquire_opt.reporting.robustness import write_robustness_report
@@ -47,23 +48,44 @@ def robustness_command(args: argparse.Namespace) -> int:
     def names(text):
         return [n.strip() for n in text.split(",") if n.strip()] if text else None
 
+    from inquire_opt.cli.resume import check_resume_options
+    from inquire_opt.registry import import_plugins
+    from inquire_opt.running.executors import cap_workers, interrupts_ignored
+    from inquire_opt.running.integrity import check_folder_imports, read_object
+
+    workers, note = cap_workers(args.workers, args.backend)
+    if note:  # even with --quiet: the option asked for more than is started
+        print(f"note: {note}", file=sys.stderr)
+    import_plugins(args.plugins)
     if args.resume:
-        if any((args.out, args.fast, args.levels, args.conditions, args.agents, args.runs is not None)):
-            raise ConfigurationError("--resume takes the study's own settings: give only --workers/--backend/--quiet")
+        check_resume_options(args, None, "study")
         out = Path(args.resume)
         meta = out / "study.json"
         if not meta.is_file():
             raise ConfigurationError(f"{str(out)!r} is not a robustness study (no study.json)")
-        study = {n: CampaignConfig.from_json(c) for n, c in json.loads(meta.read_text())["campaigns"].items()}
+        campaigns = read_object(meta, ConfigurationError, "a robustness study").get("campaigns")
+        if not isinstance(campaigns, dict) or not all(isinstance(c, dict) for c in campaigns.values()):
+            raise ConfigurationError(f"{meta} names no campaigns")
+        trusted = None if args.trust_folder_plugins else tuple(args.plugins)
+        check_folder_imports([c.get("base") or {} for c in campaigns.values()], trusted, str(meta))
+        study = {n: CampaignConfig.from_json(c) for n, c in campaigns.items()}
     else:
         overrides = {} if args.runs is None else {"runs": args.runs}
         study = robustness_study(fast=args.fast, levels=names(args.levels), agents=names(args.agents),
                                  conditions=names(args.conditions), **overrides)
         out = Path(args.out or Path("runs") / f"robustness-{datetime.now():%Y%m%d-%H%M%S}")
     say = None if args.quiet else (lambda text: print(text, file=sys.stderr))
-    report = run_robustness(study, out, resume=bool(args.resume), workers=args.workers, backend=args.backend,
-                            progress=say, finish=report_campaign, report=write_robustness_report)
+    try:
+        report = run_robustness(study, out, resume=bool(args.resume), workers=workers, backend=args.backend,
+                                progress=say, finish=report_campaign, report=write_robustness_report)
+    except KeyboardInterrupt:
+        with interrupts_ignored():
+            saved = (out / "study.json").is_file()
+            hint = f"finished units are saved; continue with: inquire-opt robustness --resume {out}" if saved \
+                else "nothing was saved"
+            print(f"\ninterrupted: {hint}", file=sys.stderr)
+        return 130
     print(report["markdown"], end="")
-    print(f"wall time: {sum(report['wall_seconds'].values()):.1f} s ({args.workers} worker(s)); "
+    print(f"wall time: {sum(report['wall_seconds'].values()):.1f} s ({workers} worker(s)); "
           f"figures: {', '.join(str(p) for p in report['figures'])}")
     return 0

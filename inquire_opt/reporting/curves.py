@@ -72,6 +72,27 @@ def _float(value, key: str, index: int) -> float:
         raise ConfigurationError(f"record {index}: {key}={value!r} is not a number") from None
 
 
+#: the interval a recorded value lies in (a value outside it, or a NaN or infinity written as
+#: such, is impossible: the records were damaged); an empty cell stays a missing value
+_BOUNDS = {"distance": (0.0, 1.0), "distance_mean": (0.0, 1.0), "distance_fit": (0.0, 1.0),
+           "cost": (0.0, math.inf), "cumulative_cost": (0.0, math.inf), "performance": (-math.inf, math.inf),
+           "performance_mean": (-math.inf, math.inf), "performance_fit": (-math.inf, math.inf)}
+
+
+def _checked(x: float, raw, key: str, index: int, record: Mapping) -> float:
+    bounds = _BOUNDS.get(key)
+    if bounds is None or (isinstance(raw, str) and raw.strip() == "") or raw is None:
+        return x
+    low, high = bounds
+    if not math.isfinite(x) or not low <= x <= high:
+        where = ", ".join(f"{k}={record.get(k)}" for k in ("condition", "agent", "task", "run", "query") if k in record)
+        limits = f"a {key} lies in [{low:g}, {high:g}]" if math.isfinite(high) or math.isfinite(low) else \
+            f"a {key} is a finite number"
+        raise ConfigurationError(f"record {index} ({where}): {key}={raw!r} is impossible ({limits}): the records "
+                                 "are damaged")
+    return x
+
+
 def _query(value, index: int) -> int:
     q = _float(value, "query", index)
     if not math.isfinite(q) or q != int(q) or q < 0:
@@ -131,7 +152,7 @@ def units(
                 v = r[k]
                 row[k] = "" if v is None else str(v).strip()
             else:
-                row[k] = _float(r[k], k, i)
+                row[k] = _checked(_float(r[k], k, i), r[k], k, i, r)
         unit[q] = row
     return out
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Collection
 
 from inquire_opt._io import read_csv
 from inquire_opt._validate import positive_int
@@ -23,39 +24,43 @@ from inquire_opt.running.store import CampaignFolder, RunFolder
 __all__ = ["load_records", "load_configs", "published_units", "rerun_unit"]
 
 
-def load_configs(folder: "str | os.PathLike") -> dict[str, dict]:
+def load_configs(folder: "str | os.PathLike", *, plugins: Collection[str] | None = ()) -> dict[str, dict]:
     """condition -> the resolved settings (``ExperimentConfig.to_json()`` of a campaign's
     condition, or a run folder's ``config.json``) of a campaign or run folder; the tables
-    read N and M from them.  A malformed folder is a :class:`ConfigurationError`."""
+    read N and M from them.  A malformed folder is a :class:`ConfigurationError`; a folder
+    naming plugin modules beyond ``plugins`` (``None``: trust it) is refused."""
     path = Path(folder)
     if (path / "campaign.json").is_file():
         try:
-            experiments = CampaignFolder(path).config().experiments()
+            experiments = CampaignFolder(path).verified_config(plugins=plugins).experiments()
         except ConfigurationError as exc:
             raise ConfigurationError(f"{path / 'campaign.json'}: {exc}") from None
         return {c: cfg.to_json() for c, cfg in experiments.items()}
     if (path / "config.json").is_file():
-        config = _run_config(path / "config.json")
+        config = _run_config(path / "config.json", plugins)
         return {Condition(config["domain"], config.get("static_state", False)).name: config}
     raise ConfigurationError(f"{str(path)!r} has neither campaign.json nor config.json")
 
 
-def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], int | None]:
+def load_records(folder: "str | os.PathLike", *, plugins: Collection[str] | None = ()
+                 ) -> tuple[list[dict], list[dict], int | None]:
     """(records, timings, K) of a campaign folder (from its unit files, each verified; from
     its ``records.csv`` when the unit files were left out, as in published results)
-    or of an ``inquire-opt run`` folder.  A malformed folder is a :class:`ConfigurationError`
-    (or :class:`CampaignError`) naming the file."""
+    or of an ``inquire-opt run`` folder (its finished units, verified:
+    :meth:`~inquire_opt.running.store.RunFolder.verify`).  A malformed folder is a
+    :class:`ConfigurationError` (or :class:`CampaignError`) naming the file; ``plugins`` as
+    for :func:`load_configs`."""
     path = Path(folder)
     if (path / "campaign.json").is_file() and not (path / "units").is_dir() and (path / "records.csv").is_file():
         # a campaign's published results: its tables without the unit files
-        config = CampaignFolder(path).config()
+        config = CampaignFolder(path).verified_config(plugins=plugins)
         records = read_csv(path / "records.csv")
         timings = read_csv(path / "units.csv") if (path / "units.csv").is_file() else []
         k = positive_int(f"n_queries of {path / 'campaign.json'}", config.base.get("n_queries", 20))
         return _nonempty(records, path / "records.csv"), timings, k
     if (path / "campaign.json").is_file():
         cf = CampaignFolder(path)
-        config = cf.config()
+        config = cf.verified_config(plugins=plugins)
         try:
             experiments = config.experiments()
         except ConfigurationError as exc:
@@ -65,22 +70,27 @@ def load_records(folder: "str | os.PathLike") -> tuple[list[dict], list[dict], i
         if not records:
             raise ConfigurationError(f"{str(path)!r} has no finished units yet")
         return records, timings, k
-    if (path / "config.json").is_file() and (path / "records.csv").is_file():
-        config = _run_config(path / "config.json")
+    if (path / "config.json").is_file() and (path / "records.csv").exists():
+        config = _run_config(path / "config.json", plugins)
         condition = Condition(config["domain"], config.get("static_state", False)).name
-        records = [{"condition": condition, **r} for r in read_csv(path / "records.csv")]
-        timings = []
-        if (path / "units.csv").is_file():
-            timings = [{"condition": condition, **r} for r in read_csv(path / "units.csv")]
+        run = RunFolder(path)
+        if (path / "units.csv").exists():  # the finished units, verified
+            state = run.verify(config, exact=False)
+            rows, timings = state.records, state.timings
+        else:  # a folder without units.csv (made by hand): its records as they are
+            rows, timings = run.read_records(), []
+        records = [{"condition": condition, **r} for r in rows]
+        timings = [{"condition": condition, **t} for t in timings]
         return _nonempty(records, path / "records.csv"), timings, config.get("n_queries", 20)
     raise ConfigurationError(
         f"{str(path)!r} is neither a campaign folder (campaign.json) nor a run folder (config.json and records.csv)"
     )
 
 
-def _run_config(path: Path) -> dict:
-    """A run folder's ``config.json``, checked for what a report reads from it."""
-    config = RunFolder(path.parent).read_config()
+def _run_config(path: Path, plugins: Collection[str] | None = ()) -> dict:
+    """A run folder's settings (``config.json`` without its status), verified
+    (:meth:`~inquire_opt.running.store.RunFolder.settings`) and checked for what a report reads from it."""
+    config = RunFolder(path.parent).settings(plugins=plugins)
     if not isinstance(config.get("domain"), str):
         raise ConfigurationError(f"{path} names no domain (\"domain\": {config.get('domain')!r})")
     if not isinstance(config.get("static_state", False), bool):

@@ -31,16 +31,16 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Collection, Mapping, Sequence
 
-from inquire_opt._io import atomic_write_bytes, atomic_write_text, check_inside, csv_text
+from inquire_opt._io import FolderLock, atomic_write_bytes, atomic_write_text, check_inside, csv_text
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.reporting.folders import load_configs, load_records, published_units, rerun_unit
 from inquire_opt.reporting.states import chooses_states, state_descriptions, write_states_report
 from inquire_opt.reporting.tables import auc_by_condition, auc_rows, auc_scales, format_auc_markdown
 from inquire_opt.running.records import TIME_FIELDS, record_fields, time_rows, unit_rows
 
-__all__ = ["write_report", "report_folder", "report_campaign", "REPORT_MARKER", "load_records", "load_configs",
+__all__ = ["write_report", "check_report", "report_folder", "report_campaign", "REPORT_MARKER", "load_records", "load_configs",
            "published_units", "rerun_unit"]
 
 #: the file that marks a folder made by ``inquire-opt report --out``
@@ -59,12 +59,8 @@ def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timing
     ``figure_options`` go to :func:`inquire_opt.reporting.figures.write_figures`
     (``conditions``, ``agents``, ``formats``)."""
     path = Path(folder)
-    tables = auc_by_condition(records)  # bad records fail here, before anything is written
-    scales = auc_scales(records, configs)
-    if figures and figure_options:  # so do bad figure options
-        from inquire_opt.reporting.figures import check_figure_options
-
-        check_figure_options(records, **dict(figure_options))
+    tables, scales = check_report(records, n_queries=n_queries, figures=figures, configs=configs,
+                                  figure_options=figure_options)
     md = format_auc_markdown(tables, n_queries=n_queries, scales=scales)
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -99,6 +95,19 @@ def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timing
     return {"tables": tables, "markdown": md, "figures": paths}
 
 
+def check_report(records: Sequence[Mapping], *, n_queries: int | None = None, figures: bool = True,
+                 configs: Mapping[str, Mapping] | None = None, figure_options: Mapping | None = None):
+    """``(tables, scales)`` of ``records``; raises what :func:`write_report` would raise for these
+    records and options (impossible values, unknown formats or agents), before anything is written."""
+    tables = auc_by_condition(records)
+    scales = auc_scales(records, configs)
+    if figures and figure_options:
+        from inquire_opt.reporting.figures import check_figure_options
+
+        check_figure_options(records, **dict(figure_options))
+    return tables, scales
+
+
 def report_campaign(folder, records: Sequence[Mapping], timings: Sequence[Mapping]) -> dict:
     """The ``finish`` of :func:`inquire_opt.run_campaign` that ``inquire-opt reproduce`` uses:
     the campaign's tables, figures, ``records.csv``, ``units.csv`` and ``times.csv`` in its
@@ -110,31 +119,38 @@ def report_campaign(folder, records: Sequence[Mapping], timings: Sequence[Mappin
 
 
 def report_folder(folder: "str | os.PathLike", out: "str | os.PathLike | None" = None, *, figures: bool = True,
-                  figure_options: Mapping | None = None) -> dict:
+                  figure_options: Mapping | None = None, plugins: Collection[str] | None = ()) -> dict:
     """``inquire-opt report FOLDER [--out OUT]``: the report of ``folder``'s records, in
-    place (derived files only) or into ``out`` (see the module docstring)."""
+    place (derived files only) or into ``out`` (see the module docstring).  The folder is
+    read under a shared lock (a folder that a run or campaign is writing is refused) and
+    verified (:func:`load_records`); every option is checked before anything is written;
+    ``plugins``: the modules the folder may import (``None``: the folder is trusted)."""
     source = Path(folder)
     target = Path(out) if out is not None else source
     in_place = target.resolve() == source.resolve()
     if not in_place:
+        if source.resolve() in target.resolve().parents:
+            raise ConfigurationError(f"--out {str(target)!r} is inside {str(source)!r}, the folder reported: a report "
+                                     "there would be taken for the folder's own files; choose a folder outside it")
         _check_report_out(target)
-    records, timings, k = load_records(source)
-    options = {"n_queries": k, "figures": figures, "configs": load_configs(source), "figure_options": figure_options}
-    if in_place:
-        return write_report(source, records, timings, **options)
-    try:
-        target.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(target / REPORT_MARKER, json.dumps({"report_of": str(source.resolve())}) + "\n")
-        if (source / "units").is_dir() or not (source / "records.csv").is_file():
-            copy = False  # records from unit files: written from them below
-        else:  # a copy of the saved records, byte for byte (every column kept)
-            copy = True
-            for name in ("records.csv", "units.csv", "times.csv"):
-                if (source / name).is_file():
-                    atomic_write_bytes(target / name, (source / name).read_bytes())
-    except OSError as exc:
-        raise ConfigurationError(f"cannot write the report into {str(target)!r}: {exc.strerror or exc}") from None
-    return write_report(target, records, timings, write_records=not copy, **options)
+    with FolderLock(source).shared():  # no writer while the records are read (and the report written in place)
+        records, timings, k = load_records(source, plugins=plugins)
+        options = {"n_queries": k, "figures": figures, "configs": load_configs(source, plugins=plugins),
+                   "figure_options": figure_options}
+        check_report(records, **options)  # bad records or options: before anything is written
+        if in_place:
+            return write_report(source, records, timings, **options)
+        copy = not (source / "units").is_dir() and (source / "records.csv").is_file()
+        try:
+            target.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(target / REPORT_MARKER, json.dumps({"report_of": str(source.resolve())}) + "\n")
+            if copy:  # a copy of the saved records, byte for byte (every column kept)
+                for name in ("records.csv", "units.csv", "times.csv"):
+                    if (source / name).is_file():
+                        atomic_write_bytes(target / name, (source / name).read_bytes())
+        except OSError as exc:
+            raise ConfigurationError(f"cannot write the report into {str(target)!r}: {exc.strerror or exc}") from None
+        return write_report(target, records, timings, write_records=not copy, **options)
 
 
 def _check_report_out(target: Path) -> None:

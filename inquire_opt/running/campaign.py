@@ -44,7 +44,7 @@ from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.config import DEFAULTS_VERSION, CampaignConfig, CampaignError, ExperimentConfig
 from inquire_opt.running.config import iter_campaign_units
 from inquire_opt.running.config import CampaignUnit
-from inquire_opt.running.executors import BACKENDS, make_executor
+from inquire_opt.running.executors import check_backend, interrupts_ignored, make_executor
 from inquire_opt.running.experiment import TaskData, Unit, prepare_run, prepare_task, run_unit
 from inquire_opt.running.store import CampaignFolder
 from inquire_opt.registry import install_plugins, plugin_snapshot
@@ -161,8 +161,7 @@ def run_campaign(
     """
     positive_int("workers", workers, 1)
     experiments = config.experiments()
-    if backend not in BACKENDS:
-        raise ConfigurationError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    check_backend(backend)  # an unknown backend, or Ray missing: before anything is written
     if rerun_damaged and not resume:
         raise ConfigurationError("rerun_damaged applies to a resumed campaign only")
     folder = CampaignFolder(out)
@@ -260,10 +259,19 @@ def _run_locked(config, experiments, folder, done, resume, workers, backend, on_
         wall_total = (float(previous) if isinstance(previous, (int, float)) else 0.0) + wall
         folder.write_meta(config, status="finished", wall_seconds=wall_total, total_units=len(all_units))
     except KeyboardInterrupt:
-        _write_status(folder, config, "interrupted", len(done) + ran, len(all_units))
+        with interrupts_ignored():  # a second signal does not break the clean-up
+            if executor is not None:
+                executor.close(kill=True)
+                executor = None
+            _write_status(folder, config, "interrupted", len(done) + ran, len(all_units))
         raise
     except Exception as exc:
-        _write_status(folder, config, f"failed: {type(exc).__name__}: {exc}"[:300], len(done) + ran, len(all_units))
+        with interrupts_ignored():
+            if executor is not None:
+                executor.close(kill=True)
+                executor = None
+            _write_status(folder, config, f"failed: {type(exc).__name__}: {exc}"[:300], len(done) + ran,
+                          len(all_units))
         raise
     finally:
         if executor is not None:

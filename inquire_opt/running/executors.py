@@ -1,13 +1,19 @@
 """Executors: where a campaign's calls run.
 
-``serial`` runs them in this process; ``local`` in joblib's loky worker
-processes on this machine (one BLAS thread each); ``ray`` as Ray tasks on a
-local Ray instance or the cluster at ``RAY_ADDRESS``.  Each yields
-``(index, result)`` as calls complete, so the driver can save results as they come.
+``serial`` runs them in this process; ``local`` in loky worker processes on
+this machine (joblib's process pool, one BLAS thread each, at most one per core:
+:func:`cap_workers`); ``ray`` as Ray tasks on a local Ray instance or the cluster
+at ``RAY_ADDRESS``.  Each yields ``(index, result)`` as calls complete, so the
+driver can save results as they come.  :func:`check_backend` refuses a backend
+whose package is missing before anything is written.
 
+Signals: the driver alone handles Ctrl-C.  A local worker ignores SIGINT (a Ctrl-C
+reaches the whole process group; the driver stops the workers) and ends itself
+when its driver is gone (a SIGKILL of the driver leaves no worker running).
 :func:`terminate_as_interrupt` makes SIGTERM end the work like Ctrl-C does
 (``KeyboardInterrupt`` in the main thread), so a terminated run takes the same
-way out: finished work saved, the folder marked interrupted.
+way out: finished work saved, the folder marked interrupted; while that is saved,
+:func:`interrupts_ignored` keeps a second signal from breaking it.
 """
 
 from __future__ import annotations
@@ -16,11 +22,65 @@ import contextlib
 import os
 import signal
 import threading
+import time
 from typing import Any, Callable, Iterator, Sequence
 
 from inquire_opt.errors import ConfigurationError
 
-__all__ = ["BACKENDS", "Executor", "make_executor", "terminate_as_interrupt"]
+__all__ = ["BACKENDS", "Executor", "make_executor", "terminate_as_interrupt", "interrupts_ignored", "cap_workers",
+           "check_backend", "usable_cores"]
+
+
+@contextlib.contextmanager
+def interrupts_ignored() -> Iterator[None]:
+    """Within the block, SIGINT and SIGTERM are ignored (the handlers are restored after):
+    the clean-up after a first interrupt is not broken by a second.  Outside the main
+    thread the block runs unchanged."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    for s in previous:
+        signal.signal(s, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity, else the machine's count)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def cap_workers(workers: int, backend: str = "local") -> tuple[int, str | None]:
+    """``(workers to start, a note or None)``: local workers are capped at :func:`usable_cores`
+    (more processes than cores only share them); other backends are left as asked."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ConfigurationError(f"--workers must be >= 1, got {workers}")
+    cores = usable_cores()
+    if backend == "local" and workers > cores:
+        return cores, f"--workers {workers} capped at {cores}, the cores this machine has for the campaign"
+    return workers, None
+
+
+def check_backend(backend: str) -> None:
+    """Refuse an unknown backend, or one whose package is not installed, before anything is written."""
+    import importlib.util
+
+    if backend not in BACKENDS:
+        raise ConfigurationError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if backend == "ray":
+        try:
+            found = importlib.util.find_spec("ray") is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
+            raise ConfigurationError('the ray backend needs Ray: pip install "inquire-opt[ray]" (or pip install ray)')
 
 
 @contextlib.contextmanager
@@ -54,26 +114,83 @@ class Executor:
         for i, (f, args) in enumerate(calls):
             yield i, f(*args)
 
-    def close(self) -> None:
-        pass
+    def close(self, kill: bool = False) -> None:
+        """Release the workers: after the calls finish, or at once with ``kill`` (an interrupt or an error)."""
 
 
-class _JoblibExecutor(Executor):
-    """joblib's loky worker processes on this machine (one BLAS thread each)."""
+class _LokyExecutor(Executor):
+    """loky worker processes on this machine (joblib's process pool; one BLAS thread each),
+    started with :func:`_worker_start`; :meth:`close` (or an interrupt) stops them."""
 
     def __init__(self, workers: int) -> None:
-        import joblib
+        from joblib.externals.loky import ProcessPoolExecutor
 
-        self.parallelism = int(workers)
-        self._parallel = joblib.Parallel(
-            n_jobs=workers, backend="loky", return_as="generator_unordered", inner_max_num_threads=1
-        )
+        self.parallelism = min(int(workers), usable_cores())
+        threads = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+        self._pool = ProcessPoolExecutor(max_workers=self.parallelism, initializer=_worker_start,
+                                         initargs=(os.getpid(),), env=threads)
 
     def map_unordered(self, calls):
-        import joblib
+        """Calls in their order, at most two per worker queued at a time (as joblib dispatches)."""
+        from concurrent.futures import FIRST_COMPLETED, wait
 
-        if calls:
-            yield from self._parallel(joblib.delayed(_indexed)(i, f, args) for i, (f, args) in enumerate(calls))
+        todo = iter(enumerate(calls))
+        pending: set = set()
+        try:
+            while True:
+                for i, (f, args) in todo:
+                    pending.add(self._pool.submit(_indexed, i, f, args))
+                    if len(pending) >= 2 * self.parallelism:
+                        break
+                if not pending:
+                    return
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    yield future.result()
+        except BaseException:  # an interrupt or a failed call: stop the workers (loky fails the pending calls)
+            self.close(kill=True)
+            raise
+
+    def close(self, kill: bool = False) -> None:
+        if self._pool is not None:
+            pool, self._pool = self._pool, None
+            with interrupts_ignored(), _quiet_pool_manager(kill):
+                pool.shutdown(wait=True, kill_workers=kill)
+
+
+@contextlib.contextmanager
+def _quiet_pool_manager(quiet: bool) -> Iterator[None]:
+    """While a pool is killed, its manager thread's bookkeeping errors (loky races with the pending
+    calls it fails) are not printed: the pool and its calls are being dropped on purpose."""
+    if not quiet:
+        yield
+        return
+    previous = threading.excepthook
+
+    def hook(args) -> None:
+        if args.thread is not None and args.thread.name == "ExecutorManagerThread":
+            return
+        previous(args)
+
+    threading.excepthook = hook
+    try:
+        yield
+    finally:
+        threading.excepthook = previous
+
+
+def _worker_start(driver: int) -> None:
+    """A local worker's start: Ctrl-C is the driver's to handle, and the worker ends when its
+    driver is gone (reparented: the driver was killed)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def watch() -> None:
+        while True:
+            if os.getppid() != driver:
+                os._exit(1)
+            time.sleep(0.5)
+
+    threading.Thread(target=watch, name="inquire-opt-driver-watch", daemon=True).start()
 
 
 class _RayExecutor(Executor):
@@ -126,19 +243,19 @@ class _RayExecutor(Executor):
             for ref in pending:
                 ray.cancel(ref, force=True)
 
-    def close(self) -> None:
+    def close(self, kill: bool = False) -> None:
         if self._started:
+            self._started = False
             self.ray.shutdown()
 
 
 def make_executor(backend: str, workers: int) -> Executor:
-    if backend not in BACKENDS:
-        raise ConfigurationError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    check_backend(backend)
     if backend == "serial":
         return Executor()
     if backend == "ray":
         return _RayExecutor(workers)
-    return _JoblibExecutor(workers)
+    return _LokyExecutor(workers)
 
 
 def _indexed(i: int, f: Callable, args: tuple) -> tuple[int, Any]:

@@ -109,6 +109,13 @@ def run_robustness(study: Mapping[str, CampaignConfig], out: "str | os.PathLike"
     if resume and meta.get("levels") and list(meta["levels"]) != list(study):
         raise ConfigurationError(f"{str(root)!r} is a study of levels {list(meta['levels'])}, not {list(study)}")
     walls = dict(meta.get("wall_seconds", {}))
+
+    def write_meta() -> None:  # before the first level too: a study stopped in its first level resumes
+        atomic_write_text(meta_path, json.dumps({"levels": list(study), "wall_seconds": walls,
+                                                 "campaigns": {n: c.to_json() for n, c in study.items()}},
+                                                indent=1) + "\n")
+
+    write_meta()
     records = {}
     for name, config in study.items():
         folder = root / name
@@ -119,9 +126,7 @@ def run_robustness(study: Mapping[str, CampaignConfig], out: "str | os.PathLike"
         records[name] = result.records
         if progress is not None:
             progress(f"{name}: {result.ran_units} learning runs in {walls[name]:.1f} s")
-        atomic_write_text(meta_path, json.dumps({"levels": list(study), "wall_seconds": walls,
-                                                 "campaigns": {n: c.to_json() for n, c in study.items()}},
-                                                indent=1) + "\n")
+        write_meta()
     descriptions = {level.name: level.description for level in NOISE_LEVELS}
     out_report = dict(report(root, records, descriptions)) if report is not None else {}
     out_report.update(wall_seconds=walls, records=records)
