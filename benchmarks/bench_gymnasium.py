@@ -17,7 +17,10 @@ method alike; it prints each method's rollouts per second (median over rounds, a
 range), the adapter's ratio to the bare loop per round (median), and the measured cost of
 one query's sample set (``sample_trajectories`` at N = 1000) on Pendulum-v1.  ``--cem`` adds the
 optimiser at its defaults against the best of 2000 random rollouts on a few (state, w): rewards,
-seconds and rollouts of each.
+seconds and rollouts of each.  ``--lander`` times the lander through the adapter
+(``examples/lander.py``) against the hand-built ``lander`` domain (its fast simulator, and
+``simulator="gymnasium"``), interleaved on the same states and controls, and checks their
+features agree.
 
     OPENBLAS_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_gymnasium.py [--rounds 6] [--rollouts 100] [--quick]
 """
@@ -71,6 +74,7 @@ def main(argv=None) -> None:
     parser.add_argument("--rollouts", type=int, default=100, help="rollouts per method and round")
     parser.add_argument("--quick", action="store_true", help="2 rounds of 24 rollouts")
     parser.add_argument("--cem", type=int, default=0, metavar="CASES", help="CEM against 2000 random rollouts")
+    parser.add_argument("--lander", action="store_true", help="the lander: adapter against the hand-built domain")
     args = parser.parse_args(argv)
     rounds, n = (2, 24) if args.quick else (args.rounds, args.rollouts)
     from examples.pendulum import features
@@ -126,6 +130,33 @@ def main(argv=None) -> None:
           f"({len(samples)} rollouts, {1000 / sample_set:.0f}/s)")
     if args.cem:
         cem(domain, args.cem)
+    if args.lander:
+        lander(rounds, n)
+
+
+def lander(rounds: int, n: int) -> None:
+    """Rollouts/s of the lander: the adapter, the hand-built domain's fast simulator and its gymnasium path."""
+    from examples.lander import OPTIONS
+    from inquire_opt.domains.lander import LunarLanderDomain
+
+    ways = {"adapter": GymnasiumDomain(**OPTIONS), "hand-built fast": LunarLanderDomain(),
+            "hand-built gymnasium": LunarLanderDomain(simulator="gymnasium")}
+    rng = np.random.default_rng(4)
+    rates: dict[str, list[float]] = {k: [] for k in ways}
+    same = True
+    names = list(ways)
+    for r in range(rounds):
+        state, u = int(rng.integers(0, 2**31 - 1)), rng.uniform(-1, 1, (n, 10, 2))
+        phis = {}
+        for k in names[r % 3:] + names[:r % 3]:
+            t0 = time.perf_counter()
+            phis[k] = ways[k].rollout_features(state, u)
+            rates[k].append(n / (time.perf_counter() - t0))
+        same &= all(np.array_equal(phis["adapter"], phis[k]) for k in names)
+    print(f"LunarLanderContinuous-v3, {rounds} interleaved rounds of {n} rollouts (one state each)")
+    for k in names:
+        print(f"  {k:<22} {np.median(rates[k]):>8.0f} rollouts/s (range {min(rates[k]):.0f}-{max(rates[k]):.0f})")
+    print(f"  features identical bit for bit: {same}")
 
 
 def cem(domain: GymnasiumDomain, cases: int) -> None:

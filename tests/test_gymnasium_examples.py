@@ -16,7 +16,8 @@ from inquire_opt.testing import check_domain
 BUDGET = {"pool_size": 60, "cem_iterations": 3, "cem_population": 24}
 
 
-@pytest.mark.parametrize("name", ["pendulum", "mountain_car", "cartpole", "lander"])
+@pytest.mark.parametrize("name", ["pendulum", "mountain_car", "cartpole",
+                                  pytest.param("lander", marks=pytest.mark.slow)])  # ~20 s: its rollouts cost ~10 ms
 def test_every_example_passes_check_domain(name):
     options = importlib.import_module(f"examples.{name}").OPTIONS
     domain = make_domain("gymnasium", **options, **(BUDGET if name == "lander" else {}))
