@@ -324,3 +324,18 @@ def test_rankings_learn_and_record_their_order():
     assert last < 0.8 * first
     asked = [r for r in records if r["query"] > 0]
     assert all(sorted(r["answer_order"]) == [0, 1, 2] and r["n_shown"] == 3 for r in asked)
+
+
+def test_the_docs_example_of_a_new_type_runs_as_written(tmp_path):
+    import re
+    import subprocess
+    import sys
+    import textwrap
+
+    text = (ROOT / "docs" / "interactions.rst").read_text()
+    (block,) = [textwrap.dedent(m.group(1)) for m in
+                re.finditer(r"^\.\. code-block:: python\n\n((?:(?:    .*)?\n)+)", text, flags=re.M)]
+    done = subprocess.run([sys.executable, "-c", block], capture_output=True, text=True, cwd=str(tmp_path),
+                          env={**os.environ, "OPENBLAS_NUM_THREADS": "1"}, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "rule(s) passed" in done.stdout and "best-of-three" in done.stdout.splitlines()[-1]

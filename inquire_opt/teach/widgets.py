@@ -5,15 +5,15 @@ interaction type names its widget (:attr:`InteractionType.widget`, a ``"module:a
 reference, so a plugin type can ship its own) and checks what the widget sends back
 (:meth:`InteractionType.parse_answer`).  Widgets know forms of answer, not types:
 
-- :data:`CHOICE`: the shown trajectories (lettered A, B, ... when several) and one button per
+- ``CHOICE``: the shown trajectories (lettered A, B, ... when several) and one button per
   choice, labelled by :meth:`InteractionType.choice_labels`; sends ``{"choice": i}``.  The
   generic default, used by preferences, binary feedback, weak preferences and any type
   with a finite choice set;
-- :data:`EDITOR`: a trajectory made by the person, with the domain's editor (sliders, the
+- ``EDITOR``: a trajectory made by the person, with the domain's editor (sliders, the
   pizza's point) or by picking among alternatives; sends ``{"controls": ...}`` or
   ``{"alternative": i}``.  For demonstrations (from the start state) and corrections
   (from the shown trajectory: the type's ``edits_shown``);
-- :data:`ORDER`: the shown trajectories put in order by clicking them best first; sends
+- ``ORDER``: the shown trajectories put in order by clicking them best first; sends
   ``{"order": [i, j, ...]}`` (rankings).
 
 Every widget is given: ``pictures`` (HTML of the shown trajectories), ``letters``,

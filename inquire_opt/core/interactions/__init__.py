@@ -1,6 +1,6 @@
 """Kinds of question: the paper's four of Table 1 and two more, each one unit in its own module.
 
-Every type is an :class:`InteractionType` (:mod:`~inquire_opt.core.interactions.base`):
+Every type is an :class:`InteractionType` (``inquire_opt.core.interactions.base``):
 its math (query space and order over the N sampled trajectories T, choice space,
 response log probabilities from the shared reward matrix ``R = beta * Phi @ Omega.T``
 (N, M), the implication ``(c+, c-)`` of an answer) and its hooks (default cost, fast gain

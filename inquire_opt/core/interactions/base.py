@@ -228,7 +228,7 @@ class InteractionType(ABC):
     def position(self, query: Query) -> int:
         """The query's position in ``query_order``: its ``index`` when that is an integer, else
         (a tuple index) found among ``make_query(q, samples)`` for q in query order (up to
-        :data:`POSITION_SEARCH` queries; a type with more overrides this)."""
+        ``POSITION_SEARCH`` queries; a type with more overrides this)."""
         index = query.index
         if isinstance(index, (int, np.integer)) and not isinstance(index, (bool, np.bool_)):
             return int(index)
@@ -284,7 +284,7 @@ class InteractionType(ABC):
     # ------------------------------------------------------------------ simulated teachers
     def oracle_answer(self, teacher: Any, query: Query, rng: np.random.Generator) -> Any:
         """The noise-free answer of a teacher who knows ``w*``: the most likely choice by the
-        type's own model at :data:`ORACLE_BETA` (ties go to the first choice)."""
+        type's own model at ``ORACLE_BETA`` (ties go to the first choice)."""
         log_p = self.query_log_probabilities(query, self.query_rewards(query, teacher.w_star, ORACLE_BETA))
         return self.answer_of_choice(query, int(np.argmax(log_p[:, 0])))
 

@@ -26,7 +26,7 @@ class Correction(InteractionType):
     trajectory, c- = the query trajectory.
 
     The oracle (Eq. 69-71) rejection-samples trajectories at least as good as q and takes
-    the best ratio of reward gain to ``exp(distance)`` (:func:`correction_candidates`);
+    the best ratio of reward gain to ``exp(distance)`` (``correction_candidates``);
     the noisy teacher draws from ``softmax(beta * score)`` over those candidates, or with an
     error rate returns a uniformly random trajectory of the oracle's first batch.
     """

@@ -107,7 +107,7 @@ class Ranking(InteractionType):
     it (:meth:`make_feedback` returns them as ``k - 1`` feedback items).
 
     The query space is ``candidates`` k-subsets (default 20), rebuilt from the reward matrix
-    whenever the gains or probabilities are computed (:func:`greedy_candidates`: the best
+    whenever the gains or probabilities are computed (``greedy_candidates``: the best
     pairs by comparison gain, each completed greedily by the ranking's gain; the same R, by
     content, gives the same list however it is scored); ``make_query`` takes its index into the
     latest list of this thread.  Before any reward matrix (a random
