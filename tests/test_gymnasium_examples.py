@@ -46,3 +46,31 @@ def test_the_tutorials_20_lines_pass_the_checker():
     domain = make_domain("gymnasium", env="examples.reach:Reach-v0", features="examples.reach:features")
     assert (domain.horizon, domain.segments, domain.dim) == (50, 2, 3)
     check_domain(domain, n=8, seed=1)
+
+
+def test_the_tutorials_code_runs_as_written(tmp_path):
+    """docs/gymnasium.rst's Python block and its command line, in fresh processes from the repository."""
+    import os
+    import re
+    import subprocess
+    import sys
+    import textwrap
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "docs" / "gymnasium.rst").read_text()
+    blocks = [textwrap.dedent(m.group(1)) for m in
+              re.finditer(r"^\.\. code-block:: python\n\n((?:(?:   .*)?\n)+)", text, flags=re.M)]
+    assert len(blocks) == 1
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(root)}
+    code = blocks[0] + "\nimport numpy as np\nprint(domain.sample_trajectories(3, 5, np.random.default_rng(0)).phi.shape)\n"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=str(root), env=env,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "(5, 3)" in proc.stdout
+    command = re.search(r"\$ PYTHONPATH=\. (inquire-opt run --domain gymnasium .*?--runs 2)\n", text.replace("\\\n", " "))
+    args = command.group(1).split()[1:] + ["--out", str(tmp_path / "run"), "--quiet"]
+    proc = subprocess.run([sys.executable, "-m", "inquire_opt.cli", *args], capture_output=True, text=True,
+                          cwd=str(root), env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "AUC on gymnasium" in proc.stdout
