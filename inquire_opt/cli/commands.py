@@ -59,7 +59,27 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
         belief_options=parse_options(args.belief_options, "belief"),
         interactions=interactions,
         plugins=tuple(args.plugins),
+        asking={"stop": list(args.stop), "batch": args.batch, "batch_method": args.batch_method,
+                "batch_scenarios": args.batch_scenarios},
+        agent_options=_answer_options(args),
     ).resolve()
+
+
+def _answer_options(args: argparse.Namespace) -> dict:
+    """``--answer-prior`` / ``--answer-strength`` as the agent options of the answer-model agents."""
+    given = {k: v for k, v in (("answer_prior", args.answer_prior), ("answer_strength", args.answer_strength))
+             if v is not None}
+    if not given:
+        return {}
+    from inquire_opt.learning.agents import agent_spec
+    from inquire_opt.learning.answers import AnswerAwareAgent, AnswerModel
+
+    AnswerModel((), **{k.replace("answer_", ""): v for k, v in given.items()})  # a bad value fails here
+    agents = [a for a in args.agents or () if agent_spec(a).factory is AnswerAwareAgent]
+    if not agents:
+        raise ConfigurationError("--answer-prior and --answer-strength apply to the answer-model agents "
+                                 "(--agent inquire-answers or inquire-weighted-answers); none is asked for")
+    return {a: dict(given) for a in agents}
 
 
 def _preflight(config: ExperimentConfig, *, trusted: bool):

@@ -64,7 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--costs",
         default="paper",
-        help=f"interaction costs, each > 1: 'paper' ({_paper_costs_text()}) or 'type=value,...' "
+        help=f"interaction costs, each > 1: 'paper' ({_paper_costs_text()}), 'type=value,...' or @FILE.json "
+        "(a {type: cost} object, or inquire-opt teach export's costs.json) "
         f"(types: {', '.join(INTERACTIONS.names())}; unnamed types keep the paper's cost). Used by the "
         "cost metric and by the inquire-weighted agent",
     )
@@ -114,6 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated interaction types of the INQUIRE agents (default: every type the domain offers); "
         "a plugin type as package.module:Class",
     )
+    _asking_arguments(run)
     for what in ("domain", "teacher", "solver", "belief"):
         run.add_argument(
             f"--{what}-option",
@@ -188,6 +190,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_teach_parser(sub)
     return parser
+
+
+def _asking_arguments(run: argparse.ArgumentParser) -> None:
+    """Stopping rules, batches and the answer model (inquire_opt.learning.asking, .answers)."""
+    run.add_argument("--stop", action="append", default=[], metavar="RULE",
+                     help="end a run before K queries; repeat for several (the first that fires ends it): "
+                     "value=X (best p_i * gain_i / cost_i below X nats per unit cost), kl=X[,patience=P] (KL between "
+                     "consecutive beliefs below X for P answers, default 3), spread=X[,patience=P], budget=C (total cost)")
+    run.add_argument("--batch", type=int, default=1, help="B, questions asked before each update (1: the paper's)")
+    run.add_argument("--batch-method", default="greedy", choices=("greedy", "conditional"),
+                     help="how a batch is chosen: greedy (the B best queries) or conditional (greedy conditional "
+                     "gain with sampled answers)")
+    run.add_argument("--batch-scenarios", type=int, default=2,
+                     help="fantasised answer sets per step of --batch-method conditional")
+    run.add_argument("--answer-prior", type=float, default=None,
+                     help="inquire-answers agents: the prior mean of every type's answer probability (default 0.9)")
+    run.add_argument("--answer-strength", type=float, default=None,
+                     help="inquire-answers agents: the prior's strength in pseudo-questions (default 2)")
 
 
 def _plugin_argument(parser: argparse.ArgumentParser) -> None:

@@ -14,11 +14,12 @@ from __future__ import annotations
 import difflib
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
 from inquire_opt.acquisition.base import Acquisition, get_acquisition
+from inquire_opt.learning.asking import asking_options  # the asking options of every agent (re-exported)
 from inquire_opt.learning.beliefs import BeliefSampler, make_belief_sampler
 from inquire_opt.learning.rationality import TypeBetas
 from inquire_opt._arrays import same_array
@@ -33,7 +34,7 @@ from inquire_opt.registry import Registry
 from inquire_opt.core.types import SKIP, Belief, Feedback, Query, TrajectorySet
 
 __all__ = ["Selection", "InquireAgent", "DemPrefAgent", "AgentSpec", "AGENTS", "agent_names", "agent_spec",
-           "applicable_agents", "make_agent"]
+           "applicable_agents", "make_agent", "asking_options"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,7 +73,7 @@ class InquireAgent:
     the gain, or ``"estimate"`` (:mod:`~inquire_opt.learning.rationality`).
 
     A teacher may decline a question (:data:`~inquire_opt.core.types.SKIP`): :meth:`learn`
-    then records the skip (:attr:`skips`) and leaves the belief as it was.
+    then records the skip (``skips``) and leaves the belief as it was.
     """
 
     def __init__(
@@ -178,17 +179,12 @@ class InquireAgent:
             samples = self.domain.sample_trajectories(state, self.n_trajectories, rng)
         elif not isinstance(samples, TrajectorySet):
             raise ConfigurationError(f"samples must be a TrajectorySet, got {type(samples).__name__}")
-        r = reward_matrix(samples.phi, self.belief.omega, self.beta)
         best: tuple[float, float, Any, int] | None = None
         values: dict[str, float] = {}
-        candidates = self.candidate_types()
-        for t in candidates:
-            if len(candidates) > 1 and not self._may_ask(t, state):
-                continue  # the teacher would repeat the answer it gave from this state
-            v = self.acquisition(t, self.betas.rewards(t.name, r), workspace=self.workspace, rng=rng)
+        for t, v in self.type_values(state, samples, rng):
             k = int(np.argmax(v))
             values[t.name] = float(v[k])
-            score = v[k] / math.log(self.costs[t.name]) if self.costs is not None else v[k]
+            score = self.type_score(t.name, v[k])
             if best is None or score > best[0]:
                 best = (float(score), float(v[k]), t, k)
         score, value, t, k = best  # type: ignore[misc]
@@ -196,68 +192,61 @@ class InquireAgent:
             query=t.make_query(k, samples), value=value, score=score, values=values, acquisition=self.acquisition.name
         )
 
+    def type_values(self, state: Any, samples: TrajectorySet, rng: np.random.Generator,
+                    omega: np.ndarray | None = None) -> Iterator[tuple[Any, np.ndarray]]:
+        """``(type, values)`` for every type that may be asked from ``state``: the acquisition
+        value of each of its queries over ``samples`` (in its ``query_order``), under the
+        belief's samples or ``omega`` (M, d).  ``values`` may be a reused buffer: consume it
+        before the next item."""
+        r = reward_matrix(samples.phi, self.belief.omega if omega is None else omega, self.beta)
+        candidates = self.candidate_types()
+        for t in candidates:
+            if len(candidates) > 1 and not self._may_ask(t, state):
+                continue  # the teacher would repeat the answer it gave from this state
+            yield t, self.acquisition(t, self.betas.rewards(t.name, r), workspace=self.workspace, rng=rng)
+
+    def type_score(self, name: str, value: Any) -> Any:
+        """Eq. 10's score of acquisition value(s) of type ``name``: the value over the log of
+        the type's cost, or the value itself without costs (an array gives an array)."""
+        return value / math.log(self.costs[name]) if self.costs is not None else value
+
+    def answer_probability(self, name: str) -> float:
+        """The probability that the teacher answers a question of type ``name``: 1 (the paper's
+        agent assumes every question answered; :mod:`~inquire_opt.learning.answers` learns it)."""
+        return 1.0
+
     def learn(self, query: Query, answer: Any, rng: np.random.Generator) -> Belief:
         """Add the teacher's ``answer`` to the feedback and update the belief (a skipped
         question, ``answer is SKIP``, is recorded in :attr:`skips` and changes nothing else)."""
+        return self.learn_many([(query, answer)], rng)
+
+    def learn_many(self, answered: Sequence[tuple[Query, Any]], rng: np.random.Generator) -> Belief:
+        """Add several ``(query, answer)`` pairs (a batch), then update the belief once; skips
+        are recorded in :attr:`skips`, and a batch of skips changes no belief."""
         if self.belief is None:
             raise ConfigurationError("call reset(rng) before learn()")
-        if answer is SKIP:
-            self.skips.append(query)
-            return self.belief
-        interaction = query.kind  # the type that asked (an agent's own variant, e.g. its binary update)
-        if interaction.asks_once_per_state:
-            self._answered.setdefault(interaction.name, []).append(query.state)
-        context = FeedbackContext(
-            lambda: self.domain.sample_trajectories(query.state, self.n_trajectories, rng), self.domain, rng)
-        made = interaction.make_feedback(query, answer, context)
-        for feedback in made if isinstance(made, (list, tuple)) else [made]:  # a ranking: k - 1 terms
-            self.feedback.append(feedback)
-            self._packed = self.betas.pack(self.feedback, self._packed)  # each type at its beta
-        self.belief = self.betas.annotate(self.belief_sampler.update(self._packed, self.belief, rng))
+        learned = False
+        for query, answer in answered:
+            self.observe(query, answer)
+            if answer is SKIP:
+                self.skips.append(query)
+                continue
+            interaction = query.kind  # the type that asked (an agent's own variant, e.g. its binary update)
+            if interaction.asks_once_per_state:
+                self._answered.setdefault(interaction.name, []).append(query.state)
+            context = FeedbackContext(
+                lambda q=query: self.domain.sample_trajectories(q.state, self.n_trajectories, rng), self.domain, rng)
+            made = interaction.make_feedback(query, answer, context)
+            for feedback in made if isinstance(made, (list, tuple)) else [made]:  # a ranking: k - 1 terms
+                self.feedback.append(feedback)
+                self._packed = self.betas.pack(self.feedback, self._packed)  # each type at its beta
+            learned = True
+        if learned:
+            self.belief = self.betas.annotate(self.belief_sampler.update(self._packed, self.belief, rng))
         return self.belief
 
-
-class DemPrefAgent(InquireAgent):
-    """DemPref (Palan et al. 2019): ``n_demonstrations`` demonstration queries first,
-    then preference queries chosen by ``acquisition`` (expected volume removal).
-
-    Each ``select`` asks one query from the state it is given: a demonstration
-    while fewer than ``n_demonstrations`` demonstrations have been answered
-    (learned) since the last ``reset``, a preference afterwards.  The belief is
-    updated from all feedback, demonstrations included, as for any agent (the
-    original implementation discarded its demonstrations and asked random
-    pairs).  The domain must offer demonstrations and preferences.
-    """
-
-    TYPES = ("demonstration", "preference")
-
-    def __init__(
-        self,
-        domain: Domain,
-        *,
-        n_demonstrations: int = 3,
-        acquisition: "str | Acquisition" = "volume-removal",
-        name: str = "dempref",
-        **kwargs: Any,
-    ) -> None:
-        missing = [t for t in self.TYPES if t not in domain.interactions]
-        if missing:
-            raise ConfigurationError(
-                f"DemPref needs demonstration and preference queries; {domain.name} does not offer {missing} "
-                f"(it offers {list(domain.interactions)})"
-            )
-        positive_int("n_demonstrations", n_demonstrations, 0)
-        super().__init__(domain, self.TYPES, acquisition=acquisition, name=name, **kwargs)
-        self.n_demonstrations = int(n_demonstrations)
-
-    @property
-    def demonstrations_answered(self) -> int:
-        """Demonstrations learned since the last reset (the count ``reset`` restarts)."""
-        return sum(1 for f in self.feedback if f.query.interaction == "demonstration")
-
-    def candidate_types(self) -> list:
-        demo, pref = self.types
-        return [demo] if self.demonstrations_answered < self.n_demonstrations else [pref]
+    def observe(self, query: Query, answer: Any) -> None:
+        """Called with every answer (a skip too) before it is learned; the paper's agent keeps nothing."""
 
 
 @dataclass(frozen=True)
@@ -299,18 +288,11 @@ AGENTS.register("inquire-betas", AgentSpec("inquire-betas", None, False, "INQUIR
                                            "estimated", options={"betas": "estimate"}, stream="inquire"))
 for _name in ("inquire-s4", "inquire-s16", "inquire-weighted-s4", "inquire-weighted-s16"):  # choosing the state too
     AGENTS.register(_name, "inquire_opt.learning.states:" + _name.upper().replace("-", "_"))
-AGENTS.register(
-    "dempref",
-    AgentSpec(
-        "dempref",
-        DemPrefAgent.TYPES,
-        False,
-        "DemPref: n_demonstrations demonstrations (default 3), then preferences by volume removal",
-        acquisition="volume-removal",
-        factory=DemPrefAgent,
-        options={"n_demonstrations": 3},
-    ),
-)
+for _name in ("inquire-answers", "inquire-weighted-answers"):  # weighing gains by the chance of an answer
+    AGENTS.register(_name, "inquire_opt.learning.answers:" + _name.upper().replace("-", "_"))
+#: DemPref (Palan et al. 2019) is defined by its two types: demonstrations first, then preferences
+DEMPREF_TYPES = ("demonstration", "preference")
+AGENTS.register("dempref", "inquire_opt.learning.dempref:DEMPREF")
 
 
 def _single_type_specs() -> dict[str, AgentSpec]:
@@ -385,3 +367,12 @@ def agent_types(spec: AgentSpec, domain: Domain, interactions: Sequence[str] | N
     if spec.interactions is not None:
         return tuple(spec.interactions)
     return tuple(interactions) if interactions is not None else domain.interactions
+
+
+def __getattr__(name: str) -> Any:
+    """``DemPrefAgent`` lives in :mod:`inquire_opt.learning.dempref` (imported when asked for)."""
+    if name == "DemPrefAgent":
+        from inquire_opt.learning.dempref import DemPrefAgent
+
+        return DemPrefAgent
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

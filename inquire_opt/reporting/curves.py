@@ -13,6 +13,12 @@
   integer costs 0..200 (the value at cost c is the distance after the last
   query whose cumulative cost is <= c), averaged over tasks and runs.
 
+Runs of different lengths (a stopping rule ended some early): a run's last value is
+carried forward over the queries it did not ask (the query curves and AUCs) and, as
+before, over the cost it did not spend (the cost curve and AUC): a run that stopped is
+judged by the estimate it stopped with, over the whole budget, never by the mean of the
+runs that went on.
+
 Records are dicts, one per (condition, agent, task, run, query), as written by a
 run or a campaign and possibly read back from CSV (so every value may be a
 string).  A *unit* is one (task, run) of one agent in one condition; records
@@ -161,11 +167,13 @@ def units(
 
 
 def query_matrix(unit_map: UnitMap, key: str, k: int | None = None) -> np.ndarray:
-    """(units, K + 1) array of ``key`` by query index 0..K, NaN where a unit lacks a query
-    (K defaults to the largest query index of any unit)."""
+    """(units, K + 1) array of ``key`` by query index 0..K (K defaults to the largest query index
+    of any unit).  A unit that ends before K (a run a stopping rule ended) keeps its last value
+    over the queries it did not ask (carried forward); NaN where a unit lacks a query before its last."""
     if k is None:
         k = max(max(u) for u in unit_map.values())
-    return np.array([[u[i][key] if i in u else math.nan for i in range(k + 1)] for u in unit_map.values()])
+    return np.array([[u[i][key] if i in u else (u[max(u)][key] if i > max(u) else math.nan) for i in range(k + 1)]
+                     for u in unit_map.values()])
 
 
 def check_max_cost(max_cost) -> int:

@@ -27,7 +27,7 @@ from inquire_opt._io import jsonable
 from inquire_opt.registry import import_plugins
 from inquire_opt.errors import ConfigurationError, InquireError
 from inquire_opt.core.interactions import get_interaction
-from inquire_opt.learning.agents import agent_spec, agent_types, applicable_agents
+from inquire_opt.learning.agents import agent_spec, agent_types, applicable_agents, asking_options
 from inquire_opt.paper import PAPER_COSTS, condition_name
 
 __all__ = [
@@ -113,6 +113,7 @@ class ExperimentConfig:
     interactions: tuple[str, ...] | None = None
     #: modules imported before anything is built (their import registers plugins)
     plugins: tuple[str, ...] = ()
+    asking: Mapping[str, Any] = field(default_factory=dict)  # stopping rules, batches: learning.asking
 
     def __post_init__(self) -> None:
         # every process that builds this configuration (a worker too) imports the plugins first
@@ -165,7 +166,8 @@ class ExperimentConfig:
             what=f"N={self.n_trajectories}, M={self.n_weights}, K={self.n_queries}",
         )
         self.make_belief_sampler()  # unknown sampler, solver or option: fail before any work
-        resolved = {"agents": agents, "costs": costs, "beta": float(self.beta), "interactions": interactions}
+        resolved = {"agents": agents, "costs": costs, "beta": float(self.beta), "interactions": interactions,
+                    "asking": asking_options(self.asking)}
         if isinstance(self.teacher, str):  # "noisy:beta=2" -> "noisy" and its options
             name, inline = split_teacher(self.teacher)
             resolved.update(teacher=name, teacher_options={**inline, **dict(self.teacher_options)})

@@ -44,7 +44,6 @@ from __future__ import annotations
 from collections import Counter
 
 import json
-import math
 import time
 from dataclasses import dataclass
 from typing import Callable, Iterator
@@ -52,13 +51,17 @@ from typing import Callable, Iterator
 import numpy as np
 
 from inquire_opt.core.domain import Domain
-from inquire_opt.core.types import Belief
+from inquire_opt.core.types import SKIP, Belief
 from inquire_opt.core.metrics import distance, performance
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.agents import agent_spec, make_agent
+from inquire_opt.learning.asking import AskingOptions
+from inquire_opt.learning.batch import select_batch
+from inquire_opt.learning.stopping import Stopping
 from inquire_opt.running.config import PERFORMANCE_MODES, ExperimentConfig
 from inquire_opt.running.records import RECORD_FIELDS, OnQuery, QueryRecord, query_columns
 from inquire_opt.running.seeds import agent_key, rng_for
+from inquire_opt.running.tasks import TaskData, _candidates, candidate_states, prepare_run, prepare_task, query_states
 from inquire_opt.teachers.oracle import CommonSamples
 from inquire_opt.core.costs import cost_of
 
@@ -86,97 +89,6 @@ class Unit:
     agent: str
     task: int
     run: int
-
-
-@dataclass(frozen=True, eq=False)
-class TaskData:
-    """What every unit of a task shares: ``w*``, the X test states, and the rewards
-    under ``w*`` that scale performance (``test_phi``: the test states' sample
-    sets, for ``performance="samples"``)."""
-
-    task: int
-    w_star: np.ndarray
-    test_states: list
-    reward_max: np.ndarray
-    reward_min: np.ndarray
-    test_phi: list | None = None
-
-
-def prepare_task(config: ExperimentConfig, task: int, domain: Domain | None = None) -> TaskData:
-    """A task's ground truth, test states and performance scale (seeds ``(0, task)``, ``(4, task, x)``)."""
-    domain = domain or config.make_domain()
-    rng = rng_for(config.seed, 0, task)
-    w_star = domain.random_weights(rng)
-    states = [domain.random_state(rng) for _ in range(config.n_test_states)]
-    if config.performance == "samples":
-        test_phi = [
-            domain.sample_trajectories(s, config.n_trajectories, rng_for(config.seed, 4, task, x)).phi
-            for x, s in enumerate(states)
-        ]
-        rewards = [phi @ w_star for phi in test_phi]
-        r_max, r_min = np.array([r.max() for r in rewards]), np.array([r.min() for r in rewards])
-        return TaskData(task, w_star, states, *_finite_scale(domain, task, r_max, r_min), test_phi)
-    r_max = np.array([domain.optimal_trajectory(s, w_star, rng).reward(w_star) for s in states])
-    r_min = np.array([domain.least_optimal_trajectory(s, w_star, rng).reward(w_star) for s in states])
-    return TaskData(task, w_star, states, *_finite_scale(domain, task, r_max, r_min))
-
-
-def _finite_scale(domain: Domain, task: int, r_max: np.ndarray, r_min: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The performance scale, or a :class:`ConfigurationError` when a reward under ``w*`` is
-    not finite (performance would be NaN in every record)."""
-    bad = [x for x in range(len(r_max)) if not (math.isfinite(r_max[x]) and math.isfinite(r_min[x]))]
-    if bad:
-        raise ConfigurationError(
-            f"{domain.name}: the rewards under w* of task {task} are not finite at test state(s) {bad} "
-            f"(best {r_max[bad[0]]!r}, worst {r_min[bad[0]]!r}): the domain's features overflow or are NaN"
-        )
-    return r_max, r_min
-
-
-def query_states(config: ExperimentConfig, domain: Domain, task: int, run: int) -> list:
-    """The K query states of a run (seed ``(1, task, run)``; one state K times when static)."""
-    rng = rng_for(config.seed, 1, task, run)
-    if config.static_state:
-        return [domain.random_state(rng)] * config.n_queries
-    return [domain.random_state(rng) for _ in range(config.n_queries)]
-
-
-def candidate_states(config: ExperimentConfig, domain: Domain, task: int, run: int, n: int) -> list[list]:
-    """The candidate query states of a run beyond the first: for each of the K queries, ``n - 1``
-    states drawn from seed ``(7, task, run, k)`` (in the static condition, those of k = 0 at every
-    query: the robot chooses among the same S states throughout).  The first candidate is
-    :func:`query_states`' state; the first ``m - 1`` of ``n - 1`` are those of ``m - 1``."""
-    out = []
-    for k in range(config.n_queries):
-        rng = rng_for(config.seed, 7, task, run, 0 if config.static_state else k)
-        out.append([domain.random_state(rng) for _ in range(n - 1)])
-    return out
-
-
-def _candidates(config, domain, unit, k: int, state, sample_set, extra: list, cache: dict | None) -> list:
-    """Query k's candidates as (state, sample set) pairs: the run's own first, then ``extra``, whose
-    sets (seed ``(8, task, run, k, j)``) the run's units in one process share through ``cache``."""
-    out = [(state, sample_set)]
-    for j, other in enumerate(extra, start=1):
-        key = ("candidate", k, j, config.n_trajectories)
-        drawn = None if cache is None else cache.get(key)
-        if drawn is None:
-            drawn = domain.sample_trajectories(other, config.n_trajectories,
-                                               rng_for(config.seed, 8, unit.task, unit.run, k, j))
-            if cache is not None and drawn.nbytes <= 1 << 20:
-                cache[key] = drawn
-        out.append((other, drawn))
-    return out
-
-
-def prepare_run(config: ExperimentConfig, task: int, run: int, domain: Domain | None = None) -> list:
-    """The K sample sets of a run's query states, shared by its agents (seeds ``(3, task, run, k)``)."""
-    domain = domain or config.make_domain()
-    states = query_states(config, domain, task, run)
-    return [
-        domain.sample_trajectories(state, config.n_trajectories, rng_for(config.seed, 3, task, run, k))
-        for k, state in enumerate(states)
-    ]
 
 
 def iter_units(config: ExperimentConfig) -> Iterator[Unit]:
@@ -252,7 +164,7 @@ def run_unit(
         return np.array([domain.optimal_trajectory(s, w_hat, eval_rng).reward(task.w_star) for s in task.test_states])
 
     def record(k: int, interaction: str, gain: float, cost: float, cumulative: float, selection=None,
-               answer=None) -> dict:
+               answer=None, belief: Belief = belief) -> dict:
         estimates = {"mean": belief.mean, "fit": belief.w_hat}
         perfs = {"mean": performance(test_rewards(estimates["mean"]), task.reward_min, task.reward_max)}
         # the two coincide before any feedback: one optimiser pass per test state, not two
@@ -291,33 +203,68 @@ def run_unit(
     choosing = callable(getattr(agent, "select_state", None))  # chooses its query state too
     extra = candidate_states(config, domain, unit.task, unit.run, agent.n_states) if choosing else None
     candidate_seconds = 0.0  # drawing the extra candidates' sample sets (not in the selection's clock)
-    for k, (state, sample_set) in enumerate(zip(states, samples), start=1):
+    asking = AskingOptions.from_mapping(config.asking)
+    if choosing and asking.batch > 1:
+        raise ConfigurationError(f"{unit.agent} chooses its query state: it asks one question at a time (batch 1)")
+    stopping = Stopping(asking.stop)
+    stopping.start(belief)
+    k = n_batches = 0
+    while k < len(states) and stopping.reason is None:
+        state, sample_set = states[k], samples[k]
         if choosing:
             tc = time.perf_counter()
-            offered = _candidates(config, domain, unit, k - 1, state, sample_set, extra[k - 1], oracle_samples)
+            offered = _candidates(config, domain, unit, k, state, sample_set, extra[k], oracle_samples)
             summaries = [domain.describe_state(s) for s, _ in offered]
             candidate_seconds += time.perf_counter() - tc
         ts = time.perf_counter()
         if choosing:
             index, selection = agent.select_state(offered, agent_rng)
-        else:
-            selection = agent.select(state, agent_rng, samples=sample_set)
-        select_times.append(time.perf_counter() - ts)
-        answer = teacher.answer(selection.query, teacher_rng)
+            batch = [(k, selection)]
+        elif asking.batch == 1:
+            batch = [(k, agent.select(state, agent_rng, samples=sample_set))]
+        else:  # B questions from the batch's B query states' sample sets, pooled
+            chunk = range(k, min(k + asking.batch, len(states)))
+            picked = select_batch(agent, [(states[i], samples[i]) for i in chunk], len(chunk), agent_rng,
+                                  method=asking.batch_method, scenarios=asking.batch_scenarios)
+            batch = [(chunk[j], sel) for j, sel in picked]
+        seconds = time.perf_counter() - ts
+        asked = []  # (selection, answer, cost, cumulative cost, sample set index)
+        for position, (set_index, selection) in enumerate(batch):
+            cost = cost_of(config.costs, selection.query.kind)  # a skipped question costs its cost too
+            if stopping and stopping.before(selection.values if position == 0 else None, agent.answer_probability,
+                                            lambda name: cost_of(config.costs, name), cost, cumulative):
+                break
+            answer = teacher.answer(selection.query, teacher_rng)
+            cumulative += cost
+            asked.append((selection, answer, cost, cumulative, set_index))
         tu = time.perf_counter()
-        belief = agent.learn(selection.query, answer, agent_rng)
-        update_times.append(time.perf_counter() - tu)
-        cost = cost_of(config.costs, selection.query.kind)  # a skipped question costs its cost too
-        cumulative += cost
-        records.append(record(k, selection.query.interaction, selection.value, cost, cumulative, selection, answer))
-        if choosing:  # which of the S candidates it chose, and what the domain says of them
-            known = None not in summaries
-            records[-1].update(state_index=index, state_candidates=len(offered),
-                               state_summary=summaries[index] if known else None,
-                               state_summary_mean=float(np.mean(summaries)) if known else None)
-        if on_query is not None:
-            on_query(QueryRecord(unit.agent, unit.task, unit.run, k, selection, answer, belief, records[-1],
-                                 select_times[-1], update_times[-1]))
+        beliefs: list[Belief] = []
+        if asked:
+            n_batches += 1
+            before = belief
+            belief = agent.learn_many([(sel.query, answer) for sel, answer, *_ in asked], agent_rng)
+            beliefs = [before] * (len(asked) - 1) + [belief]  # the belief changes once, after the batch
+            if stopping:
+                stopping.after(belief, any(a is not SKIP for _, a, *_ in asked))
+        update_seconds = time.perf_counter() - tu
+        for position, ((selection, answer, cost, total, set_index), shown_belief) in enumerate(zip(asked, beliefs)):
+            k += 1
+            select_times.append(seconds if position == 0 else 0.0)  # the batch's clock on its first and last
+            update_times.append(update_seconds if position == len(asked) - 1 else 0.0)
+            records.append(record(k, selection.query.interaction, selection.value, cost, total, selection, answer,
+                                  belief=shown_belief))
+            if asking.batch > 1:  # which batch, and which query state's sample set T the query came from
+                records[-1].update(batch=n_batches, batch_set=set_index + 1)
+            if choosing:  # which of the S candidates it chose, and what the domain says of them
+                known = None not in summaries
+                records[-1].update(state_index=index, state_candidates=len(offered),
+                                   state_summary=summaries[index] if known else None,
+                                   state_summary_mean=float(np.mean(summaries)) if known else None)
+            if on_query is not None:
+                on_query(QueryRecord(unit.agent, unit.task, unit.run, k, selection, answer, shown_belief, records[-1],
+                                     select_times[-1], update_times[-1]))
+    if stopping:  # why the run ended, in its last record and its timing
+        records[-1]["stop"] = stopping.reason or "queries"
     timing = {
         "agent": unit.agent,
         "task": unit.task,
@@ -328,6 +275,8 @@ def run_unit(
         "query_select_seconds": select_times,  # the per-query clock: times.csv, not the records
         "query_update_seconds": update_times,
         **({"candidate_seconds": candidate_seconds} if choosing else {}),
+        **({"stop_reason": records[-1]["stop"], "stop_query": k,
+            **{f"stop_{m}": v for m, v in stopping.measures.items()}} if stopping else {}),
         "correction_fallbacks": teacher.stats["correction_fallbacks"],
         "correction_short_samples": teacher.stats["correction_short_samples"],
     }

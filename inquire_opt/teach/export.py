@@ -5,8 +5,9 @@ session finished: the same fields and metrics as ``run``), with two more columns
 query: ``answer_seconds`` (from the query first shown on the page, or ready when it was
 never viewed, to the answer) and ``compute_seconds`` (from the previous answer, or the
 session's creation, to this query being ready: what the person waited).  ``answers.csv``
-holds every saved answer, of unfinished sessions too.  ``inquire-opt report FOLDER``
-works on the result.
+holds every saved answer, of unfinished sessions too.  ``costs.json`` holds per-type costs
+fitted from the answer times (:func:`study_costs`), which ``--costs @costs.json`` reads, so a
+pilot study's times set the main study's costs.  ``inquire-opt report FOLDER`` works on the result.
 """
 
 from __future__ import annotations
@@ -14,7 +15,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from inquire_opt._io import atomic_write_text, csv_text
+from inquire_opt.core.costs import fit_costs
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.reporting.curves import auc_table
 from inquire_opt.reporting.tables import write_auc_tables
@@ -22,7 +26,7 @@ from inquire_opt.running.experiment import RECORD_FIELDS
 from inquire_opt.running.store import RunFolder
 from inquire_opt.teach.study import Store
 
-__all__ = ["export_study", "TIMING_FIELDS"]
+__all__ = ["export_study", "study_costs", "TIMING_FIELDS"]
 
 TIMING_FIELDS = ("session_label", "answer_seconds", "compute_seconds")
 
@@ -43,6 +47,24 @@ def _timed(records: list[dict], answers: list[dict], label: str, created: float)
                 row["compute_seconds"] = round(max(a["ready_at"] - before, 0.0), 3)
         out.append(row)
     return out
+
+
+def study_costs(records: list[dict]) -> dict | None:
+    """Per-type costs fitted from the answer times of ``records`` (:func:`~inquire_opt.core.costs.fit_costs`:
+    median seconds per type, scaled to the paper's mean cost), with the medians and the number
+    of answers they come from; skipped questions count (declining takes time too).  None when
+    no record has an answer time."""
+    seconds: dict[str, list[float]] = {}
+    for r in records:
+        if int(r["query"]) > 0 and r.get("interaction") and r.get("answer_seconds") not in ("", None):
+            seconds.setdefault(str(r["interaction"]), []).append(float(r["answer_seconds"]))
+    seconds = {t: v for t, v in seconds.items() if any(x > 0 for x in v)}
+    if not seconds:
+        return None
+    costs = fit_costs(seconds)
+    medians = {t: float(np.median([x for x in v if x > 0])) for t, v in seconds.items()}
+    return {"costs": costs, "median_seconds": medians, "answers": {t: len(v) for t, v in seconds.items()},
+            "how": "median seconds per type, scaled so that the costs' mean is the paper's mean cost of these types"}
 
 
 def export_study(store: Store, study: str, out: "str | Path") -> tuple[Path, int, int]:
@@ -75,6 +97,9 @@ def export_study(store: Store, study: str, out: "str | Path") -> tuple[Path, int
         fields = ["run", "label", "agent", "k", "interaction", "answer", "ready_at", "viewed_at", "answered_at"]
         atomic_write_text(folder.path / "answers.csv", csv_text(all_answers, fields))
         write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state)
+        fitted = study_costs(records)
+        if fitted is not None:  # a pilot study's times set the main study's costs: --costs @costs.json
+            atomic_write_text(folder.path / "costs.json", json.dumps(fitted, indent=2, sort_keys=True) + "\n")
     finally:
         folder.close()
     return folder.path, len(timings), unfinished
