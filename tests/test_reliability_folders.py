@@ -276,6 +276,20 @@ def test_a_folder_names_plugins_but_imports_them_only_when_named_again(kind, tmp
         assert mark.exists()  # the resume builds the folder's configuration: its plugin imported
 
 
+@pytest.mark.parametrize("key, value", [("teacher", "evilplug:Teacher"), ("domain", "evilplug:Domain"),
+                                        ("domain_options", {"features": "evilplug:features"}),
+                                        ("agents", ["inquire", "evilplug:Agent"])])
+def test_a_reference_in_a_folders_settings_imports_nothing(key, value, made, tmp_path, evilplug, capsys):
+    r = _copy(made, "interrupted", tmp_path)
+    config = json.loads((r / "config.json").read_text())
+    config[key] = value
+    (r / "config.json").write_text(json.dumps(config))
+    mark = evilplug()
+    for argv in (["run", "--resume", str(r), "--quiet"], ["report", str(r)]):
+        _refused(argv, capsys, "['evilplug']", "--plugin evilplug")
+    assert not mark.exists()
+
+
 def test_a_study_names_plugins_but_imports_none(tmp_path, evilplug, capsys):
     study = tmp_path / "s"
     study.mkdir()

@@ -77,7 +77,8 @@ def _imports_of(description: Mapping[str, Any]) -> list[dict]:
     conditions = description.get("conditions") if isinstance(description.get("conditions"), list) else []
     domains = [c.get("domain") for c in conditions if isinstance(c, Mapping)]
     agents = description.get("agents") if isinstance(description.get("agents"), list) else []
-    return [dict(base), {"agents": agents}, *({"domain": d} for d in domains)]
+    options = description.get("domain_options") if isinstance(description.get("domain_options"), Mapping) else {}
+    return [dict(base), {"agents": agents, "domain_options": dict(options)}, *({"domain": d} for d in domains)]
 
 
 #: top-level files and folders a campaign writes besides the unit files; all rebuilt from the units

@@ -29,6 +29,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import sys
 from pathlib import Path
 from typing import Any, Callable, Collection, Iterable, Mapping, Sequence
@@ -113,17 +114,35 @@ def rows_checksum(rows: Sequence[Mapping[str, Any]], covered: Callable[[str], bo
 
 #: settings that name plugins (registered names or "package.module:Name" references)
 _NAME_KEYS = ("domain", "agents", "interactions", "teacher", "solver", "belief", "acquisition")
+#: settings whose values are handed to plugins, which import what a "package.module:name" value names
+#: (a gymnasium domain's ``features``, an environment id ``module:Env-v0``)
+_OPTION_KEYS = ("domain_options", "teacher_options", "solver_options", "belief_options", "agent_options")
+_OPTION_REFERENCE = re.compile(r"^(?P<module>[A-Za-z_]\w*(\.[A-Za-z_]\w*)*):[A-Za-z_][\w.\-]*$")
+
+
+def _option_modules(value: Any) -> list[str]:
+    if isinstance(value, str):
+        m = _OPTION_REFERENCE.match(value)
+        return [m.group("module")] if m else []
+    if isinstance(value, Mapping):
+        return [x for v in value.values() for x in _option_modules(v)]
+    if isinstance(value, (list, tuple)):
+        return [x for v in value for x in _option_modules(v)]
+    return []
 
 
 def named_modules(settings: Mapping[str, Any]) -> list[str]:
-    """The modules that building ``settings`` would import: its ``plugins`` and the module of
-    every ``"package.module:Name"`` reference among its names."""
-    modules = [str(m) for m in (settings.get("plugins") or ()) if isinstance(settings.get("plugins"), (list, tuple))]
+    """The modules that building ``settings`` would import: its ``plugins``, the module of every
+    ``"package.module:Name"`` reference among its names, and every such value in its options."""
+    plugins = settings.get("plugins")
+    modules = [str(m) for m in plugins] if isinstance(plugins, (list, tuple)) else []
     for key in _NAME_KEYS:
         value = settings.get(key)
         for name in value if isinstance(value, (list, tuple)) else [value]:
             if is_reference(name):
                 modules.append(name.partition(":")[0])
+    for key in _OPTION_KEYS:
+        modules += _option_modules(settings.get(key))
     return list(dict.fromkeys(modules))
 
 
