@@ -416,3 +416,36 @@ def test_resume_options_are_compared_with_the_folders_even_at_the_default(given,
 def test_reproduce_resume_refuses_any_setting_at_its_default_too(made, tmp_path, capsys):
     c = _copy(made, "campaign", tmp_path)
     _refused(["reproduce", "--resume", str(c), "--study", "paper", "--backend", "serial"], capsys, "drop --study")
+
+
+# ---------------------------------------------------------------- units a stopping rule ended
+STOP_RUN = ["run", "-N", "8", "-M", "4", "--queries", "4", "--runs", "2", "--tests", "2", "--performance", "samples",
+            "--agent", "inquire", "--stop", "budget=25", "--quiet"]
+
+
+def test_a_run_whose_units_stopped_early_resumes_and_reports(tmp_path, capsys):
+    """A unit a stopping rule ended holds fewer than K + 1 records (its last says why): complete;
+    the same unit cut short by hand is not."""
+    _interrupted(tmp_path / "r", STOP_RUN, after=1)
+    assert main([*STOP_RUN, "--out", str(tmp_path / "whole")]) == 0
+    assert len(_rows(tmp_path / "whole" / "records.csv")) < 2 * 5  # the rule did stop the units
+    assert main(["run", "--resume", str(tmp_path / "r"), "--quiet", "--stop", "budget=25"]) == 0
+    assert (tmp_path / "r" / "records.csv").read_bytes() == (tmp_path / "whole" / "records.csv").read_bytes()
+    assert main(["report", str(tmp_path / "r"), "--formats", "png"]) == 0
+    _refused(["run", "--resume", str(tmp_path / "r"), "--stop", "budget=30"], capsys, "asking.stop = ['budget=25']")
+    _interrupted(tmp_path / "cut", STOP_RUN, after=1)
+    rows = _rows(tmp_path / "cut" / "records.csv")
+    _write_rows(tmp_path / "cut" / "records.csv", rows[:-1])
+    _unsealed(tmp_path / "cut")
+    _refused(["run", "--resume", str(tmp_path / "cut"), "--quiet"], capsys, "incomplete records")
+
+
+def test_a_campaign_whose_units_stopped_early_resumes_and_reports(tmp_path, capsys):
+    config = tiny(n_queries=4, asking={"stop": ["budget=25"]})
+    first = run_campaign(config, tmp_path / "c", backend="serial")
+    assert len(first.records) < 2 * 5
+    unit = sorted((tmp_path / "c" / "units").rglob("*.json"))[0]
+    unit.unlink()
+    again = run_campaign(config, tmp_path / "c", resume=True, backend="serial")
+    assert again.ran_units == 1 and again.records == first.records
+    assert main(["report", str(tmp_path / "c"), "--formats", "png"]) == 0

@@ -83,6 +83,8 @@ _RUN_OPTIONS: dict[str, tuple[str, str, Callable[[Any], Any]]] = {
     "solver_options": ("--solver-option", "solver_options", lambda v: parse_options(v, "solver")),
     "belief_options": ("--belief-option", "belief_options", lambda v: parse_options(v, "belief")),
 }
+#: run options kept under the configuration's ``asking`` (stopping rules and batches)
+_ASKING = {"stop": "--stop", "batch": "--batch", "batch_method": "--batch-method", "batch_scenarios": "--batch-scenarios"}
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -108,9 +110,16 @@ def check_resume_options(args: argparse.Namespace, settings: Mapping[str, Any] |
         return
     differ = []
     for dest in given:
-        flag, key, meaning = _RUN_OPTIONS.get(dest, (f"--{dest}", dest, lambda v: v))
+        flag, key, meaning = _RUN_OPTIONS.get(dest, (f"--{dest.replace('_', '-')}", dest, lambda v: v))
         mine = meaning(getattr(args, dest))
         theirs = settings.get(key)
+        if dest in _ASKING:  # compared in their canonical form
+            from inquire_opt.learning.asking import asking_options
+
+            flag, key = _ASKING[dest], f"asking.{dest}"
+            value = getattr(args, dest)
+            mine = asking_options({dest: list(value) if dest == "stop" else value})[dest]
+            theirs = (settings.get("asking") or {}).get(dest)
         if dest == "teacher_options" and isinstance(args.teacher, str):  # inline options join them
             mine = {**split_teacher(args.teacher)[1], **mine}
         if not _same(mine, theirs):

@@ -43,6 +43,7 @@ from inquire_opt.running.config import (
 from inquire_opt.running.integrity import (check_folder_imports, check_sealed, create_empty, os_message, provenance,
                                            read_object, seal)
 from inquire_opt.running.records import RECORD_FIELDS
+from inquire_opt.running.run_folder import stopped
 
 __all__ = ["CampaignFolder", "UNIT_FORMAT", "LEGACY_UNIT_FORMATS", "CAMPAIGN_RECORD_FIELDS", "records_checksum",
            "campaign_settings"]
@@ -320,7 +321,8 @@ def _unit_problem(body: Any, unit: CampaignUnit, fingerprint: str, n_queries: in
     missing = sorted({f for r in records for f in RECORD_FIELDS if f not in r})
     if missing:
         return f"lacks record fields {missing}"
-    if [r["query"] for r in records] != list(range(n_queries + 1)):
+    queries, expected = [r["query"] for r in records], list(range(n_queries + 1))
+    if queries != expected and not (queries == expected[:len(queries)] and stopped(records[-1])):
         return f"is incomplete: query indices {[r['query'] for r in records]}, expected 0..{n_queries}"
     own = {"condition": unit.condition, "agent": unit.agent, "task": unit.task, "run": unit.run}
     for r in records:

@@ -38,7 +38,7 @@ from inquire_opt.running.integrity import (check_folder_imports, check_sealed, c
                                            read_object, remove_dead_temp_files, rows_checksum, seal)
 from inquire_opt.running.records import QUERY_FIELDS, RECORD_FIELDS, TIME_FIELDS, VALUE_PREFIX, time_rows, unit_rows
 
-__all__ = ["RunFolder", "RunState", "RUN_STATUS_KEYS", "RUN_FILES", "CHECKSUM_FIELD"]
+__all__ = ["RunFolder", "RunState", "RUN_STATUS_KEYS", "RUN_FILES", "CHECKSUM_FIELD", "stopped"]
 
 #: keys of config.json that are not settings: the run's status and the folder's own records
 RUN_STATUS_KEYS = ("status", "provenance", "wall_seconds", "finished_units", "fingerprint", "fingerprint_keys")
@@ -53,6 +53,11 @@ _HINT = "the folder is left untouched: restore the file, or start a new run (--o
 def _covered(column: str) -> bool:
     """Whether a records.csv column is one the tool writes (a user's own column is not checksummed)."""
     return column == "condition" or column in RECORD_FIELDS or column in QUERY_FIELDS or column.startswith(VALUE_PREFIX)
+
+
+def stopped(record: Mapping) -> bool:
+    """Whether ``record``, a unit's last, says a stopping rule ended the unit before K queries."""
+    return str(record.get("stop") or "") not in ("", "queries")
 
 
 def _key(row: Mapping) -> tuple[str, str, str]:
@@ -176,7 +181,8 @@ class RunFolder:
         """The finished units of the run with ``settings`` (see the module docstring), or a
         :class:`ConfigurationError` naming what is wrong; nothing is changed.  ``exact`` (a
         resume): every unit is one of the run's and holds queries 0..K; otherwise (a report, which
-        also reads folders of people's sessions) a unit's queries run 0..k for some k <= K."""
+        also reads folders of people's sessions) a unit's queries run 0..k for some k <= K.  A unit
+        a stopping rule ended (its last record's ``stop``) holds queries 0..k, k <= K, either way."""
         agents = [str(a) for a in settings.get("agents") or ()]
         k, tasks, runs = (positive_int(f"{n} of {self.path / 'config.json'}", settings.get(n, d))
                           for n, d in (("n_queries", 20), ("tasks", 1), ("runs", 10)))
@@ -211,7 +217,7 @@ class RunFolder:
             if bad:
                 raise ConfigurationError(f"{self.path / 'records.csv'}: a record of unit {name} has query={bad[0]!r}, "
                                          f"which is not a number; {_HINT}")
-            if queries != (expected if exact else expected[:len(queries)]):
+            if queries != expected and not (queries == expected[:len(queries)] and (stopped(mine[-1]) or not exact)):
                 raise ConfigurationError(f"{self.path / 'records.csv'} holds incomplete records of the finished unit "
                                          f"{name} (queries {queries}, expected 0..{k}); {_HINT}")
             stored = unit.get(CHECKSUM_FIELD)
