@@ -25,6 +25,7 @@ from __future__ import annotations
 import hashlib
 import json
 import threading
+import urllib.parse
 from typing import Any
 
 import numpy as np
@@ -44,6 +45,12 @@ from inquire_opt.teach.widgets import widget_of
 __all__ = ["TeachApp", "create_app"]
 
 MAX_BODY = 64 * 1024
+#: the app's icon (a robot's head), so no page asks for a missing /favicon.ico
+FAVICON = (b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 16 16"><rect x="2" y="4" width="12" height="10" '
+           b'rx="2" fill="#234"/><circle cx="6" cy="9" r="1.5" fill="#fff"/><circle cx="10" cy="9" r="1.5" '
+           b'fill="#fff"/><rect x="7" y="1" width="2" height="3" fill="#234"/></svg>')
+#: the deepest nesting of arrays and objects an answer may have (a demonstration's controls: 2)
+MAX_DEPTH = 8
 
 
 def fingerprint(query) -> str:
@@ -57,6 +64,7 @@ class TeachApp:
 
     def __init__(self, store: Store, *, wait_seconds: float = 2.0) -> None:
         self.store, self.wait_seconds = store, wait_seconds
+        self.prefix = ""  # the public path prefix of every link (create_app sets it from the base URL)
         self._lock = threading.Lock()
         self._studies: dict[str, tuple[StudyShared, View]] = {}
         self._runners: dict[str, SessionRunner] = {}
@@ -105,25 +113,66 @@ class TeachApp:
         store[key] = traj
         if len(store) > 200:
             store.pop(next(iter(store)))
-        return f"/s/{token}/media/{key}.webp"
+        return f"{self.prefix}/s/{token}/media/{key}.webp"
 
 
 def _error(status: int, message: str) -> JSONResponse:
     return JSONResponse({"error": message}, status_code=status)
 
 
-async def _json_body(request: Request) -> Any:
-    raw = await request.body()
-    if len(raw) > MAX_BODY:
+async def _bounded_body(request: Request, limit: int = MAX_BODY) -> bytes:
+    """The request body, read no further than ``limit`` bytes (a larger one is a 413 while it
+    arrives, never held whole in memory)."""
+    declared = request.headers.get("content-length")
+    if declared is not None and declared.isdigit() and int(declared) > limit:
         raise AnswerError(413, "the answer is too large")
+    chunks, size = [], 0
+    async for chunk in request.stream():
+        size += len(chunk)
+        if size > limit:
+            raise AnswerError(413, "the answer is too large")
+        chunks.append(chunk)
+    return b"".join(chunks)
+
+
+def json_depth(raw: bytes) -> int:
+    """The deepest nesting of arrays and objects in the JSON text ``raw`` (strings skipped)."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for byte in raw:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif byte == 0x5C:  # backslash
+                escaped = True
+            elif byte == 0x22:  # quote
+                in_string = False
+        elif byte == 0x22:
+            in_string = True
+        elif byte in (0x5B, 0x7B):  # [ {
+            depth += 1
+            deepest = max(deepest, depth)
+        elif byte in (0x5D, 0x7D):
+            depth -= 1
+    return deepest
+
+
+async def _json_body(request: Request) -> Any:
+    raw = await _bounded_body(request)
+    if json_depth(raw) > MAX_DEPTH:
+        raise AnswerError(400, f"the answer is nested deeper than {MAX_DEPTH} levels")
     try:
         return json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, ValueError):
+    except (UnicodeDecodeError, ValueError, RecursionError):
         raise AnswerError(400, "the body is not valid JSON") from None
 
 
-def create_app(store: Store, **options: Any) -> Starlette:
+def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> Starlette:
+    """The app over ``store``; ``base_url``: the public address participant links are built on
+    (default ``http://127.0.0.1:8765``; never the request's Host header)."""
     teach = TeachApp(store, **options)
+    public = (base_url or "http://127.0.0.1:8765").rstrip("/")
+    prefix = teach.prefix = urllib.parse.urlsplit(public).path.rstrip("/")  # the path a reverse proxy serves under
 
     def session_of(request: Request) -> tuple[SessionRunner, StudyShared, View]:
         runner = teach.runner(request.path_params["token"])
@@ -152,8 +201,8 @@ def create_app(store: Store, **options: Any) -> Starlette:
             name=kind.name, prompt=kind.prompt or f"Answer this {kind.label or kind.name}.",
             widget_html=templates.from_string(widget.template).render(**context),
             widget_script=templates.from_string(widget.script).render(**context) if widget.script else "",
-            editor=context["editor"], start=context["start"], fingerprint=fingerprint(q), agent=runner.session.agent,
-            bars=_bars(view, pending), best=view.picture(pending.best, media, scale=scale), base=f"/s/{token}")
+            editor=context["editor"], start=context["start"], fingerprint=fingerprint(q),
+            bars=_bars(view, pending), best=view.picture(pending.best, media, scale=scale), base=f"{prefix}/s/{token}")
 
     def session_page(request: Request) -> Response:
         try:
@@ -167,7 +216,7 @@ def create_app(store: Store, **options: Any) -> Starlette:
             return HTMLResponse(query_page(runner, shared, view, pending))
         html = templates.get_template("wait").render(
             answered=runner.answered, total=runner.k_total, done=runner.done, error=runner.error, phase=runner.phase,
-            base=f"/s/{runner.token}")
+            base=f"{prefix}/s/{runner.token}")
         return HTMLResponse(html)
 
     def status(request: Request) -> Response:
@@ -239,7 +288,7 @@ def create_app(store: Store, **options: Any) -> Starlette:
             else:  # no thread since this server started: it resumes when the link is opened
                 state = "not opened yet" if not store.count_answers(s.token) else "paused (resumes when opened)"
             out.append({"run": s.run, "label": s.label, "agent": s.agent, "answered": store.count_answers(s.token),
-                        "state": state, "link": str(request.base_url).rstrip("/") + f"/s/{s.token}"})
+                        "state": state, "link": f"{public}/s/{s.token}"})
         return out
 
     def researcher(request: Request) -> Response:
@@ -249,7 +298,7 @@ def create_app(store: Store, **options: Any) -> Starlette:
             return HTMLResponse(f"<h1>{exc.message}</h1>", status_code=exc.status)
         html = templates.get_template("researcher").render(
             study=study, config=store.study(study), sessions=sessions_info(request, study),
-            base=f"/r/{request.path_params['rtoken']}")
+            base=f"{prefix}/r/{request.path_params['rtoken']}")
         return HTMLResponse(html)
 
     def researcher_json(request: Request) -> Response:
@@ -264,15 +313,22 @@ def create_app(store: Store, **options: Any) -> Starlette:
             study = researcher_study(request)
         except AnswerError as exc:
             return _error(exc.status, exc.message)
-        form = await request.form()
-        store.create_session(study, str(form.get("label", "")))
-        return RedirectResponse(f"/r/{request.path_params['rtoken']}", status_code=303)
+        try:  # the form is urlencoded: read it without python-multipart
+            form = urllib.parse.parse_qs((await _bounded_body(request, 4096)).decode("utf-8"), max_num_fields=8)
+        except (AnswerError, UnicodeDecodeError, ValueError):
+            return _error(400, "the form is not a label")
+        store.create_session(study, form.get("label", [""])[0][:200])
+        return RedirectResponse(f"{public}/r/{request.path_params['rtoken']}", status_code=303)
 
     def index(request: Request) -> Response:
         return HTMLResponse(templates.get_template("index").render())
 
+    def favicon(request: Request) -> Response:
+        return Response(FAVICON, media_type="image/svg+xml", headers={"Cache-Control": "public, max-age=86400"})
+
     routes = [
         Route("/", index),
+        Route("/favicon.ico", favicon),
         Route("/s/{token}", session_page),
         Route("/s/{token}/status", status),
         Route("/s/{token}/answer", answer, methods=["POST"]),

@@ -50,10 +50,14 @@ def add_parser(sub) -> argparse.ArgumentParser:
     teach.add_argument("--domain-option", action="append", default=[], dest="domain_options", metavar="KEY=VALUE")
     teach.add_argument("--plugin", action="append", default=[], dest="plugins", metavar="MODULE")
     teach.add_argument("--sessions", type=int, default=None,
-                       help="participant sessions to create now (default: 1 when the study has none)")
+                       help="participant sessions the study should have: new ones are created up to this number "
+                            "(default 1), so running the command again adds none")
     teach.add_argument("--host", default="127.0.0.1", help="address to bind; anything but loopback exposes the study")
     teach.add_argument("--port", type=int, default=8765)
-    teach.add_argument("--terminal", action="store_true", help="answer preference and binary queries at the terminal")
+    teach.add_argument("--base-url", default=None, help="the public address of the links, e.g. behind a reverse "
+                       "proxy https://study.example.org/inquire (default http://HOST:PORT)")
+    teach.add_argument("--terminal", action="store_true",
+                       help="answer at the terminal (questions with a finite choice set: comparisons, yes or no, ...)")
     teach.add_argument("--out", default=None, help="--terminal: the run folder to write (default runs/teach-...)")
     tsub = teach.add_subparsers(dest="teach_command", metavar="ACTION")
     export = tsub.add_parser("export", help="write a study's records and AUC tables as a run folder")
@@ -114,6 +118,19 @@ def teach_command(args: argparse.Namespace) -> int:
     return _serve(args, Store)
 
 
+def _base_url(args) -> str:
+    """The public address of the links: ``--base-url`` (behind a reverse proxy), else host and port;
+    links are never built from a request's Host header."""
+    if args.base_url:
+        url = args.base_url.rstrip("/")
+        if not url.startswith(("http://", "https://")) or " " in url:
+            raise ConfigurationError(f"--base-url must be an http(s) URL such as https://study.example.org/inquire, "
+                                     f"got {args.base_url!r}")
+        return url
+    host = f"[{args.host}]" if ":" in args.host else args.host
+    return f"http://{host}:{args.port}"
+
+
 def _serve(args, Store) -> int:
     try:
         loopback = ipaddress.ip_address(args.host).is_loopback
@@ -127,12 +144,12 @@ def _serve(args, Store) -> int:
         config = _config(args)
         name = args.study or config.domain.replace(":", "-").replace("/", "-")
     rtoken = store.create_study(name, config)
-    n_new = args.sessions if args.sessions is not None else (0 if store.sessions(name) else 1)
-    if n_new < 0:
-        raise ConfigurationError(f"--sessions must be >= 0, got {n_new}")
-    for _ in range(n_new):
+    if args.sessions is not None and args.sessions < 0:
+        raise ConfigurationError(f"--sessions must be >= 0, got {args.sessions}")
+    wanted = 1 if args.sessions is None else args.sessions  # the start command is idempotent: N sessions in all
+    for _ in range(max(0, wanted - len(store.sessions(name)))):
         store.create_session(name)
-    base = f"http://{args.host}:{args.port}"
+    base = _base_url(args)
     print(f"study {name} in {args.db}: {config.domain}, K={config.n_queries}, N={config.n_trajectories}, "
           f"M={config.n_weights}, agents {', '.join(config.agents)}")
     print(f"researcher view: {base}/r/{rtoken}")
@@ -146,14 +163,15 @@ def _serve(args, Store) -> int:
 
     from inquire_opt.teach.app import create_app
 
-    uvicorn.run(create_app(store), host=args.host, port=args.port, log_level="warning")
+    uvicorn.run(create_app(store, base_url=base), host=args.host, port=args.port, log_level="warning")
     return 0
 
 
 def _terminal(args) -> int:
     from inquire_opt.reporting.curves import auc_table
     from inquire_opt.reporting.tables import write_auc_tables
-    from inquire_opt.running.experiment import RECORD_FIELDS, Unit, run_unit
+    from inquire_opt.running.experiment import Unit, run_unit
+    from inquire_opt.running.records import record_fields
     from inquire_opt.running.store import RunFolder
     from inquire_opt.teach.terminal import TerminalTeacher
 
@@ -176,7 +194,7 @@ def _terminal(args) -> int:
         person = replace(config, teacher=TerminalTeacher, teacher_options={"total": config.n_queries})
         print(f"{config.domain}: {config.n_queries} queries; type the answer each question lists, or s to skip")
         records, timing = run_unit(person, Unit(config.agents[0], 0, 0))
-        folder.write_records(records, RECORD_FIELDS)
+        folder.write_records(records, record_fields(records, condition=False))  # the answer columns too
         folder.write_units([timing])
         md = write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state)
         folder.write_config({**settings, "wall_seconds": time.perf_counter() - started}, status="finished")

@@ -10,7 +10,7 @@ __all__ = ["templates"]
 
 
 _BASE = """<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>{% block title %}Teach the robot{% endblock %}</title>
+<html lang="en"><head><meta charset="utf-8"><link rel="icon" href="/favicon.ico" type="image/svg+xml"><title>{% block title %}Teach the robot{% endblock %}</title>
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <style>
 body{font-family:system-ui,sans-serif;margin:0;background:#f4f4f6;color:#222}
@@ -21,7 +21,7 @@ main{display:flex;gap:18px;padding:14px 18px;flex-wrap:wrap}
 .options{display:flex;gap:14px;flex-wrap:wrap}.option{text-align:center}
 button{font-size:15px;padding:7px 14px;margin:6px 4px;border-radius:6px;border:1px solid #567;background:#eef;cursor:pointer}
 button.primary{background:#2a6;color:#fff;border-color:#185}
-button:disabled{opacity:.4;cursor:not-allowed} button.skip{background:#fff;color:#555;border-color:#aaa}
+button:disabled{opacity:.4;cursor:not-allowed} .loading .ask button,.sending .ask button{pointer-events:none;opacity:.45} button.skip{background:#fff;color:#555;border-color:#aaa}
 .choices{margin-top:8px} b.letter{font-size:16px}
 .error{color:#b00;font-weight:bold;min-height:1.2em}.prompt{font-size:18px;margin:4px 0 10px}
 table.sliders td{padding:0 2px;text-align:center;font-size:11px} input[type=range]{width:70px}
@@ -35,7 +35,7 @@ table.list td,table.list th{padding:3px 8px;border-bottom:1px solid #ddd;font-si
 _QUERY = """{% extends "base" %}{% block body %}
 <header><b>Teach the robot ({{ domain }})</b>
 <span id="progress">Query {{ k }} of {{ total }} &middot; <span id="remaining">{{ remaining }}</span> more after this one</span></header>
-<main id="query" data-k="{{ k }}" data-interaction="{{ name }}" data-fingerprint="{{ fingerprint }}">
+<main id="query" class="loading" data-k="{{ k }}" data-interaction="{{ name }}" data-fingerprint="{{ fingerprint }}">
 <section class="card ask">
 <p class="prompt" id="prompt">{{ prompt }}</p>
 {{ widget_html|safe }}
@@ -45,16 +45,23 @@ _QUERY = """{% extends "base" %}{% block body %}
 <section class="card belief" id="belief"><h3>What the robot believes</h3>
 <p>Learned weights (green: wants more of it, red: less):</p>{{ bars|safe }}
 <p>Its best trajectory among the candidates so far:</p><div id="best">{{ best|safe }}</div>
-<p style="font-size:12px;color:#666">answered {{ k - 1 }} of {{ total }}; {{ agent }}</p></section>
+<p style="font-size:12px;color:#666">answered {{ k - 1 }} of {{ total }}</p></section>
 </main>
 <script>
 const BASE = {{ base|tojson }}, K = {{ k }}, EDITOR = {{ editor|tojson }};
 const err = document.getElementById("error");
+const card = document.getElementById("query");
+// the answer buttons wait for every picture (the lander's animations load after the page)
+Promise.all([...card.querySelectorAll("img")].map(im => im.complete ? null :
+  new Promise(done => { im.addEventListener("load", done); im.addEventListener("error", done); })))
+  .then(() => { card.classList.remove("loading"); document.body.dataset.ready = "1"; });
 async function send(payload) {
-  payload.query = K; err.textContent = "";
-  const r = await fetch(BASE + "/answer", {method: "POST", headers: {"Content-Type": "application/json"}, body: JSON.stringify(payload)});
-  let j = {}; try { j = await r.json(); } catch (e) {}
-  if (!r.ok) { err.textContent = j.error || ("refused (" + r.status + ")"); return; }
+  if (card.classList.contains("loading") || card.classList.contains("sending")) return;  // not yet, or in flight
+  payload.query = K; err.textContent = ""; card.classList.add("sending");
+  let r = null, j = {};
+  try { r = await fetch(BASE + "/answer", {method: "POST", headers: {"Content-Type": "application/json"}, body: JSON.stringify(payload)});
+        try { j = await r.json(); } catch (e) {} } catch (e) {}
+  if (!r || !r.ok) { card.classList.remove("sending"); err.textContent = j.error || (r ? "refused (" + r.status + ")" : "the answer did not reach the server; try again"); return; }
   document.body.dataset.sent = "1"; location.reload();
 }
 document.querySelectorAll("[data-answer]").forEach(b => b.addEventListener("click", () => send(JSON.parse(b.dataset.answer))));

@@ -85,19 +85,29 @@ class LazySamples:
     def __len__(self) -> int:
         return len(self.states)
 
-    def __iter__(self):
-        for k in range(len(self.states)):
+    def __getitem__(self, k: int):
+        """Sample set ``k``: the one prefetched in the background, else drawn now (each once)."""
+        if not 0 <= k < len(self.states):
+            raise IndexError(k)
+        done = self.__dict__.setdefault("_drawn", {})
+        if k not in done:
             self._next = k + 1
             future = self._futures.pop(k, None)
             if future is None:
                 self._on_wait(k)
-                samples = self._draw(k, self.domain)
+                done[k] = self._draw(k, self.domain)
             else:
                 if not future.done():
                     self._on_wait(k)
-                samples = future.result()
-            yield samples
-        self._pool.shutdown(wait=False)
+                done[k] = future.result()
+            done.pop(k - 2, None)  # keep the latest two (a batch may look back one set)
+            if k == len(self.states) - 1:
+                self._pool.shutdown(wait=False)
+        return done[k]
+
+    def __iter__(self):
+        for k in range(len(self.states)):
+            yield self[k]
 
     def prefetch_next(self) -> None:
         """Start drawing the next sample set in the background (called while the person
@@ -154,7 +164,7 @@ class SessionRunner:
         self.asked = 0
         self.done = session.finished is not None
         self.error: str | None = None
-        self.phase = "starting"
+        self.phase = "finished" if self.done else "starting"
         self._thread: threading.Thread | None = None
 
     # ------------------------------------------------------------ the thread
