@@ -217,12 +217,12 @@ class InquireAgent:
 
     def learn(self, query: Query, answer: Any, rng: np.random.Generator) -> Belief:
         """Add the teacher's ``answer`` to the feedback and update the belief (a skipped
-        question, ``answer is SKIP``, is recorded in :attr:`skips` and changes nothing else)."""
+        question, ``answer is SKIP``, is recorded in ``skips`` and changes nothing else)."""
         return self.learn_many([(query, answer)], rng)
 
     def learn_many(self, answered: Sequence[tuple[Query, Any]], rng: np.random.Generator) -> Belief:
         """Add several ``(query, answer)`` pairs (a batch), then update the belief once; skips
-        are recorded in :attr:`skips`, and a batch of skips changes no belief."""
+        are recorded in ``skips``, and a batch of skips changes no belief."""
         if self.belief is None:
             raise ConfigurationError("call reset(rng) before learn()")
         learned = False
@@ -376,3 +376,7 @@ def __getattr__(name: str) -> Any:
 
         return DemPrefAgent
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), "DemPrefAgent"])

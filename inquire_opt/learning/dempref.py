@@ -58,6 +58,8 @@ class DemPrefAgent(InquireAgent):
         return [demo] if self.demonstrations_answered < self.n_demonstrations else [pref]
 
 
+DemPrefAgent.__module__ = "inquire_opt.learning.agents"  # its public home, where it is documented (numpy's set_module)
+
 #: the registered ``dempref`` agent
 DEMPREF = AgentSpec(
     "dempref",

@@ -40,6 +40,7 @@ from inquire_opt.errors import ConfigurationError
 __all__ = ["StopRule", "Stopping", "parse_stop", "canonical_stops", "gaussian_kl", "STOP_KINDS", "KL_RIDGE",
            "DEFAULT_PATIENCE"]
 
+#: the kinds of rule: the value of asking per unit cost, the belief's movement (KL) and spread, the total cost
 STOP_KINDS = ("value", "kl", "spread", "budget")
 #: variance added to every sample covariance before the Gaussian KL (a collapsed belief is not singular)
 KL_RIDGE = 1e-4
@@ -142,7 +143,7 @@ class Stopping:
     question about to be asked and the cumulative cost so far (``values`` None: a later
     question of a batch, which the value rule does not judge); ``after(belief, answered)``
     after each learned answer.  Each returns the reason to stop (the rule's kind) or None;
-    :attr:`reason` keeps the first and :attr:`measures` the last value each rule saw."""
+    ``reason`` keeps the first and ``measures`` the last value each rule saw."""
 
     def __init__(self, rules: "Sequence[str | StopRule] | None") -> None:
         self.rules = [parse_stop(r) for r in canonical_stops(rules)]
