@@ -73,6 +73,7 @@ ADVERSARIAL = {
     "large M": dict(n=12, m=3000),
     "large N": dict(n=400, m=8),
     "one sample": dict(n=30, m=1),
+    "one sample, wide spread": dict(n=60, m=1, beta=39.0),  # the per-entry terms dominate: 0.2 of the bound
     "two trajectories": dict(n=2, m=9),
 }
 
