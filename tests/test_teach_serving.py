@@ -194,3 +194,28 @@ def test_the_start_command_is_idempotent_and_checks_the_base_url(tmp_path, monke
     with pytest.raises(Exception, match="--base-url must be an http"):
         teach_cli.teach_command(bad)
     assert isinstance(bad, argparse.Namespace)
+
+
+def test_the_export_neutralises_formulas_and_counts_compute_time_from_the_previous_answer(study, tmp_path):
+    import csv
+
+    from inquire_opt.teach.export import export_study, safe_cell
+
+    assert safe_cell("=HYPERLINK(\"x\")") == "'=HYPERLINK(\"x\")" and safe_cell("p1") == "p1"
+    store, rtoken, token = study
+    store.create_session("pilot", "=HYPERLINK(\"http://x\")")
+    with TestClient(create_app(store, wait_seconds=30.0)) as client:
+        for tok in [s.token for s in store.sessions("pilot")]:
+            for k in (1, 2):
+                client.get(f"/s/{tok}")
+                assert client.post(f"/s/{tok}/answer", json={"query": k, "choice": k % 2}).status_code == 200
+            client.get(f"/s/{tok}")
+    folder, done, _ = export_study(store, "pilot", str(tmp_path / "export"))
+    assert done == 2
+    with open(tmp_path / "export" / "records.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert {r["session_label"] for r in rows} == {"", "'=HYPERLINK(\"http://x\")"}
+    assert all(r["compute_seconds"] == "" for r in rows if r["query"] == "1")
+    assert all(float(r["compute_seconds"]) >= 0 for r in rows if r["query"] == "2")
+    answers = (tmp_path / "export" / "answers.csv").read_text()
+    assert ",=HYPERLINK" not in answers and "'=HYPERLINK" in answers

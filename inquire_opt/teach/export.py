@@ -31,20 +31,28 @@ __all__ = ["export_study", "study_costs", "TIMING_FIELDS"]
 TIMING_FIELDS = ("session_label", "answer_seconds", "compute_seconds")
 
 
+def safe_cell(text: str) -> str:
+    """``text`` for a CSV cell that a spreadsheet opens: one starting like a formula
+    (``= + - @``, a tab or carriage return) gets a leading apostrophe, so it stays text."""
+    text = str(text)
+    return "'" + text if text[:1] in ("=", "+", "-", "@", "\t", "\r") else text
+
+
 def _timed(records: list[dict], answers: list[dict], label: str, created: float) -> list[dict]:
     by_k = {a["k"]: a for a in answers}
     out = []
     for r in records:
         k = int(r["query"])
-        row = {**r, "session_label": label, "answer_seconds": "", "compute_seconds": ""}
+        row = {**r, "session_label": safe_cell(label), "answer_seconds": "", "compute_seconds": ""}
         a = by_k.get(k)
         if a is not None:
             shown = a["viewed_at"] or a["ready_at"]
             if shown is not None:
                 row["answer_seconds"] = round(a["answered_at"] - shown, 3)
-            before = by_k[k - 1]["answered_at"] if k - 1 in by_k else created
-            if a["ready_at"] is not None:
-                row["compute_seconds"] = round(max(a["ready_at"] - before, 0.0), 3)
+            # from the previous answer; query 1 has none (the link may be opened long after the
+            # session was created), so its computing time is left empty rather than overstated
+            if a["ready_at"] is not None and k - 1 in by_k:
+                row["compute_seconds"] = round(max(a["ready_at"] - by_k[k - 1]["answered_at"], 0.0), 3)
         out.append(row)
     return out
 
@@ -74,7 +82,7 @@ def export_study(store: Store, study: str, out: "str | Path") -> tuple[Path, int
     records, timings, all_answers, unfinished = [], [], [], 0
     for s in sessions:
         answers = store.answers(s.token)
-        all_answers += [{"run": s.run, "label": s.label, "agent": s.agent, "k": a["k"], "interaction": a["interaction"],
+        all_answers += [{"run": s.run, "label": safe_cell(s.label), "agent": s.agent, "k": a["k"], "interaction": a["interaction"],
                          "answer": json.dumps(a["answer"]), "ready_at": a["ready_at"], "viewed_at": a["viewed_at"],
                          "answered_at": a["answered_at"]} for a in answers]
         result = store.results(s.token)
@@ -83,7 +91,7 @@ def export_study(store: Store, study: str, out: "str | Path") -> tuple[Path, int
             continue
         unit_records, timing = result
         records += _timed(unit_records, answers, s.label, s.created)
-        timings.append({**timing, "session_label": s.label})
+        timings.append({**timing, "session_label": safe_cell(s.label)})
     if not records:
         raise ConfigurationError(f"study {study!r} has no finished session yet ({len(sessions)} started)")
     folder = RunFolder.create(out)
