@@ -198,3 +198,12 @@ def test_cli_stop_and_batch_options(tmp_path):
     assert main([*small, "--batch", "0", "--out", str(tmp_path / "c")]) == 2
     assert main([*small, "--answer-prior", "0.5", "--out", str(tmp_path / "d")]) == 2  # no answer-model agent
     assert not (tmp_path / "b").exists() and not (tmp_path / "c").exists() and not (tmp_path / "d").exists()
+
+
+def test_an_auc_table_sums_every_agent_over_the_same_queries():
+    rows = [{"agent": a, "task": 0, "run": 0, "query": q, "distance": 0.5 - 0.1 * q, "performance": 0.1 * q,
+             "cumulative_cost": 10 * q} for a, n in (("stopped", 2), ("full", 4)) for q in range(n + 1)]
+    table = auc_table(rows)
+    assert table["stopped"]["distance"] == pytest.approx(0.5 + 0.4 + 0.3 + 0.3 + 0.3)  # 0.3 carried to query 4
+    assert table["full"]["distance"] == pytest.approx(0.5 + 0.4 + 0.3 + 0.2 + 0.1)
+    assert table["stopped"]["performance"] == pytest.approx(0.0 + 0.1 + 0.2 + 0.2 + 0.2)

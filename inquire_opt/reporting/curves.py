@@ -253,10 +253,11 @@ def cost_curve(records: Sequence[Mapping], max_cost: int = COST_AUC_MAX) -> np.n
 # ----------------------------------------------------------------- areas under the curves
 
 
-def unit_auc(unit_map: UnitMap, max_cost: int = COST_AUC_MAX, where: str = "") -> dict[str, float]:
+def unit_auc(unit_map: UnitMap, max_cost: int = COST_AUC_MAX, where: str = "", k: int | None = None) -> dict[str, float]:
     """{"distance", "performance", "cost"} AUC of one (condition, agent)'s units: the sums of the
-    mean distance and performance curves over queries 0..K and of the mean cost step curve."""
-    out = {m: float(mean_std(query_matrix(unit_map, m))[0].sum()) for m in ("distance", "performance")}
+    mean distance and performance curves over queries 0..K (``k``; default the units' largest
+    query index) and of the mean cost step curve."""
+    out = {m: float(mean_std(query_matrix(unit_map, m, k))[0].sum()) for m in ("distance", "performance")}
     out["cost"] = float(mean_std(cost_steps(unit_map, max_cost, where))[0].sum())
     return out
 
@@ -286,11 +287,11 @@ def cost_auc(records: Sequence[Mapping], max_cost: int = COST_AUC_MAX) -> dict[s
 
 def auc_table(records: Sequence[Mapping], max_cost: int = COST_AUC_MAX) -> dict[str, dict[str, float]]:
     """agent -> {"distance", "performance", "cost"} AUC values, for the records of one condition
-    (agents in the order they first occur)."""
+    (agents in the order they first occur); every agent's curves run to the largest query index
+    of the condition's records, so an agent whose runs stopped early is summed over as many points."""
     records = list(records)
     if not records:
         return {}
-    return {
-        agent: unit_auc(unit_map, max_cost, f"agent={agent!r}")
-        for agent, unit_map in _agent_units(records, ("distance", "performance", "cumulative_cost")).items()
-    }
+    by_agent = _agent_units(records, ("distance", "performance", "cumulative_cost"))
+    k = max(max(u) for unit_map in by_agent.values() for u in unit_map.values())
+    return {agent: unit_auc(unit_map, max_cost, f"agent={agent!r}", k) for agent, unit_map in by_agent.items()}

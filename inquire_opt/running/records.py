@@ -14,7 +14,14 @@ A record (one dict per agent, task, run and query index 0..K) holds
   estimates ``w_hat`` (the fit) and ``w_mean`` (the belief's mean), and ``w_star``;
   vectors are lists of floats (JSON in a unit file, the same text in a CSV cell);
 - ``value_TYPE``: the best acquisition value each considered interaction type offered
-  at that query (:attr:`Selection.values`; empty for a type not considered).
+  at that query (:attr:`Selection.values`; empty for a type not considered);
+- with asking options (:mod:`inquire_opt.learning.asking`) only: ``stop``, in a run's last
+  record, why it ended (``value``, ``kl``, ``spread``, ``budget``, or ``queries`` after all K);
+  with batches (B > 1) ``batch`` (1, 2, ...) and ``batch_set`` (the query index whose sample
+  set T the question came from: a batch pools its B query states' sets).  Within a batch the
+  belief changes once, so the records before a batch's last show the belief before it; a
+  batch's ``gain`` by the conditional method is the gain under the fantasised answers to the
+  questions chosen before it (:mod:`inquire_opt.learning.batch`).
 
 Records depend on the seed alone, so the clock is kept apart: the time of each
 query's selection and update goes into the unit's timing (``query_select_seconds``,
