@@ -171,7 +171,7 @@ def test_every_interaction_type_in_the_browser(tmp_path, browser, shots, domain)
                 _, kind, _ = _wait_query(page, k)
                 seen.append(kind)
                 assert page.locator("#belief .bars rect.bar").count() > 0  # what the robot believes
-                assert f"Query {k} of {queries}" in page.inner_text("#progress")
+                assert f"Question {k} of {queries}" in page.inner_text("#progress")
                 _answer(page, domain, kind, shots if k == 1 else None, step=k)
             assert _wait_query(page) is None
         assert sorted(set(seen)) == ["binary", "correction", "demonstration", "preference"]
@@ -342,3 +342,33 @@ def test_two_participants_at_once_reach_only_their_own_session(tmp_path, browser
         assert _wait_query(b) is None
     finally:
         server.stop()
+
+
+def test_a_phone_sees_the_whole_question_answers_by_key_and_waits_for_pictures(tmp_path, browser, shots):
+    server = Server(tmp_path / "t.sqlite", "--study", "phone", "--domain", "lander", *SMALL, "--queries", "2",
+                    "--agent", "preferences-only", "--sessions", "1")
+    try:
+        page = browser.new_page(viewport={"width": 390, "height": 844}, device_scale_factor=2)
+        page.goto(server.links[0])
+        _wait_query(page, 1)
+        page.wait_for_function("document.body.dataset.ready === '1'", timeout=60_000)  # the animations loaded
+        assert page.evaluate("[...document.querySelectorAll('#query img')].every(i => i.complete)")
+        width = page.evaluate("document.documentElement.scrollWidth")
+        assert width <= 390, f"the page is {width} px wide on a 390 px phone"
+        assert "A does it better" in page.inner_text("#query") and "seed" not in page.inner_text("#query")
+        assert page.locator("#progressbar").count() == 1
+        page.screenshot(path=str(shots / "lander-phone.png"), full_page=True)
+        with page.expect_navigation(timeout=30_000):
+            page.keyboard.press("2")  # the second choice, by key
+        _wait_query(page, 2)
+    finally:
+        server.stop()
+    rows = [r for r in _records_of(tmp_path / "t.sqlite", "phone")]
+    assert rows
+
+
+def _records_of(db: Path, study: str) -> list[dict]:
+    from inquire_opt.teach.study import Store
+
+    store = Store(db)
+    return [a for s in store.sessions(study) for a in store.answers(s.token)]

@@ -16,13 +16,16 @@ _BASE = """<!doctype html>
 body{font-family:system-ui,sans-serif;margin:0;background:#f4f4f6;color:#222}
 header{background:#234;color:#fff;padding:10px 18px;display:flex;justify-content:space-between;align-items:center}
 main{display:flex;gap:18px;padding:14px 18px;flex-wrap:wrap}
-.card{background:#fff;border-radius:8px;padding:12px;box-shadow:0 1px 3px #0002}
-.ask{flex:3;min-width:420px}.belief{flex:1;min-width:320px}
+.card{background:#fff;border-radius:8px;padding:12px;box-shadow:0 1px 3px #0002;box-sizing:border-box;max-width:100%}
+.ask{flex:3;min-width:min(420px,100%)}.belief{flex:1;min-width:min(320px,100%)}
+.progressbar{height:6px;background:#dde}.progressbar div{height:6px;background:#2a6}
+.option svg,.option img{max-width:100%;height:auto}
+@media (max-width:600px){main{padding:8px;gap:8px}header{flex-direction:column;align-items:flex-start;gap:4px}.card{padding:8px}.options{gap:6px}}
 .options{display:flex;gap:14px;flex-wrap:wrap}.option{text-align:center}
 button{font-size:15px;padding:7px 14px;margin:6px 4px;border-radius:6px;border:1px solid #567;background:#eef;cursor:pointer}
 button.primary{background:#2a6;color:#fff;border-color:#185}
 button:disabled{opacity:.4;cursor:not-allowed} .loading .ask button,.sending .ask button{pointer-events:none;opacity:.45} button.skip{background:#fff;color:#555;border-color:#aaa}
-.choices{margin-top:8px} b.letter{font-size:16px}
+.choices{margin-top:8px} .hint{font-size:12px;color:#777;margin:2px 4px} b.letter{font-size:16px}
 .error{color:#b00;font-weight:bold;min-height:1.2em}.prompt{font-size:18px;margin:4px 0 10px}
 table.sliders td{padding:0 2px;text-align:center;font-size:11px} input[type=range]{width:70px}
 .vertical input[type=range]{writing-mode:vertical-lr;direction:rtl;width:18px;height:80px}
@@ -34,7 +37,8 @@ table.list td,table.list th{padding:3px 8px;border-bottom:1px solid #ddd;font-si
 
 _QUERY = """{% extends "base" %}{% block body %}
 <header><b>Teach the robot ({{ domain }})</b>
-<span id="progress">Query {{ k }} of {{ total }} &middot; <span id="remaining">{{ remaining }}</span> more after this one</span></header>
+<span id="progress">Question {{ k }} of {{ total }} &middot; <span id="remaining">{{ remaining }}</span> more after this one</span></header>
+<div class="progressbar" id="progressbar" role="progressbar" aria-valuemin="0" aria-valuemax="{{ total }}" aria-valuenow="{{ k - 1 }}"><div style="width:{{ (100 * (k - 1) / total)|round(1) }}%"></div></div>
 <main id="query" class="loading" data-k="{{ k }}" data-interaction="{{ name }}" data-fingerprint="{{ fingerprint }}">
 <section class="card ask">
 <p class="prompt" id="prompt">{{ prompt }}</p>
@@ -65,6 +69,12 @@ async function send(payload) {
   document.body.dataset.sent = "1"; location.reload();
 }
 document.querySelectorAll("[data-answer]").forEach(b => b.addEventListener("click", () => send(JSON.parse(b.dataset.answer))));
+// keyboard: 1, 2, ... press the choice buttons in order (a person answering many comparisons)
+document.addEventListener("keydown", ev => {
+  if (ev.target.tagName === "INPUT" || ev.ctrlKey || ev.metaKey || ev.altKey) return;
+  const choices = [...document.querySelectorAll("button.choice")], n = parseInt(ev.key, 10);
+  if (n >= 1 && n <= choices.length) { ev.preventDefault(); choices[n - 1].click(); }
+});
 function controls() {
   if (EDITOR.kind === "point") return window.POINT || null;
   const u = []; for (let s = 0; s < EDITOR.segments; s++) u.push(EDITOR.channels.map(() => 0));

@@ -195,12 +195,13 @@ class LanderView(_Sliders):
 
     def state_picture(self, state, media):
         zero = Trajectory(phi=np.ones(4), state=state, controls=np.zeros((self.domain.n_segments, 2)))
-        return "reset seed " + str(state) + " (engines off shown):<br>" + self.picture(zero, media)
+        return "the lander falling with its engines off, from this start:<br>" + self.picture(zero, media)
 
     def describe(self, traj):
         with self.lock:
             phi, obs, outcome = self.domain.rollout(traj.state, np.asarray(traj.controls))
-        return f"{outcome} after {len(obs) - 1} frames, ends {np.linalg.norm(obs[-1, :2]):.2f} from the pad"
+        seconds = (len(obs) - 1) / 50.0  # gymnasium's lander runs at 50 frames per second
+        return f"{outcome} after {seconds:.1f} s, {np.linalg.norm(obs[-1, :2]):.2f} from the pad"
 
 
 class PizzaView(View):

@@ -48,7 +48,8 @@ CHOICE = Widget("choice", """
 <div class="options">{% for pic in pictures %}<div class="option" id="option-{{ loop.index0 }}">
 {% if pictures|length > 1 %}<b class="letter">{{ letters[loop.index0] }}</b><br>{% endif %}{{ pic|safe }}</div>{% endfor %}</div>
 <div class="choices">{% for label in labels %}<button class="primary choice" id="choice-{{ loop.index0 }}"
- data-answer='{"choice": {{ loop.index0 }}}'>{{ label }}</button>{% endfor %}</div>
+ data-answer='{"choice": {{ loop.index0 }}}' title="key {{ loop.index }}">{{ label }}</button>{% endfor %}</div>
+<p class="hint">Keys 1{% if labels|length > 1 %} to {{ labels|length }}{% endif %} answer too.</p>
 """)
 
 EDITOR = Widget("editor", """
