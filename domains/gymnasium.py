@@ -10,8 +10,8 @@ function does not (use the string forms for parallel campaigns).
 
 - **States** are reset seeds: ``env.reset(seed=s)``.
 - **A trajectory** is the control sequence from that state, piecewise constant over ``segments``
-  segments of the ``horizon`` steps (default: the environment's ``max_episode_steps``;
-  segments default to ``ceil(horizon / 25)`` between 1 and 10).  Controls ``U`` (S, k): for a
+  segments of the ``horizon`` steps (default: the environment's ``max_episode_steps``; a longer
+  horizon lifts the time limit to it; segments default to ``ceil(horizon / 25)`` between 1 and 10).  Controls ``U`` (S, k): for a
   ``Box`` action space ``U in [-1, 1]`` mapped affinely onto its bounds; for ``Discrete`` (k = 1)
   and 1-D ``MultiDiscrete`` spaces the integers ``0 .. n - 1`` (the action is ``start + U``).
   Any other space is refused, naming it.  An episode ends at the horizon or when the
@@ -118,6 +118,11 @@ class GymnasiumDomain(Domain):
         probe = self._make(None)
         self.controls = controls_for(probe.action_space)
         self.horizon = default_horizon(probe) if horizon is None else positive_int("gymnasium option horizon", horizon, 1)
+        limit = getattr(getattr(probe, "spec", None), "max_episode_steps", None)
+        if isinstance(env, str) and limit is not None and self.horizon > limit:  # TimeLimit would cut it short
+            probe.close()
+            self._make = env_factory(env, {**(env_options or {}), "max_episode_steps": self.horizon})
+            probe = self._make(None)
         self.segments = default_segments(self.horizon) if segments is None else positive_int(
             "gymnasium option segments", segments, 1)
         if self.segments > self.horizon:

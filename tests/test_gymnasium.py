@@ -254,6 +254,13 @@ def test_make_domain_by_name_and_the_module_env_id_form():
     assert d.random_weights(np.random.default_rng(0)).shape == (4,)
 
 
+def test_a_horizon_beyond_the_time_limit_is_kept():
+    d = make_domain("gymnasium", env=f"{HERE}:InquireToyDiscrete-v0", features=f"{HERE}:toy_features", horizon=90,
+                    segments=3, **SMALL)  # registered with max_episode_steps=60
+    _, obs, act = d.rollout(0, np.ones((3, 1)))  # no push: the point never leaves the track
+    assert len(act) == 90 and len(obs) == 91
+
+
 def test_the_cli_runs_a_gymnasium_domain(tmp_path, capsys):
     out = tmp_path / "run"
     code = main(["run", "--domain", "gymnasium", "--domain-option", f"env={HERE}:InquireToyDiscrete-v0",
