@@ -111,7 +111,11 @@ def _get_json(url: str) -> dict:
 
 def _wait_query(page, k: int | None = None):
     """Wait for a query page (query k when given) or the final page; (k, type, fingerprint) or None."""
-    page.wait_for_selector("#query, #finished, #failed", timeout=60_000)
+    page.wait_for_selector("#query, #finished, #failed, #consent", timeout=60_000)
+    if page.locator("#consent").count():  # the study's consent page comes first: agree
+        with page.expect_navigation(timeout=30_000):
+            page.click("#agree")
+        page.wait_for_selector("#query, #finished, #failed", timeout=60_000)
     if page.locator("#failed").count():
         raise AssertionError(page.inner_text("#failed"))
     if page.locator("#finished").count():

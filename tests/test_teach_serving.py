@@ -93,7 +93,8 @@ def test_a_huge_body_is_refused_while_it_arrives_and_the_servers_memory_stays_bo
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
     with open(log, "w") as out:
         proc = subprocess.Popen([sys.executable, "-m", "inquire_opt.cli", "teach", "--db", str(tmp_path / "s.sqlite"),
-                                 "--domain", "pizza", "-N", "12", "-M", "8", "--queries", "2", "--port", str(port)],
+                                 "--domain", "pizza", "-N", "12", "-M", "8", "--queries", "2", "--port", str(port),
+                                 "--consent", "none"],
                                 stdout=out, stderr=subprocess.STDOUT, env=env)
     try:
         link = None
@@ -219,3 +220,47 @@ def test_the_export_neutralises_formulas_and_counts_compute_time_from_the_previo
     assert all(float(r["compute_seconds"]) >= 0 for r in rows if r["query"] == "2")
     answers = (tmp_path / "export" / "answers.csv").read_text()
     assert ",=HYPERLINK" not in answers and "'=HYPERLINK" in answers
+
+
+def test_a_study_with_consent_starts_with_it_and_ends_with_thanks_and_a_code(tmp_path):
+    store = Store(tmp_path / "s.sqlite")
+    store.create_study("c", study_config("lander", agents=("binary-only",), **{**SMALL, "n_queries": 1}))
+    store.set_texts("c", {"consent": "I agree to <b>this</b>.", "completion_code": "XK-42", "hide_belief": True,
+                          "thanks": "Thanks a lot."})
+    token = store.create_session("c").token
+    with pytest.raises(Exception, match="unknown study text"):
+        store.set_texts("c", {"consnet": "typo"})
+    with TestClient(create_app(store, wait_seconds=60.0)) as client:
+        page = client.get(f"/s/{token}").text
+        assert 'id="consent"' in page and "I agree to &lt;b&gt;this&lt;/b&gt;." in page  # escaped
+        assert "pad between the two flags" in page  # the default instructions: the lander's goal
+        refused = client.post(f"/s/{token}/answer", json={"query": 1, "choice": 1})
+        assert refused.status_code == 409 and "agree" in refused.json()["error"]
+        assert client.post(f"/s/{token}/consent", follow_redirects=False).status_code == 303
+        page = client.get(f"/s/{token}").text
+        assert 'id="query"' in page and 'id="belief"' not in page  # hidden, as the study asks
+        assert client.post(f"/s/{token}/answer", json={"query": 1, "choice": 1}).status_code == 200
+        page = client.get(f"/s/{token}").text
+        assert 'id="finished"' in page and "XK-42" in page and "Thanks a lot." in page
+    assert store.consented(token) is not None
+
+
+def test_the_start_command_sets_the_texts_and_keeps_them_on_a_rerun(tmp_path, monkeypatch):
+    from inquire_opt.cli.parser import build_parser
+    from inquire_opt.teach import cli as teach_cli
+
+    monkeypatch.setattr("uvicorn.run", lambda *a, **k: None)
+    consent = tmp_path / "consent.txt"
+    consent.write_text("You agree to take part.\n", encoding="utf-8")
+    db = str(tmp_path / "s.sqlite")
+    base = ["teach", "--db", db, "--study", "t", "--domain", "pizza", "-N", "12", "-M", "8", "--queries", "2"]
+    parser = build_parser()
+    assert teach_cli.teach_command(parser.parse_args(base)) == 0
+    assert Store(db).texts("t")["consent"].startswith("This study records")  # the default consent
+    assert teach_cli.teach_command(parser.parse_args([*base, "--consent", str(consent), "--completion-code", "Z9"])) == 0
+    assert teach_cli.teach_command(parser.parse_args(base)) == 0  # a rerun without them keeps them
+    assert Store(db).texts("t") == {"consent": "You agree to take part.", "completion_code": "Z9"}
+    assert teach_cli.teach_command(parser.parse_args([*base, "--consent", "none"])) == 0
+    assert Store(db).texts("t")["consent"] == ""
+    with pytest.raises(Exception, match="cannot read"):
+        teach_cli.teach_command(parser.parse_args([*base, "--thanks", str(tmp_path / "missing.txt")]))

@@ -10,6 +10,7 @@ Routes (``TOKEN``: a participant's link token; ``RTOKEN``: the study's researche
 
     GET  /s/TOKEN                the pending query (or a progress page while the robot computes)
     GET  /s/TOKEN/status         JSON: ready, phase, answered, total, done, error
+    POST /s/TOKEN/consent        the participant agrees (a study with a consent text shows it first)
     POST /s/TOKEN/answer         JSON answer to the pending query -> 200, or 4xx {"error": ...}
     POST /s/TOKEN/preview        JSON controls -> the re-simulated trajectory's picture
     GET  /s/TOKEN/media/KEY.webp a trajectory's animation (lander), for this session only
@@ -181,7 +182,8 @@ def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> 
         shared, view = teach.study(runner.session.study)
         return runner, shared, view
 
-    def query_page(runner: SessionRunner, shared: StudyShared, view: View, pending: Pending) -> str:
+    def query_page(runner: SessionRunner, shared: StudyShared, view: View, pending: Pending, *,
+                   show_belief: bool = True) -> str:
         token, q = runner.token, pending.query
         kind, widget = q.kind, widget_of(q.kind)
         media = lambda traj: teach.media_url(token, traj)  # noqa: E731
@@ -201,7 +203,7 @@ def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> 
             name=kind.name, prompt=kind.prompt or f"Answer this {kind.label or kind.name}.",
             widget_html=templates.from_string(widget.template).render(**context),
             widget_script=templates.from_string(widget.script).render(**context) if widget.script else "",
-            editor=context["editor"], start=context["start"], fingerprint=fingerprint(q),
+            editor=context["editor"], start=context["start"], fingerprint=fingerprint(q), show_belief=show_belief,
             bars=_bars(view, pending), best=view.picture(pending.best, media, scale=scale), base=f"{prefix}/s/{token}")
 
     def session_page(request: Request) -> Response:
@@ -209,15 +211,29 @@ def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> 
             runner, shared, view = session_of(request)
         except AnswerError as exc:
             return HTMLResponse(f"<h1>{exc.message}</h1>", status_code=exc.status)
+        texts = store.texts(runner.session.study)
+        if texts.get("consent") and store.consented(runner.token) is None and not runner.done:
+            return HTMLResponse(templates.get_template("consent").render(
+                total=runner.k_total, consent=texts["consent"], base=f"{prefix}/s/{runner.token}",
+                instructions=texts.get("instructions") or default_instructions(view, runner.k_total)))
         runner.wait_ready(teach.wait_seconds)
         pending = runner.pending
         if pending is not None and not runner.done:
             store.mark_viewed(runner.token, pending.k)
-            return HTMLResponse(query_page(runner, shared, view, pending))
+            return HTMLResponse(query_page(runner, shared, view, pending, show_belief=not texts.get("hide_belief")))
         html = templates.get_template("wait").render(
             answered=runner.answered, total=runner.k_total, done=runner.done, error=runner.error, phase=runner.phase,
-            base=f"{prefix}/s/{runner.token}")
+            base=f"{prefix}/s/{runner.token}", thanks=texts.get("thanks", ""),
+            completion_code=texts.get("completion_code", ""))
         return HTMLResponse(html)
+
+    def consent(request: Request) -> Response:
+        try:
+            runner, _, _ = session_of(request)
+        except AnswerError as exc:
+            return _error(exc.status, exc.message)
+        store.consent(runner.token)
+        return RedirectResponse(f"{public}/s/{runner.token}", status_code=303)
 
     def status(request: Request) -> Response:
         try:
@@ -233,6 +249,8 @@ def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> 
     async def answer(request: Request) -> Response:
         try:
             runner, shared, view = session_of(request)
+            if store.texts(runner.session.study).get("consent") and store.consented(runner.token) is None:
+                raise AnswerError(409, "agree to take part first (reload the page)")
             k, saved = parse_body(await _json_body(request))
 
             def check(pending: Pending):
@@ -332,6 +350,7 @@ def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> 
         Route("/s/{token}", session_page),
         Route("/s/{token}/status", status),
         Route("/s/{token}/answer", answer, methods=["POST"]),
+        Route("/s/{token}/consent", consent, methods=["POST"]),
         Route("/s/{token}/preview", preview, methods=["POST"]),
         Route("/s/{token}/media/{key}.webp", media),
         Route("/r/{rtoken}", researcher),
@@ -376,3 +395,16 @@ def _editor_context(teach: TeachApp, token: str, shared: StudyShared, view: View
         else:
             out["preview"] = view.picture(view.make(q.state, out["start"]), media, scale=scale)
     return out
+
+
+#: what the study asks of the participant when the researcher gives no consent text of their own
+DEFAULT_CONSENT = ("This study records your answers and how long each one takes; it records no name and nothing "
+                   "else about you. You can stop at any time by closing this page, and you may skip any question.")
+
+
+def default_instructions(view: View, total: int) -> str:
+    """The default instructions: the task's goal in plain words (the view's) and how to answer."""
+    return (f"{view.goal}\n\nYou will answer {total} questions. Each shows one or more ways the robot could do the "
+            "task and asks you about them: which is better, whether one is good, or to show or improve one. "
+            "Answer by what you think does the task best; there are no wrong answers. If you cannot answer a "
+            "question, skip it.")

@@ -54,6 +54,15 @@ def add_parser(sub) -> argparse.ArgumentParser:
                             "(default 1), so running the command again adds none")
     teach.add_argument("--host", default="127.0.0.1", help="address to bind; anything but loopback exposes the study")
     teach.add_argument("--port", type=int, default=8765)
+    teach.add_argument("--consent", default=None, metavar="FILE",
+                       help="the consent text participants agree to before the first question (a text file; "
+                            "default: a short statement of what is recorded); --consent none shows no consent page")
+    teach.add_argument("--instructions", default=None, metavar="FILE",
+                       help="the instructions shown with the consent (default: the task's goal and how to answer)")
+    teach.add_argument("--thanks", default=None, metavar="FILE", help="the text of the thank-you page")
+    teach.add_argument("--completion-code", default=None, help="a code the thank-you page shows (crowd studies)")
+    teach.add_argument("--hide-belief", action="store_true", default=None,
+                       help="do not show participants what the robot believes")
     teach.add_argument("--base-url", default=None, help="the public address of the links, e.g. behind a reverse "
                        "proxy https://study.example.org/inquire (default http://HOST:PORT)")
     teach.add_argument("--terminal", action="store_true",
@@ -118,6 +127,31 @@ def teach_command(args: argparse.Namespace) -> int:
     return _serve(args, Store)
 
 
+def _read_text(option: str, path: str) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8").strip()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigurationError(f"{option}: cannot read {path!r} as UTF-8 text ({exc})") from None
+
+
+def _texts(args, known: dict) -> dict:
+    """The study's participant texts: those given now over those it had (a new study: the default
+    consent)."""
+    from inquire_opt.teach.app import DEFAULT_CONSENT
+
+    texts = dict(known) if known else {"consent": DEFAULT_CONSENT}
+    if args.consent is not None:
+        texts["consent"] = "" if args.consent.lower() == "none" else _read_text("--consent", args.consent)
+    for key, option in (("instructions", "--instructions"), ("thanks", "--thanks")):
+        if getattr(args, key) is not None:
+            texts[key] = _read_text(option, getattr(args, key))
+    if args.completion_code is not None:
+        texts["completion_code"] = args.completion_code
+    if args.hide_belief:
+        texts["hide_belief"] = True
+    return texts
+
+
 def _base_url(args) -> str:
     """The public address of the links: ``--base-url`` (behind a reverse proxy), else host and port;
     links are never built from a request's Host header."""
@@ -144,6 +178,7 @@ def _serve(args, Store) -> int:
         config = _config(args)
         name = args.study or config.domain.replace(":", "-").replace("/", "-")
     rtoken = store.create_study(name, config)
+    store.set_texts(name, _texts(args, store.texts(name)))
     if args.sessions is not None and args.sessions < 0:
         raise ConfigurationError(f"--sessions must be >= 0, got {args.sessions}")
     wanted = 1 if args.sessions is None else args.sessions  # the start command is idempotent: N sessions in all

@@ -25,7 +25,7 @@ main{display:flex;gap:18px;padding:14px 18px;flex-wrap:wrap}
 button{font-size:15px;padding:7px 14px;margin:6px 4px;border-radius:6px;border:1px solid #567;background:#eef;cursor:pointer}
 button.primary{background:#2a6;color:#fff;border-color:#185}
 button:disabled{opacity:.4;cursor:not-allowed} .loading .ask button,.sending .ask button{pointer-events:none;opacity:.45} button.skip{background:#fff;color:#555;border-color:#aaa}
-.choices{margin-top:8px} .hint{font-size:12px;color:#777;margin:2px 4px} b.letter{font-size:16px}
+.choices{margin-top:8px} .hint{font-size:12px;color:#777;margin:2px 4px} .text{white-space:pre-line;max-width:60em} b.letter{font-size:16px}
 .error{color:#b00;font-weight:bold;min-height:1.2em}.prompt{font-size:18px;margin:4px 0 10px}
 table.sliders td{padding:0 2px;text-align:center;font-size:11px} input[type=range]{width:70px}
 .vertical input[type=range]{writing-mode:vertical-lr;direction:rtl;width:18px;height:80px}
@@ -46,10 +46,10 @@ _QUERY = """{% extends "base" %}{% block body %}
 <p><button id="skip" class="skip" data-answer='{"skip": true}'>Skip this question</button></p>
 <p class="error" id="error"></p>
 </section>
-<section class="card belief" id="belief"><h3>What the robot believes</h3>
+{% if show_belief %}<section class="card belief" id="belief"><h3>What the robot believes</h3>
 <p>Learned weights (green: wants more of it, red: less):</p>{{ bars|safe }}
 <p>Its best trajectory among the candidates so far:</p><div id="best">{{ best|safe }}</div>
-<p style="font-size:12px;color:#666">answered {{ k - 1 }} of {{ total }}</p></section>
+<p style="font-size:12px;color:#666">answered {{ k - 1 }} of {{ total }}</p></section>{% endif %}
 </main>
 <script>
 const BASE = {{ base|tojson }}, K = {{ k }}, EDITOR = {{ editor|tojson }};
@@ -132,7 +132,10 @@ _WAIT = """{% extends "base" %}{% block body %}
 <header><b>Teach the robot</b><span>{{ answered }} of {{ total }} answered</span></header>
 <main><section class="card ask" id="waiting">
 {% if error %}<p class="error" id="failed">This session stopped with an error: {{ error }}. Please tell the researcher.</p>
-{% elif done %}<h2 id="finished">Thank you: all {{ total }} queries answered.</h2><p>You can close this page.</p>
+{% elif done %}<h2 id="finished">Thank you: all {{ total }} questions answered.</h2>
+<div class="text" id="thanks">{{ thanks }}</div>
+{% if completion_code %}<p>Your completion code: <b id="completion-code">{{ completion_code }}</b></p>{% endif %}
+<p>You can close this page.</p>
 {% else %}<p><span class="spinner"></span> The robot is thinking: <span id="phase">{{ phase }}</span>...</p>
 <script>
 const BASE = {{ base|tojson }};
@@ -157,8 +160,18 @@ N = {{ config.n_trajectories }}, M = {{ config.n_weights }}, seed {{ config.seed
 <p>Costs: {{ config.costs }}; agents: {{ config.agents|join(", ") }}. Export with <code>inquire-opt teach export {{ study }}</code>.</p>
 </section></main>{% endblock %}"""
 
+_CONSENT = """{% extends "base" %}{% block body %}
+<header><b>Teach the robot</b><span>{{ total }} questions</span></header>
+<main><section class="card ask" id="consent">
+<h2>Before you start</h2>
+<div class="text" id="instructions">{{ instructions }}</div>
+<h3>Consent</h3>
+<div class="text" id="consent-text">{{ consent }}</div>
+<form method="post" action="{{ base }}/consent"><button class="primary" id="agree">I agree: start</button></form>
+</section></main>{% endblock %}"""
+
 _INDEX = """{% extends "base" %}{% block body %}<header><b>inquire-opt teach</b></header>
 <main><section class="card ask"><p>Open the session link the researcher gave you.</p></section></main>{% endblock %}"""
 
 templates = Environment(loader=DictLoader({"base": _BASE, "query": _QUERY, "wait": _WAIT, "researcher": _RESEARCHER,
-                                           "index": _INDEX}), autoescape=select_autoescape(default=True))
+                                           "index": _INDEX, "consent": _CONSENT}), autoescape=select_autoescape(default=True))

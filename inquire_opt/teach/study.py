@@ -15,6 +15,9 @@ Tables::
     sessions (token, study, run, agent, label, created, finished, records JSON, timing JSON)
     answers  (token, k, interaction, answer JSON, ready_at, viewed_at, answered_at)
     shown    (token, k, ready_at, viewed_at): when query k was first ready and first seen
+    texts    (study, texts JSON): the researcher's consent, instructions, thank-you text,
+             completion code and whether to hide what the robot believes
+    consents (token, at): when the participant agreed (the questions start after it)
 """
 
 from __future__ import annotations
@@ -46,7 +49,12 @@ CREATE TABLE IF NOT EXISTS answers (token TEXT NOT NULL REFERENCES sessions(toke
                                     viewed_at REAL, answered_at REAL NOT NULL, PRIMARY KEY (token, k));
 CREATE TABLE IF NOT EXISTS shown (token TEXT NOT NULL, k INTEGER NOT NULL, ready_at REAL, viewed_at REAL,
                                   PRIMARY KEY (token, k));
+CREATE TABLE IF NOT EXISTS texts (study TEXT PRIMARY KEY REFERENCES studies(name), texts TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS consents (token TEXT PRIMARY KEY REFERENCES sessions(token), at REAL NOT NULL);
 """
+
+#: what a participant reads, set per study (``teach --consent FILE`` and the like); empty: the defaults
+TEXT_KEYS = ("consent", "instructions", "thanks", "completion_code", "hide_belief")
 
 
 def new_token() -> str:
@@ -199,6 +207,24 @@ class Store:
     def mark_ready(self, token: str, k: int) -> None:
         """Query ``k`` is computed and can be shown (the first time counts)."""
         self._write("INSERT OR IGNORE INTO shown (token, k, ready_at) VALUES (?, ?, ?)", (token, k, time.time()))
+
+    def set_texts(self, study: str, texts: dict) -> None:
+        """The participant's texts of ``study`` (keys of :data:`TEXT_KEYS`; others are an error)."""
+        unknown = sorted(set(texts) - set(TEXT_KEYS))
+        if unknown:
+            raise ConfigurationError(f"unknown study text {unknown[0]!r}; known: {', '.join(TEXT_KEYS)}")
+        self._write("INSERT OR REPLACE INTO texts VALUES (?, ?)", (study, json.dumps(texts, sort_keys=True)))
+
+    def texts(self, study: str) -> dict:
+        found = self._rows("SELECT texts FROM texts WHERE study = ?", (study,))
+        return json.loads(found[0][0]) if found else {}
+
+    def consent(self, token: str) -> None:
+        self._write("INSERT OR IGNORE INTO consents VALUES (?, ?)", (token, time.time()))
+
+    def consented(self, token: str) -> float | None:
+        found = self._rows("SELECT at FROM consents WHERE token = ?", (token,))
+        return found[0][0] if found else None
 
     def mark_viewed(self, token: str, k: int) -> None:
         self._write("UPDATE shown SET viewed_at = ? WHERE token = ? AND k = ? AND viewed_at IS NULL",

@@ -51,6 +51,8 @@ class View:
     """Shows trajectories (``picture``) and builds a trajectory from a person's controls (``make``)."""
 
     editor: str | None = None  # "sliders", "point", or None (pick among alternatives)
+    #: the task's goal in plain words, for the participant's instructions
+    goal = "The robot is learning what a good way to do its task is, and you are its teacher."
 
     def __init__(self, domain: Domain) -> None:
         self.domain = domain
@@ -137,6 +139,8 @@ class _Sliders(View):
 
 
 class CurvesView(_Sliders):
+    goal = ("The robot steers a system of four quantities toward zero, its goal, and it should not spend more "
+            "effort than it must. Teach it how much each of these matters to you.")
     channels = ("u1", "u2", "u3", "u4")
 
     def __init__(self, domain):
@@ -166,6 +170,7 @@ class CurvesView(_Sliders):
 
 
 class LanderView(_Sliders):
+    goal = "The robot flies a lunar lander. It should come down gently and upright on the pad between the two flags."
     channels = ("main engine", "side engines")
 
     def __init__(self, domain):
@@ -205,6 +210,7 @@ class LanderView(_Sliders):
 
 
 class PizzaView(View):
+    goal = "The robot puts the next topping on a pizza. Teach it where a new topping looks best to you."
     editor = "point"
 
     def __init__(self, domain):
