@@ -55,7 +55,16 @@ def _check_decision(kind, r, block_bytes=G.DEFAULT_BLOCK_BYTES):
     rows = S.candidates(screen, bound)
     best = np.flatnonzero(exact == exact.max())
     assert np.isin(best, rows).all()  # every float64 best (ties too) is rescored
-    assert ws.last_screening is not None and ws.last_screening.rescored == len(rows)
+    rec = ws.last_screening
+    if len(rows) > S.CROWDED * len(v) and kind != "preference":  # too many candidates: the float64 pass ran
+        assert rec.rescored == rec.queries == len(v)
+        np.testing.assert_array_equal(v, exact)
+        return rec
+    if rec.rescored == rec.queries:  # preference: crowded by the rows the candidates need
+        assert F.pair_rows_cost(r.shape[0], rows) > S.CROWDED
+        np.testing.assert_array_equal(v, exact)
+        return rec
+    assert rec.rescored == len(rows)
     np.testing.assert_array_equal(v[rows], exact[rows])  # rescored values are float64's bit for bit
     others = np.setdiff1d(np.arange(len(v)), rows)
     assert np.all(v[others] < exact.max())  # screening values stay below the best
@@ -143,6 +152,23 @@ def test_paper_scale_screen_rescoring_few_and_within_bound():
     rec = _check_decision("correction", r)
     assert rec.fraction < 0.02, rec
     assert rec.margin < 5e-3
+
+
+@pytest.mark.parametrize("kind", ["correction", "preference", "binary"])
+def test_crowded_candidates_run_float64_and_rest_the_screen(kind):
+    """A collapsed belief (every sample equal: every gain 0) leaves every query a candidate:
+    the float64 pass runs, the next REST calls skip the float32 pass, then it screens again."""
+    rng = np.random.default_rng(9)
+    phi = unit_rows(rng.standard_normal((30, 4)))
+    r = G.reward_matrix(phi, np.repeat(unit_rows(rng.standard_normal((1, 4))), 8, axis=0), 20.0)
+    exact = KERNELS[kind](r)
+    ws = G.GainWorkspace(precision="float32-screened")
+    seen = []
+    for _ in range(S.REST + 2):
+        np.testing.assert_array_equal(KERNELS[kind](r, ws), exact)
+        seen.append(None if ws.last_screening is None else ws.last_screening.rescored)
+    queries = len(exact)
+    assert seen == [queries] + [None] * S.REST + [queries]
 
 
 def test_float32_log_and_exp_are_within_the_assumed_four_ulps():

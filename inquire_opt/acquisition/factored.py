@@ -16,7 +16,8 @@ from inquire_opt.acquisition._blocks import scatter_triu as _scatter_triu
 from inquire_opt.acquisition._blocks import xlogx
 from inquire_opt.errors import ConfigurationError
 
-__all__ = ["FACTORED_RANGE", "KERNELS", "factor", "pick", "correction_gains_factored", "preference_gains_factored"]
+__all__ = ["FACTORED_RANGE", "KERNELS", "factor", "pick", "correction_gains_factored", "preference_gains_factored",
+           "pair_rows", "pair_rows_cost"]
 
 
 #: largest per-column spread of R (max - min) for which the factored kernels are used:
@@ -98,8 +99,7 @@ def preference_gains_factored(u: np.ndarray, log_u: np.ndarray, ws, pairs=None) 
             i1 = min(n - 1, i0 + b)
             _scatter_triu(out, n, i0, _preference_rows(u, a, au, ws, i0, i1, i0, i1, log_m))
         return out
-    starts = np.arange(n - 1) * (2 * n - np.arange(n - 1) - 1) // 2  # triu index of pair (i, i + 1)
-    rows = np.searchsorted(starts, pairs, side="right") - 1
+    starts, rows = pair_rows(n, pairs)
     out = np.empty(len(pairs))
     for i in np.unique(rows):
         i0 = i // b * b
@@ -107,6 +107,19 @@ def preference_gains_factored(u: np.ndarray, log_u: np.ndarray, ws, pairs=None) 
         mine = rows == i
         out[mine] = values[pairs[mine] - starts[i] + i - i0]  # pair (i, j) is column j - i0 - 1
     return out
+
+
+def pair_rows(n: int, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The triu index of each row's first pair (i, i + 1), and the row i of every pair."""
+    starts = np.arange(n - 1) * (2 * n - np.arange(n - 1) - 1) // 2
+    return starts, np.searchsorted(starts, pairs, side="right") - 1
+
+
+def pair_rows_cost(n: int, pairs: np.ndarray) -> float:
+    """The share of the whole preference pass that rescoring ``pairs`` costs: its rows are
+    computed whole, row i over about n - i columns."""
+    rows = np.unique(pair_rows(n, pairs)[1])
+    return float(np.sum(n - rows)) / (n * (n + 1) / 2 - 1)
 
 
 def _preference_rows(u, a, au, ws, i0: int, i1: int, lo: int, hi: int, log_m: float) -> np.ndarray:

@@ -45,6 +45,7 @@ from inquire_opt.acquisition.factored import (
     FACTORED_RANGE,
     KERNELS,
     correction_gains_factored as _correction_gains_factored,
+    pair_rows_cost as _pair_rows_cost,
     pick as _pick,
     preference_gains_factored as _preference_gains_factored,
 )
@@ -103,6 +104,7 @@ class GainWorkspace:
         self.block_bytes = int(block_bytes)
         self.precision = precision
         self.last_screening: screening.Screening | None = None
+        self.screen_rest: dict[str, int] = {}  # kernel -> float64 calls left before screening again
         self._buffers: dict[str, np.ndarray] = {}
 
     def get(self, name: str, shape: tuple[int, ...], dtype=np.float64) -> np.ndarray:
@@ -146,7 +148,7 @@ def gain_from_log_probabilities(log_p: np.ndarray, workspace: GainWorkspace | No
         return _dense_gains(log_p)
     _, c, m = log_p.shape
     bound = screening.dense_bound(c, m) + screening.dense_bound(c, m, float64=True)
-    return screening.decide(workspace, "dense", dense_screen(log_p), bound,
+    return screening.decide(workspace, "dense", lambda: (dense_screen(log_p), bound),
                             lambda rows: _dense_gains(log_p[rows]), lambda: _dense_gains(log_p))
 
 
@@ -269,10 +271,13 @@ def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
     if f32 is None:
         return _correction_gains_factored(*factored, ws)
     n, m = r.shape
-    screen, h, kt = correction_screen(f32, ws)
-    bound = screening.correction_bound(n, m, f32.spread, h=h, kt=kt) + screening.correction_bound(
-        n, m, f32.spread, float64=True)
-    return screening.decide(ws, "correction", screen, bound,
+
+    def screen():
+        values, h, kt = correction_screen(f32, ws)
+        bound = screening.correction_bound(n, m, f32.spread, h=h, kt=kt)
+        return values, bound + screening.correction_bound(n, m, f32.spread, float64=True)
+
+    return screening.decide(ws, "correction", screen,
                             lambda rows: _correction_gains_factored(*factored, ws, rows=rows),
                             lambda: _correction_gains_factored(*factored, ws))
 
@@ -295,11 +300,13 @@ def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
     f32 = factor32(*factored) if screens else None
     if f32 is None:
         return _preference_gains_factored(*factored, ws)
+    n = r.shape[0]
     m = r.shape[1]
     bound = screening.preference_bound(m, f32.spread) + screening.preference_bound(m, f32.spread, float64=True)
-    return screening.decide(ws, "preference", preference_screen(f32, ws), bound,
+    return screening.decide(ws, "preference", lambda: (preference_screen(f32, ws), bound),
                             lambda pairs: _preference_gains_factored(*factored, ws, pairs=pairs),
-                            lambda: _preference_gains_factored(*factored, ws))
+                            lambda: _preference_gains_factored(*factored, ws),
+                            cost=lambda pairs: _pair_rows_cost(n, pairs))
 
 
 def _checked(kernel):

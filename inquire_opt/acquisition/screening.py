@@ -107,6 +107,10 @@ PRECISIONS = ("float32-screened", "float64")
 FLOAT32_RANGE = 80.0
 #: a bound above this many nats screens nothing worth the float32 pass: float64 instead
 SCREEN_LIMIT = 0.05
+#: candidates costing more than this share of the float64 pass: the float64 pass runs instead ...
+CROWDED = 0.3
+#: ... and the next REST calls of that kernel on the workspace skip the float32 pass
+REST = 3
 U32 = 2.0**-24
 U64 = 2.0**-53
 LOG_RELATIVE = 8.0  # float32 log: 4 ulps <= 8u relative
@@ -186,18 +190,32 @@ def candidates(screen: np.ndarray, bound: float) -> np.ndarray:
 def decide(
     workspace,
     kernel: str,
-    screen: np.ndarray | None,
-    bound: float,
+    screen: Callable[[], tuple[np.ndarray, float]],
     rescore: Callable[[np.ndarray], np.ndarray],
     full: Callable[[], np.ndarray],
+    cost: Callable[[np.ndarray], float] | None = None,
 ) -> np.ndarray:
-    """The screened result: ``screen`` (float64 array of float32 values) with the float64
-    values ``rescore(rows)`` written over the candidates; or ``full()`` (the float64 kernel)
-    when there is no usable screen.  Records a :class:`Screening` on ``workspace.last_screening``."""
-    if screen is None or not (bound <= SCREEN_LIMIT) or not np.all(np.isfinite(screen)):
-        workspace.last_screening = None
+    """The screened result: the screening values (float64 array of float32 values) and
+    their bound from ``screen()``, with the float64 values ``rescore(rows)`` written over
+    the candidates; or ``full()`` (the float64 kernel, exact everywhere) when the screen is
+    unusable, or when the candidates would cost more than :data:`CROWDED` of it
+    (``cost(rows)``, default their share of the queries: a collapsed belief leaves every
+    gain within the margin); then the next :data:`REST` calls of this kernel on
+    ``workspace`` skip the float32 pass before trying again.  Records a
+    :class:`Screening` on ``workspace.last_screening`` (``rescored`` = all queries when
+    the float64 pass ran, None when no screen was computed)."""
+    rest = workspace.screen_rest
+    if rest.get(kernel, 0) > 0:
+        rest[kernel] -= 1
         return full()
-    rows = candidates(screen, bound)
-    screen[rows] = rescore(rows)
-    workspace.last_screening = Screening(kernel, len(screen), len(rows), 2.0 * bound)
-    return screen
+    values, bound = screen()
+    if not (bound <= SCREEN_LIMIT) or not np.all(np.isfinite(values)):
+        return full()
+    rows = candidates(values, bound)
+    if (cost(rows) if cost is not None else len(rows) / len(values)) > CROWDED:
+        rest[kernel] = REST
+        workspace.last_screening = Screening(kernel, len(values), len(values), 2.0 * bound)
+        return full()
+    values[rows] = rescore(rows)
+    workspace.last_screening = Screening(kernel, len(values), len(rows), 2.0 * bound)
+    return values
