@@ -28,8 +28,11 @@ from inquire_opt.teachers.oracle import OracleTeacher  # noqa: E402
 from inquire_opt.testing import check_domain  # noqa: E402
 
 NAMES = DOMAINS.names()
+#: the same, with the gymnasium adapter's slow simulations (Pendulum, ~1 min each under load) marked slow:
+#: tests/test_gymnasium.py covers the adapter's optimiser and oracle at a small size by default
+NAMES_SLOW_GYM = [pytest.param(n, marks=pytest.mark.slow) if n == "gymnasium" else n for n in NAMES]
 #: sample sizes for the "better than random" checks (Lunar Lander rollouts cost ~3 ms)
-BIG = {"lander": 150}
+BIG = {"lander": 150, "gymnasium": 150}  # their rollouts are real simulations
 _CACHE: dict = {}
 
 
@@ -80,7 +83,7 @@ def test_determinism_under_a_seed(name):
     np.testing.assert_array_equal(d.optimal_trajectory(sa, w, rng(1)).phi, d.optimal_trajectory(sb, w, rng(2)).phi)
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", NAMES_SLOW_GYM)
 def test_optimiser_beats_a_large_random_sample(name):
     d = domain(name)
     g = rng(3)
@@ -95,7 +98,7 @@ def test_optimiser_beats_a_large_random_sample(name):
         assert best.phi.shape == (d.dim,) and np.all(np.isfinite(best.phi))
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", NAMES_SLOW_GYM)
 def test_oracle_corrections_and_demonstrations(name):
     d = domain(name)
     g = rng(4)
@@ -131,7 +134,7 @@ def test_oracle_corrections_and_demonstrations(name):
 @pytest.mark.parametrize("name", [n for n in NAMES if n != "parameter-estimation"])
 def test_bad_state_and_weights_raise_clear_errors(name):
     d = domain(name)
-    bad = {"lds": np.full(4, 1e3), "pizza": np.zeros((2, 2)), "lander": -1}[name]
+    bad = {"lds": np.full(4, 1e3), "pizza": np.zeros((2, 2)), "lander": -1, "gymnasium": -1}[name]
     with pytest.raises(ConfigurationError, match="state"):
         d.sample_trajectories(bad, 10, rng())
     with pytest.raises(ConfigurationError, match="state"):
