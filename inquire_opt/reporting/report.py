@@ -111,7 +111,7 @@ def check_report(records: Sequence[Mapping], *, n_queries: int | None = None, fi
 def report_campaign(folder, records: Sequence[Mapping], timings: Sequence[Mapping]) -> dict:
     """The ``finish`` of :func:`inquire_opt.run_campaign` that ``inquire-opt reproduce`` uses:
     the campaign's tables, figures, ``records.csv``, ``units.csv`` and ``times.csv`` in its
-    folder (``folder``: a :class:`CampaignFolder` or a path)."""
+    folder (``folder``: a :class:`~inquire_opt.running.store.CampaignFolder` or a path)."""
     path = Path(getattr(folder, "path", folder))
     configs = load_configs(path)
     k = max((c.get("n_queries", 0) for c in configs.values()), default=None)

@@ -2,12 +2,12 @@
 an interruption loses at most the unit in progress, and verified before they are resumed or
 reported.
 
-- :class:`RunFolder` (:mod:`inquire_opt.running.run_folder`): ``config.json`` with the
+- :class:`RunFolder` (``inquire_opt.running.run_folder``): ``config.json`` with the
   fingerprint of its settings, ``records.csv``, ``units.csv`` with a checksum of every
   finished unit's records, ``times.csv`` and the AUC tables;
-- :class:`CampaignFolder` (:mod:`inquire_opt.running.campaign_folder`): ``campaign.json``
+- :class:`CampaignFolder` (``inquire_opt.running.campaign_folder``): ``campaign.json``
   with the seal of its settings and one verified file per finished unit;
-- what both share, the integrity layer (:mod:`inquire_opt.running.integrity`): settings
+- what both share, the integrity layer (``inquire_opt.running.integrity``): settings
   fingerprints computed from the settings (never trusted from the file) with refusals that
   name what changed, record checksums, no import of code a folder names unless the user
   names it again, a dead writer's temporary files deleted, and :func:`provenance`.
