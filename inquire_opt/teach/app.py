@@ -37,6 +37,8 @@ from starlette.responses import HTMLResponse, JSONResponse, RedirectResponse, Re
 from starlette.routing import Route
 
 from inquire_opt.teach.answers import AnswerError, learner_answer, parse_body
+from inquire_opt.teach.bodies import MAX_BODY, MAX_DEPTH, bounded_body, json_body, json_depth  # noqa: F401
+from inquire_opt.teach.texts import DEFAULT_CONSENT, FAVICON, default_instructions  # noqa: F401
 from inquire_opt.teach.pages import templates
 from inquire_opt.teach.session import Pending, SessionRunner, StudyShared
 from inquire_opt.teach.study import Store
@@ -44,14 +46,6 @@ from inquire_opt.teach.views import View, make_view
 from inquire_opt.teach.widgets import widget_of
 
 __all__ = ["TeachApp", "create_app"]
-
-MAX_BODY = 64 * 1024
-#: the app's icon (a robot's head), so no page asks for a missing /favicon.ico
-FAVICON = (b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 16 16"><rect x="2" y="4" width="12" height="10" '
-           b'rx="2" fill="#234"/><circle cx="6" cy="9" r="1.5" fill="#fff"/><circle cx="10" cy="9" r="1.5" '
-           b'fill="#fff"/><rect x="7" y="1" width="2" height="3" fill="#234"/></svg>')
-#: the deepest nesting of arrays and objects an answer may have (a demonstration's controls: 2)
-MAX_DEPTH = 8
 
 
 def fingerprint(query) -> str:
@@ -119,53 +113,6 @@ class TeachApp:
 
 def _error(status: int, message: str) -> JSONResponse:
     return JSONResponse({"error": message}, status_code=status)
-
-
-async def _bounded_body(request: Request, limit: int = MAX_BODY) -> bytes:
-    """The request body, read no further than ``limit`` bytes (a larger one is a 413 while it
-    arrives, never held whole in memory)."""
-    declared = request.headers.get("content-length")
-    if declared is not None and declared.isdigit() and int(declared) > limit:
-        raise AnswerError(413, "the answer is too large")
-    chunks, size = [], 0
-    async for chunk in request.stream():
-        size += len(chunk)
-        if size > limit:
-            raise AnswerError(413, "the answer is too large")
-        chunks.append(chunk)
-    return b"".join(chunks)
-
-
-def json_depth(raw: bytes) -> int:
-    """The deepest nesting of arrays and objects in the JSON text ``raw`` (strings skipped)."""
-    depth = deepest = 0
-    in_string = escaped = False
-    for byte in raw:
-        if in_string:
-            if escaped:
-                escaped = False
-            elif byte == 0x5C:  # backslash
-                escaped = True
-            elif byte == 0x22:  # quote
-                in_string = False
-        elif byte == 0x22:
-            in_string = True
-        elif byte in (0x5B, 0x7B):  # [ {
-            depth += 1
-            deepest = max(deepest, depth)
-        elif byte in (0x5D, 0x7D):
-            depth -= 1
-    return deepest
-
-
-async def _json_body(request: Request) -> Any:
-    raw = await _bounded_body(request)
-    if json_depth(raw) > MAX_DEPTH:
-        raise AnswerError(400, f"the answer is nested deeper than {MAX_DEPTH} levels")
-    try:
-        return json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, ValueError, RecursionError):
-        raise AnswerError(400, "the body is not valid JSON") from None
 
 
 def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> Starlette:
@@ -251,7 +198,7 @@ def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> 
             runner, shared, view = session_of(request)
             if store.texts(runner.session.study).get("consent") and store.consented(runner.token) is None:
                 raise AnswerError(409, "agree to take part first (reload the page)")
-            k, saved = parse_body(await _json_body(request))
+            k, saved = parse_body(await json_body(request))
 
             def check(pending: Pending):
                 alts = lambda: teach.alternatives(runner.token, shared, view, pending.query, pending.k)  # noqa: E731
@@ -265,7 +212,7 @@ def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> 
     async def preview(request: Request) -> Response:
         try:
             runner, _, view = session_of(request)
-            k, saved = parse_body(await _json_body(request))
+            k, saved = parse_body(await json_body(request))
             pending = runner.pending
             if pending is None or pending.k != k or "controls" not in saved:
                 raise AnswerError(409, "no such query to preview")
@@ -332,7 +279,7 @@ def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> 
         except AnswerError as exc:
             return _error(exc.status, exc.message)
         try:  # the form is urlencoded: read it without python-multipart
-            form = urllib.parse.parse_qs((await _bounded_body(request, 4096)).decode("utf-8"), max_num_fields=8)
+            form = urllib.parse.parse_qs((await bounded_body(request, 4096)).decode("utf-8"), max_num_fields=8)
         except (AnswerError, UnicodeDecodeError, ValueError):
             return _error(400, "the form is not a label")
         store.create_session(study, form.get("label", [""])[0][:200])
@@ -395,16 +342,3 @@ def _editor_context(teach: TeachApp, token: str, shared: StudyShared, view: View
         else:
             out["preview"] = view.picture(view.make(q.state, out["start"]), media, scale=scale)
     return out
-
-
-#: what the study asks of the participant when the researcher gives no consent text of their own
-DEFAULT_CONSENT = ("This study records your answers and how long each one takes; it records no name and nothing "
-                   "else about you. You can stop at any time by closing this page, and you may skip any question.")
-
-
-def default_instructions(view: View, total: int) -> str:
-    """The default instructions: the task's goal in plain words (the view's) and how to answer."""
-    return (f"{view.goal}\n\nYou will answer {total} questions. Each shows one or more ways the robot could do the "
-            "task and asks you about them: which is better, whether one is good, or to show or improve one. "
-            "Answer by what you think does the task best; there are no wrong answers. If you cannot answer a "
-            "question, skip it.")

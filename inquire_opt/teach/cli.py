@@ -137,7 +137,7 @@ def _read_text(option: str, path: str) -> str:
 def _texts(args, known: dict) -> dict:
     """The study's participant texts: those given now over those it had (a new study: the default
     consent)."""
-    from inquire_opt.teach.app import DEFAULT_CONSENT
+    from inquire_opt.teach.texts import DEFAULT_CONSENT
 
     texts = dict(known) if known else {"consent": DEFAULT_CONSENT}
     if args.consent is not None:
