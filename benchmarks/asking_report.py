@@ -116,14 +116,15 @@ def figure_a(data, path: Path) -> None:
     for ax, (domain, by_label) in zip(axes, data.items()):
         if "fixed" in by_label:
             _cost_curve(ax, by_label["fixed"], "fixed")
-        for label in PART_A[1:]:
+        for label in PART_A:
             rows = by_label.get(label)
             if not rows:
                 continue
             cost = [row["records"][-1]["cumulative_cost"] for row in rows]
             dist = [row["records"][-1]["distance"] for row in rows]
             ax.errorbar(np.mean(cost), np.mean(dist), xerr=np.std(cost), yerr=np.std(dist), fmt="o",
-                        color=COLOURS[label], capsize=3, label=f"stop at {name(label)} ({len(rows)} runs)")
+                        color=COLOURS[label], capsize=3,
+                        label=f"stop at {name(label)}" if label != "fixed" else "K = 20: final")
         ax.set(title=DOMAINS[domain], xlabel="cumulative cost", ylabel="distance to w*", xlim=(0, MAX_COST))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
@@ -210,9 +211,9 @@ def _rst_table(title: str, header: list[str], rows: list[list[str]]) -> list[str
 
 
 def rst(table: dict, runs_note: str) -> str:
-    """docs/asking/measured.rst: the figures and the tables of the three measurements."""
+    """docs/asking/measured.inc: the figures and the tables of the three measurements."""
     lines = ["Measured", "--------", "", runs_note, "",
-             ".. image:: asking/stopping.png", "   :width: 100%", "",
+             ".. image:: /asking/stopping.png", "   :width: 100%", "",
              "**(a) Stopping by value.** The cost-weighted INQUIRE with the rule ``value=X`` against the same "
              "runs without it (a stopped run is the first part of its unstopped run: the same draws).", ""]
     for domain, by in table.items():
@@ -221,7 +222,7 @@ def rst(table: dict, runs_note: str) -> str:
                 for l, s in by.items() if l in PART_A]
         lines += _rst_table(f"(a) {DOMAINS[domain]}", ["setting", "runs", "questions", "cost spent (sd)",
                                                         "final distance (sd)", "cost AUC 0..200"], rows)
-    lines += [".. image:: asking/answers.png", "   :width: 100%", "",
+    lines += [".. image:: /asking/answers.png", "   :width: 100%", "",
               "**(b) A teacher who declines.** Noisy teacher ``correction.skip=0.6,demonstration.skip=0.3`` "
               "(otherwise the oracle); a skipped question costs its cost.", ""]
     for domain, by in table.items():
@@ -232,7 +233,7 @@ def rst(table: dict, runs_note: str) -> str:
         lines += _rst_table(f"(b) {DOMAINS[domain]}", ["agent", "runs", "skips (their cost)", "cost spent",
                                                         "final distance (sd)", "cost AUC 0..200", "cost AUC 0..300",
                                                         "questions by type"], rows)
-    lines += [".. image:: asking/batches.png", "   :width: 100%", "",
+    lines += [".. image:: /asking/batches.png", "   :width: 100%", "",
               "**(c) Batches.** The cost-weighted INQUIRE asking B = 5 questions per update against B = 1; "
               "distance after 5, 10, 15 and 20 answers (each a batch's end), and wall time per run (selection + "
               "updates, seconds, on a machine shared with other jobs).", ""]
@@ -268,7 +269,7 @@ def main(argv=None) -> int:
             f"condition; runs per setting as in the tables ({args.note}). ``benchmarks/bench_asking.py`` makes the "
             "records (``results/asking/DOMAIN/units.jsonl``), ``benchmarks/asking_report.py`` these tables and "
             "figures; ``results/asking/summary.md`` holds every column.")
-    (docs / "measured.rst").write_text(rst(table, note) + "\n")
+    (docs / "measured.inc").write_text(rst(table, note) + "\n")
     print(markdown(table))
     return 0
 
