@@ -57,9 +57,10 @@ SIZES = (1, 4, 16)
 
 
 def _gains(agent, phi: np.ndarray, omega: np.ndarray, rng) -> dict[str, np.ndarray]:
-    """Every type's gain vector over its queries, from belief samples ``omega`` (Algorithm 2's)."""
+    """Every type's gain vector over its queries, from belief samples ``omega`` (Algorithm 2's), all in
+    float64 (the gain under B of the query best under A is not a maximum, so it must be exact)."""
     r = reward_matrix(phi, omega, agent.beta)
-    return {t.name: np.asarray(agent.acquisition(t, agent.betas.rewards(t.name, r), workspace=agent.workspace,
+    return {t.name: np.asarray(agent.acquisition(t, agent.betas.rewards(t.name, r), workspace=agent.exact_workspace,
                                                  rng=rng), dtype=float).copy() for t in agent.candidate_types()}
 
 

@@ -73,6 +73,7 @@ def test_two_workers_give_the_same_records(serial_records, tmp_path):
     assert result.records == serial_records
 
 
+@pytest.mark.slow  # starting a Ray instance takes minutes on 2 busy cores; .ci/run runs the slow tests
 def test_ray_backend_gives_the_same_records(serial_records, tmp_path):
     pytest.importorskip("ray", reason="Ray is not installed (pip install 'inquire-opt[ray]')")
     import ray

@@ -43,7 +43,8 @@ def test_contract_error_is_an_inquire_error_and_an_assertion():
 # ------------------------------------------------------------------ built-ins pass
 
 
-@pytest.mark.parametrize("name", io.DOMAINS.names())
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n == "gymnasium" else n
+                                  for n in io.DOMAINS.names()])  # the adapter's own tests check it small
 def test_every_registered_domain_passes(name):
     report = check_domain(name, n=8, seed=0, **SMALL.get(name, {}))
     assert isinstance(report, CheckReport) and "sample_trajectories is deterministic under a seed" in report

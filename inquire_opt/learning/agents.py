@@ -88,6 +88,7 @@ class InquireAgent:
         belief_sampler: "str | BeliefSampler" = "restarts",
         name: str = "inquire",
         workspace: GainWorkspace | None = None,
+        gain_precision: str = "float32-screened",
         acquisition: "str | Acquisition" = "information-gain",
         betas: "Mapping[str, float] | str | None" = None,
         **type_options: Any,
@@ -128,7 +129,11 @@ class InquireAgent:
         self.beta = float(beta)
         self.betas = TypeBetas(self.beta, betas, [t.name for t in types])
         self.belief_sampler = make_belief_sampler(belief_sampler)
-        self.workspace = workspace or GainWorkspace()
+        # the gains in float32, the decision in float64 (every record as float64 selection's);
+        # gain_precision="float64" computes every gain in float64
+        self.workspace = workspace or GainWorkspace(precision=gain_precision)
+        exact = self.workspace.precision == "float64"
+        self.exact_workspace = self.workspace if exact else GainWorkspace(precision="float64")
         self.belief: Belief | None = None
         self.feedback: list[Feedback] = []
         self.skips: list[Query] = []
@@ -193,17 +198,20 @@ class InquireAgent:
         )
 
     def type_values(self, state: Any, samples: TrajectorySet, rng: np.random.Generator,
-                    omega: np.ndarray | None = None) -> Iterator[tuple[Any, np.ndarray]]:
+                    omega: np.ndarray | None = None, *, exact: bool = False) -> Iterator[tuple[Any, np.ndarray]]:
         """``(type, values)`` for every type that may be asked from ``state``: the acquisition
         value of each of its queries over ``samples`` (in its ``query_order``), under the
         belief's samples or ``omega`` (M, d).  ``values`` may be a reused buffer: consume it
-        before the next item."""
+        before the next item.  With float32 screening only the maximum and its argmax are exact
+        (the other values are screening values); ``exact=True`` gives every value in float64
+        (a batch ranks more than the best)."""
         r = reward_matrix(samples.phi, self.belief.omega if omega is None else omega, self.beta)
         candidates = self.candidate_types()
         for t in candidates:
             if len(candidates) > 1 and not self._may_ask(t, state):
                 continue  # the teacher would repeat the answer it gave from this state
-            yield t, self.acquisition(t, self.betas.rewards(t.name, r), workspace=self.workspace, rng=rng)
+            workspace = self.exact_workspace if exact else self.workspace
+            yield t, self.acquisition(t, self.betas.rewards(t.name, r), workspace=workspace, rng=rng)
 
     def type_score(self, name: str, value: Any) -> Any:
         """Eq. 10's score of acquisition value(s) of type ``name``: the value over the log of

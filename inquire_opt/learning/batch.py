@@ -98,7 +98,7 @@ def _pool(agent: InquireAgent, offered, rng, omegas: list) -> list[list]:
     sums: dict[tuple[int, str], list] = {}
     for omega in omegas:
         for j, (state, samples) in enumerate(offered):
-            for t, v in agent.type_values(state, samples, rng, omega):
+            for t, v in agent.type_values(state, samples, rng, omega, exact=True):  # ranked beyond the best
                 entry = sums.setdefault((j, t.name), [t, j, np.zeros(len(v))])
                 entry[2] += np.asarray(v, dtype=float)
     pool = []
