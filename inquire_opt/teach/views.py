@@ -47,6 +47,17 @@ def _key(state: Any, controls: Any) -> str:
     return h.hexdigest()[:20]
 
 
+def controls_array(controls: Any, shape: tuple[int, int]) -> np.ndarray:
+    """A person's controls as a float array of ``shape`` (segments, channels), or a 422."""
+    try:
+        u = np.array(controls, dtype=float)
+    except (TypeError, ValueError):
+        raise AnswerError(422, f"controls must be a {shape[0]} x {shape[1]} array of numbers") from None
+    if u.shape != shape:
+        raise AnswerError(422, f"controls must have shape {shape[0]} x {shape[1]}, got {'x'.join(map(str, u.shape))}")
+    return u
+
+
 class View:
     """Shows trajectories (``picture``) and builds a trajectory from a person's controls (``make``)."""
 
@@ -126,12 +137,7 @@ class _Sliders(View):
 
     def make(self, state, controls):
         shape = (self.domain.n_segments, len(self.channels))
-        try:
-            u = np.array(controls, dtype=float)
-        except (TypeError, ValueError):
-            raise AnswerError(422, f"controls must be a {shape[0]} x {shape[1]} array of numbers") from None
-        if u.shape != shape:
-            raise AnswerError(422, f"controls must have shape {shape[0]} x {shape[1]}, got {'x'.join(map(str, u.shape))}")
+        u = controls_array(controls, shape)
         if not np.all(np.isfinite(u)) or np.any(np.abs(u) > 1.0):
             raise AnswerError(422, "controls must be numbers in [-1, 1]")
         with self.lock:
@@ -341,12 +347,7 @@ class FramesView(View):
         if not self._editor:
             return super().make(state, controls)
         shape = (self._editor["segments"], len(self._editor["channels"]))
-        try:
-            u = np.array(controls, dtype=float)
-        except (TypeError, ValueError):
-            raise AnswerError(422, f"controls must be a {shape[0]} x {shape[1]} array of numbers") from None
-        if u.shape != shape:
-            raise AnswerError(422, f"controls must have shape {shape[0]} x {shape[1]}, got {'x'.join(map(str, u.shape))}")
+        u = controls_array(controls, shape)
         try:
             with self.lock:
                 return self.domain.trajectories(state, u[None])[0]

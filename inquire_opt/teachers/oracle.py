@@ -17,7 +17,7 @@ import numpy as np
 from inquire_opt.core.domain import Domain
 from inquire_opt.core.interactions import correction_candidates, purpose_key
 from inquire_opt.core.teacher import TEACHERS, Teacher
-from inquire_opt.core.types import Query, Trajectory, TrajectorySet
+from inquire_opt.core.types import Query, TrajectorySet
 from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import Registry

@@ -13,7 +13,7 @@ from inquire_opt.core.types import Query, TrajectorySet
 from inquire_opt.errors import ConfigurationError, ShapeError
 from inquire_opt.paper import PAPER_COSTS
 
-__all__ = ["Preference", "pair_of_index"]
+__all__ = ["Preference", "PairQueries", "pair_of_index"]
 
 
 def pair_of_index(index: int, n: int) -> tuple[int, int]:
@@ -31,7 +31,23 @@ def pair_of_index(index: int, n: int) -> tuple[int, int]:
     return i, int(j)
 
 
-class Preference(InteractionType):
+class PairQueries:
+    """The query space of a question about two trajectories of T: the pairs i < j in
+    ``numpy.triu_indices(N, 1)`` order (a mixin for :class:`InteractionType` subclasses)."""
+
+    def num_queries(self, n: int) -> int:
+        return n * (n - 1) // 2
+
+    def make_query(self, index: int, samples: TrajectorySet) -> Query:
+        i, j = pair_of_index(int(index), len(samples))
+        return Query(self, samples.state, samples.take([i, j]), samples=samples, index=(i, j))
+
+    def validate_query(self, query: Query) -> None:
+        if len(query.trajectories) != 2:
+            raise ShapeError(f"a {self.name} query shows 2 trajectories, got {len(query.trajectories)}")
+
+
+class Preference(PairQueries, InteractionType):
     """Unordered pairs i < j of T; the teacher picks one (answer 0 = i, 1 = j).
 
     ``log P(i | w) = R[i, w] - logaddexp(R[i, w], R[j, w])`` (Eq. 6/59).
@@ -50,9 +66,6 @@ class Preference(InteractionType):
     volume_kernel = "inquire_opt.acquisition.volume_removal:preference_kernel"
     prompt = "Which of these two does the task better? Pick one."
 
-    def num_queries(self, n: int) -> int:
-        return n * (n - 1) // 2
-
     def log_probabilities(self, r: np.ndarray) -> np.ndarray:
         self.check_samples(r.shape[0])
         return _response.preference_log_probabilities(r)
@@ -61,14 +74,6 @@ class Preference(InteractionType):
     def pair(index: int, n: int) -> tuple[int, int]:
         """The pair (i, j) at position ``index`` of ``numpy.triu_indices(n, 1)``."""
         return pair_of_index(index, n)
-
-    def make_query(self, index: int, samples: TrajectorySet) -> Query:
-        i, j = pair_of_index(int(index), len(samples))
-        return Query(self, samples.state, samples.take([i, j]), samples=samples, index=(i, j))
-
-    def validate_query(self, query: Query) -> None:
-        if len(query.trajectories) != 2:
-            raise ShapeError(f"a {self.name} query shows 2 trajectories, got {len(query.trajectories)}")
 
     def implication(self, feedback):
         choice = feedback.answer

@@ -12,9 +12,9 @@ from typing import Any
 import numpy as np
 
 from inquire_opt.core.interactions.base import InteractionType
-from inquire_opt.core.interactions.preference import pair_of_index
-from inquire_opt.core.types import Feedback, Query, TrajectorySet
-from inquire_opt.errors import ConfigurationError, ShapeError
+from inquire_opt.core.interactions.preference import PairQueries
+from inquire_opt.core.types import Feedback, Query
+from inquire_opt.errors import ConfigurationError
 
 __all__ = ["WeakPreference", "davidson_log_probabilities"]
 
@@ -27,8 +27,8 @@ def davidson_log_probabilities(u: np.ndarray, log_nu: float) -> np.ndarray:
     return np.stack([u - lse, -u - lse, log_nu - lse], axis=-1)
 
 
-class WeakPreference(InteractionType):
-    """Unordered pairs i < j of T (as preferences); the teacher answers 0 (the first, A),
+class WeakPreference(PairQueries, InteractionType):
+    """Unordered pairs i < j of T (as preferences, :class:`PairQueries`); the teacher answers 0 (the first, A),
     1 (the second, B) or 2 ("about equal").
 
     The tie model is Davidson's (R. R. Davidson, "On extending the Bradley-Terry model to
@@ -66,9 +66,6 @@ class WeakPreference(InteractionType):
     def with_options(self, **kwargs: Any) -> "WeakPreference":
         return WeakPreference(**{"tie": self.tie, **kwargs})
 
-    def num_queries(self, n: int) -> int:
-        return n * (n - 1) // 2
-
     def log_probabilities(self, r: np.ndarray) -> np.ndarray:
         self.check_samples(r.shape[0])
         i, j = np.triu_indices(r.shape[0], 1)
@@ -77,14 +74,6 @@ class WeakPreference(InteractionType):
     def query_log_probabilities(self, query: Query, r: np.ndarray) -> np.ndarray:
         i, j = query.index
         return davidson_log_probabilities(0.5 * (r[i] - r[j]), math.log(self.tie)).T
-
-    def make_query(self, index: int, samples: TrajectorySet) -> Query:
-        i, j = pair_of_index(int(index), len(samples))
-        return Query(self, samples.state, samples.take([i, j]), samples=samples, index=(i, j))
-
-    def validate_query(self, query: Query) -> None:
-        if len(query.trajectories) != 2:
-            raise ShapeError(f"a {self.name} query shows 2 trajectories, got {len(query.trajectories)}")
 
     def n_choices(self, query: Query) -> int:
         return 3
