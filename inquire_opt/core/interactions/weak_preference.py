@@ -28,7 +28,7 @@ def davidson_log_probabilities(u: np.ndarray, log_nu: float) -> np.ndarray:
 
 
 class WeakPreference(PairQueries, InteractionType):
-    """Unordered pairs i < j of T (as preferences, :class:`PairQueries`); the teacher answers 0 (the first, A),
+    """Unordered pairs i < j of T (as preferences, ``PairQueries``); the teacher answers 0 (the first, A),
     1 (the second, B) or 2 ("about equal").
 
     The tie model is Davidson's (R. R. Davidson, "On extending the Bradley-Terry model to
