@@ -245,6 +245,7 @@ def _children(pid: int) -> list[int]:
     return [int(p) for p in out]
 
 
+@pytest.mark.slow  # ~15 s of worker processes; the resume-identity tests above stay in the default run
 def test_a_killed_worker_stops_the_campaign_and_resume_completes_it(tmp_path):
     reference = run_campaign(tiny(**KILL_SIZE), tmp_path / "ref", backend="serial").records
     out = tmp_path / "c"
@@ -269,6 +270,7 @@ def test_a_killed_worker_stops_the_campaign_and_resume_completes_it(tmp_path):
     assert resumed.records == reference
 
 
+@pytest.mark.slow  # ~15 s of worker processes; the resume-identity tests above stay in the default run
 def test_sigterm_stops_the_campaign_and_its_workers_and_resume_completes_it(tmp_path):
     """SIGTERM to the driver alone (as a scheduler or `kill` sends it) is handled like Ctrl-C:
     status "interrupted", no loky worker left running, and resume gives the uninterrupted records."""

@@ -109,6 +109,7 @@ def test_signals_during_the_shutdown_print_no_traceback(signals, gap, group, tmp
     assert not _alive(workers)
 
 
+@pytest.mark.slow  # 15-30 s of worker processes; .ci/run runs the slow tests
 def test_a_sigint_to_a_worker_does_not_break_the_campaign(tmp_path):
     out = tmp_path / "c"
     proc = _start([*CAMPAIGN, "--out", str(out)], tmp_path)
@@ -130,6 +131,7 @@ def _reference(tmp_path: Path) -> list[dict]:
     return CampaignFolder(ref).collect(config.experiments())[0]
 
 
+@pytest.mark.slow  # 15-30 s of worker processes; .ci/run runs the slow tests
 def test_a_sigkill_of_the_driver_leaves_no_worker_and_the_folder_resumes_identically(tmp_path):
     from inquire_opt.running.store import CampaignFolder
 
