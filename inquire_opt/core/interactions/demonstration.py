@@ -10,6 +10,7 @@ import numpy as np
 from inquire_opt.core import response as _response
 from inquire_opt.core.interactions.base import parse_trajectory_answer, FeedbackContext, InteractionType, expect_trajectory, softmax_draw
 from inquire_opt.core.types import Feedback, Query, TrajectorySet
+from inquire_opt._validate import finite_number, positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.paper import PAPER_COSTS
 
@@ -57,17 +58,10 @@ class Demonstration(InteractionType):
                  neighbour_scale: float = 0.1) -> None:
         if contrast not in CONTRASTS:
             raise ConfigurationError(f"demonstration_contrast must be one of {', '.join(CONTRASTS)}, got {contrast!r}")
-        if isinstance(n_neighbours, bool) or not isinstance(n_neighbours, (int, np.integer)) or n_neighbours < 1:
-            raise ConfigurationError(f"n_neighbours must be an integer >= 1, got {n_neighbours!r}")
-        try:
-            scale = float(neighbour_scale)
-        except (TypeError, ValueError):
-            raise ConfigurationError(f"neighbour_scale must be a number > 0, got {neighbour_scale!r}") from None
-        if not (math.isfinite(scale) and scale > 0):
-            raise ConfigurationError(f"neighbour_scale must be a number > 0, got {neighbour_scale!r}")
         self.contrast = contrast
         self.repeat = contrast == "samples" if repeat is None else bool(repeat)
-        self.n_neighbours, self.neighbour_scale = int(n_neighbours), scale
+        self.n_neighbours = positive_int("n_neighbours", n_neighbours, 1)
+        self.neighbour_scale = finite_number("neighbour_scale", neighbour_scale, minimum=0.0, strict=True)
 
     def with_options(self, **kwargs: Any) -> "Demonstration":
         current = {"contrast": self.contrast, "repeat": self.repeat if "contrast" not in kwargs else None,

@@ -14,6 +14,7 @@ import numpy as np
 from inquire_opt.core.interactions.base import InteractionType
 from inquire_opt.core.interactions.preference import PairQueries
 from inquire_opt.core.types import Feedback, Query
+from inquire_opt._validate import finite_number
 from inquire_opt.errors import ConfigurationError
 
 __all__ = ["WeakPreference", "davidson_log_probabilities"]
@@ -55,13 +56,7 @@ class WeakPreference(PairQueries, InteractionType):
     learner_options = {"tie": "tie"}
 
     def __init__(self, tie: float = 2.0) -> None:
-        try:
-            nu = float(tie)
-        except (TypeError, ValueError):
-            raise ConfigurationError(f"the tie propensity nu must be a number > 0, got {tie!r}") from None
-        if not (math.isfinite(nu) and nu > 0):
-            raise ConfigurationError(f"the tie propensity nu must be a number > 0, got {tie!r}")
-        self.tie = nu
+        self.tie = finite_number("the tie propensity nu (tie)", tie, minimum=0.0, strict=True)
 
     def with_options(self, **kwargs: Any) -> "WeakPreference":
         return WeakPreference(**{"tie": self.tie, **kwargs})
