@@ -130,6 +130,7 @@ def test_a_huge_body_is_refused_while_it_arrives_and_the_servers_memory_stays_bo
         finally:
             conn.close()
         grown = _peak_rss(proc.pid) - before
+        print(f"refused with {status}; the server's peak memory grew by {grown / 2**20:.1f} MiB")
         assert status in (413, "closed")
         assert grown < 32 * (1 << 20), f"the server's peak memory grew by {grown / 2**20:.0f} MiB"
     finally:
