@@ -181,8 +181,6 @@ def test_the_start_command_is_idempotent_and_checks_the_base_url(tmp_path, monke
     from inquire_opt.teach import cli as teach_cli
 
     monkeypatch.setattr("uvicorn.run", lambda *a, **k: None)  # start, print the links, do not serve
-    import argparse
-
     from inquire_opt.cli.parser import build_parser
 
     parser = build_parser()
@@ -195,7 +193,6 @@ def test_the_start_command_is_idempotent_and_checks_the_base_url(tmp_path, monke
     bad = parser.parse_args([*argv, "--base-url", "study.example.org"])
     with pytest.raises(Exception, match="--base-url must be an http"):
         teach_cli.teach_command(bad)
-    assert isinstance(bad, argparse.Namespace)
 
 
 def test_the_export_neutralises_formulas_and_counts_compute_time_from_the_previous_answer(study, tmp_path):
