@@ -109,7 +109,7 @@ def test_wheel_holds_only_the_inquire_opt_package_and_its_metadata(wheel):
         meta = z.read(f"{dist_info}/METADATA").decode()
         entry_points = z.read(f"{dist_info}/entry_points.txt").decode()
     assert "License-Expression: MIT" in meta or "License: MIT" in meta
-    assert "inquire-opt = inquire_opt.cli:main" in entry_points
+    assert "inquire-opt = inquire_opt.cli:console_main" in entry_points
 
 
 _DECOY = 'raise RuntimeError("the decoy {name} in the working directory was imported instead of the wheel")\n'

@@ -22,8 +22,8 @@ CHILD = textwrap.dedent("""
     import signal, sys
     signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal (a test runner may ignore it)
     {patch}
-    from inquire_opt.cli import main
-    sys.exit(main(sys.argv[1:]))
+    from inquire_opt.cli import console_main  # the inquire-opt program itself
+    console_main(sys.argv[1:])
 """)
 #: a campaign long enough (a dozen seconds on 2 workers) that signals land while it runs
 CAMPAIGN = ["reproduce", "--fast", "--conditions", "parameter_estimation,lds_static", "--agents",

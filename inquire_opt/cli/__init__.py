@@ -24,7 +24,7 @@ from inquire_opt.cli.parser import build_parser
 from inquire_opt.errors import InquireError
 from inquire_opt.running.executors import interrupts_ignored, terminate_as_interrupt
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "console_main", "build_parser"]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -62,3 +62,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     parser.error(f"unknown command {args.command!r}")  # pragma: no cover
     return 2
+
+
+def console_main(argv: Sequence[str] | None = None) -> None:
+    """The ``inquire-opt`` program: :func:`main`, then exit with its code.  After an interrupt
+    (code 130) a further Ctrl-C is ignored while the process ends, so a second signal that
+    lands after the shutdown message cannot kill it with a signal instead of the code."""
+    import signal
+
+    code = main(argv)
+    if code == 130:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(code)

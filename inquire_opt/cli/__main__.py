@@ -1,7 +1,5 @@
 """``python -m inquire_opt.cli``: the ``inquire-opt`` command."""
 
-import sys
+from inquire_opt.cli import console_main
 
-from inquire_opt.cli import main
-
-sys.exit(main())
+console_main()
