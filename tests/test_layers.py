@@ -57,7 +57,7 @@ LAYERS: list[tuple[str, int, tuple[str, ...], tuple[str, ...]]] = [
 
 MAX_LINES = 400
 #: optional heavy backends that ``import inquire_opt`` must not load
-HEAVY = ("casadi", "cvxpy", "gymnasium", "Box2D", "ray")
+HEAVY = ("casadi", "cvxpy", "gymnasium", "Box2D", "ray", "matplotlib", "PIL")
 ROOT_PACKAGE = "inquire_opt"
 
 

@@ -15,13 +15,13 @@ import math
 import textwrap
 import zlib
 from pathlib import Path
-from typing import Sequence
-
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
+from typing import TYPE_CHECKING, Sequence
 
 from inquire_opt._io import atomic_write
 from inquire_opt.errors import ConfigurationError
+
+if TYPE_CHECKING:  # matplotlib is imported by the first figure, not by ``import inquire_opt``
+    from matplotlib.figure import Figure
 
 __all__ = ["DPI", "MAX_COLS", "FORMATS", "CONDITION_LABELS", "AGENT_LABELS", "BANDS", "agent_color",
            "agent_label", "condition_label", "metric_label", "grid_shape", "new_figure", "curve_figure",
@@ -117,6 +117,9 @@ def grid_shape(n: int) -> tuple[int, int]:
 
 def new_figure(figsize: tuple[float, float]) -> Figure:
     """A constrained-layout figure on its own Agg canvas."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=figsize, dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
