@@ -38,7 +38,7 @@ from starlette.requests import Request
 from starlette.responses import HTMLResponse, Response
 from starlette.routing import Route
 
-from inquire_opt.teach.answers import learner_answer
+from inquire_opt.teach.answers import AnswerError, learner_answer
 from inquire_opt.teach.bodies import MAX_BODY, MAX_DEPTH, json_depth  # noqa: F401  (re-exported)
 from inquire_opt.teach.pages import templates
 from inquire_opt.teach.participant import fingerprint, participant_routes  # noqa: F401  (fingerprint re-exported)
@@ -73,12 +73,15 @@ class TeachApp:
 
     def runner(self, token: str) -> SessionRunner | None:
         """The running session of ``token`` (started, and resumed from its saved answers, on first use)."""
+        session = self.store.session(token)
+        if session is None:  # never made, or deleted
+            self.forget(token)
+            return None
+        if session.withdrawn is not None:
+            raise AnswerError(410, "this session was closed by the researcher; thank you for taking part")
         with self._lock:
             if token in self._runners:
                 return self._runners[token]
-        session = self.store.session(token)
-        if session is None:
-            return None
         shared, _ = self.study(session.study)
         replay_views: dict[int, View] = {}
 
@@ -91,6 +94,18 @@ class TeachApp:
                 self._runners[token] = SessionRunner(shared, session, self.store, decode)
                 self._runners[token].start()
             return self._runners[token]
+
+    def forget(self, token: str) -> None:
+        """Drop what this server holds of session ``token`` (withdrawn or deleted): its runner
+        (its thread, waiting for an answer that never comes, is a daemon), alternatives and pictures."""
+        with self._lock:
+            runner = self._runners.pop(token, None)
+            self._media.pop(token, None)
+            for key in [key for key in self._alternatives if key[0] == token]:
+                del self._alternatives[key]
+        stop = getattr(runner, "stop", None)
+        if callable(stop):
+            stop()
 
     def alternatives(self, token: str, shared: StudyShared, view: View, query, k: int | None):
         run = self.store.session(token).run

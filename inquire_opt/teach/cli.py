@@ -3,6 +3,10 @@
     inquire-opt teach --study pilot --domain pizza --queries 10 --sessions 3   # serve (127.0.0.1:8765)
     inquire-opt teach export pilot --out runs/pilot                              # records + AUC tables
     inquire-opt teach --terminal --domain lds -N 200 --queries 5                  # preference/binary at the prompt
+    inquire-opt teach --config study.toml --host 0.0.0.0 --base-url https://study.example.org/inquire
+
+One server per database (a lock, :mod:`inquire_opt.teach.serverlock`); it serves every study the
+database holds (each its own researcher view).
 """
 
 from __future__ import annotations
@@ -33,7 +37,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "person answering in the browser; answers are saved in SQLite and a session resumes where it stopped. "
         "'teach export STUDY' writes the records and AUC tables like 'run'.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    teach.add_argument("--db", default=DEFAULT_DB, help="the study database (SQLite)")
+    teach.add_argument("--db", default=DEFAULT_DB, help="the study database (SQLite); it may hold several studies")
+    teach.add_argument("--config", default=None, metavar="STUDY.toml",
+                       help="the study from a file (domain, agents and their assignment, sizes, costs, seed, "
+                            "sessions, texts; see inquire_opt.teach.config); the same file again serves the same study")
     teach.add_argument("--study", default=None, help="study name (default: the domain's name); created if new, "
                        "served as it was made when it exists and no study option is given")
     teach.add_argument("--domain", default="lds", help="domain (lds, lander, pizza, or package.module:Class)")
@@ -53,7 +60,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        help="participant sessions the study should have: new ones are created up to this number "
                             "(default 1), so running the command again adds none")
     teach.add_argument("--host", default="127.0.0.1", help="address to bind; anything but loopback exposes the study")
-    teach.add_argument("--port", type=int, default=8765)
+    teach.add_argument("--port", type=int, default=8765, help="TCP port to listen on (1-65535)")
     teach.add_argument("--consent", default=None, metavar="FILE",
                        help="the consent text participants agree to before the first question (a text file; "
                             "default: a short statement of what is recorded); --consent none shows no consent page")
@@ -165,40 +172,111 @@ def _base_url(args) -> str:
     return f"http://{host}:{args.port}"
 
 
-def _serve(args, Store) -> int:
+def _check_serving(args) -> bool:
+    """Refuse a port outside 1-65535; True when the host is a loopback address."""
+    if not 1 <= args.port <= 65535:
+        raise ConfigurationError(f"--port must be a TCP port from 1 to 65535, got {args.port}")
     try:
-        loopback = ipaddress.ip_address(args.host).is_loopback
+        return ipaddress.ip_address(args.host).is_loopback
     except ValueError:
-        loopback = args.host == "localhost"
-    store = Store(args.db)
+        return args.host == "localhost"
+
+
+#: the text options of the command line (a study file gives its own in [texts])
+_TEXT_OPTIONS = ("consent", "instructions", "thanks", "completion_code", "hide_belief")
+
+
+def _study_from_file(args, store) -> str:
+    """Create (or find, unchanged) the study of ``--config``; refuses study options beside it
+    and a file that changed an existing study, naming what changed."""
+    from inquire_opt.teach.config import read_study_file
+    from inquire_opt.teach.study import config_changes
+
     given = [k for k, v in _CONFIG_DEFAULTS.items() if getattr(args, k) != v]
-    if args.study and args.study in store.study_names() and not given:
+    given += [k for k in _TEXT_OPTIONS if getattr(args, k) is not None]
+    given += ["sessions"] if args.sessions is not None else []
+    if args.study:
+        given.insert(0, "study")
+    if given:
+        raise ConfigurationError(f"--config gives the study; drop --{given[0].replace('_', '-')} (or put it in "
+                                 f"{args.config})")
+    spec = read_study_file(args.config)
+    design = {"assignment": spec.assignment, "file": Path(args.config).name}
+    exists = spec.name in store.study_names()
+    store.create_study(spec.name, spec.config)  # refuses another configuration, naming what changed
+    if exists:
+        before = {"assignment": store.design(spec.name).get("assignment", "rotate"), "texts": store.texts(spec.name)}
+        changed = config_changes(before, {"assignment": spec.assignment, "texts": spec.texts})
+        if changed:
+            raise ConfigurationError(f"study {spec.name!r} exists in {args.db} with other settings ({changed}); "
+                                     "restore the file or give the study another name")
+    else:
+        store.set_design(spec.name, design)
+        store.set_texts(spec.name, spec.texts)
+    for _ in range(max(0, spec.sessions - len(store.sessions(spec.name)))):
+        store.create_session(spec.name)
+    return spec.name
+
+
+def _study_from_options(args, store) -> str | None:
+    """The study the options name (created if new, as it was made when it exists and no study
+    option is given); None: serve the database's studies as they are."""
+    given = [k for k, v in _CONFIG_DEFAULTS.items() if getattr(args, k) != v]
+    names = store.study_names()
+    if not args.study and not given and names:
+        if args.sessions is None and all(getattr(args, k) is None for k in _TEXT_OPTIONS):
+            return None  # serve what the database holds
+        if len(names) > 1:
+            raise ConfigurationError(f"{args.db} holds several studies ({', '.join(names)}); name the one to "
+                                     "change with --study")
+        args.study = names[0]
+    if args.study and args.study in names and not given:
         name, config = args.study, store.study(args.study)  # serve it as it was made
     else:
         config = _config(args)
         name = args.study or config.domain.replace(":", "-").replace("/", "-")
-    rtoken = store.create_study(name, config)
+    store.create_study(name, config)
     store.set_texts(name, _texts(args, store.texts(name)))
     if args.sessions is not None and args.sessions < 0:
         raise ConfigurationError(f"--sessions must be >= 0, got {args.sessions}")
     wanted = 1 if args.sessions is None else args.sessions  # the start command is idempotent: N sessions in all
     for _ in range(max(0, wanted - len(store.sessions(name)))):
         store.create_session(name)
+    return name
+
+
+def _serve(args, Store) -> int:
+    from inquire_opt.teach.serverlock import ServerLock
+
+    loopback = _check_serving(args)
     base = _base_url(args)
-    print(f"study {name} in {args.db}: {config.domain}, K={config.n_queries}, N={config.n_trajectories}, "
-          f"M={config.n_weights}, agents {', '.join(config.agents)}")
-    print(f"researcher view: {base}/r/{rtoken}")
-    for s in store.sessions(name):
-        state = "finished" if s.finished else f"{store.count_answers(s.token)} answered"
-        print(f"participant {s.run} ({s.agent}, {state}): {base}/s/{s.token}")
-    if not loopback:
-        print(f"warning: bound to {args.host}: anyone who can reach it and has a link can answer", file=sys.stderr)
-    sys.stdout.flush()
-    import uvicorn
+    store = Store(args.db)
+    lock = ServerLock(args.db, base).acquire()  # one server per database, before anything is written
+    try:
+        name = _study_from_file(args, store) if args.config else _study_from_options(args, store)
+        for study in store.study_names():
+            config = store.study(study)
+            sessions = store.sessions(study)
+            print(f"study {study} in {args.db}: {config.domain}, K={config.n_queries}, N={config.n_trajectories}, "
+                  f"M={config.n_weights}, agents {', '.join(config.agents)}, {len(sessions)} session(s)")
+            print(f"researcher view: {base}/r/{store.researcher_token(study)}")
+            if name is not None and study != name:
+                continue  # the links of the study started now (the others: on their researcher view)
+            for s in sessions:
+                state = "withdrawn" if s.withdrawn else "finished" if s.finished else \
+                    f"{store.count_answers(s.token)} answered"
+                print(f"participant {s.run} ({s.agent}, {state}): {base}/s/{s.token}")
+        if not loopback:
+            print(f"warning: bound to {args.host}: anyone who can reach it and has a link can answer; serve it "
+                  "behind a reverse proxy with TLS (docs: serving a study)", file=sys.stderr)
+        sys.stdout.flush()
+        import uvicorn
 
-    from inquire_opt.teach.app import create_app
+        from inquire_opt.teach.app import create_app
 
-    uvicorn.run(create_app(store, base_url=base), host=args.host, port=args.port, log_level="warning")
+        uvicorn.run(create_app(store, base_url=base), host=args.host, port=args.port, log_level="warning")
+    finally:
+        lock.release()
     return 0
 
 

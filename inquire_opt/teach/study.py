@@ -4,7 +4,8 @@ A study is a name, an :class:`~inquire_opt.running.config.ExperimentConfig` (dom
 agents, N, M, K, costs, seed, ...; its teacher is ``"person"``) and a researcher token.
 A session is one participant: an unguessable token (``secrets.token_urlsafe``), the run
 index it plays (run r of task 0, so the participants of a study are the runs of an
-experiment), and its agent (the study's agents in turn, a between-subjects design).
+experiment), and its agent (between subjects: the study's agents in turn or balanced, see
+:func:`assign_agent`).
 Every answer is one row, committed before the next query is computed or shown;
 a session is resumed by replaying its answers from the seed (the learner's draws are
 seeded, so the replay reaches the same next query).
@@ -12,12 +13,19 @@ seeded, so the replay reaches the same next query).
 Tables::
 
     studies  (name, config JSON, researcher token, created)
-    sessions (token, study, run, agent, label, created, finished, records JSON, timing JSON)
+    sessions (token, study, run, agent, label, created, finished, records JSON, timing JSON, withdrawn)
     answers  (token, k, interaction, answer JSON, ready_at, viewed_at, answered_at)
     shown    (token, k, ready_at, viewed_at): when query k was first ready and first seen
     texts    (study, texts JSON): the researcher's consent, instructions, thank-you text,
              completion code and whether to hide what the robot believes
     consents (token, at): when the participant agreed (the questions start after it)
+    designs  (study, design JSON): how sessions get their agents (``assignment``: ``"rotate"``,
+             the agents in turn, or ``"balanced"``, a seeded permutation of the agents in every
+             block of as many sessions) and the study file it was made from
+
+A session the researcher withdraws keeps its row and answers (``withdrawn`` set: its link
+answers nothing more, the export leaves it out); a deleted one is gone with its answers.
+One database may hold several studies, each with its own researcher token.
 """
 
 from __future__ import annotations
@@ -34,8 +42,9 @@ from typing import Any
 from inquire_opt._io import jsonable
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.config import ExperimentConfig
+from inquire_opt.running.seeds import rng_for
 
-__all__ = ["Store", "SessionRow", "study_config", "new_token"]
+__all__ = ["Store", "SessionRow", "study_config", "new_token", "config_changes", "assign_agent", "ASSIGNMENTS"]
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS studies (name TEXT PRIMARY KEY, config TEXT NOT NULL, researcher_token TEXT NOT NULL UNIQUE,
@@ -51,7 +60,13 @@ CREATE TABLE IF NOT EXISTS shown (token TEXT NOT NULL, k INTEGER NOT NULL, ready
                                   PRIMARY KEY (token, k));
 CREATE TABLE IF NOT EXISTS texts (study TEXT PRIMARY KEY REFERENCES studies(name), texts TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS consents (token TEXT PRIMARY KEY REFERENCES sessions(token), at REAL NOT NULL);
+CREATE TABLE IF NOT EXISTS designs (study TEXT PRIMARY KEY REFERENCES studies(name), design TEXT NOT NULL);
 """
+
+#: how sessions get their agents: in turn, or balanced in seeded blocks
+ASSIGNMENTS = ("rotate", "balanced")
+#: the seed key of the balanced assignment's permutations, ``(11, block)`` under the study's seed
+_ASSIGN_KEY = 11
 
 #: what a participant reads, set per study (``teach --consent FILE`` and the like); empty: the defaults
 TEXT_KEYS = ("consent", "instructions", "thanks", "completion_code", "hide_belief")
@@ -77,6 +92,33 @@ def study_config(domain: str, *, agents=("inquire",), n_trajectories: int = 1000
     return config
 
 
+def assign_agent(agents, run: int, seed: int, assignment: str = "rotate") -> str:
+    """The agent of session ``run``: ``"rotate"`` gives ``agents[run % A]``; ``"balanced"``
+    permutes the agents afresh in every block of ``A`` sessions (seed ``(11, block)``), so after
+    every whole block each agent has as many sessions, and the order is not guessable."""
+    agents = tuple(agents)
+    if assignment == "rotate":
+        return agents[run % len(agents)]
+    if assignment == "balanced":
+        block, place = divmod(run, len(agents))
+        return agents[int(rng_for(seed, _ASSIGN_KEY, block).permutation(len(agents))[place])]
+    raise ConfigurationError(f"assignment must be one of {', '.join(ASSIGNMENTS)}, got {assignment!r}")
+
+
+def config_changes(old: Any, new: Any, path: str = "") -> str:
+    """What differs between two JSON configurations, as ``key old -> new`` (empty: nothing)."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        parts = [config_changes(old.get(k), new.get(k), f"{path}.{k}" if path else str(k))
+                 for k in sorted(set(old) | set(new))]
+        return "; ".join(p for p in parts if p)
+    if old == new:
+        return ""
+    return f"{path or 'value'} {json.dumps(old, default=str)[:60]} -> {json.dumps(new, default=str)[:60]}"
+
+
+_SESSION_COLUMNS = "token, study, run, agent, label, created, finished, withdrawn"
+
+
 @dataclass(frozen=True)
 class SessionRow:
     token: str
@@ -86,6 +128,7 @@ class SessionRow:
     label: str
     created: float
     finished: float | None
+    withdrawn: float | None = None
 
 
 class Store:
@@ -93,12 +136,26 @@ class Store:
 
     def __init__(self, path: "str | Path") -> None:
         self.path = Path(path)
+        if self.path.is_dir():
+            raise ConfigurationError(f"the study database {str(self.path)!r} is a directory; give a file, "
+                                     f"e.g. {str(self.path / 'teach.sqlite')!r}")
         self._lock = threading.RLock()
-        self._db = sqlite3.connect(str(self.path), check_same_thread=False, isolation_level=None, timeout=30)
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute("PRAGMA synchronous=FULL")
-        self._db.execute("PRAGMA foreign_keys=ON")
-        self._db.executescript(_SCHEMA)
+        try:
+            self._db = sqlite3.connect(str(self.path), check_same_thread=False, isolation_level=None, timeout=30)
+            tables = {r[0] for r in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if tables and "studies" not in tables:
+                self._db.close()
+                raise ConfigurationError(f"{str(self.path)!r} is an SQLite database of something else (tables "
+                                         f"{', '.join(sorted(tables)[:5])}), not a study database")
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=FULL")
+            self._db.execute("PRAGMA foreign_keys=ON")
+            self._db.executescript(_SCHEMA)
+            columns = {r[1] for r in self._db.execute("PRAGMA table_info(sessions)")}
+            if "withdrawn" not in columns:  # a database of an earlier version
+                self._db.execute("ALTER TABLE sessions ADD COLUMN withdrawn REAL")
+        except sqlite3.DatabaseError as exc:
+            raise ConfigurationError(f"{str(self.path)!r} is not an SQLite study database ({exc})") from None
 
     def close(self) -> None:
         with self._lock:
@@ -128,9 +185,10 @@ class Store:
         body = json.dumps(config.to_json(), sort_keys=True, default=jsonable)
         found = self._rows("SELECT config, researcher_token FROM studies WHERE name = ?", (name,))
         if found:
-            if json.loads(found[0][0]) != json.loads(body):
-                raise ConfigurationError(
-                    f"study {name!r} exists in {self.path} with another configuration; choose another --study name")
+            changed = config_changes(json.loads(found[0][0]), json.loads(body))
+            if changed:
+                raise ConfigurationError(f"study {name!r} exists in {self.path} with another configuration "
+                                         f"({changed}); choose another study name or keep its settings")
             return found[0][1]
         token = new_token()
         self._write("INSERT INTO studies VALUES (?, ?, ?, ?)", (name, body, token, time.time()))
@@ -155,25 +213,57 @@ class Store:
 
     # ----------------------------------------------------------------- sessions
     def create_session(self, study: str, label: str = "") -> SessionRow:
-        """A new participant: the next run index, the study's agents in turn."""
+        """A new participant: the next run index, its agent by the study's assignment
+        (:func:`assign_agent`)."""
         config = self.study(study)
+        assignment = self.design(study).get("assignment", "rotate")
         with self._lock:
             run = self._rows("SELECT COALESCE(MAX(run) + 1, 0) FROM sessions WHERE study = ?", (study,))[0][0]
-            agent = config.agents[run % len(config.agents)]
+            agent = assign_agent(config.agents, run, config.seed, assignment)
             token = new_token()
             self._write("INSERT INTO sessions (token, study, run, agent, label, created) VALUES (?, ?, ?, ?, ?, ?)",
                         (token, study, run, agent, str(label)[:80], time.time()))
         return self.session(token)
 
     def session(self, token: str) -> SessionRow | None:
-        found = self._rows("SELECT token, study, run, agent, label, created, finished FROM sessions WHERE token = ?",
-                           (str(token),))
+        found = self._rows(f"SELECT {_SESSION_COLUMNS} FROM sessions WHERE token = ?", (str(token),))
         return SessionRow(*found[0]) if found else None
 
     def sessions(self, study: str) -> list[SessionRow]:
-        rows = self._rows("SELECT token, study, run, agent, label, created, finished FROM sessions WHERE study = ? "
-                          "ORDER BY run", (study,))
+        rows = self._rows(f"SELECT {_SESSION_COLUMNS} FROM sessions WHERE study = ? ORDER BY run", (study,))
         return [SessionRow(*r) for r in rows]
+
+    def withdraw_session(self, token: str) -> bool:
+        """Close a session: its link answers nothing more and the export leaves it out (its
+        answers are kept); False when there is no such session or it was withdrawn before."""
+        return self._write("UPDATE sessions SET withdrawn = ? WHERE token = ? AND withdrawn IS NULL",
+                           (time.time(), token)) > 0
+
+    def delete_session(self, token: str) -> bool:
+        """Remove a session with its answers and times (one transaction); False when there is none."""
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                for table in ("answers", "shown", "consents"):
+                    self._db.execute(f"DELETE FROM {table} WHERE token = ?", (token,))
+                gone = self._db.execute("DELETE FROM sessions WHERE token = ?", (token,)).rowcount
+                self._db.execute("COMMIT")
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+        return gone > 0
+
+    # ------------------------------------------------------------------ designs
+    def set_design(self, study: str, design: dict) -> None:
+        """How ``study``'s sessions get their agents and the study file it came from."""
+        if design.get("assignment", "rotate") not in ASSIGNMENTS:
+            raise ConfigurationError(f"assignment must be one of {', '.join(ASSIGNMENTS)}, got "
+                                     f"{design.get('assignment')!r}")
+        self._write("INSERT OR REPLACE INTO designs VALUES (?, ?)", (study, json.dumps(design, sort_keys=True)))
+
+    def design(self, study: str) -> dict:
+        found = self._rows("SELECT design FROM designs WHERE study = ?", (study,))
+        return json.loads(found[0][0]) if found else {}
 
     def finish(self, token: str, records: list[dict], timing: dict) -> None:
         self._write("UPDATE sessions SET finished = ?, records = ?, timing = ? WHERE token = ? AND finished IS NULL",
@@ -205,8 +295,9 @@ class Store:
                         (token, k, interaction, json.dumps(answer, default=jsonable), ready, viewed, time.time()))
 
     def mark_ready(self, token: str, k: int) -> None:
-        """Query ``k`` is computed and can be shown (the first time counts)."""
-        self._write("INSERT OR IGNORE INTO shown (token, k, ready_at) VALUES (?, ?, ?)", (token, k, time.time()))
+        """Query ``k`` is computed and can be shown (the first time counts; nothing for a deleted session)."""
+        self._write("INSERT OR IGNORE INTO shown (token, k, ready_at) SELECT ?, ?, ? "
+                    "WHERE EXISTS (SELECT 1 FROM sessions WHERE token = ?)", (token, k, time.time(), token))
 
     def set_texts(self, study: str, texts: dict) -> None:
         """The participant's texts of ``study`` (keys of :data:`TEXT_KEYS`; others are an error)."""
