@@ -11,11 +11,11 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Iterable, Mapping, Sequence
 
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.paper import PAPER_COSTS
-from inquire_opt.core.interactions import INTERACTIONS
+from inquire_opt.core.interactions import INTERACTIONS, InteractionType
 
 __all__ = ["PAPER_COSTS", "COST_PRESETS", "parse_costs", "validate_costs", "complete_costs", "cost_of", "read_costs",
            "fit_costs"]
@@ -68,7 +68,7 @@ def parse_costs(spec: "str | Mapping[str, float]") -> dict[str, float]:
     return validate_costs(costs)
 
 
-def cost_of(costs: "Mapping[str, float] | None", interaction) -> float:
+def cost_of(costs: "Mapping[str, float] | None", interaction: "str | InteractionType") -> float:
     """The cost of ``interaction`` (a type or its name): the one in ``costs``, else the
     type's own ``default_cost``."""
     kind = INTERACTIONS.get(interaction) if isinstance(interaction, str) else interaction
@@ -77,7 +77,7 @@ def cost_of(costs: "Mapping[str, float] | None", interaction) -> float:
     return float(kind.default_cost)
 
 
-def complete_costs(costs: Mapping[str, float], names) -> dict[str, float]:
+def complete_costs(costs: Mapping[str, float], names: Iterable[str]) -> dict[str, float]:
     """``costs`` with every type of ``names`` that has none given at its ``default_cost``."""
     out = dict(costs)
     for name in names:

@@ -96,7 +96,7 @@ class Domain(ABC):
             raise ShapeError(f"{self.name} weights must be finite with shape ({self.dim},), got {w.shape=}")
         return w
 
-    def render(self, trajectory: Trajectory, *, w: np.ndarray | None = None, ax=None):
+    def render(self, trajectory: Trajectory, *, w: np.ndarray | None = None, ax: Any = None) -> Any:
         """A matplotlib figure showing ``trajectory`` to a person (``w``: optional
         weights to annotate the reward).  Returns the figure."""
         raise NotImplementedError(f"{self.name} cannot draw trajectories yet")
@@ -110,7 +110,7 @@ class Domain(ABC):
         positive_int("the number of sampled trajectories N", n, 2)
 
 
-DOMAINS: Registry[type] = Registry("domain", group="inquire_opt.domains", coerce=subclass_of(Domain))
+DOMAINS: Registry[type[Domain]] = Registry("domain", group="inquire_opt.domains", coerce=subclass_of(Domain))
 DOMAINS.register("parameter-estimation", "inquire_opt.domains.parameter_estimation:ParameterEstimation")
 DOMAINS.register("lds", "inquire_opt.domains.lds:LinearDynamicalSystem")
 DOMAINS.register("lander", "inquire_opt.domains.lander:LunarLanderDomain")

@@ -20,9 +20,10 @@ becomes ``beta phi(t).w + log a_t``, so a set can enter as a weighted sum of its
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Any, Iterable, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from inquire_opt.errors import ConfigurationError, ShapeError
 from inquire_opt.core.types import Feedback, as_features
@@ -40,12 +41,12 @@ class FeedbackSet:
     or None (all 0).
     """
 
-    rows: np.ndarray
-    bounds: np.ndarray
+    rows: NDArray[np.float64]
+    bounds: NDArray[np.intp]
     beta: float
     interactions: tuple[str, ...] = ()
-    offsets: np.ndarray | None = None
-    _sizes: np.ndarray = field(init=False, repr=False)
+    offsets: NDArray[np.float64] | None = None
+    _sizes: NDArray[np.intp] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.beta) or self.beta < 0:
@@ -60,10 +61,13 @@ class FeedbackSet:
                              tuple(f.interaction for f in feedback))
 
     @classmethod
-    def from_sets(cls, sets, beta: float, interactions: tuple[str, ...] = ()) -> "FeedbackSet":
+    def from_sets(cls, sets: Iterable[Sequence[Any]], beta: float, interactions: tuple[str, ...] = ()) -> "FeedbackSet":
         """From a sequence of ``(c_plus, c_minus)`` feature arrays, or of
         ``(c_plus, c_minus, log_weights)`` with ``log_weights`` None or a pair of arrays."""
-        blocks, bounds, offsets, start, dim = [], [], [], 0, None
+        blocks: list[NDArray[np.float64]] = []
+        bounds: list[int] = []
+        offsets: list[NDArray[np.float64]] = []
+        start, dim = 0, None
         for k, item in enumerate(sets):
             plus, minus = item[0], item[1]
             weights = item[2] if len(item) > 2 else None
@@ -96,22 +100,22 @@ class FeedbackSet:
         return (len(self.bounds) - 1) // 2
 
     @property
-    def plus_sizes(self) -> np.ndarray:
+    def plus_sizes(self) -> NDArray[np.intp]:
         """|c+| of every item, (K,)."""
         return self._sizes[0::2]
 
     @property
-    def minus_sizes(self) -> np.ndarray:
+    def minus_sizes(self) -> NDArray[np.intp]:
         """|c-| of every item, (K,)."""
         return self._sizes[1::2]
 
-    def item(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+    def item(self, k: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Item k's ``(c+, c-)`` feature arrays."""
         a, b, c = self.bounds[2 * k : 2 * k + 3]
         return self.rows[a:b], self.rows[b:c]
 
     @property
-    def row_offsets(self) -> np.ndarray:
+    def row_offsets(self) -> NDArray[np.float64]:
         """The rows' log-weights (R,), zeros when there are none."""
         return np.zeros(int(self.bounds[-1])) if self.offsets is None else self.offsets
 
@@ -119,7 +123,7 @@ class FeedbackSet:
     def dim(self) -> int:
         return int(self.rows.shape[1]) if self.size else 0
 
-    def _check(self, w: np.ndarray) -> np.ndarray:
+    def _check(self, w: ArrayLike) -> NDArray[np.float64]:
         w = np.asarray(w, dtype=float)
         if w.ndim != 2:
             raise ShapeError(f"weights must be (S, d), got {w.shape=}")
@@ -127,7 +131,9 @@ class FeedbackSet:
             raise ShapeError(f"weights have dimension {w.shape[1]} but the feedback has {self.dim}: {w.shape=}")
         return w
 
-    def _segments(self, w: np.ndarray):
+    def _segments(
+        self, w: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Per-row ``exp(z - segment max)`` (S, R), the segment maxima (S, 2K) and the
         log-sum-exp of c+ and of c- per item (S, K).  Rows run along the last,
         contiguous axis, where ``reduceat`` is several times faster."""
@@ -141,15 +147,16 @@ class FeedbackSet:
         lse = top + np.log(np.add.reduceat(z, starts, axis=1))
         return z, top, lse[:, 0::2], lse[:, 1::2]
 
-    def log_likelihood(self, w: np.ndarray) -> np.ndarray:
+    def log_likelihood(self, w: ArrayLike) -> NDArray[np.float64]:
         """l(w) for each row of ``w`` (S, d) -> (S,).  Zero when there is no feedback."""
         w = self._check(w)
         if self.size == 0:
             return np.zeros(w.shape[0])
         _, _, lse_plus, lse_minus = self._segments(w)
-        return (lse_plus - np.logaddexp(lse_plus, lse_minus)).sum(axis=1)
+        ll: NDArray[np.float64] = (lse_plus - np.logaddexp(lse_plus, lse_minus)).sum(axis=1)
+        return ll
 
-    def log_likelihood_and_gradient(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def log_likelihood_and_gradient(self, w: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """l(w) (S,) and its Euclidean gradient (S, d) (Eq. 12).
 
         A row t of item k in segment s (its c+ or its c-) has softmax weight

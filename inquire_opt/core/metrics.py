@@ -14,11 +14,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["distance", "performance"]
 
 
-def distance(w_hat: np.ndarray, w_star: np.ndarray) -> float:
+def distance(w_hat: ArrayLike, w_star: ArrayLike) -> float:
     """Angle between the two (normalised) vectors, as a fraction of pi."""
     a = np.asarray(w_hat, dtype=float)
     b = np.asarray(w_star, dtype=float)
@@ -26,10 +27,11 @@ def distance(w_hat: np.ndarray, w_star: np.ndarray) -> float:
     return math.acos(min(1.0, max(-1.0, cos))) / math.pi
 
 
-def performance(reward: np.ndarray, reward_min: np.ndarray, reward_max: np.ndarray) -> np.ndarray:
+def performance(reward: ArrayLike, reward_min: ArrayLike, reward_max: ArrayLike) -> NDArray[np.float64]:
     """Scaled task reward per test state (see module docstring)."""
-    reward, reward_min, reward_max = (np.asarray(x, dtype=float) for x in (reward, reward_min, reward_max))
-    span = reward_max - reward_min
+    r, r_min, r_max = (np.asarray(x, dtype=float) for x in (reward, reward_min, reward_max))
+    span = r_max - r_min
     if np.any(span <= 0):
         raise ValueError(f"optimal and least-optimal rewards coincide or are reversed: {span=}")
-    return (reward - reward_min) / span
+    scaled: NDArray[np.float64] = (r - r_min) / span
+    return scaled

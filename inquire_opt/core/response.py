@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from inquire_opt._arrays import as_features
 from inquire_opt._validate import finite_number, real_array, real_scalar
@@ -27,7 +28,7 @@ __all__ = [
 ]
 
 
-def reward_matrix(phi, omega, beta: float) -> np.ndarray:
+def reward_matrix(phi: ArrayLike, omega: ArrayLike, beta: float) -> NDArray[np.float64]:
     """``R = beta * Phi @ Omega.T`` (N, M), after validating shapes and values.
 
     ``R`` must be finite, and so must its spread ``max - min`` per weight sample (the
@@ -45,7 +46,7 @@ def reward_matrix(phi, omega, beta: float) -> np.ndarray:
         raise ConfigurationError(f"need N >= 1 trajectories, got {phi.shape=}")
     beta = finite_number("beta", real_scalar("beta", beta), minimum=0.0)
     with np.errstate(over="ignore", invalid="ignore"):
-        r = beta * (phi @ omega.T)
+        r: NDArray[np.float64] = beta * (phi @ omega.T)
         spread = r.max(axis=0) - r.min(axis=0)
     if not (np.all(np.isfinite(r)) and np.all(np.isfinite(spread))):
         scale = float(np.max(np.abs(phi))) if phi.size else 0.0
@@ -59,14 +60,15 @@ def reward_matrix(phi, omega, beta: float) -> np.ndarray:
     return r
 
 
-def demonstration_log_probabilities(r: np.ndarray) -> np.ndarray:
+def demonstration_log_probabilities(r: NDArray[np.float64]) -> NDArray[np.float64]:
     """``log P(c | w) = R[c, w] - logsumexp_t R[t, w]`` as (1, N, M) (Eq. 5/51)."""
     top = r.max(axis=0, keepdims=True)
     lse = top + np.log(np.exp(r - top).sum(axis=0, keepdims=True))
-    return (r - lse)[None]
+    out: NDArray[np.float64] = (r - lse)[None]
+    return out
 
 
-def binary_log_probabilities(r: np.ndarray) -> np.ndarray:
+def binary_log_probabilities(r: NDArray[np.float64]) -> NDArray[np.float64]:
     """Binary log probabilities (N, 2, M), choice 0 = negative, 1 = positive (Eq. 8/63-65).
 
     ``P(+ | q, w) = e(q) / (e(q) + mean_{j != q} e(j))`` with ``e = exp(R)``; the
@@ -100,16 +102,17 @@ def binary_log_probabilities(r: np.ndarray) -> np.ndarray:
     return out
 
 
-def correction_log_probabilities(r: np.ndarray) -> np.ndarray:
+def correction_log_probabilities(r: NDArray[np.float64]) -> NDArray[np.float64]:
     """Dense (N, N, M) correction log probabilities, for small N (tests, inspection)."""
     d = r[:, None, :] - r[None, :, :]  # R_q - R_c
     s = -np.logaddexp(0.0, d)
     top = s.max(axis=1, keepdims=True)
     lse = top + np.log(np.exp(s - top).sum(axis=1, keepdims=True))
-    return s - lse
+    out: NDArray[np.float64] = s - lse
+    return out
 
 
-def preference_log_probabilities(r: np.ndarray) -> np.ndarray:
+def preference_log_probabilities(r: NDArray[np.float64]) -> NDArray[np.float64]:
     """Dense (N(N-1)/2, 2, M) preference log probabilities in triu order; choice 0 = i, 1 = j."""
     i, j = np.triu_indices(r.shape[0], 1)
     denom = np.logaddexp(r[i], r[j])

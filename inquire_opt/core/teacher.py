@@ -38,7 +38,7 @@ class Teacher(ABC):
     def __init__(self, domain: Domain, w_star: np.ndarray | None = None) -> None:
         self.domain = domain
         self.w_star = None if w_star is None else domain.check_weights(w_star)
-        self.stats: Counter = Counter()
+        self.stats: Counter[str] = Counter()
 
     @abstractmethod
     def answer(self, query: Query, rng: np.random.Generator) -> Any:
@@ -49,7 +49,7 @@ class Teacher(ABC):
         return True
 
 
-TEACHERS: Registry[type] = Registry("teacher", group="inquire_opt.teachers", coerce=subclass_of(Teacher))
+TEACHERS: Registry[type[Teacher]] = Registry("teacher", group="inquire_opt.teachers", coerce=subclass_of(Teacher))
 TEACHERS.register("oracle", "inquire_opt.teachers.oracle:OracleTeacher")
 TEACHERS.register("noisy", "inquire_opt.teachers.noisy:NoisyTeacher")
 
@@ -67,7 +67,7 @@ def make_teacher(teacher: "str | type", domain: Domain, w_star: np.ndarray | Non
     return cls(domain, w_star, **options)
 
 
-def split_teacher(text: str) -> tuple[str, dict]:
+def split_teacher(text: str) -> tuple[str, dict[str, Any]]:
     """``"noisy:beta=2,binary.epsilon=0.3"`` -> ``("noisy", {"beta": 2, "binary.epsilon": 0.3})``:
     a teacher name with inline options, read as ``--teacher-option`` reads them (each VALUE as
     JSON, else as text).  A ``"package.module:Class"`` reference (no ``=`` after the colon)

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any, Optional, Union
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from inquire_opt._arrays import as_features, frozen as _frozen, unit_rows
 from inquire_opt._validate import real_array
@@ -19,7 +20,7 @@ from inquire_opt.errors import ConfigurationError, InquireError, ShapeError
 __all__ = ["Trajectory", "TrajectorySet", "Query", "Feedback", "Belief", "SKIP", "Skip", "as_features", "unit_rows"]
 
 
-def _features(value: Any, name: str, ndim: int) -> np.ndarray:
+def _features(value: Any, name: str, ndim: int) -> NDArray[np.float64]:
     """Finite real features of ``ndim`` dimensions with at least one feature (d >= 1)."""
     arr = as_features(real_array(name, value), name=name, ndim=ndim)
     if arr.shape[-1] < 1:
@@ -44,10 +45,10 @@ class Trajectory:
     """One trajectory: its feature vector ``phi`` (d,) and, where the domain has them,
     the start state, the controls and the visited states."""
 
-    phi: np.ndarray
+    phi: NDArray[np.float64]
     state: Any = None
-    controls: Optional[np.ndarray] = None
-    states: Optional[np.ndarray] = None
+    controls: Optional[NDArray[np.float64]] = None
+    states: Optional[NDArray[np.float64]] = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "phi", _frozen(_features(self.phi, "Trajectory.phi", 1)))
@@ -60,7 +61,7 @@ class Trajectory:
     def dim(self) -> int:
         return int(self.phi.shape[0])
 
-    def reward(self, w: np.ndarray) -> float:
+    def reward(self, w: ArrayLike) -> float:
         """Linear reward ``phi . w``."""
         return float(self.phi @ np.asarray(w, dtype=float))
 
@@ -73,10 +74,10 @@ class TrajectorySet:
     first axis.  Indexing gives a :class:`Trajectory`; ``take`` gives a subset.
     """
 
-    phi: np.ndarray
+    phi: NDArray[np.float64]
     state: Any = None
-    controls: Optional[np.ndarray] = None
-    states: Optional[np.ndarray] = None
+    controls: Optional[NDArray[np.float64]] = None
+    states: Optional[NDArray[np.float64]] = None
 
     def __post_init__(self) -> None:
         phi = _features(self.phi, "TrajectorySet.phi", 2)
@@ -130,8 +131,8 @@ class TrajectorySet:
         return cls(
             phi=np.stack([t.phi for t in trajectories]),
             state=trajectories[0].state if state is None else state,
-            controls=np.stack([t.controls for t in trajectories]) if has_controls else None,
-            states=np.stack([t.states for t in trajectories]) if has_states else None,
+            controls=np.stack([t.controls for t in trajectories if t.controls is not None]) if has_controls else None,
+            states=np.stack([t.states for t in trajectories if t.states is not None]) if has_states else None,
         )
 
 
@@ -169,7 +170,8 @@ class Query:
     @property
     def interaction(self) -> str:
         """The interaction type's name."""
-        return self.kind.name
+        name: str = self.kind.name
+        return name
 
 
 class Skip:
@@ -186,7 +188,7 @@ class Skip:
     def __repr__(self) -> str:
         return "SKIP"
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type[Skip], tuple[()]]:
         return (Skip, ())
 
 
@@ -212,9 +214,9 @@ class Feedback:
     query: Query
     answer: Answer
     contrast: Optional[TrajectorySet] = None
-    c_plus: np.ndarray = field(init=False, repr=False)
-    c_minus: np.ndarray = field(init=False, repr=False)
-    log_weights: Optional[tuple[np.ndarray, np.ndarray]] = field(init=False, repr=False, default=None)
+    c_plus: NDArray[np.float64] = field(init=False, repr=False)
+    c_minus: NDArray[np.float64] = field(init=False, repr=False)
+    log_weights: Optional[tuple[NDArray[np.float64], NDArray[np.float64]]] = field(init=False, repr=False, default=None)
 
     def __post_init__(self) -> None:
         if not isinstance(self.query, Query):
@@ -258,9 +260,9 @@ class Belief:
     """The learner's belief: ``omega`` (M, d) unit samples of the weight distribution
     and ``w_hat`` (d,), the point estimate reported after each query."""
 
-    omega: np.ndarray
-    w_hat: np.ndarray
-    info: dict = field(default_factory=dict, compare=False)
+    omega: NDArray[np.float64]
+    w_hat: NDArray[np.float64]
+    info: dict[str, Any] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
         omega = _features(self.omega, "Belief.omega", 2)
@@ -281,7 +283,7 @@ class Belief:
         return int(self.omega.shape[0])
 
     @property
-    def mean(self) -> np.ndarray:
+    def mean(self) -> NDArray[np.float64]:
         """The normalised mean of the samples, mean(Omega): the estimate the paper's
         Algorithms 1 and 3 report (``w_hat`` is the converged maximum-likelihood fit).
         A mean of zero length (samples that cancel) falls back to ``w_hat``."""
