@@ -174,6 +174,8 @@ def dashboard_html(teach: "TeachApp", study: str, base: str, refresh_ms: int = 3
 def answers_csv(teach: "TeachApp", study: str) -> str:
     rows = []
     for s in teach.store.sessions(study):
+        if s.withdrawn is not None:
+            continue  # as the export: a withdrawn session is left out
         rows += [{"run": s.run, "label": safe_cell(s.label), "agent": s.agent, "k": a["k"],
                   "interaction": a["interaction"], "answer": json.dumps(a["answer"]), "seconds": _seconds(a),
                   "ready_at": a["ready_at"], "viewed_at": a["viewed_at"], "answered_at": a["answered_at"]}

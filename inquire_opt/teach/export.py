@@ -7,7 +7,8 @@ never viewed, to the answer) and ``compute_seconds`` (from the previous answer, 
 session's creation, to this query being ready: what the person waited).  ``answers.csv``
 holds every saved answer, of unfinished sessions too.  ``costs.json`` holds per-type costs
 fitted from the answer times (:func:`study_costs`), which ``--costs @costs.json`` reads, so a
-pilot study's times set the main study's costs.  ``inquire-opt report FOLDER`` works on the result.
+pilot study's times set the main study's costs.  A session the researcher withdrew is left out
+of all of them.  ``inquire-opt report FOLDER`` works on the result.
 """
 
 from __future__ import annotations
@@ -79,6 +80,8 @@ def export_study(store: Store, study: str, out: "str | Path") -> tuple[Path, int
     """Write ``study`` to the new folder ``out``; returns (folder, finished sessions, unfinished)."""
     config = store.study(study)
     sessions = store.sessions(study)
+    withdrawn = sum(1 for s in sessions if s.withdrawn is not None)
+    sessions = [s for s in sessions if s.withdrawn is None]  # the researcher withdrew them: left out
     records, timings, all_answers, unfinished = [], [], [], 0
     for s in sessions:
         answers = store.answers(s.token)
@@ -97,7 +100,7 @@ def export_study(store: Store, study: str, out: "str | Path") -> tuple[Path, int
     folder = RunFolder.create(out)
     try:
         settings = {**config.to_json(), "teacher": "person", "runs": len(timings), "study": study,
-                    "unfinished_sessions": unfinished}
+                    "unfinished_sessions": unfinished, "withdrawn_sessions": withdrawn}
         folder.write_config(settings, status="finished")
         keys = [k for r in records for k in r if k not in TIMING_FIELDS]
         folder.write_records(records, list(dict.fromkeys([*RECORD_FIELDS, *keys, *TIMING_FIELDS])))
