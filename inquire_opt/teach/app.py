@@ -140,4 +140,24 @@ def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> 
     routes = [Route("/", index), Route("/favicon.ico", favicon), *participant_routes(teach), *researcher_routes(teach)]
     app = Starlette(routes=routes)
     app.state.teach = teach
+    if teach.prefix:
+        app.add_middleware(_StripPrefix, prefix=teach.prefix)
     return app
+
+
+class _StripPrefix:
+    """Behind a reverse proxy on a path (``--base-url https://host/inquire``): a request for
+    ``/inquire/s/...`` is served as ``/s/...``, so a proxy may pass the path on as it came
+    (nginx ``proxy_pass http://127.0.0.1:8765;``) or strip the prefix itself
+    (``proxy_pass http://127.0.0.1:8765/;``)."""
+
+    def __init__(self, app, prefix: str) -> None:
+        self.app, self.prefix = app, prefix
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] in ("http", "websocket"):
+            path = scope.get("path", "")
+            if path == self.prefix or path.startswith(self.prefix + "/"):
+                rest = path[len(self.prefix):] or "/"
+                scope = {**scope, "path": rest, "raw_path": rest.encode("latin-1")}
+        await self.app(scope, receive, send)
