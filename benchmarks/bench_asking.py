@@ -38,19 +38,29 @@ from inquire_opt.running.experiment import Unit, prepare_run, run_unit
 
 ROOT = Path(__file__).resolve().parents[1]
 SKIPPING = "noisy:correction.skip=0.6,demonstration.skip=0.3"
+#: the second skipping teacher of part b: it declines the type INQUIRE asks most under the oracle
+#: (preference: 18-19 of 20 questions on lds and pizza) 60 % of the time, and the cheapest other
+#: type (binary) 30 %, so that the answer model's way out is the dearer types
+SKIPPING_FAVOURITE = "noisy:preference.skip=0.6,binary.skip=0.3"
 THRESHOLDS = (0.02, 0.01, 0.005)
 
-#: label -> (part, agent, asking, teacher); "fixed" is part a's K = 20 run and part c's B = 1 run
+#: label -> (part, agent, asking, teacher); "fixed" is part a's K = 20 run and part c's B = 1 run.
+#: Part a's value-stopped runs are not run here: a value rule draws no random number and changes
+#: nothing before it fires, so a value-stopped run is the fixed run's prefix up to the first query
+#: whose best value per unit cost is below the threshold (asking_report.py cuts it there; the
+#: "value=..." settings run a threshold directly, as the check of that).
 SETTINGS = {
     "fixed": ("ac", "inquire-weighted", {}, "oracle"),
-    **{f"value={t:g}": ("a", "inquire-weighted", {"stop": [f"value={t:g}"]}, "oracle") for t in THRESHOLDS},
     "skips/inquire": ("b", "inquire", {}, SKIPPING),
     "skips/inquire-answers": ("b", "inquire-answers", {}, SKIPPING),
+    "skips-favourite/inquire": ("b", "inquire", {}, SKIPPING_FAVOURITE),
+    "skips-favourite/inquire-answers": ("b", "inquire-answers", {}, SKIPPING_FAVOURITE),
     "batch5/greedy": ("c", "inquire-weighted", {"batch": 5}, "oracle"),
     "batch5/conditional": ("c", "inquire-weighted", {"batch": 5, "batch_method": "conditional"}, "oracle"),
-    "skips/inquire-weighted": ("b", "inquire-weighted", {}, SKIPPING),
-    "skips/inquire-weighted-answers": ("b", "inquire-weighted-answers", {}, SKIPPING),
+    **{f"value={t:g}": ("a", "inquire-weighted", {"stop": [f"value={t:g}"]}, "oracle") for t in THRESHOLDS},
 }
+#: the settings run by default (the value-stopped ones are cut from "fixed"; run them with --settings)
+DEFAULT_SETTINGS = [label for label in SETTINGS if not label.startswith("value=")]
 
 
 def config_for(domain: str, label: str, *, fast: bool, runs: int) -> ExperimentConfig:
@@ -61,15 +71,63 @@ def config_for(domain: str, label: str, *, fast: bool, runs: int) -> ExperimentC
                             performance="samples", teacher=teacher, asking=asking, **size).resolve()
 
 
+def time_batches(domain_name: str, repeats: int) -> dict:
+    """Seconds per batch of B = 5 at the paper's size (the first batch of run 0: its five query
+    states' sample sets, the run's initial belief): greedy, conditional with the shortlist (the
+    default), and conditional re-scoring every query of the pool in float64 per scenario
+    (``shortlist=None``, the method before the shortlist).  The best of ``repeats`` calls each."""
+    import numpy as np
+
+    from inquire_opt.core.types import Belief
+    from inquire_opt.learning.agents import make_agent
+    from inquire_opt.learning.batch import select_batch
+    from inquire_opt.running.tasks import query_states
+    from inquire_opt.running.seeds import rng_for
+
+    config = config_for(domain_name, "batch5/conditional", fast=False, runs=1)
+    domain = config.make_domain()
+    samples = prepare_run(config, 0, 0, domain)[:5]
+    states = query_states(config, domain, 0, 0)[:5]
+    agent = make_agent("inquire-weighted", domain, costs=config.costs, n_trajectories=config.n_trajectories,
+                       n_weights=config.n_weights, beta=config.beta)
+    agent.reset(np.random.default_rng(0),
+                initial=Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, 5, 0, 0)))
+    offered = list(zip(states, samples))
+    out = {}
+    for label, options in (("greedy", {"method": "greedy"}), ("conditional", {"method": "conditional"}),
+                           ("conditional, every query re-scored", {"method": "conditional", "shortlist": None})):
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            chosen = select_batch(agent, offered, 5, np.random.default_rng(1), **options)
+            times.append(time.perf_counter() - t0)
+        out[label] = {"seconds": min(times), "queries": [(j, s.query.interaction) for j, s in chosen]}
+        print(f"{domain_name} B = 5, {label}: {min(times):.1f} s per batch (best of {repeats}); "
+              f"{', '.join(f'{t} from set {j + 1}' for j, t in out[label]['queries'])}", flush=True)
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--domain", required=True, choices=("lds", "pizza", "lander"))
     parser.add_argument("--runs", type=int, default=10)
     parser.add_argument("--out", default=str(ROOT / "results" / "asking"))
     parser.add_argument("--fast", action="store_true")
-    parser.add_argument("--settings", default=",".join(SETTINGS), help="comma-separated labels, in this order")
+    parser.add_argument("--time-batch", action="store_true",
+                        help="time one batch of B = 5 by each method (and the conditional one before the shortlist)")
+    parser.add_argument("--repeats", type=int, default=1, help="--time-batch: calls per method (the best is kept)")
+    parser.add_argument("--settings", default=",".join(DEFAULT_SETTINGS), help="comma-separated labels, in this order")
     args = parser.parse_args(argv)
+    if args.time_batch:
+        measured = time_batches(args.domain, args.repeats)
+        path = Path(args.out) / f"batch-timing-{args.domain}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(measured, indent=1) + "\n")
+        return 0
     labels = [s.strip() for s in args.settings.split(",") if s.strip()]
+    unknown = [label for label in labels if label not in SETTINGS]
+    if unknown:
+        parser.error(f"unknown setting(s) {', '.join(unknown)}; known: {', '.join(SETTINGS)}")
     out = Path(args.out) / (args.domain + ("-fast" if args.fast else ""))
     out.mkdir(parents=True, exist_ok=True)
     path = out / "units.jsonl"

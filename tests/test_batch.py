@@ -149,3 +149,50 @@ def test_bad_batches_are_refused():
     offered = _offered(domain, 8, 1, rng, static=True)
     with pytest.raises(ConfigurationError, match="a batch of 2 needs 2 distinct queries"):
         select_batch(agent, offered, 2, rng)
+
+
+@pytest.mark.parametrize("acquisition", ["information-gain", "volume-removal"])
+def test_weighted_values_are_the_kernels_values_over_the_resampled_rows(acquisition):
+    from inquire_opt.learning.batch import fantasy_indices, log_probabilities_of, weighted_values
+
+    domain, agent, rng = _agent(n=9, m=12, acquisition=acquisition)
+    samples = domain.sample_trajectories(domain.random_state(rng), 9, rng)
+    omega = agent.belief.omega
+    answered = query_log_probabilities(agent, io.get_interaction("preference").make_query(3, samples), omega)
+    idx = fantasy_indices(12, [answered], np.random.default_rng(1))
+    assert len(set(idx.tolist())) < 12  # some rows drawn twice: the weights are not uniform
+    pi = np.bincount(idx, minlength=12) / 12
+    for name in ("preference", "correction", "binary", "demonstration"):
+        kind = io.get_interaction(name)
+        queries = [kind.make_query(q, samples) for q in range(kind.num_queries(9))]
+        log_p = log_probabilities_of(agent, queries, omega)
+        p = np.exp(log_p)
+        plogp = np.einsum("lcm,lcm->lm", p, log_p)
+        for weights, rows in ((np.full(12, 1 / 12), omega), (pi, omega[idx])):
+            want = agent.acquisition.dense(kind, io.reward_matrix(samples.phi, rows, agent.beta))
+            assert np.allclose(weighted_values(acquisition, p, plogp, weights), want, atol=1e-12), name
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_shortlist_of_every_query_chooses_the_batch_of_the_pooled_rescoring(seed):
+    domain, agent, rng = _agent(name="inquire-weighted", n=10, m=8, seed=seed)
+    offered = _offered(domain, 10, 3, rng, static=False)
+    every = select_batch(agent, offered, 4, np.random.default_rng(7), method="conditional", scenarios=3,
+                         shortlist=10 ** 6)
+    pooled = select_batch(agent, offered, 4, np.random.default_rng(7), method="conditional", scenarios=3,
+                          shortlist=None)
+    assert [(j, _key(s)) for j, s in every] == [(j, _key(s)) for j, s in pooled]
+    assert [s.value for _, s in every] == pytest.approx([s.value for _, s in pooled], abs=1e-9)
+    short = select_batch(agent, offered, 4, np.random.default_rng(7), method="conditional", scenarios=3,
+                         shortlist=2)
+    assert _key(short[0][1]) == _key(every[0][1])  # the first query is the pool's best either way
+    with pytest.raises(ConfigurationError, match="shortlist must be"):
+        select_batch(agent, offered, 2, rng, method="conditional", shortlist=0)
+
+
+def test_correction_rows_are_rows_of_the_dense_definition():
+    from inquire_opt.core.response import correction_log_probabilities
+    from inquire_opt.learning.batch import correction_rows
+
+    r = np.random.default_rng(0).normal(scale=8.0, size=(11, 6))
+    assert np.allclose(correction_rows(r, [7, 0, 3]), correction_log_probabilities(r)[[7, 0, 3]], atol=1e-13)
