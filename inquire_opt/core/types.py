@@ -195,7 +195,8 @@ class Skip:
 #: a declined question (see :class:`Skip`)
 SKIP = Skip()
 
-Answer = Union[Trajectory, int, bool]
+#: a demonstration's or correction's trajectory, a chosen index, a binary answer, a ranking's order
+Answer = Union[Trajectory, int, bool, tuple[int, ...]]
 
 
 @dataclass(frozen=True, eq=False)

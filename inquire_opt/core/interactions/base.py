@@ -97,7 +97,8 @@ def parse_trajectory_answer(kind: str, saved: Mapping[str, Any], person: Any) ->
     """A person's trajectory answer: ``{"controls": ...}`` made by ``person.make``, or
     ``{"alternative": i}``, one of ``person.alternatives()`` (raises ValueError otherwise)."""
     if len(saved) == 1 and "controls" in saved:
-        return person.make(saved["controls"])
+        made: Trajectory = person.make(saved["controls"])
+        return made
     if len(saved) == 1 and "alternative" in saved:
         i = saved["alternative"]
         if isinstance(i, bool) or not isinstance(i, int):
@@ -105,7 +106,8 @@ def parse_trajectory_answer(kind: str, saved: Mapping[str, Any], person: Any) ->
         alts = person.alternatives()
         if alts is None or not 0 <= i < len(alts):
             raise ValueError(f"alternative {i} does not exist")
-        return alts[i]
+        chosen: Trajectory = alts[i]
+        return chosen
     raise ValueError(f"a {kind} answer is {{\"controls\": ...}} or {{\"alternative\": i}}")
 
 
@@ -160,7 +162,7 @@ class InteractionType(ABC):
     #: purposes of the oracle's sample sets T' this type draws -> their seed-key integers
     sample_purposes: ClassVar[Mapping[str, int]] = {}
     #: noise parameters beyond model, beta, epsilon and skip: name -> (default, low, high, models using it)
-    noise_parameters: ClassVar[Mapping[str, tuple[float, float, float]]] = {}
+    noise_parameters: ClassVar[Mapping[str, tuple[float, float, float] | tuple[float, float, float, tuple[str, ...]]]] = {}
     #: agent options this type takes (agent option name -> constructor keyword), see :meth:`configured`
     learner_options: ClassVar[Mapping[str, str]] = {}
     #: whether a domain offers the type to INQUIRE by default (``Domain.interactions``); a type
@@ -240,7 +242,8 @@ class InteractionType(ABC):
                 if n not in table:
                     table[n] = {self.make_query(q, query.samples).index: q for q in range(total)}
                 if index in table[n]:
-                    return table[n][index]
+                    found: int = table[n][index]
+                    return found
         raise ConfigurationError(
             f"the generic hooks of the {self.name} type need the query's index in query_order (got {index!r}): "
             "make_query should set index to the query's position (or a tuple found among its queries), "
@@ -248,7 +251,8 @@ class InteractionType(ABC):
 
     def query_log_probabilities(self, query: Query, r: np.ndarray) -> np.ndarray:
         """log P(c | this query, w) as (C, M), from R (N, M) of the query's sample set T."""
-        return np.asarray(self.log_probabilities(r), dtype=float)[self.position(query)]
+        rows: np.ndarray = np.asarray(self.log_probabilities(r), dtype=float)[self.position(query)]
+        return rows
 
     def query_rewards(self, query: Query, w: np.ndarray, beta: float) -> np.ndarray:
         """R (N, 1) of the query's sample set T under one weight vector ``w``."""
@@ -351,4 +355,5 @@ class InteractionType(ABC):
 
 def shown_rewards(query: Query, w: np.ndarray) -> np.ndarray:
     """The rewards ``phi . w`` of the query's shown trajectories."""
-    return query.trajectories.phi @ np.asarray(w, dtype=float)
+    rewards: np.ndarray = query.trajectories.phi @ np.asarray(w, dtype=float)
+    return rewards

@@ -103,7 +103,7 @@ class Binary(InteractionType):
         rest = np.delete(np.arange(len(samples)), int(query.index))
         return Feedback(query=query, answer=answer, contrast=samples.take(rest))
 
-    def implication(self, feedback: Feedback):
+    def implication(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray]:
         if not isinstance(feedback.answer, (bool, np.bool_)):
             raise ConfigurationError(f"a binary answer is a bool, got {feedback.answer!r}")
         if feedback.contrast is None:
@@ -111,10 +111,12 @@ class Binary(InteractionType):
         q, t = feedback.query.trajectories.phi, feedback.contrast.phi
         return (q, t) if feedback.answer else (t, q)
 
-    def log_weights(self, feedback: Feedback):
+    def log_weights(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray] | None:
         """``update="mean"``: the rows of T weigh ``-log |T|`` (their mean, Eq. 63), q weighs 0."""
         if self.update == "softmax":
             return None
+        if feedback.contrast is None:  # implication() refuses it first
+            raise ConfigurationError("binary feedback needs its contrast set (T \\ q, or fresh samples from the query state)")
         n = len(feedback.contrast.phi)
         q, t = np.zeros(1), np.full(n, -math.log(n))
         return (q, t) if feedback.answer else (t, q)
@@ -140,7 +142,7 @@ class Binary(InteractionType):
         of the oracle's own sample set T'."""
         return _threshold(teacher, query, rng)[0]
 
-    def noisy_answer(self, teacher: Any, query: Query, rng: np.random.Generator, noise: Any):
+    def noisy_answer(self, teacher: Any, query: Query, rng: np.random.Generator, noise: Any) -> tuple[bool, bool]:
         if noise.model == "boltzmann":
             exact, margin = _threshold(teacher, query, rng)
             good = bool(rng.random() < sigmoid(noise.beta * margin))

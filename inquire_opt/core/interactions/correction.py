@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
 from inquire_opt.core import response as _response
 from inquire_opt.core.interactions.base import parse_trajectory_answer, InteractionType, expect_trajectory, softmax_draw
-from inquire_opt.core.types import Query, TrajectorySet
+from inquire_opt.core.types import Feedback, Query, Trajectory, TrajectorySet
 from inquire_opt.errors import ShapeError
 from inquire_opt.paper import PAPER_COSTS
 
@@ -59,12 +59,13 @@ class Correction(InteractionType):
         if len(query.trajectories) != 1:
             raise ShapeError(f"a {self.name} query shows 1 trajectory, got {len(query.trajectories)}")
 
-    def implication(self, feedback):
+    def implication(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray]:
         corrected = expect_trajectory(feedback.answer, self.name)
         return corrected.phi[None, :], feedback.query.trajectories.phi
 
     def answer_of_choice(self, query: Query, choice: int) -> Any:
-        return query.samples[int(choice)]
+        pool = query.samples if query.samples is not None else query.trajectories  # as choice_of_answer
+        return pool[int(choice)]
 
     def choice_of_answer(self, query: Query, answer: Any) -> int:
         corrected = expect_trajectory(answer, self.name)
@@ -72,11 +73,11 @@ class Correction(InteractionType):
         hits = np.flatnonzero(np.all(pool.phi == corrected.phi, axis=1))
         return int(hits[0]) if hits.size else -1
 
-    def parse_answer(self, saved, query: Query, person: Any):
+    def parse_answer(self, saved: Mapping[str, Any], query: Query, person: Any) -> Trajectory:
         return parse_trajectory_answer(self.label, saved, person)
 
     # ------------------------------------------------------------------ teachers
-    def oracle_answer(self, teacher: Any, query: Query, rng: np.random.Generator):
+    def oracle_answer(self, teacher: Any, query: Query, rng: np.random.Generator) -> Trajectory:
         """Eq. 69-71; if the sampling budget finds nothing better than q, q itself (a
         correction that changes nothing, counted in ``stats["correction_fallbacks"]``): never
         the domain's optimum, which on parameter estimation is ``w*`` itself."""
@@ -86,7 +87,7 @@ class Correction(InteractionType):
         candidates, score = found
         return candidates[int(np.argmax(score))]
 
-    def noisy_answer(self, teacher: Any, query: Query, rng: np.random.Generator, noise: Any):
+    def noisy_answer(self, teacher: Any, query: Query, rng: np.random.Generator, noise: Any) -> tuple[bool, Trajectory]:
         if noise.model == "boltzmann":
             found = correction_candidates(teacher, query, rng)
             if found is None:
@@ -139,8 +140,9 @@ def _joined(parts: list[TrajectorySet]) -> TrajectorySet:
     if len(parts) == 1:
         return parts[0]
 
-    def cat(name):
+    def cat(name: str) -> np.ndarray | None:
         arrays = [getattr(p, name) for p in parts]
         return None if any(a is None for a in arrays) else np.concatenate(arrays)
 
-    return TrajectorySet(phi=cat("phi"), state=parts[0].state, controls=cat("controls"), states=cat("states"))
+    return TrajectorySet(phi=np.concatenate([p.phi for p in parts]), state=parts[0].state, controls=cat("controls"),
+                         states=cat("states"))

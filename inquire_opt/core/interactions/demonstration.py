@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
 from inquire_opt.core import response as _response
 from inquire_opt.core.interactions.base import parse_trajectory_answer, FeedbackContext, InteractionType, expect_trajectory, softmax_draw
-from inquire_opt.core.types import Feedback, Query, TrajectorySet
+from inquire_opt.core.types import Feedback, Query, Trajectory, TrajectorySet
 from inquire_opt._validate import finite_number, positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.paper import PAPER_COSTS
@@ -95,7 +95,7 @@ class Demonstration(InteractionType):
             near = TrajectorySet(phi=np.vstack([query.trajectories.phi, near.phi]), state=query.state)
         return Feedback(query=query, answer=answer, contrast=near)
 
-    def implication(self, feedback: Feedback):
+    def implication(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray]:
         demo = expect_trajectory(feedback.answer, self.name)
         contrast = feedback.query.trajectories if feedback.contrast is None else feedback.contrast
         return demo.phi[None, :], contrast.phi
@@ -108,18 +108,19 @@ class Demonstration(InteractionType):
     def answer_of_choice(self, query: Query, choice: int) -> Any:
         return query.trajectories[int(choice)]
 
-    def parse_answer(self, saved, query: Query, person: Any):
+    def parse_answer(self, saved: Mapping[str, Any], query: Query, person: Any) -> Trajectory:
         return parse_trajectory_answer(self.label, saved, person)
 
     # ------------------------------------------------------------------ teachers
-    def oracle_answer(self, teacher: Any, query: Query, rng: np.random.Generator):
+    def oracle_answer(self, teacher: Any, query: Query, rng: np.random.Generator) -> Trajectory:
         """Eq. 68: the best under ``w*`` of the oracle's T' (or T, or the domain's optimum)."""
         if teacher.demonstration == "optimal":
-            return teacher.domain.optimal_trajectory(query.state, teacher.w_star, rng)
+            best: Trajectory = teacher.domain.optimal_trajectory(query.state, teacher.w_star, rng)
+            return best
         own = _demonstration_set(teacher, query, rng)
         return own[int(np.argmax(own.phi @ teacher.w_star))]
 
-    def noisy_answer(self, teacher: Any, query: Query, rng: np.random.Generator, noise: Any):
+    def noisy_answer(self, teacher: Any, query: Query, rng: np.random.Generator, noise: Any) -> tuple[bool, Trajectory]:
         """Boltzmann: a draw from ``softmax(beta * phi . w*)`` over the oracle's set; error: with
         probability epsilon a uniform draw from the lower ``lower`` fraction of that set."""
         if noise.model == "boltzmann":
@@ -152,4 +153,5 @@ class Demonstration(InteractionType):
 def _demonstration_set(teacher: Any, query: Query, rng: np.random.Generator) -> TrajectorySet:
     if teacher.demonstration == "query":
         return query.trajectories
-    return teacher.own_samples(query, "demonstration", rng)
+    own: TrajectorySet = teacher.own_samples(query, "demonstration", rng)
+    return own

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
 from inquire_opt.core import response as _response
 from inquire_opt.core.interactions.base import InteractionType, shown_rewards, sigmoid
-from inquire_opt.core.types import Query, TrajectorySet
+from inquire_opt.core.types import Feedback, Query, TrajectorySet
 from inquire_opt.errors import ConfigurationError, ShapeError
 from inquire_opt.paper import PAPER_COSTS
 
@@ -34,6 +34,8 @@ def pair_of_index(index: int, n: int) -> tuple[int, int]:
 class PairQueries:
     """The query space of a question about two trajectories of T: the pairs i < j in
     ``numpy.triu_indices(N, 1)`` order (a mixin for :class:`InteractionType` subclasses)."""
+
+    name: ClassVar[str]  # the interaction type's
 
     def num_queries(self, n: int) -> int:
         return n * (n - 1) // 2
@@ -75,8 +77,8 @@ class Preference(PairQueries, InteractionType):
         """The pair (i, j) at position ``index`` of ``numpy.triu_indices(n, 1)``."""
         return pair_of_index(index, n)
 
-    def implication(self, feedback):
-        choice = feedback.answer
+    def implication(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray]:
+        choice: Any = feedback.answer
         if isinstance(choice, (bool, np.bool_)) or choice not in (0, 1):
             raise ConfigurationError(f"a {self.name} answer is 0 or 1 (the chosen trajectory), got {choice!r}")
         phi = feedback.query.trajectories.phi
@@ -86,7 +88,8 @@ class Preference(PairQueries, InteractionType):
     def query_log_probabilities(self, query: Query, r: np.ndarray) -> np.ndarray:
         i, j = query.index
         denom = np.logaddexp(r[i], r[j])
-        return np.stack([r[i] - denom, r[j] - denom])
+        log_p: np.ndarray = np.stack([r[i] - denom, r[j] - denom])
+        return log_p
 
     def n_choices(self, query: Query) -> int:
         return 2
@@ -99,7 +102,7 @@ class Preference(PairQueries, InteractionType):
         """The shown trajectory of higher reward (ties go to the first shown)."""
         return int(np.argmax(shown_rewards(query, teacher.w_star)))
 
-    def noisy_answer(self, teacher: Any, query: Query, rng: np.random.Generator, noise: Any):
+    def noisy_answer(self, teacher: Any, query: Query, rng: np.random.Generator, noise: Any) -> tuple[bool, int]:
         r = shown_rewards(query, teacher.w_star)
         right = int(np.argmax(r))
         if noise.model == "boltzmann":

@@ -17,7 +17,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from inquire_opt.core.interactions.base import InteractionType
+from inquire_opt.core.interactions.base import FeedbackContext, InteractionType
 from inquire_opt.core.types import Feedback, Query, TrajectorySet
 from inquire_opt.errors import ConfigurationError, ShapeError
 
@@ -29,7 +29,8 @@ def plackett_luce_log_probabilities(x: np.ndarray, orders: np.ndarray) -> np.nda
     as (..., O, M) from the rewards ``x`` (..., k, M) of k trajectories; ``orders`` (O, k)."""
     ranked = x[..., orders, :]  # (..., O, k, M)
     tail = np.logaddexp.accumulate(ranked[..., ::-1, :], axis=-2)[..., ::-1, :]
-    return (ranked - tail)[..., :-1, :].sum(axis=-2)
+    log_p: np.ndarray = (ranked - tail)[..., :-1, :].sum(axis=-2)
+    return log_p
 
 
 def _mutual_information(log_p: np.ndarray) -> np.ndarray:
@@ -39,7 +40,8 @@ def _mutual_information(log_p: np.ndarray) -> np.ndarray:
     s = p.sum(axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
         s_log_s = np.where(s > 0, s * np.log(s), 0.0).sum(axis=-1)
-    return math.log(m) + ((p * log_p).sum(axis=(-2, -1)) - s_log_s) / m
+    gain: np.ndarray = math.log(m) + ((p * log_p).sum(axis=(-2, -1)) - s_log_s) / m
+    return gain
 
 
 def pair_gains(r: np.ndarray) -> np.ndarray:
@@ -89,8 +91,9 @@ def _triple_log_probabilities(ra: np.ndarray, rb: np.ndarray, rc: np.ndarray) ->
     ra, rb = np.broadcast_to(ra, rc.shape), np.broadcast_to(rb, rc.shape)
     l3 = np.logaddexp(np.logaddexp(ra, rb), rc)
     l_bc, l_ac, l_ab = np.logaddexp(rb, rc), np.logaddexp(ra, rc), np.logaddexp(ra, rb)
-    return np.stack([ra + rb - l_bc, ra + rc - l_bc, rb + ra - l_ac, rb + rc - l_ac, rc + ra - l_ab, rc + rb - l_ab],
-                    axis=1) - l3[:, None, :]
+    log_p: np.ndarray = np.stack([ra + rb - l_bc, ra + rc - l_bc, rb + ra - l_ac, rb + rc - l_ac, rc + ra - l_ab,
+                                  rc + rb - l_ab], axis=1) - l3[:, None, :]
+    return log_p
 
 
 def orders_of(k: int) -> np.ndarray:
@@ -148,7 +151,8 @@ class Ranking(InteractionType):
     def _sets(self, n: int) -> list[tuple[int, ...]]:
         latest = getattr(self._latest, "sets", None)
         if latest is not None and latest[0] == n:
-            return latest[1]
+            sets: list[tuple[int, ...]] = latest[1]
+            return sets
         return [tuple((q + j) % n for j in range(self.k)) for q in range(self.num_queries(n))]
 
     def log_probabilities(self, r: np.ndarray, pair_gains: np.ndarray | None = None) -> np.ndarray:
@@ -200,13 +204,13 @@ class Ranking(InteractionType):
         return [" > ".join(chr(65 + int(i)) for i in order) for order in self.orders]
 
     # ------------------------------------------------------------------ learning
-    def make_feedback(self, query: Query, answer: Any, context) -> list[Feedback]:
+    def make_feedback(self, query: Query, answer: Any, context: FeedbackContext) -> list[Feedback]:
         order = self.answer_of_choice(query, self.choice_of_answer(query, answer))
         shown = query.trajectories
         return [Feedback(query=query, answer=order, contrast=shown.take(list(order[j + 1:])))
                 for j in range(self.k - 1)]
 
-    def implication(self, feedback: Feedback):
+    def implication(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray]:
         order = self.answer_of_choice(feedback.query, self.choice_of_answer(feedback.query, feedback.answer))
         if feedback.contrast is None:  # the whole ranking's first term
             return feedback.query.trajectories.phi[[order[0]]], feedback.query.trajectories.phi[list(order[1:])]

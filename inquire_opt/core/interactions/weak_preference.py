@@ -79,7 +79,7 @@ class WeakPreference(PairQueries, InteractionType):
             raise ConfigurationError(f"a {self.name} answer is 0 (A), 1 (B) or 2 (about equal), got {c!r}")
         return int(c)
 
-    def implication(self, feedback: Feedback):
+    def implication(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray]:
         c = self._choice(feedback)
         phi = feedback.query.trajectories.phi
         mid = 0.5 * (phi[0] + phi[1])
@@ -87,7 +87,7 @@ class WeakPreference(PairQueries, InteractionType):
             return mid[None, :], phi
         return phi[[c]], np.vstack([phi[1 - c], mid])
 
-    def log_weights(self, feedback: Feedback):
+    def log_weights(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray]:
         log_nu = math.log(self.tie)
         if self._choice(feedback) == 2:
             return np.array([log_nu]), np.zeros(2)
