@@ -1,16 +1,23 @@
-"""Sphinx configuration of the API reference: ``python -m sphinx -W -n -b html docs docs/_build``.
+"""Sphinx configuration of the documentation: ``python -m sphinx -W -n -b html docs docs/_build``.
 
-Every page is built from the docstrings (autodoc); ``-W -n`` turns every warning, a broken
-cross-reference included, into an error (``.ci/run`` builds it so).  Nothing is fetched:
-references to numpy, matplotlib and the standard library are not linked.
+The API reference is built from the docstrings (autodoc), the command-line reference from the
+program's own parser and the options' tables from the registered plugins (``_ext/inquire_docs.py``);
+``-W -n`` turns every warning, a broken cross-reference included, into an error (``.ci/run``
+builds it so).  Nothing is fetched: references to numpy, matplotlib and the standard library
+are not linked.
 """
 
+import sys
+from pathlib import Path
+
 import inquire_opt
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "_ext"))
 
 project = "inquire-opt"
 author = "inquire-opt contributors"
 release = inquire_opt.__version__
-extensions = ["sphinx.ext.autodoc"]
+extensions = ["sphinx.ext.autodoc", "inquire_docs"]
 exclude_patterns = ["_build"]
 # docstrings write the likelihood's sets as |c+| and |c-| (their sizes): plain text, not substitutions
 rst_prolog = """

@@ -1,11 +1,11 @@
-"""The README's "Extending inquire-opt" example runs as it stands: its module, its command
-line and its 2-worker campaign (whose records must equal a serial campaign's)."""
+"""The "own domain" tutorial (docs/tutorials/own-domain.rst, once the README's "Extending
+inquire-opt") runs as it stands: its module, its command line and its 2-worker campaign
+(whose records must equal a serial campaign's)."""
 
 from __future__ import annotations
 
 import json
 import os
-import re
 import shlex
 import subprocess
 import sys
@@ -15,11 +15,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
+TUTORIAL = ROOT / "docs" / "tutorials" / "own-domain.rst"
+
+
 def _blocks(language: str) -> list[str]:
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = text[text.index("## Extending inquire-opt"):]
-    section = section[: section.index("\n## ", 3)]
-    return re.findall(rf"```{language}\n(.*?)```", section, flags=re.S)
+    """The tutorial's code blocks of ``language`` (``console`` blocks as their ``$`` commands)."""
+    from tests.test_docs_commands import rst_blocks
+
+    blocks = [b for b in rst_blocks(TUTORIAL) if b.language == language]
+    return [" ".join(b.commands()) if language == "console" else b.text for b in blocks]
 
 
 def _env(folder: Path) -> dict:
@@ -27,14 +31,16 @@ def _env(folder: Path) -> dict:
             "OPENBLAS_NUM_THREADS": "1"}
 
 
-def test_readme_extension_example_runs_from_the_cli_and_a_two_worker_campaign(tmp_path):
+def test_the_own_domain_tutorial_runs_from_the_cli_and_a_two_worker_campaign(tmp_path):
     module = next(b for b in _blocks("python") if b.startswith("# mylab.py"))
     (tmp_path / "mylab.py").write_text(module)
-    command = next(b for b in _blocks("bash") if "--plugin mylab" in b).replace("\\\n", " ")
+    command = next(b for b in _blocks("console") if "--plugin mylab" in b)
     argv = shlex.split(command)
-    assert argv[0] == "inquire-opt"
+    assert argv[:2] == ["PYTHONPATH=.", "inquire-opt"]  # the tutorial runs from the folder holding mylab.py
+    argv = [a for a in argv[2:] if not a.startswith("runs/")]
+    assert argv[-1] == "--out"  # the tutorial's --out runs/mylab is replaced by the test's folder
     out = tmp_path / "run"
-    proc = subprocess.run([sys.executable, "-m", "inquire_opt.cli", *argv[1:], "--quiet", "--out", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "inquire_opt.cli", *argv[:-1], "--quiet", "--out", str(out)],
                           capture_output=True, text=True, env=_env(tmp_path), cwd=str(tmp_path), timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     records = (out / "records.csv").read_text().splitlines()
@@ -43,7 +49,7 @@ def test_readme_extension_example_runs_from_the_cli_and_a_two_worker_campaign(tm
     checked = subprocess.run([sys.executable, "-c", "import mylab\nfrom inquire_opt.testing import check_domain, "
                               "check_interaction\ncheck_domain(mylab.Reach())\ncheck_interaction(mylab.BestOfThree())"],
                              capture_output=True, text=True, env=_env(tmp_path), cwd=str(tmp_path), timeout=300)
-    assert checked.returncode == 0, checked.stderr[-3000:]  # the checkers the README recommends pass on it
+    assert checked.returncode == 0, checked.stderr[-3000:]  # the checkers the tutorial recommends pass on it
     config = json.loads((out / "config.json").read_text())
     assert config["interactions"] == ["demonstration", "preference", "correction", "binary", "best-of-three"]
 

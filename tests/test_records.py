@@ -136,21 +136,20 @@ def test_help_states_each_default_once_and_run_and_reproduce_share_the_metric():
 
 
 def _documented_columns() -> set[str]:
-    """The columns named in the first cell of the README's "Record columns" table."""
+    """The columns named in the first cell of the "Record columns" table (docs/reference/records.rst)."""
     import re
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
-    section = text[text.index("### Record columns"):]
-    section = section[: section.index("\n#", 5)]
+    text = (Path(__file__).resolve().parents[1] / "docs" / "reference" / "records.rst").read_text(encoding="utf-8")
+    section = text[text.index("Record columns\n---"):text.index("The two estimates\n---")]
     names = set()
     for line in section.splitlines():
-        if line.startswith("| `"):
-            names |= set(re.findall(r"`([^`]+)`", line.split("|")[1]))
+        if line.startswith("   * - ``"):
+            names |= set(re.findall(r"``([^`]+)``", line[len("   * - "):]))
     return names
 
 
-def test_every_record_column_is_documented_in_the_readme(tmp_path):
+def test_every_record_column_is_documented(tmp_path):
     documented = _documented_columns()
     out = tmp_path / "run"
     assert main(["run", *SMALL_CLI, "--agent", "demo-only", "--domain", "lds", "--out", str(out)]) == 0

@@ -55,6 +55,8 @@ def _as_interaction(obj: Any, reference: str) -> InteractionType:
     obj = instance_of(InteractionType)(obj, reference)
     if obj.name not in INTERACTIONS:
         INTERACTIONS.register(obj.name, obj)
+    elif INTERACTIONS._entries.get(obj.name) == reference:
+        return obj  # an entry point of the type's own name, being resolved now (looking it up would recurse)
     registered = INTERACTIONS.get(obj.name)
     return registered if type(registered) is type(obj) else obj
 
