@@ -62,10 +62,10 @@ def researcher_routes(teach: "TeachApp") -> list[Route]:
 
     async def form(request: Request, fields: int = 8) -> dict[str, str]:
         """The urlencoded form (read without python-multipart), bounded."""
+        raw = await bounded_body(request, 4096)  # a 413 while a larger one arrives
         try:
-            raw = await bounded_body(request, 4096)
             parsed = urllib.parse.parse_qs(raw.decode("utf-8"), max_num_fields=fields)
-        except (AnswerError, UnicodeDecodeError, ValueError):
+        except (UnicodeDecodeError, ValueError):
             raise AnswerError(400, "the form is not a label") from None
         return {k: v[0] for k, v in parsed.items()}
 
