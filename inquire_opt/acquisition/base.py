@@ -79,10 +79,19 @@ class InformationGain(Acquisition):
 
     name = "information-gain"
 
-    def __call__(self, interaction, r, *, workspace=None, rng=None):
+    def __call__(
+        self,
+        interaction: InteractionType,
+        r: np.ndarray,
+        *,
+        workspace: GainWorkspace | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> np.ndarray:
         return _gain.gains(interaction, r, workspace)
 
-    def dense(self, interaction, r, *, rng=None):
+    def dense(
+        self, interaction: InteractionType, r: np.ndarray, *, rng: np.random.Generator | None = None
+    ) -> np.ndarray:
         return _gain.gain_from_log_probabilities(interaction.log_probabilities(r))
 
 
@@ -102,13 +111,22 @@ class VolumeRemoval(Acquisition):
             raise ConfigurationError(f"unknown volume-removal kernel {kernel!r}; known: {', '.join(_gain.KERNELS)}")
         self.kernel = kernel
 
-    def __call__(self, interaction, r, *, workspace=None, rng=None):
+    def __call__(
+        self,
+        interaction: InteractionType,
+        r: np.ndarray,
+        *,
+        workspace: GainWorkspace | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> np.ndarray:
         reference = _gain.kernel_reference(interaction, "volume_kernel")
         if reference is None:
             return self.dense(interaction, r)
         return _gain.resolve_kernel(reference)(interaction, r, workspace, kernel=self.kernel)
 
-    def dense(self, interaction, r, *, rng=None):
+    def dense(
+        self, interaction: InteractionType, r: np.ndarray, *, rng: np.random.Generator | None = None
+    ) -> np.ndarray:
         return volume_removal_from_log_probabilities(interaction.log_probabilities(r))
 
     def __repr__(self) -> str:
@@ -122,7 +140,14 @@ class RandomAcquisition(Acquisition):
 
     name = "random"
 
-    def __call__(self, interaction, r, *, workspace=None, rng=None):
+    def __call__(
+        self,
+        interaction: InteractionType,
+        r: np.ndarray,
+        *,
+        workspace: GainWorkspace | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> np.ndarray:
         if rng is None:
             raise ConfigurationError("the random acquisition needs an rng (a numpy Generator)")
         return rng.random(interaction.num_queries(r.shape[0]))

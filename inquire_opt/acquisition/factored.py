@@ -9,12 +9,16 @@ float32 screening (:mod:`.screening`): ``rows`` / ``pairs`` options.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from inquire_opt.acquisition._blocks import scatter_triu as _scatter_triu
 from inquire_opt.acquisition._blocks import xlogx
 from inquire_opt.errors import ConfigurationError
+
+if TYPE_CHECKING:
+    from inquire_opt.acquisition.information_gain import GainWorkspace
 
 __all__ = ["FACTORED_RANGE", "KERNELS", "factor", "pick", "correction_gains_factored", "preference_gains_factored",
            "pair_rows", "pair_rows_cost"]
@@ -25,9 +29,11 @@ __all__ = ["FACTORED_RANGE", "KERNELS", "factor", "pick", "correction_gains_fact
 #: loses precision; beyond it the difference-based kernels are exact for any range
 FACTORED_RANGE = 600.0
 KERNELS = ("auto", "factored", "stable")
+#: ``(u, log u)``, each (N, M)
+Factors = tuple[np.ndarray, np.ndarray]
 
 
-def factor(r: np.ndarray):
+def factor(r: np.ndarray) -> Factors | None:
     """``u = exp(R - max_t R)`` (N, M) and ``log u``, or None when R's spread is too wide."""
     spread = float(np.max(r.max(axis=0) - r.min(axis=0)))
     if spread > FACTORED_RANGE:
@@ -36,7 +42,7 @@ def factor(r: np.ndarray):
     return np.exp(log_u), log_u
 
 
-def pick(r: np.ndarray, kernel: str):
+def pick(r: np.ndarray, kernel: str) -> Factors | None:
     if kernel not in KERNELS:
         raise ConfigurationError(f"unknown gain kernel {kernel!r}; known: {', '.join(KERNELS)}")
     factored = factor(r) if kernel != "stable" else None
@@ -47,7 +53,8 @@ def pick(r: np.ndarray, kernel: str):
     return factored
 
 
-def correction_gains_factored(u: np.ndarray, log_u: np.ndarray, ws, rows=None) -> np.ndarray:
+def correction_gains_factored(u: np.ndarray, log_u: np.ndarray, ws: GainWorkspace,
+                              rows: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
     """Correction gains with ``e^{R_c - R_q} = u_c / u_q``: per entry one add, one log,
     one division and three fused multiply-sums (einsum), no exp.
 
@@ -78,7 +85,8 @@ def correction_gains_factored(u: np.ndarray, log_u: np.ndarray, ws, rows=None) -
     return gains
 
 
-def preference_gains_factored(u: np.ndarray, log_u: np.ndarray, ws, pairs=None) -> np.ndarray:
+def preference_gains_factored(u: np.ndarray, log_u: np.ndarray, ws: GainWorkspace,
+                              pairs: np.ndarray | None = None) -> np.ndarray:
     """Preference gains of the pairs i < j with ``P(i) = u_i / (u_i + u_j)``: per entry
     one add, one log, one reciprocal and fused multiply-sums (einsum), no exp.
 
@@ -122,7 +130,8 @@ def pair_rows_cost(n: int, pairs: np.ndarray) -> float:
     return float(np.sum(n - rows)) / (n * (n + 1) / 2 - 1)
 
 
-def _preference_rows(u, a, au, ws, i0: int, i1: int, lo: int, hi: int, log_m: float) -> np.ndarray:
+def _preference_rows(u: np.ndarray, a: np.ndarray, au: np.ndarray, ws: GainWorkspace, i0: int, i1: int, lo: int,
+                     hi: int, log_m: float) -> np.ndarray:
     """Pair gains (hi - lo, n - i0 - 1) of rows lo..hi of the block [i0, i1) (columns j > i0),
     computed in the rows' own slots of the block's buffers."""
     n, m = u.shape
@@ -136,4 +145,5 @@ def _preference_rows(u, a, au, ws, i0: int, i1: int, lo: int, hi: int, log_m: fl
     a_j = np.einsum("bjm,jm->bj", inv, a[i0 + 1 :])  # sum over m of a_j / s
     s_j = np.einsum("bjm,jm->bj", inv, u[i0 + 1 :])  # sum over m of u_j / s
     plogp = own[..., 0] + a_j - log_sum
-    return log_m + (plogp - xlogx(own[..., 1]) - xlogx(s_j)) / m
+    gains: np.ndarray = log_m + (plogp - xlogx(own[..., 1]) - xlogx(s_j)) / m
+    return gains

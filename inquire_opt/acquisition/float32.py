@@ -11,11 +11,15 @@ screening values, within the bound of the float64 gains; they decide nothing alo
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from inquire_opt.acquisition._blocks import scatter_triu, xlogx
 from inquire_opt.acquisition.screening import FLOAT32_RANGE
+
+if TYPE_CHECKING:
+    from inquire_opt.acquisition.information_gain import GainWorkspace
 
 __all__ = ["Factored32", "factor32", "correction_screen", "preference_screen", "dense_screen"]
 
@@ -44,11 +48,11 @@ def factor32(u: np.ndarray, log_u: np.ndarray) -> Factored32 | None:
     return Factored32(u, log_u, spread)
 
 
-def _rows_per_block(ws, row_entries: int) -> int:
+def _rows_per_block(ws: GainWorkspace, row_entries: int) -> int:
     return max(1, ws.block_bytes // (4 * max(1, row_entries)))
 
 
-def correction_screen(f: Factored32, ws) -> tuple[np.ndarray, float, float]:
+def correction_screen(f: Factored32, ws: GainWorkspace) -> tuple[np.ndarray, float, float]:
     """Screening values (N,) of the correction gains (float32 entries, float64 result),
     with the two data terms of their bound (:func:`.screening.correction_bound`): the
     largest ``|B| / Z`` over queries and samples and the largest
@@ -87,7 +91,7 @@ def correction_screen(f: Factored32, ws) -> tuple[np.ndarray, float, float]:
     return gains, h, kt
 
 
-def preference_screen(f: Factored32, ws) -> np.ndarray:
+def preference_screen(f: Factored32, ws: GainWorkspace) -> np.ndarray:
     """Screening values of the preference gains, in ``numpy.triu_indices(N, 1)`` order:
     the float64 factored kernel's operations on float32 entries (``s = u_i + u_j``,
     ``log s``, ``1/s`` and contractions over the M samples)."""
@@ -123,4 +127,5 @@ def dense_screen(log_p: np.ndarray) -> np.ndarray:
     s = np.matmul(p.reshape(q * c, m), np.ones(m, F32)).reshape(q, c)
     np.multiply(p, lp, out=lp)
     plogp = np.matmul(lp.reshape(q, c * m), np.ones(c * m, F32)).astype(np.float64)
-    return math.log(m) + (plogp - xlogx(s).sum(axis=1)) / m
+    values: np.ndarray = math.log(m) + (plogp - xlogx(s).sum(axis=1)) / m
+    return values

@@ -34,8 +34,10 @@ from __future__ import annotations
 
 import inspect
 import math
+from typing import TYPE_CHECKING, Any, Callable, cast
 
 import numpy as np
+from numpy.typing import DTypeLike
 
 from inquire_opt.acquisition import screening
 from inquire_opt.acquisition._blocks import scatter_triu as _scatter_triu
@@ -56,6 +58,12 @@ from inquire_opt.core.response import (
 )
 from inquire_opt.errors import ConfigurationError, ShapeError
 from inquire_opt.registry import load_entry_point
+
+if TYPE_CHECKING:
+    from inquire_opt.core.interactions import InteractionType
+
+#: a gain or volume kernel: ``kernel(interaction, r, workspace=None, **options) -> (Q,) scores``
+Kernel = Callable[..., np.ndarray]
 
 __all__ = [
     "gains",
@@ -107,7 +115,7 @@ class GainWorkspace:
         self.screen_rest: dict[str, int] = {}  # kernel -> float64 calls left before screening again
         self._buffers: dict[str, np.ndarray] = {}
 
-    def get(self, name: str, shape: tuple[int, ...], dtype=np.float64) -> np.ndarray:
+    def get(self, name: str, shape: tuple[int, ...], dtype: DTypeLike = np.float64) -> np.ndarray:
         dtype = np.dtype(dtype)
         size = int(np.prod(shape))
         buf = self._buffers.get(name)
@@ -127,7 +135,7 @@ class GainWorkspace:
 
 
 
-def _screens(ws) -> bool:
+def _screens(ws: GainWorkspace) -> bool:
     """Whether ``ws`` asks for float32 screening; if so its ``last_screening`` is reset
     (the call sets it again when it screens)."""
     if getattr(ws, "precision", "float64") != "float32-screened":
@@ -157,7 +165,8 @@ def _dense_gains(log_p: np.ndarray) -> np.ndarray:
     p = np.exp(log_p)
     s = p.sum(axis=2)
     plogp = np.einsum("qcm,qcm->q", p, log_p)
-    return math.log(m) + (plogp - xlogx(s).sum(axis=1)) / m
+    gains: np.ndarray = math.log(m) + (plogp - xlogx(s).sum(axis=1)) / m
+    return gains
 
 
 
@@ -175,7 +184,8 @@ def binary_gains(r: np.ndarray, workspace: GainWorkspace | None = None) -> np.nd
     return gain_from_log_probabilities(binary_log_probabilities(r), workspace)
 
 
-def _sigmoid_softplus(d, a, sp, inv, mask, tmp):
+def _sigmoid_softplus(d: np.ndarray, a: np.ndarray, sp: np.ndarray, inv: np.ndarray, mask: np.ndarray,
+                      tmp: np.ndarray) -> None:
     """Fill, for the difference block ``d``: ``a = exp(-|d|)``, ``sp = softplus(d)``,
     ``inv = 1/(1+a)`` and ``mask = d > 0``; ``tmp`` is scratch."""
     np.abs(d, out=a)
@@ -272,7 +282,7 @@ def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
         return _correction_gains_factored(*factored, ws)
     n, m = r.shape
 
-    def screen():
+    def screen() -> tuple[np.ndarray, float]:
         values, h, kt = correction_screen(f32, ws)
         bound = screening.correction_bound(n, m, f32.spread, h=h, kt=kt)
         return values, bound + screening.correction_bound(n, m, f32.spread, float64=True)
@@ -309,8 +319,8 @@ def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
                             cost=lambda pairs: _pair_rows_cost(n, pairs))
 
 
-def _checked(kernel):
-    def run(interaction, r, workspace=None):
+def _checked(kernel: Callable[[np.ndarray, GainWorkspace | None], np.ndarray]) -> Kernel:
+    def run(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
         interaction.check_samples(r.shape[0])
         return kernel(r, workspace)
 
@@ -319,7 +329,8 @@ def _checked(kernel):
 
 # The fast kernels of the paper's four types, named by the types' own ``gain_kernel``
 # references: ``kernel(interaction, r, workspace) -> (Q,) gains`` in the type's query order.
-def demonstration_kernel(interaction, r, workspace=None):
+def demonstration_kernel(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None
+                         ) -> np.ndarray:
     return demonstration_gain(r)
 
 
@@ -327,13 +338,13 @@ preference_kernel = _checked(preference_gains)
 correction_kernel = _checked(correction_gains)
 binary_kernel = _checked(binary_gains)
 
-_RESOLVED: dict[str, object] = {}
+_RESOLVED: dict[object, Kernel] = {}
 
 
-def resolve_kernel(reference):
+def resolve_kernel(reference: object) -> Kernel:
     """A kernel from a callable or a ``"module:attr"`` reference (imported once, then cached)."""
     if callable(reference):
-        return reference
+        return cast(Kernel, reference)
     if reference not in _RESOLVED:
         kernel = load_entry_point(str(reference))
         if not callable(kernel):
@@ -342,7 +353,7 @@ def resolve_kernel(reference):
     return _RESOLVED[reference]
 
 
-def gains(interaction, r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
+def gains(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
     """Expected information gain (Eq. 9, divided by M) of every query of ``interaction``,
     shape (Q,) in its ``query_order``: the type's own fast kernel (its ``gain_kernel``), or
     the dense formula from ``interaction.log_probabilities(r)`` for a type that names none."""
@@ -352,7 +363,7 @@ def gains(interaction, r: np.ndarray, workspace: GainWorkspace | None = None) ->
     return resolve_kernel(reference)(interaction, r, workspace)
 
 
-def kernel_reference(interaction, attribute: str):
+def kernel_reference(interaction: InteractionType, attribute: str) -> Any:
     """The type's kernel attribute as written (a function set in a class body is not bound)."""
     reference = inspect.getattr_static(interaction, attribute, None)
     if isinstance(reference, (staticmethod, classmethod)):

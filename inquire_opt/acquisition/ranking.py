@@ -9,17 +9,21 @@ follow exact gains), into a workspace of its own kept per thread.
 from __future__ import annotations
 
 import threading
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from inquire_opt.acquisition.information_gain import GainWorkspace, gain_from_log_probabilities, preference_gains
+
+if TYPE_CHECKING:
+    from inquire_opt.core.interactions.ranking import Ranking
 
 __all__ = ["ranking_kernel"]
 
 _LOCAL = threading.local()
 
 
-def ranking_kernel(interaction, r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
+def ranking_kernel(interaction: Ranking, r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
     """Expected information gain of each of the ranking's candidate k-subsets (its query order)."""
     interaction.check_samples(r.shape[0])
     if getattr(_LOCAL, "workspace", None) is None:

@@ -85,9 +85,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from inquire_opt.acquisition.information_gain import GainWorkspace
 
 __all__ = [
     "PRECISIONS",
@@ -188,7 +191,7 @@ def candidates(screen: np.ndarray, bound: float) -> np.ndarray:
 
 
 def decide(
-    workspace,
+    workspace: GainWorkspace,
     kernel: str,
     screen: Callable[[], tuple[np.ndarray, float]],
     rescore: Callable[[np.ndarray], np.ndarray],

@@ -18,10 +18,18 @@ stable kernel (one ``exp`` per entry) for any spread.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from inquire_opt.acquisition import information_gain as _gain
+from inquire_opt.acquisition._blocks import scatter_triu
+from inquire_opt.acquisition.factored import pick
 from inquire_opt.acquisition.information_gain import GainWorkspace
+from inquire_opt.core.response import demonstration_log_probabilities
+
+if TYPE_CHECKING:
+    from inquire_opt.core.interactions import InteractionType
 from inquire_opt.errors import ConfigurationError, ShapeError
 
 __all__ = [
@@ -50,7 +58,8 @@ def expected_removal(pbar: np.ndarray) -> np.ndarray:
     np.cumsum(pbar[..., :0:-1], axis=-1, out=after[..., -2::-1])
     before += after
     before *= pbar
-    return before.sum(axis=-1)
+    removal: np.ndarray = before.sum(axis=-1)
+    return removal
 
 
 def volume_removal_from_log_probabilities(log_p: np.ndarray) -> np.ndarray:
@@ -65,7 +74,7 @@ def volume_removal_from_log_probabilities(log_p: np.ndarray) -> np.ndarray:
 
 def demonstration_volume_removal(r: np.ndarray) -> np.ndarray:
     """Volume removal (1,) of the demonstration query: ``Pbar(c) = mean_m softmax_c R[:, m]``."""
-    return expected_removal(np.exp(_gain.demonstration_log_probabilities(r)[0]).mean(axis=1))[None]
+    return expected_removal(np.exp(demonstration_log_probabilities(r)[0]).mean(axis=1))[None]
 
 
 def binary_volume_removal(r: np.ndarray) -> np.ndarray:
@@ -88,7 +97,7 @@ def preference_volume_removal(
     n, m = r.shape
     if n < 2:
         raise ConfigurationError(f"preference queries need N >= 2 trajectories, got N={n}")
-    factored = _gain._pick(r, kernel)
+    factored = pick(r, kernel)
     out = np.empty(n * (n - 1) // 2)
     b = min(n, ws.rows_per_block(n * m))
     scale = 2.0 / (m * m)
@@ -106,11 +115,12 @@ def preference_volume_removal(
             s_i, s_j = _stable_pair_sums(r[i0:i1, None, :], r[None, i0 + 1 :, :], ws, shape)
         s_i *= s_j
         s_i *= scale
-        _gain._scatter_triu(out, n, i0, s_i)
+        scatter_triu(out, n, i0, s_i)
     return out
 
 
-def _sigmoid_halves(r_a, r_b, ws: GainWorkspace, shape):
+def _sigmoid_halves(r_a: np.ndarray, r_b: np.ndarray, ws: GainWorkspace, shape: tuple[int, ...]
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """With ``D = R_b - R_a`` over the broadcast block: ``(a, inv, mask)`` holding
     ``sigmoid(-|D|)``, ``sigmoid(|D|)`` and ``D > 0``, from ``exp(-|D|)`` (no overflow
     for any range of R), in workspace buffers."""
@@ -127,7 +137,8 @@ def _sigmoid_halves(r_a, r_b, ws: GainWorkspace, shape):
     return a, inv, mask
 
 
-def _stable_pair_sums(r_i, r_j, ws: GainWorkspace, shape):
+def _stable_pair_sums(r_i: np.ndarray, r_j: np.ndarray, ws: GainWorkspace, shape: tuple[int, ...]
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """``(sum_m sigmoid(R_i - R_j), sum_m sigmoid(R_j - R_i))`` over the last axis of the
     broadcast block: each from its own sigmoid, so the smaller keeps its precision."""
     a, inv, mask = _sigmoid_halves(r_i, r_j, ws, shape)
@@ -153,7 +164,7 @@ def correction_volume_removal(
     """
     ws = workspace or GainWorkspace()
     n, m = r.shape
-    factored = _gain._pick(r, kernel)
+    factored = pick(r, kernel)
     out = np.empty(n)
     b = min(n, ws.rows_per_block(n * m))
     for q0 in range(0, n, b):
@@ -174,7 +185,7 @@ def correction_volume_removal(
     return out
 
 
-def _stable_sigmoid_block(r_q, r_c, ws: GainWorkspace, shape):
+def _stable_sigmoid_block(r_q: np.ndarray, r_c: np.ndarray, ws: GainWorkspace, shape: tuple[int, ...]) -> np.ndarray:
     """``sigmoid(R_c - R_q)`` over the broadcast block, in a workspace buffer."""
     a, inv, mask = _sigmoid_halves(r_q, r_c, ws, shape)
     np.copyto(a, inv, where=mask)  # sigmoid(D)
@@ -183,19 +194,23 @@ def _stable_sigmoid_block(r_q, r_c, ws: GainWorkspace, shape):
 
 # The fast kernels of the paper's four types, named by the types' own ``volume_kernel``
 # references: ``kernel(interaction, r, workspace, kernel=...) -> (Q,)`` in the type's query order.
-def demonstration_kernel(interaction, r, workspace=None, **_):
+def demonstration_kernel(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None,
+                         **_: Any) -> np.ndarray:
     return demonstration_volume_removal(r)
 
 
-def binary_kernel(interaction, r, workspace=None, **_):
+def binary_kernel(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None,
+                  **_: Any) -> np.ndarray:
     return binary_volume_removal(r)
 
 
-def preference_kernel(interaction, r, workspace=None, *, kernel: str = "auto"):
+def preference_kernel(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None, *,
+                      kernel: str = "auto") -> np.ndarray:
     interaction.check_samples(r.shape[0])
     return preference_volume_removal(r, workspace, kernel=kernel)
 
 
-def correction_kernel(interaction, r, workspace=None, *, kernel: str = "auto"):
+def correction_kernel(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None, *,
+                      kernel: str = "auto") -> np.ndarray:
     interaction.check_samples(r.shape[0])
     return correction_volume_removal(r, workspace, kernel=kernel)

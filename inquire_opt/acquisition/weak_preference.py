@@ -11,15 +11,22 @@ one (N - i - 1, M) computation: N^2 M / 2 entries in all, with memory N M.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any, Callable, cast
 
 import numpy as np
 
 from inquire_opt.acquisition.information_gain import GainWorkspace
 
+if TYPE_CHECKING:
+    from inquire_opt.core.interactions.weak_preference import WeakPreference
+
+#: the first, second and tie probabilities and sum_c P log P of a block of pairs
+Probabilities = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
 __all__ = ["weak_preference_kernel", "weak_preference_volume_kernel"]
 
 
-def _probabilities(u: np.ndarray, nu: float):
+def _probabilities(u: np.ndarray, nu: float) -> Probabilities:
     """(P(first), P(second), P(tie), sum_c P log P) of every entry of ``u``."""
     a = np.abs(u)
     t = np.exp(-a)
@@ -32,7 +39,7 @@ def _probabilities(u: np.ndarray, nu: float):
     return first, hi + lo - first, tie, plogp
 
 
-def _rows(r: np.ndarray, nu: float, score) -> np.ndarray:
+def _rows(r: np.ndarray, nu: float, score: Callable[..., np.ndarray]) -> np.ndarray:
     n, m = r.shape
     out = np.empty(n * (n - 1) // 2)
     start = 0
@@ -44,26 +51,28 @@ def _rows(r: np.ndarray, nu: float, score) -> np.ndarray:
 
 def _xlogx(s: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(s > 0, s * np.log(s), 0.0)
+        out: np.ndarray = np.where(s > 0, s * np.log(s), 0.0)
+        return out
 
 
-def _gain(first, second, tie, plogp, m: int) -> np.ndarray:
+def _gain(first: np.ndarray, second: np.ndarray, tie: np.ndarray, plogp: np.ndarray, m: int) -> np.ndarray:
     s_log_s = sum(_xlogx(p.sum(axis=1)) for p in (first, second, tie))
-    return math.log(m) + (plogp.sum(axis=1) - s_log_s) / m
+    gain: np.ndarray = math.log(m) + (plogp.sum(axis=1) - s_log_s) / m
+    return gain
 
 
-def _volume(first, second, tie, plogp, m: int) -> np.ndarray:
-    return 1.0 - sum(p.mean(axis=1) ** 2 for p in (first, second, tie))
+def _volume(first: np.ndarray, second: np.ndarray, tie: np.ndarray, plogp: np.ndarray, m: int) -> np.ndarray:
+    return cast(np.ndarray, 1.0 - sum(p.mean(axis=1) ** 2 for p in (first, second, tie)))
 
 
-def weak_preference_kernel(interaction, r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
+def weak_preference_kernel(interaction: WeakPreference, r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
     """Expected information gain (Eq. 9 / M) of every pair i < j in triu order."""
     interaction.check_samples(r.shape[0])
     return _rows(r, interaction.tie, _gain)
 
 
-def weak_preference_volume_kernel(interaction, r: np.ndarray, workspace: GainWorkspace | None = None,
-                                  **_: object) -> np.ndarray:
+def weak_preference_volume_kernel(interaction: WeakPreference, r: np.ndarray, workspace: GainWorkspace | None = None,
+                                  **_: Any) -> np.ndarray:
     """Expected volume removed, ``1 - sum_c Pbar(c)^2``, of every pair i < j in triu order."""
     interaction.check_samples(r.shape[0])
     return _rows(r, interaction.tie, _volume)
