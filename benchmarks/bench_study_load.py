@@ -144,6 +144,7 @@ def run_load(*, participants: int = 20, answers: int = 5, think: tuple[float, fl
                 raise RuntimeError(f"the server stopped: {log.read_text()}")
             time.sleep(0.05)
         rss_start = _peak_rss(proc.pid)
+        load_start = os.getloadavg()[0]
         rng = random.Random(seed)
         results = [dict() for _ in range(participants)]
         started = time.monotonic()
@@ -156,6 +157,7 @@ def run_load(*, participants: int = 20, answers: int = 5, think: tuple[float, fl
         for t in threads:
             t.join(max(1.0, deadline - time.monotonic() + 5))
         wall = time.monotonic() - started
+        load_end = os.getloadavg()[0]
         rss_peak = _peak_rss(proc.pid)
     finally:
         proc.terminate()
@@ -179,6 +181,7 @@ def run_load(*, participants: int = 20, answers: int = 5, think: tuple[float, fl
         if answer_ms else None,
         "next_question_ms": {"median": statistics.median(next_ms), "p95": _pct(next_ms, 0.95), "max": max(next_ms)}
         if next_ms else None,
+        "load_average": [round(load_start, 1), round(load_end, 1)], "cpus": os.cpu_count(),
         "server_peak_rss_mib": {"start": rss_start and round(rss_start / 2**20, 1),
                                 "end": rss_peak and round(rss_peak / 2**20, 1)},
     }
@@ -200,7 +203,8 @@ def summary_text(r: dict) -> str:
         f"next question  median {n.get('median', float('nan')):7.1f} ms  p95 {n.get('p95', float('nan')):7.1f} ms  "
         f"max {n.get('max', float('nan')):7.1f} ms",
         f"server peak RSS {r['server_peak_rss_mib']['start']} MiB before the participants, "
-        f"{r['server_peak_rss_mib']['end']} MiB after",
+        f"{r['server_peak_rss_mib']['end']} MiB after; machine load average {r['load_average'][0]} -> "
+        f"{r['load_average'][1]} on {r['cpus']} CPUs (other work shares them: latency grows with it)",
     ] + [f"error: {e}" for e in r["errors"]])
 
 

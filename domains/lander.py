@@ -56,6 +56,8 @@ environment itself, the reference; rendering always does.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import warnings
 import zlib
 from collections import Counter, OrderedDict
@@ -97,6 +99,12 @@ def _features(obs: np.ndarray, horizon: int) -> np.ndarray:
 
 class LunarLanderDomain(Domain):
     name = "lander"
+    #: the options' ranges (inquire_opt.core.options): sizes bounded before any work starts
+    option_ranges: ClassVar[dict] = {"seed": (0, 2**63 - 1), "n_segments": (1, 100), "frames_per_segment": (1, 1000),
+                                     "pool_size": (1, 10**6), "pool_cache": (0, 10**5), "n_starts": (1, 1000),
+                                     "cem_iterations": (0, 1000), "cem_population": (1, 10**5),
+                                     "cem_elites": (1, 10**5), "warm_start": ("casadi", "none"),
+                                     "least_factor": (1, 1000), "simulator": ("fast", "gymnasium")}
     has_state = True
     #: a correction batch costs N rollouts (~3 s at N = 1000)
     rejection_rounds = 3

@@ -62,6 +62,8 @@ distance between control vectors, ``||U - U_q||_F / sqrt(S)``, in [0, 4].
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import logging
 from collections import Counter
 
@@ -83,6 +85,16 @@ _BLOWUP = 1e6  # |x| beyond this is an unstable simulation
 
 class LinearDynamicalSystem(Domain):
     name = "lds"
+    #: the options' ranges (inquire_opt.core.options): sizes bounded before any work starts
+    option_ranges: ClassVar[dict] = {"seed": (0, 2**63 - 1), "n_segments": (1, 1000), "hold": (1, 1000),
+                                     "dt": (1e-6, 1e3), "a_scale": (1e-9, 1e3), "stability_margin": (0.0, 1.0),
+                                     "dynamics": ("marginal", "stable"), "control_gain": (1e-9, 1e3),
+                                     "x0_low": (-1e6, 1e6), "x0_high": (-1e6, 1e6), "eps": (1e-9, 1e3),
+                                     "n_starts": (1, 1000), "n_candidates": (0, 10**5), "tol": (1e-15, 1.0),
+                                     "max_iter": (1, 10**6), "on_failure": ("fallback", "raise"),
+                                     "max_seconds": (1e-3, 1e6)}
+    #: the most steps a trajectory may have (n_segments * hold)
+    MAX_HORIZON = 10_000
     has_state = True
     n_x = 4
     n_u = 4
@@ -126,6 +138,9 @@ class LinearDynamicalSystem(Domain):
         self.seed = int(seed)
         self.n_segments, self.hold = int(n_segments), int(hold)
         self.horizon = self.n_segments * self.hold
+        if self.horizon > self.MAX_HORIZON:
+            raise ConfigurationError(f"lds: n_segments * hold = {self.horizon} steps, more than {self.MAX_HORIZON}; "
+                                     "lower n_segments or hold")
         self.dt, self.eps = float(dt), float(eps)
         self.x0_low, self.x0_high = float(x0_low), float(x0_high)
         self.n_starts, self.tol, self.max_iter, self.on_failure = int(n_starts), float(tol), int(max_iter), on_failure

@@ -10,6 +10,8 @@ Euclidean distance between the vectors.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
 from inquire_opt._validate import positive_int
@@ -25,6 +27,8 @@ class ParameterEstimation(Domain):
     #: (the paper disables demonstrations here)
     excluded_interactions = ("demonstration",)
     has_state = False
+    #: the options' ranges (inquire_opt.core.options)
+    option_ranges: ClassVar[dict] = {"dim": (2, 10_000)}
 
     def __init__(self, dim: int = 8) -> None:
         self.dim = positive_int("parameter-estimation dim", dim, 2)

@@ -29,6 +29,8 @@ Distance (corrections): Euclidean distance between placements, in units of R.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import logging
 from collections import Counter
 from dataclasses import dataclass
@@ -62,6 +64,10 @@ class PizzaState:
 
 class PizzaArrangement(Domain):
     name = "pizza"
+    #: the options' ranges (inquire_opt.core.options): sizes bounded before any work starts
+    option_ranges: ClassVar[dict] = {"radius": (1e-3, 1e4), "topping_radius": (1e-4, 1e4), "spacing": (1e-4, 1e4),
+                                     "min_toppings": (1, 1000), "max_toppings": (1, 1000), "tol": (1e-15, 1.0),
+                                     "max_boxes": (100, 10**8), "on_failure": ("fallback", "raise")}
     has_state = True
 
     def __init__(

@@ -9,6 +9,7 @@ __all__ = [
     "UnknownNameError",
     "ShapeError",
     "SolverError",
+    "PluginError",
 ]
 
 
@@ -33,3 +34,8 @@ class UnknownNameError(ConfigurationError, KeyError):
 
 class SolverError(InquireError, RuntimeError):
     """A weight solver or belief sampler failed; the message names the solver and what to try."""
+
+
+class PluginError(InquireError, RuntimeError):
+    """A plugin (a domain, a teacher, a solver, a plugin module) broke its contract while it was
+    used: the message names the plugin, the method and what was wrong, in one line."""

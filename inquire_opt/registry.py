@@ -42,6 +42,7 @@ __all__ = [
     "plugin_snapshot",
     "install_plugins",
     "import_plugins",
+    "import_module_checked",
     "seal_builtins",
     "subclass_of",
     "instance_of",
@@ -66,12 +67,7 @@ def load_entry_point(spec: str) -> Any:
     module_name, sep, attr = spec.partition(":")
     if not sep or not module_name or not attr:
         raise ValueError(f"entry point must look like 'module:attr', got {spec!r}")
-    try:
-        obj: Any = importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        raise ConfigurationError(
-            f"cannot import {module_name!r} for {spec!r} ({exc}); is the plugin's package installed or on PYTHONPATH?"
-        ) from None
+    obj: Any = import_module_checked(module_name, f"{module_name!r} for {spec!r}")
     for part in attr.split("."):
         try:
             obj = getattr(obj, part)
@@ -83,10 +79,30 @@ def load_entry_point(spec: str) -> Any:
 def import_plugins(modules) -> None:
     """Import each named module (whose import registers its plugins)."""
     for module in modules:
-        try:
-            importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            raise ConfigurationError(f"cannot import plugin module {module!r}: {exc}") from None
+        import_module_checked(module, f"plugin module {module!r}")
+
+
+def import_module_checked(module: str, label: str) -> Any:
+    """``importlib.import_module(module)``, with every way a plugin module can fail on import (not
+    found, a syntax error, an exception, ``sys.exit``) as one :class:`ConfigurationError` line that
+    names it (``label``: "plugin module 'x'") and what went wrong; an interrupt stays an interrupt."""
+    if not isinstance(module, str) or not module:
+        raise ConfigurationError(f"a plugin module is named by a non-empty string, got {module!r}")
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        raise ConfigurationError(
+            f"cannot import {label}: {exc}; is the plugin's package installed or on PYTHONPATH?"
+        ) from None
+    except SyntaxError as exc:
+        where = f"{exc.filename}, line {exc.lineno}" if exc.filename else "its source"
+        raise ConfigurationError(f"cannot import {label}: a syntax error at {where}: {exc.msg}") from None
+    except SystemExit as exc:
+        raise ConfigurationError(f"cannot import {label}: importing it called sys.exit({exc.code!r})") from None
+    except ConfigurationError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - whatever the module raised while it was imported
+        raise ConfigurationError(f"cannot import {label}: importing it raised {type(exc).__name__}: {exc}") from exc
 
 
 class Registry(Generic[T]):

@@ -84,6 +84,8 @@ class Ipopt(WeightSolver):
         self.require_positive(config, "max_iter", "cache_size", integer=True)
         if not isinstance(config["ipopt_options"], dict):
             raise ConfigurationError("ipopt option ipopt_options must be a dict of IPOPT options")
+        if config["ipopt_options"] and self.available():
+            _check_ipopt_options(config["ipopt_options"])
         self.cache = ShapeCache(config["cache_size"])
 
     @property
@@ -157,3 +159,25 @@ class Ipopt(WeightSolver):
             extra={"native_status": native},
             start_statuses=tuple(statuses),
         )
+
+
+def _check_ipopt_options(options: dict) -> None:
+    """A :class:`ConfigurationError` naming the IPOPT option that IPOPT does not know or whose value
+    has the wrong type, found by building (not solving) a one-variable problem with ``options``
+    (a few milliseconds), so a bad option fails before any work, not inside the first fit."""
+    import casadi as ca
+
+    for key in options:
+        if not isinstance(key, str):
+            raise ConfigurationError(f"ipopt option ipopt_options: option names are strings, got {key!r}")
+    x = ca.MX.sym("x")
+    silent = {"print_level": 0, "sb": "yes"}
+    for key, value in options.items():
+        try:
+            ca.nlpsol("check", "ipopt", {"x": x, "f": x**2}, {"ipopt": {**silent, key: value}, "print_time": False})
+        except RuntimeError as exc:
+            last = str(exc).strip().splitlines()[-1] if str(exc).strip() else ""
+            why = "IPOPT has no such option" if "No such IPOPT option" in last else \
+                f"a value of the wrong type for it ({last.split(':')[-1].strip() or 'refused'})"
+            raise ConfigurationError(f"ipopt option ipopt_options.{key}={value!r:.40}: {why}; see IPOPT's list of "
+                                     "options (https://coin-or.github.io/Ipopt/OPTIONS.html)") from None

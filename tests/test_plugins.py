@@ -75,7 +75,7 @@ def test_bad_references_say_what_is_wrong(labplugins):
         io.get_interaction("labplugins.toy:ToyDomain")
     with pytest.raises(io.ConfigurationError, match="not a Teacher subclass"):
         io.make_teacher("labplugins.toy:ToyDomain", io.make_domain("parameter-estimation"), np.eye(8)[0])
-    with pytest.raises(io.ConfigurationError, match="bad options"):
+    with pytest.raises(io.ConfigurationError, match=r"unknown option\(s\) \['epsilon'\] for teacher 'oracle'; known: alpha"):
         io.make_teacher("oracle", io.make_domain("parameter-estimation"), np.eye(8)[0], epsilon=0.1)
     with pytest.raises(io.UnknownNameError, match="package.module:Name"):
         io.make_domain("toy")

@@ -94,7 +94,13 @@ def test_new_withdrawn_and_deleted_sessions(study):
         first, second = store.sessions("pilot")[:2]
         client.get(f"/s/{first.token}")
         assert client.post(f"/s/{first.token}/answer", json={"query": 1, "choice": 0}).status_code == 200
+        client.get(f"/s/{first.token}")
+        runner = client.app.state.teach._runners[first.token]
+        assert runner._thread.is_alive()  # waiting for answer 2
         assert client.post(f"/r/{rtoken}/sessions/0/withdraw", follow_redirects=False).status_code == 303
+        runner._thread.join(10)
+        assert not runner._thread.is_alive() and runner.phase == "stopped"  # the session's thread ended
+        assert first.token not in client.app.state.teach._runners
         assert client.get(f"/s/{first.token}").status_code == 410
         assert client.post(f"/s/{first.token}/answer", json={"query": 2, "choice": 0}).status_code == 410
         assert store.count_answers(first.token) == 1  # kept

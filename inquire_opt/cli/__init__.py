@@ -54,7 +54,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return teach_command(args)
     except (InquireError, OSError) as exc:  # OSError: a folder that cannot be written, named by the error
         with interrupts_ignored():
-            print(f"inquire-opt: error: {exc}", file=sys.stderr)
+            print(f"inquire-opt: error: {' '.join(str(exc).split())}", file=sys.stderr)  # one line
         return 2
     except KeyboardInterrupt:  # one not handled by the command (the finished work is saved as it went)
         with interrupts_ignored():  # nor does a second one print a traceback on the way out

@@ -21,10 +21,49 @@ from inquire_opt.running.records import record_fields
 from inquire_opt.core.interactions import get_interaction
 from inquire_opt.running.progress import Progress
 from inquire_opt.running.executors import cap_workers, interrupts_ignored
+from inquire_opt.running.guard import guard_domain
 from inquire_opt.running.store import CampaignFolder, RunFolder
-from inquire_opt._validate import parse_options
+from inquire_opt._validate import non_empty_path, parse_options, positive_int, read_bounded
 
 __all__ = ["run_command", "reproduce_command", "report_command"]
+
+
+def _costs_text(text: str) -> str:
+    """``--costs`` as given, or a :class:`ConfigurationError` for a type named twice (``a=3,a=4``) or
+    an ``@FILE`` that is not a small regular JSON file without repeated keys."""
+    text = str(text).strip()
+    if text.startswith("@"):
+        import json
+
+        body = read_bounded(text[1:], f"--costs {text}")
+        try:
+            json.loads(body, object_pairs_hook=_no_repeats(f"--costs {text}"))
+        except ValueError as exc:
+            if isinstance(exc, ConfigurationError):
+                raise
+        return text  # parse_costs reads it (and says what is wrong with other JSON)
+    names = [p.partition("=")[0].strip() for p in text.split(",") if p.strip()]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if "=" in text and twice:
+        raise ConfigurationError(f"--costs names {', '.join(twice)} more than once ({text!r}); give each type's cost once")
+    return text
+
+
+def _no_repeats(what: str):
+    def pairs(items):
+        keys = [k for k, _ in items]
+        twice = sorted({k for k in keys if keys.count(k) > 1})
+        if twice:
+            raise ConfigurationError(f"{what}: the key(s) {', '.join(map(repr, twice))} are given twice")
+        return dict(items)
+
+    return pairs
+
+
+def _out(args: argparse.Namespace, option: str = "out") -> str | None:
+    """``--out`` (or ``--resume``) as given, or a :class:`ConfigurationError` when it is blank."""
+    value = getattr(args, option, None)
+    return None if value is None else non_empty_path(f"--{option}", value)
 
 
 def _config(args: argparse.Namespace) -> ExperimentConfig:
@@ -44,7 +83,7 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
         tasks=args.tasks,
         n_test_states=args.tests,
         beta=args.beta,
-        costs=parse_costs(args.costs),
+        costs=parse_costs(_costs_text(args.costs)),
         seed=args.seed,
         static_state=args.static_state,
         solver=args.solver,
@@ -87,7 +126,7 @@ def _preflight(config: ExperimentConfig, *, trusted: bool):
     be refused is built before a file is written."""
     from inquire_opt.core.teacher import TEACHERS
 
-    domain, belief_sampler = config.make_domain(), config.make_belief_sampler(trusted=trusted)
+    domain, belief_sampler = guard_domain(config.make_domain(), config.domain), config.make_belief_sampler(trusted=trusted)
     if isinstance(config.teacher, str):
         TEACHERS.get(config.teacher)  # an unknown teacher: an error with close matches
     return domain, belief_sampler
@@ -108,6 +147,7 @@ def run_command(args: argparse.Namespace) -> int:
             print(f"note: {folder.path} was written before records carried checksums: its {len(timings)} finished "
                   "units were checked for completeness only, and carry checksums from now on", file=sys.stderr)
     else:
+        _out(args)
         config = _config(args)  # every check happens here, before anything is written
         domain, belief_sampler = _preflight(config, trusted=True)
         out = args.out or str(Path("runs") / f"{config.domain}-{datetime.now():%Y%m%d-%H%M%S}")
@@ -197,6 +237,9 @@ def reproduce_command(args: argparse.Namespace) -> int:
 
     from inquire_opt.cli.resume import check_resume_options
 
+    _out(args), _out(args, "resume")
+    if args.workers is not None:
+        positive_int("--workers", args.workers, 1)
     requested = args.workers if args.workers is not None else (os.cpu_count() or 1)
     workers, note = cap_workers(requested, args.backend)
     if note:  # even with --quiet: the option asked for more than is started
@@ -251,6 +294,12 @@ def report_command(args: argparse.Namespace) -> int:
     def names(text):
         return tuple(n.strip() for n in text.split(",") if n.strip()) if text else None
 
+    _out(args)
+    for option in ("conditions", "agents", "formats"):
+        text = getattr(args, option)
+        if text is not None and not names(text):
+            raise ConfigurationError(f"--{option} is empty ({text!r}); give a comma-separated list"
+                                     + (" such as png,pdf" if option == "formats" else "") + " or leave it out")
     options = {"conditions": names(args.conditions), "agents": names(args.agents), "formats": names(args.formats)}
     import_plugins(args.plugins)
     # never rewrites records; --out only into a report folder

@@ -18,6 +18,7 @@ import numpy as np
 from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError, ShapeError
 from inquire_opt.core.interactions import INTERACTIONS
+from inquire_opt.core.options import check_options, options_schema
 from inquire_opt.registry import Registry, subclass_of
 from inquire_opt.core.types import Trajectory, TrajectorySet
 
@@ -124,4 +125,6 @@ def make_domain(domain: "str | Domain", **options: Any) -> Domain:
         if options:
             raise ConfigurationError("pass options either to the domain instance or by name, not both")
         return domain
-    return DOMAINS.get(domain)(**options)
+    cls = DOMAINS.get(domain)
+    check_options(f"domain {domain!r}", options_schema(cls), options)  # known keys, kinds, ranges: before any work
+    return cls(**options)

@@ -21,6 +21,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from inquire_opt.core.domain import Domain
+from inquire_opt.core.options import check_options, options_schema
 from inquire_opt.core.types import Query
 from inquire_opt._validate import parse_options
 from inquire_opt.errors import ConfigurationError
@@ -60,6 +61,7 @@ def make_teacher(teacher: "str | type", domain: Domain, w_star: np.ndarray | Non
     cls = TEACHERS.get(teacher) if isinstance(teacher, str) else teacher
     if not (isinstance(cls, type) and issubclass(cls, Teacher)):
         raise ConfigurationError(f"teacher {teacher!r} is not a Teacher subclass (got {cls!r})")
+    check_options(f"teacher {getattr(cls, 'name', teacher)!r}", options_schema(cls, skip=("domain", "w_star")), options)
     try:
         inspect.signature(cls).bind(domain, w_star, **options)
     except TypeError as exc:

@@ -26,7 +26,7 @@ from inquire_opt._arrays import same_array
 from inquire_opt.core.costs import cost_of, validate_costs
 from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, UnknownNameError
-from inquire_opt._validate import positive_int
+from inquire_opt._validate import generator, positive_int
 from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
 from inquire_opt.core.interactions import INTERACTIONS, FeedbackContext, get_interaction
 from inquire_opt.core.likelihood import FeedbackSet
@@ -146,6 +146,7 @@ class InquireAgent:
     def reset(self, rng: np.random.Generator, *, initial: Belief | None = None) -> Belief:
         """Forget all feedback; the belief becomes ``initial`` (M samples of this agent's
         dimension) or, without it, M uniform samples drawn from ``rng``."""
+        generator("reset(rng)", rng)
         self.feedback = []
         self.skips = []
         self._packed = FeedbackSet.from_sets([], self.beta)
@@ -178,6 +179,7 @@ class InquireAgent:
         ``samples``: the sample set T to query over instead of drawing N from
         ``state`` (e.g. one set shared by every agent compared on a state).
         """
+        generator("select(state, rng)", rng)
         if self.belief is None:
             raise ConfigurationError("call reset(rng) before select()")
         if samples is None:
@@ -231,6 +233,7 @@ class InquireAgent:
     def learn_many(self, answered: Sequence[tuple[Query, Any]], rng: np.random.Generator) -> Belief:
         """Add several ``(query, answer)`` pairs (a batch), then update the belief once; skips
         are recorded in ``skips``, and a batch of skips changes no belief."""
+        generator("learn(query, answer, rng)", rng)
         if self.belief is None:
             raise ConfigurationError("call reset(rng) before learn()")
         learned = False

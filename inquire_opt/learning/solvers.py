@@ -25,6 +25,7 @@ no optimisation backend.
 from __future__ import annotations
 
 import enum
+import functools
 import importlib.util
 import time
 import warnings
@@ -36,7 +37,7 @@ from typing import Any, Callable, ClassVar
 import numpy as np
 
 from inquire_opt._validate import check_option_names, positive_int
-from inquire_opt.errors import ConfigurationError, SolverError
+from inquire_opt.errors import ConfigurationError, InquireError, SolverError
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.registry import Registry, subclass_of
 
@@ -48,6 +49,7 @@ __all__ = [
     "SOLVERS",
     "make_solver",
     "check_result",
+    "check_fit",
     "available_solvers",
     "ShapeCache",
 ]
@@ -148,6 +150,11 @@ class WeightSolver(ABC):
     #: whether feedback with |c+| > 1 (negative binary feedback) is accepted
     handles_set_valued: ClassVar[bool] = True
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "fit" in vars(cls) and not getattr(cls.fit, "__isabstractmethod__", False):
+            cls.fit = _checked_fit(cls.fit)  # every solver's result checked, the solver named on failure
+
     def __init__(self, *, trusted: bool = True, **options: Any) -> None:
         check_option_names(f"solver {self.name!r}", options, self.options)
         missing = self.missing_modules()
@@ -222,6 +229,56 @@ class WeightSolver(ABC):
     def __repr__(self) -> str:
         opts = ", ".join(f"{k}={v!r}" for k, v in self.config.items())
         return f"{type(self).__name__}({opts})"
+
+
+def _checked_fit(fit: Callable) -> Callable:
+    """``fit`` whose result is checked (:func:`check_fit`) and whose raw exceptions are a
+    :class:`SolverError` naming the solver (the library's own errors and interrupts pass)."""
+    if getattr(fit, "_checked", False):
+        return fit
+
+    @functools.wraps(fit)
+    def checked(self, feedback, starts, *args, **kwargs):
+        try:
+            result = fit(self, feedback, starts, *args, **kwargs)
+        except InquireError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - a failure inside the plugin, named
+            raise SolverError(" ".join(f"solver {self.name!r} fit() raised {type(exc).__name__}: {exc}".split())) from exc
+        return check_fit(result, starts, self.name)
+
+    checked._checked = True  # type: ignore[attr-defined]
+    return checked
+
+
+def check_fit(result: Any, starts: Any, solver: str = "") -> "SolverResult":
+    """``result`` of a fit from ``starts`` (S, d), or a :class:`SolverError` naming ``solver`` and what
+    is wrong: not a :class:`SolverResult` (None), a status that is not a :class:`SolverStatus` (a
+    string), ``w`` not of the starts' shape (S, d), ``log_likelihood`` not (S,), or non-finite
+    values at a start whose status says it converged."""
+    def fail(detail: str) -> SolverError:
+        return SolverError(f"solver {solver!r} fit() {detail}; a fit returns SolverResult(w (S, d), "
+                           "status: SolverStatus, log_likelihood (S,), ...)")
+
+    if not isinstance(result, SolverResult):
+        raise fail(f"returned {'None' if result is None else 'a ' + type(result).__name__}, expected a SolverResult")
+    if not isinstance(result.status, SolverStatus):
+        raise fail(f"returned the status {result.status!r} ({type(result.status).__name__}), expected a SolverStatus")
+    if not all(isinstance(s, SolverStatus) for s in result.start_statuses):
+        raise fail(f"returned start statuses {list(result.start_statuses)!r:.80}, expected SolverStatus values")
+    shape = np.shape(starts)
+    w, ll = np.asarray(result.w), np.asarray(result.log_likelihood)
+    if w.shape != shape:
+        raise fail(f"returned w of shape {w.shape} from starts of shape {shape}")
+    if ll.shape != shape[:1]:
+        raise fail(f"returned log_likelihood of shape {ll.shape} for {shape[0]} start(s)")
+    if w.dtype.kind != "f" or ll.dtype.kind != "f":
+        raise fail(f"returned w of dtype {w.dtype} and log_likelihood of dtype {ll.dtype}, expected floats")
+    for i in range(shape[0]):
+        if result.status_of(i).ok and not (np.all(np.isfinite(w[i])) and np.isfinite(ll[i])):
+            raise fail(f"returned non-finite values at start {i} (log_likelihood {float(ll[i])!r}) with status "
+                       f"{result.status_of(i).value}")
+    return result
 
 
 SOLVERS: Registry[type] = Registry("weight solver", group="inquire_opt.solvers", coerce=subclass_of(WeightSolver))

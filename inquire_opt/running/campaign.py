@@ -41,6 +41,7 @@ from typing import Callable
 from inquire_opt._io import jsonable
 from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
+from inquire_opt.running.guard import guard_domain
 from inquire_opt.running.config import DEFAULTS_VERSION, CampaignConfig, CampaignError, ExperimentConfig
 from inquire_opt.running.config import iter_campaign_units
 from inquire_opt.running.config import CampaignUnit
@@ -69,7 +70,7 @@ def _worker_parts(setup: tuple[str, tuple]):
     if parts is None:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         cfg = ExperimentConfig.from_json(json.loads(config_json))
-        parts = (cfg, cfg.make_domain(), cfg.make_belief_sampler(trusted=trusted))
+        parts = (cfg, guard_domain(cfg.make_domain(), cfg.domain), cfg.make_belief_sampler(trusted=trusted))
         if len(_WORKER) > 8:
             _WORKER.clear()
         _WORKER[config_json] = parts
@@ -159,6 +160,14 @@ def run_campaign(
     The first run of every condition goes first, so every (condition, agent) cost
     is measured early (the order changes no record).
     """
+    if not isinstance(config, CampaignConfig):
+        hint = " (CampaignConfig.from_json(d) reads one from JSON)" if isinstance(config, dict) else ""
+        raise ConfigurationError(f"run_campaign needs a CampaignConfig, got {type(config).__name__}{hint}")
+    for name, fn in (("on_progress", on_progress), ("finish", finish)):
+        if fn is not None and not callable(fn):
+            raise ConfigurationError(f"run_campaign: {name} must be callable, got {type(fn).__name__} {fn!r:.40}")
+    if out is None or not str(out).strip():
+        raise ConfigurationError("run_campaign: out is empty; give the campaign folder's path")
     positive_int("workers", workers, 1)
     experiments = config.experiments()
     check_backend(backend)  # an unknown backend, or Ray missing: before anything is written

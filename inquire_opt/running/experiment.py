@@ -59,6 +59,7 @@ from inquire_opt.learning.asking import AskingOptions
 from inquire_opt.learning.batch import select_batch
 from inquire_opt.learning.stopping import Stopping
 from inquire_opt.running.config import PERFORMANCE_MODES, ExperimentConfig
+from inquire_opt.running.guard import guard_domain, guard_teacher
 from inquire_opt.running.records import RECORD_FIELDS, OnQuery, QueryRecord, query_columns
 from inquire_opt.running.seeds import agent_key, rng_for
 from inquire_opt.running.tasks import TaskData, _candidates, candidate_states, prepare_run, prepare_task, query_states
@@ -125,8 +126,11 @@ def run_unit(
     state-choosing agent the candidate states' sample sets (key ``(8, ...)``).
     The records do not depend on which of these are given.
     """
+    _check_call("run_unit", config, on_query)
+    if not isinstance(unit, Unit):
+        raise ConfigurationError(f"run_unit needs a Unit(agent, task, run), got {type(unit).__name__} {unit!r:.60}")
     t0 = time.perf_counter()
-    domain = domain or config.make_domain()
+    domain = guard_domain(domain or config.make_domain(), config.domain)
     cache = task_cache if task_cache is not None else {}
     if unit.task not in cache:
         cache[unit.task] = prepare_task(config, unit.task, domain)
@@ -151,7 +155,7 @@ def run_unit(
         **dict(config.agent_options.get(unit.agent, {})),
     )
     stats_before = dict(getattr(domain, "stats", {}))
-    teacher = config.make_teacher(domain, task.w_star)
+    teacher = guard_teacher(config.make_teacher(domain, task.w_star), config.teacher)
     if callable(getattr(teacher, "share_samples", None)):  # the oracle: T' common to the run's agents
         teacher.share_samples(CommonSamples(config.seed, (6, unit.task, unit.run), cache=oracle_samples))
     # one start for all: every agent of a run begins from the same belief (key (5, task, run))
@@ -292,6 +296,17 @@ def run_unit(
     return records, timing
 
 
+def _check_call(function: str, config, on_query) -> None:
+    """A :class:`ConfigurationError` unless ``config`` is an :class:`ExperimentConfig` and ``on_query``
+    None or callable."""
+    if not isinstance(config, ExperimentConfig):
+        hint = " (build one with ExperimentConfig(**d) or ExperimentConfig.from_json(d))" if isinstance(config, dict) else ""
+        raise ConfigurationError(f"{function} needs an ExperimentConfig, got {type(config).__name__}{hint}")
+    if on_query is not None and not callable(on_query):
+        raise ConfigurationError(f"{function}: on_query must be callable (it is called with each QueryRecord), got "
+                                 f"{type(on_query).__name__} {on_query!r:.40}")
+
+
 def run_experiment(
     config: ExperimentConfig,
     *,
@@ -300,8 +315,12 @@ def run_experiment(
 ) -> tuple[list[dict], list[dict]]:
     """Run every unit in order; returns (records, timings).  ``on_unit`` is called
     with each finished unit's records, so a caller can save them as they come."""
+    _check_call("run_experiment", config, on_query)
+    if on_unit is not None and not callable(on_unit):
+        raise ConfigurationError(f"run_experiment: on_unit must be callable (unit, records, timing), got "
+                                 f"{type(on_unit).__name__} {on_unit!r:.40}")
     config = config.resolve()
-    domain = config.make_domain()
+    domain = guard_domain(config.make_domain(), config.domain)
     belief_sampler = config.make_belief_sampler()
     cache: dict = {}
     records: list[dict] = []

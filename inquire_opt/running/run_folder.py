@@ -50,9 +50,34 @@ _UNIT_KEYS = ("agent", "task", "run")
 _HINT = "the folder is left untouched: restore the file, or start a new run (--out)"
 
 
+#: the columns a unit's records may carry beyond RECORD_FIELDS and QUERY_FIELDS: why it stopped, its
+#: batches, the query states it chose among, its per-type betas (checksummed from checksum version 2)
+UNIT_EXTRA_FIELDS = ("stop", "betas", "batch", "batch_set", "state_index", "state_candidates", "state_summary",
+                     "state_summary_mean")
+#: the prefix of a version-2 checksum in units.csv (one without it covers the version-1 columns)
+CHECKSUM_V2 = "v2:"
+
+
+def _covered_v1(column: str) -> bool:
+    """The columns the checksums of version 1 covered (folders written before the stop column was covered)."""
+    return column == "condition" or column in RECORD_FIELDS or column in QUERY_FIELDS or column.startswith(VALUE_PREFIX)
+
+
 def _covered(column: str) -> bool:
     """Whether a records.csv column is one the tool writes (a user's own column is not checksummed)."""
-    return column == "condition" or column in RECORD_FIELDS or column in QUERY_FIELDS or column.startswith(VALUE_PREFIX)
+    return _covered_v1(column) or column in UNIT_EXTRA_FIELDS
+
+
+def unit_checksum(rows: Sequence[Mapping]) -> str:
+    """The checksum units.csv keeps of a unit's rows as read back from records.csv (version 2)."""
+    return CHECKSUM_V2 + rows_checksum(rows, _covered)
+
+
+def checksum_matches(rows: Sequence[Mapping], stored: str) -> bool:
+    """Whether ``rows`` match ``stored``, a version-2 checksum or one of version 1 (over fewer columns)."""
+    if stored.startswith(CHECKSUM_V2):
+        return unit_checksum(rows) == stored
+    return rows_checksum(rows, _covered_v1) == stored
 
 
 def stopped(record: Mapping) -> bool:
@@ -143,7 +168,7 @@ class RunFolder:
         groups: dict[tuple[str, str, str], list[dict]] = {}
         for row in csv.DictReader(io.StringIO(text)):  # the rows as a reader will see them
             groups.setdefault(_key(row), []).append(row)
-        self._checksums = {k: rows_checksum(rows, _covered) for k, rows in groups.items()}
+        self._checksums = {k: unit_checksum(rows) for k, rows in groups.items()}
 
     def write_units(self, units: Sequence[Mapping], earlier_times: Sequence[Mapping] = ()) -> None:
         """``units.csv`` (one row per unit, with the checksum of its records as last written by
@@ -221,7 +246,7 @@ class RunFolder:
                 raise ConfigurationError(f"{self.path / 'records.csv'} holds incomplete records of the finished unit "
                                          f"{name} (queries {queries}, expected 0..{k}); {_HINT}")
             stored = unit.get(CHECKSUM_FIELD)
-            if stored and rows_checksum(mine, _covered) != stored:
+            if stored and not checksum_matches(mine, str(stored)):
                 raise ConfigurationError(f"{self.path / 'records.csv'}: the records of unit {name} fail their checksum "
                                          f"(they were changed after they were written); {_HINT}")
         state = RunState(records=[r for r in rows if _key(r) in done], timings=list(done.values()),

@@ -149,6 +149,10 @@ class StudyShared:
             return self.task_cache[0]
 
 
+class _Stopped(BaseException):
+    """Raised in a session's thread by :meth:`SessionRunner.stop` (through run_unit, unhandled)."""
+
+
 class SessionRunner:
     """One participant's learning run in a thread; ``decode(saved_answer, query, domain)``
     turns a saved answer back into the learner's form (the same function checks live ones)."""
@@ -166,6 +170,7 @@ class SessionRunner:
         self.error: str | None = None
         self.phase = "finished" if self.done else "starting"
         self._thread: threading.Thread | None = None
+        self._stopped = False  # stop(): the researcher withdrew or deleted the session
 
     # ------------------------------------------------------------ the thread
     def start(self) -> "SessionRunner":
@@ -199,6 +204,13 @@ class SessionRunner:
             with self._cond:
                 self.done, self.phase = True, "finished"
                 self._cond.notify_all()
+        except _Stopped:
+            pool = getattr(getattr(self, "samples", None), "_pool", None)
+            if pool is not None:
+                pool.shutdown(wait=False)  # the next sample set's prefetch, not needed now
+            with self._cond:
+                self.phase = "stopped"
+                self._cond.notify_all()
         except BaseException as exc:  # shown on the page and to the researcher
             with self._cond:
                 self.error = f"{type(exc).__name__}: {exc}"
@@ -220,8 +232,10 @@ class SessionRunner:
             self._cond.notify_all()
         self.samples.prefetch_next()
         with self._cond:
-            while self._answer is None:
+            while self._answer is None and not self._stopped:
                 self._cond.wait()
+            if self._stopped:
+                raise _Stopped()
             answer, self._answer = self._answer, None
             return answer
 
@@ -247,6 +261,13 @@ class SessionRunner:
             self.saved.append(payload)
             self._answer, self.pending = answer, None  # a second answer to query k now finds no query
             self.phase = "updating the belief"
+            self._cond.notify_all()
+
+    def stop(self) -> None:
+        """End the session's thread (the researcher withdrew or deleted the session): its wait
+        for an answer ends the run, which saves nothing more."""
+        with self._cond:
+            self._stopped = True
             self._cond.notify_all()
 
     def wait_ready(self, timeout: float) -> bool:

@@ -64,6 +64,7 @@ import numpy as np
 from inquire_opt.core.domain import Domain
 from inquire_opt.core.interactions import INTERACTIONS, InteractionType
 from inquire_opt.core.types import SKIP, Query
+from inquire_opt._validate import MAX_TEACHER_BETA
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.teachers.oracle import OracleTeacher
 
@@ -106,6 +107,9 @@ def _number(key: str, value: Any, low: float, high: float) -> float:
     value = float(value)
     if math.isnan(value) or not low <= value <= high:
         raise ConfigurationError(f"noisy teacher option {key} must lie in [{low:g}, {high:g}], got {value!r}")
+    if key.rpartition(".")[2] == "beta" and math.isfinite(value) and value > MAX_TEACHER_BETA:
+        raise ConfigurationError(f"noisy teacher option {key} must be at most {MAX_TEACHER_BETA:g} or inf (noise-free), got "
+                                 f"{value!r}: a larger finite beta overflows the answer probabilities")
     return value
 
 
@@ -161,6 +165,13 @@ def noise_settings(options: Mapping[str, Any]) -> tuple[dict[str, TypeNoise], di
             uniform[key] = value
         else:
             rest[key] = value
+    if "model" in uniform:  # a parameter that no type's model uses would be ignored: refused
+        for key in (k for k in uniform if k not in ("model", "skip") and k in PARAMETERS):
+            used = [t for t in types if per_type[t].get("model", uniform["model"]) in PARAMETERS[key]]
+            if not used:
+                raise ConfigurationError(
+                    f"noisy teacher: {key} does not apply to the {uniform['model']} model (boltzmann takes beta, "
+                    f"error takes epsilon); drop {key} or say model={PARAMETERS[key][0]}")
     if "model" not in uniform and "beta" in uniform and "epsilon" in uniform:
         raise ConfigurationError("noisy teacher: both beta and epsilon given for every type: say which model "
                                  "(model=boltzmann or model=error, or TYPE.model=...)")

@@ -32,8 +32,8 @@ def check_domain(
     Rules: ``dim`` is a positive integer; ``interactions`` are registered types;
     ``random_state`` and ``random_weights`` are deterministic under a seed, the
     weights unit-norm of shape (d,); ``sample_trajectories`` gives a TrajectorySet of
-    n rows with finite phi of dimension d, deterministic under a seed and changing
-    with it; a stateless domain (``has_state`` False) accepts the state None; on
+    n rows with finite phi of dimension d that vary across the rows, deterministic under
+    a seed and changing with it; a stateless domain (``has_state`` False) accepts the state None; on
     ``n_states`` states and two weight vectors (``random_weights`` and a random
     direction) ``optimal_trajectory`` scores at least the best of the samples and
     ``least_optimal_trajectory`` at most the worst (within ``optimum_tolerance``),
@@ -85,6 +85,10 @@ def check_domain(
         _require(isinstance(samples, TrajectorySet), f"got {type(samples).__name__}")
         _require(samples.phi.shape == (n, d), f"phi has shape {samples.phi.shape}, expected ({n}, {d})")
         _require(np.all(np.isfinite(samples.phi)), "phi has non-finite entries")
+    with rules.rule("sample_trajectories gives features that vary across the samples"):
+        _require(n < 2 or not np.all(samples.phi == samples.phi[0]),
+                 f"all {n} samples have the features {samples.phi[0]} (constant features: no query can tell "
+                 "weights apart)")
     with rules.rule("sample_trajectories is deterministic under a seed"):
         again = domain.sample_trajectories(state, n, _rng(seed))
         _require(np.array_equal(samples.phi, again.phi), "two draws from the same seed differ")

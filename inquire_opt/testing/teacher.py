@@ -10,6 +10,7 @@ from inquire_opt.core.domain import make_domain
 from inquire_opt.core.interactions import get_interaction
 from inquire_opt.core.types import SKIP
 from inquire_opt.core.teacher import Teacher, make_teacher
+from inquire_opt.running.guard import query_fingerprint
 from inquire_opt.teachers.oracle import OracleTeacher
 from inquire_opt.testing._base import CheckReport, _Broken, _require, _Rules, _rng, _same
 
@@ -34,8 +35,8 @@ def check_teacher(
     Rules, for every type in ``interactions`` (default: those the domain offers) that
     the teacher can answer (``can_answer``; the others are reported as skipped): the
     answers to queries made from N = ``n`` sampled trajectories are accepted by the
-    type (``make_feedback`` builds a Feedback whose c+ and c- have dimension d) and
-    are deterministic under a seed.  With ``easy_pairs`` (default 5 for the oracle,
+    type (``make_feedback`` builds a Feedback whose c+ and c- have dimension d), leave
+    the query as it was asked, and are deterministic under a seed.  With ``easy_pairs`` (default 5 for the oracle,
     else off): on that many best-versus-worst pairs, shown both ways, the preference
     answers are right at least half the time (never worse than chance).
     """
@@ -72,6 +73,12 @@ def check_teacher(
                 for fb in made if isinstance(made, (list, tuple)) else [made]:
                     _require(fb.c_plus.shape[1] == dom.dim and fb.c_minus.shape[1] == dom.dim,
                              f"c+ {fb.c_plus.shape} and c- {fb.c_minus.shape} for d = {dom.dim}")
+        with rules.rule(f"answers to {name} queries leave the query unchanged"):
+            for q in queries:
+                before = query_fingerprint(q)
+                teacher.answer(q, _rng(seed))
+                _require(query_fingerprint(q) == before, f"answering query {q.index!r} changed the query "
+                                                          "(its index, state or shown trajectories)")
         with rules.rule(f"answers to {name} queries are deterministic under a seed"):
             for q in queries:
                 a, b = teacher.answer(q, _rng(seed)), teacher.answer(q, _rng(seed))
