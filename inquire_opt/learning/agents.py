@@ -28,7 +28,7 @@ from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError, UnknownNameError
 from inquire_opt._validate import generator, positive_int
 from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
-from inquire_opt.core.interactions import INTERACTIONS, FeedbackContext, get_interaction
+from inquire_opt.core.interactions import INTERACTIONS, FeedbackContext, InteractionType, get_interaction
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.registry import Registry
 from inquire_opt.core.types import SKIP, Belief, Feedback, Query, TrajectorySet
@@ -159,17 +159,17 @@ class InquireAgent:
             )
         self.belief = initial
         self.betas.reset(rng, self.domain.dim)
-        self._answered: dict[str, list] = {}
+        self._answered: dict[str, list[Any]] = {}
         return self.belief
 
-    def _may_ask(self, kind, state: Any) -> bool:
+    def _may_ask(self, kind: InteractionType, state: Any) -> bool:
         """Whether ``kind`` may be asked from ``state`` (a type asked once per state is not
         asked again from a state it was answered from)."""
         if not kind.asks_once_per_state:
             return True
         return not any(s is state or same_array(s, state) for s in self._answered.get(kind.name, ()))
 
-    def candidate_types(self) -> list:
+    def candidate_types(self) -> list[InteractionType]:
         """The interaction types ``select`` considers now (all of them; subclasses may narrow)."""
         return list(self.types)
 
@@ -207,7 +207,11 @@ class InquireAgent:
         before the next item.  With float32 screening only the maximum and its argmax are exact
         (the other values are screening values); ``exact=True`` gives every value in float64
         (a batch ranks more than the best)."""
-        r = reward_matrix(samples.phi, self.belief.omega if omega is None else omega, self.beta)
+        if omega is None:
+            if self.belief is None:
+                raise ConfigurationError("call reset(rng) before type_values()")
+            omega = self.belief.omega
+        r = reward_matrix(samples.phi, omega, self.beta)
         candidates = self.candidate_types()
         for t in candidates:
             if len(candidates) > 1 and not self._may_ask(t, state):
@@ -245,8 +249,10 @@ class InquireAgent:
             interaction = query.kind  # the type that asked (an agent's own variant, e.g. its binary update)
             if interaction.asks_once_per_state:
                 self._answered.setdefault(interaction.name, []).append(query.state)
-            context = FeedbackContext(
-                lambda q=query: self.domain.sample_trajectories(q.state, self.n_trajectories, rng), self.domain, rng)
+            def resample(q: Query = query) -> TrajectorySet:
+                return self.domain.sample_trajectories(q.state, self.n_trajectories, rng)
+
+            context = FeedbackContext(resample, self.domain, rng)
             made = interaction.make_feedback(query, answer, context)
             for feedback in made if isinstance(made, (list, tuple)) else [made]:  # a ranking: k - 1 terms
                 self.feedback.append(feedback)
@@ -337,7 +343,8 @@ def agent_spec(name: str) -> AgentSpec:
 def applicable_agents(domain: Domain) -> list[str]:
     """The default agents for ``domain``: INQUIRE and the single-type agents of its types
     (DemPref and the weighted INQUIRE are chosen by name)."""
-    singles = [s.name for s in _single_type_specs().values() if s.interactions[0] in domain.interactions]
+    singles = [s.name for s in _single_type_specs().values()
+               if s.interactions and s.interactions[0] in domain.interactions]
     return ["inquire"] + singles
 
 

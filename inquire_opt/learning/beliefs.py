@@ -44,7 +44,8 @@ class BeliefSampler(ABC):
         """The belief after ``feedback`` (all items so far), given the previous belief."""
 
 
-BELIEFS: Registry[type] = Registry("belief sampler", group="inquire_opt.beliefs", coerce=subclass_of(BeliefSampler))
+BELIEFS: Registry[type[BeliefSampler]] = Registry("belief sampler", group="inquire_opt.beliefs",
+                                                  coerce=subclass_of(BeliefSampler))
 BELIEFS.register("restarts", "inquire_opt.solvers.restarts:RestartSampler")
 BELIEFS.register("metropolis", "inquire_opt.solvers.metropolis:MetropolisSampler")
 
@@ -64,7 +65,7 @@ def estimate_belief(
     omega: np.ndarray,
     sample_ll: np.ndarray,
     n_starts: int,
-    info: dict,
+    info: dict[str, Any],
 ) -> Belief:
     """The belief with samples ``omega`` and ``w_hat`` fitted by ``estimator`` from the
     normalised sample mean and the ``n_starts - 1`` most likely samples; the best

@@ -9,6 +9,7 @@ from typing import Any
 from inquire_opt._validate import positive_int
 from inquire_opt.acquisition.base import Acquisition
 from inquire_opt.core.domain import Domain
+from inquire_opt.core.interactions import InteractionType
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.agents import DEMPREF_TYPES, AgentSpec, InquireAgent
 
@@ -53,7 +54,7 @@ class DemPrefAgent(InquireAgent):
         """Demonstrations learned since the last reset (the count ``reset`` restarts)."""
         return sum(1 for f in self.feedback if f.query.interaction == self.TYPES[0])
 
-    def candidate_types(self) -> list:
+    def candidate_types(self) -> list[InteractionType]:
         demo, pref = self.types
         return [demo] if self.demonstrations_answered < self.n_demonstrations else [pref]
 

@@ -84,7 +84,8 @@ EVIDENCE = 2.0
 
 def _logsumexp(a: np.ndarray, axis: int) -> np.ndarray:
     top = a.max(axis=axis, keepdims=True)
-    return (top + np.log(np.exp(a - top).sum(axis=axis, keepdims=True))).squeeze(axis)
+    lse: np.ndarray = (top + np.log(np.exp(a - top).sum(axis=axis, keepdims=True))).squeeze(axis)
+    return lse
 
 
 class TypeBetas:
@@ -128,8 +129,11 @@ class TypeBetas:
         """Forget the estimates; with ``rng`` (estimation only) draw the Monte Carlo points."""
         self.current = {t: self.fixed.get(t, self.beta) for t in self.types}
         self._cache: dict[str, tuple[int, np.ndarray]] = {}
-        self._points = self._omega = None
+        self._points: np.ndarray | None = None
+        self._omega: np.ndarray | None = None
         if self.estimating and rng is not None:
+            if dim is None:
+                raise ConfigurationError("estimating the betas needs the weights' dimension: reset(rng, dim)")
             # from a child of the generator's seed: its own stream stays as without estimation
             seed = getattr(rng.bit_generator, "seed_seq", None)
             own = np.random.default_rng(seed.spawn(1)[0]) if isinstance(seed, np.random.SeedSequence) else rng
@@ -172,6 +176,8 @@ class TypeBetas:
     def _table(self, interaction: str, items: list[Feedback]) -> np.ndarray:
         """(grid, S + M): the log-likelihood of a type's items at every grid beta and point (the
         uniform points, cached per type, then the belief's samples)."""
+        if self._points is None:
+            raise ConfigurationError("the betas are estimated after reset(rng, dim) drew the points")
         unit = FeedbackSet.from_feedback(items, 1.0)
         cached = self._cache.get(interaction)
         if cached is None or cached[0] != len(items):
@@ -185,6 +191,8 @@ class TypeBetas:
 
     def _estimate(self, feedback: Sequence[Feedback]) -> bool:
         """Coordinate ascent of the marginal likelihood over the grid; whether a beta changed."""
+        if self._points is None:
+            raise ConfigurationError("the betas are estimated after reset(rng, dim) drew the points")
         by_type: dict[str, list[Feedback]] = {}
         for f in feedback:
             by_type.setdefault(f.interaction, []).append(f)

@@ -32,7 +32,7 @@ import warnings
 from abc import ABC, abstractmethod
 from collections import OrderedDict
 from dataclasses import dataclass, field
-from typing import Any, Callable, ClassVar
+from typing import Any, Callable, ClassVar, Hashable, Iterable
 
 import numpy as np
 
@@ -74,7 +74,7 @@ class SolverStatus(str, enum.Enum):
         return self in (SolverStatus.OPTIMAL, SolverStatus.OPTIMAL_INACCURATE)
 
     @staticmethod
-    def worst(statuses) -> "SolverStatus":
+    def worst(statuses: Iterable[SolverStatus]) -> "SolverStatus":
         """The least favourable of several starts' statuses (the status of the whole fit)."""
         return max(statuses, key=_STATUS_ORDER.index)
 
@@ -95,9 +95,9 @@ class SolverResult:
     time: float
     message: str = ""
     solver: str = ""
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
     #: per-start statuses, where the solver knows them (``status`` is the worst)
-    start_statuses: tuple = ()
+    start_statuses: tuple[SolverStatus, ...] = ()
 
     def status_of(self, start: int) -> SolverStatus:
         return self.start_statuses[start] if self.start_statuses else self.status
@@ -113,7 +113,8 @@ class SolverResult:
     @property
     def best(self) -> np.ndarray:
         """``w`` of :attr:`best_index`, (d,)."""
-        return self.w[self.best_index]
+        best: np.ndarray = self.w[self.best_index]
+        return best
 
 
 class ShapeCache:
@@ -123,9 +124,9 @@ class ShapeCache:
     def __init__(self, size: int) -> None:
         self.size = int(size)
         self.builds = 0
-        self._items: OrderedDict = OrderedDict()
+        self._items: OrderedDict[Hashable, Any] = OrderedDict()
 
-    def get(self, key, build: Callable[[], Any]) -> Any:
+    def get(self, key: Hashable, build: Callable[[], Any]) -> Any:
         if key in self._items:
             self._items.move_to_end(key)
             return self._items[key]
@@ -153,7 +154,8 @@ class WeightSolver(ABC):
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         if "fit" in vars(cls) and not getattr(cls.fit, "__isabstractmethod__", False):
-            cls.fit = _checked_fit(cls.fit)  # every solver's result checked, the solver named on failure
+            # every solver's result checked, the solver named on failure
+            cls.fit = _checked_fit(cls.fit)  # type: ignore[method-assign]
 
     def __init__(self, *, trusted: bool = True, **options: Any) -> None:
         check_option_names(f"solver {self.name!r}", options, self.options)
@@ -231,14 +233,15 @@ class WeightSolver(ABC):
         return f"{type(self).__name__}({opts})"
 
 
-def _checked_fit(fit: Callable) -> Callable:
+def _checked_fit(fit: Callable[..., SolverResult]) -> Callable[..., SolverResult]:
     """``fit`` whose result is checked (:func:`check_fit`) and whose raw exceptions are a
     :class:`SolverError` naming the solver (the library's own errors and interrupts pass)."""
     if getattr(fit, "_checked", False):
         return fit
 
     @functools.wraps(fit)
-    def checked(self, feedback, starts, *args, **kwargs):
+    def checked(self: WeightSolver, feedback: FeedbackSet, starts: np.ndarray, *args: Any, **kwargs: Any
+                ) -> SolverResult:
         try:
             result = fit(self, feedback, starts, *args, **kwargs)
         except InquireError:
@@ -281,7 +284,8 @@ def check_fit(result: Any, starts: Any, solver: str = "") -> "SolverResult":
     return result
 
 
-SOLVERS: Registry[type] = Registry("weight solver", group="inquire_opt.solvers", coerce=subclass_of(WeightSolver))
+SOLVERS: Registry[type[WeightSolver]] = Registry("weight solver", group="inquire_opt.solvers",
+                                                 coerce=subclass_of(WeightSolver))
 SOLVERS.register("gradient-ascent", "inquire_opt.solvers.gradient_ascent:GradientAscent")
 SOLVERS.register("ipopt", "inquire_opt.solvers.ipopt:Ipopt")
 SOLVERS.register("clarabel", "inquire_opt.solvers.clarabel:Clarabel")

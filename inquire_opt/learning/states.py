@@ -31,6 +31,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from inquire_opt._validate import positive_int
+from inquire_opt.core.domain import Domain
 from inquire_opt.core.types import TrajectorySet
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.agents import AgentSpec, InquireAgent, Selection
@@ -59,7 +60,7 @@ class StateSelectingAgent(InquireAgent):
     #: a campaign leaves it out of domains without a query state (parameter estimation)
     needs_state = True
 
-    def __init__(self, domain, interactions, *, states: int = 4, **options: Any) -> None:
+    def __init__(self, domain: Domain, interactions: Sequence[str], *, states: int = 4, **options: Any) -> None:
         self.n_states = positive_int("states", states, 1)
         if self.n_states > 1 and not domain.has_state:
             raise ConfigurationError(f"{domain.name} has no query state to choose: use states=1 or plain INQUIRE")
