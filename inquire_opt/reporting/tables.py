@@ -57,22 +57,32 @@ _PAPER_SCALE = {**{k: PAPER_CONFIG[k] for k in ("n_queries", "n_trajectories", "
                 "runs": PAPER_CONFIG["runs"] * PAPER_CONFIG["tasks"]}
 
 
+def _teacher_name(teacher) -> str | None:
+    """The registered name of a configuration's teacher (``"noisy:beta=2"`` -> ``"noisy"``), or
+    None when the configuration does not say."""
+    return teacher.split(":", 1)[0] if isinstance(teacher, str) else None
+
+
 def paper_mismatch(scale: Mapping[str, int | None] | None) -> str:
     """Why the paper's value cannot stand beside a cell of ``scale`` (K ``n_queries``, N
     ``n_trajectories``, M ``n_weights``, and ``runs``: the learning runs, tasks x runs, the
-    cell averages); ``""`` when all four are the paper's (K = 20, N = 1000, M = 100, 10 runs)."""
+    cell averages; ``teacher`` when known); ``""`` when all four are the paper's (K = 20,
+    N = 1000, M = 100, 10 runs) and the teacher, when known, is the paper's perfect oracle."""
     if scale is None:
         return "scale unknown (K, N, M, runs)"
     diffs = [f"{label} = {'?' if scale.get(key) is None else scale.get(key)} (paper {_PAPER_SCALE[key]})"
              for key, label in _SCALE if scale.get(key) != _PAPER_SCALE[key]]
+    teacher = _teacher_name(scale.get("teacher"))
+    if teacher is not None and teacher != "oracle":
+        diffs.append(f"teacher = {teacher} (paper: the perfect oracle)")
     return ", ".join(diffs)
 
 
 def auc_scales(records: Sequence[Mapping], configs: Mapping[str, Mapping] | None = None) -> dict:
     """condition -> agent -> scale of that cell: K (the largest query index) and runs (the
     (task, run) units) counted in ``records``, N and M from ``configs`` (condition -> a mapping
-    with ``n_trajectories`` and ``n_weights``, e.g. an :class:`ExperimentConfig`'s ``to_json()``;
-    None where unknown)."""
+    with ``n_trajectories``, ``n_weights`` and ``teacher``, e.g. an :class:`ExperimentConfig`'s
+    ``to_json()``; None where unknown)."""
     configs = configs or {}
     out: dict = {}
     for (cond, agent), unit_map in units(records, ("distance",), purpose="AUC tables").items():
@@ -82,6 +92,7 @@ def auc_scales(records: Sequence[Mapping], configs: Mapping[str, Mapping] | None
             "n_trajectories": config.get("n_trajectories"),
             "n_weights": config.get("n_weights"),
             "runs": len(unit_map),
+            "teacher": config.get("teacher"),
         }
     return out
 
@@ -161,7 +172,11 @@ def _scale_note(tables: Tables, scales: Scales | None) -> str | None:
     if not why:
         return None
     return ("The paper's values are shown only beside cells of its scale (K = 20 queries, N = 1000, M = 100, "
-            f"10 runs); these cells have {'; '.join(why)}, so their paper values are left out.")
+            f"10 runs) and its perfect oracle; these cells have {'; '.join(why)}, so their paper values are left out.")
+
+
+_COST_NOTE = ("cost: distance summed over cumulative costs 0..200, a run that spent less held at its last "
+              "distance (lower is better).")
 
 
 def format_auc_markdown(tables: Tables, *, n_queries: int | None = None, scales: Scales | None = None) -> str:
@@ -180,7 +195,10 @@ def format_auc_markdown(tables: Tables, *, n_queries: int | None = None, scales:
 
     out = []
     for metric in METRICS:
-        out.append(f"**{metric} AUC** ({_BETTER[metric]}; the paper's Fig. 4 value in parentheses)")
+        shown = any(_shown_paper(scales, metric, a, c)[0] is not None
+                    for a in agents for c in conditions + (["mean"] if show_mean else []))
+        paper = "; the paper's Fig. 4 value in parentheses" if shown else ""
+        out.append(f"**{metric} AUC** ({_BETTER[metric]}{paper})")
         out.append("")
         head = ["agent"] + conditions + (["mean"] if show_mean else [])
         out.append("| " + " | ".join(head) + " |")
@@ -192,10 +210,11 @@ def format_auc_markdown(tables: Tables, *, n_queries: int | None = None, scales:
                 cells.append(cell(_our_mean(tables, metric, agent), _shown_paper(scales, metric, agent, "mean")[0]))
             out.append(f"| {agent} | " + " | ".join(cells) + " |")
         out.append("")
-    out.append(
-        "AUC: the mean curve summed over query indices 0..K; cost: distance summed over cumulative costs 0..200. "
-        "The paper's INQUIRE cost value is its cost-weighted condition, shown on inquire-weighted."
-    )
+    out.append("AUC: the mean curve summed over query indices 0..K; " + _COST_NOTE[0].lower() + _COST_NOTE[1:]
+               + " The paper's INQUIRE cost value is its cost-weighted condition, shown on inquire-weighted.")
+    if show_mean:
+        out.append("mean: over the paper's columns, for each metric and agent the paper reports (so blank for the "
+                   "others, such as the cost-weighted INQUIRE's distance).")
     note = _scale_note(tables, scales)
     if note:
         out.append(note)
@@ -230,7 +249,7 @@ def format_auc_table(table: Mapping[str, Mapping[str, float]], domain: str, stat
     lines = [head, rule] + [f"| {agent} | " + " | ".join(c) + " |" for agent, c in cells.items()]
     lines.append("")
     lines.append("AUC over query indices 0..K (distance: lower is better; performance: higher is better);")
-    lines.append("cost: distance summed over cumulative costs 0..200 (lower is better).")
+    lines.append(_COST_NOTE)
     note = _scale_note({condition_name(domain, static_state): table},
                        {condition_name(domain, static_state): scales or {}})
     if note:
