@@ -5,10 +5,12 @@ on the linear system and pizza in the changing-state condition, seed 0, with the
 INQUIRE (and the plain one in part b):
 
 (a) the value-stopping rule at three thresholds (``value=0.02``, ``0.01``, ``0.005`` nats per
-    unit cost) against the fixed K = 20 run: cost spent and final distance;
-(b) a noisy teacher who skips 60 % of corrections and 30 % of demonstrations (otherwise the
-    oracle): INQUIRE with the answer model (``inquire-weighted-answers``, ``inquire-answers``)
-    against plain INQUIRE, distance against cost spent (skipped questions cost their cost);
+    unit cost) against the fixed K = 20 run: cost spent and final distance (the stopped runs are
+    cut from the fixed run by asking_report.py; ``--settings value=0.01`` runs one directly);
+(b) two noisy teachers, otherwise the oracle: the issue's, who skips 60 % of corrections and 30 %
+    of demonstrations, and one who skips 60 % of preferences (the type INQUIRE asks most) and
+    30 % of binary questions; plain INQUIRE against INQUIRE with the answer model
+    (``inquire-answers``), distance against cost spent (skipped questions cost their cost);
 (c) batches of B = 5 by greedy top-B and by greedy conditional gain against sequential B = 1,
     by distance after the same number of answers and by wall time.
 
@@ -22,6 +24,8 @@ whole runs of every setting.  Run one domain per process::
     python benchmarks/asking_report.py          # tables, figures -> results/asking, docs/asking
 
 ``--fast`` is a minutes-long version (N = 60, M = 20, K = 8, 2 runs) for checking the script.
+``--time-batch`` times one batch of B = 5 at the paper's size by each method (and the
+conditional method as it was before its shortlist) and writes ``OUT/batch-timing-DOMAIN.json``.
 """
 
 from __future__ import annotations
@@ -71,7 +75,7 @@ def config_for(domain: str, label: str, *, fast: bool, runs: int) -> ExperimentC
                             performance="samples", teacher=teacher, asking=asking, **size).resolve()
 
 
-def time_batches(domain_name: str, repeats: int) -> dict:
+def time_batches(domain_name: str, repeats: int, *, fast: bool = False) -> dict:
     """Seconds per batch of B = 5 at the paper's size (the first batch of run 0: its five query
     states' sample sets, the run's initial belief): greedy, conditional with the shortlist (the
     default), and conditional re-scoring every query of the pool in float64 per scenario
@@ -84,7 +88,7 @@ def time_batches(domain_name: str, repeats: int) -> dict:
     from inquire_opt.running.tasks import query_states
     from inquire_opt.running.seeds import rng_for
 
-    config = config_for(domain_name, "batch5/conditional", fast=False, runs=1)
+    config = config_for(domain_name, "batch5/conditional", fast=fast, runs=1)
     domain = config.make_domain()
     samples = prepare_run(config, 0, 0, domain)[:5]
     states = query_states(config, domain, 0, 0)[:5]
@@ -119,8 +123,8 @@ def main(argv=None) -> int:
     parser.add_argument("--settings", default=",".join(DEFAULT_SETTINGS), help="comma-separated labels, in this order")
     args = parser.parse_args(argv)
     if args.time_batch:
-        measured = time_batches(args.domain, args.repeats)
-        path = Path(args.out) / f"batch-timing-{args.domain}.json"
+        measured = time_batches(args.domain, args.repeats, fast=args.fast)
+        path = Path(args.out) / f"batch-timing-{args.domain}{'-fast' if args.fast else ''}.json"
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(measured, indent=1) + "\n")
         return 0

@@ -37,11 +37,8 @@ for an agent with an answer model).
   query are computed once per batch and every scenario only reweights them,
   ``gain = sum_m pi_m sum_c P log P - sum_c Pbar log Pbar`` with ``Pbar = P pi`` (the
   information gain; ``1 - sum_c Pbar^2`` for volume removal) -- the same number as the
-  kernel's gain over the resampled rows, without scoring a sample set again.  At the paper's
-  size (lds, N = 1000, M = 100, B = 5, 2 scenarios) a batch took 128 s when every query of
-  every set was re-scored in float64 per scenario (``shortlist=None``, still the path for an
-  acquisition other than these two) and takes 14 s so (greedy: 13 s):
-  ``python benchmarks/bench_asking.py --time-batch``.
+  kernel's gain over the resampled rows, without scoring a sample set again.  What that
+  saves at the paper's size (docs/asking.rst): ``python benchmarks/bench_asking.py --time-batch``.
 
 A batch holds no query twice; a type asked once per state (a demonstration, for an agent
 asking several types) is asked once per state per batch.  With B = 1 both methods are the
@@ -67,7 +64,8 @@ from inquire_opt.learning.agents import InquireAgent, Selection
 from inquire_opt.learning.asking import BATCH_METHODS, DEFAULT_SCENARIOS, check_batch
 
 __all__ = ["BATCH_METHODS", "DEFAULT_SCENARIOS", "SHORTLIST", "select_batch", "query_log_probabilities",
-           "log_probabilities_of", "weighted_values", "fantasy_samples", "fantasy_indices", "check_batch"]
+           "log_probabilities_of", "correction_rows", "weighted_values", "fantasy_samples", "fantasy_indices",
+           "check_batch", "WEIGHTED_ACQUISITIONS"]
 
 #: the most entries a generic dense log-probability block may hold (its columns are split to fit)
 BLOCK_ENTRIES = 1 << 22
