@@ -16,7 +16,7 @@ from __future__ import annotations
 import inspect
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -46,7 +46,7 @@ class Option:
     optional: bool = False
     low: float | None = None
     high: float | None = None
-    choices: tuple | None = None
+    choices: tuple[Any, ...] | None = None
 
     def describe(self) -> str:
         text = ("a finite number" if self.kind == "number" and math.inf not in (self.high, -(self.low or 0.0))
@@ -61,7 +61,7 @@ class Option:
         """A :class:`ConfigurationError` unless ``value`` fits this option."""
         if value is None and self.optional:
             return
-        ok = {
+        checks: dict[str, Callable[[Any], bool]] = {
             "int": lambda v: isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)),
             "number": lambda v: isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
             and not math.isnan(v),
@@ -70,7 +70,8 @@ class Option:
             "mapping": lambda v: isinstance(v, Mapping),
             "sequence": lambda v: isinstance(v, (list, tuple)),
             "any": lambda v: True,
-        }[self.kind](value)
+        }
+        ok = checks[self.kind](value)
         if ok and self.kind == "number" and not math.isfinite(value):
             ok = math.inf in (self.high, -(self.low or 0.0))  # infinity only where the range names it
         if ok and self.kind in ("int", "number"):
@@ -108,7 +109,7 @@ def _kind_of(annotation: Any, default: Any) -> tuple[str, bool]:
     return (kinds.pop() if len(kinds) == 1 else "any"), optional
 
 
-def options_schema(target: Any, *, skip: Sequence[str] = (), ranges: Mapping[str, Any] | None = None) -> dict | None:
+def options_schema(target: Any, *, skip: Sequence[str] = (), ranges: Mapping[str, Any] | None = None) -> dict[str, Option] | None:
     """The options ``target`` (a class or function) takes, name -> :class:`Option`, derived from
     its signature (keyword parameters after ``skip``, their annotations or defaults) and from
     ``ranges`` (default: the class's ``option_ranges``: name -> ``(low, high)`` or a tuple of
@@ -129,7 +130,7 @@ def options_schema(target: Any, *, skip: Sequence[str] = (), ranges: Mapping[str
     return out
 
 
-def defaults_schema(defaults: Mapping[str, Any], ranges: Mapping[str, Any] | None = None) -> dict:
+def defaults_schema(defaults: Mapping[str, Any], ranges: Mapping[str, Any] | None = None) -> dict[str, Option]:
     """The schema of options declared as ``name -> default`` (weight solvers, belief samplers):
     each option's kind is its default's (None: any value)."""
     out = {}
@@ -148,7 +149,7 @@ def _with_range(option: Option, spec: Any) -> Option:
     return Option(option.name, option.kind, option.optional, choices=tuple(spec))
 
 
-def check_options(owner: str, schema: Mapping[str, Option] | None, given: Any) -> dict:
+def check_options(owner: str, schema: Mapping[str, Option] | None, given: Any) -> dict[str, Any]:
     """``given`` as a dict, or a :class:`ConfigurationError`: not a mapping, an unknown key
     (listing the known ones), or a value of the wrong kind or out of range.  ``schema`` None
     (a plugin that takes ``**kwargs``) checks only that ``given`` is a mapping with string keys."""
@@ -166,7 +167,7 @@ def check_options(owner: str, schema: Mapping[str, Option] | None, given: Any) -
     return dict(given)
 
 
-def check_plugin_options(kind: str, name: str, cls: Any, options: Any, *, skip: Sequence[str] = ()) -> dict:
+def check_plugin_options(kind: str, name: str, cls: Any, options: Any, *, skip: Sequence[str] = ()) -> dict[str, Any]:
     """``options`` checked against the schema of ``cls`` (a plugin class registered as ``name``), or
     a :class:`ConfigurationError` naming the plugin: ``"domain 'pizza'"``."""
     return check_options(f"{kind} {name!r}", options_schema(cls, skip=skip), options)

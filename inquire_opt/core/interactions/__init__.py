@@ -52,13 +52,13 @@ def _as_interaction(obj: Any, reference: str) -> InteractionType:
     """What an interaction-type reference names: an instance, or a class to instantiate.
     The type is also registered under its own ``name`` (queries, costs and teachers
     know types by name)."""
-    obj = instance_of(InteractionType)(obj, reference)
-    if obj.name not in INTERACTIONS:
-        INTERACTIONS.register(obj.name, obj)
-    elif INTERACTIONS._entries.get(obj.name) == reference:
-        return obj  # an entry point of the type's own name, being resolved now (looking it up would recurse)
-    registered = INTERACTIONS.get(obj.name)
-    return registered if type(registered) is type(obj) else obj
+    kind: InteractionType = instance_of(InteractionType)(obj, reference)
+    if kind.name not in INTERACTIONS:
+        INTERACTIONS.register(kind.name, kind)
+    elif INTERACTIONS._entries.get(kind.name) == reference:
+        return kind  # an entry point of the type's own name, being resolved now (looking it up would recurse)
+    registered = INTERACTIONS.get(kind.name)
+    return registered if type(registered) is type(kind) else kind
 
 
 INTERACTIONS: Registry[InteractionType] = Registry(
