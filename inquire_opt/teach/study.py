@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from inquire_opt._io import jsonable
+from inquire_opt.core.teacher import TEACHERS
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.config import ExperimentConfig
 from inquire_opt.running.seeds import rng_for
@@ -62,6 +63,11 @@ CREATE TABLE IF NOT EXISTS texts (study TEXT PRIMARY KEY REFERENCES studies(name
 CREATE TABLE IF NOT EXISTS consents (token TEXT PRIMARY KEY REFERENCES sessions(token), at REAL NOT NULL);
 CREATE TABLE IF NOT EXISTS designs (study TEXT PRIMARY KEY REFERENCES studies(name), design TEXT NOT NULL);
 """
+
+# a study's teacher is a person: the app hands each session its PersonTeacher (ExperimentConfig
+# checks a teacher's name and options against the registry)
+if "person" not in TEACHERS:
+    TEACHERS.register("person", "inquire_opt.teach.session:PersonTeacher")
 
 #: how sessions get their agents: in turn, or balanced in seeded blocks
 ASSIGNMENTS = ("rotate", "balanced")
