@@ -35,6 +35,22 @@ nitpick_ignore_regex = [
 ]
 
 
+def _canonical_name(target):
+    """Where a re-exported name is documented: ``inquire_opt.running.config.ExperimentConfig``
+    (an import path kept after a module was split) -> the class's own module and name."""
+    import importlib
+
+    module, _, attr = target.rpartition(".")
+    if not module.startswith("inquire_opt"):
+        return None
+    try:
+        obj = getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError, ValueError):
+        return None
+    owner, name = getattr(obj, "__module__", None), getattr(obj, "__qualname__", None)
+    return f"{owner}.{name}" if owner and name else None
+
+
 def _resolve_short_names(app, env, node, contnode):
     """A docstring's short reference (``Belief``, ``curves.cost_auc``) names the one documented
     object whose full name ends with it; a reference that names none, or several, stays broken
@@ -46,6 +62,9 @@ def _resolve_short_names(app, env, node, contnode):
         target = target.split(".", 1)[1]  # the top level re-exports: inquire_opt.Belief is core.types.Belief
     domain = env.get_domain("py")
     matches = sorted({name for name in domain.objects if name == target or name.endswith("." + target)})
+    if len(matches) != 1:
+        canonical = _canonical_name(node.get("reftarget", "").lstrip(".~"))
+        matches = [canonical] if canonical in domain.objects else []
     if len(matches) != 1:
         return None
     from sphinx.util.nodes import make_refnode
