@@ -115,7 +115,7 @@ def _pct(values: list[float], q: float) -> float:
 
 def run_load(*, participants: int = 20, answers: int = 5, think: tuple[float, float] = (1.0, 3.0),
              arrival: float = 3.0, n_trajectories: int = 50, n_weights: int = 16, domain: str = "pizza",
-             seed: int = 0, time_limit: float = 300.0, folder: "str | Path | None" = None) -> dict:
+             seed: int = 0, time_limit: float = 300.0, folder: str | Path | None = None) -> dict:
     """Run the load; returns the measurements (see the module's docstring)."""
     from inquire_opt.teach.study import Store
 

@@ -15,9 +15,9 @@ import pytest
 
 pytest.importorskip("starlette", reason="the teach extra is not installed")
 
-from inquire_opt.errors import ConfigurationError  # noqa: E402
-from inquire_opt.teach.config import read_study_file  # noqa: E402
-from inquire_opt.teach.study import Store, assign_agent, study_config  # noqa: E402
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.teach.config import read_study_file
+from inquire_opt.teach.study import Store, assign_agent, study_config
 
 STUDY = """
 name = "pilot"

@@ -22,13 +22,13 @@ import pytest
 
 pytest.importorskip("starlette", reason="the teach extra is not installed")
 
-from inquire_opt.teach.study import Store, study_config  # noqa: E402
+from inquire_opt.teach.study import Store, study_config
 
 SMALL = dict(n_trajectories=12, n_weights=8, n_queries=2, n_test_states=1)
 pytestmark = pytest.mark.filterwarnings("ignore:Using `httpx`")
 
 
-def TestClient(app):  # noqa: N802
+def TestClient(app):
     import warnings
 
     with warnings.catch_warnings():

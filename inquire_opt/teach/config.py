@@ -27,15 +27,16 @@ refused, listing the known ones.  Example::
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import tomllib
+
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.config import ExperimentConfig
 
-__all__ = ["StudySpec", "read_study_file", "STUDY_KEYS", "TEXT_FILE_KEYS"]
+__all__ = ["STUDY_KEYS", "TEXT_FILE_KEYS", "StudySpec", "read_study_file"]
 
 #: the top-level keys of a study file and what each must be
 STUDY_KEYS: dict[str, type | tuple[type, ...]] = {
@@ -100,7 +101,7 @@ def _texts(table: dict, folder: Path, where: str) -> dict:
     return texts
 
 
-def read_study_file(path: "str | Path") -> StudySpec:
+def read_study_file(path: str | Path) -> StudySpec:
     """The study of the TOML file ``path``; a :class:`ConfigurationError` names what is wrong."""
     from inquire_opt.core.costs import parse_costs
     from inquire_opt.teach.study import ASSIGNMENTS, study_config

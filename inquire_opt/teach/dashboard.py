@@ -33,14 +33,14 @@ if TYPE_CHECKING:
     from inquire_opt.teach.app import TeachApp
     from inquire_opt.teach.study import SessionRow
 
-__all__ = ["session_summary", "study_summary", "dashboard_html", "table_html", "study_archive", "SESSION_FIELDS"]
+__all__ = ["SESSION_FIELDS", "dashboard_html", "session_summary", "study_archive", "study_summary", "table_html"]
 
 #: the columns of ``sessions.csv`` in the export
 SESSION_FIELDS = ("run", "label", "agent", "state", "answered", "skipped", "total", "median_answer_seconds",
                   "created", "finished", "withdrawn", "distance", "w_mean")
 
 
-def _state(teach: "TeachApp", s: "SessionRow", answered: int) -> str:
+def _state(teach: TeachApp, s: SessionRow, answered: int) -> str:
     runner = teach._runners.get(s.token)
     if s.withdrawn is not None:
         return "withdrawn"
@@ -51,7 +51,7 @@ def _state(teach: "TeachApp", s: "SessionRow", answered: int) -> str:
     return "not opened yet" if not answered else "paused (resumes when opened)"
 
 
-def _estimate(teach: "TeachApp", s: "SessionRow") -> tuple[list[float] | None, float | None]:
+def _estimate(teach: TeachApp, s: SessionRow) -> tuple[list[float] | None, float | None]:
     """(w_mean, distance to the reference weights) of session ``s``, or (None, None)."""
     if s.finished is not None:
         result = teach.store.results(s.token)
@@ -79,7 +79,7 @@ def _seconds(answer: dict) -> float | None:
     return round(answer["answered_at"] - shown, 2) if shown is not None else None
 
 
-def session_summary(teach: "TeachApp", s: "SessionRow", total: int) -> dict[str, Any]:
+def session_summary(teach: TeachApp, s: SessionRow, total: int) -> dict[str, Any]:
     """What the dashboard shows of session ``s`` (JSON-able)."""
     answers = teach.store.answers(s.token)
     seconds = [x for x in (_seconds(a) for a in answers) if x is not None]
@@ -97,7 +97,7 @@ def session_summary(teach: "TeachApp", s: "SessionRow", total: int) -> dict[str,
     }
 
 
-def study_summary(teach: "TeachApp", study: str) -> dict[str, Any]:
+def study_summary(teach: TeachApp, study: str) -> dict[str, Any]:
     config = teach.store.study(study)
     sessions = [session_summary(teach, s, config.n_queries) for s in teach.store.sessions(study)]
     counts: dict[str, int] = {}
@@ -157,21 +157,21 @@ setTimeout(refresh, {{ refresh_ms }});
 </script>{% endblock %}"""
 
 
-def table_html(teach: "TeachApp", study: str, base: str) -> str:
+def table_html(teach: TeachApp, study: str, base: str) -> str:
     import time
 
     summary = study_summary(teach, study)
     return templates.from_string(_TABLE).render(summary=summary, base=base, updated=time.strftime("%H:%M:%S"))
 
 
-def dashboard_html(teach: "TeachApp", study: str, base: str, refresh_ms: int = 3000) -> str:
+def dashboard_html(teach: TeachApp, study: str, base: str, refresh_ms: int = 3000) -> str:
     summary = study_summary(teach, study)
     return templates.from_string(_DASHBOARD).render(
         summary=summary, config=teach.store.study(study), base=base, refresh_ms=int(refresh_ms),
         table=table_html(teach, study, base))
 
 
-def answers_csv(teach: "TeachApp", study: str) -> str:
+def answers_csv(teach: TeachApp, study: str) -> str:
     rows = []
     for s in teach.store.sessions(study):
         if s.withdrawn is not None:
@@ -202,7 +202,7 @@ def _report(summary: dict, auc_md: str | None, costs: str | None) -> str:
     return "\n".join(lines)
 
 
-def study_archive(teach: "TeachApp", study: str) -> bytes:
+def study_archive(teach: TeachApp, study: str) -> bytes:
     """A zip of the study's export: the run folder of :func:`~inquire_opt.teach.export.export_study`
     (records of the finished sessions, AUC tables, costs) when a session has finished,
     ``answers.csv`` and ``sessions.csv`` always, and ``report.md`` (sessions and AUC)."""

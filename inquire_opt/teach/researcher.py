@@ -27,12 +27,18 @@ from starlette.routing import Route
 
 from inquire_opt.teach.answers import AnswerError
 from inquire_opt.teach.bodies import bounded_body
-from inquire_opt.teach.dashboard import answers_csv, dashboard_html, study_archive, study_summary, table_html
+from inquire_opt.teach.dashboard import (
+    answers_csv,
+    dashboard_html,
+    study_archive,
+    study_summary,
+    table_html,
+)
 
 if TYPE_CHECKING:
     from inquire_opt.teach.app import TeachApp
 
-__all__ = ["researcher_routes", "PRIVATE"]
+__all__ = ["PRIVATE", "researcher_routes"]
 
 #: headers of every researcher response
 PRIVATE = {"Cache-Control": "no-store", "Referrer-Policy": "no-referrer", "X-Frame-Options": "DENY"}
@@ -44,7 +50,7 @@ def _error(status: int, message: str) -> JSONResponse:
     return JSONResponse({"error": message}, status_code=status, headers=PRIVATE)
 
 
-def researcher_routes(teach: "TeachApp") -> list[Route]:
+def researcher_routes(teach: TeachApp) -> list[Route]:
     """The routes under ``/r/{rtoken}``."""
     store = teach.store
 

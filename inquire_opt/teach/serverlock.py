@@ -24,13 +24,13 @@ class ServerLock:
     """The exclusive lock of the server of ``db`` (the file ``DB.lock`` next to it); its
     holder writes ``PID address`` into it."""
 
-    def __init__(self, db: "str | os.PathLike", address: str = "") -> None:
+    def __init__(self, db: str | os.PathLike, address: str = "") -> None:
         self.db = Path(db)
         self.path = self.db.with_name(self.db.name + ".lock")
         self.address = address
         self._fd: int | None = None
 
-    def acquire(self) -> "ServerLock":
+    def acquire(self) -> ServerLock:
         try:
             import fcntl
         except ImportError:  # pragma: no cover - not Linux/macOS
@@ -49,7 +49,7 @@ class ServerLock:
                 f"{str(self.db)!r} is served by another inquire-opt teach ({holder}; lock {self.path}); "
                 "stop that server or give another --db (one server per study database)") from None
         os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()} {self.address}\n".encode("utf-8"), 0)
+        os.pwrite(fd, f"{os.getpid()} {self.address}\n".encode(), 0)
         self._fd = fd
         return self
 
@@ -68,7 +68,7 @@ class ServerLock:
             os.close(self._fd)
             self._fd = None
 
-    def __enter__(self) -> "ServerLock":
+    def __enter__(self) -> ServerLock:
         return self.acquire()
 
     def __exit__(self, *exc) -> None:
