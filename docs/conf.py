@@ -25,6 +25,8 @@ rst_prolog = """
 .. |c-| replace:: \\|c-\\|
 """
 html_theme = "alabaster"
+# wide enough for the results pages' tables of eight conditions
+html_theme_options = {"page_width": "1200px", "body_max_width": "none"}
 autodoc_typehints = "none"  # the signatures' annotations name numpy and typing objects we do not link
 autodoc_default_options = {"member-order": "bysource"}
 # names outside this project (no intersphinx: nothing is downloaded)
