@@ -81,6 +81,6 @@ def test_the_strict_packages_pass_mypy():
     result = subprocess.run(
         [sys.executable, "-m", "mypy", "--config-file", str(CONFIG), "--follow-imports=silent",
          "--no-error-summary", *(str(f.relative_to(ROOT)) for f in files)],
-        cwd=ROOT, capture_output=True, text=True, timeout=900,
+        cwd=ROOT, capture_output=True, text=True, timeout=900, check=False,
     )
     assert result.returncode == 0, f"mypy --strict on {STRICT_PACKAGES}:\n{result.stdout}{result.stderr}"
