@@ -40,13 +40,16 @@ def test_the_view_animates_frames_and_plots_observations_without_them():
     td = disc.domain.sample_trajectories(3, 2, np.random.default_rng(0))[0]
     html = disc.picture(td, None)
     assert 'class="series"' in html and "<img" not in html and html.count("<polyline") == 2  # x and v
-    assert "60 of 60 steps" in disc.describe(td) or "of 60 steps" in disc.describe(td)
+    assert disc.describe(td).startswith(("lasts 2.0 s", "ends early, lasts")) and "step" not in disc.describe(td)
 
 
-def test_the_sliders_build_trajectories_and_refuse_bad_controls():
+def test_the_editors_build_trajectories_and_refuse_bad_controls():
+    """Continuous controls get the curve editor (6 handles over the 6 parts), discrete ones sliders."""
     box, disc = make_view(_domain(ToyBox)), make_view(_domain(ToyDiscrete))
     spec = box.editor_spec(0)
-    assert spec == {"kind": "sliders", "segments": 6, "channels": ["action 1"], "low": -1.0, "high": 1.0, "step": 0.05}
+    assert {k: spec[k] for k in ("kind", "segments", "channels", "low", "high", "knots")} == {
+        "kind": "curve", "segments": 6, "channels": ["action 1"], "low": -1.0, "high": 1.0, "knots": 6}
+    assert disc.editor_spec(0)["kind"] == "sliders"
     assert disc.editor_spec(0)["high"] == 2.0 and disc.editor_spec(0)["step"] == 1
     u = np.linspace(-1, 1, 6)[:, None]
     made = box.make(4, u.tolist())
@@ -88,9 +91,10 @@ def test_a_study_session_asks_every_type_of_question(tmp_path, env):
                 assert "/media/" not in page and 'class="series"' in page
             good, bad = ([[0.5]] * 3, [[3.0]] * 3) if env == "InquireToyBox-v0" else ([[2.0]] * 3, [[0.5]] * 3)
             if kind in ("correction", "demonstration"):
-                assert 'class="sliders vertical"' in page
+                editor = 'class="curve"' if env == "InquireToyBox-v0" else 'class="sliders vertical"'
+                assert editor in page and ("seed" not in page.lower())
                 preview = client.post(f"/s/{token}/preview", json={"query": 1, "controls": good})
-                assert preview.status_code == 200 and "of 60 steps" in preview.json()["summary"]
+                assert preview.status_code == 200 and "lasts" in preview.json()["summary"]
                 refused = client.post(f"/s/{token}/answer", json={"query": 1, "controls": bad})
                 assert refused.status_code == 422 and ("[-1, 1]" in refused.json()["error"]
                                                        or "integers" in refused.json()["error"])

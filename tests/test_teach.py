@@ -7,7 +7,6 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -146,7 +145,7 @@ def test_terminal_teacher_and_export_then_report(tmp_path):
            "--queries", "3", "--tests", "1", "--out", str(out)]
     done = subprocess.run(cmd, input="x\n1\ny\n2\nn\n1\n", capture_output=True, text=True, env=env, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert "(or s to skip)" in done.stdout and "topping at" in done.stdout
+    assert "(or s to skip)" in done.stdout and "cm from the nearest one" in done.stdout
     rows = (out / "records.csv").read_text().splitlines()
     assert len(rows) == 1 + 4 and {r.split(",")[4] for r in rows[2:]} <= {"preference", "binary"}
     assert json.loads((out / "config.json").read_text())["status"] == "finished"
@@ -186,7 +185,7 @@ def test_terminal_teacher_reads_until_a_valid_answer():
     out = io.StringIO()
     teacher = TerminalTeacher(domain, stdin=io.StringIO("3\n2\n"), stdout=out)
     assert teacher.answer(get_interaction("preference").make_query(0, samples), np.random.default_rng(0)) == 1
-    assert "final distance to goal" in out.getvalue() and teacher.can_answer("binary") and not teacher.can_answer("correction")
+    assert "from the goal" in out.getvalue() and teacher.can_answer("binary") and not teacher.can_answer("correction")
     with pytest.raises(KeyboardInterrupt):
         teacher.answer(get_interaction("binary").make_query(0, samples), np.random.default_rng(0))
     # any finite choice set is answered by its own words, and "s" skips
@@ -199,7 +198,6 @@ def test_terminal_teacher_reads_until_a_valid_answer():
 
 @pytest.mark.filterwarnings("ignore:Using `httpx`")  # starlette 1.x test client: httpx is deprecated there
 def test_a_domain_without_an_editor_is_taught_by_picking_alternatives(tmp_path):
-    import re
 
     from starlette.testclient import TestClient
 
@@ -213,7 +211,7 @@ def test_a_domain_without_an_editor_is_taught_by_picking_alternatives(tmp_path):
         for k in (1, 2):
             page = client.get(f"/s/{token}").text
             assert f'data-k="{k}" data-interaction="correction"' in page and page.count("pick this one") == 8
-            assert "<img" in page  # Domain.render, as a picture
+            assert page.count('class="bars"') >= 9  # the eight scores as bars: the shown one and 8 to pick
             bad = client.post(f"/s/{token}/answer", json={"query": k, "alternative": 8})
             assert bad.status_code == 422 and "does not exist" in bad.json()["error"]
             assert client.post(f"/s/{token}/answer", json={"query": k, "alternative": k}).status_code == 200
@@ -221,3 +219,52 @@ def test_a_domain_without_an_editor_is_taught_by_picking_alternatives(tmp_path):
         assert client.get("/s/" + token[:-1] + "x").status_code == 404
     records, _ = store.results(token)
     assert [r["interaction"] for r in records] == ["", "correction", "correction"]
+
+
+@pytest.mark.filterwarnings("ignore:Using `httpx`")  # starlette 1.x test client: httpx is deprecated there
+def test_a_practice_question_is_answered_first_saved_apart_and_changes_no_record(tmp_path):
+    """Query 0 is the practice question (the kind the agent asks; a comparison when it asks them):
+    it is shown first, refused answers change nothing, real answers wait for it, its answer is
+    saved apart and exported to practice.csv, and the records equal those of a study without it."""
+    from starlette.testclient import TestClient
+
+    from inquire_opt.teach.app import create_app
+    from inquire_opt.teach.export import export_study
+    from inquire_opt.teach.practice import practice_kind
+
+    store = Store(tmp_path / "s.sqlite")
+    config = study_config("lds", agents=("inquire",), **{**SMALL, "n_queries": 2})
+    for study, practice in (("with", "auto"), ("without", "none")):
+        store.create_study(study, config)
+        store.set_texts(study, {"practice": practice})
+    tokens = {study: store.create_session(study).token for study in ("with", "without")}
+    domain = config.make_domain()
+    assert practice_kind("auto", config, domain, "inquire").name == "preference"
+    assert practice_kind("auto", config, domain, "demo-only").name == "demonstration"
+    assert practice_kind("none", config, domain, "inquire") is None
+    with TestClient(create_app(store)) as client:
+        token = tokens["with"]
+        page = client.get(f"/s/{token}").text
+        assert 'data-k="0" data-interaction="preference"' in page and 'id="practice-note"' in page
+        assert client.get(f"/s/{token}").text == page  # the same practice question again
+        real = client.post(f"/s/{token}/answer", json={"query": 1, "choice": 0})
+        assert real.status_code == 409 and "practice question first" in real.json()["error"]
+        assert client.post(f"/s/{token}/answer", json={"query": 0, "choice": 7}).status_code == 422
+        assert store.practice_answer(token) is None
+        assert client.post(f"/s/{token}/answer", json={"query": 0, "choice": 1}).json()["practice"] is True
+        again = client.post(f"/s/{token}/answer", json={"query": 0, "choice": 0})
+        assert again.status_code == 409 and store.practice_answer(token)["answer"] == {"choice": 1}
+        for study, token in tokens.items():
+            for k in (1, 2):
+                page = client.get(f"/s/{token}").text
+                assert f'data-k="{k}"' in page and 'id="practice-note"' not in page
+                kind = page.split('data-interaction="')[1].split('"')[0]
+                body = {"choice": 0} if kind in ("preference", "binary") else {"skip": True}
+                assert client.post(f"/s/{token}/answer", json={"query": k, **body}).status_code == 200
+            assert 'id="finished"' in client.get(f"/s/{token}").text
+    assert store.count_answers(tokens["with"]) == 2 and store.practice_answer(tokens["without"]) is None
+    assert store.results(tokens["with"])[0] == store.results(tokens["without"])[0]  # the learner never saw it
+    export_study(store, "with", tmp_path / "out")
+    practice = (tmp_path / "out" / "practice.csv").read_text().splitlines()
+    assert len(practice) == 2 and practice[0].startswith("run,label,agent,interaction,answer")
+    assert "preference" in practice[1] and '{""choice"": 1}' in practice[1]

@@ -159,7 +159,7 @@ def test_a_correction_without_an_editor_shows_the_trajectory_to_improve(tmp_path
     token = store.create_session("pe").token
     with TestClient(create_app(store)) as client:
         page = client.get(f"/s/{token}").text
-        assert "<b>shown</b>" in page and "better than the one shown" in page
+        assert "<b>The robot's try</b>" in page and "better than the robot's try" in page
 
 
 def _cli(*args, cwd, stdin=None):
@@ -257,7 +257,7 @@ def test_the_start_command_sets_the_texts_and_keeps_them_on_a_rerun(tmp_path, mo
     assert Store(db).texts("t")["consent"].startswith("This study records")  # the default consent
     assert teach_cli.teach_command(parser.parse_args([*base, "--consent", str(consent), "--completion-code", "Z9"])) == 0
     assert teach_cli.teach_command(parser.parse_args(base)) == 0  # a rerun without them keeps them
-    assert Store(db).texts("t") == {"consent": "You agree to take part.", "completion_code": "Z9"}
+    assert Store(db).texts("t") == {"consent": "You agree to take part.", "completion_code": "Z9", "practice": "auto"}
     assert teach_cli.teach_command(parser.parse_args([*base, "--consent", "none"])) == 0
     assert Store(db).texts("t")["consent"] == ""
     with pytest.raises(Exception, match="cannot read"):

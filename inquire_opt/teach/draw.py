@@ -60,11 +60,11 @@ def curves_svg(states: np.ndarray, controls: np.ndarray, hold: int, *, scale: tu
         parts.append(f'<text x="{left - 3}" y="{float(y_state(v)) + 4:.1f}" font-size="9" text-anchor="end">{v:.1f}</text>')
     for v in (-1, 1):
         parts.append(f'<text x="{left - 3}" y="{float(y_control(v)) + 4:.1f}" font-size="9" text-anchor="end">{v}</text>')
-    parts.append(f'<text x="{left + 3}" y="{top0 + 11}" font-size="10" fill="#555">state (goal 0)</text>')
-    parts.append(f'<text x="{left + 3}" y="{bot0 + 11:.1f}" font-size="10" fill="#555">control</text>')
+    parts.append(f'<text x="{left + 3}" y="{top0 + 11}" font-size="10" fill="#555">x1 to x4 (goal: 0)</text>')
+    parts.append(f'<text x="{left + 3}" y="{bot0 - 5:.1f}" font-size="10" fill="#555">pushes p1 to p4</text>')
     for i in range(states.shape[1]):  # the legend: x_i and u_i share a colour
         parts.append(f'<text x="{right - 4 - 32 * (states.shape[1] - 1 - i)}" y="{top0 + 11}" font-size="10" '
-                     f'text-anchor="end" fill="{COLORS[i % len(COLORS)]}">x{i + 1}/u{i + 1}</text>')
+                     f'text-anchor="end" fill="{COLORS[i % len(COLORS)]}">x{i + 1}/p{i + 1}</text>')
     ts = np.arange(t_max + 1)
     for i in range(states.shape[1]):
         parts.append(_polyline(x_of(ts), y_state(np.clip(states[:, i], lo, hi)), COLORS[i % len(COLORS)]))
@@ -74,7 +74,7 @@ def curves_svg(states: np.ndarray, controls: np.ndarray, hold: int, *, scale: tu
             xs += [s * hold, (s + 1) * hold]
             ys += [u, u]
         parts.append(_polyline(x_of(xs), y_control(ys), COLORS[i % len(COLORS)], 1.3))
-    parts.append(f'<text x="{right}" y="{height - 2}" font-size="9" text-anchor="end">time step {t_max}</text>')
+    parts.append(f'<text x="{right}" y="{height - 2}" font-size="9" text-anchor="end">time &#8594;</text>')
     parts.append("</svg>")
     return "".join(parts)
 

@@ -5,7 +5,8 @@ session finished: the same fields and metrics as ``run``), with two more columns
 query: ``answer_seconds`` (from the query first shown on the page, or ready when it was
 never viewed, to the answer) and ``compute_seconds`` (from the previous answer, or the
 session's creation, to this query being ready: what the person waited).  ``answers.csv``
-holds every saved answer, of unfinished sessions too.  ``costs.json`` holds per-type costs
+holds every saved answer, of unfinished sessions too; ``practice.csv`` the practice questions'
+answers (never in the records: the learner never saw them).  ``costs.json`` holds per-type costs
 fitted from the answer times (:func:`study_costs`), which ``--costs @costs.json`` reads, so a
 pilot study's times set the main study's costs.  A session the researcher withdrew is left out
 of all of them.  ``inquire-opt report FOLDER`` works on the result.
@@ -82,9 +83,14 @@ def export_study(store: Store, study: str, out: "str | Path") -> tuple[Path, int
     sessions = store.sessions(study)
     withdrawn = sum(1 for s in sessions if s.withdrawn is not None)
     sessions = [s for s in sessions if s.withdrawn is None]  # the researcher withdrew them: left out
-    records, timings, all_answers, unfinished = [], [], [], 0
+    records, timings, all_answers, practice, unfinished = [], [], [], [], 0
     for s in sessions:
         answers = store.answers(s.token)
+        p = store.practice_answer(s.token)
+        if p is not None:
+            practice.append({"run": s.run, "label": safe_cell(s.label), "agent": s.agent, "interaction": p["interaction"],
+                             "answer": json.dumps(p["answer"]), "viewed_at": p["viewed_at"],
+                             "answered_at": p["answered_at"]})
         all_answers += [{"run": s.run, "label": safe_cell(s.label), "agent": s.agent, "k": a["k"], "interaction": a["interaction"],
                          "answer": json.dumps(a["answer"]), "ready_at": a["ready_at"], "viewed_at": a["viewed_at"],
                          "answered_at": a["answered_at"]} for a in answers]
@@ -107,6 +113,9 @@ def export_study(store: Store, study: str, out: "str | Path") -> tuple[Path, int
         folder.write_units(timings)
         fields = ["run", "label", "agent", "k", "interaction", "answer", "ready_at", "viewed_at", "answered_at"]
         atomic_write_text(folder.path / "answers.csv", csv_text(all_answers, fields))
+        if practice:
+            atomic_write_text(folder.path / "practice.csv", csv_text(practice, [f for f in fields if f not in (
+                "k", "ready_at")]))
         write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state)
         fitted = study_costs(records)
         if fitted is not None:  # a pilot study's times set the main study's costs: --costs @costs.json

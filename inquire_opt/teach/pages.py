@@ -28,6 +28,10 @@ button:disabled{opacity:.4;cursor:not-allowed} .loading .ask button,.sending .as
 .choices{margin-top:8px} .hint{font-size:12px;color:#777;margin:2px 4px} .text{white-space:pre-line;max-width:60em} b.letter{font-size:16px}
 .error{color:#b00;font-weight:bold;min-height:1.2em}.prompt{font-size:18px;margin:4px 0 10px}
 table.sliders td{padding:0 2px;text-align:center;font-size:11px} input[type=range]{width:70px}
+.practice-note{background:#fff6d5;border:1px solid #e0c060;border-radius:6px;padding:6px 10px}
+.curve-editor{display:flex;flex-wrap:wrap;gap:4px 14px}.curve-row{flex:1 1 300px;max-width:420px}
+.curve-label{font-size:13px;font-weight:bold} svg.curve{width:100%;height:auto;touch-action:none;display:block}
+svg.curve circle.knot{cursor:ns-resize} svg.curve circle.knot:focus{outline:none;stroke-width:4;fill:#ffe} table.example td{vertical-align:top;padding:4px 10px 4px 0}
 .vertical input[type=range]{writing-mode:vertical-lr;direction:rtl;width:18px;height:80px}
 .spinner{width:28px;height:28px;border:4px solid #ccd;border-top-color:#234;border-radius:50%;animation:spin 1s linear infinite;display:inline-block;vertical-align:middle}
 @keyframes spin{to{transform:rotate(360deg)}} .alts{display:flex;gap:8px;flex-wrap:wrap} .alts .option{transform:scale(0.9)}
@@ -36,23 +40,26 @@ table.list td,table.list th{padding:3px 8px;border-bottom:1px solid #ddd;font-si
 </style></head><body>{% block body %}{% endblock %}</body></html>"""
 
 _QUERY = """{% extends "base" %}{% block body %}
-<header><b>Teach the robot ({{ domain }})</b>
-<span id="progress">Question {{ k }} of {{ total }} &middot; <span id="remaining">{{ remaining }}</span> more after this one</span></header>
-<div class="progressbar" id="progressbar" role="progressbar" aria-valuemin="0" aria-valuemax="{{ total }}" aria-valuenow="{{ k - 1 }}"><div style="width:{{ (100 * (k - 1) / total)|round(1) }}%"></div></div>
-<main id="query" class="loading" data-k="{{ k }}" data-interaction="{{ name }}" data-fingerprint="{{ fingerprint }}">
+<header><b>Teach the robot{% if title %}: {{ title }}{% endif %}</b>
+{% if practice %}<span id="progress">Practice question &middot; then {{ total }} questions</span>
+{% else %}<span id="progress">Question {{ k }} of {{ total }} &middot; <span id="remaining">{{ remaining }}</span> more after this one</span>{% endif %}</header>
+<div class="progressbar" id="progressbar" role="progressbar" aria-valuemin="0" aria-valuemax="{{ total }}" aria-valuenow="{{ [k - 1, 0]|max }}"><div style="width:{{ (100 * ([k - 1, 0]|max) / total)|round(1) }}%"></div></div>
+<main id="query" class="loading{% if practice %} practice{% endif %}" data-k="{{ k }}" data-interaction="{{ name }}" data-fingerprint="{{ fingerprint }}">
 <section class="card ask">
+{% if practice %}<p class="practice-note" id="practice-note"><b>Practice.</b> This question does not count: it shows how
+questions work. Answer it as you would a real one; the real questions start after it.</p>{% endif %}
 <p class="prompt" id="prompt">{{ prompt }}</p>
 {{ widget_html|safe }}
 <p><button id="skip" class="skip" data-answer='{"skip": true}'>Skip this question</button></p>
-<p class="error" id="error"></p>
+<p class="error" id="error" role="alert"></p>
 </section>
 {% if show_belief %}<section class="card belief" id="belief"><h3>What the robot believes</h3>
-<p>Learned weights (green: wants more of it, red: less):</p>{{ bars|safe }}
-<p>Its best trajectory among the candidates so far:</p><div id="best">{{ best|safe }}</div>
-<p style="font-size:12px;color:#666">answered {{ k - 1 }} of {{ total }}</p></section>{% endif %}
+<p>How much it thinks each thing matters to you (green: more of it is better, red: less of it):</p>{{ bars|safe }}
+<p>Its best try so far:</p><div id="best">{{ best|safe }}</div>
+<p style="font-size:12px;color:#666">{% if practice %}the practice question teaches it nothing{% else %}answered {{ k - 1 }} of {{ total }}{% endif %}</p></section>{% endif %}
 </main>
 <script>
-const BASE = {{ base|tojson }}, K = {{ k }}, EDITOR = {{ editor|tojson }};
+const BASE = {{ base|tojson }}, K = {{ k }}, EDITOR = {{ editor|tojson }}, START = {{ start|tojson }};
 const err = document.getElementById("error");
 const card = document.getElementById("query");
 // the answer buttons wait for every picture (the lander's animations load after the page)
@@ -74,57 +81,6 @@ document.addEventListener("keydown", ev => {
   if (ev.target.tagName === "INPUT" || ev.ctrlKey || ev.metaKey || ev.altKey) return;
   const choices = [...document.querySelectorAll("button.choice")], n = parseInt(ev.key, 10);
   if (n >= 1 && n <= choices.length) { ev.preventDefault(); choices[n - 1].click(); }
-});
-function controls() {
-  if (EDITOR.kind === "point") return window.POINT || null;
-  const u = []; for (let s = 0; s < EDITOR.segments; s++) u.push(EDITOR.channels.map(() => 0));
-  document.querySelectorAll("input.u").forEach(i => { u[+i.name.split("-")[1]][+i.name.split("-")[2]] = parseFloat(i.value); });
-  return u;
-}
-let timer = null;
-function preview() {
-  clearTimeout(timer);
-  timer = setTimeout(async () => {
-    const r = await fetch(BASE + "/preview", {method: "POST", headers: {"Content-Type": "application/json"}, body: JSON.stringify({query: K, controls: controls()})});
-    const j = await r.json();
-    if (!r.ok) { err.textContent = j.error; return; }
-    document.getElementById("preview").innerHTML = j.html; document.getElementById("preview-summary").textContent = j.summary;
-    document.body.dataset.previews = String(1 + (+document.body.dataset.previews || 0));
-  }, 200);
-}
-if (EDITOR && EDITOR.kind === "sliders") {
-  document.querySelectorAll("input.u").forEach(i => i.addEventListener("input", preview));
-  document.querySelectorAll("button.alt").forEach(b => b.addEventListener("click", () => {
-    const u = JSON.parse(b.dataset.controls);
-    document.querySelectorAll("input.u").forEach(i => { i.value = u[+i.name.split("-")[1]][+i.name.split("-")[2]]; });
-    preview();
-  }));
-}
-if (EDITOR && EDITOR.kind === "point") {
-  const svg = document.querySelector("#preview svg"), reach = EDITOR.reach;
-  const toppings = JSON.parse(svg.dataset.toppings || "[]");
-  const cand = svg.querySelector(".candidate"), ring = svg.querySelector(".ring");
-  window.POINT = {{ start|tojson }};
-  function place(x, y) {
-    const n = Math.hypot(x, y); if (n > reach) { x *= reach / n; y *= reach / n; }
-    x = Math.round(x * 100) / 100; y = Math.round(y * 100) / 100; window.POINT = [x, y];
-    cand.setAttribute("cx", x); cand.setAttribute("cy", y); cand.setAttribute("visibility", "visible");
-    let best = toppings[0], bd = Infinity;
-    toppings.forEach(t => { const d = Math.hypot(t[0] - x, t[1] - y); if (d < bd) { bd = d; best = t; } });
-    ring.setAttribute("cx", best[0]); ring.setAttribute("cy", best[1]); ring.setAttribute("visibility", "visible");
-    document.getElementById("point-text").textContent = "topping at (" + x.toFixed(1) + ", " + y.toFixed(1) + ") cm, " + bd.toFixed(1) + " cm from the nearest";
-    document.getElementById("preview-summary").textContent = "";
-  }
-  function at(ev) { const p = svg.createSVGPoint(); p.x = ev.clientX; p.y = ev.clientY; const q = p.matrixTransform(svg.getScreenCTM().inverse()); place(q.x, -q.y); }
-  let drag = false;
-  svg.addEventListener("pointerdown", ev => { drag = true; at(ev); });
-  svg.addEventListener("pointermove", ev => { if (drag) at(ev); });
-  window.addEventListener("pointerup", () => { drag = false; });
-  if (window.POINT) place(window.POINT[0], window.POINT[1]);
-}
-const submit = document.getElementById("submit");
-if (submit) submit.addEventListener("click", () => {
-  const u = controls(); if (!u) { err.textContent = "place the topping first"; return; } send({controls: u});
 });
 </script>{% if widget_script %}<script>{{ widget_script|safe }}</script>{% endif %}{% endblock %}"""
 
@@ -165,6 +121,8 @@ _CONSENT = """{% extends "base" %}{% block body %}
 <main><section class="card ask" id="consent">
 <h2>Before you start</h2>
 <div class="text" id="instructions">{{ instructions }}</div>
+{% if example %}<h3>An example</h3><div id="example">{{ example|safe }}</div>{% endif %}
+{% if practice %}<p id="practice-first">You will answer one practice question first; it does not count.</p>{% endif %}
 <h3>Consent</h3>
 <div class="text" id="consent-text">{{ consent }}</div>
 <form method="post" action="{{ base }}/consent"><button class="primary" id="agree">I agree: start</button></form>

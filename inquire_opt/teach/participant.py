@@ -17,8 +17,9 @@ from starlette.routing import Route
 from inquire_opt.teach.answers import AnswerError, learner_answer, parse_body
 from inquire_opt.teach.bodies import json_body
 from inquire_opt.teach.pages import templates
+from inquire_opt.teach.practice import PracticeQuestions
 from inquire_opt.teach.session import Pending, SessionRunner, StudyShared
-from inquire_opt.teach.texts import default_instructions
+from inquire_opt.teach.texts import default_instructions, instruction_example
 from inquire_opt.teach.views import View
 from inquire_opt.teach.widgets import widget_of
 
@@ -41,6 +42,7 @@ def _error(status: int, message: str) -> JSONResponse:
 def participant_routes(teach: "TeachApp") -> list[Route]:
     """The routes under ``/s/{token}``; links are built on ``teach.public`` and ``teach.prefix``."""
     store, public, prefix = teach.store, teach.public, teach.prefix
+    practice = PracticeQuestions(store)  # the practice question before query 1 (never learned from)
 
     def session_of(request: Request) -> tuple[SessionRunner, StudyShared, View]:
         runner = teach.runner(request.path_params["token"])
@@ -50,7 +52,7 @@ def participant_routes(teach: "TeachApp") -> list[Route]:
         return runner, shared, view
 
     def query_page(runner: SessionRunner, shared: StudyShared, view: View, pending: Pending, *,
-                   show_belief: bool = True) -> str:
+                   show_belief: bool = True, is_practice: bool = False) -> str:
         token, q = runner.token, pending.query
         kind, widget = q.kind, widget_of(q.kind)
         media = lambda traj: teach.media_url(token, traj)  # noqa: E731
@@ -66,7 +68,8 @@ def participant_routes(teach: "TeachApp") -> list[Route]:
         else:
             context["labels"] = kind.choice_labels(q)
         return templates.get_template("query").render(
-            domain=shared.config.domain, k=pending.k, total=runner.k_total, remaining=runner.k_total - pending.k,
+            title=view.title, practice=is_practice, k=pending.k, total=runner.k_total,
+            remaining=runner.k_total - pending.k,
             name=kind.name, prompt=kind.prompt or f"Answer this {kind.label or kind.name}.",
             widget_html=templates.from_string(widget.template).render(**context),
             widget_script=templates.from_string(widget.script).render(**context) if widget.script else "",
@@ -82,7 +85,12 @@ def participant_routes(teach: "TeachApp") -> list[Route]:
         if texts.get("consent") and store.consented(runner.token) is None and not runner.done:
             return HTMLResponse(templates.get_template("consent").render(
                 total=runner.k_total, consent=texts["consent"], base=f"{prefix}/s/{runner.token}",
-                instructions=texts.get("instructions") or default_instructions(view, runner.k_total)))
+                instructions=texts.get("instructions") or default_instructions(view, runner.k_total),
+                example=instruction_example(view, shared.config.seed, lambda t: teach.media_url(runner.token, t)),
+                practice=practice.due(runner, texts)))
+        if practice.due(runner, texts):
+            return HTMLResponse(query_page(runner, shared, view, practice.pending(runner, shared, view, texts),
+                                           show_belief=not texts.get("hide_belief"), is_practice=True))
         runner.wait_ready(teach.wait_seconds)
         pending = runner.pending
         if pending is not None and not runner.done:
@@ -116,9 +124,17 @@ def participant_routes(teach: "TeachApp") -> list[Route]:
     async def answer(request: Request) -> Response:
         try:
             runner, shared, view = session_of(request)
-            if store.texts(runner.session.study).get("consent") and store.consented(runner.token) is None:
+            texts = store.texts(runner.session.study)
+            if texts.get("consent") and store.consented(runner.token) is None:
                 raise AnswerError(409, "agree to take part first (reload the page)")
             k, saved = parse_body(await json_body(request))
+            if k == 0 or practice.due(runner, texts):  # the practice question: checked, saved apart
+                if k != 0:
+                    raise AnswerError(409, "answer the practice question first (reload the page)")
+                alts = lambda: teach.alternatives(  # noqa: E731
+                    runner.token, shared, view, practice.pending(runner, shared, view, texts).query, 0)
+                await run_in_threadpool(practice.submit, runner, shared, view, texts, saved, alts)
+                return JSONResponse({"ok": True, "answered": 0, "practice": True})
 
             def check(pending: Pending):
                 alts = lambda: teach.alternatives(runner.token, shared, view, pending.query, pending.k)  # noqa: E731
@@ -131,9 +147,11 @@ def participant_routes(teach: "TeachApp") -> list[Route]:
 
     async def preview(request: Request) -> Response:
         try:
-            runner, _, view = session_of(request)
+            runner, shared, view = session_of(request)
             k, saved = parse_body(await json_body(request))
-            pending = runner.pending
+            texts = store.texts(runner.session.study)
+            pending = practice.pending(runner, shared, view, texts) if k == 0 and practice.due(runner, texts) \
+                else runner.pending
             if pending is None or pending.k != k or "controls" not in saved:
                 raise AnswerError(409, "no such query to preview")
 
@@ -185,14 +203,14 @@ def _editor_context(teach: TeachApp, token: str, shared: StudyShared, view: View
     editor = view.editor_spec(q.state)
     out: dict[str, Any] = {"editor": editor, "alternatives": [], "start": None, "preview": "", "summary": "",
                            "state_picture": "" if edits_shown else view.state_picture(q.state, media)}
-    if editor is None or (edits_shown and editor["kind"] == "sliders"):
+    if editor is None or (edits_shown and editor["kind"] != "point"):
         alts = teach.alternatives(token, shared, view, q, pending.k)
         out["alternatives"] = [{"picture": view.picture(alts[i], media, scale=scale),
                                 "controls": json.dumps(view.controls_of(alts[i]))} for i in range(len(alts))]
     if editor is not None:
         if edits_shown:  # start from the shown trajectory
             out["start"] = view.controls_of(q.trajectories[0])
-        elif editor["kind"] == "sliders":  # a demonstration starts with every control at 0
+        elif editor["kind"] != "point":  # a demonstration starts with every control at 0
             out["start"] = np.zeros((editor["segments"], len(editor["channels"]))).tolist()
         if editor["kind"] == "point":  # the interactive pizza
             out["preview"] = view.editable_picture(q.state, out["start"])

@@ -60,9 +60,9 @@ class WatchedBeliefs(BeliefSampler):
         self.trusted, self.config = inner.trusted, inner.config
 
     def update(self, feedback, previous, rng):
-        self.on_phase("updating the belief")
+        self.on_phase("learning from your answer")
         self.latest = self.inner.update(feedback, previous, rng)
-        self.on_phase("choosing the next query")
+        self.on_phase("choosing its next question")
         return self.latest
 
 
@@ -189,14 +189,15 @@ class SessionRunner:
         try:
             domain, spare = config.make_domain(), config.make_domain()
             self.domain = domain
-            self._set_phase("preparing the task")
+            self._set_phase("getting ready")
             self.shared.task(domain)
             initial = Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, 5, 0, self.session.run))
             watched = WatchedBeliefs(config.make_belief_sampler(), initial,
                                      on_phase=self._set_phase)
             self.beliefs = watched
             self.samples = samples = LazySamples(config, domain, spare, 0, self.session.run,
-                                  on_wait=lambda k: self._set_phase(f"simulating {config.n_trajectories} trajectories"))
+                                  on_wait=lambda k: self._set_phase(
+                                      f"trying out {config.n_trajectories} ways to do the task"))
             person = replace(config, teacher=PersonTeacher, teacher_options={"ask": self._ask})
             records, timing = run_unit(person, Unit(self.session.agent, 0, self.session.run), domain=domain,
                                        task_cache=self.shared.task_cache, run_samples=samples, belief_sampler=watched)
@@ -223,12 +224,12 @@ class SessionRunner:
             self.asked += 1
             k = self.asked
             if k <= len(self.saved):
-                self.phase = f"replaying saved answer {k} of {len(self.saved)}"
+                self.phase = f"catching up with your answers ({k} of {len(self.saved)})"
                 return self.decode(self.saved[k - 1], query, self.domain)
         self.store.mark_ready(self.token, k)
         with self._cond:
             self.pending = Pending(k, query, self.beliefs.latest, time.time())
-            self.phase = "waiting for the answer"
+            self.phase = "waiting for your answer"
             self._cond.notify_all()
         self.samples.prefetch_next()
         with self._cond:
@@ -260,7 +261,7 @@ class SessionRunner:
             self.store.save_answer(self.token, k, pending.query.interaction, payload)
             self.saved.append(payload)
             self._answer, self.pending = answer, None  # a second answer to query k now finds no query
-            self.phase = "updating the belief"
+            self.phase = "learning from your answer"
             self._cond.notify_all()
 
     def stop(self) -> None:

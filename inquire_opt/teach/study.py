@@ -19,6 +19,8 @@ Tables::
     texts    (study, texts JSON): the researcher's consent, instructions, thank-you text,
              completion code and whether to hide what the robot believes
     consents (token, at): when the participant agreed (the questions start after it)
+    practice (token, interaction, answer JSON, viewed_at, answered_at): the practice question's
+             answer, apart from the answers the learner reads (:mod:`inquire_opt.teach.practice`)
     designs  (study, design JSON): how sessions get their agents (``assignment``: ``"rotate"``,
              the agents in turn, or ``"balanced"``, a seeded permutation of the agents in every
              block of as many sessions) and the study file it was made from
@@ -61,6 +63,8 @@ CREATE TABLE IF NOT EXISTS shown (token TEXT NOT NULL, k INTEGER NOT NULL, ready
                                   PRIMARY KEY (token, k));
 CREATE TABLE IF NOT EXISTS texts (study TEXT PRIMARY KEY REFERENCES studies(name), texts TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS consents (token TEXT PRIMARY KEY REFERENCES sessions(token), at REAL NOT NULL);
+CREATE TABLE IF NOT EXISTS practice (token TEXT PRIMARY KEY REFERENCES sessions(token), interaction TEXT NOT NULL,
+                                     answer TEXT NOT NULL, viewed_at REAL, answered_at REAL NOT NULL);
 CREATE TABLE IF NOT EXISTS designs (study TEXT PRIMARY KEY REFERENCES studies(name), design TEXT NOT NULL);
 """
 
@@ -75,7 +79,7 @@ ASSIGNMENTS = ("rotate", "balanced")
 _ASSIGN_KEY = 11
 
 #: what a participant reads, set per study (``teach --consent FILE`` and the like); empty: the defaults
-TEXT_KEYS = ("consent", "instructions", "thanks", "completion_code", "hide_belief")
+TEXT_KEYS = ("consent", "instructions", "thanks", "completion_code", "hide_belief", "practice")
 
 
 def new_token() -> str:
@@ -250,7 +254,7 @@ class Store:
         with self._lock:
             self._db.execute("BEGIN IMMEDIATE")
             try:
-                for table in ("answers", "shown", "consents"):
+                for table in ("answers", "shown", "consents", "practice"):
                     self._db.execute(f"DELETE FROM {table} WHERE token = ?", (token,))
                 gone = self._db.execute("DELETE FROM sessions WHERE token = ?", (token,)).rowcount
                 self._db.execute("COMMIT")
@@ -322,6 +326,18 @@ class Store:
     def consented(self, token: str) -> float | None:
         found = self._rows("SELECT at FROM consents WHERE token = ?", (token,))
         return found[0][0] if found else None
+
+    def save_practice(self, token: str, interaction: str, answer: Any, viewed_at: float | None) -> None:
+        """Commit the practice question's answer (once; the learner never reads it)."""
+        self._write("INSERT OR IGNORE INTO practice VALUES (?, ?, ?, ?, ?)",
+                    (token, interaction, json.dumps(answer, default=jsonable), viewed_at, time.time()))
+
+    def practice_answer(self, token: str) -> dict | None:
+        found = self._rows("SELECT interaction, answer, viewed_at, answered_at FROM practice WHERE token = ?", (token,))
+        if not found:
+            return None
+        interaction, answer, viewed, answered = found[0]
+        return {"interaction": interaction, "answer": json.loads(answer), "viewed_at": viewed, "answered_at": answered}
 
     def mark_viewed(self, token: str, k: int) -> None:
         self._write("UPDATE shown SET viewed_at = ? WHERE token = ? AND k = ? AND viewed_at IS NULL",

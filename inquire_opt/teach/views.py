@@ -3,15 +3,20 @@
 A :class:`View` wraps one domain instance (and a lock: the app's request threads share
 it).  The three built-in domains have editors:
 
-- :class:`CurvesView` (linear system): state and control curves (SVG); the controls are
-  S x 4 sliders in [-1, 1], re-simulated with the domain's own ``trajectories``;
-- :class:`LanderView`: an animation of gymnasium's rendered frames; S x 2 sliders;
+- :class:`CurvesView` (linear system): state and control curves (SVG); the person draws the
+  S x 4 controls in [-1, 1] with the curve editor (a few handles per control, dragged or moved
+  by the keys, interpolated over the S parts), re-simulated with the domain's own ``trajectories``;
+- :class:`LanderView`: an animation of gymnasium's rendered frames; the curve editor for its
+  two engines;
 - :class:`PizzaView`: the pizza from above; the person clicks or drags the topping.
+
+Every view also says, for the participant's instructions, what the task is (``title`` and
+``goal``, plain words, no internal names) and how to read its pictures (``how_to_read``).
 
 A domain that offers ``frames(trajectory)`` and ``observations(trajectory)`` (the gymnasium
 adapter, :class:`FramesView`) is shown as an animation of its rendered frames, or its observations
 over time when it renders none, beside its features as bars; ``control_editor()``, when it has
-one, gives the sliders.  Any other domain (:class:`FeatureView`) shows its trajectories by ``Domain.render`` when it
+one, gives the curve editor (continuous controls) or the sliders (discrete ones).  Any other domain (:class:`FeatureView`) shows its trajectories by ``Domain.render`` when it
 has one (else their features as bars), and the person corrects or demonstrates by picking
 among alternatives (``Domain.neighbours`` of the shown trajectory, else samples of T).
 """
@@ -33,13 +38,15 @@ from inquire_opt.core.types import Query, Trajectory, TrajectorySet
 from inquire_opt.errors import InquireError
 from inquire_opt.running.seeds import rng_for
 from inquire_opt.teach.answers import AnswerError
-from inquire_opt.teach.draw import (bars_svg, crop_box, curves_svg, frames_animation, lander_animation, pizza_svg,
-                                    series_svg)
+from inquire_opt.teach.draw import bars_svg, curves_svg, lander_animation, pizza_svg
 
-__all__ = ["View", "CurvesView", "LanderView", "PizzaView", "FeatureView", "FramesView", "make_view", "N_ALTERNATIVES"]
+__all__ = ["View", "CurvesView", "LanderView", "PizzaView", "FeatureView", "ProfileView", "make_view",
+           "curve_controls", "N_ALTERNATIVES", "KNOTS"]  # and FramesView (teach.frames_view), by __getattr__
 
 #: nearby alternatives offered with a correction
 N_ALTERNATIVES = 4
+#: handles per control in the curve editor (fewer when there are fewer parts)
+KNOTS = 6
 
 
 def _key(state: Any, controls: Any) -> str:
@@ -58,12 +65,34 @@ def controls_array(controls: Any, shape: tuple[int, int]) -> np.ndarray:
     return u
 
 
+def curve_controls(base, knots, low: float = -1.0, high: float = 1.0) -> np.ndarray:
+    """The controls (S, k) the curve editor sends (its page script computes the same): the start
+    ``base`` (S, k) plus, per control, the offsets of the K handles ``knots`` (K, k) from the start
+    at the handles' places ``j (S - 1) / (K - 1)`` (in parts), interpolated linearly between the
+    handles (hat functions), clipped to [low, high] and rounded to 3 decimals.  From a start of
+    0 this is the linear interpolation of the handles' values."""
+    base, knots = np.asarray(base, dtype=float), np.asarray(knots, dtype=float)
+    s, n_k = base.shape[0], knots.shape[0]
+    gap = (s - 1) / (n_k - 1) if n_k > 1 else 1.0
+    pos = np.arange(n_k) * gap
+    parts = np.arange(s)
+    at = np.stack([[np.interp(p, parts, base[:, c]) for c in range(base.shape[1])] for p in pos])  # (K, k)
+    hat = np.ones((s, 1)) if n_k == 1 else np.maximum(0.0, 1.0 - np.abs(parts[:, None] - pos[None]) / gap)  # (S, K)
+    return np.round(np.clip(base + hat @ (knots - at), low, high), 3)
+
+
 class View:
     """Shows trajectories (``picture``) and builds a trajectory from a person's controls (``make``)."""
 
-    editor: str | None = None  # "sliders", "point", or None (pick among alternatives)
+    editor: str | None = None  # "curve", "sliders", "point", or None (pick among alternatives)
+    #: what the robot does, a few words for the page's title (empty: none)
+    title = ""
     #: the task's goal in plain words, for the participant's instructions
     goal = "The robot is learning what a good way to do its task is, and you are its teacher."
+    #: how to read one picture of a trajectory (the instructions' example)
+    how_to_read = "Each picture shows one way the robot could do the task."
+    #: whether the instructions' good example is the domain's optimum (its optimiser takes a second or so)
+    example_optimal = False
 
     def __init__(self, domain: Domain) -> None:
         self.domain = domain
@@ -108,7 +137,14 @@ class View:
 
 
 class FeatureView(View):
-    """Any domain: ``Domain.render`` (as a PNG) when it draws, else the features as bars."""
+    """Any domain: ``Domain.render`` (as a PNG) when it draws, else the features as bars.
+    A domain's own ``goal`` and ``title`` attributes (plain words), when it has them, are the
+    participant's."""
+
+    def __init__(self, domain):
+        super().__init__(domain)
+        self.goal = str(getattr(domain, "goal", "") or self.goal)
+        self.title = str(getattr(domain, "title", "") or self.title)
 
     def picture(self, traj, media, *, scale=None):
         try:
@@ -127,13 +163,38 @@ class FeatureView(View):
             return super().picture(traj, media)
 
 
+class ProfileView(FeatureView):
+    """Parameter estimation: a trajectory is eight numbers, shown as bars."""
+
+    title = "profiles of eight scores"
+    goal = ("Each option is a profile of eight scores, drawn as bars (green: above zero, red: below). There is "
+            "no right answer: the robot is learning which profiles you like better, that is, how much each of "
+            "the eight scores matters to you. Decide by your own taste, and stay consistent.")
+    how_to_read = "One profile: its eight scores as bars, from -1 (long red bar) through 0 to +1 (long green bar)."
+
+    def __init__(self, domain):
+        super().__init__(domain)
+        self.feature_names = [f"score {i + 1}" for i in range(domain.dim)]
+
+    def picture(self, traj, media, *, scale=None):  # the scores are a unit vector's entries, in [-1, 1]
+        return bars_svg(np.asarray(traj.phi, dtype=float), self.feature_names, width=260)
+
+    def describe(self, traj):
+        return "scores " + ", ".join(f"{v:+.2f}" for v in np.asarray(traj.phi, dtype=float))
+
+
 class _Sliders(View):
-    editor = "sliders"
+    editor = "curve"
     channels: tuple[str, ...] = ()
+    #: one sentence on what the controls do, above the curve editor
+    help = ""
 
     def editor_spec(self, state):
-        return {"kind": "sliders", "segments": int(self.domain.n_segments), "channels": list(self.channels),
-                "low": -1.0, "high": 1.0, "step": 0.05}
+        from inquire_opt.teach.draw import COLORS
+
+        return {"kind": "curve", "segments": int(self.domain.n_segments), "channels": list(self.channels),
+                "low": -1.0, "high": 1.0, "step": 0.05, "knots": min(KNOTS, int(self.domain.n_segments)),
+                "colors": list(COLORS), "help": self.help}
 
     def make(self, state, controls):
         shape = (self.domain.n_segments, len(self.channels))
@@ -145,13 +206,20 @@ class _Sliders(View):
 
 
 class CurvesView(_Sliders):
-    goal = ("The robot steers a system of four quantities toward zero, its goal, and it should not spend more "
-            "effort than it must. Teach it how much each of these matters to you.")
-    channels = ("u1", "u2", "u3", "u4")
+    title = "bring four quantities to zero"
+    goal = ("The robot controls four quantities, x1 to x4. Each starts somewhere above zero, and the goal is to "
+            "bring all four to zero and keep them there. It can push on each quantity (pushes p1 to p4), but "
+            "pushing costs effort: a good way reaches the goal without pushing harder than needed.")
+    how_to_read = ("Top: the four quantities over time, one colour each; the dashed line is the goal, zero. "
+                   "Bottom: how hard the robot pushes on each quantity over time, in the same colours "
+                   "(from -1, full push down, to +1, full push up).")
+    help = "How hard the robot pushes on each quantity over time (-1: full push down, +1: full push up)."
+    example_optimal = True
+    channels = ("push p1 on x1", "push p2 on x2", "push p3 on x3", "push p4 on x4")
 
     def __init__(self, domain):
         super().__init__(domain)
-        self.feature_names = [f"x{i + 1} near goal" for i in range(4)] + [f"u{i + 1} small" for i in range(4)]
+        self.feature_names = [f"x{i + 1} near 0" for i in range(4)] + [f"little push p{i + 1}" for i in range(4)]
 
     def _states(self, traj):
         if traj.states is not None:
@@ -167,16 +235,29 @@ class CurvesView(_Sliders):
         return curves_svg(self._states(traj), traj.controls, self.domain.hold, scale=scale or self.scale([traj]))
 
     def state_picture(self, state, media):
-        return "start state x0 = (" + ", ".join(f"{v:.2f}" for v in np.asarray(state)) + "); goal (0, 0, 0, 0)"
+        x = np.asarray(state, dtype=float)
+        return ("x1 to x4 start at " + ", ".join(f"{v:.1f}" for v in x[:-1]) + f" and {x[-1]:.1f}; "
+                "the goal is to bring them to 0")
 
     def describe(self, traj):
         xs = self._states(traj)
-        return (f"final distance to goal {np.linalg.norm(xs[-1]):.2f} (start {np.linalg.norm(xs[0]):.2f}), "
-                f"mean |control| {np.mean(np.abs(traj.controls)):.2f}")
+        return (f"ends {np.linalg.norm(xs[-1]):.1f} from the goal (it started {np.linalg.norm(xs[0]):.1f} away); "
+                f"pushes at {100 * np.mean(np.abs(traj.controls)):.0f}% of full strength on average")
+
+
+#: the lander's outcomes in plain words
+_OUTCOMES = {"crashed": "crashed", "left": "flew off the screen", "rested": "landed and came to rest",
+             "timeout": "was still flying when the time ran out"}
 
 
 class LanderView(_Sliders):
-    goal = "The robot flies a lunar lander. It should come down gently and upright on the pad between the two flags."
+    title = "land the lunar lander"
+    goal = ("The robot flies a lunar lander. It should come down gently and upright, and land on the pad "
+            "between the two flags.")
+    how_to_read = ("Each picture is a short film of one flight (it plays on its own and repeats): the lander "
+                   "starts at the top, the pad is between the two yellow flags.")
+    help = ("The engines over time: main engine (below 0 off, 0 to +1 from half to full thrust) and side engines "
+            "(below -0.5 push left, above +0.5 push right, in between off).")
     channels = ("main engine", "side engines")
 
     def __init__(self, domain):
@@ -212,12 +293,19 @@ class LanderView(_Sliders):
         with self.lock:
             phi, obs, outcome = self.domain.rollout(traj.state, np.asarray(traj.controls))
         seconds = (len(obs) - 1) / 50.0  # gymnasium's lander runs at 50 frames per second
-        return f"{outcome} after {seconds:.1f} s, {np.linalg.norm(obs[-1, :2]):.2f} from the pad"
+        where = np.linalg.norm(obs[-1, :2])
+        near = "on the pad" if where < 0.2 else "near the pad" if where < 0.5 else "far from the pad"
+        return f"the lander {_OUTCOMES.get(outcome, outcome)} after {seconds:.1f} s, {near}"
 
 
 class PizzaView(View):
-    goal = "The robot puts the next topping on a pizza. Teach it where a new topping looks best to you."
+    title = "place the next topping"
+    goal = ("The robot puts the next topping on a pizza. A good place is on the left half of the pizza, about "
+            "4 cm from the nearest topping (about the width of two toppings).")
+    how_to_read = ("The pizza seen from above: red circles are the toppings already on it, the green one is "
+                   "where the new topping goes; the dashed ring marks 4 cm around the nearest topping.")
     editor = "point"
+    example_optimal = True
 
     def __init__(self, domain):
         super().__init__(domain)
@@ -254,116 +342,35 @@ class PizzaView(View):
 
     def describe(self, traj):
         d = float(traj.phi[2] * self.domain.radius)
-        return f"topping at ({traj.controls[0]:.1f}, {traj.controls[1]:.1f}) cm, {d:.1f} cm from the nearest"
-
-
-class FramesView(View):
-    """A domain with ``frames(trajectory)`` (rendered images or None) and ``observations(trajectory)``:
-    an animation of the frames (served by the app's media route), else the observations over
-    time; the features as bars beneath; sliders when the domain has ``control_editor()``."""
-
-    #: frames in one animation at most (every k-th step is shown beyond that)
-    max_frames = 60
-    width = 240
-
-    def __init__(self, domain):
-        super().__init__(domain)
-        self.feature_names = list(getattr(domain, "feature_names", self.feature_names))
-        self._editor = domain.control_editor() if callable(getattr(domain, "control_editor", None)) else None
-        self.editor = "sliders" if self._editor else None
-        self._cache: OrderedDict = OrderedDict()
-        self._box: tuple[int, int, int, int] | None = None
-
-    def _traj(self, state, controls) -> Trajectory:
-        return Trajectory(phi=np.zeros(self.domain.dim), state=state, controls=np.asarray(controls, dtype=float))
-
-    def animation(self, state, controls) -> tuple[bytes, str]:
-        key = _key(state, controls)
-        with self.lock:
-            if key not in self._cache:
-                every = max(1, -(-int(getattr(self.domain, "horizon", self.max_frames)) // self.max_frames))
-                frames = self.domain.frames(self._traj(state, controls), every=every)
-                if not frames:
-                    raise AnswerError(404, f"{self.domain.name} renders no frames")
-                fps = float(getattr(self.domain, "render_fps", 30) or 30)
-                r0, r1, c0, c1 = self._crop(state, every, frames)
-                frames = [f[r0:r1, c0:c1] for f in frames]
-                self._cache[key] = (frames_animation(frames, fps=fps, every=every, size=(self.width, 0)), "")
-                if len(self._cache) > 64:
-                    self._cache.popitem(last=False)
-            return self._cache[key]
-
-    def _crop(self, state, every: int, frames: list) -> tuple[int, int, int, int]:
-        """One crop box for every picture of the study (pictures that are compared share a scale):
-        where the frames of a few random rollouts from the first state shown ever differ from the
-        background (with ``rng_for(0, 7, 0xC0)``); the whole frame when that is nearly all of it."""
-        if self._box is None:
-            rng = rng_for(0, 7, 0xC0)
-            with self.lock:
-                sample = self.domain.sample_trajectories(state, 4, rng)
-                seen = [f for i in range(len(sample)) for f in self.domain.frames(sample[i], every=every)]
-            h, w = frames[0].shape[:2]
-            box = crop_box(seen + list(frames)) or (0, h, 0, w)
-            self._box = box if (box[1] - box[0]) * (box[3] - box[2]) < 0.8 * h * w else (0, h, 0, w)
-        return self._box
-
-    def _bars(self, traj) -> str:
-        phi = np.asarray(traj.phi, dtype=float)
-        return bars_svg(phi / max(1.0, float(np.max(np.abs(phi)))), self.feature_names, width=self.width + 60)
-
-    def picture(self, traj, media, *, scale=None):
-        if getattr(self.domain, "renders_frames", True):
-            if media is None:  # inline (previews)
-                data, _ = self.animation(traj.state, traj.controls)
-                src = "data:image/webp;base64," + base64.b64encode(data).decode()
-            else:
-                src = media(traj)
-            shown = f'<img class="frames" width="{self.width}" alt="episode" src="{src}">'
-        else:
-            with self.lock:
-                shown = series_svg(self.domain.observations(traj), width=self.width + 60)
-        return f'<div class="episode">{shown}<br>{self._bars(traj)}</div>'
-
-    def state_picture(self, state, media):
-        if self._editor is None:
-            return f"reset seed {state}"
-        zero = np.full((self._editor["segments"], len(self._editor["channels"])), float(self._editor["low"]))
-        if self._editor["low"] < 0 < self._editor["high"]:
-            zero[:] = 0.0
-        with self.lock:
-            traj = self.domain.trajectories(state, zero[None])[0]
-        return f"reset seed {state} (controls at {zero.flat[0]:g} shown):<br>" + self.picture(traj, media)
-
-    def describe(self, traj):
-        with self.lock:
-            _, obs, act = self.domain.rollout(traj.state, np.asarray(traj.controls))
-        feats = ", ".join(f"{n} {v:.2f}" for n, v in zip(self.feature_names, traj.phi))
-        return f"{len(act)} of {getattr(self.domain, 'horizon', len(act))} steps; {feats}"
-
-    def editor_spec(self, state):
-        return dict(self._editor) if self._editor else None
-
-    def make(self, state, controls):
-        if not self._editor:
-            return super().make(state, controls)
-        shape = (self._editor["segments"], len(self._editor["channels"]))
-        u = controls_array(controls, shape)
-        try:
-            with self.lock:
-                return self.domain.trajectories(state, u[None])[0]
-        except InquireError as exc:
-            raise AnswerError(422, str(exc)) from None
+        side = "left" if traj.controls[0] < 0 else "right"
+        return f"the new topping is on the {side} half, {d:.1f} cm from the nearest one"
 
 
 def make_view(domain: Domain) -> View:
     """The view of ``domain``: an editor for the built-in domains, alternatives for others."""
     from inquire_opt.domains.lander import LunarLanderDomain
     from inquire_opt.domains.lds import LinearDynamicalSystem
+    from inquire_opt.domains.parameter_estimation import ParameterEstimation
     from inquire_opt.domains.pizza import PizzaArrangement
 
-    for cls, view in ((LinearDynamicalSystem, CurvesView), (LunarLanderDomain, LanderView), (PizzaArrangement, PizzaView)):
-        if type(domain) is cls:
+    seen = domain  # a wrapper (a checking GuardedDomain) is shown as the domain it wraps, and calls through it
+    while isinstance(getattr(type(seen), "inner", None), property):
+        seen = seen.inner
+    for cls, view in ((LinearDynamicalSystem, CurvesView), (LunarLanderDomain, LanderView), (PizzaArrangement, PizzaView),
+                      (ParameterEstimation, ProfileView)):
+        if type(seen) is cls:
             return view(domain)
     if callable(getattr(domain, "frames", None)) and callable(getattr(domain, "observations", None)):
+        from inquire_opt.teach.frames_view import FramesView
+
         return FramesView(domain)
     return FeatureView(domain)
+
+
+def __getattr__(name: str):
+    """``FramesView`` lives in :mod:`inquire_opt.teach.frames_view` (imported when asked for)."""
+    if name == "FramesView":
+        from inquire_opt.teach.frames_view import FramesView
+
+        return FramesView
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -40,7 +40,7 @@ class Correction(InteractionType):
     volume_kernel = "inquire_opt.acquisition.volume_removal:correction_kernel"
     widget = "inquire_opt.teach.widgets:EDITOR"
     answers_in_terminal = False  # a trajectory is made in the study app's editor
-    prompt = "Improve this trajectory: change it until it does the task better, then submit your correction."
+    prompt = "Improve the robot's try: change it until it does the task better, then send your correction."
     sample_purposes = {"correction": 2}
     #: the study app's editor starts from the shown trajectory
     edits_shown = True

@@ -48,7 +48,7 @@ class Demonstration(InteractionType):
     volume_kernel = "inquire_opt.acquisition.volume_removal:demonstration_kernel"
     widget = "inquire_opt.teach.widgets:EDITOR"
     answers_in_terminal = False  # a trajectory is made in the study app's editor
-    prompt = "Show the robot how to do the task from this start: set it up, check the preview, then submit."
+    prompt = "Show the robot how to do the task from this start: set it up, watch how yours turns out, then send it."
     sample_purposes = {"demonstration": 0}
     noise_parameters = {"lower": (0.5, 0.0, 1.0, ("error",))}
     learner_options = {"demonstration_contrast": "contrast", "repeat_demonstrations": "repeat",
