@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import csv
 import inspect
+import sys
 from pathlib import Path
 
 from docutils import nodes
@@ -131,7 +132,11 @@ def _signature_rows(cls, skip=("self", "domain", "w_star", "trusted")) -> list[l
 
 
 def _summary(obj) -> str:
-    doc = inspect.getdoc(obj) or ""
+    """The first paragraph of a class's own docstring, else of its module's."""
+    doc = obj.__dict__.get("__doc__") if isinstance(obj, type) else None
+    if not doc and isinstance(obj, type):
+        doc = sys.modules[obj.__module__].__doc__
+    doc = inspect.cleandoc(doc or "")
     return doc.split("\n\n", 1)[0].replace("\n", " ")
 
 
@@ -140,6 +145,14 @@ class OptionsDirective(Directive):
 
     required_arguments = 1
     has_content = False
+
+    def _text(self, text: str) -> nodes.paragraph:
+        """``text`` as a paragraph of inline rst (a docstring's literals and emphasis)."""
+        para = nodes.paragraph()
+        inline, messages = self.state.inline_text(text, self.lineno)
+        para += inline
+        para += messages
+        return para
 
     def run(self):
         kind = self.arguments[0]
@@ -154,7 +167,7 @@ class OptionsDirective(Directive):
         for name in registry.names():
             cls = registry.get(name)
             section = _section(document, f"option-{registry.kind}-{name}", name)
-            section += nodes.paragraph(text=f"{_summary(cls)} ({cls.__module__}.{cls.__qualname__})")
+            section += self._text(f"{_summary(cls)} (``{cls.__module__}.{cls.__qualname__}``)")
             rows = rows_of(cls)
             if rows:
                 section += _table(["option", "default"], rows, [4, 6])
@@ -186,7 +199,7 @@ class OptionsDirective(Directive):
     def _acquisitions(self):
         from inquire_opt.acquisition.base import ACQUISITIONS
 
-        rows = [[_literal(n), _summary(type(ACQUISITIONS.get(n)))] for n in ACQUISITIONS.names()]
+        rows = [[_literal(n), self._text(_summary(type(ACQUISITIONS.get(n))))] for n in ACQUISITIONS.names()]
         return [_table(["name", "what it scores"], rows, [3, 7])]
 
     def _agents(self):
@@ -198,7 +211,7 @@ class OptionsDirective(Directive):
             spec = AGENTS.get(name)
             types = "every type offered" if spec.interactions is None else ", ".join(spec.interactions)
             options = ", ".join(f"{k}={v!r}" for k, v in dict(spec.options).items())
-            rows.append([_literal(name), types, "yes" if spec.weighted else "", spec.description,
+            rows.append([_literal(name), types, "yes" if spec.weighted else "", self._text(spec.description),
                          _literal(options) if options else ""])
         for name in INTERACTIONS.names():
             kind = INTERACTIONS.get(name)
@@ -215,8 +228,11 @@ class OptionsDirective(Directive):
                 if p.kind is p.KEYWORD_ONLY and name not in ("workspace", "name")]
         for name in INTERACTIONS.names():
             kind = INTERACTIONS.get(name)
-            for option in kind.learner_options:
-                rows.append([_literal(option), f"agents asking {name} queries", ""])
+            parameters = inspect.signature(type(kind).__init__).parameters
+            for option, parameter in kind.learner_options.items():
+                p = parameters.get(parameter)
+                default = "" if p is None or p.default is p.empty else _literal(repr(p.default))
+                rows.append([_literal(option), f"agents asking {name} queries", default])
         return [_table(["agent option", "taken by", "default"], rows, [4, 4, 3])]
 
 
