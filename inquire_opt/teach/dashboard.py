@@ -46,8 +46,8 @@ def _state(teach: TeachApp, s: SessionRow, answered: int) -> str:
         return "withdrawn"
     if s.finished is not None:
         return "finished"
-    if runner is not None:
-        return "failed: " + runner.error if runner.error else runner.phase
+    if runner is not None:  # its phase, as the participant reads it, said of the participant
+        return "failed: " + runner.error if runner.error else runner.phase.replace("your", "the participant's")
     return "not opened yet" if not answered else "paused (resumes when opened)"
 
 
@@ -140,7 +140,8 @@ N = {{ config.n_trajectories }}, M = {{ config.n_weights }}, seed {{ config.seed
 <button class="primary" id="new-session">New participant session</button></form>
 <p>Download: <a id="export" href="{{ base }}/export.zip">the export (records, answers, report)</a> &middot;
 <a id="answers-csv" href="{{ base }}/answers.csv">answers.csv</a> &middot; <a href="{{ base }}/sessions.json">sessions.json</a></p>
-<p>Costs: {{ config.costs }}; agents: {{ config.agents|join(", ") }} ({{ summary.assignment }} assignment).
+<p>Costs: {% for name, cost in config.costs|dictsort %}{{ name }} {{ cost|round(1) }}{{ ", " if not loop.last }}{% endfor %};
+agents: {{ config.agents|join(", ") }} ({{ summary.assignment }} assignment).
 The estimate's distance is to the task's reference weights (what participants are asked to teach).</p>
 </section></main>
 <script>
