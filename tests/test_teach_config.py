@@ -235,3 +235,17 @@ def test_study_config_in_memory_matches_the_file(tmp_path):
                         costs={**study_config("pizza", n_trajectories=12, n_weights=8).costs, "preference": 10,
                                "binary": 5})
     assert spec.config.to_json() == same.to_json() and spec.sessions == 6 and spec.assignment == "balanced"
+
+
+def test_a_refused_start_leaves_no_new_database_behind(tmp_path, start):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('domain = "pizza"\nagent = "inquire"\nqueires = 3\n', encoding="utf-8")
+    with pytest.raises(ConfigurationError, match="queires"):
+        start("--config", str(bad))
+    with pytest.raises(ConfigurationError):
+        start("--domain", "no-such-domain")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+    assert start("--domain", "pizza", "-N", "12", "-M", "8", "--queries", "2") == 0
+    with pytest.raises(ConfigurationError):  # an existing database is kept, whatever fails
+        start("--study", "other", "--domain", "no-such-domain")
+    assert Store(tmp_path / "s.sqlite").study_names() == ["pizza"]

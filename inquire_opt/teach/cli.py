@@ -68,10 +68,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        help="the instructions shown with the consent (default: the task's goal and how to answer)")
     teach.add_argument("--thanks", default=None, metavar="FILE", help="the text of the thank-you page")
     teach.add_argument("--completion-code", default=None, help="a code the thank-you page shows (crowd studies)")
-    teach.add_argument("--practice", default=None, metavar="KIND",
-                       help="the practice question before query 1, recorded apart and never learned from: 'auto' "
-                            "(a new study's default: a comparison when the agent asks them, else its first kind), "
-                            "an interaction type's name, or 'none'")
     teach.add_argument("--hide-belief", action="store_true", default=None,
                        help="do not show participants what the robot believes")
     teach.add_argument("--base-url", default=None, help="the public address of the links, e.g. behind a reverse "
@@ -150,7 +146,7 @@ def _texts(args, known: dict) -> dict:
     consent)."""
     from inquire_opt.teach.texts import DEFAULT_CONSENT
 
-    texts = dict(known) if known else {"consent": DEFAULT_CONSENT, "practice": "auto"}
+    texts = dict(known) if known else {"consent": DEFAULT_CONSENT}
     if args.consent is not None:
         texts["consent"] = "" if args.consent.lower() == "none" else _read_text("--consent", args.consent)
     for key, option in (("instructions", "--instructions"), ("thanks", "--thanks")):
@@ -158,12 +154,6 @@ def _texts(args, known: dict) -> dict:
             texts[key] = _read_text(option, getattr(args, key))
     if args.completion_code is not None:
         texts["completion_code"] = args.completion_code
-    if args.practice is not None:
-        if args.practice not in ("auto", "none"):
-            from inquire_opt.core.interactions import get_interaction
-
-            get_interaction(args.practice)  # an unknown type is an error naming the known ones
-        texts["practice"] = args.practice
     if args.hide_belief:
         texts["hide_belief"] = True
     return texts
@@ -196,11 +186,10 @@ def _check_serving(args) -> bool:
 _TEXT_OPTIONS = ("consent", "instructions", "thanks", "completion_code", "hide_belief")
 
 
-def _study_from_file(args, store) -> str:
-    """Create (or find, unchanged) the study of ``--config``; refuses study options beside it
-    and a file that changed an existing study, naming what changed."""
+def _read_config(args):
+    """The study of ``--config``, read and checked before the database is touched; study options
+    beside it are refused."""
     from inquire_opt.teach.config import read_study_file
-    from inquire_opt.teach.study import config_changes
 
     given = [k for k, v in _CONFIG_DEFAULTS.items() if getattr(args, k) != v]
     given += [k for k in _TEXT_OPTIONS if getattr(args, k) is not None]
@@ -210,7 +199,14 @@ def _study_from_file(args, store) -> str:
     if given:
         raise ConfigurationError(f"--config gives the study; drop --{given[0].replace('_', '-')} (or put it in "
                                  f"{args.config})")
-    spec = read_study_file(args.config)
+    return read_study_file(args.config)
+
+
+def _study_from_file(args, spec, store) -> str:
+    """Create (or find, unchanged) the study of ``spec``; refuses a file that changed an existing
+    study, naming what changed."""
+    from inquire_opt.teach.study import config_changes
+
     design = {"assignment": spec.assignment, "file": Path(args.config).name}
     exists = spec.name in store.study_names()
     store.create_study(spec.name, spec.config)  # refuses another configuration, naming what changed
@@ -260,10 +256,23 @@ def _serve(args, Store) -> int:
 
     loopback = _check_serving(args)
     base = _base_url(args)
+    spec = _read_config(args) if args.config else None
+    fresh = not Path(args.db).exists()
     store = Store(args.db)
-    lock = ServerLock(args.db, base).acquire()  # one server per database, before anything is written
     try:
-        name = _study_from_file(args, store) if args.config else _study_from_options(args, store)
+        lock = ServerLock(args.db, base).acquire()  # one server per database, before anything is written
+    except ConfigurationError:
+        store.close()
+        raise
+    try:
+        try:
+            name = _study_from_file(args, spec, store) if spec else _study_from_options(args, store)
+        except BaseException:
+            if fresh:  # a database this command created and could not fill: leave nothing behind
+                store.close()
+                for suffix in ("", "-wal", "-shm", ".lock"):
+                    Path(args.db + suffix).unlink(missing_ok=True)
+            raise
         for study in store.study_names():
             config = store.study(study)
             sessions = store.sessions(study)
