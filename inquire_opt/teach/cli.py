@@ -68,6 +68,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        help="the instructions shown with the consent (default: the task's goal and how to answer)")
     teach.add_argument("--thanks", default=None, metavar="FILE", help="the text of the thank-you page")
     teach.add_argument("--completion-code", default=None, help="a code the thank-you page shows (crowd studies)")
+    teach.add_argument("--practice", default=None, metavar="KIND",
+                       help="the practice question before query 1, recorded apart and never learned from: 'auto' "
+                            "(a new study's default: a comparison when the agent asks them, else its first kind), "
+                            "an interaction type's name, or 'none'")
     teach.add_argument("--hide-belief", action="store_true", default=None,
                        help="do not show participants what the robot believes")
     teach.add_argument("--base-url", default=None, help="the public address of the links, e.g. behind a reverse "
@@ -146,7 +150,7 @@ def _texts(args, known: dict) -> dict:
     consent)."""
     from inquire_opt.teach.texts import DEFAULT_CONSENT
 
-    texts = dict(known) if known else {"consent": DEFAULT_CONSENT}
+    texts = dict(known) if known else {"consent": DEFAULT_CONSENT, "practice": "auto"}
     if args.consent is not None:
         texts["consent"] = "" if args.consent.lower() == "none" else _read_text("--consent", args.consent)
     for key, option in (("instructions", "--instructions"), ("thanks", "--thanks")):
@@ -154,6 +158,12 @@ def _texts(args, known: dict) -> dict:
             texts[key] = _read_text(option, getattr(args, key))
     if args.completion_code is not None:
         texts["completion_code"] = args.completion_code
+    if args.practice is not None:
+        if args.practice not in ("auto", "none"):
+            from inquire_opt.core.interactions import get_interaction
+
+            get_interaction(args.practice)  # an unknown type is an error naming the known ones
+        texts["practice"] = args.practice
     if args.hide_belief:
         texts["hide_belief"] = True
     return texts
