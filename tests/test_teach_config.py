@@ -73,7 +73,7 @@ def test_a_study_file_makes_the_study_and_a_rerun_adds_nothing(tmp_path, start, 
         ("pizza", 2, 12, 8, 3)
     assert config.costs["preference"] == 10 and config.agents == ("binary-only", "preferences-only", "inquire")
     assert store.texts("pilot") == {"consent": "I agree.", "instructions": "Put the topping where it looks best.",
-                                    "completion_code": "CODE-7", "hide_belief": True}
+                                    "completion_code": "CODE-7", "hide_belief": True, "practice": "auto"}
     sessions = store.sessions("pilot")
     assert len(sessions) == 6
     assert Counter(s.agent for s in sessions) == Counter({a: 2 for a in config.agents})  # balanced
@@ -115,6 +115,7 @@ def test_a_changed_study_file_is_refused_naming_what_changed(tmp_path, start):
     ('domain = "pizza"\nagent = "inquire"\nassignment = "random"\n', "assignment must be one of rotate, balanced"),
     ('domain = "pizza"\nagent = "inquire"\nsessions = -1\n', "sessions must be >= 0"),
     ('domain = "pizza"\nagent = "inquire"\n[texts]\nthanks_file = "missing.txt"\n', "cannot read thanks_file"),
+    ('domain = "pizza"\nagent = "inquire"\n[texts]\npractice = "no-such-kind"\n', "no-such-kind"),
     ('domain = "pizza"\nagent = "inquire\n', "not valid TOML"),
 ])
 def test_a_bad_study_file_is_refused_in_one_line(tmp_path, text, message):

@@ -23,6 +23,7 @@ refused, listing the known ones.  Example::
     instructions = "Place the topping where you would."
     completion_code = "C0DE42"
     hide_belief = true
+    practice = "none"              # default "auto": one practice question of the agent's kind
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ STUDY_KEYS: dict[str, type | tuple[type, ...]] = {
 #: the keys of the ``[texts]`` table
 TEXT_FILE_KEYS: dict[str, type | tuple[type, ...]] = {
     "consent": str, "consent_file": str, "instructions": str, "instructions_file": str, "thanks": str,
-    "thanks_file": str, "completion_code": str, "hide_belief": bool,
+    "thanks_file": str, "completion_code": str, "hide_belief": bool, "practice": str,
 }
 
 
@@ -94,6 +95,12 @@ def _texts(table: dict, folder: Path, where: str) -> dict:
         texts["consent"] = DEFAULT_CONSENT
     elif texts["consent"].lower() == "none":
         texts["consent"] = ""
+    practice = table.get("practice", "auto")  # as the command line: a practice question of the agent's kind
+    if practice not in ("auto", "none"):
+        from inquire_opt.core.interactions import get_interaction
+
+        get_interaction(practice)  # an unknown type is an error naming the known ones
+    texts["practice"] = practice
     if table.get("completion_code"):
         texts["completion_code"] = table["completion_code"]
     if table.get("hide_belief"):
