@@ -109,6 +109,7 @@ def test_a_study_session_asks_every_type_of_question(tmp_path, env):
 CHROMIUM = os.environ.get("INQUIRE_CHROMIUM", "/usr/bin/chromium")
 
 
+@pytest.mark.slow  # 40-60 s on 2 shared cores (the whole study's gymnasium case covers the same and more)
 @pytest.mark.skipif(not os.path.exists(CHROMIUM), reason=f"browser tests need Chromium at {CHROMIUM}")
 def test_pendulum_pages_in_chromium(tmp_path):
     """Every interaction type on Pendulum-v1 (the example's features), answered as a person
