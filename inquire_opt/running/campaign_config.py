@@ -104,6 +104,13 @@ class CampaignConfig:
             raise ConfigurationError("a campaign needs at least one condition")
         if not self.agents:
             raise ConfigurationError("a campaign needs at least one agent")
+        if isinstance(self.conditions, (str, Condition)) or not all(isinstance(c, Condition) for c in self.conditions):
+            raise ConfigurationError(f"a campaign's conditions are a tuple of Condition (Condition('pizza', "
+                                     f"static_state=True), or Condition.parse('pizza_static')), got {self.conditions!r:.80}")
+        if isinstance(self.agents, str) or not all(isinstance(a, str) for a in self.agents):
+            raise ConfigurationError(f"a campaign's agents are a tuple of agent names, got {self.agents!r:.80}")
+        if not isinstance(self.base, Mapping) or not isinstance(self.domain_options, Mapping):
+            raise ConfigurationError("a campaign's base and domain_options are mappings (settings by name)")
         import_plugins(self.base.get("plugins", ()))
         for interaction in self.base.get("interactions") or ():
             get_interaction(interaction)  # a plugin type by reference names its single-type agent

@@ -22,6 +22,7 @@ from inquire_opt.core.costs import complete_costs, validate_costs
 from inquire_opt.core.domain import Domain, make_domain
 from inquire_opt.core.options import check_options, defaults_schema, options_schema
 from inquire_opt.core.teacher import TEACHERS, make_teacher, split_teacher
+from inquire_opt.running.guard import guard_domain
 from inquire_opt.running.config_checks import check_fields, lenient, merge_teacher_options
 from inquire_opt.teachers.oracle import oracle_like
 from inquire_opt.registry import import_plugins
@@ -94,13 +95,16 @@ class ExperimentConfig:
 
     def __post_init__(self) -> None:
         # every process that builds this configuration (a worker too) imports the plugins first
+        if isinstance(self.plugins, str) or not all(isinstance(m, str) for m in self.plugins):
+            raise ConfigurationError(f"ExperimentConfig option plugins must be a list of module names, got "
+                                     f"{self.plugins!r:.60}")
         import_plugins(self.plugins)
 
     def resolve(self) -> "ExperimentConfig":
         """A validated copy with ``agents`` and ``interactions`` filled in; raises
         :class:`ConfigurationError`."""
         check_fields(self)  # every value of the kind its field says, before any plugin is built
-        domain = self.make_domain()
+        domain = guard_domain(self.make_domain(), self.domain)  # a plugin that misbehaves is named
         positive_int("N (--trajectories)", self.n_trajectories, 2)
         positive_int("M (--weights)", self.n_weights, 1)
         positive_int("K (--queries)", self.n_queries, 1)

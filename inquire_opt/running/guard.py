@@ -64,6 +64,9 @@ class GuardedDomain(Domain):
     def __init__(self, inner: Domain, label: str | None = None) -> None:
         object.__setattr__(self, "_inner", inner)
         object.__setattr__(self, "_label", label or getattr(inner, "name", type(inner).__name__))
+        d = getattr(inner, "dim", None)
+        if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or d < 1:
+            raise self._fail("dim", f"is {d!r}, expected a positive integer (the feature dimension)")
 
     # ------------------------------------------------------------------ delegation
     def __getattr__(self, name: str) -> Any:

@@ -74,7 +74,7 @@ def check_teacher(
                     _require(fb.c_plus.shape[1] == dom.dim and fb.c_minus.shape[1] == dom.dim,
                              f"c+ {fb.c_plus.shape} and c- {fb.c_minus.shape} for d = {dom.dim}")
         with rules.rule(f"answers to {name} queries leave the query unchanged"):
-            for q in queries:
+            for q in [kind.make_query(i, samples) for i in sorted({0, n_q // 2, n_q - 1})]:  # fresh: never answered
                 before = query_fingerprint(q)
                 teacher.answer(q, _rng(seed))
                 _require(query_fingerprint(q) == before, f"answering query {q.index!r} changed the query "
