@@ -182,7 +182,6 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.mark.slow  # 15-35 s (a server, Chromium, two pages and three navigations)
 @pytest.mark.skipif(not os.path.exists(CHROMIUM), reason="needs Chromium")
 def test_the_dashboard_in_chromium_refreshes_creates_withdraws_and_downloads(tmp_path):
     sync_api = pytest.importorskip("playwright.sync_api")
