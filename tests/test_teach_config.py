@@ -250,3 +250,11 @@ def test_a_refused_start_leaves_no_new_database_behind(tmp_path, start):
     with pytest.raises(ConfigurationError):  # an existing database is kept, whatever fails
         start("--study", "other", "--domain", "no-such-domain")
     assert Store(tmp_path / "s.sqlite").study_names() == ["pizza"]
+
+
+def test_a_changed_command_line_study_is_refused_naming_what_changed(tmp_path, start):
+    base = ["--study", "s", "--domain", "pizza", "-N", "12", "-M", "8", "--queries", "2"]
+    assert start(*base) == 0
+    with pytest.raises(ConfigurationError, match=r"study 's' exists .* \(n_queries 2 -> 3; n_weights 8 -> 9\)"):
+        start(*base, "--queries", "3", "-M", "9")
+    assert start(*base) == 0 and len(Store(tmp_path / "s.sqlite").sessions("s")) == 1
