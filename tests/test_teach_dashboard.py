@@ -73,6 +73,7 @@ def test_the_dashboard_shows_progress_times_and_the_live_estimate(study):
         assert now["answers"][0]["k"] == 1 and now["answers"][0]["seconds"] >= 0
         assert now["median_answer_seconds"] is not None
         assert len(now["w_mean"]) == 4 and 0 <= now["distance"] <= 1  # pizza: d = 4
+        assert now["practice"] is None  # this study has no practice question
         page = client.get(f"/r/{rtoken}")
         assert page.headers["cache-control"] == "no-store" and page.headers["referrer-policy"] == "no-referrer"
         assert "setTimeout(refresh" in page.text and 'data-answered="1"' in page.text
@@ -81,6 +82,18 @@ def test_the_dashboard_shows_progress_times_and_the_live_estimate(study):
         client.get(f"/s/{token}")
         done = client.get(f"/r/{rtoken}/sessions.json").json()["sessions"][0]
         assert done["state"] == "finished" and len(done["w_mean"]) == 4
+
+
+def test_the_practice_answer_is_shown_apart(study):
+    store, rtoken = study
+    store.set_texts("pilot", {"consent": "", "practice": "auto"})
+    token = store.sessions("pilot")[0].token
+    with TestClient(_app(store)) as client:
+        client.get(f"/s/{token}")
+        assert client.post(f"/s/{token}/answer", json={"query": 0, "choice": 1}).json().get("practice")
+        shown = client.get(f"/r/{rtoken}/sessions.json").json()["sessions"][0]
+        assert shown["answered"] == 0 and shown["practice"]["answer"] == '{"choice": 1}'
+        assert "practice. " in client.get(f"/r/{rtoken}/table").text
 
 
 def test_new_withdrawn_and_deleted_sessions(study):

@@ -84,6 +84,7 @@ def session_summary(teach: TeachApp, s: SessionRow, total: int) -> dict[str, Any
     answers = teach.store.answers(s.token)
     seconds = [x for x in (_seconds(a) for a in answers) if x is not None]
     w_mean, away = _estimate(teach, s)
+    practice = teach.store.practice_answer(s.token)
     return {
         "run": s.run, "label": s.label, "agent": s.agent, "answered": len(answers), "total": total,
         "skipped": sum(1 for a in answers if a["answer"] == {"skip": True}),
@@ -92,6 +93,8 @@ def session_summary(teach: TeachApp, s: SessionRow, total: int) -> dict[str, Any
         "last_answer_seconds": seconds[-1] if seconds else None,
         "answers": [{"k": a["k"], "interaction": a["interaction"], "answer": json.dumps(a["answer"])[:60],
                      "seconds": _seconds(a)} for a in answers],
+        "practice": {"interaction": practice["interaction"], "answer": json.dumps(practice["answer"])[:60]}
+        if practice else None,
         "w_mean": w_mean, "distance": away,
         "created": s.created, "finished": s.finished, "withdrawn": s.withdrawn,
     }
@@ -116,7 +119,7 @@ _TABLE = """<table class="list" id="sessions"><thead><tr><th>run</th><th>label</
 <td>{{ s.run }}</td><td>{{ s.label }}</td><td>{{ s.agent }}</td>
 <td><div class="progressbar" style="width:90px"><div style="width:{{ (100 * s.answered / s.total)|round(1) }}%"></div></div>
 {{ s.answered }} / {{ s.total }}{% if s.skipped %} ({{ s.skipped }} skipped){% endif %}
-{% if s.answers %}<details><summary>answers</summary>{% for a in s.answers %}<div class="hint">{{ a.k }}. {{ a.interaction }}: {{ a.answer }}{% if a.seconds is not none %} ({{ a.seconds }} s){% endif %}</div>{% endfor %}</details>{% endif %}</td>
+{% if s.answers or s.practice %}<details><summary>answers</summary>{% if s.practice %}<div class="hint">practice. {{ s.practice.interaction }}: {{ s.practice.answer }}</div>{% endif %}{% for a in s.answers %}<div class="hint">{{ a.k }}. {{ a.interaction }}: {{ a.answer }}{% if a.seconds is not none %} ({{ a.seconds }} s){% endif %}</div>{% endfor %}</details>{% endif %}</td>
 <td class="state">{{ s.state }}</td>
 <td>{% if s.median_answer_seconds is not none %}{{ s.median_answer_seconds }}, {{ s.last_answer_seconds }}{% else %}&ndash;{% endif %}</td>
 <td class="estimate">{% if s.w_mean %}<code>{{ s.w_mean|join(", ") }}</code>{% if s.distance is not none %} ({{ s.distance|round(3) }}){% endif %}{% else %}&ndash;{% endif %}</td>
