@@ -214,7 +214,7 @@ def test_a_second_server_on_one_database_is_refused_naming_the_first(tmp_path):
             assert first.poll() is None, log.read_text()
             time.sleep(0.05)
         second = subprocess.run([*args, "--port", str(_free_port()), "--sessions", "2"], capture_output=True,
-                                text=True, env=env, timeout=120)
+                                text=True, env=env, timeout=120, check=False)
         assert second.returncode != 0
         assert f"served by another inquire-opt teach (PID {first.pid}, serving http://127.0.0.1:{port}" \
             in second.stderr, second.stderr

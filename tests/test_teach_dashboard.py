@@ -24,7 +24,7 @@ pytest.importorskip("starlette", reason="the teach extra is not installed")
 
 from inquire_opt.teach.study import Store, study_config
 
-SMALL = dict(n_trajectories=12, n_weights=8, n_queries=2, n_test_states=1)
+SMALL = {"n_trajectories": 12, "n_weights": 8, "n_queries": 2, "n_test_states": 1}
 pytestmark = pytest.mark.filterwarnings("ignore:Using `httpx`")
 
 

@@ -190,9 +190,9 @@ def answers_csv(teach: TeachApp, study: str) -> str:
 
 def _report(summary: dict, auc_md: str | None, costs: str | None) -> str:
     lines = [f"# Study {summary['study']}", "",
-             f"{summary['domain']}, K = {summary['queries']}, agents {', '.join(summary['agents'])} "
-             f"({summary['assignment']} assignment); {len(summary['sessions'])} session(s), "
-             f"{summary['answers']} answer(s).", "",
+             (f"{summary['domain']}, K = {summary['queries']}, agents {', '.join(summary['agents'])} "
+              f"({summary['assignment']} assignment); {len(summary['sessions'])} session(s), "
+              f"{summary['answers']} answer(s)."), "",
              "| run | label | agent | state | answered | skipped | median s/answer | distance |",
              "|---|---|---|---|---|---|---|---|"]
     for s in summary["sessions"]:
