@@ -226,7 +226,11 @@ def test_a_second_server_on_one_database_is_refused_naming_the_first(tmp_path):
     from inquire_opt.teach.serverlock import ServerLock
 
     with ServerLock(db, "x"):  # the OS released the lock with the first server
-        pass
+        other = tmp_path / "elsewhere"
+        other.mkdir()
+        (other / "link.sqlite").symlink_to(db)
+        with pytest.raises(ConfigurationError, match="served by another"):  # the same file by another name
+            ServerLock(other / "link.sqlite").acquire()
 
 
 def test_study_config_in_memory_matches_the_file(tmp_path):

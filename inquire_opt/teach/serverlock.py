@@ -26,7 +26,8 @@ class ServerLock:
 
     def __init__(self, db: str | os.PathLike, address: str = "") -> None:
         self.db = Path(db)
-        self.path = self.db.with_name(self.db.name + ".lock")
+        real = self.db.resolve()  # one lock whatever path (a symbolic link, a relative one) names the database
+        self.path = real.with_name(real.name + ".lock")
         self.address = address
         self._fd: int | None = None
 
