@@ -18,11 +18,11 @@ Routes (``TOKEN``: a participant's link token; ``RTOKEN``: the study's researche
     POST /s/TOKEN/answer         JSON answer to the pending query -> 200, or 4xx {"error": ...}
     POST /s/TOKEN/preview        JSON controls -> the re-simulated trajectory's picture
     GET  /s/TOKEN/media/KEY.webp a trajectory's animation (lander), for this session only
-    GET  /r/RTOKEN               the researcher view: sessions and progress
-    GET  /r/RTOKEN/sessions.json the same as JSON
-    POST /r/RTOKEN/sessions      a new participant session
+    GET  /r/RTOKEN               the researcher's dashboard (its other routes: inquire_opt.teach.researcher)
 
-An unknown token is a 404 whatever the route, so a link reaches its own session only.
+An unknown token is a 404 whatever the route, so a link reaches its own session only; a
+session the researcher withdrew is a 410.  Behind a reverse proxy on a path (``base_url``
+with a path), a request for that path is served with it stripped or as it came.
 """
 
 from __future__ import annotations
