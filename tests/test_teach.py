@@ -268,3 +268,22 @@ def test_a_practice_question_is_answered_first_saved_apart_and_changes_no_record
     practice = (tmp_path / "out" / "practice.csv").read_text().splitlines()
     assert len(practice) == 2 and practice[0].startswith("run,label,agent,interaction,answer")
     assert "preference" in practice[1] and '{""choice"": 1}' in practice[1]
+
+
+def test_the_curve_editors_controls_interpolate_the_handles_over_the_parts():
+    """curve_controls (what the curve editor's page script sends): from rest, the straight line
+    through the handles; handles left where the start is give the start back; clipped to the range."""
+    from inquire_opt.teach.views import curve_controls
+
+    knots = np.array([[1.0], [0.0], [-0.5]])  # 3 handles on 5 parts: at parts 0, 2 and 4
+    np.testing.assert_allclose(curve_controls(np.zeros((5, 1)), knots).ravel(), [1.0, 0.5, 0.0, -0.25, -0.5])
+    rng = np.random.default_rng(0)
+    start = rng.uniform(-1, 1, (15, 4))
+    pos = np.arange(6) * 14 / 5
+    left = np.stack([[np.interp(p, np.arange(15), start[:, c]) for c in range(4)] for p in pos])
+    np.testing.assert_allclose(curve_controls(start, left), start.round(3), atol=1e-12)
+    pulled = curve_controls(start, left + np.eye(6, 4) * 5)  # handle c of control c far up: held at 1
+    assert pulled[0, 0] == pulled[3, 1] == 1.0 and pulled.min() >= -1.0
+    # a handle moves the parts between its neighbours only (handle 0 at part 0: parts 0-2; handle 1 at 2.8: 0-5)
+    assert np.array_equal(pulled[3:, 0], start[3:, 0].round(3)) and np.array_equal(pulled[6:, 1], start[6:, 1].round(3))
+    assert np.all(pulled[:3, 0] > start[:3, 0] - 1e-9)
