@@ -242,6 +242,10 @@ def test_a_practice_question_is_answered_first_saved_apart_and_changes_no_record
     assert practice_kind("auto", config, domain, "inquire").name == "preference"
     assert practice_kind("auto", config, domain, "demo-only").name == "demonstration"
     assert practice_kind("none", config, domain, "inquire") is None
+    assert practice_kind("ranking", config, domain, "inquire").name == "ranking"
+    pe = study_config("parameter-estimation", **SMALL)
+    with pytest.raises(ConfigurationError, match="does not ask it"):
+        practice_kind("demonstration", pe, pe.make_domain(), "inquire")
     with TestClient(create_app(store)) as client:
         token = tokens["with"]
         page = client.get(f"/s/{token}").text

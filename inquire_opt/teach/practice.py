@@ -56,7 +56,11 @@ def practice_kind(setting: Any, config, domain, agent: str):
         return get_interaction("preference" if "preference" in asked else asked[0])
     if not isinstance(setting, str):
         raise ConfigurationError(f"practice must be 'auto', 'none' or an interaction type's name, got {setting!r}")
-    return get_interaction(setting)
+    kind = get_interaction(setting)
+    if kind.name not in domain.supported_interactions:
+        raise ConfigurationError(f"practice {setting!r}: domain {domain.name} does not ask it (it asks "
+                                 f"{', '.join(domain.supported_interactions)}); give one of them, 'auto' or 'none'")
+    return kind
 
 
 def practice_query(kind, config, domain, run: int) -> Query:
