@@ -29,6 +29,7 @@ from typing import Any
 
 
 from inquire_opt.core.interactions import get_interaction
+from inquire_opt.core.interactions.preference import PairQueries
 from inquire_opt.core.types import Belief, Query
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.agents import agent_spec, agent_types
@@ -52,8 +53,9 @@ def practice_kind(setting: Any, config, domain, agent: str):
     if setting in (None, False, "none", ""):
         return None
     asked = agent_types(agent_spec(agent), domain, config.interactions)
-    if setting in (True, "auto"):
-        return get_interaction("preference" if "preference" in asked else asked[0])
+    if setting in (True, "auto"):  # a comparison of two (the easiest to learn) if the agent asks one
+        kinds = [get_interaction(name) for name in asked]
+        return next((k for k in kinds if isinstance(k, PairQueries)), kinds[0])
     if not isinstance(setting, str):
         raise ConfigurationError(f"practice must be 'auto', 'none' or an interaction type's name, got {setting!r}")
     kind = get_interaction(setting)
