@@ -144,6 +144,8 @@ def test_a_finished_session_says_so_the_favicon_exists_and_the_page_is_blind(stu
         page = client.get(f"/s/{token}").text
         assert "binary-only" not in page  # the participant does not see which agent asks
         assert client.get("/favicon.ico").status_code == 200
+        # the page's icon is inline: no request outside a reverse proxy's path prefix
+        assert 'href="/favicon.ico"' not in page and 'rel="icon" href="data:image/svg+xml;base64,' in page
         for k in (1, 2):
             client.get(f"/s/{token}")
             assert client.post(f"/s/{token}/answer", json={"query": k, "choice": 1}).status_code == 200

@@ -4,13 +4,17 @@ question card itself is the interaction type's widget (:mod:`inquire_opt.teach.w
 
 from __future__ import annotations
 
+import base64
+
 from jinja2 import DictLoader, Environment, select_autoescape
+
+from inquire_opt.teach.texts import FAVICON
 
 __all__ = ["templates"]
 
 
 _BASE = """<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><link rel="icon" href="/favicon.ico" type="image/svg+xml"><title>{% block title %}Teach the robot{% endblock %}</title>
+<html lang="en"><head><meta charset="utf-8"><link rel="icon" href="{{ favicon }}" type="image/svg+xml"><title>{% block title %}Teach the robot{% endblock %}</title>
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <style>
 body{font-family:system-ui,sans-serif;margin:0;background:#f4f4f6;color:#222}
@@ -133,3 +137,5 @@ _INDEX = """{% extends "base" %}{% block body %}<header><b>inquire-opt teach</b>
 
 templates = Environment(loader=DictLoader({"base": _BASE, "query": _QUERY, "wait": _WAIT, "researcher": _RESEARCHER,
                                            "index": _INDEX, "consent": _CONSENT}), autoescape=select_autoescape(default=True))
+#: the icon inline, so that no page asks for /favicon.ico (which a reverse proxy on a path would not route)
+templates.globals["favicon"] = "data:image/svg+xml;base64," + base64.b64encode(FAVICON).decode("ascii")
