@@ -30,7 +30,11 @@ from __future__ import annotations
 
 import difflib
 import importlib
+import importlib.util
+import os
+import sys
 from importlib import metadata
+from pathlib import Path
 from typing import Any, Callable, Generic, Iterator, TypeVar
 
 from inquire_opt.errors import ConfigurationError, UnknownNameError
@@ -43,6 +47,8 @@ __all__ = [
     "install_plugins",
     "import_plugins",
     "import_module_checked",
+    "working_directory_plugins",
+    "added_plugin_paths",
     "seal_builtins",
     "subclass_of",
     "instance_of",
@@ -80,6 +86,42 @@ def import_plugins(modules) -> None:
     """Import each named module (whose import registers its plugins)."""
     for module in modules:
         import_module_checked(module, f"plugin module {module!r}")
+
+
+def working_directory_plugins(modules, directory: str | os.PathLike | None = None) -> str | None:
+    """Make the plugin modules named on the command line (``--plugin mylab``) importable from
+    ``directory`` (the working directory), as ``python -m`` would: when one of them is not found
+    on ``sys.path`` but its top-level module (``mylab.py``) or package (``mylab/``) is in the
+    folder, the folder is appended to ``sys.path`` (after everything installed, so it shadows
+    nothing) and returned; otherwise nothing changes and ``None`` is returned.
+
+    Only the modules the user names are looked for: a results folder's configuration never
+    reaches this function, so what it names is still imported only as
+    :mod:`inquire_opt.running.integrity` allows.  Worker processes started by ``loky`` inherit
+    ``sys.path``; the Ray backend passes the folder on in ``PYTHONPATH``
+    (:func:`added_plugin_paths`)."""
+    folder = Path(os.getcwd() if directory is None else directory).resolve()
+    for module in modules:
+        top = module.partition(":")[0].split(".")[0] if isinstance(module, str) else ""
+        if not top.isidentifier() or importlib.util.find_spec(top) is not None:
+            continue
+        if (folder / f"{top}.py").is_file() or (folder / top).is_dir():
+            if str(folder) not in sys.path:
+                sys.path.append(str(folder))
+                importlib.invalidate_caches()
+            _ADDED_PATHS.append(str(folder))
+            return str(folder)
+    return None
+
+
+#: folders :func:`working_directory_plugins` added to ``sys.path`` in this process
+_ADDED_PATHS: list[str] = []
+
+
+def added_plugin_paths() -> tuple[str, ...]:
+    """The folders :func:`working_directory_plugins` made importable in this process (for
+    worker processes that do not inherit ``sys.path``)."""
+    return tuple(dict.fromkeys(_ADDED_PATHS))
 
 
 def import_module_checked(module: str, label: str) -> Any:

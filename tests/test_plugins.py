@@ -185,3 +185,68 @@ def test_entry_points_of_an_installed_plugin_package(tmp_path):
     """, extra=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.split() == ["ToyDomain", "choice-of-three"]
+
+
+_MYLAB = '''
+import os
+from pathlib import Path
+
+from inquire_opt.domains.lds import LinearDynamicalSystem
+
+with open(Path(__file__).with_name("imported.txt"), "a") as f:  # one line per import, so a test can count them
+    f.write(f"{os.getpid()}\\n")
+
+
+class Reach(LinearDynamicalSystem):
+    """The linear system under a lab's own name."""
+'''
+
+
+def _console_script() -> Path:
+    script = Path(sys.executable).parent / "inquire-opt"
+    if not script.is_file():
+        pytest.skip(f"no inquire-opt console script beside {sys.executable} (the package is not installed)")
+    return script
+
+
+def test_plugin_module_in_the_working_directory_without_pythonpath(tmp_path):
+    """``inquire-opt run --plugin mylab`` from the folder holding mylab.py (the console script, whose
+    sys.path does not hold the working directory, and no PYTHONPATH) finds the module; a folder read back
+    from there still imports it only when named again with --plugin."""
+    (tmp_path / "mylab.py").write_text(_MYLAB)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"} | {"OPENBLAS_NUM_THREADS": "1"}
+    script = _console_script()
+    small = ["--agent", "inquire", "-N", "12", "-M", "6", "--queries", "2", "--runs", "1", "--tests", "2", "--quiet"]
+    run = subprocess.run([str(script), "run", "--plugin", "mylab", "--domain", "mylab:Reach", *small, "--out", "lab"],
+                         capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert json.loads((tmp_path / "lab" / "config.json").read_text())["domain"] == "mylab:Reach"
+    assert (tmp_path / "lab" / "records.csv").read_text().count("\n") == 1 + 3  # a header, K + 1 records
+    imports = (tmp_path / "imported.txt").read_text().split()
+    # without --plugin the folder's configuration does not import mylab, although mylab.py is right there
+    (tmp_path / "imported.txt").unlink()
+    report = subprocess.run([str(script), "report", "lab", "--formats", "png"], capture_output=True, text=True,
+                            env=env, cwd=tmp_path, timeout=300)
+    assert report.returncode == 2 and "--trust-folder-plugins" in report.stderr, report.stderr[-2000:]
+    assert not (tmp_path / "imported.txt").exists()
+    # a module that is neither installed nor in the working directory is still a one-line error
+    bad = subprocess.run([str(script), "run", "--plugin", "notmylab", *small, "--out", "x"], capture_output=True,
+                         text=True, env=env, cwd=tmp_path, timeout=120)
+    assert bad.returncode == 2 and "cannot import plugin module 'notmylab'" in bad.stderr
+    assert imports and not (tmp_path / "x").exists()
+
+
+def test_working_directory_plugins_changes_sys_path_only_for_a_module_found_there(tmp_path, monkeypatch):
+    from inquire_opt import registry
+    from inquire_opt.registry import working_directory_plugins
+
+    monkeypatch.setattr(registry, "_ADDED_PATHS", [])
+    (tmp_path / "mylab.py").write_text("X = 1\n")
+    (tmp_path / "json.py").write_text("raise SystemExit('the standard library was shadowed')\n")
+    monkeypatch.setattr(sys, "path", list(sys.path))
+    before = list(sys.path)
+    assert working_directory_plugins(["json", "numpy.linalg"], tmp_path) is None  # installed: found where they are
+    assert working_directory_plugins(["elsewhere"], tmp_path) is None and sys.path == before
+    assert working_directory_plugins(["mylab"], tmp_path) == str(tmp_path.resolve())
+    assert sys.path == before + [str(tmp_path.resolve())]  # appended: it shadows nothing installed
+    assert registry.added_plugin_paths() == (str(tmp_path.resolve()),)  # what the Ray backend passes on

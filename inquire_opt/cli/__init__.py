@@ -22,6 +22,7 @@ from typing import Sequence
 from inquire_opt.cli.commands import report_command, reproduce_command, run_command
 from inquire_opt.cli.parser import build_parser
 from inquire_opt.errors import InquireError
+from inquire_opt.registry import working_directory_plugins
 from inquire_opt.running.executors import interrupts_ignored, terminate_as_interrupt
 
 __all__ = ["main", "console_main", "build_parser"]
@@ -36,6 +37,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from inquire_opt.cli.resume import explicit_options
 
     args.given = explicit_options(argv)  # what the user typed, told from the parser's defaults
+    if getattr(args, "plugins", None):  # --plugin mylab from the folder holding mylab.py, as python -m finds it
+        working_directory_plugins(args.plugins)
     try:
         with terminate_as_interrupt():  # SIGTERM stops the work like Ctrl-C, the finished part saved
             if args.command == "run":

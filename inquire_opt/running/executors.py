@@ -193,6 +193,18 @@ def _worker_start(driver: int) -> None:
     threading.Thread(target=watch, name="inquire-opt-driver-watch", daemon=True).start()
 
 
+def _ray_env_vars() -> dict[str, str]:
+    """The environment of Ray's workers: one BLAS thread each, and on ``PYTHONPATH`` the
+    folders ``--plugin`` found plugin modules in (Ray's workers do not inherit ``sys.path``)."""
+    from inquire_opt.registry import added_plugin_paths
+
+    env = {"OPENBLAS_NUM_THREADS": "1"}
+    if added_plugin_paths():
+        given = os.environ.get("PYTHONPATH", "")
+        env["PYTHONPATH"] = os.pathsep.join([*added_plugin_paths(), *([given] if given else [])])
+    return env
+
+
 class _RayExecutor(Executor):
     """Ray tasks (a local instance of ``workers`` CPUs, or the cluster at ``RAY_ADDRESS``).
     Arguments shared by several calls (a run's sample sets) go to the object store once."""
@@ -211,7 +223,7 @@ class _RayExecutor(Executor):
                 num_cpus=None if address else workers,
                 include_dashboard=False,
                 log_to_driver=False,
-                runtime_env={"env_vars": {"OPENBLAS_NUM_THREADS": "1"}},
+                runtime_env={"env_vars": _ray_env_vars()},
             )
             self._started = True
         self._remote = ray.remote(num_cpus=1)(_indexed)
