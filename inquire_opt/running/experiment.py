@@ -46,7 +46,7 @@ from collections import Counter
 import json
 import time
 from dataclasses import dataclass
-from typing import Callable, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -111,6 +111,7 @@ def run_unit(
     belief_sampler=None,
     on_query: OnQuery | None = None,
     oracle_samples: dict | None = None,
+    on_agent: Callable[[Any, np.random.Generator], None] | None = None,
 ) -> tuple[list[dict], dict]:
     """Algorithm 3 for one unit: K + 1 records (index 0 before any query) and timing info.
 
@@ -125,6 +126,8 @@ def run_unit(
     the run's common sample sets T' it draws (key ``(6, ...)``) for the next agent, and a
     state-choosing agent the candidate states' sample sets (key ``(8, ...)``).
     The records do not depend on which of these are given.
+    ``on_agent(agent, agent_rng)`` is called once, after the agent's reset and before its
+    first selection (the study app's speculation reads and restores the agent's state).
     """
     _check_call("run_unit", config, on_query)
     if not isinstance(unit, Unit):
@@ -161,6 +164,8 @@ def run_unit(
     # one start for all: every agent of a run begins from the same belief (key (5, task, run))
     initial = Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, 5, unit.task, unit.run))
     belief = agent.reset(agent_rng, initial=initial)
+    if on_agent is not None:
+        on_agent(agent, agent_rng)
 
     def test_rewards(w_hat: np.ndarray) -> np.ndarray:
         if task.test_phi is not None:  # performance="samples": the best of each test state's set under w_hat

@@ -44,6 +44,7 @@ from inquire_opt.teach.pages import templates
 from inquire_opt.teach.participant import fingerprint, participant_routes  # noqa: F401  (fingerprint re-exported)
 from inquire_opt.teach.researcher import researcher_routes
 from inquire_opt.teach.session import SessionRunner, StudyShared
+from inquire_opt.teach.speculation import shared_pool
 from inquire_opt.teach.study import Store
 from inquire_opt.teach.texts import FAVICON
 from inquire_opt.teach.views import View, make_view
@@ -54,8 +55,10 @@ __all__ = ["TeachApp", "create_app"]
 class TeachApp:
     """The app's state: the store, each study's shared data and view, the session threads."""
 
-    def __init__(self, store: Store, *, wait_seconds: float = 2.0) -> None:
-        self.store, self.wait_seconds = store, wait_seconds
+    def __init__(self, store: Store, *, wait_seconds: float = 2.0, speculate: bool = True) -> None:
+        """``speculate``: compute the next query for both answers of a two-answer question while
+        the person looks (:mod:`inquire_opt.teach.speculation`; the records are the same without)."""
+        self.store, self.wait_seconds, self.speculate = store, wait_seconds, speculate
         self.public = "http://127.0.0.1:8765"  # the public address of links (create_app sets it)
         self.prefix = ""  # the public path prefix of every link (create_app sets it from the base URL)
         self._lock = threading.Lock()
@@ -91,7 +94,8 @@ class TeachApp:
 
         with self._lock:
             if token not in self._runners:
-                self._runners[token] = SessionRunner(shared, session, self.store, decode)
+                self._runners[token] = SessionRunner(shared, session, self.store, decode, speculate=self.speculate,
+                                                     pool=shared_pool() if self.speculate else None)
                 self._runners[token].start()
             return self._runners[token]
 

@@ -12,7 +12,9 @@ thread is doing (``phase``).
 Sample sets are drawn as the run reaches them (:class:`LazySamples`, each from its own
 seed exactly as :func:`~inquire_opt.running.experiment.prepare_run` draws it), and the
 next one is drawn in the background while the person answers, on a second domain
-instance, so the expensive rollouts of Lunar Lander do not delay the next query.
+instance, so the expensive rollouts of Lunar Lander do not delay the next query.  For a
+question of two possible answers, the next query is computed for both answers while the
+person looks (:mod:`inquire_opt.teach.speculation`); the records are the same either way.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from inquire_opt.learning.beliefs import BeliefSampler
 from inquire_opt.running.config import ExperimentConfig
 from inquire_opt.running.experiment import Unit, prepare_task, query_states, run_unit
 from inquire_opt.running.seeds import rng_for
+from inquire_opt.teach.speculation import Speculator
 
 __all__ = ["PersonTeacher", "SessionRunner", "Pending", "LazySamples", "WatchedBeliefs", "StudyShared"]
 
@@ -105,6 +108,23 @@ class LazySamples:
                 self._pool.shutdown(wait=False)
         return done[k]
 
+    def peek(self, k: int, cancelled: Callable[[], bool] = lambda: False):
+        """Sample set ``k`` if it is drawn or being drawn in the background (waiting for it
+        until ``cancelled()``), without taking it; None otherwise."""
+        done = self.__dict__.get("_drawn", {})
+        if k in done:
+            return done[k]
+        future = self._futures.get(k)
+        while future is not None:
+            try:
+                return future.result(timeout=0.05)
+            except TimeoutError:
+                if cancelled():
+                    return None
+            except Exception:  # cancelled, or its drawing failed (the ordinary path reports it)
+                return None
+        return done.get(k)
+
     def __iter__(self):
         for k in range(len(self.states)):
             yield self[k]
@@ -157,8 +177,12 @@ class SessionRunner:
     """One participant's learning run in a thread; ``decode(saved_answer, query, domain)``
     turns a saved answer back into the learner's form (the same function checks live ones)."""
 
-    def __init__(self, shared: StudyShared, session, store, decode: Callable[[Any, Query, Domain], Any]) -> None:
+    def __init__(self, shared: StudyShared, session, store, decode: Callable[[Any, Query, Domain], Any], *,
+                 speculate: bool = True, pool=None) -> None:
         self.shared, self.session, self.store, self.decode = shared, session, store, decode
+        self.speculate, self._pool = speculate, pool
+        self.speculator: Speculator | None = None
+        self.timing: dict | None = None
         self.token = session.token
         self.saved = [a["answer"] for a in store.answers(self.token)]
         self.k_total = shared.config.n_queries
@@ -200,12 +224,18 @@ class SessionRunner:
                                       f"trying out {config.n_trajectories} ways to do the task"))
             person = replace(config, teacher=PersonTeacher, teacher_options={"ask": self._ask})
             records, timing = run_unit(person, Unit(self.session.agent, 0, self.session.run), domain=domain,
-                                       task_cache=self.shared.task_cache, run_samples=samples, belief_sampler=watched)
+                                       task_cache=self.shared.task_cache, run_samples=samples, belief_sampler=watched,
+                                       on_agent=self._attach)
+            if self.speculator is not None:  # what speculation did (a clock-like column: not in the records)
+                timing.update(self.speculator.stats.as_timing())
+            self.timing = timing
             self.store.finish(self.token, records, timing)
             with self._cond:
                 self.done, self.phase = True, "finished"
                 self._cond.notify_all()
         except _Stopped:
+            if self.speculator is not None:
+                self.speculator.discard()
             pool = getattr(getattr(self, "samples", None), "_pool", None)
             if pool is not None:
                 pool.shutdown(wait=False)  # the next sample set's prefetch, not needed now
@@ -217,6 +247,33 @@ class SessionRunner:
                 self.error = f"{type(exc).__name__}: {exc}"
                 self.phase = "failed"
                 self._cond.notify_all()
+
+    def _attach(self, agent, rng) -> None:
+        """run_unit's ``on_agent``: speculation for an agent that asks one question at a time
+        from the run's query states (not one choosing its states, not batches)."""
+        from inquire_opt.learning.asking import AskingOptions
+
+        config = self.shared.config
+        if not self.speculate or callable(getattr(agent, "select_state", None)) \
+                or AskingOptions.from_mapping(config.asking).batch != 1:
+            return
+
+        def adopted(belief) -> None:
+            self.beliefs.latest = belief
+            self._set_phase("choosing its next question")
+
+        self.speculator = Speculator(config.make_belief_sampler, self._pool, on_adopt=adopted)
+        self.speculator.attach(agent, rng)
+
+    def _speculate(self, query: Query) -> None:
+        """While the person looks at ``query``: branches for its possible answers, each
+        selecting from the next query state's sample set (the one drawn in the background)."""
+        if self.speculator is None:
+            return
+        samples = self.samples
+        j = getattr(samples, "_next", 0)
+        state = samples.states[j] if j < len(samples.states) else None
+        self.speculator.start(query, state, lambda cancelled: samples.peek(j, cancelled))
 
     def _ask(self, query: Query) -> Any:
         """Called by the teacher in the session thread: a saved answer, or wait for the person."""
@@ -232,6 +289,7 @@ class SessionRunner:
             self.phase = "waiting for your answer"
             self._cond.notify_all()
         self.samples.prefetch_next()
+        self._speculate(query)
         with self._cond:
             while self._answer is None and not self._stopped:
                 self._cond.wait()
