@@ -155,3 +155,45 @@ def test_run_reports_the_chosen_estimate(tmp_path):
     with pytest.raises(SystemExit):  # argparse refuses an unknown choice
         main(["run", "--estimate", "median", "--out", str(tmp_path / "bad")])
     assert not (tmp_path / "bad").exists()
+
+
+@pytest.mark.parametrize("text, name", [
+    ("lds", "lds"), ("mylab:Reach", "mylab-Reach"), ("pkg.mod:Env v2", "pkg.mod-Env-v2"),
+    ("reproduce-fast", "reproduce-fast"), ("a/b\\c", "a-b-c"), (":lead.", "lead"), ("..", "run"), ("Zürich", "Z-rich"),
+])
+def test_portable_name_keeps_letters_digits_dash_underscore_dot(text, name):
+    from inquire_opt.running.run_folder import portable_name
+
+    assert portable_name(text) == name
+
+
+def test_default_run_folder_name_is_portable_and_a_folder_named_with_a_colon_still_resumes(tmp_path, monkeypatch):
+    """``run`` without ``--out`` on a domain given by reference writes ``runs/pkg.mod-Name-TIMESTAMP``
+    (no colon); a folder an earlier version named ``runs/pkg.mod:Name-TIMESTAMP`` is resumed by its path
+    and ends with the records of an uninterrupted run."""
+    import re
+
+    from inquire_opt.cli import commands
+
+    monkeypatch.chdir(tmp_path)
+    ref = "inquire_opt.domains.lds:LinearDynamicalSystem"
+    argv = ["run", "--domain", ref, "--agent", "inquire", "-N", "8", "-M", "4", "--queries", "2", "--runs", "2",
+            "--tests", "2", "--quiet"]
+    real, count = commands.run_unit, [0]
+
+    def interrupted_after_one(*args, **kwargs):
+        count[0] += 1
+        if count[0] > 1:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(commands, "run_unit", interrupted_after_one)
+    assert main(argv) == 130
+    (made,) = (tmp_path / "runs").iterdir()
+    assert re.fullmatch(r"inquire_opt\.domains\.lds-LinearDynamicalSystem-\d{8}-\d{6}", made.name), made.name
+    old = made.rename(made.with_name(f"{ref}-20250101-000000"))  # the name an earlier version gave it
+    monkeypatch.setattr(commands, "run_unit", real)
+    assert main(["run", "--resume", str(old), "--quiet"]) == 0
+    assert main([*argv, "--out", str(tmp_path / "whole")]) == 0
+    assert (old / "records.csv").read_bytes() == (tmp_path / "whole" / "records.csv").read_bytes()
+    assert main(["report", str(old), "--formats", "png"]) == 0 and (old / "auc.md").is_file()

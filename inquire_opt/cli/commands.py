@@ -6,7 +6,6 @@ import argparse
 import sys
 import time
 from dataclasses import replace
-from datetime import datetime
 from pathlib import Path
 
 from inquire_opt.core.costs import parse_costs
@@ -22,6 +21,7 @@ from inquire_opt.core.interactions import get_interaction
 from inquire_opt.running.progress import Progress
 from inquire_opt.running.executors import cap_workers, interrupts_ignored
 from inquire_opt.running.guard import guard_domain
+from inquire_opt.running.run_folder import default_folder
 from inquire_opt.running.store import CampaignFolder, RunFolder
 from inquire_opt._validate import non_empty_path, parse_options, positive_int, read_bounded
 
@@ -150,7 +150,7 @@ def run_command(args: argparse.Namespace) -> int:
         _out(args)
         config = _config(args)  # every check happens here, before anything is written
         domain, belief_sampler = _preflight(config, trusted=True)
-        out = args.out or str(Path("runs") / f"{config.domain}-{datetime.now():%Y%m%d-%H%M%S}")
+        out = args.out or default_folder(config.domain)
         folder = RunFolder.create(out)  # locked until the run ends
         records, timings, times, wall_before = [], [], [], 0.0
     settings = config.to_json()
@@ -254,9 +254,8 @@ def reproduce_command(args: argparse.Namespace) -> int:
         config = CampaignFolder(out).verified_config(plugins=None if args.trust_folder_plugins else args.plugins)
     else:
         config = _campaign_config(args)
-        stamp = f"{datetime.now():%Y%m%d-%H%M%S}"
         study = "" if args.study == "paper" else f"-{args.study}"
-        out = args.out or str(Path("runs") / f"reproduce{study}{'-fast' if args.fast else ''}-{stamp}")
+        out = args.out or default_folder(f"reproduce{study}{'-fast' if args.fast else ''}")
     experiments = config.experiments()  # every check before anything is written
     n_units = sum(len(c.agents) * c.runs * c.tasks for c in experiments.values())
     if not args.quiet:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from datetime import datetime
 from pathlib import Path
 
 __all__ = ["add_parser", "robustness_command"]
@@ -52,6 +51,7 @@ def robustness_command(args: argparse.Namespace) -> int:
     from inquire_opt.registry import import_plugins
     from inquire_opt.running.executors import cap_workers, interrupts_ignored
     from inquire_opt.running.integrity import check_folder_imports, read_object
+    from inquire_opt.running.run_folder import default_folder
 
     workers, note = cap_workers(args.workers, args.backend)
     if note:  # even with --quiet: the option asked for more than is started
@@ -73,7 +73,7 @@ def robustness_command(args: argparse.Namespace) -> int:
         overrides = {} if args.runs is None else {"runs": args.runs}
         study = robustness_study(fast=args.fast, levels=names(args.levels), agents=names(args.agents),
                                  conditions=names(args.conditions), **overrides)
-        out = Path(args.out or Path("runs") / f"robustness-{datetime.now():%Y%m%d-%H%M%S}")
+        out = Path(args.out or default_folder("robustness"))
     say = None if args.quiet else (lambda text: print(text, file=sys.stderr))
     try:
         report = run_robustness(study, out, resume=bool(args.resume), workers=workers, backend=args.backend,

@@ -27,7 +27,9 @@ import csv
 import io
 import json
 import os
+import re
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 from typing import Any, Collection, Mapping, Sequence
 
@@ -38,7 +40,26 @@ from inquire_opt.running.integrity import (check_folder_imports, check_sealed, c
                                            read_object, remove_dead_temp_files, rows_checksum, seal)
 from inquire_opt.running.records import QUERY_FIELDS, RECORD_FIELDS, TIME_FIELDS, VALUE_PREFIX, time_rows, unit_rows
 
-__all__ = ["RunFolder", "RunState", "RUN_STATUS_KEYS", "RUN_FILES", "CHECKSUM_FIELD", "stopped"]
+__all__ = ["RunFolder", "RunState", "RUN_STATUS_KEYS", "RUN_FILES", "CHECKSUM_FIELD", "stopped", "portable_name",
+           "default_folder"]
+
+#: a run of characters outside the portable file-name set (POSIX's: letters, digits, ``.``, ``_``, ``-``)
+_NOT_PORTABLE = re.compile(r"[^A-Za-z0-9._-]+")
+
+
+def portable_name(text: str) -> str:
+    """``text`` as a file name every file system and shell takes: each run of characters outside
+    ASCII letters, digits, ``-``, ``_`` and ``.`` becomes one ``-`` (``"mylab:Reach"`` ->
+    ``"mylab-Reach"``, ``"pkg.mod:Env v2"`` -> ``"pkg.mod-Env-v2"``), without a leading or trailing
+    ``-`` or ``.`` (so no hidden file and no option-like name); ``"run"`` if nothing is left."""
+    return _NOT_PORTABLE.sub("-", str(text)).strip("-.") or "run"
+
+
+def default_folder(stem: str, now: datetime | None = None) -> str:
+    """The folder a command writes when no ``--out`` is given: ``runs/STEM-YYYYmmdd-HHMMSS``, the
+    stem made :func:`portable_name` (a folder of an earlier version, with a ``:`` in its name, is
+    still read and resumed by the path it has)."""
+    return str(Path("runs") / f"{portable_name(stem)}-{(now or datetime.now()):%Y%m%d-%H%M%S}")
 
 #: keys of config.json that are not settings: the run's status and the folder's own records
 RUN_STATUS_KEYS = ("status", "provenance", "wall_seconds", "finished_units", "fingerprint", "fingerprint_keys")
