@@ -11,7 +11,15 @@ Python that gives the *base* interpreter's packages, not the virtualenv's, and t
 failed in every virtualenv (``ModuleNotFoundError: matplotlib``).  Instead a ``.pth`` file
 in the fresh venv lists the site directories of the running interpreter.  Paths that a
 ``.pth`` file adds are not scanned for ``.pth`` files of their own, so the checkout's
-editable install (a ``.pth`` finder) stays invisible there.
+editable install (a ``.pth`` finder) stays invisible there.  The wheel goes in without
+pip's dependency resolution (the running environment holds an editable inquire-opt of
+the same version, which would count as installed), and a check in the fresh venv then
+finds every dependency the wheel declares, at a version it allows.
+
+A second, slow test installs the wheel *and its declared dependencies* from the package
+index pip is configured with into a venv that sees nothing else; it skips, saying why,
+when the index cannot be reached.  None of this needs root: it writes only below the
+test's temporary folders.
 """
 
 from __future__ import annotations
@@ -199,7 +207,50 @@ def test_wheel_installs_and_runs_in_a_fresh_venv(wheel, tmp_path):
     done = _run([str(python), "-c", _CHECK], cwd=work)
     assert done.returncode == 0, done.stdout + done.stderr
     report = json.loads(done.stdout.strip().splitlines()[-1])
+    _check_report(report, env_dir)
+    deps = _run([str(python), "-c", _DEPENDENCIES, str(wheel)], cwd=work)
+    assert deps.returncode == 0, deps.stdout + deps.stderr
+    assert json.loads(deps.stdout.strip().splitlines()[-1]) == {"unmet": []}
+    # the wheel's console script, as a user runs it
+    script = env_dir / ("Scripts/inquire-opt.exe" if os.name == "nt" else "bin/inquire-opt")
+    done = _run([str(script), "run", "--agent", "inquire", "-N", "8", "-M", "4", "--queries", "1", "--runs", "1",
+                 "--tests", "2", "--quiet", "--out", "cli-run"], cwd=work)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert (work / "cli-run" / "records.csv").read_text().count("\n") == 1 + 2
 
+
+#: in the fresh venv: every requirement the wheel's METADATA declares (no extra's) that no installed
+#: distribution satisfies, as JSON
+_DEPENDENCIES = textwrap.dedent(
+    """
+    import json, sys, zipfile
+    from importlib import metadata
+    from packaging.requirements import Requirement
+
+    with zipfile.ZipFile(sys.argv[1]) as z:
+        name = next(n for n in z.namelist() if n.endswith(".dist-info/METADATA"))
+        meta = z.read(name).decode()
+    unmet = []
+    for line in meta.splitlines():
+        if not line.startswith("Requires-Dist:"):
+            continue
+        req = Requirement(line.split(":", 1)[1].strip())
+        if req.marker is not None and not req.marker.evaluate({"extra": ""}):
+            continue  # an extra's requirement
+        try:
+            version = metadata.version(req.name)
+        except metadata.PackageNotFoundError:
+            unmet.append(f"{req} (not installed)")
+            continue
+        if not req.specifier.contains(version, prereleases=True):
+            unmet.append(f"{req} (found {version})")
+    print(json.dumps({"unmet": unmet}))
+    """
+)
+
+
+def _check_report(report: dict, env_dir: Path) -> None:
+    """What :data:`_CHECK` printed says the wheel, not the checkout, was imported from ``env_dir``."""
     venv_root = env_dir.resolve()
     for key in ("package", "lds", "ipopt"):
         where = Path(report[key]).resolve()
@@ -211,3 +262,43 @@ def test_wheel_installs_and_runs_in_a_fresh_venv(wheel, tmp_path):
     assert report["n"] == 3 and report["finite"] and report["solver"] == "ipopt"
     assert report["top_level"] == [], "something imported a top-level domains/solvers package"
     assert Path(report["prefix"]).resolve() == venv_root
+
+
+#: what pip prints when it cannot reach a package index (no network, a proxy, no DNS)
+_UNREACHABLE = ("Failed to establish a new connection", "Temporary failure in name resolution",
+                "Could not fetch URL", "NewConnectionError", "ConnectTimeoutError", "Network is unreachable",
+                "ProxyError", "connection broken", "Read timed out")
+
+
+@pytest.mark.slow
+def test_wheel_and_its_declared_dependencies_install_into_an_isolated_venv(wheel, tmp_path):
+    """The wheel and what it declares, from the package index pip is configured with, into a venv that
+    sees no other environment (no ``.pth``): the declared dependencies are enough to run it.  Skips,
+    saying why, when the index cannot be reached."""
+    env_dir = tmp_path / "isolated"
+    try:
+        venv.EnvBuilder(system_site_packages=False, with_pip=False, symlinks=os.name != "nt").create(env_dir)
+    except Exception as exc:  # noqa: BLE001 - any failure means no venv here
+        pytest.skip(f"venv is unavailable here: {exc}")
+    python = env_dir / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
+    # the running environment's pip installs into the venv (--python), which has no pip of its own
+    done = _run([sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--prefer-binary",
+                 str(wheel)])
+    if done.returncode != 0:
+        log = done.stdout + done.stderr
+        if "No module named pip" in log or "no such option: --python" in log:
+            pytest.skip(f"this pip cannot install into another interpreter: {log.strip().splitlines()[-1]}")
+        reason = next((s for s in _UNREACHABLE if s in log), None)
+        if reason is not None:
+            pytest.skip(f"the package index cannot be reached ({reason}): {log.strip().splitlines()[-1]}")
+        pytest.fail(f"the wheel's declared dependencies do not install:\n{log[-4000:]}")
+    work = tmp_path / "work"
+    work.mkdir()
+    done = _run([str(python), "-c", _CHECK], cwd=work)
+    assert done.returncode == 0, done.stdout + done.stderr
+    _check_report(json.loads(done.stdout.strip().splitlines()[-1]), env_dir)
+    # its dependencies are its own, installed from the index, not the running environment's
+    found = _run([str(python), "-c", "import casadi, matplotlib, numpy; print(numpy.__file__, casadi.__file__)"],
+                 cwd=work)
+    assert found.returncode == 0, found.stderr
+    assert all(Path(f).resolve().is_relative_to(env_dir.resolve()) for f in found.stdout.split()), found.stdout
