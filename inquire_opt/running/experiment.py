@@ -2,7 +2,10 @@
 
 Seeding: every random draw comes from generators derived from one root seed
 by ``numpy.random.SeedSequence(seed, spawn_key=...)`` keys that name what they
-are for, so the records do not depend on the order units run in:
+are for (the first element a :class:`~inquire_opt.running.seeds.SeedKey`: ``TASK`` 0,
+``QUERY_STATES`` 1, ``AGENT`` 2, ``QUERY_SAMPLES`` 3, ``TEST_SAMPLES`` 4,
+``INITIAL_BELIEF`` 5, ``ORACLE_SAMPLES`` 6, ``CANDIDATE_STATES`` 7,
+``CANDIDATE_SAMPLES`` 8), so the records do not depend on the order units run in:
 
 - ``(0, task)``: the ground truth ``w*`` and the X test states of a task;
 - ``(1, task, run)``: the K query states of a run (one state repeated K times
@@ -61,7 +64,7 @@ from inquire_opt.learning.stopping import Stopping
 from inquire_opt.running.config import PERFORMANCE_MODES, ExperimentConfig
 from inquire_opt.running.guard import guard_domain, guard_teacher
 from inquire_opt.running.records import RECORD_FIELDS, OnQuery, QueryRecord, query_columns
-from inquire_opt.running.seeds import agent_key, rng_for
+from inquire_opt.running.seeds import SeedKey, agent_key, rng_for, seed_sequence
 from inquire_opt.running.tasks import TaskData, _candidates, candidate_states, prepare_run, prepare_task, query_states
 from inquire_opt.teachers.oracle import CommonSamples
 from inquire_opt.core.costs import cost_of
@@ -123,8 +126,8 @@ def run_unit(
     run's sample sets from :func:`prepare_run` (computed here when not given);
     ``belief_sampler`` reuses one belief sampler (and its compiled solvers) across units;
     ``oracle_samples`` is a dict shared by the units of one run, where the oracle keeps
-    the run's common sample sets T' it draws (key ``(6, ...)``) for the next agent, and a
-    state-choosing agent the candidate states' sample sets (key ``(8, ...)``).
+    the run's common sample sets T' it draws (key ``(SeedKey.ORACLE_SAMPLES, ...)``) for the next agent, and a
+    state-choosing agent the candidate states' sample sets (key ``(SeedKey.CANDIDATE_SAMPLES, ...)``).
     The records do not depend on which of these are given.
     ``on_agent(agent, agent_rng)`` is called once, after the agent's reset and before its
     first selection (the study app's speculation reads and restores the agent's state).
@@ -143,7 +146,7 @@ def run_unit(
     if len(samples) != len(states):
         raise ConfigurationError(f"run_samples holds {len(samples)} sample sets for {len(states)} queries")
     stream = agent_spec(unit.agent).stream or unit.agent  # an agent paired with another shares its streams
-    seq = np.random.SeedSequence(config.seed, spawn_key=(2, unit.task, unit.run, agent_key(stream)))
+    seq = seed_sequence(config.seed, SeedKey.AGENT, unit.task, unit.run, agent_key(stream))
     agent_rng, teacher_rng, eval_rng = (np.random.Generator(np.random.PCG64(s)) for s in seq.spawn(3))
     agent = make_agent(
         unit.agent,
@@ -160,9 +163,11 @@ def run_unit(
     stats_before = dict(getattr(domain, "stats", {}))
     teacher = guard_teacher(config.make_teacher(domain, task.w_star), config.teacher)
     if callable(getattr(teacher, "share_samples", None)):  # the oracle: T' common to the run's agents
-        teacher.share_samples(CommonSamples(config.seed, (6, unit.task, unit.run), cache=oracle_samples))
-    # one start for all: every agent of a run begins from the same belief (key (5, task, run))
-    initial = Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, 5, unit.task, unit.run))
+        common = (SeedKey.ORACLE_SAMPLES, unit.task, unit.run)
+        teacher.share_samples(CommonSamples(config.seed, common, cache=oracle_samples))
+    # one start for all: every agent of a run begins from the same belief (key (INITIAL_BELIEF, task, run))
+    start = rng_for(config.seed, SeedKey.INITIAL_BELIEF, unit.task, unit.run)
+    initial = Belief.uniform(domain.dim, config.n_weights, start)
     belief = agent.reset(agent_rng, initial=initial)
     if on_agent is not None:
         on_agent(agent, agent_rng)

@@ -1,22 +1,64 @@
 """Seeds: every random draw of a campaign comes from one root seed.
 
 Generators are derived by ``numpy.random.SeedSequence(seed, spawn_key=key)``
-with keys that name what they are for (see :mod:`inquire_opt.running.experiment`),
-so the records do not depend on the order units run in, nor on the worker.
+with keys that name what they are for: the first element of every key is a
+:class:`SeedKey` (see :mod:`inquire_opt.running.experiment` for the learning
+runs' keys), so the records do not depend on the order units run in, nor on
+the worker.
 """
 
 from __future__ import annotations
 
 import zlib
+from enum import IntEnum
 
 import numpy as np
 
-__all__ = ["rng_for", "agent_key"]
+__all__ = ["SeedKey", "rng_for", "seed_sequence", "agent_key"]
+
+
+class SeedKey(IntEnum):
+    """The first element of a seed key: what the generator is for.
+
+    The values are part of the records (a value changed would change every draw it seeds),
+    so they never change and a value is never reused; ``running`` uses 0-8 and ``teach``
+    11, 13 and 14 (9, 10 and 12 are unused)."""
+
+    #: ``(TASK, task)``: a task's ground truth ``w*`` and its test states
+    TASK = 0
+    #: ``(QUERY_STATES, task, run)``: the K query states of a run
+    QUERY_STATES = 1
+    #: ``(AGENT, task, run, crc32(agent))``: an agent's own draws, its teacher's and its evaluation's
+    AGENT = 2
+    #: ``(QUERY_SAMPLES, task, run, k)``: the N trajectories sampled from query state k, shared by every agent
+    QUERY_SAMPLES = 3
+    #: ``(TEST_SAMPLES, task, x)``: the N trajectories of test state x (``performance="samples"``)
+    TEST_SAMPLES = 4
+    #: ``(INITIAL_BELIEF, task, run)``: the uniform belief every agent of a run starts from
+    INITIAL_BELIEF = 5
+    #: ``(ORACLE_SAMPLES, task, run, k, purpose, round)``: the oracle's common sample sets T'
+    ORACLE_SAMPLES = 6
+    #: ``(CANDIDATE_STATES, task, run, k)``: the extra candidate query states of a state-choosing agent
+    CANDIDATE_STATES = 7
+    #: ``(CANDIDATE_SAMPLES, task, run, k, j)``: the N trajectories of candidate state j >= 1
+    CANDIDATE_SAMPLES = 8
+    #: ``(ASSIGNMENT, block)``: a study's balanced assignment of agents to runs (:mod:`inquire_opt.teach.study`)
+    ASSIGNMENT = 11
+    #: ``(PRACTICE, run)``: a participant's practice question (:mod:`inquire_opt.teach.practice`)
+    PRACTICE = 13
+    #: ``(EXAMPLE,)``: the instructions' example question (:mod:`inquire_opt.teach.texts`)
+    EXAMPLE = 14
+
+
+def seed_sequence(seed: int, *key: int) -> np.random.SeedSequence:
+    """The seed sequence of ``key`` (a :class:`SeedKey`, then integers) under the root ``seed``;
+    its ``spawn_key`` holds plain integers, the same as before the keys had names."""
+    return np.random.SeedSequence(seed, spawn_key=tuple(int(k) for k in key))
 
 
 def rng_for(seed: int, *key: int) -> np.random.Generator:
-    """The generator of ``key`` under the root ``seed``."""
-    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=key)))
+    """The generator of ``key`` (a :class:`SeedKey`, then integers) under the root ``seed``."""
+    return np.random.Generator(np.random.PCG64(seed_sequence(seed, *key)))
 
 
 def agent_key(name: str) -> int:

@@ -15,7 +15,7 @@ import numpy as np
 from inquire_opt.core.domain import Domain
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.config import ExperimentConfig
-from inquire_opt.running.seeds import rng_for
+from inquire_opt.running.seeds import SeedKey, rng_for
 
 __all__ = ["TaskData", "prepare_task", "query_states", "candidate_states", "prepare_run"]
 
@@ -37,12 +37,13 @@ class TaskData:
 def prepare_task(config: ExperimentConfig, task: int, domain: Domain | None = None) -> TaskData:
     """A task's ground truth, test states and performance scale (seeds ``(0, task)``, ``(4, task, x)``)."""
     domain = domain or config.make_domain()
-    rng = rng_for(config.seed, 0, task)
+    rng = rng_for(config.seed, SeedKey.TASK, task)
     w_star = domain.random_weights(rng)
     states = [domain.random_state(rng) for _ in range(config.n_test_states)]
     if config.performance == "samples":
         test_phi = [
-            domain.sample_trajectories(s, config.n_trajectories, rng_for(config.seed, 4, task, x)).phi
+            domain.sample_trajectories(s, config.n_trajectories,
+                                       rng_for(config.seed, SeedKey.TEST_SAMPLES, task, x)).phi
             for x, s in enumerate(states)
         ]
         rewards = [phi @ w_star for phi in test_phi]
@@ -67,7 +68,7 @@ def _finite_scale(domain: Domain, task: int, r_max: np.ndarray, r_min: np.ndarra
 
 def query_states(config: ExperimentConfig, domain: Domain, task: int, run: int) -> list:
     """The K query states of a run (seed ``(1, task, run)``; one state K times when static)."""
-    rng = rng_for(config.seed, 1, task, run)
+    rng = rng_for(config.seed, SeedKey.QUERY_STATES, task, run)
     if config.static_state:
         return [domain.random_state(rng)] * config.n_queries
     return [domain.random_state(rng) for _ in range(config.n_queries)]
@@ -80,7 +81,7 @@ def candidate_states(config: ExperimentConfig, domain: Domain, task: int, run: i
     :func:`query_states`' state; the first ``m - 1`` of ``n - 1`` are those of ``m - 1``."""
     out = []
     for k in range(config.n_queries):
-        rng = rng_for(config.seed, 7, task, run, 0 if config.static_state else k)
+        rng = rng_for(config.seed, SeedKey.CANDIDATE_STATES, task, run, 0 if config.static_state else k)
         out.append([domain.random_state(rng) for _ in range(n - 1)])
     return out
 
@@ -93,8 +94,8 @@ def _candidates(config, domain, unit, k: int, state, sample_set, extra: list, ca
         key = ("candidate", k, j, config.n_trajectories)
         drawn = None if cache is None else cache.get(key)
         if drawn is None:
-            drawn = domain.sample_trajectories(other, config.n_trajectories,
-                                               rng_for(config.seed, 8, unit.task, unit.run, k, j))
+            rng = rng_for(config.seed, SeedKey.CANDIDATE_SAMPLES, unit.task, unit.run, k, j)
+            drawn = domain.sample_trajectories(other, config.n_trajectories, rng)
             if cache is not None and drawn.nbytes <= 1 << 20:
                 cache[key] = drawn
         out.append((other, drawn))
@@ -106,6 +107,7 @@ def prepare_run(config: ExperimentConfig, task: int, run: int, domain: Domain | 
     domain = domain or config.make_domain()
     states = query_states(config, domain, task, run)
     return [
-        domain.sample_trajectories(state, config.n_trajectories, rng_for(config.seed, 3, task, run, k))
+        domain.sample_trajectories(state, config.n_trajectories,
+                                   rng_for(config.seed, SeedKey.QUERY_SAMPLES, task, run, k))
         for k, state in enumerate(states)
     ]

@@ -33,14 +33,14 @@ from inquire_opt.core.interactions.preference import PairQueries
 from inquire_opt.core.types import Belief, Query
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.agents import agent_spec, agent_types
-from inquire_opt.running.seeds import rng_for
+from inquire_opt.running.seeds import SeedKey, rng_for
 from inquire_opt.teach.answers import AnswerError, learner_answer
 from inquire_opt.teach.session import Pending
 
 __all__ = ["PracticeQuestions", "practice_kind", "practice_query", "PRACTICE_STREAM", "PRACTICE_SAMPLES"]
 
-#: the seed-tree key of the practice questions (the learning run uses 0-8, the agents' assignment 11)
-PRACTICE_STREAM = 13
+#: the seed-tree key of the practice questions (every key: :class:`~inquire_opt.running.seeds.SeedKey`)
+PRACTICE_STREAM = SeedKey.PRACTICE
 #: trajectories sampled for a practice question (enough for any built-in kind and its alternatives)
 PRACTICE_SAMPLES = 8
 
@@ -100,7 +100,7 @@ class PracticeQuestions:
                 with view.lock:
                     kind = practice_kind(texts.get("practice"), config, view.domain, session.agent)
                     query = practice_query(kind, config, view.domain, session.run)
-                belief = Belief.uniform(view.domain.dim, config.n_weights, rng_for(config.seed, 5, 0, session.run))
+                belief = Belief.uniform(view.domain.dim, config.n_weights, rng_for(config.seed, SeedKey.INITIAL_BELIEF, 0, session.run))
                 self._pending[token] = Pending(0, query, belief, time.time())
             self._viewed.setdefault(token, time.time())
             return self._pending[token]

@@ -45,7 +45,7 @@ from inquire_opt._io import jsonable
 from inquire_opt.core.teacher import TEACHERS
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.config import ExperimentConfig
-from inquire_opt.running.seeds import rng_for
+from inquire_opt.running.seeds import SeedKey, rng_for
 
 __all__ = ["Store", "SessionRow", "study_config", "new_token", "config_changes", "assign_agent", "ASSIGNMENTS"]
 
@@ -75,8 +75,8 @@ if "person" not in TEACHERS:
 
 #: how sessions get their agents: in turn, or balanced in seeded blocks
 ASSIGNMENTS = ("rotate", "balanced")
-#: the seed key of the balanced assignment's permutations, ``(11, block)`` under the study's seed
-_ASSIGN_KEY = 11
+#: the seed key of the balanced assignment's permutations, ``(SeedKey.ASSIGNMENT, block)`` under the study's seed
+_ASSIGN_KEY = SeedKey.ASSIGNMENT
 
 #: what a participant reads, set per study (``teach --consent FILE`` and the like); empty: the defaults
 TEXT_KEYS = ("consent", "instructions", "thanks", "completion_code", "hide_belief", "practice")

@@ -9,13 +9,13 @@ from html import escape
 
 import numpy as np
 
-from inquire_opt.running.seeds import rng_for
+from inquire_opt.running.seeds import SeedKey, rng_for
 from inquire_opt.teach.views import View
 
 __all__ = ["DEFAULT_CONSENT", "default_instructions", "instruction_example", "EXAMPLE_STREAM", "FAVICON"]
 
-#: the seed-tree key of the instructions' example (the learning run uses 0-8, the agents' assignment 11, the practice 13)
-EXAMPLE_STREAM = 14
+#: the seed-tree key of the instructions' example (every key: :class:`~inquire_opt.running.seeds.SeedKey`)
+EXAMPLE_STREAM = SeedKey.EXAMPLE
 #: trajectories the example is picked from
 EXAMPLE_SAMPLES = 16
 _example_lock = threading.Lock()
