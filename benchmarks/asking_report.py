@@ -194,10 +194,10 @@ def figure_b(data, path: Path) -> None:
     for i, (teacher, title) in enumerate(TEACHERS.items()):
         for j, (domain, by_label) in enumerate(data.items()):
             ax = fig.add_subplot(len(TEACHERS), len(data), i * len(data) + j + 1)
-            for label, title, lw, ls in ((f"{teacher}/inquire", "INQUIRE", 3.0, "-"),
+            for label, agent, lw, ls in ((f"{teacher}/inquire", "INQUIRE", 3.0, "-"),
                                          (f"{teacher}/inquire-answers", "INQUIRE + answer model", 1.4, "--")):
                 if by_label.get(label):
-                    _cost_curve(ax, by_label[label], label, lw=lw, ls=ls, title=title)
+                    _cost_curve(ax, by_label[label], label, lw=lw, ls=ls, title=agent)
             ax.set(xlim=(0, MAX_COST), ylabel="distance to w*")
             ax.set_title(f"{DOMAINS[domain]}\n{title}", fontsize=8)
             if i == len(TEACHERS) - 1:
@@ -237,9 +237,9 @@ def figure_c(data, path: Path) -> None:
     for yi, k in zip(y, keys):
         ax.text(walls[k][0] + walls[k][1], yi, f" {walls[k][2]:.1f} s per {'question' if k[1] == 'fixed' else 'batch'}",
                 va="center", fontsize=6)
-    ax.set(xlabel="seconds per run (20 answers)", title="wall time", xlim=(0, 1.35 * max(a + b for a, b in zip(sel, upd))))
+    ax.set(xlabel="seconds per run (20 answers)", title="wall time", xlim=(0, 1.7 * max(a + b for a, b in zip(sel, upd))))
     ax.invert_yaxis()
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(path)
 

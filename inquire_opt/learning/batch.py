@@ -98,7 +98,7 @@ def log_probabilities_of(agent: InquireAgent, queries: Sequence[Query], omega: n
 
 def correction_rows(r: np.ndarray, rows: Sequence[int]) -> np.ndarray:
     """Rows ``rows`` (L, N, M) of the correction's dense log probabilities
-    (:func:`~inquire_opt.core.response.correction_log_probabilities`, (N, N, M)) without the
+    (``inquire_opt.core.response.correction_log_probabilities``, (N, N, M)) without the
     other N - L: ``log P(c | q, w) = s_qc - logsumexp_c s_qc``, ``s_qc = -log(1 + exp(R_q - R_c))``.
     The dense array costs N^2 M entries (27 s per sample set at N = 1000, M = 100)."""
     d = r[np.asarray(rows, dtype=int)][:, None, :] - r[None, :, :]
