@@ -198,6 +198,7 @@ def test_lds_ipopt_agrees_with_exhaustive_grid_search_one_segment():
         assert r_grid - 1e-9 <= r_opt <= r_grid + 1e-4
 
 
+@pytest.mark.slow  # ~17 s; the one-segment grid check stays in the default run
 def test_lds_ipopt_is_at_least_the_global_grid_optimum_two_segments():
     """Two segments: 8 controls on the grid {-1, -2/3, ..., 1} (7^8 = 5.8M sequences);
     IPOPT's multi-start optimum is never below the exhaustive search's."""

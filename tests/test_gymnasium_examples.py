@@ -16,7 +16,7 @@ from inquire_opt.testing import check_domain
 BUDGET = {"pool_size": 60, "cem_iterations": 3, "cem_population": 24}
 
 
-@pytest.mark.parametrize("name", ["pendulum", "mountain_car", "cartpole",
+@pytest.mark.parametrize("name", ["pendulum", pytest.param("mountain_car", marks=pytest.mark.slow), "cartpole",
                                   pytest.param("lander", marks=pytest.mark.slow)])  # ~20 s: its rollouts cost ~10 ms
 def test_every_example_passes_check_domain(name):
     options = importlib.import_module(f"examples.{name}").OPTIONS

@@ -45,6 +45,7 @@ def _compare(reference, fast, pairs):
     return outcomes, worst
 
 
+@pytest.mark.slow  # ~20 s; test_a_lander_unit_has_the_same_records_with_either_simulator stays in the default run
 def test_fast_rollouts_equal_gymnasiums_bit_for_bit(reference):
     """1200 control sequences (uniform, throttled, thresholds, hovering) from 8 states (incl. the extreme seeds), visited interleaved
     so the per-state worlds are reused out of order and evicted (cache of 3)."""

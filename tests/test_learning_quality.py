@@ -42,7 +42,8 @@ def _distances(domain: str, oracle: str, acquisition: str, agent: str = "inquire
 # optimal oracle 0.120;
 # pizza 0.098 / 0.351 (0.717), optimal 0.101; lander 0.070 / 0.173 (0.467), optimal 0.096
 CASES = [("parameter-estimation", "samples"), ("lds", "samples"), ("lds", "optimal"), ("pizza", "samples"),
-         ("pizza", "optimal"), ("lander", "samples"), ("lander", "optimal")]
+         ("pizza", "optimal"), ("lander", "samples"),
+         pytest.param("lander", "optimal", marks=pytest.mark.slow)]  # ~16 s; lander-samples stays in the default run
 
 
 @pytest.mark.parametrize("domain,oracle", CASES)

@@ -14,7 +14,12 @@ def test_there_are_notebooks():
     assert NOTEBOOKS, "notebooks/ holds no notebook"
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+#: notebooks whose smoke run takes long (solver_choices: ~45 s, it fits every solver): in the slow suite
+SLOW = {"solver_choices.ipynb"}
+
+
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.name in SLOW else p for p in NOTEBOOKS],
+                         ids=[p.name for p in NOTEBOOKS])
 def test_notebook_runs_in_smoke_mode(path, monkeypatch):
     monkeypatch.setenv("INQUIRE_SMOKE", "1")
     monkeypatch.setenv("OPENBLAS_NUM_THREADS", "1")
