@@ -31,12 +31,27 @@ class _Help(argparse.HelpFormatter):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``inquire-opt`` parser: one sub-parser per command."""
     parser = argparse.ArgumentParser(
         prog="inquire-opt",
         description="INQUIRE: active reward learning that chooses the kind of question and the question "
         "by expected information gain (Fitzgerald et al., CoRL 2022).",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    _add_run_parser(sub)
+    _add_reproduce_parser(sub)
+    _add_report_parser(sub)
+    from inquire_opt.cli.robustness import add_parser as add_robustness_parser
+    from inquire_opt.teach.cli import add_parser as add_teach_parser  # needs no web package until it serves
+
+    add_robustness_parser(sub)
+
+    add_teach_parser(sub)
+    return parser
+
+
+def _add_run_parser(sub) -> None:
+    """``inquire-opt run``: one domain condition, its agents, the method's parts and the run folder."""
     run = sub.add_parser(
         "run",
         help="run learning experiments (Algorithm 3) and print the AUC table",
@@ -54,6 +69,31 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"agent to run; repeat for several. Known: {', '.join(agent_names())}. "
         "Default: inquire and every single-type agent the domain supports",
     )
+    _size_arguments(run)
+    _method_arguments(run)
+    _asking_arguments(run)
+    for what in ("domain", "teacher", "solver", "belief"):
+        run.add_argument(
+            f"--{what}-option",
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            dest=f"{what}_options",
+            help=f"an option of the {what} (VALUE read as JSON, else as text); repeat for several. "
+            f"@FILE.json reads every option of the {what} from a JSON object",
+        )
+    _plugin_argument(run)
+    run.add_argument("--seed", type=int, default=0, help="root seed; every draw derives from it")
+    run.add_argument("--static-state", action="store_true", help="ask every query from one state (domains with a state)")
+    run.add_argument("--out", default=None, help="run folder to create (default: runs/DOMAIN-TIMESTAMP); must not hold files")
+    run.add_argument("--resume", metavar="FOLDER", default=None,
+                     help="continue the run in FOLDER (after Ctrl-C or a crash) with its own settings: only the "
+                     "learning runs it has not finished are run, and its records end as an uninterrupted run's")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _size_arguments(run: argparse.ArgumentParser) -> None:
+    """N, M, K, runs, tasks, test states and beta (the paper's defaults)."""
     run.add_argument("-N", "--trajectories", type=int, default=1000, help="N, trajectories sampled per query (>= 2)")
     run.add_argument("-M", "--weights", type=int, default=100, help="M, weight samples in the belief (>= 1)")
     run.add_argument("--queries", type=int, default=20, help="K, queries per run")
@@ -61,6 +101,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--tasks", type=int, default=1, help="tasks (ground-truth weights)")
     run.add_argument("--tests", type=int, default=10, help="test states per task for the performance metric")
     run.add_argument("--beta", type=float, default=20.0, help="rationality beta of the learner's response model")
+
+
+def _method_arguments(run: argparse.ArgumentParser) -> None:
+    """Costs, solver, belief sampler, acquisition, performance metric, estimate, teacher and types."""
     run.add_argument(
         "--costs",
         default="paper",
@@ -115,26 +159,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated interaction types of the INQUIRE agents (default: every type the domain offers); "
         "a plugin type as package.module:Class",
     )
-    _asking_arguments(run)
-    for what in ("domain", "teacher", "solver", "belief"):
-        run.add_argument(
-            f"--{what}-option",
-            action="append",
-            default=[],
-            metavar="KEY=VALUE",
-            dest=f"{what}_options",
-            help=f"an option of the {what} (VALUE read as JSON, else as text); repeat for several. "
-            f"@FILE.json reads every option of the {what} from a JSON object",
-        )
-    _plugin_argument(run)
-    run.add_argument("--seed", type=int, default=0, help="root seed; every draw derives from it")
-    run.add_argument("--static-state", action="store_true", help="ask every query from one state (domains with a state)")
-    run.add_argument("--out", default=None, help="run folder to create (default: runs/DOMAIN-TIMESTAMP); must not hold files")
-    run.add_argument("--resume", metavar="FOLDER", default=None,
-                     help="continue the run in FOLDER (after Ctrl-C or a crash) with its own settings: only the "
-                     "learning runs it has not finished are run, and its records end as an uninterrupted run's")
-    run.add_argument("--quiet", action="store_true", help="no progress bar")
 
+
+def _add_reproduce_parser(sub) -> None:
+    """``inquire-opt reproduce``: the paper's evaluation (or the state-choice study) as a campaign."""
     rep = sub.add_parser(
         "reproduce",
         help="run the paper's whole evaluation (Figs. 1-4) as a parallel, resumable campaign",
@@ -168,6 +196,9 @@ def build_parser() -> argparse.ArgumentParser:
                      "sample set), and every agent compares a demonstration also with its own neighbourhood")
     _plugin_argument(rep)
 
+
+def _add_report_parser(sub) -> None:
+    """``inquire-opt report FOLDER``: tables and figures redrawn from saved records."""
     show = sub.add_parser(
         "report",
         help="redraw the AUC tables and figures of a run or campaign folder from its saved records",
@@ -183,13 +214,6 @@ def build_parser() -> argparse.ArgumentParser:
                       help="comma-separated agents of the curve figures, in this order (default: all, in the paper's order)")
     show.add_argument("--formats", default="png,pdf,svg", help="comma-separated figure formats")
     _plugin_argument(show)
-    from inquire_opt.cli.robustness import add_parser as add_robustness_parser
-    from inquire_opt.teach.cli import add_parser as add_teach_parser  # needs no web package until it serves
-
-    add_robustness_parser(sub)
-
-    add_teach_parser(sub)
-    return parser
 
 
 def _asking_arguments(run: argparse.ArgumentParser) -> None:
