@@ -22,7 +22,7 @@ CONFIG = ROOT / "pyproject.toml"
 #: the packages checked strictly
 STRICT_PACKAGES = ("inquire_opt.core", "inquire_opt.acquisition", "inquire_opt.learning")
 #: modules of those packages not annotated yet (issue 30, item 4): checked by the default rules only
-PENDING = {"inquire_opt.learning.batch", "inquire_opt.learning.asking", "inquire_opt.learning.answers"}
+PENDING: set[str] = set()  # modules of the strict packages not annotated yet (none)
 
 needs_mypy = pytest.mark.skipif(importlib.util.find_spec("mypy") is None,
                                 reason="mypy is not installed (it is in the test extra: pip install -e '.[test]')")

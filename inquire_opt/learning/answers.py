@@ -29,7 +29,10 @@ from __future__ import annotations
 import math
 from typing import Any, Iterable
 
-from inquire_opt.core.types import SKIP, Query
+from numpy.random import Generator
+
+from inquire_opt.core.domain import Domain
+from inquire_opt.core.types import SKIP, Belief, Query
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.agents import AgentSpec, InquireAgent
 
@@ -89,12 +92,12 @@ class AnswerAwareAgent(InquireAgent):
     """INQUIRE that weighs each type's gain by the probability that the teacher answers it
     (:class:`AnswerModel`; see the module docstring)."""
 
-    def __init__(self, domain, interactions, *, answer_prior: float = DEFAULT_PRIOR,
+    def __init__(self, domain: Domain, interactions: Any, *, answer_prior: float = DEFAULT_PRIOR,
                  answer_strength: float = DEFAULT_STRENGTH, **options: Any) -> None:
         super().__init__(domain, interactions, **options)
         self.answers = AnswerModel(self.interactions, prior=answer_prior, strength=answer_strength)
 
-    def reset(self, rng, *, initial=None):
+    def reset(self, rng: Generator, *, initial: Belief | None = None) -> Belief:
         self.answers.reset()
         return super().reset(rng, initial=initial)
 

@@ -64,7 +64,7 @@ class AskingOptions:
                                                options.get("batch_scenarios", DEFAULT_SCENARIOS))
         return cls(stop, batch, method, scenarios)
 
-    def to_mapping(self) -> dict:
+    def to_mapping(self) -> dict[str, Any]:
         """The options that differ from the paper's defaults (``{}`` at the paper's behaviour)."""
         out: dict[str, Any] = {}
         if self.stop:
@@ -76,7 +76,7 @@ class AskingOptions:
         return out
 
 
-def asking_options(options: "Mapping[str, Any] | None") -> dict:
+def asking_options(options: "Mapping[str, Any] | None") -> dict[str, Any]:
     """``options`` checked and canonical: :meth:`AskingOptions.to_mapping` (raises
     :class:`ConfigurationError` naming a bad key or value)."""
     if options is not None and not isinstance(options, Mapping):

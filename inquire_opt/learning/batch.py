@@ -49,7 +49,9 @@ calls it directly: records are the sequential agent's.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from typing import Any, Sequence, cast
+
+from numpy.random import Generator
 
 import numpy as np
 
@@ -85,7 +87,8 @@ def log_probabilities_of(agent: InquireAgent, queries: Sequence[Query], omega: n
     samples = queries[0].samples if queries[0].samples is not None else queries[0].trajectories
     r = agent.betas.rewards(kind.name, reward_matrix(samples.phi, omega, agent.beta))
     if type(kind).query_log_probabilities is not InteractionType.query_log_probabilities:
-        return np.stack([np.asarray(kind.query_log_probabilities(q, r), dtype=float) for q in queries])
+        stacked: np.ndarray = np.stack([np.asarray(kind.query_log_probabilities(q, r), dtype=float) for q in queries])
+        return stacked
     rows = [kind.position(q) for q in queries]
     if isinstance(kind, Correction) and type(kind).log_probabilities is Correction.log_probabilities:
         return correction_rows(r, rows)
@@ -93,7 +96,8 @@ def log_probabilities_of(agent: InquireAgent, queries: Sequence[Query], omega: n
     block = max(1, BLOCK_ENTRIES // max(1, kind.num_queries(n) * n))
     parts = [np.asarray(kind.log_probabilities(r[:, i:i + block]), dtype=float)[rows]
              for i in range(0, r.shape[1], block)]
-    return np.concatenate(parts, axis=2)
+    joined: np.ndarray = np.concatenate(parts, axis=2)
+    return joined
 
 
 def correction_rows(r: np.ndarray, rows: Sequence[int]) -> np.ndarray:
@@ -104,12 +108,14 @@ def correction_rows(r: np.ndarray, rows: Sequence[int]) -> np.ndarray:
     d = r[np.asarray(rows, dtype=int)][:, None, :] - r[None, :, :]
     s = -np.logaddexp(0.0, d)
     top = s.max(axis=1, keepdims=True)
-    return s - (top + np.log(np.exp(s - top).sum(axis=1, keepdims=True)))
+    out: np.ndarray = s - (top + np.log(np.exp(s - top).sum(axis=1, keepdims=True)))
+    return out
 
 
 def query_log_probabilities(agent: InquireAgent, query: Query, omega: np.ndarray) -> np.ndarray:
     """``log P(c | query, w)`` as (C, M) for the M rows of ``omega`` (:func:`log_probabilities_of`)."""
-    return log_probabilities_of(agent, [query], omega)[0]
+    one: np.ndarray = log_probabilities_of(agent, [query], omega)[0]
+    return one
 
 
 def weighted_values(acquisition: str, p: np.ndarray, plogp: np.ndarray, pi: np.ndarray) -> np.ndarray:
@@ -120,9 +126,9 @@ def weighted_values(acquisition: str, p: np.ndarray, plogp: np.ndarray, pi: np.n
     ``Pbar = p pi``.  With ``pi`` uniform these are the kernels' values (Eq. 9 over M)."""
     bar = p @ pi
     if acquisition == "information-gain":
-        return plogp @ pi - xlogx(bar).sum(axis=1)
+        return cast(np.ndarray, plogp @ pi - xlogx(bar).sum(axis=1))
     if acquisition == "volume-removal":
-        return 1.0 - np.square(bar).sum(axis=1)
+        return cast(np.ndarray, 1.0 - np.square(bar).sum(axis=1))
     raise ConfigurationError(f"no weighted values for the acquisition {acquisition!r}; known: "
                              f"{', '.join(WEIGHTED_ACQUISITIONS)}")
 
@@ -141,18 +147,25 @@ def fantasy_indices(m: int, log_probabilities: Sequence[np.ndarray], rng: np.ran
     w = np.exp(log_w - log_w.max())
     cumulative = np.cumsum(w / w.sum())
     positions = (rng.random() + np.arange(m)) / m
-    return np.minimum(np.searchsorted(cumulative, positions), m - 1)
+    rows: np.ndarray = np.minimum(np.searchsorted(cumulative, positions), m - 1)
+    return rows
 
 
 def fantasy_samples(omega: np.ndarray, log_probabilities: Sequence[np.ndarray], rng: np.random.Generator) -> np.ndarray:
     """One fantasised posterior as samples: the rows :func:`fantasy_indices` draws of ``omega`` (M, d)."""
-    return omega[fantasy_indices(omega.shape[0], log_probabilities, rng)]
+    return cast(np.ndarray, omega[fantasy_indices(omega.shape[0], log_probabilities, rng)])
 
 
-def _pool(agent: InquireAgent, offered, rng, omegas: list) -> list[list]:
+#: the offered ``(state, samples)`` pairs a batch is chosen from
+Offered = Sequence[tuple[Any, TrajectorySet]]
+#: a pool entry ``[type, set index, values, scores]``
+Entry = list[Any]
+
+
+def _pool(agent: InquireAgent, offered: Offered, rng: Generator, omegas: list[np.ndarray | None]) -> list[Entry]:
     """Entries ``[type, set index, values, scores]``: each offered set's types' values averaged
     over ``omegas`` (None: the belief's samples), and their scores."""
-    sums: dict[tuple[int, str], list] = {}
+    sums: dict[tuple[int, str], Entry] = {}
     for omega in omegas:
         for j, (state, samples) in enumerate(offered):
             for t, v in agent.type_values(state, samples, rng, omega, exact=True):  # ranked beyond the best
@@ -165,14 +178,15 @@ def _pool(agent: InquireAgent, offered, rng, omegas: list) -> list[list]:
     return pool
 
 
-def _same_state(a, b) -> bool:
-    return a is b or same_array(a, b)
+def _same_state(a: Any, b: Any) -> bool:
+    return a is b or bool(same_array(a, b))
 
 
-def _pick(agent: InquireAgent, offered, pool: list[list], taken: list[tuple[str, int, int]]):
+def _pick(agent: InquireAgent, offered: Offered, pool: list[Entry],
+          taken: list[tuple[str, int, int]]) -> tuple[InteractionType, int, int, float, float] | None:
     """The best entry of ``pool`` not in ``taken`` (ties: the earlier entry, the earlier query)."""
     several = len(agent.candidate_types()) > 1
-    best = None
+    best: tuple[InteractionType, int, int, float, float] | None = None
     for t, j, v, s in pool:
         s = s.copy()
         for name, tj, k in taken:
@@ -191,7 +205,7 @@ class _Short:
     the type's query order, log choice probabilities (L, C, M) under the belief's samples,
     the probabilities and ``sum_c P log P`` per sample (L, M)."""
 
-    def __init__(self, agent: InquireAgent, offered, entry: list, size: int, omega: np.ndarray) -> None:
+    def __init__(self, agent: InquireAgent, offered: Offered, entry: Entry, size: int, omega: np.ndarray) -> None:
         t, j, _, s = entry
         order = np.argsort(-s, kind="stable")
         self.t, self.j, self.n = t, j, len(s)
@@ -201,7 +215,7 @@ class _Short:
         self.p = np.exp(self.log_p)
         self.plogp = np.einsum("lcm,lcm->lm", self.p, np.where(self.p > 0, self.log_p, 0.0))
 
-    def entry(self, agent: InquireAgent, pis: list[np.ndarray]) -> list:
+    def entry(self, agent: InquireAgent, pis: list[np.ndarray]) -> Entry:
         """A pool entry ``[type, set, values, scores]`` of the whole query set: the shortlist's
         values averaged over the weightings ``pis``, every other query at -inf."""
         v = np.mean([weighted_values(agent.acquisition.name, self.p, self.plogp, pi) for pi in pis], axis=0)
@@ -242,9 +256,9 @@ def select_batch(agent: InquireAgent, offered: Sequence[tuple[Any, TrajectorySet
         shorts = {(e[0].name, e[1]): _Short(agent, offered, e, int(shortlist), omega) for e in pool}
     for b in range(size):
         if method == "conditional" and b > 0:
-            t, j, k = taken[-1]
+            last, j, k = taken[-1]
             if shorts is not None:  # the chosen query is in its shortlist (it was the best there)
-                short = shorts[(t, j)]
+                short = shorts[(last, j)]
                 log_ps.append(short.log_p[int(np.flatnonzero(short.ks == k)[0])])
                 pis = [np.bincount(fantasy_indices(m, log_ps, rng), minlength=m) / m for _ in range(scenarios)]
                 pool = [short.entry(agent, pis) for short in shorts.values()]
@@ -256,7 +270,7 @@ def select_batch(agent: InquireAgent, offered: Sequence[tuple[Any, TrajectorySet
             raise ConfigurationError(f"{agent.name}: a batch of {size} needs {size} distinct queries; the "
                                      f"{len(offered)} offered sample set(s) hold only {b} it may ask")
         t, j, k, score, value = best
-        values = {}
+        values: dict[str, float] = {}
         for et, _, ev, _ in pool:
             values[et.name] = max(values.get(et.name, -math.inf), float(ev.max()))
         taken.append((t.name, j, k))
