@@ -48,6 +48,22 @@ def check_domain(
     cem_population=8`` (the sizes of ``fast_campaign``).
     """
     rules = _Rules("check_domain", domain_or_name)
+    domain, d = _check_identity(rules, domain_or_name, options)
+    w = _check_states_and_weights(rules, domain, d, n, seed)
+    g = _rng(seed + 1)
+    states = [domain.random_state(g) for _ in range(max(1, n_states))]
+    samples = _check_sampling(rules, domain, states[0], n, d, seed)
+    if optimiser:
+        _check_optima(rules, domain, states, samples, w, seed, optimum_tolerance)
+    else:
+        rules.skip("optimal and least optimal trajectories", "optimiser=False")
+    _check_distance(rules, domain, samples, n)
+    _check_refusals(rules, domain, states[0], d, seed)
+    return rules.done()
+
+
+def _check_identity(rules: _Rules, domain_or_name: Any, options: dict) -> tuple[Domain, int]:
+    """The domain is built; its dimension and interaction types."""
     with rules.rule("the domain can be built"):
         domain = make_domain(domain_or_name, **options)
         _require(isinstance(domain, Domain), f"{domain!r} is not a Domain")
@@ -59,6 +75,12 @@ def check_domain(
         offered = tuple(domain.interactions)
         unknown = [name for name in offered if name not in INTERACTIONS]
         _require(not unknown, f"{unknown} are not in INTERACTIONS ({', '.join(INTERACTIONS)})")
+    return domain, d
+
+
+def _check_states_and_weights(rules: _Rules, domain: Domain, d: int, n: int, seed: int) -> np.ndarray:
+    """Random states and weights, deterministic under a seed; a stateless domain takes None.
+    Returns the random weights (the optimiser rules use them)."""
     with rules.rule("random_state is deterministic under a seed"):
         a, b = domain.random_state(_rng(seed)), domain.random_state(_rng(seed))
         _require(_same(a, b), f"two states from default_rng({seed}) differ: {a!r} vs {b!r}")
@@ -76,10 +98,11 @@ def check_domain(
     with rules.rule("random_weights is deterministic under a seed"):
         w2 = np.asarray(domain.random_weights(_rng(seed)), dtype=float)
         _require(np.array_equal(w, w2), f"{w} vs {w2}")
+    return w
 
-    g = _rng(seed + 1)
-    states = [domain.random_state(g) for _ in range(max(1, n_states))]
-    state = states[0]
+
+def _check_sampling(rules: _Rules, domain: Domain, state: Any, n: int, d: int, seed: int) -> TrajectorySet:
+    """``sample_trajectories``: its shape, finite and varying features, determinism; returns the samples."""
     with rules.rule("sample_trajectories returns a TrajectorySet of n rows with finite phi of dimension d"):
         samples = domain.sample_trajectories(state, n, _rng(seed))
         _require(isinstance(samples, TrajectorySet), f"got {type(samples).__name__}")
@@ -95,31 +118,36 @@ def check_domain(
     with rules.rule("sample_trajectories changes with the seed"):
         other = domain.sample_trajectories(state, n, _rng(seed + 1000))
         _require(not np.array_equal(samples.phi, other.phi), f"default_rng({seed}) and ({seed + 1000}) gave equal samples")
+    return samples
 
-    if optimiser:
-        for k, s in enumerate(states):
-            t = samples if k == 0 else domain.sample_trajectories(s, n, _rng(seed + k))
-            for w_test in (w, _unit(_rng(seed + 7 + k), 1, d)[0]):
-                r = t.phi @ w_test
-                scale = optimum_tolerance * max(1.0, float(np.max(np.abs(r))))
-                with rules.rule("optimal_trajectory scores at least the best sample"):
-                    best = domain.optimal_trajectory(s, w_test, _rng(seed))
-                    _require(isinstance(best, Trajectory) and best.phi.shape == (d,), f"got {best!r}")
-                    _require(best.reward(w_test) >= r.max() - scale,
-                             f"state {s!r}, w {np.round(w_test, 4)}: optimal reward {best.reward(w_test):.6g} "
-                             f"< best of {n} samples {r.max():.6g}")
-                with rules.rule("least_optimal_trajectory scores at most the worst sample"):
-                    worst = domain.least_optimal_trajectory(s, w_test, _rng(seed))
-                    _require(isinstance(worst, Trajectory) and worst.phi.shape == (d,), f"got {worst!r}")
-                    _require(worst.reward(w_test) <= r.min() + scale,
-                             f"state {s!r}, w {np.round(w_test, 4)}: least optimal reward {worst.reward(w_test):.6g} "
-                             f"> worst of {n} samples {r.min():.6g}")
-        with rules.rule("optimal_trajectory is deterministic under a seed"):
-            a, b = domain.optimal_trajectory(state, w, _rng(seed)), domain.optimal_trajectory(state, w, _rng(seed))
-            _require(np.array_equal(a.phi, b.phi), f"{a.phi} vs {b.phi}")
-    else:
-        rules.skip("optimal and least optimal trajectories", "optimiser=False")
 
+def _check_optima(rules: _Rules, domain: Domain, states: list, samples: TrajectorySet, w: np.ndarray, seed: int,
+                  optimum_tolerance: float) -> None:
+    """On every state and two weight vectors, the optimiser's best and worst bound the samples'."""
+    n, d = samples.phi.shape
+    for k, s in enumerate(states):
+        t = samples if k == 0 else domain.sample_trajectories(s, n, _rng(seed + k))
+        for w_test in (w, _unit(_rng(seed + 7 + k), 1, d)[0]):
+            r = t.phi @ w_test
+            scale = optimum_tolerance * max(1.0, float(np.max(np.abs(r))))
+            with rules.rule("optimal_trajectory scores at least the best sample"):
+                best = domain.optimal_trajectory(s, w_test, _rng(seed))
+                _require(isinstance(best, Trajectory) and best.phi.shape == (d,), f"got {best!r}")
+                _require(best.reward(w_test) >= r.max() - scale,
+                         f"state {s!r}, w {np.round(w_test, 4)}: optimal reward {best.reward(w_test):.6g} "
+                         f"< best of {n} samples {r.max():.6g}")
+            with rules.rule("least_optimal_trajectory scores at most the worst sample"):
+                worst = domain.least_optimal_trajectory(s, w_test, _rng(seed))
+                _require(isinstance(worst, Trajectory) and worst.phi.shape == (d,), f"got {worst!r}")
+                _require(worst.reward(w_test) <= r.min() + scale,
+                         f"state {s!r}, w {np.round(w_test, 4)}: least optimal reward {worst.reward(w_test):.6g} "
+                         f"> worst of {n} samples {r.min():.6g}")
+    with rules.rule("optimal_trajectory is deterministic under a seed"):
+        a, b = domain.optimal_trajectory(states[0], w, _rng(seed)), domain.optimal_trajectory(states[0], w, _rng(seed))
+        _require(np.array_equal(a.phi, b.phi), f"{a.phi} vs {b.phi}")
+
+
+def _check_distance(rules: _Rules, domain: Domain, samples: TrajectorySet, n: int) -> None:
     with rules.rule("distance returns (n,) finite non-negative values"):
         dist = np.asarray(domain.distance(samples, samples[0]), dtype=float)
         _require(dist.shape == (n,), f"shape {dist.shape}, expected ({n},)")
@@ -127,6 +155,10 @@ def check_domain(
     with rules.rule("distance of a trajectory to itself is 0"):
         self_dist = np.array([domain.distance(samples.take([i]), samples[i])[0] for i in range(n)])
         _require(np.all(np.abs(self_dist) <= 1e-9), f"distances to self {self_dist}")
+
+
+def _check_refusals(rules: _Rules, domain: Domain, state: Any, d: int, seed: int) -> None:
+    """Weights of the wrong shape are refused with a ConfigurationError."""
     with rules.rule("check_weights refuses a wrong shape"):
         for bad in (np.ones(d + 1), np.ones((1, d))):
             try:
@@ -141,4 +173,3 @@ def check_domain(
             pass
         else:
             raise _Broken(f"optimal_trajectory accepted weights of shape ({d + 1},)")
-    return rules.done()
