@@ -71,29 +71,9 @@ def check_interaction(
     with rules.rule("num_queries(n) is a positive integer"):
         n_q = kind.num_queries(n)
         _require(isinstance(n_q, (int, np.integer)) and n_q >= 1, f"num_queries({n}) = {n_q!r}")
+    tolerances = (rtol, atol, prob_tol)
     for label, r in (("", reward_matrix(samples.phi, omega, beta)), (" at large rewards", reward_matrix(big_phi, omega, 20.0))):
-        with rules.rule("log_probabilities has shape (Q, C, M) with Q = num_queries(n)" + label):
-            log_p = np.asarray(kind.log_probabilities(r), dtype=float)
-            _require(log_p.ndim == 3 and log_p.shape[0] == n_q and log_p.shape[2] == m and log_p.shape[1] >= 1,
-                     f"shape {log_p.shape}, expected ({n_q}, C, {m})")
-        with rules.rule("log_probabilities are finite" + label):
-            _require(np.all(np.isfinite(log_p)), f"{np.sum(~np.isfinite(log_p))} non-finite entries")
-        with rules.rule("each (q, w) is a distribution over the choices" + label):
-            top = log_p.max(axis=1)
-            lse = top + np.log(np.exp(log_p - top[:, None, :]).sum(axis=1))
-            worst = float(np.max(np.abs(lse)))
-            _require(worst <= prob_tol, f"logsumexp over C is {worst:.3g} away from 0")
-        with rules.rule("gains match the enumeration of Eq. 9 from the dense probabilities" + label):
-            fast = np.asarray(gains(kind, r, GainWorkspace()), dtype=float)
-            slow = enumerated_gain(np.exp(log_p))
-            _require(fast.shape == slow.shape, f"gains have shape {fast.shape}, expected {slow.shape}")
-            bad = ~np.isclose(fast, slow, rtol=rtol, atol=atol)
-            _require(not bad.any(), f"{bad.sum()} of {len(slow)} gains differ, first at query {np.argmax(bad)}: "
-                                    f"{fast[np.argmax(bad)]!r} vs enumeration {slow[np.argmax(bad)]!r}")
-        with rules.rule("0 <= gain <= min(log M, log C)" + label):
-            bound = min(math.log(m), math.log(log_p.shape[1]))
-            _require(np.all(fast >= -1e-12) and np.all(fast <= bound + 1e-9),
-                     f"gains in [{fast.min():.6g}, {fast.max():.6g}], bound {bound:.6g}")
+        _check_probabilities(rules, kind, r, n_q, m, label, tolerances)
     if kind.name in PAPER_KINDS:
         with rules.rule("log_probabilities follow the paper's model (Eq. 3-8)"):
             r = reward_matrix(samples.phi, omega, beta)
@@ -101,6 +81,44 @@ def check_interaction(
             got = np.exp(kind.log_probabilities(r))
             _require(got.shape == want.shape and np.allclose(got, want, rtol=rtol, atol=atol),
                      f"largest difference {np.max(np.abs(got - want)) if got.shape == want.shape else got.shape}")
+    queries = _check_queries(rules, kind, samples, n_q)
+    _check_implication(rules, kind, dom, queries, answer, g, n)
+    if hooks:
+        _check_hooks(rules, kind, dom, samples, queries, g, n)
+    return rules.done()
+
+
+def _check_probabilities(rules: _Rules, kind: InteractionType, r: np.ndarray, n_q: int, m: int, label: str,
+                         tolerances: tuple[float, float, float]) -> None:
+    """On one reward matrix: the shape, finiteness and normalisation of ``log_probabilities``, and the
+    gains against the enumeration of Eq. 9 and their bounds."""
+    rtol, atol, prob_tol = tolerances
+    with rules.rule("log_probabilities has shape (Q, C, M) with Q = num_queries(n)" + label):
+        log_p = np.asarray(kind.log_probabilities(r), dtype=float)
+        _require(log_p.ndim == 3 and log_p.shape[0] == n_q and log_p.shape[2] == m and log_p.shape[1] >= 1,
+                 f"shape {log_p.shape}, expected ({n_q}, C, {m})")
+    with rules.rule("log_probabilities are finite" + label):
+        _require(np.all(np.isfinite(log_p)), f"{np.sum(~np.isfinite(log_p))} non-finite entries")
+    with rules.rule("each (q, w) is a distribution over the choices" + label):
+        top = log_p.max(axis=1)
+        lse = top + np.log(np.exp(log_p - top[:, None, :]).sum(axis=1))
+        worst = float(np.max(np.abs(lse)))
+        _require(worst <= prob_tol, f"logsumexp over C is {worst:.3g} away from 0")
+    with rules.rule("gains match the enumeration of Eq. 9 from the dense probabilities" + label):
+        fast = np.asarray(gains(kind, r, GainWorkspace()), dtype=float)
+        slow = enumerated_gain(np.exp(log_p))
+        _require(fast.shape == slow.shape, f"gains have shape {fast.shape}, expected {slow.shape}")
+        bad = ~np.isclose(fast, slow, rtol=rtol, atol=atol)
+        _require(not bad.any(), f"{bad.sum()} of {len(slow)} gains differ, first at query {np.argmax(bad)}: "
+                                f"{fast[np.argmax(bad)]!r} vs enumeration {slow[np.argmax(bad)]!r}")
+    with rules.rule("0 <= gain <= min(log M, log C)" + label):
+        bound = min(math.log(m), math.log(log_p.shape[1]))
+        _require(np.all(fast >= -1e-12) and np.all(fast <= bound + 1e-9),
+                 f"gains in [{fast.min():.6g}, {fast.max():.6g}], bound {bound:.6g}")
+
+
+def _check_queries(rules: _Rules, kind: InteractionType, samples, n_q: int) -> list[Query]:
+    """``make_query`` for every index: a valid query of this type showing trajectories of the samples."""
     rows = {tuple(row) for row in samples.phi.tolist()}
     queries = []
     with rules.rule("make_query gives a valid query from the samples for every index"):
@@ -112,6 +130,12 @@ def check_interaction(
             shown = [tuple(row) for row in q.trajectories.phi.tolist()]
             _require(all(s in rows for s in shown), f"make_query({index}) shows trajectories not in the samples")
             queries.append(q)
+    return queries
+
+
+def _check_implication(rules: _Rules, kind: InteractionType, dom, queries: list[Query], answer, g, n: int) -> None:
+    """An answer (``answer``, else the oracle's when it can answer the type) implies c+ and c- of dimension d."""
+    d = dom.dim
     if answer is None:
         oracle = OracleTeacher(dom, dom.random_weights(g), n_trajectories=max(n, 20))
         if oracle.can_answer(kind.name):
@@ -119,18 +143,15 @@ def check_interaction(
     if answer is None:
         rules.skip("the implication of an answer gives c+ and c- of dimension d",
                    f"no answer: pass answer=... or OracleTeacher.register_answer({kind.name!r}, ...)")
-    else:
-        with rules.rule("the implication of an answer gives c+ and c- of dimension d"):
-            for q in {id(x): x for x in (queries[0], queries[len(queries) // 2], queries[-1])}.values():
-                reply = answer(q, g)
-                made = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g))
-                for name, c in ((name, c) for fb in _items(made) for name, c in zip(("c+", "c-"), kind.implication(fb))):
-                    c = np.asarray(c, dtype=float)
-                    _require(c.ndim == 2 and c.shape[0] >= 1 and c.shape[1] == d,
-                             f"{name} of the answer {reply!r} to query {q.index!r} has shape {c.shape}, expected (k, {d})")
-    if hooks:
-        _check_hooks(rules, kind, dom, samples, queries, g, n)
-    return rules.done()
+        return
+    with rules.rule("the implication of an answer gives c+ and c- of dimension d"):
+        for q in {id(x): x for x in (queries[0], queries[len(queries) // 2], queries[-1])}.values():
+            reply = answer(q, g)
+            made = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g))
+            for name, c in ((name, c) for fb in _items(made) for name, c in zip(("c+", "c-"), kind.implication(fb))):
+                c = np.asarray(c, dtype=float)
+                _require(c.ndim == 2 and c.shape[0] >= 1 and c.shape[1] == d,
+                         f"{name} of the answer {reply!r} to query {q.index!r} has shape {c.shape}, expected (k, {d})")
 
 
 def _check_hooks(rules: _Rules, kind: InteractionType, dom, samples, queries, g, n: int) -> None:

@@ -54,6 +54,21 @@ def check_solver(
     with rules.rule("the solver can be built"):
         solver = make_solver(solver_or_name, **options)
         _require(isinstance(solver, WeightSolver), f"{solver!r} is not a WeightSolver")
+    _check_unknown_option(rules, solver)
+    checks = _Fits(rules, solver, _rng(seed), angle_tolerance, ll_tolerance)
+    checks.empty_feedback()
+    circle, sets, starts, result = checks.circle()
+    checks.closed_form()
+    checks.log_weights(sets, starts)
+    with rules.rule("a fit is deterministic"):
+        again = checks.fit(circle, starts)
+        gap = float(np.max(np.abs(again.w - result.w)))
+        _require(gap <= determinism_tolerance, f"two fits from the same starts differ by up to {gap:.3g}")
+    checks.set_valued(sets, starts)
+    return rules.done()
+
+
+def _check_unknown_option(rules: _Rules, solver: WeightSolver) -> None:
     with rules.rule("an unknown option is refused with an error naming it"):
         try:
             type(solver)(inquire_checker_no_such_option=1)
@@ -62,8 +77,19 @@ def check_solver(
         else:
             raise _Broken("an unknown option was accepted")
 
-    def fit(fs, starts) -> SolverResult:
-        result = solver.fit(fs, starts)
+
+class _Fits:
+    """The rules that fit the solver to problems drawn, in a fixed order, from one generator ``g``."""
+
+    def __init__(self, rules: _Rules, solver: WeightSolver, g: np.random.Generator, angle_tolerance: float,
+                 ll_tolerance: float) -> None:
+        self.rules, self.solver, self.g = rules, solver, g
+        self.angle_tolerance, self.ll_tolerance = angle_tolerance, ll_tolerance
+
+    def fit(self, fs, starts) -> SolverResult:
+        """``solver.fit``, its result checked for type, statuses and shapes."""
+        rules = self.rules
+        result = self.solver.fit(fs, starts)
         _require(isinstance(result, SolverResult), f"fit returned {type(result).__name__}")
         statuses = (result.status, *result.start_statuses)
         with rules.rule("statuses come from the shared SolverStatus set"):
@@ -79,65 +105,76 @@ def check_solver(
                      f"log_likelihood {np.shape(result.log_likelihood)}, iterations {np.shape(result.iterations)}")
         return result
 
-    g = _rng(seed)
-    with rules.rule("empty feedback gives an OPTIMAL result returning the starts"):
-        starts = _unit(g, 2, 3)
-        result = fit(FeedbackSet.from_sets([], 20.0), starts)
-        _require(result.status is SolverStatus.OPTIMAL, f"status {result.status!r}")
-        _require(np.allclose(result.w, starts), "w differs from the starts")
+    def empty_feedback(self) -> None:
+        with self.rules.rule("empty feedback gives an OPTIMAL result returning the starts"):
+            starts = _unit(self.g, 2, 3)
+            result = self.fit(FeedbackSet.from_sets([], 20.0), starts)
+            _require(result.status is SolverStatus.OPTIMAL, f"status {result.status!r}")
+            _require(np.allclose(result.w, starts), "w differs from the starts")
 
-    w_true = _unit(g, 1, 2)[0]
-    sets = []
-    for _ in range(6):
-        a, b = g.standard_normal((2, 2))
-        sets.append((a[None], b[None]) if a @ w_true >= b @ w_true else (b[None], a[None]))
-    circle = FeedbackSet.from_sets(sets, 3.0)
-    starts = _unit(g, 4, 2)
-    with rules.rule("the optimum of a consistent 2-D problem is reached (exhaustive grid)"):
-        w_grid, ll_grid = _circle_grid(circle)
-        result = fit(circle, starts)
-        _require(result.status.ok, f"status {result.status.value}: {result.message}")
-        best = result.best
-        _require(float(circle.log_likelihood(best[None])[0]) >= ll_grid - ll_tolerance,
-                 f"log-likelihood {circle.log_likelihood(best[None])[0]:.9g} < grid optimum {ll_grid:.9g}")
-        _require(_angle_deg(best, w_grid) <= angle_tolerance, f"{_angle_deg(best, w_grid):.4g} degrees from the grid optimum")
-    with rules.rule("the closed-form optimum of a 3-D problem is reached"):
-        u = _unit(g, 1, 3)[0]
-        sets3 = []
-        for _ in range(5):
-            base = g.standard_normal(3)
-            sets3.append((base[None], (base - g.uniform(0.2, 1.0) * u)[None]))
-        result3 = fit(FeedbackSet.from_sets(sets3, 5.0), _unit(g, 3, 3))
-        _require(result3.status.ok, f"status {result3.status.value}: {result3.message}")
-        _require(_angle_deg(result3.best, u) <= angle_tolerance, f"{_angle_deg(result3.best, u):.4g} degrees from u")
-    with rules.rule("log-weighted rows are fitted like repeated rows (weight log 2 = the row twice)"):
-        extra = [(g.standard_normal((1, 2)), g.standard_normal((3, 2))) for _ in range(2)]
-        weighted = FeedbackSet.from_sets(sets + [(p, m, (np.zeros(1), np.array([np.log(2.0), 0.0, 0.0])))
-                                                 for p, m in extra], 3.0)
-        repeated = FeedbackSet.from_sets(sets + [(p, np.vstack([m[:1], m])) for p, m in extra], 3.0)
-        _require(np.allclose(weighted.log_likelihood(starts), repeated.log_likelihood(starts)),
-                 "FeedbackSet log-weights disagree with repeated rows")
-        got, want = fit(weighted, starts), fit(repeated, starts)
-        _require(got.status.ok and want.status.ok, f"statuses {got.status.value}, {want.status.value}")
-        _require(_angle_deg(got.best, want.best) <= angle_tolerance,
-                 f"{_angle_deg(got.best, want.best):.4g} degrees between the weighted and the repeated fit")
-    with rules.rule("a fit is deterministic"):
-        again = fit(circle, starts)
-        gap = float(np.max(np.abs(again.w - result.w)))
-        _require(gap <= determinism_tolerance, f"two fits from the same starts differ by up to {gap:.3g}")
-    with rules.rule("feedback with |c+| > 1 is fitted or refused with a SolverError"):
-        set_valued = FeedbackSet.from_sets(sets + [(g.standard_normal((4, 2)), g.standard_normal((1, 2)))], 3.0)
-        if not solver.handles_set_valued:
-            try:
-                solver.fit(set_valued, starts)
-            except SolverError:
-                pass
+    def circle(self) -> tuple[FeedbackSet, list, np.ndarray, SolverResult]:
+        """A consistent 2-D problem against its exhaustive-grid optimum: (problem, its sets, starts, fit)."""
+        g = self.g
+        w_true = _unit(g, 1, 2)[0]
+        sets = []
+        for _ in range(6):
+            a, b = g.standard_normal((2, 2))
+            sets.append((a[None], b[None]) if a @ w_true >= b @ w_true else (b[None], a[None]))
+        circle = FeedbackSet.from_sets(sets, 3.0)
+        starts = _unit(g, 4, 2)
+        with self.rules.rule("the optimum of a consistent 2-D problem is reached (exhaustive grid)"):
+            w_grid, ll_grid = _circle_grid(circle)
+            result = self.fit(circle, starts)
+            _require(result.status.ok, f"status {result.status.value}: {result.message}")
+            best = result.best
+            _require(float(circle.log_likelihood(best[None])[0]) >= ll_grid - self.ll_tolerance,
+                     f"log-likelihood {circle.log_likelihood(best[None])[0]:.9g} < grid optimum {ll_grid:.9g}")
+            _require(_angle_deg(best, w_grid) <= self.angle_tolerance,
+                     f"{_angle_deg(best, w_grid):.4g} degrees from the grid optimum")
+        return circle, sets, starts, result
+
+    def closed_form(self) -> None:
+        g = self.g
+        with self.rules.rule("the closed-form optimum of a 3-D problem is reached"):
+            u = _unit(g, 1, 3)[0]
+            sets3 = []
+            for _ in range(5):
+                base = g.standard_normal(3)
+                sets3.append((base[None], (base - g.uniform(0.2, 1.0) * u)[None]))
+            result3 = self.fit(FeedbackSet.from_sets(sets3, 5.0), _unit(g, 3, 3))
+            _require(result3.status.ok, f"status {result3.status.value}: {result3.message}")
+            _require(_angle_deg(result3.best, u) <= self.angle_tolerance,
+                     f"{_angle_deg(result3.best, u):.4g} degrees from u")
+
+    def log_weights(self, sets: list, starts: np.ndarray) -> None:
+        g = self.g
+        with self.rules.rule("log-weighted rows are fitted like repeated rows (weight log 2 = the row twice)"):
+            extra = [(g.standard_normal((1, 2)), g.standard_normal((3, 2))) for _ in range(2)]
+            weighted = FeedbackSet.from_sets(sets + [(p, m, (np.zeros(1), np.array([np.log(2.0), 0.0, 0.0])))
+                                                     for p, m in extra], 3.0)
+            repeated = FeedbackSet.from_sets(sets + [(p, np.vstack([m[:1], m])) for p, m in extra], 3.0)
+            _require(np.allclose(weighted.log_likelihood(starts), repeated.log_likelihood(starts)),
+                     "FeedbackSet log-weights disagree with repeated rows")
+            got, want = self.fit(weighted, starts), self.fit(repeated, starts)
+            _require(got.status.ok and want.status.ok, f"statuses {got.status.value}, {want.status.value}")
+            _require(_angle_deg(got.best, want.best) <= self.angle_tolerance,
+                     f"{_angle_deg(got.best, want.best):.4g} degrees between the weighted and the repeated fit")
+
+    def set_valued(self, sets: list, starts: np.ndarray) -> None:
+        with self.rules.rule("feedback with |c+| > 1 is fitted or refused with a SolverError"):
+            set_valued = FeedbackSet.from_sets(sets + [(self.g.standard_normal((4, 2)), self.g.standard_normal((1, 2)))],
+                                               3.0)
+            if not self.solver.handles_set_valued:
+                try:
+                    self.solver.fit(set_valued, starts)
+                except SolverError:
+                    pass
+                else:
+                    raise _Broken("handles_set_valued is False but the fit did not raise a SolverError")
             else:
-                raise _Broken("handles_set_valued is False but the fit did not raise a SolverError")
-        else:
-            result = fit(set_valued, starts)
-            if result.status is SolverStatus.OPTIMAL:
-                _, ll_sv = _circle_grid(set_valued)
-                got = float(set_valued.log_likelihood(result.best[None])[0])
-                _require(got >= ll_sv - max(ll_tolerance, 1e-6), f"OPTIMAL but {got:.9g} < grid optimum {ll_sv:.9g}")
-    return rules.done()
+                result = self.fit(set_valued, starts)
+                if result.status is SolverStatus.OPTIMAL:
+                    _, ll_sv = _circle_grid(set_valued)
+                    got = float(set_valued.log_likelihood(result.best[None])[0])
+                    _require(got >= ll_sv - max(self.ll_tolerance, 1e-6),
+                             f"OPTIMAL but {got:.9g} < grid optimum {ll_sv:.9g}")

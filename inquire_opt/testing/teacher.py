@@ -58,44 +58,54 @@ def check_teacher(
         if not teacher.can_answer(name):
             rules.skip(f"answers to {name} queries", "the teacher cannot answer them")
             continue
-        kind = get_interaction(name)
-        n_q = kind.num_queries(n)
-        queries = [kind.make_query(i, samples) for i in sorted({0, n_q // 2, n_q - 1})]
-        with rules.rule(f"answers to {name} queries are accepted by the type"):
-            for q in queries:
-                reply = teacher.answer(q, _rng(seed))
-                if reply is SKIP:  # a teacher may decline
-                    continue
-                try:
-                    made = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, _rng(seed)))
-                except Exception as exc:  # noqa: BLE001
-                    raise _Broken(f"the answer {reply!r} to query {q.index!r} was refused: {exc}") from exc
-                for fb in made if isinstance(made, (list, tuple)) else [made]:
-                    _require(fb.c_plus.shape[1] == dom.dim and fb.c_minus.shape[1] == dom.dim,
-                             f"c+ {fb.c_plus.shape} and c- {fb.c_minus.shape} for d = {dom.dim}")
-        with rules.rule(f"answers to {name} queries leave the query unchanged"):
-            for q in [kind.make_query(i, samples) for i in sorted({0, n_q // 2, n_q - 1})]:  # fresh: never answered
-                before = query_fingerprint(q)
-                teacher.answer(q, _rng(seed))
-                _require(query_fingerprint(q) == before, f"answering query {q.index!r} changed the query "
-                                                          "(its index, state or shown trajectories)")
-        with rules.rule(f"answers to {name} queries are deterministic under a seed"):
-            for q in queries:
-                a, b = teacher.answer(q, _rng(seed)), teacher.answer(q, _rng(seed))
-                _require(_same(a, b), f"two answers to query {q.index!r} from the same seed differ: {a!r} vs {b!r}")
+        _check_answers(rules, teacher, dom, get_interaction(name), samples, n, seed)
     if easy_pairs is None and isinstance(teacher, OracleTeacher):
         easy_pairs = 5
     if easy_pairs and "preference" in names and teacher.can_answer("preference"):
-        with rules.rule("preference answers beat chance on easy pairs"):
-            pref, right, total = get_interaction("preference"), 0, 0
-            for k in range(easy_pairs):
-                t = dom.sample_trajectories(dom.random_state(g), n, g)
-                order = np.argsort(t.phi @ teacher.domain.check_weights(w_star))
-                for pair in ([order[-1], order[0]], [order[0], order[-1]]):
-                    shown = t.take(pair)
-                    q = pref.make_query(0, shown)
-                    choice = teacher.answer(q, _rng(seed + k))
-                    right += int(int(choice) == (0 if pair[0] == order[-1] else 1))
-                    total += 1
-            _require(right >= total / 2, f"right on {right} of {total} best-versus-worst pairs")
+        _check_easy_pairs(rules, teacher, dom, w_star, easy_pairs, g, n, seed)
     return rules.done()
+
+
+def _check_answers(rules: _Rules, teacher: Teacher, dom, kind, samples, n: int, seed: int) -> None:
+    """The teacher's answers to queries of one type: accepted, leaving the query as it was, deterministic."""
+    name = kind.name
+    n_q = kind.num_queries(n)
+    queries = [kind.make_query(i, samples) for i in sorted({0, n_q // 2, n_q - 1})]
+    with rules.rule(f"answers to {name} queries are accepted by the type"):
+        for q in queries:
+            reply = teacher.answer(q, _rng(seed))
+            if reply is SKIP:  # a teacher may decline
+                continue
+            try:
+                made = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, _rng(seed)))
+            except Exception as exc:  # noqa: BLE001
+                raise _Broken(f"the answer {reply!r} to query {q.index!r} was refused: {exc}") from exc
+            for fb in made if isinstance(made, (list, tuple)) else [made]:
+                _require(fb.c_plus.shape[1] == dom.dim and fb.c_minus.shape[1] == dom.dim,
+                         f"c+ {fb.c_plus.shape} and c- {fb.c_minus.shape} for d = {dom.dim}")
+    with rules.rule(f"answers to {name} queries leave the query unchanged"):
+        for q in [kind.make_query(i, samples) for i in sorted({0, n_q // 2, n_q - 1})]:  # fresh: never answered
+            before = query_fingerprint(q)
+            teacher.answer(q, _rng(seed))
+            _require(query_fingerprint(q) == before, f"answering query {q.index!r} changed the query "
+                                                      "(its index, state or shown trajectories)")
+    with rules.rule(f"answers to {name} queries are deterministic under a seed"):
+        for q in queries:
+            a, b = teacher.answer(q, _rng(seed)), teacher.answer(q, _rng(seed))
+            _require(_same(a, b), f"two answers to query {q.index!r} from the same seed differ: {a!r} vs {b!r}")
+
+
+def _check_easy_pairs(rules: _Rules, teacher: Teacher, dom, w_star, easy_pairs: int, g, n: int, seed: int) -> None:
+    """On best-versus-worst pairs, shown both ways, the preference answers are right at least half the time."""
+    with rules.rule("preference answers beat chance on easy pairs"):
+        pref, right, total = get_interaction("preference"), 0, 0
+        for k in range(easy_pairs):
+            t = dom.sample_trajectories(dom.random_state(g), n, g)
+            order = np.argsort(t.phi @ teacher.domain.check_weights(w_star))
+            for pair in ([order[-1], order[0]], [order[0], order[-1]]):
+                shown = t.take(pair)
+                q = pref.make_query(0, shown)
+                choice = teacher.answer(q, _rng(seed + k))
+                right += int(int(choice) == (0 if pair[0] == order[-1] else 1))
+                total += 1
+        _require(right >= total / 2, f"right on {right} of {total} best-versus-worst pairs")
