@@ -290,9 +290,9 @@ def rst(table: dict, runs_note: str) -> str:
              "runs without it (a stopped run is the first part of its unstopped run: the same draws; here cut from "
              "it).", ""]
     for domain, by in table.items():
-        rows = [[name(l), str(s["runs"]), f"{s['queries']:.1f}", f"{s['cost']:.0f} ({s['cost_sd']:.0f})",
+        rows = [[name(label), str(s["runs"]), f"{s['queries']:.1f}", f"{s['cost']:.0f} ({s['cost_sd']:.0f})",
                  f"{s['distance']:.3f} ({s['distance_sd']:.3f})", f"{s['cost_auc_200']:.1f}"]
-                for l, s in by.items() if l in PART_A]
+                for label, s in by.items() if label in PART_A]
         lines += _rst_table(f"(a) {DOMAINS[domain]}", ["setting", "runs", "questions", "cost spent (sd)",
                                                         "final distance (sd)", "cost AUC 0..200"], rows)
     lines += [".. image:: /asking/answers.png", "   :width: 100%", "",
@@ -301,10 +301,10 @@ def rst(table: dict, runs_note: str) -> str:
               "asks most (``skips-favourite``: ``preference.skip=0.6,binary.skip=0.3``); a skipped question costs "
               "its cost.", ""]
     for domain, by in table.items():
-        rows = [[name(l), str(s["runs"]), f"{s['skips']:.1f} ({s['skip_cost']:.0f})", f"{s['cost']:.0f}",
+        rows = [[name(label), str(s["runs"]), f"{s['skips']:.1f} ({s['skip_cost']:.0f})", f"{s['cost']:.0f}",
                  f"{s['distance']:.3f} ({s['distance_sd']:.3f})", f"{s['cost_auc_200']:.1f}", f"{s['cost_auc_300']:.1f}",
                  ", ".join(f"{k} {v:.1f}" for k, v in s["types"].items())]
-                for l, s in by.items() if l in PART_B]
+                for label, s in by.items() if label in PART_B]
         lines += _rst_table(f"(b) {DOMAINS[domain]}", ["agent", "runs", "skips (their cost)", "cost spent",
                                                         "final distance (sd)", "cost AUC 0..200", "cost AUC 0..300",
                                                         "questions by type"], rows)
@@ -313,10 +313,10 @@ def rst(table: dict, runs_note: str) -> str:
               "distance after 5, 10, 15 and 20 answers (each a batch's end), and wall time per run (selection + "
               "updates, seconds, on a machine shared with other jobs).", ""]
     for domain, by in table.items():
-        rows = [[name(l), str(s["runs"]), *(f"{s['distance_at'][k]:.3f}" for k in (5, 10, 15, 20)),
+        rows = [[name(label), str(s["runs"]), *(f"{s['distance_at'][k]:.3f}" for k in (5, 10, 15, 20)),
                  f"{s['distance_auc']:.2f}", f"{s['select_seconds']:.0f} + {s['update_seconds']:.0f}",
                  f"{s['selection_seconds']:.1f}"]
-                for l, s in by.items() if l in PART_C]
+                for label, s in by.items() if label in PART_C]
         lines += _rst_table(f"(c) {DOMAINS[domain]}", ["setting", "runs", "after 5", "after 10", "after 15",
                                                         "after 20", "distance AUC", "wall s per run",
                                                         "s per selection (question or batch)"], rows)

@@ -85,8 +85,8 @@ def time_batches(domain_name: str, repeats: int, *, fast: bool = False) -> dict:
     from inquire_opt.core.types import Belief
     from inquire_opt.learning.agents import make_agent
     from inquire_opt.learning.batch import select_batch
-    from inquire_opt.running.tasks import query_states
     from inquire_opt.running.seeds import rng_for
+    from inquire_opt.running.tasks import query_states
 
     config = config_for(domain_name, "batch5/conditional", fast=fast, runs=1)
     domain = config.make_domain()

@@ -24,8 +24,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from inquire_opt.running.campaign import run_campaign  # noqa: E402
 from inquire_opt.running.config import Condition  # noqa: E402
-from inquire_opt.running.presets import fast_campaign  # noqa: E402
 from inquire_opt.running.experiment import Unit, prepare_run, prepare_task, run_unit  # noqa: E402
+from inquire_opt.running.presets import fast_campaign  # noqa: E402
 
 
 def campaign_backends(config, workers: int) -> None:

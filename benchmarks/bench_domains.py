@@ -26,8 +26,8 @@ import numpy as np  # noqa: E402
 
 from inquire_opt.core.domain import make_domain  # noqa: E402
 from inquire_opt.core.interactions import get_interaction  # noqa: E402
-from inquire_opt.teachers.oracle import OracleTeacher  # noqa: E402
 from inquire_opt.core.types import unit_rows  # noqa: E402
+from inquire_opt.teachers.oracle import OracleTeacher  # noqa: E402
 
 
 def timed(f, *args):

@@ -6,11 +6,20 @@ from __future__ import annotations
 import shutil
 
 import numpy as np
+from reliability_harness import (
+    ROOT,
+    _records_finite,
+    _rows,
+    _write,
+    case,
+    clean_refusal,
+    cli,
+    finished_cli,
+    refused_api,
+    refused_cli,
+)
 
 import inquire_opt as io
-from reliability_harness import (ROOT, _records_finite, _rows, _write, case, clean_refusal, cli,
-                                 finished_cli, refused_api, refused_cli)
-
 
 # --------------------------------------------------------------------------- cli options (new cases)
 C = "cli options"

@@ -5,17 +5,26 @@ from __future__ import annotations
 
 import json
 import shutil
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
+from reliability_cases_inputs import small
+from reliability_harness import (
+    CASES,
+    RESUMABLE,
+    ROOT,
+    _rows,
+    _write,
+    case,
+    clean_refusal,
+    cli,
+    folder_digest,
+    refused_cli,
+)
 
 import inquire_opt as io
 import inquire_opt.cli.commands as commands
 from inquire_opt import testing
-from reliability_harness import (CASES, RESUMABLE, ROOT, _rows, _write, case, clean_refusal, cli,
-                                 folder_digest, refused_cli)
-
-from reliability_cases_inputs import small
 
 PLUGIN = "matrix_plugs"
 PLUGIN_SOURCE = '''

@@ -37,6 +37,7 @@ from reliability_harness import CASES, RESUMABLE, ROOT, TIMEOUT, TINY, Hang, _al
 import inquire_opt.cli.commands as commands
 from inquire_opt.cli import main
 
+
 # --------------------------------------------------------------------------- the run
 def setup() -> None:
     (ROOT / "plugins").mkdir()

@@ -53,8 +53,15 @@ import numpy as np
 from inquire_opt._validate import positive_int
 from inquire_opt.core.domain import Domain
 from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
-from inquire_opt.domains.gymnasium_env import (Replayer, check_phi, controls_for, default_horizon, default_segments,
-                                               env_factory, resolve_features)
+from inquire_opt.domains.gymnasium_env import (
+    Replayer,
+    check_phi,
+    controls_for,
+    default_horizon,
+    default_segments,
+    env_factory,
+    resolve_features,
+)
 from inquire_opt.domains.gymnasium_optimise import optimise_controls
 from inquire_opt.errors import ConfigurationError, ShapeError
 

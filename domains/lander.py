@@ -56,18 +56,17 @@ environment itself, the reference; rendering always does.
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 import warnings
 import zlib
 from collections import Counter, OrderedDict
+from typing import ClassVar
 
 import numpy as np
 
 from inquire_opt._validate import positive_int
 from inquire_opt.core.domain import Domain
-from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
 from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
+from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
 from inquire_opt.solvers.trajectory import cross_entropy
 
 __all__ = ["LunarLanderDomain", "SIMULATORS"]

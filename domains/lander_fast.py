@@ -88,7 +88,7 @@ class _State:
     """One reset seed: its terrain, initial push, dispersion numbers, and (when
     reused) its world with the ground body built."""
 
-    def __init__(self, sim: "FastLander", seed: int) -> None:
+    def __init__(self, sim: FastLander, seed: int) -> None:
         ll = sim._ll
         rng, _ = sim._seeding.np_random(seed)
         W, H = ll.VIEWPORT_W / ll.SCALE, ll.VIEWPORT_H / ll.SCALE
@@ -106,7 +106,7 @@ class _State:
         self.dispersion = (rng.uniform(-1.0, +1.0, size=2 * (sim.max_frames + 1)) / ll.SCALE).tolist()
         self.world = None
 
-    def build_world(self, sim: "FastLander"):
+    def build_world(self, sim: FastLander):
         Box2D = sim._Box2D
         world = Box2D.b2World(gravity=(0, sim.gravity))
         world.contactListener = sim._contacts.listener

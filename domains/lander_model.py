@@ -30,8 +30,8 @@ from collections import Counter
 
 import numpy as np
 
-from inquire_opt.solvers.trajectory import IPOPT_OK, ipopt_options
 import inquire_opt.solvers.trajectory as trajopt
+from inquire_opt.solvers.trajectory import IPOPT_OK, ipopt_options
 
 __all__ = ["SimplifiedLander"]
 
@@ -58,7 +58,7 @@ class SimplifiedLander:
         self.stats: Counter = Counter()
 
     @classmethod
-    def fit(cls, domain, rng: np.random.Generator, rollouts: int = 40) -> "SimplifiedLander":
+    def fit(cls, domain, rng: np.random.Generator, rollouts: int = 40) -> SimplifiedLander:
         """Least squares on the in-flight frames of ``rollouts`` random episodes of ``domain``."""
         xs, ys, ps, vs = [], [], [], []
         for _ in range(rollouts):

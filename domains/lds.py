@@ -62,19 +62,18 @@ distance between control vectors, ``||U - U_q||_F / sqrt(S)``, in [0, 4].
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 import logging
 from collections import Counter
+from typing import ClassVar
 
 import numpy as np
 
+import inquire_opt.solvers.trajectory as trajopt
 from inquire_opt._validate import positive_int
 from inquire_opt.core.domain import Domain
-from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
 from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
+from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
 from inquire_opt.solvers.trajectory import IPOPT_OK, bump, ipopt_options
-import inquire_opt.solvers.trajectory as trajopt
 
 __all__ = ["LinearDynamicalSystem"]
 

@@ -29,17 +29,16 @@ Distance (corrections): Euclidean distance between placements, in units of R.
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 import logging
 from collections import Counter
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from inquire_opt.core.domain import Domain
-from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
 from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
+from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
 
 __all__ = ["PizzaArrangement", "PizzaState"]
 

@@ -41,8 +41,8 @@ from inquire_opt.reporting.report import load_records, report_campaign, report_f
 from inquire_opt.running.campaign import run_campaign
 from inquire_opt.running.config import CampaignConfig, Condition, ExperimentConfig
 from inquire_opt.running.experiment import run_experiment
-from inquire_opt.running.records import QueryRecord
 from inquire_opt.running.presets import fast_campaign, paper_campaign
+from inquire_opt.running.records import QueryRecord
 from inquire_opt.teachers.oracle import OracleTeacher
 
 __version__ = "0.1.0"

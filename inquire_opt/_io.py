@@ -16,8 +16,9 @@ import csv
 import io
 import os
 import re
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any
 
 from inquire_opt.errors import ConfigurationError
 
@@ -106,12 +107,12 @@ class FolderLock:
     process ends, however it ends).  The holder writes its PID into the file, so a
     second process is told who holds the folder."""
 
-    def __init__(self, folder: "str | os.PathLike") -> None:
+    def __init__(self, folder: str | os.PathLike) -> None:
         self.folder = Path(folder)
         self.path = self.folder / LOCK_NAME
         self._fd: int | None = None
 
-    def acquire(self) -> "FolderLock":
+    def acquire(self) -> FolderLock:
         try:
             import fcntl
         except ImportError:  # pragma: no cover - not Linux/macOS
@@ -173,7 +174,7 @@ class FolderLock:
             os.close(self._fd)
             self._fd = None
 
-    def __enter__(self) -> "FolderLock":
+    def __enter__(self) -> FolderLock:
         return self.acquire()
 
     def __exit__(self, *exc) -> None:
@@ -199,7 +200,7 @@ def csv_text(rows: Sequence[Mapping], fields: Sequence[str]) -> str:
     return buf.getvalue()
 
 
-def read_csv(path: "str | os.PathLike") -> list[dict]:
+def read_csv(path: str | os.PathLike) -> list[dict]:
     """Rows of a CSV file as dicts of strings (the inverse of :func:`csv_text`); a file
     that is not UTF-8 CSV is a :class:`ConfigurationError` naming it."""
     try:

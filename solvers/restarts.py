@@ -28,12 +28,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from inquire_opt.learning.beliefs import BeliefSampler, estimate_belief
 from inquire_opt._validate import positive_int
-from inquire_opt.errors import ConfigurationError
 from inquire_opt.core.likelihood import FeedbackSet
-from inquire_opt.learning.solvers import check_result, make_solver
 from inquire_opt.core.types import Belief, unit_rows
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.learning.beliefs import BeliefSampler, estimate_belief
+from inquire_opt.learning.solvers import check_result, make_solver
 
 from .gradient_ascent import GradientAscent
 

@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import signal
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -44,7 +45,7 @@ class _HandlerWatch:
     so the caller can raise it again.  Handlers can only be replaced in the
     main thread; elsewhere nothing is wrapped (and Python runs no handlers)."""
 
-    def __enter__(self) -> "_HandlerWatch":
+    def __enter__(self) -> _HandlerWatch:
         self.raised: list[BaseException] = []
         self._saved: dict[int, Any] = {}
         if threading.current_thread() is threading.main_thread():

@@ -14,9 +14,9 @@ from inquire_opt.acquisition.base import (
     get_acquisition,
     volume_removal_from_log_probabilities,
 )
-from inquire_opt.learning.agents import DemPrefAgent, applicable_agents
 from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
 from inquire_opt.core.types import unit_rows
+from inquire_opt.learning.agents import DemPrefAgent, applicable_agents
 
 TYPES = ("demonstration", "preference", "correction", "binary")
 N, M = 7, 5

@@ -13,11 +13,11 @@ from pathlib import Path
 
 import pytest
 
+from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.campaign import run_campaign
 from inquire_opt.running.config import CampaignConfig, CampaignError, Condition, iter_campaign_units
-from inquire_opt.running.store import CampaignFolder
-from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.experiment import Unit, run_unit
+from inquire_opt.running.store import CampaignFolder
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -221,7 +221,6 @@ def test_the_plugins_pyproject_snippet_declares_working_entry_points(tmp_path):
     blocks = rst_blocks(page)
     pyproject = tomllib.loads(next(b.text for b in blocks if b.language == "toml"))
     groups = pyproject["project"]["entry-points"]
-    from inquire_opt.registry import Registry  # noqa: F401  (the groups below are the registries')
     from inquire_opt.acquisition.base import ACQUISITIONS
     from inquire_opt.core.domain import DOMAINS
     from inquire_opt.core.interactions import INTERACTIONS
@@ -229,6 +228,7 @@ def test_the_plugins_pyproject_snippet_declares_working_entry_points(tmp_path):
     from inquire_opt.learning.agents import AGENTS
     from inquire_opt.learning.beliefs import BELIEFS
     from inquire_opt.learning.solvers import SOLVERS
+    from inquire_opt.registry import Registry  # noqa: F401  (the groups below are the registries')
 
     known = {r.group for r in (ACQUISITIONS, DOMAINS, INTERACTIONS, TEACHERS, AGENTS, BELIEFS, SOLVERS)}
     assert set(groups) <= known

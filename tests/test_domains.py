@@ -22,8 +22,8 @@ import pytest  # noqa: E402
 
 from inquire_opt.cli import main  # noqa: E402
 from inquire_opt.core.domain import DOMAINS, make_domain  # noqa: E402
-from inquire_opt.errors import ConfigurationError, ShapeError, SolverError  # noqa: E402
 from inquire_opt.core.interactions import get_interaction  # noqa: E402
+from inquire_opt.errors import ConfigurationError, ShapeError, SolverError  # noqa: E402
 from inquire_opt.teachers.oracle import OracleTeacher  # noqa: E402
 from inquire_opt.testing import check_domain  # noqa: E402
 

@@ -9,8 +9,8 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from inquire_opt.reporting import curves as evaluation
 from inquire_opt.errors import ConfigurationError
+from inquire_opt.reporting import curves as evaluation
 from inquire_opt.reporting.curves import cost_curve, metric_curves
 from inquire_opt.reporting.figures import plot_metric_curves, write_figures
 from inquire_opt.reporting.heatmaps import interaction_fractions

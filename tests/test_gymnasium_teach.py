@@ -131,7 +131,7 @@ def test_pendulum_pages_in_chromium(tmp_path):
             browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
             page = browser.new_page(viewport={"width": 1200, "height": 900})
             seen = []
-            for run, link in sorted(server.links.items()):
+            for _run, link in sorted(server.links.items()):
                 page.goto(link)
                 _, kind, _ = _wait_query(page, 1)
                 seen.append(kind)

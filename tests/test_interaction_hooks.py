@@ -256,7 +256,7 @@ def _plackett_luce_loops(x, orders):
         for k in range(x.shape[1]):
             p = 1.0
             for j in range(len(order) - 1):
-                p *= math.exp(x[order[j], k]) / sum(math.exp(x[order[l], k]) for l in range(j, len(order)))
+                p *= math.exp(x[order[j], k]) / sum(math.exp(x[order[i], k]) for i in range(j, len(order)))
             out[o, k] = p
     return out
 

@@ -9,7 +9,6 @@ import os
 import signal
 import subprocess
 import sys
-import textwrap
 import time
 from pathlib import Path
 
@@ -238,7 +237,7 @@ class _WrappingSolver:
             os.kill(os.getpid(), signal.SIGINT)
             time.sleep(1.0)  # the handler runs here
         except KeyboardInterrupt:
-            raise RuntimeError("Error in Function::call for 'inquire_mle' [IpoptInterface]: KeyboardInterrupt")
+            raise RuntimeError("Error in Function::call for 'inquire_mle' [IpoptInterface]: KeyboardInterrupt")  # noqa: B904 (CasADi's own, chained as it chains it)
         raise AssertionError("the SIGINT handler did not run")
 
     def stats(self):

@@ -24,8 +24,8 @@ from inquire_opt.learning.solvers import SOLVERS
 from inquire_opt.running.config import ExperimentConfig
 from inquire_opt.running.executors import cap_workers
 from inquire_opt.running.experiment import run_experiment, run_unit
-from inquire_opt.running.run_folder import CHECKSUM_V2, _covered_v1
 from inquire_opt.running.integrity import rows_checksum
+from inquire_opt.running.run_folder import CHECKSUM_V2, _covered_v1
 
 HAS_CASADI = SOLVERS.get("ipopt").available()
 TINY = ["-N", "8", "-M", "4", "--queries", "2", "--runs", "1", "--tests", "2", "--quiet"]

@@ -58,7 +58,7 @@ def _end(proc: subprocess.Popen, timeout: float = 120.0) -> tuple[int, str]:
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         _, err = proc.communicate()
-        raise AssertionError(f"the command hung after the signal: {err[-2000:]}")
+        raise AssertionError(f"the command hung after the signal: {err[-2000:]}") from None
     return proc.returncode, err
 
 

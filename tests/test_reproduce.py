@@ -8,9 +8,9 @@ import json
 import pytest
 from matplotlib.image import imread
 
+from inquire_opt.cli import main
 from inquire_opt.paper import PAPER_AGENTS
 from inquire_opt.running.presets import PAPER_CONDITIONS
-from inquire_opt.cli import main
 
 FIGURES = ("distance.png", "performance.png", "cost.png", "interaction_types_inquire.png",
            "interaction_types_inquire-weighted.png", "estimates.png")

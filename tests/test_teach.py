@@ -14,13 +14,13 @@ import pytest
 pytest.importorskip("starlette", reason="the teach extra is not installed")
 
 from inquire_opt.core.teacher import Teacher  # noqa: E402
+from inquire_opt.core.types import SKIP  # noqa: E402
 from inquire_opt.errors import ConfigurationError  # noqa: E402
 from inquire_opt.running.experiment import Unit, run_unit  # noqa: E402
 from inquire_opt.teach.answers import AnswerError, learner_answer, parse_body  # noqa: E402
 from inquire_opt.teach.session import SessionRunner, StudyShared  # noqa: E402
 from inquire_opt.teach.study import Store, study_config  # noqa: E402
 from inquire_opt.teach.terminal import TerminalTeacher  # noqa: E402
-from inquire_opt.core.types import SKIP  # noqa: E402
 from inquire_opt.teach.views import make_view  # noqa: E402
 
 SMALL = dict(n_trajectories=12, n_weights=8, n_queries=3, n_test_states=1)
@@ -258,7 +258,7 @@ def test_a_practice_question_is_answered_first_saved_apart_and_changes_no_record
         assert client.post(f"/s/{token}/answer", json={"query": 0, "choice": 1}).json()["practice"] is True
         again = client.post(f"/s/{token}/answer", json={"query": 0, "choice": 0})
         assert again.status_code == 409 and store.practice_answer(token)["answer"] == {"choice": 1}
-        for study, token in tokens.items():
+        for _study, token in tokens.items():
             for k in (1, 2):
                 page = client.get(f"/s/{token}").text
                 assert f'data-k="{k}"' in page and 'id="practice-note"' not in page

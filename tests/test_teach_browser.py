@@ -317,7 +317,7 @@ def test_new_kinds_of_question_and_skips_in_the_browser(tmp_path, browser, shots
     try:
         page = browser.new_page(viewport={"width": 1200, "height": 900})
         seen = {}
-        for run, link in sorted(server.links.items()):
+        for _run, link in sorted(server.links.items()):
             page.goto(link)
             _, kind, _ = _wait_query(page, 1)
             seen[kind] = page.locator("button.choice").count(), page.locator("button.pick").count()

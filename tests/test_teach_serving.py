@@ -26,7 +26,7 @@ def TestClient(app):  # noqa: N802 - starlette's client, imported where its http
         from starlette.testclient import TestClient as Client
     return Client(app)
 
-from inquire_opt.teach.app import MAX_BODY, create_app, json_depth  # noqa: E402
+from inquire_opt.teach.app import create_app, json_depth  # noqa: E402
 from inquire_opt.teach.study import Store, study_config  # noqa: E402
 
 SMALL = dict(n_trajectories=12, n_weights=8, n_queries=2, n_test_states=1)

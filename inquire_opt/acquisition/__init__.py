@@ -1,7 +1,6 @@
 """Acquisition: how good each query is.  The information-gain kernels (Eq. 9), expected
 volume removal (DemPref's objective), random scores, and the interface an agent uses."""
 
-from inquire_opt.acquisition.information_gain import GainWorkspace, gains
 from inquire_opt.acquisition.base import (
     ACQUISITIONS,
     Acquisition,
@@ -11,6 +10,7 @@ from inquire_opt.acquisition.base import (
     get_acquisition,
     register_acquisition,
 )
+from inquire_opt.acquisition.information_gain import GainWorkspace, gains
 
 __all__ = [
     "Acquisition",

@@ -167,7 +167,7 @@ for _acq in (InformationGain(), VolumeRemoval(), RandomAcquisition()):
     register_acquisition(_acq)
 
 
-def get_acquisition(acquisition: "str | Acquisition") -> Acquisition:
+def get_acquisition(acquisition: str | Acquisition) -> Acquisition:
     """The registered acquisition function called ``acquisition`` (an instance passes through)."""
     if isinstance(acquisition, Acquisition):
         return acquisition

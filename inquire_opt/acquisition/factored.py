@@ -9,7 +9,8 @@ float32 screening (:mod:`.screening`): ``rows`` / ``pairs`` options.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 

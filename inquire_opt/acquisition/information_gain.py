@@ -34,7 +34,8 @@ from __future__ import annotations
 
 import inspect
 import math
-from typing import TYPE_CHECKING, Any, Callable, cast
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import DTypeLike
@@ -42,15 +43,15 @@ from numpy.typing import DTypeLike
 from inquire_opt.acquisition import screening
 from inquire_opt.acquisition._blocks import scatter_triu as _scatter_triu
 from inquire_opt.acquisition._blocks import xlogx
-from inquire_opt.acquisition.float32 import correction_screen, dense_screen, factor32, preference_screen
 from inquire_opt.acquisition.factored import (
     FACTORED_RANGE,
     KERNELS,
-    correction_gains_factored as _correction_gains_factored,
-    pair_rows_cost as _pair_rows_cost,
-    pick as _pick,
-    preference_gains_factored as _preference_gains_factored,
 )
+from inquire_opt.acquisition.factored import correction_gains_factored as _correction_gains_factored
+from inquire_opt.acquisition.factored import pair_rows_cost as _pair_rows_cost
+from inquire_opt.acquisition.factored import pick as _pick
+from inquire_opt.acquisition.factored import preference_gains_factored as _preference_gains_factored
+from inquire_opt.acquisition.float32 import correction_screen, dense_screen, factor32, preference_screen
 from inquire_opt.core.response import (
     binary_log_probabilities,
     demonstration_log_probabilities,

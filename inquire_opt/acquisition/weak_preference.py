@@ -11,7 +11,8 @@ one (N - i - 1, M) computation: N^2 M / 2 entries in all, with memory N M.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, Callable, cast
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 

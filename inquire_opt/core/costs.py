@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
 
+from inquire_opt.core.interactions import INTERACTIONS, InteractionType
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.paper import PAPER_COSTS
-from inquire_opt.core.interactions import INTERACTIONS, InteractionType
 
 __all__ = ["PAPER_COSTS", "COST_PRESETS", "parse_costs", "validate_costs", "complete_costs", "cost_of", "read_costs",
            "fit_costs"]
@@ -41,7 +41,7 @@ def validate_costs(costs: Mapping[str, float]) -> dict[str, float]:
     return out
 
 
-def parse_costs(spec: "str | Mapping[str, float]") -> dict[str, float]:
+def parse_costs(spec: str | Mapping[str, float]) -> dict[str, float]:
     """Costs from a preset name (``"paper"``), ``"name=value,..."``, ``"@FILE.json"``
     (:func:`read_costs`) or a mapping.
 
@@ -68,7 +68,7 @@ def parse_costs(spec: "str | Mapping[str, float]") -> dict[str, float]:
     return validate_costs(costs)
 
 
-def cost_of(costs: "Mapping[str, float] | None", interaction: "str | InteractionType") -> float:
+def cost_of(costs: Mapping[str, float] | None, interaction: str | InteractionType) -> float:
     """The cost of ``interaction`` (a type or its name): the one in ``costs``, else the
     type's own ``default_cost``."""
     kind = INTERACTIONS.get(interaction) if isinstance(interaction, str) else interaction
@@ -86,7 +86,7 @@ def complete_costs(costs: Mapping[str, float], names: Iterable[str]) -> dict[str
     return out
 
 
-def read_costs(path: "str | Path") -> dict[str, float]:
+def read_costs(path: str | Path) -> dict[str, float]:
     """Costs from a JSON file: a ``{type: cost}`` object, or one with a ``"costs"`` object (the
     ``costs.json`` that ``inquire-opt teach export`` fits from a study's answer times, :func:`fit_costs`).
     Types the file does not name keep the paper's cost."""

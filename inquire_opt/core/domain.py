@@ -16,11 +16,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from inquire_opt._validate import positive_int
-from inquire_opt.errors import ConfigurationError, ShapeError
 from inquire_opt.core.interactions import INTERACTIONS
 from inquire_opt.core.options import check_options, options_schema
-from inquire_opt.registry import Registry, subclass_of
 from inquire_opt.core.types import Trajectory, TrajectorySet
+from inquire_opt.errors import ConfigurationError, ShapeError
+from inquire_opt.registry import Registry, subclass_of
 
 __all__ = ["Domain", "DOMAINS", "make_domain"]
 
@@ -119,7 +119,7 @@ DOMAINS.register("pizza", "inquire_opt.domains.pizza:PizzaArrangement")
 DOMAINS.register("gymnasium", "inquire_opt.domains.gymnasium:GymnasiumDomain")
 
 
-def make_domain(domain: "str | Domain", **options: Any) -> Domain:
+def make_domain(domain: str | Domain, **options: Any) -> Domain:
     """A domain instance from a registered name (with options) or an instance."""
     if isinstance(domain, Domain):
         if options:

@@ -19,14 +19,15 @@ becomes ``beta phi(t).w + log a_t``, so a set can enter as a weighted sum of its
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from inquire_opt.errors import ConfigurationError, ShapeError
 from inquire_opt.core.types import Feedback, as_features
+from inquire_opt.errors import ConfigurationError, ShapeError
 
 __all__ = ["FeedbackSet"]
 
@@ -56,12 +57,12 @@ class FeedbackSet:
         object.__setattr__(self, "_sizes", np.diff(self.bounds))
 
     @classmethod
-    def from_feedback(cls, feedback: Sequence[Feedback], beta: float) -> "FeedbackSet":
+    def from_feedback(cls, feedback: Sequence[Feedback], beta: float) -> FeedbackSet:
         return cls.from_sets([(f.c_plus, f.c_minus, f.log_weights) for f in feedback], beta,
                              tuple(f.interaction for f in feedback))
 
     @classmethod
-    def from_sets(cls, sets: Iterable[Sequence[Any]], beta: float, interactions: tuple[str, ...] = ()) -> "FeedbackSet":
+    def from_sets(cls, sets: Iterable[Sequence[Any]], beta: float, interactions: tuple[str, ...] = ()) -> FeedbackSet:
         """From a sequence of ``(c_plus, c_minus)`` feature arrays, or of
         ``(c_plus, c_minus, log_weights)`` with ``log_weights`` None or a pair of arrays."""
         blocks: list[NDArray[np.float64]] = []
@@ -177,7 +178,7 @@ class FeedbackSet:
         grad = self.beta * (e @ self.rows)
         return (lse_plus - lse_all).sum(axis=1), grad
 
-    def extend(self, other: "FeedbackSet") -> "FeedbackSet":
+    def extend(self, other: FeedbackSet) -> FeedbackSet:
         """Items of ``self`` followed by those of ``other`` (same beta)."""
         if other.beta != self.beta:
             raise ConfigurationError(f"cannot join feedback with beta {self.beta} and {other.beta}")

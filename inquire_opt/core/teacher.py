@@ -20,10 +20,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from inquire_opt._validate import parse_options
 from inquire_opt.core.domain import Domain
 from inquire_opt.core.options import check_options, options_schema
 from inquire_opt.core.types import Query
-from inquire_opt._validate import parse_options
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import Registry, subclass_of
 
@@ -55,7 +55,7 @@ TEACHERS.register("oracle", "inquire_opt.teachers.oracle:OracleTeacher")
 TEACHERS.register("noisy", "inquire_opt.teachers.noisy:NoisyTeacher")
 
 
-def make_teacher(teacher: "str | type", domain: Domain, w_star: np.ndarray | None, **options: Any) -> Teacher:
+def make_teacher(teacher: str | type, domain: Domain, w_star: np.ndarray | None, **options: Any) -> Teacher:
     """A teacher for ``domain`` and ``w_star`` from a registered name, a
     ``"module:Class"`` reference or a :class:`Teacher` subclass, with ``options``."""
     cls = TEACHERS.get(teacher) if isinstance(teacher, str) else teacher

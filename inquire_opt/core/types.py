@@ -8,12 +8,13 @@ changing it behind another's back.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Optional, Union
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from inquire_opt._arrays import as_features, frozen as _frozen, unit_rows
+from inquire_opt._arrays import as_features, unit_rows
+from inquire_opt._arrays import frozen as _frozen
 from inquire_opt._validate import real_array
 from inquire_opt.errors import ConfigurationError, InquireError, ShapeError
 
@@ -47,8 +48,8 @@ class Trajectory:
 
     phi: NDArray[np.float64]
     state: Any = None
-    controls: Optional[NDArray[np.float64]] = None
-    states: Optional[NDArray[np.float64]] = None
+    controls: NDArray[np.float64] | None = None
+    states: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "phi", _frozen(_features(self.phi, "Trajectory.phi", 1)))
@@ -76,8 +77,8 @@ class TrajectorySet:
 
     phi: NDArray[np.float64]
     state: Any = None
-    controls: Optional[NDArray[np.float64]] = None
-    states: Optional[NDArray[np.float64]] = None
+    controls: NDArray[np.float64] | None = None
+    states: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         phi = _features(self.phi, "TrajectorySet.phi", 2)
@@ -113,7 +114,7 @@ class TrajectorySet:
             states=None if self.states is None else self.states[i],
         )
 
-    def take(self, indices: Any) -> "TrajectorySet":
+    def take(self, indices: Any) -> TrajectorySet:
         idx = np.asarray(indices, dtype=int).reshape(-1)
         return TrajectorySet(
             phi=self.phi[idx],
@@ -123,7 +124,7 @@ class TrajectorySet:
         )
 
     @classmethod
-    def from_trajectories(cls, trajectories: "list[Trajectory]", state: Any = None) -> "TrajectorySet":
+    def from_trajectories(cls, trajectories: list[Trajectory], state: Any = None) -> TrajectorySet:
         if not trajectories:
             raise ShapeError("from_trajectories needs at least one trajectory")
         has_controls = all(t.controls is not None for t in trajectories)
@@ -151,7 +152,7 @@ class Query:
     kind: Any
     state: Any
     trajectories: TrajectorySet
-    samples: Optional[TrajectorySet] = None
+    samples: TrajectorySet | None = None
     index: Any = None
 
     def __post_init__(self) -> None:
@@ -178,9 +179,9 @@ class Skip:
     """The answer of a teacher who declines a question (:data:`SKIP`, the only instance):
     the query and its cost are recorded, and the learner's belief does not change."""
 
-    _instance: "Skip | None" = None
+    _instance: Skip | None = None
 
-    def __new__(cls) -> "Skip":
+    def __new__(cls) -> Skip:
         if cls._instance is None:
             cls._instance = super().__new__(cls)
         return cls._instance
@@ -196,7 +197,7 @@ class Skip:
 SKIP = Skip()
 
 #: a demonstration's or correction's trajectory, a chosen index, a binary answer, a ranking's order
-Answer = Union[Trajectory, int, bool, tuple[int, ...]]
+Answer = Trajectory | int | bool | tuple[int, ...]
 
 
 @dataclass(frozen=True, eq=False)
@@ -214,10 +215,10 @@ class Feedback:
 
     query: Query
     answer: Answer
-    contrast: Optional[TrajectorySet] = None
+    contrast: TrajectorySet | None = None
     c_plus: NDArray[np.float64] = field(init=False, repr=False)
     c_minus: NDArray[np.float64] = field(init=False, repr=False)
-    log_weights: Optional[tuple[NDArray[np.float64], NDArray[np.float64]]] = field(init=False, repr=False, default=None)
+    log_weights: tuple[NDArray[np.float64], NDArray[np.float64]] | None = field(init=False, repr=False, default=None)
 
     def __post_init__(self) -> None:
         if not isinstance(self.query, Query):
@@ -298,7 +299,7 @@ class Belief:
         return float(np.mean(np.linalg.norm(self.omega - self.omega.mean(axis=0), axis=1)))
 
     @classmethod
-    def uniform(cls, dim: int, size: int, rng: np.random.Generator) -> "Belief":
+    def uniform(cls, dim: int, size: int, rng: np.random.Generator) -> Belief:
         """M samples uniform on the unit sphere; ``w_hat`` their normalised mean."""
         if size < 1:
             raise ConfigurationError(f"the number of weight samples M must be >= 1, got {size}")

@@ -27,7 +27,8 @@ teacher's skip draws are paired); the options ``answer_prior`` (default
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 from numpy.random import Generator
 

@@ -17,8 +17,9 @@ configuration fingerprint.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,7 @@ class AskingOptions:
     batch_scenarios: int = DEFAULT_SCENARIOS
 
     @classmethod
-    def from_mapping(cls, options: "Mapping[str, Any] | None") -> "AskingOptions":
+    def from_mapping(cls, options: Mapping[str, Any] | None) -> AskingOptions:
         options = dict(options or {})
         unknown = sorted(set(options) - set(ASKING_KEYS))
         if unknown:
@@ -76,7 +77,7 @@ class AskingOptions:
         return out
 
 
-def asking_options(options: "Mapping[str, Any] | None") -> dict[str, Any]:
+def asking_options(options: Mapping[str, Any] | None) -> dict[str, Any]:
     """``options`` checked and canonical: :meth:`AskingOptions.to_mapping` (raises
     :class:`ConfigurationError` naming a bad key or value)."""
     if options is not None and not isinstance(options, Mapping):

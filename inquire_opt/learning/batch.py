@@ -49,11 +49,11 @@ calls it directly: records are the sequential agent's.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence, cast
-
-from numpy.random import Generator
+from collections.abc import Sequence
+from typing import Any, cast
 
 import numpy as np
+from numpy.random import Generator
 
 from inquire_opt._arrays import same_array
 from inquire_opt.acquisition._blocks import xlogx

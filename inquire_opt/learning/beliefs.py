@@ -16,11 +16,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from inquire_opt._validate import check_option_names
-from inquire_opt.errors import ConfigurationError
 from inquire_opt.core.likelihood import FeedbackSet
-from inquire_opt.registry import Registry, subclass_of
-from inquire_opt.learning.solvers import WeightSolver, check_result
 from inquire_opt.core.types import Belief
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.learning.solvers import WeightSolver, check_result
+from inquire_opt.registry import Registry, subclass_of
 
 __all__ = ["BeliefSampler", "BELIEFS", "make_belief_sampler", "estimate_belief"]
 
@@ -50,7 +50,7 @@ BELIEFS.register("restarts", "inquire_opt.solvers.restarts:RestartSampler")
 BELIEFS.register("metropolis", "inquire_opt.solvers.metropolis:MetropolisSampler")
 
 
-def make_belief_sampler(sampler: "str | BeliefSampler", *, trusted: bool = True, **options: Any) -> BeliefSampler:
+def make_belief_sampler(sampler: str | BeliefSampler, *, trusted: bool = True, **options: Any) -> BeliefSampler:
     if isinstance(sampler, BeliefSampler):
         if options:
             raise ConfigurationError("pass options either to the sampler instance or by name, not both")

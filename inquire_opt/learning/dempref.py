@@ -35,7 +35,7 @@ class DemPrefAgent(InquireAgent):
         domain: Domain,
         *,
         n_demonstrations: int = 3,
-        acquisition: "str | Acquisition" = "volume-removal",
+        acquisition: str | Acquisition = "volume-removal",
         name: str = "dempref",
         **kwargs: Any,
     ) -> None:

@@ -59,8 +59,8 @@ until its answers say otherwise.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
-from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -94,7 +94,7 @@ class TypeBetas:
     ``betas``: None (every type at ``beta``), a mapping type -> beta (unnamed types keep
     ``beta``), or ``"estimate"``.  ``types``: the agent's interaction types."""
 
-    def __init__(self, beta: float, betas: "Mapping[str, float] | str | None", types: Sequence[str], *,
+    def __init__(self, beta: float, betas: Mapping[str, float] | str | None, types: Sequence[str], *,
                  n_points: int = 1000, min_items: int | None = None, evidence: float | None = None) -> None:
         self.beta = float(beta)
         self.types = tuple(types)

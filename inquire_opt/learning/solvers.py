@@ -31,14 +31,15 @@ import time
 import warnings
 from abc import ABC, abstractmethod
 from collections import OrderedDict
+from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass, field
-from typing import Any, Callable, ClassVar, Hashable, Iterable
+from typing import Any, ClassVar
 
 import numpy as np
 
 from inquire_opt._validate import check_option_names, positive_int
-from inquire_opt.errors import ConfigurationError, InquireError, SolverError
 from inquire_opt.core.likelihood import FeedbackSet
+from inquire_opt.errors import ConfigurationError, InquireError, SolverError
 from inquire_opt.registry import Registry, subclass_of
 
 __all__ = [
@@ -74,7 +75,7 @@ class SolverStatus(str, enum.Enum):
         return self in (SolverStatus.OPTIMAL, SolverStatus.OPTIMAL_INACCURATE)
 
     @staticmethod
-    def worst(statuses: Iterable[SolverStatus]) -> "SolverStatus":
+    def worst(statuses: Iterable[SolverStatus]) -> SolverStatus:
         """The least favourable of several starts' statuses (the status of the whole fit)."""
         return max(statuses, key=_STATUS_ORDER.index)
 
@@ -254,7 +255,7 @@ def _checked_fit(fit: Callable[..., SolverResult]) -> Callable[..., SolverResult
     return checked
 
 
-def check_fit(result: Any, starts: Any, solver: str = "") -> "SolverResult":
+def check_fit(result: Any, starts: Any, solver: str = "") -> SolverResult:
     """``result`` of a fit from ``starts`` (S, d), or a :class:`SolverError` naming ``solver`` and what
     is wrong: not a :class:`SolverResult` (None), a status that is not a :class:`SolverStatus` (a
     string), ``w`` not of the starts' shape (S, d), ``log_likelihood`` not (S,), or non-finite
@@ -291,7 +292,7 @@ SOLVERS.register("ipopt", "inquire_opt.solvers.ipopt:Ipopt")
 SOLVERS.register("clarabel", "inquire_opt.solvers.clarabel:Clarabel")
 
 
-def make_solver(solver: "str | WeightSolver", *, trusted: bool = True, **options: Any) -> WeightSolver:
+def make_solver(solver: str | WeightSolver, *, trusted: bool = True, **options: Any) -> WeightSolver:
     """A solver instance from a name (with options) or an instance (no options).
     ``trusted=False``: the options come from a file, and those that name files or
     change output are refused (:meth:`WeightSolver.unsafe_options`)."""

@@ -26,7 +26,8 @@ The registered agents: ``inquire-s4``, ``inquire-s16`` and their cost-weighted t
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 

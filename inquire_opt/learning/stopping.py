@@ -29,8 +29,9 @@ nor breaks it: only answered questions do.  A run that asks its K questions stop
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -78,7 +79,7 @@ class StopRule:
         return f"{self.kind}={number}{extra}"
 
 
-def parse_stop(text: "str | StopRule") -> StopRule:
+def parse_stop(text: str | StopRule) -> StopRule:
     """A rule from ``"value=0.01"``, ``"kl=0.05,patience=3"``, ``"spread=0.1"`` or ``"budget=150"``."""
     if isinstance(text, StopRule):
         return text
@@ -103,7 +104,7 @@ def parse_stop(text: "str | StopRule") -> StopRule:
     return StopRule(kind.strip(), threshold, **options)
 
 
-def canonical_stops(rules: "Sequence[str | StopRule] | str | None") -> tuple[str, ...]:
+def canonical_stops(rules: Sequence[str | StopRule] | str | None) -> tuple[str, ...]:
     """The rules as canonical text, checked (a single string may hold one rule)."""
     if rules is None:
         return ()
@@ -145,7 +146,7 @@ class Stopping:
     after each learned answer.  Each returns the reason to stop (the rule's kind) or None;
     ``reason`` keeps the first and ``measures`` the last value each rule saw."""
 
-    def __init__(self, rules: "Sequence[str | StopRule] | None") -> None:
+    def __init__(self, rules: Sequence[str | StopRule] | None) -> None:
         self.rules = [parse_stop(r) for r in canonical_stops(rules)]
         self.reason: str | None = None
         self.measures: dict[str, float] = {}

@@ -20,8 +20,8 @@ look :mod:`inquire_opt.reporting.style`'s (Agg canvas, never pyplot).
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -44,7 +44,6 @@ from inquire_opt.reporting.style import (
     BANDS,
     FORMATS,
     agent_color,
-    band as draw_band,
     check_formats,
     condition_label,
     curve_figure,
@@ -54,6 +53,7 @@ from inquire_opt.reporting.style import (
     shared_legend,
     titled,
 )
+from inquire_opt.reporting.style import band as draw_band
 
 __all__ = [
     "plot_metric_curves",

@@ -11,8 +11,8 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Collection
 from pathlib import Path
-from typing import Collection
 
 from inquire_opt._io import read_csv
 from inquire_opt._validate import positive_int
@@ -24,7 +24,7 @@ from inquire_opt.running.store import CampaignFolder, RunFolder
 __all__ = ["load_records", "load_configs", "published_units", "rerun_unit"]
 
 
-def load_configs(folder: "str | os.PathLike", *, plugins: Collection[str] | None = ()) -> dict[str, dict]:
+def load_configs(folder: str | os.PathLike, *, plugins: Collection[str] | None = ()) -> dict[str, dict]:
     """condition -> the resolved settings (``ExperimentConfig.to_json()`` of a campaign's
     condition, or a run folder's ``config.json``) of a campaign or run folder; the tables
     read N and M from them.  A malformed folder is a :class:`ConfigurationError`; a folder
@@ -42,7 +42,7 @@ def load_configs(folder: "str | os.PathLike", *, plugins: Collection[str] | None
     raise ConfigurationError(f"{str(path)!r} has neither campaign.json nor config.json")
 
 
-def load_records(folder: "str | os.PathLike", *, plugins: Collection[str] | None = ()
+def load_records(folder: str | os.PathLike, *, plugins: Collection[str] | None = ()
                  ) -> tuple[list[dict], list[dict], int | None]:
     """(records, timings, K) of a campaign folder (from its unit files, each verified; from
     its ``records.csv`` when the unit files were left out, as in published results)
@@ -105,7 +105,7 @@ def _nonempty(records: list[dict], path: Path) -> list[dict]:
     return records
 
 
-def published_units(folder: "str | os.PathLike") -> dict[tuple[str, str, int, int], list[dict]]:
+def published_units(folder: str | os.PathLike) -> dict[tuple[str, str, int, int], list[dict]]:
     """(condition, agent, task, run) -> that unit's records (strings, by query index) in a
     campaign folder's ``records.csv``."""
     units: dict[tuple[str, str, int, int], list[dict]] = {}
@@ -116,7 +116,7 @@ def published_units(folder: "str | os.PathLike") -> dict[tuple[str, str, int, in
     return units
 
 
-def rerun_unit(folder: "str | os.PathLike", condition: str, agent: str, task: int, run: int) -> list[dict]:
+def rerun_unit(folder: str | os.PathLike, condition: str, agent: str, task: int, run: int) -> list[dict]:
     """The records of one unit of the campaign in ``folder`` (its ``campaign.json``),
     computed afresh: a check that the code still gives the published records."""
     experiments = CampaignFolder(folder).config().experiments()

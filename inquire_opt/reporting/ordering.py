@@ -13,7 +13,7 @@ This module draws nothing (no matplotlib), so the tables can use it.
 
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.paper import PAPER_AGENTS, PAPER_CONDITIONS

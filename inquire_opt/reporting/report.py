@@ -30,8 +30,8 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
-from typing import Collection, Mapping, Sequence
 
 from inquire_opt._io import FolderLock, atomic_write_bytes, atomic_write_text, check_inside, csv_text
 from inquire_opt.errors import ConfigurationError
@@ -47,7 +47,7 @@ __all__ = ["write_report", "check_report", "report_folder", "report_campaign", "
 REPORT_MARKER = ".inquire-opt-report"
 
 
-def write_report(folder: "str | os.PathLike", records: Sequence[Mapping], timings: Sequence[Mapping] = (), *,
+def write_report(folder: str | os.PathLike, records: Sequence[Mapping], timings: Sequence[Mapping] = (), *,
                  n_queries: int | None = None, figures: bool = True, write_records: bool = False,
                  configs: Mapping[str, Mapping] | None = None, figure_options: Mapping | None = None) -> dict:
     """Write the tables and figures of ``records`` into ``folder`` (and ``records.csv`` /
@@ -118,7 +118,7 @@ def report_campaign(folder, records: Sequence[Mapping], timings: Sequence[Mappin
     return write_report(path, records, timings, n_queries=k, write_records=True, configs=configs)
 
 
-def report_folder(folder: "str | os.PathLike", out: "str | os.PathLike | None" = None, *, figures: bool = True,
+def report_folder(folder: str | os.PathLike, out: str | os.PathLike | None = None, *, figures: bool = True,
                   figure_options: Mapping | None = None, plugins: Collection[str] | None = ()) -> dict:
     """``inquire-opt report FOLDER [--out OUT]``: the report of ``folder``'s records, in
     place (derived files only) or into ``out`` (see the module docstring).  The folder is

@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -206,7 +206,7 @@ def states_figure(records: Sequence[Mapping], descriptions: Mapping[str, str] | 
     return fig
 
 
-def write_states_report(folder: "str | Path", records: Sequence[Mapping], timings: Sequence[Mapping] = (), *,
+def write_states_report(folder: str | Path, records: Sequence[Mapping], timings: Sequence[Mapping] = (), *,
                         figures: bool = True, descriptions: Mapping[str, str] | None = None) -> list[Path]:
     """``states.md`` and (with ``figures``) ``figures/states.{png,pdf,svg}`` in ``folder``;
     ``descriptions``: condition -> what its states' description measures (the figure's axis)."""

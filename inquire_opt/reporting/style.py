@@ -14,8 +14,9 @@ from __future__ import annotations
 import math
 import textwrap
 import zlib
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING
 
 from inquire_opt._io import atomic_write
 from inquire_opt.errors import ConfigurationError

@@ -21,8 +21,8 @@ the paper's scale (:func:`paper_mismatch`: K, N, M and the number of runs as in
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
 from inquire_opt._io import atomic_write_text, csv_text
 from inquire_opt.errors import ConfigurationError

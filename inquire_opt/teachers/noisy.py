@@ -56,15 +56,16 @@ from __future__ import annotations
 
 import difflib
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 
+from inquire_opt._validate import MAX_TEACHER_BETA
 from inquire_opt.core.domain import Domain
 from inquire_opt.core.interactions import INTERACTIONS, InteractionType
 from inquire_opt.core.types import SKIP, Query
-from inquire_opt._validate import MAX_TEACHER_BETA
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.teachers.oracle import OracleTeacher
 

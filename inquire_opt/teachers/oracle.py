@@ -10,15 +10,16 @@ its options (``alpha``, ``demonstration``, the rejection-sampling budget).
 
 from __future__ import annotations
 
-from typing import Any, Callable, ClassVar
+from collections.abc import Callable
+from typing import Any, ClassVar
 
 import numpy as np
 
+from inquire_opt._validate import positive_int
 from inquire_opt.core.domain import Domain
 from inquire_opt.core.interactions import correction_candidates, purpose_key
 from inquire_opt.core.teacher import TEACHERS, Teacher
 from inquire_opt.core.types import Query, TrajectorySet
-from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import Registry
 
@@ -26,7 +27,7 @@ __all__ = ["OracleTeacher", "ORACLE_ANSWERS", "CommonSamples", "correction_candi
 
 #: interaction-type name -> ``answer(teacher, query, rng)``: answers that override the type's own
 #: :meth:`~inquire_opt.core.interactions.InteractionType.oracle_answer` (empty unless registered)
-ORACLE_ANSWERS: Registry[Callable[["OracleTeacher", Query, np.random.Generator], Any]] = Registry("oracle answer")
+ORACLE_ANSWERS: Registry[Callable[[OracleTeacher, Query, np.random.Generator], Any]] = Registry("oracle answer")
 
 
 class CommonSamples:

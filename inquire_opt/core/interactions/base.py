@@ -29,7 +29,8 @@ from __future__ import annotations
 import math
 import zlib
 from abc import ABC, abstractmethod
-from typing import TYPE_CHECKING, Any, Callable, ClassVar, Mapping
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -124,7 +125,7 @@ class FeedbackContext:
     feedback judged against fresh samples needs); ``domain`` and ``rng`` are the
     learner's (a demonstration compared with its own neighbourhood uses both)."""
 
-    def __init__(self, resample: Callable[[], TrajectorySet], domain: "Domain | None" = None,
+    def __init__(self, resample: Callable[[], TrajectorySet], domain: Domain | None = None,
                  rng: np.random.Generator | None = None) -> None:
         self.resample, self.domain, self.rng = resample, domain, rng
 
@@ -194,12 +195,12 @@ class InteractionType(ABC):
     def validate_query(self, query: Query) -> None:
         """Raise if ``query`` does not have the shape this type expects."""
 
-    def applies_to(self, domain: "Domain") -> bool:
+    def applies_to(self, domain: Domain) -> bool:
         """Whether ``domain`` can be asked this type (a domain opts out by naming the
         type in ``excluded_interactions``; a type may refuse domains it cannot serve)."""
         return True
 
-    def make_feedback(self, query: Query, answer: Any, context: FeedbackContext) -> "Feedback | list[Feedback]":
+    def make_feedback(self, query: Query, answer: Any, context: FeedbackContext) -> Feedback | list[Feedback]:
         """Feedback from the learner's side (one item, or a list of likelihood terms, as a
         ranking's); ``context()`` draws fresh samples T from the query state, ``context.domain``
         and ``context.rng`` are the learner's."""
@@ -210,13 +211,13 @@ class InteractionType(ABC):
             raise ConfigurationError(f"{self.name} queries need N >= 2 sampled trajectories, got N={n}")
 
     # ------------------------------------------------------------------ learner options
-    def configured(self, options: Mapping[str, Any]) -> "InteractionType":
+    def configured(self, options: Mapping[str, Any]) -> InteractionType:
         """This type with the agent options it declares in :attr:`learner_options` applied
         (None values are ignored): ``self`` when none applies, else a new instance."""
         kwargs = {key: options[opt] for opt, key in self.learner_options.items() if options.get(opt) is not None}
         return self.with_options(**kwargs) if kwargs else self
 
-    def with_options(self, **kwargs: Any) -> "InteractionType":
+    def with_options(self, **kwargs: Any) -> InteractionType:
         """A new instance with these constructor keywords (the others as this one's)."""
         raise ConfigurationError(f"the {self.name} type takes no options, got {sorted(kwargs)}")
 

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -72,7 +73,7 @@ class Binary(InteractionType):
         self.update = update
         self.contrast = contrast
 
-    def with_options(self, **kwargs: Any) -> "Binary":
+    def with_options(self, **kwargs: Any) -> Binary:
         return Binary(**{"update": self.update, "contrast": self.contrast, **kwargs})
 
     def num_queries(self, n: int) -> int:

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
 from inquire_opt.core import response as _response
-from inquire_opt.core.interactions.base import parse_trajectory_answer, InteractionType, expect_trajectory, softmax_draw
+from inquire_opt.core.interactions.base import InteractionType, expect_trajectory, parse_trajectory_answer, softmax_draw
 from inquire_opt.core.types import Feedback, Query, Trajectory, TrajectorySet
 from inquire_opt.errors import ShapeError
 from inquire_opt.paper import PAPER_COSTS

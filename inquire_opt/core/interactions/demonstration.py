@@ -3,14 +3,21 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
-from inquire_opt.core import response as _response
-from inquire_opt.core.interactions.base import parse_trajectory_answer, FeedbackContext, InteractionType, expect_trajectory, softmax_draw
-from inquire_opt.core.types import Feedback, Query, Trajectory, TrajectorySet
 from inquire_opt._validate import finite_number, positive_int
+from inquire_opt.core import response as _response
+from inquire_opt.core.interactions.base import (
+    FeedbackContext,
+    InteractionType,
+    expect_trajectory,
+    parse_trajectory_answer,
+    softmax_draw,
+)
+from inquire_opt.core.types import Feedback, Query, Trajectory, TrajectorySet
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.paper import PAPER_COSTS
 
@@ -63,7 +70,7 @@ class Demonstration(InteractionType):
         self.n_neighbours = positive_int("n_neighbours", n_neighbours, 1)
         self.neighbour_scale = finite_number("neighbour_scale", neighbour_scale, minimum=0.0, strict=True)
 
-    def with_options(self, **kwargs: Any) -> "Demonstration":
+    def with_options(self, **kwargs: Any) -> Demonstration:
         current = {"contrast": self.contrast, "repeat": self.repeat if "contrast" not in kwargs else None,
                    "n_neighbours": self.n_neighbours, "neighbour_scale": self.neighbour_scale}
         return Demonstration(**{**current, **kwargs})

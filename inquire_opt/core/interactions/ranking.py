@@ -13,7 +13,8 @@ import hashlib
 import itertools
 import math
 import threading
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -138,7 +139,7 @@ class Ranking(InteractionType):
         self.orders = orders_of(self.k)
         self._latest = threading.local()
 
-    def with_options(self, **kwargs: Any) -> "Ranking":
+    def with_options(self, **kwargs: Any) -> Ranking:
         return Ranking(**{"k": self.k, "candidates": self.candidates, **kwargs})
 
     def check_samples(self, n: int) -> None:
@@ -235,7 +236,7 @@ class Ranking(InteractionType):
             order = [ord(w.upper()) - 65 if w.isalpha() else int(w) - 1 for w in words]
             return self.answer_of_choice(query, self.choice_of_answer(query, order))
         except (ValueError, ConfigurationError):
-            raise ValueError(f"type the letters best first (e.g. B A C), or an answer's number") from None
+            raise ValueError("type the letters best first (e.g. B A C), or an answer's number") from None
 
     def answer_columns(self, query: Query, answer: Any) -> dict[str, Any]:
         return {"answer": self.choice_of_answer(query, answer), "answer_phi": None,

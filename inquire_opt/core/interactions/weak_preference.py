@@ -11,10 +11,10 @@ from typing import Any
 
 import numpy as np
 
+from inquire_opt._validate import finite_number
 from inquire_opt.core.interactions.base import InteractionType
 from inquire_opt.core.interactions.preference import PairQueries
 from inquire_opt.core.types import Feedback, Query
-from inquire_opt._validate import finite_number
 from inquire_opt.errors import ConfigurationError
 
 __all__ = ["WeakPreference", "davidson_log_probabilities"]
@@ -58,7 +58,7 @@ class WeakPreference(PairQueries, InteractionType):
     def __init__(self, tie: float = 2.0) -> None:
         self.tie = finite_number("the tie propensity nu (tie)", tie, minimum=0.0, strict=True)
 
-    def with_options(self, **kwargs: Any) -> "WeakPreference":
+    def with_options(self, **kwargs: Any) -> WeakPreference:
         return WeakPreference(**{"tie": self.tie, **kwargs})
 
     def log_probabilities(self, r: np.ndarray) -> np.ndarray:
