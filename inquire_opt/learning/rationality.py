@@ -48,7 +48,7 @@ perfect teacher.  The grid's range and the 2 nats were chosen on a tuning run of
 robustness study with seed 1 (6 runs; mean distance AUC over the three domains, single
 beta / per type: perfect 2.015 / 2.015, mild 2.374 / 2.349, strong 3.447 / 3.335,
 preference-strong 2.336 / 2.316, correction-strong 2.692 / 2.619; with 0 nats: 2.072,
-2.497, 3.403, 2.175, 2.629); the study reported in the README uses seed 0 (10 runs).  Its top is the learner's ``beta`` (the value
+2.497, 3.403, 2.175, 2.629); the study in docs/explanation/robustness.rst uses seed 0 (10 runs).  Its top is the learner's ``beta`` (the value
 for a perfect teacher): a type's beta can only be lowered, when its answers conflict with
 each other or with the other types', never raised above the paper's value, where
 consistent answers would make the estimate run away towards infinity (a uniform prior
