@@ -184,82 +184,29 @@ def run_campaign(
 
 def _run_locked(config, experiments, folder, done, resume, workers, backend, on_progress, finish, trusted=True,
                 bar=None) -> CampaignResult:
+    """Run the units of ``experiments`` not in ``done`` in the locked ``folder``, then collect and
+    report; an interrupt or a failure leaves the folder's status saying so (its finished units kept)."""
     fingerprint = folder.campaign_id
     all_units = list(iter_campaign_units(experiments))
     todo = [u for u in all_units if u.key not in done]
-    meta = folder.read_meta() if resume and todo else {}
-    made_with = meta.get("defaults_version", 1)
-    if meta and made_with != DEFAULTS_VERSION:  # its missing units would not match its finished ones
-        commit = (meta.get("provenance") or {}).get("git_commit") or "unknown"
-        raise CampaignError(
-            f"{str(folder.path)!r} was started under the code defaults of version {made_with} (last written by "
-            f"commit {commit}); this code has version {DEFAULTS_VERSION} ({DEFAULTS_CHANGED}), so its "
-            f"{len(todo)} missing units would be made differently: finish it with the code that started it, "
-            "or start a new folder"
-        )
-    plugins = plugin_snapshot()  # what the caller registered at run time, for the workers
-    setups = {c: (_config_json(cfg), plugins, trusted) for c, cfg in experiments.items()}
-
-    # what to prepare: tasks (shared by a domain's conditions when they agree) and runs of units still to do
-    task_keys = sorted({(u.condition, u.task) for u in todo}, key=lambda k: (list(experiments).index(k[0]), k[1]))
-    # a task does not depend on the state condition or the agents: lds_static and lds_changing share theirs
-    identity = {
-        c: (_config_json(replace(cfg, static_state=False, agents=())), plugins, trusted) for c, cfg in experiments.items()
-    }
-    task_jobs = list(dict.fromkeys((identity[c], t) for c, t in task_keys))
-    run_keys = sorted({(u.condition, u.task, u.run) for u in todo}, key=lambda k: (list(experiments).index(k[0]), k[1], k[2]))
-    total = len(task_jobs) + len(run_keys) + len(todo)
-    count = 0
-    started = time.perf_counter()
-
-    def progress(what: str, key=None, seconds=None) -> None:
-        nonlocal count
-        count += 1
-        if on_progress is not None:
-            on_progress(count, total, what)
-        if bar is not None:
-            bar.advance(status=what, key=key, seconds=seconds)
-
+    if resume and todo:
+        _check_defaults_version(folder, folder.read_meta(), len(todo))
+    plan = _Plan.of(experiments, todo, plugin_snapshot(), trusted)  # the caller's runtime plugins, for the workers
     todo = _first_runs_first(todo)
-
-    ran = 0
+    counter = _Counter(plan.total(todo), on_progress, bar)
     executor = None
     try:
         executor = make_executor(backend, workers)
         if bar is not None:
-            bar.plan([("prepare task", json.loads(ident[0])["domain"]) for ident, _ in task_jobs]
-                     + [("sample run", c) for c, _, _ in run_keys] + [(u.condition, u.agent) for u in todo],
+            bar.plan([("prepare task", json.loads(ident[0])["domain"]) for ident, _ in plan.task_jobs]
+                     + [("sample run", c) for c, _, _ in plan.run_keys] + [(u.condition, u.agent) for u in todo],
                      parallel=executor.parallelism)
-        prepared: dict[tuple[str, int], TaskData] = {}
-        calls = [(_prepare_task_job, (ident, t)) for ident, t in task_jobs]
-        for i, (data, seconds) in executor.map_unordered(calls):
-            prepared[task_jobs[i]] = data
-            name = json.loads(task_jobs[i][0][0])["domain"]
-            progress(f"prepared task {task_jobs[i][1]} of {name}", ("prepare task", name), seconds)
-        tasks = {(c, t): prepared[(identity[c], t)] for c, t in task_keys}
-        runs: dict[tuple[str, int, int], list] = {}
-        calls = [(_prepare_run_job, (setups[c], t, r)) for c, t, r in run_keys]
-        for i, (data, seconds) in executor.map_unordered(calls):
-            runs[run_keys[i]] = data
-            progress(f"sampled run {run_keys[i][2]} of {run_keys[i][0]}", ("sample run", run_keys[i][0]), seconds)
-        remaining = {k: 0 for k in run_keys}
-        for u in todo:
-            remaining[(u.condition, u.task, u.run)] += 1
-        calls = [
-            (_unit_job, (setups[u.condition], u, tasks[(u.condition, u.task)], runs[(u.condition, u.task, u.run)]))
-            for u in todo
-        ]
-        for _, (unit, records, timing) in executor.map_unordered(calls):
-            folder.write_unit(fingerprint, unit, records, timing)
-            ran += 1
-            key = (unit.condition, unit.task, unit.run)
-            remaining[key] -= 1
-            if remaining[key] == 0:
-                runs.pop(key, None)  # free the run's sample sets
-            progress(f"{unit.key} {timing['seconds']:.0f}s", (unit.condition, unit.agent), timing["seconds"])
+        tasks = _prepare_tasks(executor, plan, counter)
+        runs = _prepare_runs(executor, plan, counter)
+        _run_units(executor, plan, todo, tasks, runs, folder, fingerprint, counter)
         executor.close()
         executor = None
-        wall = time.perf_counter() - started
+        wall = time.perf_counter() - counter.started
         records, timings = folder.collect(experiments, fingerprint)
         if finish is not None:
             finish(folder, records, timings)  # the report: inside the error handling too
@@ -272,20 +219,121 @@ def _run_locked(config, experiments, folder, done, resume, workers, backend, on_
             if executor is not None:
                 executor.close(kill=True)
                 executor = None
-            _write_status(folder, config, "interrupted", len(done) + ran, len(all_units))
+            _write_status(folder, config, "interrupted", len(done) + counter.ran, len(all_units))
         raise
     except Exception as exc:
         with interrupts_ignored():
             if executor is not None:
                 executor.close(kill=True)
                 executor = None
-            _write_status(folder, config, f"failed: {type(exc).__name__}: {exc}"[:300], len(done) + ran,
+            _write_status(folder, config, f"failed: {type(exc).__name__}: {exc}"[:300], len(done) + counter.ran,
                           len(all_units))
         raise
     finally:
         if executor is not None:
             executor.close()
-    return CampaignResult(folder.path, records, timings, wall, ran, "finished")
+    return CampaignResult(folder.path, records, timings, wall, counter.ran, "finished")
+
+
+def _check_defaults_version(folder: CampaignFolder, meta: dict, missing: int) -> None:
+    """A :class:`CampaignError` when the folder was started under other code defaults: its missing
+    units would not match its finished ones."""
+    made_with = meta.get("defaults_version", 1)
+    if meta and made_with != DEFAULTS_VERSION:
+        commit = (meta.get("provenance") or {}).get("git_commit") or "unknown"
+        raise CampaignError(
+            f"{str(folder.path)!r} was started under the code defaults of version {made_with} (last written by "
+            f"commit {commit}); this code has version {DEFAULTS_VERSION} ({DEFAULTS_CHANGED}), so its "
+            f"{missing} missing units would be made differently: finish it with the code that started it, "
+            "or start a new folder"
+        )
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """What the workers are sent: each condition's setup, and the tasks and runs to prepare."""
+
+    setups: dict  # condition -> (configuration JSON, plugins, trusted)
+    identity: dict  # condition -> the setup of its tasks (no state condition, no agents)
+    task_keys: list  # (condition, task) of the units to do
+    task_jobs: list  # (identity, task), once for the conditions that share a task
+    run_keys: list  # (condition, task, run) of the units to do
+
+    @classmethod
+    def of(cls, experiments: dict, todo: list, plugins: tuple, trusted) -> "_Plan":
+        order = list(experiments)
+        setups = {c: (_config_json(cfg), plugins, trusted) for c, cfg in experiments.items()}
+        task_keys = sorted({(u.condition, u.task) for u in todo}, key=lambda k: (order.index(k[0]), k[1]))
+        # a task does not depend on the state condition or the agents: lds_static and lds_changing share theirs
+        identity = {c: (_config_json(replace(cfg, static_state=False, agents=())), plugins, trusted)
+                    for c, cfg in experiments.items()}
+        task_jobs = list(dict.fromkeys((identity[c], t) for c, t in task_keys))
+        run_keys = sorted({(u.condition, u.task, u.run) for u in todo}, key=lambda k: (order.index(k[0]), k[1], k[2]))
+        return cls(setups, identity, task_keys, task_jobs, run_keys)
+
+    def total(self, todo: list) -> int:
+        """The steps progress counts: tasks prepared, runs sampled, units run."""
+        return len(self.task_jobs) + len(self.run_keys) + len(todo)
+
+
+class _Counter:
+    """Progress over a campaign's steps (``on_progress(count, total, what)`` and the bar), and the
+    units run so far."""
+
+    def __init__(self, total: int, on_progress, bar) -> None:
+        self.total, self.on_progress, self.bar = total, on_progress, bar
+        self.count = self.ran = 0
+        self.started = time.perf_counter()
+
+    def __call__(self, what: str, key=None, seconds=None) -> None:
+        self.count += 1
+        if self.on_progress is not None:
+            self.on_progress(self.count, self.total, what)
+        if self.bar is not None:
+            self.bar.advance(status=what, key=key, seconds=seconds)
+
+
+def _prepare_tasks(executor, plan: _Plan, progress: _Counter) -> dict:
+    """(condition, task) -> :class:`TaskData`, each shared task prepared once by a worker."""
+    prepared: dict[tuple, TaskData] = {}
+    calls = [(_prepare_task_job, (ident, t)) for ident, t in plan.task_jobs]
+    for i, (data, seconds) in executor.map_unordered(calls):
+        prepared[plan.task_jobs[i]] = data
+        name = json.loads(plan.task_jobs[i][0][0])["domain"]
+        progress(f"prepared task {plan.task_jobs[i][1]} of {name}", ("prepare task", name), seconds)
+    return {(c, t): prepared[(plan.identity[c], t)] for c, t in plan.task_keys}
+
+
+def _prepare_runs(executor, plan: _Plan, progress: _Counter) -> dict:
+    """(condition, task, run) -> the run's sample sets, sampled by the workers."""
+    runs: dict[tuple[str, int, int], list] = {}
+    calls = [(_prepare_run_job, (plan.setups[c], t, r)) for c, t, r in plan.run_keys]
+    for i, (data, seconds) in executor.map_unordered(calls):
+        runs[plan.run_keys[i]] = data
+        progress(f"sampled run {plan.run_keys[i][2]} of {plan.run_keys[i][0]}", ("sample run", plan.run_keys[i][0]),
+                 seconds)
+    return runs
+
+
+def _run_units(executor, plan: _Plan, todo: list, tasks: dict, runs: dict, folder: CampaignFolder, fingerprint,
+               progress: _Counter) -> None:
+    """Every unit of ``todo`` on the workers, each written to the folder as it finishes; a run's sample
+    sets are freed when its last unit is done."""
+    remaining = {k: 0 for k in plan.run_keys}
+    for u in todo:
+        remaining[(u.condition, u.task, u.run)] += 1
+    calls = [
+        (_unit_job, (plan.setups[u.condition], u, tasks[(u.condition, u.task)], runs[(u.condition, u.task, u.run)]))
+        for u in todo
+    ]
+    for _, (unit, records, timing) in executor.map_unordered(calls):
+        folder.write_unit(fingerprint, unit, records, timing)
+        progress.ran += 1
+        key = (unit.condition, unit.task, unit.run)
+        remaining[key] -= 1
+        if remaining[key] == 0:
+            runs.pop(key, None)  # free the run's sample sets
+        progress(f"{unit.key} {timing['seconds']:.0f}s", (unit.condition, unit.agent), timing["seconds"])
 
 
 def _first_runs_first(units: list) -> list:
