@@ -133,48 +133,16 @@ def _preflight(config: ExperimentConfig, *, trusted: bool):
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from inquire_opt.cli.resume import resumed_run
-
-    if args.resume:
-        config, folder, state, wall_before = resumed_run(args)
-        records, timings, times = state.records, state.timings, state.times
-        try:
-            domain, belief_sampler = _preflight(config, trusted=False)
-        except BaseException:
-            folder.close()
-            raise
-        if not state.checksummed:  # even with --quiet: the folder is trusted less than a new one
-            print(f"note: {folder.path} was written before records carried checksums: its {len(timings)} finished "
-                  "units were checked for completeness only, and carry checksums from now on", file=sys.stderr)
-    else:
-        _out(args)
-        config = _config(args)  # every check happens here, before anything is written
-        domain, belief_sampler = _preflight(config, trusted=True)
-        out = args.out or default_folder(config.domain)
-        folder = RunFolder.create(out)  # locked until the run ends
-        records, timings, times, wall_before = [], [], [], 0.0
+    config, folder, (records, timings, times, wall_before), parts = _open_run(args)
     settings = config.to_json()
     condition = condition_name(config.domain, config.static_state)
     records = [{"condition": condition, **r} for r in records]  # a folder of an earlier version has none
     finished = {(str(t["agent"]), str(t["task"]), str(t["run"])) for t in timings}
     units = [u for u in iter_units(config) if (u.agent, str(u.task), str(u.run)) not in finished]
-    progress = Progress(max(1, len(units) * config.n_queries), label="queries", enabled=not args.quiet)
-    cache, run_samples, started = {}, {}, time.perf_counter()
-    n_before = len(timings)
+    started, n_before = time.perf_counter(), len(timings)
     try:
         folder.write_config(settings, status="running")
-        for unit in units:
-            progress.status = f"{unit.agent} task {unit.task} run {unit.run}"
-            if (unit.task, unit.run) not in run_samples:  # units come run by run: keep one run's sample sets
-                run_samples = {(unit.task, unit.run): prepare_run(config, unit.task, unit.run, domain)}
-            unit_records, timing = run_unit(
-                config, unit, domain=domain, task_cache=cache, run_samples=run_samples[(unit.task, unit.run)],
-                belief_sampler=belief_sampler, on_query=lambda record: progress.advance(),
-            )
-            records += [{"condition": condition, **r} for r in unit_records]
-            timings.append(timing)
-            folder.write_records(records, record_fields(records))
-            folder.write_units(timings, earlier_times=times)
+        _run_units(config, units, folder, records, timings, times, condition, parts, quiet=args.quiet)
         wall = wall_before + time.perf_counter() - started
         scales = auc_scales(records, {condition: settings})[condition]
         md = write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state, scales)
@@ -196,6 +164,50 @@ def run_command(args: argparse.Namespace) -> int:
     print(md, end="")
     print(f"results: {folder.path}")
     return 0
+
+
+def _open_run(args: argparse.Namespace):
+    """The run's configuration, its folder (locked), what the folder holds already (records, unit
+    timings, times, wall seconds: nothing for a new run) and its (domain, belief sampler)."""
+    from inquire_opt.cli.resume import resumed_run
+
+    if not args.resume:
+        _out(args)
+        config = _config(args)  # every check happens here, before anything is written
+        parts = _preflight(config, trusted=True)
+        folder = RunFolder.create(args.out or default_folder(config.domain))  # locked until the run ends
+        return config, folder, ([], [], [], 0.0), parts
+    config, folder, state, wall_before = resumed_run(args)
+    try:
+        parts = _preflight(config, trusted=False)
+    except BaseException:
+        folder.close()
+        raise
+    if not state.checksummed:  # even with --quiet: the folder is trusted less than a new one
+        print(f"note: {folder.path} was written before records carried checksums: its {len(state.timings)} finished "
+              "units were checked for completeness only, and carry checksums from now on", file=sys.stderr)
+    return config, folder, (state.records, state.timings, state.times, wall_before), parts
+
+
+def _run_units(config, units, folder, records: list, timings: list, times, condition: str, parts, *,
+               quiet: bool) -> None:
+    """Run ``units`` in order, saving the folder's records and unit timings after each (``records``
+    and ``timings`` grow in place, so an interrupted run's caller can say how far it got)."""
+    domain, belief_sampler = parts
+    progress = Progress(max(1, len(units) * config.n_queries), label="queries", enabled=not quiet)
+    cache, run_samples = {}, {}
+    for unit in units:
+        progress.status = f"{unit.agent} task {unit.task} run {unit.run}"
+        if (unit.task, unit.run) not in run_samples:  # units come run by run: keep one run's sample sets
+            run_samples = {(unit.task, unit.run): prepare_run(config, unit.task, unit.run, domain)}
+        unit_records, timing = run_unit(
+            config, unit, domain=domain, task_cache=cache, run_samples=run_samples[(unit.task, unit.run)],
+            belief_sampler=belief_sampler, on_query=lambda record: progress.advance(),
+        )
+        records += [{"condition": condition, **r} for r in unit_records]
+        timings.append(timing)
+        folder.write_records(records, record_fields(records))
+        folder.write_units(timings, earlier_times=times)
 
 
 def _campaign_config(args: argparse.Namespace):
