@@ -105,6 +105,26 @@ class ExperimentConfig:
         :class:`ConfigurationError`."""
         check_fields(self)  # every value of the kind its field says, before any plugin is built
         domain = guard_domain(self.make_domain(), self.domain)  # a plugin that misbehaves is named
+        self._check_values(domain)
+        costs = validate_costs(self.costs)
+        self._check_modes()
+        interactions = tuple(self.interactions) if self.interactions is not None else domain.interactions
+        if not interactions:
+            raise ConfigurationError("interactions is empty: an agent needs at least one interaction type")
+        agents, costs = self._agents_and_costs(domain, interactions, costs)
+        self._check_memory(domain, len(agents))
+        self._check_plugin_options()
+        resolved = {"agents": agents, "costs": costs, "beta": float(self.beta), "interactions": interactions,
+                    "asking": asking_options(self.asking)}
+        if isinstance(self.teacher, str):  # "noisy:beta=2" -> "noisy" and its options
+            name, inline = split_teacher(self.teacher)
+            resolved.update(teacher=name, teacher_options=merge_teacher_options(name, inline, self.teacher_options))
+        out = ExperimentConfig(**{**asdict(self), **resolved})
+        out._check_teacher(domain)
+        return out
+
+    def _check_values(self, domain) -> None:
+        """The sizes and the seed, and a static-state condition only for a domain with a state."""
         positive_int("N (--trajectories)", self.n_trajectories, 2)
         positive_int("M (--weights)", self.n_weights, 1)
         positive_int("K (--queries)", self.n_queries, 1)
@@ -114,7 +134,9 @@ class ExperimentConfig:
         positive_int("seed", self.seed, 0)
         if self.static_state and not domain.has_state:
             raise ConfigurationError(f"{domain.name} has no state, so it has no static-state condition")
-        costs = validate_costs(self.costs)
+
+    def _check_modes(self) -> None:
+        """The estimate, the performance metric and the acquisition are known."""
         if self.estimate not in ESTIMATES:
             raise ConfigurationError(f"estimate must be one of {', '.join(ESTIMATES)}, got {self.estimate!r}")
         if self.performance not in PERFORMANCE_MODES:
@@ -124,9 +146,10 @@ class ExperimentConfig:
         from inquire_opt.acquisition.base import ACQUISITIONS
 
         ACQUISITIONS.get(self.acquisition)  # unknown name: an error with close matches
-        interactions = tuple(self.interactions) if self.interactions is not None else domain.interactions
-        if not interactions:
-            raise ConfigurationError("interactions is empty: an agent needs at least one interaction type")
+
+    def _agents_and_costs(self, domain, interactions: tuple, costs) -> tuple[tuple, Any]:
+        """The agents (default: every one the domain can run), each asking only types the domain
+        offers, and the costs completed with the default cost of every type they ask."""
         agents = tuple(self.agents) if self.agents else tuple(applicable_agents(domain))
         if len(set(agents)) != len(agents):
             raise ConfigurationError(f"an agent is named twice: {agents}")
@@ -140,13 +163,20 @@ class ExperimentConfig:
                     f"(it offers {list(domain.supported_interactions)})"
                 )
             costs = complete_costs(costs, types)  # a type without a given cost: its default_cost
+        return agents, costs
+
+    def _check_memory(self, domain, n_agents: int) -> None:
         check_memory(
             estimate_bytes(self.n_trajectories, self.n_weights, self.n_queries, dim=domain.dim, runs=self.runs,
-                           tasks=self.tasks, agents=len(agents), held_runs=self.runs * self.tasks,
+                           tasks=self.tasks, agents=n_agents, held_runs=self.runs * self.tasks,
                            test_states=self.tasks * self.n_test_states),
             what=f"N={self.n_trajectories}, M={self.n_weights}, K={self.n_queries}, {self.runs} run(s), "
                  f"{self.tasks} task(s), {self.n_test_states} test state(s)",
         )
+
+    def _check_plugin_options(self) -> None:
+        """The belief sampler's and solver's options, then the sampler built: unknown sampler, solver
+        or option fail before any work."""
         from inquire_opt.learning.beliefs import BELIEFS
         from inquire_opt.learning.solvers import SOLVERS
 
@@ -154,20 +184,17 @@ class ExperimentConfig:
                                               ("solver", SOLVERS, self.solver, self.solver_options)):
             if isinstance(name, str):  # wrong kinds of value named before the plugin's own checks
                 check_options(f"{kind} {name!r}", lenient(defaults_schema(registry.get(name).options)), options)
-        self.make_belief_sampler()  # unknown sampler, solver or option: fail before any work
-        resolved = {"agents": agents, "costs": costs, "beta": float(self.beta), "interactions": interactions,
-                    "asking": asking_options(self.asking)}
-        if isinstance(self.teacher, str):  # "noisy:beta=2" -> "noisy" and its options
-            name, inline = split_teacher(self.teacher)
-            resolved.update(teacher=name, teacher_options=merge_teacher_options(name, inline, self.teacher_options))
-        out = ExperimentConfig(**{**asdict(self), **resolved})
-        if isinstance(out.teacher, (str, type)):  # a person's teacher too: its options checked before any work
-            cls = TEACHERS.get(out.teacher) if isinstance(out.teacher, str) else out.teacher
-            check_options(f"teacher {getattr(cls, 'name', out.teacher)!r}",
-                          options_schema(cls, skip=("domain", "w_star")), out.teacher_options)
-        if oracle_like(out.teacher):  # a simulated teacher: bad options fail here, before any work
-            out.make_teacher(domain, domain.random_weights(np.random.default_rng(0)))
-        return out
+        self.make_belief_sampler()
+
+    def _check_teacher(self, domain) -> None:
+        """A resolved configuration's teacher options (a person's teacher too), and a simulated
+        teacher built once: bad options fail here, before any work."""
+        if isinstance(self.teacher, (str, type)):
+            cls = TEACHERS.get(self.teacher) if isinstance(self.teacher, str) else self.teacher
+            check_options(f"teacher {getattr(cls, 'name', self.teacher)!r}",
+                          options_schema(cls, skip=("domain", "w_star")), self.teacher_options)
+        if oracle_like(self.teacher):
+            self.make_teacher(domain, domain.random_weights(np.random.default_rng(0)))
 
     def make_belief_sampler(self, *, trusted: bool = True):
         """The belief sampler, with ``solver`` fitting ``w_hat``.  ``trusted=False`` for a
