@@ -62,12 +62,7 @@ def check_interaction(
         kind = get_interaction(interaction) if isinstance(interaction, str) else interaction
         _require(isinstance(kind, InteractionType), f"{kind!r} is not an InteractionType")
     g = _rng(seed)
-    dom = make_domain("parameter-estimation", dim=d) if domain is None else make_domain(domain)
-    d = dom.dim
-    state = dom.random_state(g)
-    samples = dom.sample_trajectories(state, n, g)
-    omega = _unit(g, m, d)
-    big_phi = 5.0 * g.standard_normal((n, d))
+    dom, samples, omega, big_phi = _problem(domain, d, n, m, g)
     with rules.rule("num_queries(n) is a positive integer"):
         n_q = kind.num_queries(n)
         _require(isinstance(n_q, (int, np.integer)) and n_q >= 1, f"num_queries({n}) = {n_q!r}")
@@ -86,6 +81,18 @@ def check_interaction(
     if hooks:
         _check_hooks(rules, kind, dom, samples, queries, g, n)
     return rules.done()
+
+
+def _problem(domain: Any, d: int, n: int, m: int, g: np.random.Generator) -> tuple:
+    """The domain (default: parameter estimation in dimension ``d``), N samples from a random state
+    of it, M random unit weights and N features at five times the scale (large rewards)."""
+    dom = make_domain("parameter-estimation", dim=d) if domain is None else make_domain(domain)
+    d = dom.dim
+    state = dom.random_state(g)
+    samples = dom.sample_trajectories(state, n, g)
+    omega = _unit(g, m, d)
+    big_phi = 5.0 * g.standard_normal((n, d))
+    return dom, samples, omega, big_phi
 
 
 def _check_probabilities(rules: _Rules, kind: InteractionType, r: np.ndarray, n_q: int, m: int, label: str,
