@@ -41,78 +41,19 @@ from typing import Callable
 from inquire_opt._io import jsonable
 from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.running.guard import guard_domain
 from inquire_opt.running.config import DEFAULTS_VERSION, CampaignConfig, CampaignError, ExperimentConfig
 from inquire_opt.running.config import iter_campaign_units
-from inquire_opt.running.config import CampaignUnit
 from inquire_opt.running.executors import check_backend, interrupts_ignored, make_executor
-from inquire_opt.running.experiment import TaskData, Unit, prepare_run, prepare_task, run_unit
+from inquire_opt.running.experiment import TaskData
+from inquire_opt.running.campaign_worker import _prepare_run_job, _prepare_task_job, _unit_job
 from inquire_opt.running.store import CampaignFolder
-from inquire_opt.registry import install_plugins, plugin_snapshot
+from inquire_opt.registry import plugin_snapshot
 
 __all__ = ["run_campaign", "CampaignResult"]
 
 
 #: what changed in the code defaults at each :data:`~inquire_opt.running.config.DEFAULTS_VERSION`
 DEFAULTS_CHANGED = "since version 2 a binary answer is judged against T \\ q, not fresh samples"
-
-# --------------------------------------------------------------------------- worker side
-_WORKER: dict[str, tuple] = {}
-
-
-def _worker_parts(setup: tuple[str, tuple]):
-    """The domain and belief sampler of a configuration, built once per process.
-    ``setup`` is ``(configuration JSON, plugin snapshot)``: the plugins the caller
-    registered at run time are installed first, so a worker sees what the caller saw."""
-    config_json, plugins, trusted = setup
-    install_plugins(plugins)
-    parts = _WORKER.get(config_json)
-    if parts is None:
-        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-        cfg = ExperimentConfig.from_json(json.loads(config_json))
-        parts = (cfg, guard_domain(cfg.make_domain(), cfg.domain), cfg.make_belief_sampler(trusted=trusted))
-        if len(_WORKER) > 8:
-            _WORKER.clear()
-        _WORKER[config_json] = parts
-    return parts
-
-
-def _prepare_task_job(setup: tuple, task: int) -> tuple[TaskData, float]:
-    cfg, domain, _ = _worker_parts(setup)
-    t0 = time.perf_counter()
-    return prepare_task(cfg, task, domain), time.perf_counter() - t0
-
-
-def _prepare_run_job(setup: tuple, task: int, run: int) -> tuple[list, float]:
-    cfg, domain, _ = _worker_parts(setup)
-    t0 = time.perf_counter()
-    return prepare_run(cfg, task, run, domain), time.perf_counter() - t0
-
-
-#: (configuration JSON, task, run) -> the oracle's common sample sets of that run drawn in
-#: this process, for the run's next agent here (the last few runs only)
-_ORACLE_SETS: dict[tuple, dict] = {}
-
-
-def _oracle_sets(setup: tuple, task: int, run: int) -> dict:
-    key = (setup[0], task, run)
-    sets = _ORACLE_SETS.pop(key, None)
-    if sets is None:
-        sets = {}
-        while len(_ORACLE_SETS) >= 3:
-            _ORACLE_SETS.pop(next(iter(_ORACLE_SETS)))
-    _ORACLE_SETS[key] = sets  # most recently used last
-    return sets
-
-
-def _unit_job(setup: tuple, unit: CampaignUnit, task: TaskData, samples: list) -> tuple[CampaignUnit, list, dict]:
-    cfg, domain, belief_sampler = _worker_parts(setup)
-    records, timing = run_unit(
-        cfg, Unit(unit.agent, unit.task, unit.run), domain=domain, task_cache={unit.task: task},
-        run_samples=samples, belief_sampler=belief_sampler, oracle_samples=_oracle_sets(setup, unit.task, unit.run),
-    )
-    return unit, records, timing
-
 
 # --------------------------------------------------------------------------- the driver
 def _config_json(cfg: ExperimentConfig) -> str:
