@@ -42,11 +42,11 @@ class SeedKey(IntEnum):
     CANDIDATE_STATES = 7
     #: ``(CANDIDATE_SAMPLES, task, run, k, j)``: the N trajectories of candidate state j >= 1
     CANDIDATE_SAMPLES = 8
-    #: ``(ASSIGNMENT, block)``: a study's balanced assignment of agents to runs (:mod:`inquire_opt.teach.study`)
+    #: ``(ASSIGNMENT, block)``: a study's balanced assignment of agents to runs (``inquire_opt.teach.study``)
     ASSIGNMENT = 11
-    #: ``(PRACTICE, run)``: a participant's practice question (:mod:`inquire_opt.teach.practice`)
+    #: ``(PRACTICE, run)``: a participant's practice question (``inquire_opt.teach.practice``)
     PRACTICE = 13
-    #: ``(EXAMPLE,)``: the instructions' example question (:mod:`inquire_opt.teach.texts`)
+    #: ``(EXAMPLE,)``: the instructions' example question (``inquire_opt.teach.texts``)
     EXAMPLE = 14
 
 
