@@ -1,128 +1,197 @@
-"""The study app's answer-to-next-query latency at the paper's N = 1000, M = 100, per domain.
+"""The study app's answer-to-next-query latency in Chromium, with and without speculation.
 
-One participant session per domain (INQUIRE over every type, so every kind of answer
-occurs), answered by a script through the app's HTTP interface (Starlette's test client:
-the same routes, checks, SQLite commits and page rendering as a browser gets).  For each
-answer it measures
+For each domain and kind of answer, one participant session (a single-type agent: every
+answer of that kind) is answered in Chromium (Playwright, Debian's /usr/bin/chromium) on
+the app served by uvicorn in this process, once with speculation (the next query computed
+for both answers of a two-answer question while the person looks) and once without, the
+two interleaved (their order alternates by domain), on the same seeds (the same queries).
+For each answer it measures, from the click:
 
-- ``next query``: from sending the answer to receiving the next query's page (the answer
-  checked and committed, the belief updated, the next query selected, the page rendered);
-- ``pictures``: fetching that page's animations (the lander's rendered frames; SVG
-  pictures are inline, so 0 for the other domains);
+- ``visible``: the next query's page shown (its card in the DOM, visible);
+- ``ready``: shown with its pictures loaded and the answer buttons enabled (the lander's
+  animations load after the page);
+- of which: the answer's POST until its reply, the next page's request (the page reloads)
+  until its last byte, and from there to the paint (the browser's parsing and drawing);
 
-and, once, the session start (the task's test states, the first sample set and query).
-The scripted person takes ``--think`` seconds per answer (a person looks at the pictures
-first), during which the app draws the next query state's sample set.
+and reports the median, the 95th percentile (linear interpolation) and the maximum, with the
+session's speculation counters (hits / two-answer questions) and the load average.  The
+scripted person takes ``--think`` seconds per answer after the page is ready (a person looks
+at the pictures first); ``--think 0`` answers as fast as the page allows.
 
-    python benchmarks/bench_teach.py [--domains lds,pizza,lander] [--queries 8] [-N 1000] [-M 100]
+    python benchmarks/bench_teach.py [--domains lds,pizza,parameter-estimation] [--kinds preference,binary,...]
+        [--queries 10] [-N 1000] [-M 100] [--think 2.5] [--modes on,off]
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import re
-import statistics
+import socket
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import warnings  # noqa: E402
-
 import numpy as np  # noqa: E402
-
-with warnings.catch_warnings():
-    warnings.simplefilter("ignore")  # starlette's test client may warn about its httpx backend
-    from starlette.testclient import TestClient  # noqa: E402
 
 from inquire_opt.teach.app import create_app  # noqa: E402
 from inquire_opt.teach.study import Store, study_config  # noqa: E402
 
-
-def scripted(page: str, domain: str, k: int) -> dict:
-    """An answer of the page's query type (what a person would send)."""
-    kind = re.search(r'data-interaction="(\w+)"', page)[1]
-    if kind == "preference":
-        return {"query": k, "choice": k % 2}
-    if kind == "binary":
-        return {"query": k, "good": k % 2 == 0}
-    if domain == "pizza":
-        return {"query": k, "controls": [-4.0 + 0.3 * k, 1.0]}
-    segments, channels = (15, 4) if domain == "lds" else (10, 2)
-    return {"query": k, "controls": (np.full((segments, channels), 0.2)).tolist()}
+CHROMIUM = os.environ.get("INQUIRE_CHROMIUM", "/usr/bin/chromium")
+AGENTS = {"preference": "preferences-only", "binary": "binary-only", "demonstration": "demo-only",
+          "correction": "corrections-only"}
 
 
-def wait_query(client: TestClient, token: str, k: int) -> str:
-    while True:
-        page = client.get(f"/s/{token}").text
-        if f'data-k="{k}"' in page or 'id="finished"' in page:
-            return page
-        if 'id="failed"' in page:
-            raise RuntimeError(page)
+class Server:
+    """The app over ``store`` served by uvicorn on a thread (``speculate`` on or off)."""
+
+    def __init__(self, store: Store, speculate: bool) -> None:
+        import uvicorn
+
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            self.port = s.getsockname()[1]
+        self.base = f"http://127.0.0.1:{self.port}"
+        app = create_app(store, base_url=self.base, speculate=speculate, wait_seconds=2.0)
+        self.server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=self.port, log_level="warning"))
+        self.thread = threading.Thread(target=self.server.run, daemon=True)
+        self.thread.start()
+        while not self.server.started:
+            time.sleep(0.02)
+
+    def stop(self) -> None:
+        self.server.should_exit = True
+        self.thread.join(10)
 
 
-def bench(domain: str, n: int, m: int, queries: int, think: float) -> dict:
-    with tempfile.TemporaryDirectory() as tmp:
-        store = Store(Path(tmp) / "bench.sqlite")
-        config = study_config(domain, agents=("inquire",), n_trajectories=n, n_weights=m, n_queries=queries,
-                              n_test_states=1)
-        store.create_study("bench", config)
-        token = store.create_session("bench").token
-        with TestClient(create_app(store, wait_seconds=0.5)) as client:
-            t0 = time.perf_counter()
-            page = wait_query(client, token, 1)
-            start = time.perf_counter() - t0
-            rows = []
-            for k in range(1, queries + 1):
-                kind = re.search(r'data-interaction="(\w+)"', page)[1]
-                t0 = time.perf_counter()
-                reply = client.post(f"/s/{token}/answer", json=scripted(page, domain, k))
-                assert reply.status_code == 200, reply.text
-                page = wait_query(client, token, k + 1)
-                latency = time.perf_counter() - t0
-                t1 = time.perf_counter()
-                for src in re.findall(r'src="(/s/[^"]+\.webp)"', page):
-                    assert client.get(src).status_code == 200
-                pictures = time.perf_counter() - t1
-                time.sleep(max(0.0, think - pictures))  # the person looks and decides (the pictures load meanwhile)
-                rows.append((kind, latency, pictures))
-            _, timing = store.results(token)
-        store.close()
-    # the learner's own share (run_unit's clock, when it keeps one per query): query k + 1's selection
-    select = list(timing.get("query_select_seconds", []))[1:] + [float("nan")]
-    update = list(timing.get("query_update_seconds", [float("nan")] * len(rows)))
-    rows = [(kind, lat, pic, s, u) for (kind, lat, pic), s, u in zip(rows, select, update)]
-    return {"domain": domain, "start": start, "rows": rows}
+def answer(page, kind: str, k: int) -> str:
+    """Prepare the answer of the shown query (a person's first reasonable answer) and return
+    the selector of the button that sends it."""
+    if page.locator("button.choice").count():
+        return f"#choice-{(k * 7 // 3) % 2}"
+    if page.locator("button[data-answer*=alternative]").count():  # no editor: pick an alternative
+        return "button[data-answer*=alternative] >> nth=0"
+    if kind == "correction" and page.locator("button.alt").count():  # start from an alternative
+        before = page.evaluate("document.body.dataset.previews || '0'")
+        page.click("button.alt >> nth=0")
+        page.wait_for_function(f"(document.body.dataset.previews || '0') !== '{before}'", timeout=60_000)
+    return "#submit"
+
+
+#: in every page: the time of a click (kept across the reload), of the page's first contentful
+#: paint and of its answer buttons' enabling, on the browser's own clock (ms since the epoch)
+MARKS = """
+const now = () => performance.timeOrigin + performance.now();
+document.addEventListener("click", () => { sessionStorage.clicked = now(); }, true);
+const fetch0 = window.fetch;  // when the answer's reply came (the page then reloads)
+window.fetch = async (...a) => { const r = await fetch0(...a);
+  if (String(a[0]).endsWith("/answer")) sessionStorage.answered = now(); return r; };
+window.__ready = null;
+new MutationObserver(() => {
+  if (window.__ready === null && document.body && document.body.dataset.ready === "1")
+    window.__ready = performance.timeOrigin + performance.now();
+}).observe(document, {subtree: true, childList: true, attributes: true});
+"""
+SINCE_CLICK = """() => {
+  const paint = performance.getEntriesByName("first-contentful-paint")[0];
+  if (!paint || window.__ready === null) return null;
+  const t0 = +sessionStorage.clicked;
+  const shown = performance.timeOrigin + paint.startTime, nav = performance.getEntriesByType("navigation")[0];
+  const sent = +sessionStorage.answered, got = performance.timeOrigin + nav.responseEnd;
+  return [(shown - t0) / 1000, (Math.max(shown, window.__ready) - t0) / 1000,
+          (sent - t0) / 1000, (got - sent) / 1000, (shown - got) / 1000];
+}"""
+
+
+def session(browser, link: str, kind: str, queries: int, think: float) -> list[tuple[float, float]]:
+    """(visible, ready, answer, page, paint) seconds after each answer but the last, on the
+    browser's clock: from the click to the next query page's first contentful paint, and to
+    that or its answer buttons' enabling, whichever is later; of which the answer's POST (the
+    reply), the next page's request until its last byte, and its parsing until the paint."""
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    page.add_init_script(MARKS)
+    page.goto(link)
+    page.wait_for_selector('main#query[data-k="1"]', timeout=600_000)
+    rows = []
+    for k in range(1, queries + 1):
+        page.wait_for_function("document.body.dataset.ready === '1'", timeout=600_000)
+        time.sleep(think)  # the person looks and decides
+        button = answer(page, kind, k)
+        page.click(button)
+        nxt = f'main#query[data-k="{k + 1}"]' if k < queries else "#finished"
+        page.wait_for_selector(nxt, state="visible", timeout=600_000)
+        if k < queries:
+            rows.append(tuple(page.wait_for_function(SINCE_CLICK, timeout=600_000).json_value()))
+        error = page.locator("#error").count() and page.inner_text("#error")
+        if error:
+            raise RuntimeError(f"the page refused the answer to query {k}: {error}")
+    page.close()
+    return rows
+
+
+def stats(values: list[float]) -> str:
+    v = np.asarray(values)
+    return f"{np.median(v):.2f} | {np.percentile(v, 95):.2f} | {v.max():.2f}"
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--domains", default="lds,pizza,lander")
-    parser.add_argument("--queries", type=int, default=8)
+    parser.add_argument("--domains", default="lds,pizza,parameter-estimation")
+    parser.add_argument("--kinds", default="preference,binary,demonstration,correction",
+                        help="kinds of answer (a domain without one skips it)")
+    parser.add_argument("--queries", type=int, default=10)
     parser.add_argument("-N", type=int, default=1000)
     parser.add_argument("-M", type=int, default=100)
-    parser.add_argument("--think", type=float, default=3.0,
-                        help="seconds the scripted person takes per answer (the next sample set is drawn meanwhile)")
+    parser.add_argument("--think", type=float, default=2.5,
+                        help="seconds the scripted person looks before answering (0: as fast as the page allows)")
+    parser.add_argument("--modes", default="on,off", help="speculation on, off or both (interleaved)")
     args = parser.parse_args(argv)
-    print(f"answer-to-next-query latency, N = {args.N}, M = {args.M}, {args.queries} answers per domain, "
-          f"{args.think:g} s per answer ({os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f})")
-    print("| domain | session start s | answer type (count) | next query s: median (max) | of which update / "
-          "select s | pictures s: median |")
-    print("|---|---:|---|---:|---:|---:|")
-    for domain in args.domains.split(","):
-        result = bench(domain, args.N, args.M, args.queries, args.think)
-        by_kind: dict = {}
-        for row in result["rows"]:
-            by_kind.setdefault(row[0], []).append(row[1:])
-        for i, (kind, values) in enumerate(sorted(by_kind.items())):
-            lat, pic, sel, upd = ([v[j] for v in values] for j in range(4))
-            start = f"{result['start']:.2f}" if i == 0 else ""
-            print(f"| {domain if i == 0 else ''} | {start} | {kind} ({len(values)}) | {statistics.median(lat):.2f} "
-                  f"({max(lat):.2f}) | {np.nanmedian(upd):.2f} / {np.nanmedian(sel):.2f} | {statistics.median(pic):.2f} |")
-        sys.stdout.flush()
+    from inquire_opt.core.domain import make_domain
+    from playwright.sync_api import sync_playwright
+
+    modes = [m.strip() == "on" for m in args.modes.split(",")]
+    print(f"click-to-next-query latency in Chromium, N = {args.N}, M = {args.M}, {args.queries} answers per session "
+          f"({args.queries - 1} measured), think {args.think:g} s; {os.cpu_count()} cores, load average "
+          f"{' '.join(f'{x:.1f}' for x in os.getloadavg())} at the start")
+    print("| domain | answer | speculation | visible s: median | p95 | max | ready s: median | p95 | max | "
+          "of which POST / page / paint: medians | branch hits | load |")
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    sys.stdout.flush()
+    with tempfile.TemporaryDirectory() as tmp, sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
+        stores = {on: Store(Path(tmp) / f"bench-{on}.sqlite") for on in modes}
+        servers = {on: Server(stores[on], on) for on in modes}
+        try:
+            for i, domain in enumerate(args.domains.split(",")):
+                offered = make_domain(domain).supported_interactions
+                for kind in [k for k in args.kinds.split(",") if k in offered]:
+                    for on in (modes if i % 2 == 0 else modes[::-1]):
+                        store, name = stores[on], f"{domain}-{kind}"
+                        config = study_config(domain, agents=(AGENTS[kind],), n_trajectories=args.N,
+                                              n_weights=args.M, n_queries=args.queries, n_test_states=1)
+                        store.create_study(name, config)
+                        token = store.create_session(name).token
+                        rows = session(browser, f"{servers[on].base}/s/{token}", kind, args.queries, args.think)
+                        for _ in range(600):  # the session's timing is saved when its thread ends
+                            done = store.results(token)
+                            if done:
+                                break
+                            time.sleep(0.1)
+                        timing = done[1] if done else {}
+                        hits = (f"{timing.get('speculation_select_hits', 0)} / {args.queries - 1}"
+                                if "speculation_hits" in timing else "-")
+                        print(f"| {domain} | {kind} | {'on' if on else 'off'} | {stats([r[0] for r in rows])} | "
+                              f"{stats([r[1] for r in rows])} | "
+                              f"{' / '.join(f'{np.median([r[j] for r in rows]):.2f}' for j in (2, 3, 4))} | "
+                              f"{hits} | {os.getloadavg()[0]:.1f} |")
+                        sys.stdout.flush()
+        finally:
+            for server in servers.values():
+                server.stop()
+            browser.close()
     return 0
 
 

@@ -45,13 +45,19 @@ def run_session(tmp_path, domain: str, agent: str, speculate: bool, think: float
         return learner_answer(saved, query, make_view(dom))
 
     runner = SessionRunner(StudyShared("s", config), session, store, decode, speculate=speculate).start()
-    post_answer = []
+    post_answer, two = [], 0
     while True:
         assert runner.wait_ready(120)
         assert runner.error is None, runner.error
         if runner.done:
             break
         p = runner.pending
+        runner.viewed(p.k)  # as the app's route does once it has rendered the page
+        if speculate and two_answers(p.query):  # the person answers once the branches have started
+            two += 1
+            end = time.monotonic() + 30
+            while runner.speculator.stats.started < 2 * two and time.monotonic() < end:
+                time.sleep(0.01)
         saved = answer_of(p.query, p.k, think)
         t0 = time.perf_counter()
         runner.submit(p.k, saved, lambda pending: learner_answer(saved, pending.query, view))
@@ -91,7 +97,9 @@ def test_an_answer_before_the_branches_finish_waits_for_them_and_gives_the_same_
     off = run_session(tmp_path, "pizza", "preferences-only", speculate=False)
     on = run_session(tmp_path, "pizza", "preferences-only", speculate=True, think=0.0)  # answers at once
     assert (on[0], on[1]) == (off[0], off[1])
-    assert on[2]["speculation_hits"] == SMALL["n_queries"]
+    # a branch still queued behind others' is dropped for the ordinary path (a miss), one running is waited for
+    assert on[2]["speculation_hits"] + on[2]["speculation_misses"] == SMALL["n_queries"]
+    assert on[2]["speculation_hits"] >= 1
 
 
 def test_a_branch_is_refused_unless_query_answer_and_stream_match_and_a_hit_is_the_ordinary_result():
@@ -121,10 +129,12 @@ def test_a_branch_is_refused_unless_query_answer_and_stream_match_and_a_hit_is_t
     query = agent.select(state, rng, samples=samples).query
     assert two_answers(query) == [0, 1]
     spec.start(query, nxt, lambda cancelled: later)
+    spec.wait(60)
     rng.random()  # the stream moved after the branches started: no branch may be used
     agent.learn_many([(query, 1)], rng)
     assert (spec.stats.misses, spec.stats.hits) == (1, 0)
     spec.start(query, nxt, lambda cancelled: later)
+    spec.wait(60)
     agent.learn_many([(dataclasses.replace(query), 0)], rng)  # another query object
     assert (spec.stats.misses, spec.stats.hits) == (2, 0)
 
@@ -135,6 +145,7 @@ def test_a_branch_is_refused_unless_query_answer_and_stream_match_and_a_hit_is_t
     query = agent.select(state, rng, samples=samples).query
     plain_query = plain.select(state, plain_rng, samples=samples).query
     spec.start(query, nxt, lambda cancelled: later)
+    spec.wait(60)
     belief = agent.learn_many([(query, 1)], rng)
     expected = plain.learn_many([(plain_query, 1)], plain_rng)
     assert spec.stats.hits == 1

@@ -55,10 +55,11 @@ __all__ = ["TeachApp", "create_app"]
 class TeachApp:
     """The app's state: the store, each study's shared data and view, the session threads."""
 
-    def __init__(self, store: Store, *, wait_seconds: float = 2.0, speculate: bool = True) -> None:
+    def __init__(self, store: Store, *, wait_seconds: float = 2.0, speculate: bool = True, ahead: int = 3) -> None:
         """``speculate``: compute the next query for both answers of a two-answer question while
-        the person looks (:mod:`inquire_opt.teach.speculation`; the records are the same without)."""
-        self.store, self.wait_seconds, self.speculate = store, wait_seconds, speculate
+        the person looks (:mod:`inquire_opt.teach.speculation`; the records are the same without);
+        ``ahead``: the sample sets a session draws ahead in the background."""
+        self.store, self.wait_seconds, self.speculate, self.ahead = store, wait_seconds, speculate, ahead
         self.public = "http://127.0.0.1:8765"  # the public address of links (create_app sets it)
         self.prefix = ""  # the public path prefix of every link (create_app sets it from the base URL)
         self._lock = threading.Lock()
@@ -94,8 +95,10 @@ class TeachApp:
 
         with self._lock:
             if token not in self._runners:
-                self._runners[token] = SessionRunner(shared, session, self.store, decode, speculate=self.speculate,
-                                                     pool=shared_pool() if self.speculate else None)
+                self._runners[token] = SessionRunner(
+                    shared, session, self.store, decode, speculate=self.speculate,
+                    pool=shared_pool() if self.speculate else None, ahead=self.ahead,
+                    prepare=lambda query, belief: self.prepare_pictures(session.study, query, belief))
                 self._runners[token].start()
             return self._runners[token]
 
@@ -118,6 +121,20 @@ class TeachApp:
         if key not in self._alternatives:
             self._alternatives[key] = view.alternatives(query, k, shared.config.seed, run)
         return self._alternatives[key]
+
+    def prepare_pictures(self, study: str, query, belief) -> None:
+        """Render the animations a two-answer query's page will ask for (its trajectories and
+        the best under ``belief``) into the view's cache, off the request path (a speculative
+        branch's next query, while the person looks at the current one)."""
+        from inquire_opt.teach.speculation import two_answers
+
+        _, view = self.study(study)
+        if not callable(getattr(view, "animation", None)) or not two_answers(query):
+            return
+        samples = query.samples if query.samples is not None else query.trajectories
+        best = samples[int(np.argmax(samples.phi @ belief.mean))]
+        for traj in [query.trajectories[i] for i in range(len(query.trajectories))] + [best]:
+            view.animation(traj.state, traj.controls)
 
     def media_url(self, token: str, traj) -> str:
         key = hashlib.sha256(repr(traj.state).encode() + np.ascontiguousarray(traj.controls).tobytes()).hexdigest()[:20]

@@ -95,7 +95,9 @@ def participant_routes(teach: "TeachApp") -> list[Route]:
         pending = runner.pending
         if pending is not None and not runner.done:
             store.mark_viewed(runner.token, pending.k)
-            return HTMLResponse(query_page(runner, shared, view, pending, show_belief=not texts.get("hide_belief")))
+            html = query_page(runner, shared, view, pending, show_belief=not texts.get("hide_belief"))
+            runner.viewed(pending.k)  # its background work (speculation, sample sets) may start now
+            return HTMLResponse(html)
         html = templates.get_template("wait").render(
             answered=runner.answered, total=runner.k_total, done=runner.done, error=runner.error, phase=runner.phase,
             base=f"{prefix}/s/{runner.token}", thanks=texts.get("thanks", ""),

@@ -129,12 +129,15 @@ class LazySamples:
         for k in range(len(self.states)):
             yield self[k]
 
-    def prefetch_next(self) -> None:
-        """Start drawing the next sample set in the background (called while the person
-        answers, so the drawing does not compete with the learner's own work)."""
+    def prefetch_next(self, ahead: int = 1) -> None:
+        """Start drawing the next ``ahead`` sample sets in the background, in order (called
+        while the person answers; the sets do not depend on the answers, so a slow domain's
+        drawing, the lander's rollouts, runs ahead of a person who answers fast)."""
         k = getattr(self, "_next", 0)
-        if k < len(self.states) and k not in self._futures:
-            self._futures[k] = self._pool.submit(self._draw, k, self._spare)
+        done = self.__dict__.get("_drawn", {})
+        for j in range(k, min(k + ahead, len(self.states))):
+            if j not in self._futures and j not in done:
+                self._futures[j] = self._pool.submit(self._draw, j, self._spare)
 
 
 @dataclass(frozen=True, eq=False)
@@ -178,9 +181,14 @@ class SessionRunner:
     turns a saved answer back into the learner's form (the same function checks live ones)."""
 
     def __init__(self, shared: StudyShared, session, store, decode: Callable[[Any, Query, Domain], Any], *,
-                 speculate: bool = True, pool=None) -> None:
+                 speculate: bool = True, pool=None, ahead: int = 3,
+                 prepare: Callable[[Query, Belief], None] | None = None) -> None:
+        """``speculate``: the next query for both answers of a two-answer question while the
+        person looks, on ``pool`` (the app's); ``ahead``: the sample sets drawn ahead in the
+        background; ``prepare(query, belief)``: called on a speculative branch's next query
+        (the app renders its pictures)."""
         self.shared, self.session, self.store, self.decode = shared, session, store, decode
-        self.speculate, self._pool = speculate, pool
+        self.speculate, self._pool, self.ahead, self.prepare = speculate, pool, max(1, int(ahead)), prepare
         self.speculator: Speculator | None = None
         self.timing: dict | None = None
         self.token = session.token
@@ -195,6 +203,7 @@ class SessionRunner:
         self.phase = "finished" if self.done else "starting"
         self._thread: threading.Thread | None = None
         self._stopped = False  # stop(): the researcher withdrew or deleted the session
+        self._viewed = 0  # the last query whose page was served
 
     # ------------------------------------------------------------ the thread
     def start(self) -> "SessionRunner":
@@ -222,6 +231,7 @@ class SessionRunner:
             self.samples = samples = LazySamples(config, domain, spare, 0, self.session.run,
                                   on_wait=lambda k: self._set_phase(
                                       f"trying out {config.n_trajectories} ways to do the task"))
+            samples.prefetch_next(self.ahead)  # the sets do not depend on the answers: drawn ahead from the start
             person = replace(config, teacher=PersonTeacher, teacher_options={"ask": self._ask})
             records, timing = run_unit(person, Unit(self.session.agent, 0, self.session.run), domain=domain,
                                        task_cache=self.shared.task_cache, run_samples=samples, belief_sampler=watched,
@@ -262,7 +272,8 @@ class SessionRunner:
             self.beliefs.latest = belief
             self._set_phase("choosing its next question")
 
-        self.speculator = Speculator(config.make_belief_sampler, self._pool, on_adopt=adopted)
+        self.speculator = Speculator(config.make_belief_sampler, self._pool, on_adopt=adopted,
+                                     on_selected=self.prepare)
         self.speculator.attach(agent, rng)
 
     def _speculate(self, query: Query) -> None:
@@ -288,8 +299,17 @@ class SessionRunner:
             self.pending = Pending(k, query, self.beliefs.latest, time.time())
             self.phase = "waiting for your answer"
             self._cond.notify_all()
-        self.samples.prefetch_next()
-        self._speculate(query)
+        # the background work waits until the page is served (and a moment for the browser to
+        # draw it), so it does not compete with the page the person is about to see
+        with self._cond:
+            end = time.monotonic() + self.SHOWN_WAIT
+            while self._viewed < k and self._answer is None and not self._stopped and time.monotonic() < end:
+                self._cond.wait(max(0.0, end - time.monotonic()))
+        if self._viewed >= k:
+            time.sleep(self.PAINT_GRACE)
+        self.samples.prefetch_next(self.ahead)
+        if self._answer is None:
+            self._speculate(query)
         with self._cond:
             while self._answer is None and not self._stopped:
                 self._cond.wait()
@@ -299,6 +319,15 @@ class SessionRunner:
             return answer
 
     # ------------------------------------------------------------ the app
+    #: seconds the background work waits for the pending query's page to be served, then for the browser to draw it
+    SHOWN_WAIT, PAINT_GRACE = 1.0, 0.15
+
+    def viewed(self, k: int) -> None:
+        """The page of query ``k`` was served (the app's route calls it after rendering)."""
+        with self._cond:
+            self._viewed = max(self._viewed, k)
+            self._cond.notify_all()
+
     def submit(self, k: int, payload: Any, check: Callable[[Pending], Any]) -> None:
         """Check and save the person's answer ``payload`` to query ``k``, then hand it over.
 

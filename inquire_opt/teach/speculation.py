@@ -128,8 +128,10 @@ class Speculator:
     ``learn_many`` and ``select`` then use a matching branch."""
 
     def __init__(self, make_sampler: Callable[[], Any], pool: ThreadPoolExecutor | None = None,
-                 on_adopt: Callable[[Any], None] = lambda belief: None) -> None:
+                 on_adopt: Callable[[Any], None] = lambda belief: None,
+                 on_selected: Callable[[Any, Any], None] | None = None) -> None:
         self.make_sampler, self.pool, self.on_adopt = make_sampler, pool or shared_pool(), on_adopt
+        self.on_selected = on_selected  # (query, belief) of a branch's next query: its pictures
         self.stats = SpeculationStats()
         self._slots = threading.BoundedSemaphore(2)  # at most two branches of this session at once
         self._samplers: list = []  # one belief sampler per running branch (reused)
@@ -219,9 +221,23 @@ class Speculator:
                 branch.state, branch.samples = next_state, samples
                 branch.selection = clone.select(next_state, rng, samples=samples)
                 branch.after_select = _rng_state(rng)
+                if self.on_selected is not None and not branch.cancel.is_set():
+                    try:
+                        self.on_selected(branch.selection.query, branch.belief)
+                    except Exception:  # a picture that fails now fails again, and is reported, on the page
+                        pass
             finally:
                 with self._samplers_lock:
                     self._samplers.append(sampler)
+
+    def wait(self, timeout: float | None = None) -> None:
+        """Wait until the current branches have finished (or ``timeout``)."""
+        for branch in list(self._branches):
+            if branch.future is not None:
+                try:
+                    branch.future.result(timeout)
+                except Exception:
+                    pass
 
     def discard(self) -> None:
         """Drop the current branches (they stop at their next checkpoint)."""
@@ -245,6 +261,8 @@ class Speculator:
         for b in branches:
             if b is not match:
                 b.cancel.set()
+        if match is not None and match.future.cancel():
+            match = None  # still queued behind other sessions' branches: the ordinary path is sooner
         if match is not None:
             match.future.result()  # started before the answer: at most what the ordinary path takes
         self._branches, self._query, self._before = [], None, None
