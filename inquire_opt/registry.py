@@ -33,9 +33,10 @@ import importlib
 import importlib.util
 import os
 import sys
+from collections.abc import Callable, Iterator
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Callable, Generic, Iterator, TypeVar
+from typing import Any, Generic, TypeVar
 
 from inquire_opt.errors import ConfigurationError, UnknownNameError
 
@@ -57,7 +58,7 @@ __all__ = [
 T = TypeVar("T")
 
 #: every registry, by kind, so a snapshot of runtime registrations can cover them all
-_REGISTRIES: dict[str, "Registry"] = {}
+_REGISTRIES: dict[str, Registry] = {}
 
 
 def is_reference(name: object) -> bool:

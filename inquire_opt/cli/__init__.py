@@ -17,7 +17,7 @@ status 2 and no output; Ctrl-C exits with 130, the finished work saved.
 from __future__ import annotations
 
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
 from inquire_opt.cli.commands import report_command, reproduce_command, run_command
 from inquire_opt.cli.parser import build_parser

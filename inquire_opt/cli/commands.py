@@ -8,22 +8,22 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from inquire_opt._validate import non_empty_path, parse_options, positive_int, read_bounded
 from inquire_opt.core.costs import parse_costs
+from inquire_opt.core.interactions import get_interaction
 from inquire_opt.errors import ConfigurationError, InquireError
+from inquire_opt.paper import condition_name
 from inquire_opt.registry import import_plugins
 from inquire_opt.reporting.curves import auc_table
-from inquire_opt.paper import condition_name
 from inquire_opt.reporting.tables import auc_scales, write_auc_tables
 from inquire_opt.running.config import ExperimentConfig
-from inquire_opt.running.experiment import iter_units, prepare_run, run_unit
-from inquire_opt.running.records import record_fields
-from inquire_opt.core.interactions import get_interaction
-from inquire_opt.running.progress import Progress
 from inquire_opt.running.executors import cap_workers, interrupts_ignored
+from inquire_opt.running.experiment import iter_units, prepare_run, run_unit
 from inquire_opt.running.guard import guard_domain
+from inquire_opt.running.progress import Progress
+from inquire_opt.running.records import record_fields
 from inquire_opt.running.run_folder import default_folder
 from inquire_opt.running.store import CampaignFolder, RunFolder
-from inquire_opt._validate import non_empty_path, parse_options, positive_int, read_bounded
 
 __all__ = ["run_command", "reproduce_command", "report_command"]
 
@@ -212,8 +212,12 @@ def _run_units(config, units, folder, records: list, timings: list, times, condi
 
 def _campaign_config(args: argparse.Namespace):
     from inquire_opt.running.config import Condition
-    from inquire_opt.running.presets import (fast_campaign, paper_campaign, state_selection_campaign,
-                                             with_optimal_demonstrations)
+    from inquire_opt.running.presets import (
+        fast_campaign,
+        paper_campaign,
+        state_selection_campaign,
+        with_optimal_demonstrations,
+    )
 
     import_plugins(args.plugins)
     overrides = {}
@@ -244,10 +248,9 @@ def _campaign_config(args: argparse.Namespace):
 def reproduce_command(args: argparse.Namespace) -> int:
     import os
 
-    from inquire_opt.running.campaign import run_campaign
-    from inquire_opt.reporting.report import report_campaign
-
     from inquire_opt.cli.resume import check_resume_options
+    from inquire_opt.reporting.report import report_campaign
+    from inquire_opt.running.campaign import run_campaign
 
     _out(args), _out(args, "resume")
     if args.workers is not None:

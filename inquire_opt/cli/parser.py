@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import argparse
 
-from inquire_opt.learning.agents import agent_names
-from inquire_opt.learning.beliefs import BELIEFS
 from inquire_opt.core.costs import PAPER_COSTS
 from inquire_opt.core.domain import DOMAINS
 from inquire_opt.core.interactions import INTERACTIONS
+from inquire_opt.learning.agents import agent_names
+from inquire_opt.learning.beliefs import BELIEFS
 from inquire_opt.learning.solvers import SOLVERS
 
 __all__ = ["build_parser"]

@@ -12,7 +12,8 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from typing import Any, Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 from inquire_opt._validate import parse_options
 from inquire_opt.core.costs import parse_costs, validate_costs

@@ -13,28 +13,38 @@ from __future__ import annotations
 
 import difflib
 import math
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterator, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
+from inquire_opt._arrays import same_array
+from inquire_opt._validate import generator, positive_int
 from inquire_opt.acquisition.base import Acquisition, get_acquisition
+from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
+from inquire_opt.core.costs import cost_of, validate_costs
+from inquire_opt.core.domain import Domain
+from inquire_opt.core.interactions import INTERACTIONS, FeedbackContext, InteractionType, get_interaction
+from inquire_opt.core.likelihood import FeedbackSet
+from inquire_opt.core.types import SKIP, Belief, Feedback, Query, TrajectorySet
+from inquire_opt.errors import ConfigurationError
+from inquire_opt.learning.agent_registry import (  # the named agents (re-exported: their import path is here)
+    AGENTS,
+    DEMPREF_TYPES,
+    AgentSpec,
+    agent_names,
+    agent_spec,
+    agent_types,
+    applicable_agents,
+)
 from inquire_opt.learning.asking import asking_options  # the asking options of every agent (re-exported)
 from inquire_opt.learning.beliefs import BeliefSampler, make_belief_sampler
 from inquire_opt.learning.rationality import TypeBetas
-from inquire_opt._arrays import same_array
-from inquire_opt.core.costs import cost_of, validate_costs
-from inquire_opt.core.domain import Domain
-from inquire_opt.errors import ConfigurationError, UnknownNameError
-from inquire_opt._validate import generator, positive_int
-from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
-from inquire_opt.core.interactions import INTERACTIONS, FeedbackContext, InteractionType, get_interaction
-from inquire_opt.core.likelihood import FeedbackSet
-from inquire_opt.registry import Registry
-from inquire_opt.core.types import SKIP, Belief, Feedback, Query, TrajectorySet
 
-__all__ = ["Selection", "InquireAgent", "DemPrefAgent", "AgentSpec", "AGENTS", "agent_names", "agent_spec",
-           "applicable_agents", "make_agent", "asking_options"]
+__all__ = [  # noqa: F822 (DemPrefAgent: the module __getattr__ imports it when asked for)
+    "Selection", "InquireAgent", "DemPrefAgent", "AgentSpec", "AGENTS", "agent_names", "agent_spec",
+    "applicable_agents", "agent_types", "DEMPREF_TYPES", "make_agent", "asking_options"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,12 +95,12 @@ class InquireAgent:
         n_trajectories: int = 1000,
         n_weights: int = 100,
         beta: float = 20.0,
-        belief_sampler: "str | BeliefSampler" = "restarts",
+        belief_sampler: str | BeliefSampler = "restarts",
         name: str = "inquire",
         workspace: GainWorkspace | None = None,
         gain_precision: str = "float32-screened",
-        acquisition: "str | Acquisition" = "information-gain",
-        betas: "Mapping[str, float] | str | None" = None,
+        acquisition: str | Acquisition = "information-gain",
+        betas: Mapping[str, float] | str | None = None,
         **type_options: Any,
     ) -> None:
         self.acquisition = get_acquisition(acquisition)  # unknown name: error with close matches
@@ -266,94 +276,12 @@ class InquireAgent:
         """Called with every answer (a skip too) before it is learned; the paper's agent keeps nothing."""
 
 
-@dataclass(frozen=True)
-class AgentSpec:
-    """How to build a named agent: its types (``None``: all the domain offers),
-    whether it weighs gains by cost, its acquisition function (``None``: the
-    caller's choice, information gain by default), and, for agents that are not
-    a plain :class:`InquireAgent`, a ``factory`` called as ``factory(domain, **options)``
-    with ``options`` its default keyword options; ``stream``: the agent whose random
-    streams it shares in an experiment (paired with it; default its own name)."""
-
-    name: str
-    interactions: tuple[str, ...] | None
-    weighted: bool = False
-    description: str = ""
-    acquisition: str | None = None
-    factory: Callable[..., InquireAgent] | None = None
-    options: Mapping[str, Any] = field(default_factory=dict)
-    stream: str | None = None
-
-
-def _as_agent_spec(obj: Any, reference: str) -> AgentSpec:
-    """What an agent reference names: an :class:`AgentSpec`, or an agent class (or any
-    callable ``factory(domain, **options)``) over the types the domain offers."""
-    if isinstance(obj, AgentSpec):
-        return obj
-    if callable(obj):
-        return AgentSpec(reference, None, False, getattr(obj, "__doc__", "") or "", factory=obj)
-    raise ConfigurationError(f"agent reference {reference!r} names {obj!r}, which is neither an AgentSpec nor an agent class")
-
-
-AGENTS: Registry[AgentSpec] = Registry("agent", group="inquire_opt.agents", coerce=_as_agent_spec)
-AGENTS.register("inquire", AgentSpec("inquire", None, False, "INQUIRE over every type the domain offers, unweighted"))
-AGENTS.register(
-    "inquire-weighted",
-    AgentSpec("inquire-weighted", None, True, "INQUIRE over every type the domain offers, gains weighted by cost"),
-)
-AGENTS.register("inquire-betas", AgentSpec("inquire-betas", None, False, "INQUIRE with a beta per interaction type, "
-                                           "estimated", options={"betas": "estimate"}, stream="inquire"))
-for _name in ("inquire-s4", "inquire-s16", "inquire-weighted-s4", "inquire-weighted-s16"):  # choosing the state too
-    AGENTS.register(_name, "inquire_opt.learning.states:" + _name.upper().replace("-", "_"))
-for _name in ("inquire-answers", "inquire-weighted-answers"):  # weighing gains by the chance of an answer
-    AGENTS.register(_name, "inquire_opt.learning.answers:" + _name.upper().replace("-", "_"))
-#: DemPref (Palan et al. 2019) is defined by its two types: demonstrations first, then preferences
-DEMPREF_TYPES = ("demonstration", "preference")
-AGENTS.register("dempref", "inquire_opt.learning.dempref:DEMPREF")
-
-
-def _single_type_specs() -> dict[str, AgentSpec]:
-    return {
-        t.agent_name: AgentSpec(t.agent_name, (t.name,), False, f"{t.name} queries only")
-        for t in (INTERACTIONS.get(n) for n in INTERACTIONS)
-    }
-
-
-def agent_names() -> list[str]:
-    """Every agent name: the INQUIRE variants, DemPref and one single-type agent per interaction type."""
-    return list(AGENTS) + list(_single_type_specs())
-
-
-def agent_spec(name: str) -> AgentSpec:
-    """The spec of a registered agent, a single-type agent, or a ``"module:Name"`` reference."""
-    singles = _single_type_specs()
-    if isinstance(name, str) and name in singles and name not in AGENTS:
-        return singles[name]
-    try:
-        return AGENTS.get(name)
-    except UnknownNameError:
-        known = agent_names()
-        close = difflib.get_close_matches(str(name), known, n=3, cutoff=0.5)
-        hint = f" Did you mean {', '.join(repr(c) for c in close)}?" if close else ""
-        raise UnknownNameError(
-            f"unknown agent {name!r}.{hint} Known: {', '.join(sorted(known))} (or give a plugin as 'package.module:Name')."
-        ) from None
-
-
-def applicable_agents(domain: Domain) -> list[str]:
-    """The default agents for ``domain``: INQUIRE and the single-type agents of its types
-    (DemPref and the weighted INQUIRE are chosen by name)."""
-    singles = [s.name for s in _single_type_specs().values()
-               if s.interactions and s.interactions[0] in domain.interactions]
-    return ["inquire"] + singles
-
-
 def make_agent(
     name: str,
     domain: Domain,
     *,
     costs: Mapping[str, float] | None = None,
-    acquisition: "str | Acquisition | None" = None,
+    acquisition: str | Acquisition | None = None,
     interactions: Sequence[str] | None = None,
     **kwargs: Any,
 ) -> InquireAgent:
@@ -377,14 +305,6 @@ def make_agent(
     types = agent_types(spec, domain, interactions)
     factory = spec.factory if spec.factory is not None else InquireAgent
     return factory(domain, interactions=types, costs=costs, name=name, **options)
-
-
-def agent_types(spec: AgentSpec, domain: Domain, interactions: Sequence[str] | None = None) -> tuple[str, ...]:
-    """The interaction types an agent asks: its spec's own, or (for INQUIRE-like agents
-    whose spec leaves them open) ``interactions`` when given, else every type ``domain`` offers."""
-    if spec.interactions is not None:
-        return tuple(spec.interactions)
-    return tuple(interactions) if interactions is not None else domain.interactions
 
 
 def __getattr__(name: str) -> Any:

@@ -34,20 +34,25 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Callable
 
 from inquire_opt._io import jsonable
 from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.running.config import DEFAULTS_VERSION, CampaignConfig, CampaignError, ExperimentConfig
-from inquire_opt.running.config import iter_campaign_units
+from inquire_opt.registry import plugin_snapshot
+from inquire_opt.running.campaign_worker import _prepare_run_job, _prepare_task_job, _unit_job
+from inquire_opt.running.config import (
+    DEFAULTS_VERSION,
+    CampaignConfig,
+    CampaignError,
+    ExperimentConfig,
+    iter_campaign_units,
+)
 from inquire_opt.running.executors import check_backend, interrupts_ignored, make_executor
 from inquire_opt.running.experiment import TaskData
-from inquire_opt.running.campaign_worker import _prepare_run_job, _prepare_task_job, _unit_job
 from inquire_opt.running.store import CampaignFolder
-from inquire_opt.registry import plugin_snapshot
 
 __all__ = ["run_campaign", "CampaignResult"]
 
@@ -72,7 +77,7 @@ class CampaignResult:
 
 def run_campaign(
     config: CampaignConfig,
-    out: "str | os.PathLike",
+    out: str | os.PathLike,
     *,
     resume: bool = False,
     trusted: bool = True,
@@ -201,7 +206,7 @@ class _Plan:
     run_keys: list  # (condition, task, run) of the units to do
 
     @classmethod
-    def of(cls, experiments: dict, todo: list, plugins: tuple, trusted) -> "_Plan":
+    def of(cls, experiments: dict, todo: list, plugins: tuple, trusted) -> _Plan:
         order = list(experiments)
         setups = {c: (_config_json(cfg), plugins, trusted) for c, cfg in experiments.items()}
         task_keys = sorted({(u.condition, u.task) for u in todo}, key=lambda k: (order.index(k[0]), k[1]))

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Iterator, Mapping
 from dataclasses import MISSING, asdict, dataclass, field, fields, replace
-from typing import Any, Iterator, Mapping
+from typing import Any
 
 from inquire_opt._io import jsonable
 from inquire_opt.core.interactions import get_interaction
@@ -48,7 +49,7 @@ class Condition:
         return condition_name(self.domain, self.static_state)
 
     @classmethod
-    def parse(cls, name: str) -> "Condition":
+    def parse(cls, name: str) -> Condition:
         """``lds_static`` / ``lander_changing`` / ``parameter_estimation`` -> Condition."""
         text = name.strip().replace("_", "-")
         for suffix, static in (("-static", True), ("-changing", False)):
@@ -147,7 +148,7 @@ class CampaignConfig:
         }
 
     @classmethod
-    def from_json(cls, d: Mapping[str, Any]) -> "CampaignConfig":
+    def from_json(cls, d: Mapping[str, Any]) -> CampaignConfig:
         """The inverse of :meth:`to_json`; a malformed description is a :class:`CampaignError`."""
         if not isinstance(d, Mapping):
             raise CampaignError(f"not an inquire-opt campaign (a JSON {type(d).__name__}, expected an object)")

@@ -25,23 +25,32 @@ import json
 import math
 import os
 import re
+from collections.abc import Collection, Mapping
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Collection, Mapping
+from typing import Any
 
 from inquire_opt._io import LOCK_NAME, FolderLock, atomic_write_text, jsonable, pid_alive, temp_file_parts
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.paper import condition_name
 from inquire_opt.running.config import (
-    DEFAULTS_VERSION, FINGERPRINT_SCHEMA,
+    DEFAULTS_VERSION,
+    FINGERPRINT_SCHEMA,
     CampaignConfig,
     CampaignError,
     CampaignUnit,
     ExperimentConfig,
     iter_campaign_units,
 )
-from inquire_opt.running.integrity import (check_folder_imports, check_sealed, create_empty, os_message, provenance,
-                                           read_object, seal)
+from inquire_opt.running.integrity import (
+    check_folder_imports,
+    check_sealed,
+    create_empty,
+    os_message,
+    provenance,
+    read_object,
+    seal,
+)
 from inquire_opt.running.records import RECORD_FIELDS
 from inquire_opt.running.run_folder import stopped
 
@@ -97,7 +106,7 @@ class CampaignFolder:
     """A campaign's run folder: ``campaign.json``, ``units/``, and the tables and
     figures derived from the units."""
 
-    def __init__(self, path: "str | os.PathLike") -> None:
+    def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
         self.lock: FolderLock | None = None
         self._campaign_id: str | None = None

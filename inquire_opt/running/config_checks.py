@@ -14,8 +14,9 @@ Each refusal is one :class:`~inquire_opt.errors.ConfigurationError` line.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import fields
-from typing import Any, Mapping
+from typing import Any
 
 from inquire_opt._validate import beta_value
 from inquire_opt.core.options import Option

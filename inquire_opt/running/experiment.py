@@ -44,8 +44,9 @@ campaign can afford it every query; it stays in [0, 1]).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any, Callable, Iterator
+from typing import Any
 
 import numpy as np
 

@@ -12,24 +12,25 @@ they travel in the JSON, so a worker imports the same plugin.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from inquire_opt._validate import check_memory, estimate_bytes, positive_int
 from inquire_opt.core.costs import complete_costs, validate_costs
 from inquire_opt.core.domain import Domain, make_domain
+from inquire_opt.core.interactions import get_interaction
 from inquire_opt.core.options import check_options, defaults_schema, options_schema
 from inquire_opt.core.teacher import TEACHERS, make_teacher, split_teacher
-from inquire_opt.running.guard import guard_domain
-from inquire_opt.running.config_checks import check_fields, lenient, merge_teacher_options
-from inquire_opt.teachers.oracle import oracle_like
-from inquire_opt.registry import import_plugins
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.core.interactions import get_interaction
 from inquire_opt.learning.agents import agent_spec, agent_types, applicable_agents, asking_options
 from inquire_opt.paper import PAPER_COSTS
+from inquire_opt.registry import import_plugins
+from inquire_opt.running.config_checks import check_fields, lenient, merge_teacher_options
+from inquire_opt.running.guard import guard_domain
+from inquire_opt.teachers.oracle import oracle_like
 
 __all__ = ["ExperimentConfig", "PERFORMANCE_MODES", "ESTIMATES", "RENAMED_KEYS", "upgrade_keys"]
 
@@ -100,7 +101,7 @@ class ExperimentConfig:
                                      f"{self.plugins!r:.60}")
         import_plugins(self.plugins)
 
-    def resolve(self) -> "ExperimentConfig":
+    def resolve(self) -> ExperimentConfig:
         """A validated copy with ``agents`` and ``interactions`` filled in; raises
         :class:`ConfigurationError`."""
         check_fields(self)  # every value of the kind its field says, before any plugin is built
@@ -225,7 +226,7 @@ class ExperimentConfig:
         return d
 
     @classmethod
-    def from_json(cls, d: Mapping[str, Any]) -> "ExperimentConfig":
+    def from_json(cls, d: Mapping[str, Any]) -> ExperimentConfig:
         """The inverse of :meth:`to_json` (unknown keys are an error)."""
         d = upgrade_keys(d)
         known = {f.name for f in fields(cls)}

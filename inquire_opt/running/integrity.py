@@ -31,8 +31,9 @@ import json
 import os
 import re
 import sys
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Callable, Collection, Iterable, Mapping, Sequence
+from typing import Any
 
 from inquire_opt._io import LOCK_NAME, FolderLock, jsonable, pid_alive, temp_file_parts
 from inquire_opt.errors import ConfigurationError

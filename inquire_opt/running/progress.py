@@ -22,7 +22,8 @@ import math
 import sys
 import time
 from collections import Counter, defaultdict
-from typing import Hashable, Iterable, TextIO
+from collections.abc import Hashable, Iterable
+from typing import TextIO
 
 __all__ = ["Progress", "StepCosts"]
 

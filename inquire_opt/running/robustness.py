@@ -18,9 +18,10 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 from inquire_opt._io import atomic_write_text
 from inquire_opt.errors import ConfigurationError
@@ -88,7 +89,7 @@ def robustness_study(*, fast: bool = False, levels: Sequence[str] | None = None,
     }
 
 
-def run_robustness(study: Mapping[str, CampaignConfig], out: "str | os.PathLike", *, resume: bool = False,
+def run_robustness(study: Mapping[str, CampaignConfig], out: str | os.PathLike, *, resume: bool = False,
                    workers: int = 1, backend: str = "local", progress: Callable[[str], None] | None = None,
                    finish: Callable | None = None, report: Callable | None = None) -> dict:
     """Run (or resume) every level's campaign into ``OUT/LEVEL`` (``finish``: each campaign's

@@ -28,16 +28,25 @@ import io
 import json
 import os
 import re
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
-from typing import Any, Collection, Mapping, Sequence
+from typing import Any
 
 from inquire_opt._io import LOCK_NAME, FolderLock, atomic_write_text, csv_text, read_csv
 from inquire_opt._validate import positive_int
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.running.integrity import (check_folder_imports, check_sealed, create_empty, provenance,
-                                           read_object, remove_dead_temp_files, rows_checksum, seal)
+from inquire_opt.running.integrity import (
+    check_folder_imports,
+    check_sealed,
+    create_empty,
+    provenance,
+    read_object,
+    remove_dead_temp_files,
+    rows_checksum,
+    seal,
+)
 from inquire_opt.running.records import QUERY_FIELDS, RECORD_FIELDS, TIME_FIELDS, VALUE_PREFIX, time_rows, unit_rows
 
 __all__ = ["RunFolder", "RunState", "RUN_STATUS_KEYS", "RUN_FILES", "CHECKSUM_FIELD", "stopped", "portable_name",
@@ -125,19 +134,19 @@ class RunFolder:
     """A results folder.  ``create`` refuses a folder that already holds files and
     locks the folder until :meth:`close` (or the process ends)."""
 
-    def __init__(self, path: "str | os.PathLike") -> None:
+    def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
         self.lock: FolderLock | None = None
         self._checksums: dict[tuple[str, str, str], str] = {}
 
     @classmethod
-    def create(cls, path: "str | os.PathLike") -> "RunFolder":
+    def create(cls, path: str | os.PathLike) -> RunFolder:
         folder = cls(path)
         folder.lock = create_empty(folder.path, "choose another --out")
         return folder
 
     @classmethod
-    def open(cls, path: "str | os.PathLike") -> "RunFolder":
+    def open(cls, path: str | os.PathLike) -> RunFolder:
         """An existing run folder (``inquire-opt run --resume``), locked until :meth:`close`; a
         dead writer's temporary files are deleted."""
         folder = cls(path)

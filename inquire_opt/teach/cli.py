@@ -310,15 +310,13 @@ def _serve(args, Store) -> int:
 
 
 def _terminal(args) -> int:
+    from inquire_opt.learning.agents import agent_spec, agent_types
     from inquire_opt.reporting.curves import auc_table
     from inquire_opt.reporting.tables import write_auc_tables
     from inquire_opt.running.experiment import Unit, run_unit
     from inquire_opt.running.records import record_fields
     from inquire_opt.running.store import RunFolder
-    from inquire_opt.teach.terminal import TerminalTeacher
-
-    from inquire_opt.learning.agents import agent_spec, agent_types
-    from inquire_opt.teach.terminal import terminal_interactions
+    from inquire_opt.teach.terminal import TerminalTeacher, terminal_interactions
 
     config = _config(args)
     if len(config.agents) != 1:

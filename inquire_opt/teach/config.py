@@ -28,11 +28,10 @@ refused, listing the known ones.  Example::
 
 from __future__ import annotations
 
+import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
-import tomllib
 
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.running.config import ExperimentConfig

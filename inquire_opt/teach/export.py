@@ -77,7 +77,7 @@ def study_costs(records: list[dict]) -> dict | None:
             "how": "median seconds per type, scaled so that the costs' mean is the paper's mean cost of these types"}
 
 
-def export_study(store: Store, study: str, out: "str | Path") -> tuple[Path, int, int]:
+def export_study(store: Store, study: str, out: str | Path) -> tuple[Path, int, int]:
     """Write ``study`` to the new folder ``out``; returns (folder, finished sessions, unfinished)."""
     config = store.study(study)
     sessions = store.sessions(study)

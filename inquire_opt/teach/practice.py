@@ -27,7 +27,6 @@ import threading
 import time
 from typing import Any
 
-
 from inquire_opt.core.interactions import get_interaction
 from inquire_opt.core.interactions.preference import PairQueries
 from inquire_opt.core.types import Belief, Query

@@ -144,7 +144,7 @@ class SessionRow:
 class Store:
     """The SQLite file of a study app; safe to use from several threads (one connection, a lock)."""
 
-    def __init__(self, path: "str | Path") -> None:
+    def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         if self.path.is_dir():
             raise ConfigurationError(f"the study database {str(self.path)!r} is a directory; give a file, "

@@ -9,7 +9,7 @@ import numpy as np
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.core.types import Belief
 from inquire_opt.learning.beliefs import BeliefSampler, make_belief_sampler
-from inquire_opt.testing._base import CheckReport, _Rules, _require, _rng, _unit
+from inquire_opt.testing._base import CheckReport, _require, _rng, _Rules, _unit
 
 __all__ = ["check_belief"]
 

@@ -11,7 +11,7 @@ from inquire_opt.core.domain import Domain, make_domain
 from inquire_opt.core.interactions import INTERACTIONS
 from inquire_opt.core.types import Trajectory, TrajectorySet
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.testing._base import CheckReport, _Broken, _require, _Rules, _rng, _same, _unit
+from inquire_opt.testing._base import CheckReport, _Broken, _require, _rng, _Rules, _same, _unit
 
 __all__ = ["check_domain"]
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -15,7 +16,7 @@ from inquire_opt.core.response import reward_matrix
 from inquire_opt.core.types import SKIP, Query
 from inquire_opt.registry import load_entry_point
 from inquire_opt.teachers.oracle import OracleTeacher
-from inquire_opt.testing._base import CheckReport, _require, _Rules, _rng, _unit
+from inquire_opt.testing._base import CheckReport, _require, _rng, _Rules, _unit
 from inquire_opt.testing.enumeration import PAPER_KINDS, _paper_probabilities, enumerated_gain
 
 __all__ = ["check_interaction"]

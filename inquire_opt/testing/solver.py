@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 
 from inquire_opt.core.likelihood import FeedbackSet
-from inquire_opt.learning.solvers import SolverResult, SolverStatus, WeightSolver, make_solver
 from inquire_opt.errors import ConfigurationError, SolverError
-from inquire_opt.testing._base import CheckReport, _Broken, _require, _Rules, _rng, _unit
+from inquire_opt.learning.solvers import SolverResult, SolverStatus, WeightSolver, make_solver
+from inquire_opt.testing._base import CheckReport, _Broken, _require, _rng, _Rules, _unit
 
 __all__ = ["check_solver"]
 

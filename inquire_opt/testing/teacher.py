@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from inquire_opt.core.domain import make_domain
 from inquire_opt.core.interactions import get_interaction
-from inquire_opt.core.types import SKIP
 from inquire_opt.core.teacher import Teacher, make_teacher
+from inquire_opt.core.types import SKIP
 from inquire_opt.running.guard import query_fingerprint
 from inquire_opt.teachers.oracle import OracleTeacher
-from inquire_opt.testing._base import CheckReport, _Broken, _require, _Rules, _rng, _same
+from inquire_opt.testing._base import CheckReport, _Broken, _require, _rng, _Rules, _same
 
 __all__ = ["check_teacher"]
 
