@@ -125,7 +125,7 @@ NAMES = {t.name for t in PAPER_INTERACTIONS} | {"weak-preference", "ranking"}
 #: modules outside a type's own that still name a built-in type, each with its reason
 ALLOWED = {
     "inquire_opt/paper.py": "the paper's costs (footnote 2), a table of its facts by type",
-    "inquire_opt/learning/agents.py": "DemPref is defined by its two types (Palan et al. 2019)",
+    "inquire_opt/learning/agent_registry.py": "DemPref is defined by its two types (Palan et al. 2019)",
     "inquire_opt/testing/enumeration.py": "the slow reference of the paper's Eq. 5-8, written apart from the types",
     "inquire_opt/testing/teacher.py": "a check that a teacher's comparisons beat chance on easy pairs",
     "inquire_opt/running/presets.py": "the oracle's option named demonstration (its source), not the type",

@@ -150,13 +150,15 @@ _CHECK = textwrap.dedent(
 
 def _site_directories() -> list[str]:
     """The running interpreter's site directories (its venv's, a conda env's or the
-    system's, and the user site), never the checkout."""
+    system's, and the user site), never the checkout's sources: only site-packages and
+    dist-packages folders, which may lie inside the checkout (a ``.venv`` made there, as
+    many users make it)."""
     dirs = [*site.getsitepackages(), *([site.getusersitepackages()] if site.ENABLE_USER_SITE else [])]
     dirs += [p for p in sys.path if p.endswith(("site-packages", "dist-packages"))]
     out: list[str] = []
     for d in dirs:
         path = Path(d).resolve()
-        if path.is_dir() and not path.is_relative_to(ROOT) and str(path) not in out:
+        if path.is_dir() and path.name in ("site-packages", "dist-packages") and str(path) not in out:
             out.append(str(path))
     return out
 
