@@ -48,14 +48,14 @@ AGENTS = {"preference": "preferences-only", "binary": "binary-only", "demonstrat
 class Server:
     """The app over ``store`` served by uvicorn on a thread (``speculate`` on or off)."""
 
-    def __init__(self, store: Store, speculate: bool) -> None:
+    def __init__(self, store: Store, speculate: bool, ahead: int) -> None:
         import uvicorn
 
         with socket.socket() as s:
             s.bind(("127.0.0.1", 0))
             self.port = s.getsockname()[1]
         self.base = f"http://127.0.0.1:{self.port}"
-        app = create_app(store, base_url=self.base, speculate=speculate, wait_seconds=2.0)
+        app = create_app(store, base_url=self.base, speculate=speculate, wait_seconds=2.0, ahead=ahead)
         self.server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=self.port, log_level="warning"))
         self.thread = threading.Thread(target=self.server.run, daemon=True)
         self.thread.start()
@@ -74,6 +74,14 @@ def answer(page, kind: str, k: int) -> str:
         return f"#choice-{(k * 7 // 3) % 2}"
     if page.locator("button[data-answer*=alternative]").count():  # no editor: pick an alternative
         return "button[data-answer*=alternative] >> nth=0"
+    if page.locator("#pizza-edit").count():  # the pizza: place the topping by dragging it
+        box = page.locator("#pizza-edit").bounding_box()
+        x, y = box["x"] + box["width"] * (0.3 + 0.04 * (k % 5)), box["y"] + box["height"] * 0.45
+        page.mouse.move(x, y)
+        page.mouse.down()
+        page.mouse.move(x + 0.05 * box["width"], y + 0.05 * box["height"], steps=4)
+        page.mouse.up()
+        return "#submit"
     if kind == "correction" and page.locator("button.alt").count():  # start from an alternative
         before = page.evaluate("document.body.dataset.previews || '0'")
         page.click("button.alt >> nth=0")
@@ -106,7 +114,7 @@ SINCE_CLICK = """() => {
 }"""
 
 
-def session(browser, link: str, kind: str, queries: int, think: float) -> list[tuple[float, float]]:
+def session(browser, link: str, kind: str, queries: int, think: float, head_start: float = 0.0) -> list:
     """(visible, ready, answer, page, paint) seconds after each answer but the last, on the
     browser's clock: from the click to the next query page's first contentful paint, and to
     that or its answer buttons' enabling, whichever is later; of which the answer's POST (the
@@ -115,6 +123,7 @@ def session(browser, link: str, kind: str, queries: int, think: float) -> list[t
     page.add_init_script(MARKS)
     page.goto(link)
     page.wait_for_selector('main#query[data-k="1"]', timeout=600_000)
+    time.sleep(head_start)  # the instructions and practice question a real session begins with
     rows = []
     for k in range(1, queries + 1):
         page.wait_for_function("document.body.dataset.ready === '1'", timeout=600_000)
@@ -122,12 +131,12 @@ def session(browser, link: str, kind: str, queries: int, think: float) -> list[t
         button = answer(page, kind, k)
         page.click(button)
         nxt = f'main#query[data-k="{k + 1}"]' if k < queries else "#finished"
-        page.wait_for_selector(nxt, state="visible", timeout=600_000)
-        if k < queries:
-            rows.append(tuple(page.wait_for_function(SINCE_CLICK, timeout=600_000).json_value()))
+        page.wait_for_selector(f"{nxt}, #error:not(:empty)", state="visible", timeout=600_000)
         error = page.locator("#error").count() and page.inner_text("#error")
         if error:
             raise RuntimeError(f"the page refused the answer to query {k}: {error}")
+        if k < queries:
+            rows.append(tuple(page.wait_for_function(SINCE_CLICK, timeout=600_000).json_value()))
     page.close()
     return rows
 
@@ -148,13 +157,17 @@ def main(argv=None) -> int:
     parser.add_argument("--think", type=float, default=2.5,
                         help="seconds the scripted person looks before answering (0: as fast as the page allows)")
     parser.add_argument("--modes", default="on,off", help="speculation on, off or both (interleaved)")
+    parser.add_argument("--ahead", type=int, default=3, help="sample sets a session draws ahead in the background")
+    parser.add_argument("--head-start", type=float, default=0.0,
+                        help="seconds between query 1 shown and its answer (reading the instructions)")
     args = parser.parse_args(argv)
     from inquire_opt.core.domain import make_domain
     from playwright.sync_api import sync_playwright
 
     modes = [m.strip() == "on" for m in args.modes.split(",")]
     print(f"click-to-next-query latency in Chromium, N = {args.N}, M = {args.M}, {args.queries} answers per session "
-          f"({args.queries - 1} measured), think {args.think:g} s; {os.cpu_count()} cores, load average "
+          f"({args.queries - 1} measured), think {args.think:g} s, {args.ahead} sample sets ahead, head start "
+          f"{args.head_start:g} s; {os.cpu_count()} cores, load average "
           f"{' '.join(f'{x:.1f}' for x in os.getloadavg())} at the start")
     print("| domain | answer | speculation | visible s: median | p95 | max | ready s: median | p95 | max | "
           "of which POST / page / paint: medians | branch hits | load |")
@@ -163,7 +176,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp, sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
         stores = {on: Store(Path(tmp) / f"bench-{on}.sqlite") for on in modes}
-        servers = {on: Server(stores[on], on) for on in modes}
+        servers = {on: Server(stores[on], on, args.ahead) for on in modes}
         try:
             for i, domain in enumerate(args.domains.split(",")):
                 offered = make_domain(domain).supported_interactions
@@ -174,7 +187,8 @@ def main(argv=None) -> int:
                                               n_weights=args.M, n_queries=args.queries, n_test_states=1)
                         store.create_study(name, config)
                         token = store.create_session(name).token
-                        rows = session(browser, f"{servers[on].base}/s/{token}", kind, args.queries, args.think)
+                        rows = session(browser, f"{servers[on].base}/s/{token}", kind, args.queries, args.think,
+                                       args.head_start)
                         for _ in range(600):  # the session's timing is saved when its thread ends
                             done = store.results(token)
                             if done:

@@ -70,6 +70,7 @@ def run_session(tmp_path, domain: str, agent: str, speculate: bool, think: float
 
 
 @pytest.mark.parametrize("domain,agent", [("lds", "preferences-only"), ("pizza", "binary-only"),
+                                          ("parameter-estimation", "preferences-only"),
                                           ("lds", "inquire"), ("pizza", "corrections-only")])
 def test_records_are_the_same_with_and_without_speculation(tmp_path, domain, agent):
     off = run_session(tmp_path, domain, agent, speculate=False)

@@ -283,8 +283,10 @@ class SessionRunner:
             return
         samples = self.samples
         j = getattr(samples, "_next", 0)
-        state = samples.states[j] if j < len(samples.states) else None
-        self.speculator.start(query, state, lambda cancelled: samples.peek(j, cancelled))
+        if j >= len(samples.states):  # the last query: the branches learn only
+            self.speculator.start(query, None, lambda cancelled: None)
+        else:
+            self.speculator.start(query, samples.states[j], lambda cancelled: samples.peek(j, cancelled))
 
     def _ask(self, query: Query) -> Any:
         """Called by the teacher in the session thread: a saved answer, or wait for the person."""

@@ -166,7 +166,8 @@ class Speculator:
     # ------------------------------------------------------------ the branches
     def start(self, query, next_state: Any, next_samples: Callable[[Callable[[], bool]], Any]) -> None:
         """Start a branch per possible answer of ``query`` (nothing for other types);
-        ``next_samples(cancelled)`` gives the next state's sample set (None if there is none)."""
+        ``next_samples(cancelled)`` gives the sample set of the next state ``next_state`` (a
+        domain's state may be None), or None when there is no next query or set."""
         self.discard()
         answers = two_answers(query) if self.agent is not None else None
         if not answers:
@@ -213,7 +214,7 @@ class Speculator:
                 clone = self._clone(sampler)
                 branch.belief = clone.learn_many([(query, branch.answer)], rng)
                 branch.clone, branch.after_update = clone, _rng_state(rng)
-                if branch.cancel.is_set() or next_state is None:
+                if branch.cancel.is_set():
                     return
                 samples = next_samples(branch.cancel.is_set)
                 if samples is None or branch.cancel.is_set():
@@ -221,14 +222,19 @@ class Speculator:
                 branch.state, branch.samples = next_state, samples
                 branch.selection = clone.select(next_state, rng, samples=samples)
                 branch.after_select = _rng_state(rng)
-                if self.on_selected is not None and not branch.cancel.is_set():
-                    try:
-                        self.on_selected(branch.selection.query, branch.belief)
-                    except Exception:  # a picture that fails now fails again, and is reported, on the page
-                        pass
+                if self.on_selected is not None:  # apart: the answer does not wait for the pictures
+                    self.pool.submit(self._prepare, branch)
             finally:
                 with self._samplers_lock:
                     self._samplers.append(sampler)
+
+    def _prepare(self, branch: _Branch) -> None:
+        if branch.cancel.is_set():  # the other answer was given
+            return
+        try:
+            self.on_selected(branch.selection.query, branch.belief)
+        except Exception:  # a picture that fails now fails again, and is reported, on the page
+            pass
 
     def wait(self, timeout: float | None = None) -> None:
         """Wait until the current branches have finished (or ``timeout``)."""
