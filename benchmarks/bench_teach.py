@@ -161,8 +161,9 @@ def main(argv=None) -> int:
     parser.add_argument("--head-start", type=float, default=0.0,
                         help="seconds between query 1 shown and its answer (reading the instructions)")
     args = parser.parse_args(argv)
-    from inquire_opt.core.domain import make_domain
     from playwright.sync_api import sync_playwright
+
+    from inquire_opt.core.domain import make_domain
 
     modes = [m.strip() == "on" for m in args.modes.split(",")]
     print(f"click-to-next-query latency in Chromium, N = {args.N}, M = {args.M}, {args.queries} answers per session "

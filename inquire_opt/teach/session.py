@@ -21,9 +21,10 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -206,7 +207,7 @@ class SessionRunner:
         self._viewed = 0  # the last query whose page was served
 
     # ------------------------------------------------------------ the thread
-    def start(self) -> "SessionRunner":
+    def start(self) -> SessionRunner:
         if not self.done and self._thread is None:
             self._thread = threading.Thread(target=self._main, name=f"inquire-session-{self.session.run}", daemon=True)
             self._thread.start()
