@@ -39,7 +39,7 @@ def _error(status: int, message: str) -> JSONResponse:
     return JSONResponse({"error": message}, status_code=status)
 
 
-def participant_routes(teach: "TeachApp") -> list[Route]:
+def participant_routes(teach: TeachApp) -> list[Route]:
     """The routes under ``/s/{token}``; links are built on ``teach.public`` and ``teach.prefix``."""
     store, public, prefix = teach.store, teach.public, teach.prefix
     practice = PracticeQuestions(store)  # the practice question before query 1 (never learned from)
