@@ -138,8 +138,10 @@ def test_ordinary_options_pass_untrusted(name, options):
 
 @needs_casadi
 @pytest.mark.parametrize("sampler", ["restarts", "metropolis"])
-def test_belief_samplers_pass_the_flag_to_their_estimate_solver(sampler):
-    options = {"estimate_solver": "ipopt", "estimate_options": {"ipopt_options": {"output_file": "x.log"}}}
+def test_belief_samplers_pass_the_flag_to_their_estimate_solver(sampler, tmp_path):
+    # IPOPT opens its output file when the options are checked: keep it out of the working directory
+    log = str(tmp_path / "x.log")
+    options = {"estimate_solver": "ipopt", "estimate_options": {"ipopt_options": {"output_file": log}}}
     with pytest.raises(ConfigurationError, match="output_file"):
         make_belief_sampler(sampler, trusted=False, **options)
     assert make_belief_sampler(sampler, **options).estimator.trusted
