@@ -34,7 +34,7 @@ from inquire_opt.core.types import Belief, Query, Trajectory
 from inquire_opt.learning.beliefs import BeliefSampler
 from inquire_opt.running.config import ExperimentConfig
 from inquire_opt.running.experiment import Unit, prepare_task, query_states, run_unit
-from inquire_opt.running.seeds import rng_for
+from inquire_opt.running.seeds import SeedKey, rng_for
 from inquire_opt.teach.speculation import Speculator
 
 __all__ = ["PersonTeacher", "SessionRunner", "Pending", "LazySamples", "WatchedBeliefs", "StudyShared"]
@@ -83,7 +83,7 @@ class LazySamples:
         self._spare, self._futures, self._on_wait = spare, {}, on_wait
 
     def _draw(self, k: int, domain: Domain):
-        rng = rng_for(self.config.seed, 3, self.task, self.run, k)
+        rng = rng_for(self.config.seed, SeedKey.QUERY_SAMPLES, self.task, self.run, k)
         return domain.sample_trajectories(self.states[k], self.config.n_trajectories, rng)
 
     def __len__(self) -> int:
@@ -225,7 +225,7 @@ class SessionRunner:
             self.domain = domain
             self._set_phase("getting ready")
             self.shared.task(domain)
-            initial = Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, 5, 0, self.session.run))
+            initial = Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, SeedKey.INITIAL_BELIEF, 0, self.session.run))
             watched = WatchedBeliefs(config.make_belief_sampler(), initial,
                                      on_phase=self._set_phase)
             self.beliefs = watched
