@@ -17,6 +17,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 import inquire_opt as io  # noqa: E402, F401
+from inquire_opt._io import csv_text, read_csv
 from inquire_opt.cli import main  # noqa: E402
 from inquire_opt.errors import InquireError  # noqa: E402
 
@@ -148,12 +149,8 @@ def _records_finite(out: Path) -> str:
 
 
 def _rows(path: Path) -> list[dict]:
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+    return read_csv(path)
 
 
 def _write(path: Path, rows: list[dict]) -> None:
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
+    path.write_text(csv_text(rows, list(rows[0])))

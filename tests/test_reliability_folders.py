@@ -6,7 +6,6 @@ nothing before the command is checked."""
 
 from __future__ import annotations
 
-import csv
 import json
 import shutil
 import subprocess
@@ -16,7 +15,7 @@ from pathlib import Path
 import pytest
 
 import inquire_opt.cli.commands as commands
-from inquire_opt._io import FolderLock
+from inquire_opt._io import FolderLock, csv_text, read_csv
 from inquire_opt.cli import main
 from inquire_opt.running.campaign import run_campaign
 from inquire_opt.running.config import CampaignConfig, CampaignError, Condition
@@ -72,15 +71,11 @@ def _copy(made, name: str, tmp_path: Path) -> Path:
 
 
 def _rows(path: Path) -> list[dict]:
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+    return read_csv(path)
 
 
 def _write_rows(path: Path, rows: list[dict]) -> None:
-    with open(path, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(rows)
+    path.write_text(csv_text(rows, list(rows[0])))
 
 
 def _refused(argv, capsys, *fragments) -> str:

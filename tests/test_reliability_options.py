@@ -6,7 +6,6 @@ still verified)."""
 
 from __future__ import annotations
 
-import csv
 import math
 import sqlite3
 from pathlib import Path
@@ -16,6 +15,7 @@ import pytest
 
 import inquire_opt as io
 import inquire_opt.cli.commands as commands
+from inquire_opt._io import csv_text, read_csv
 from inquire_opt._validate import MAX_BETA, port_number, read_bounded, sqlite_path
 from inquire_opt.cli import main
 from inquire_opt.core.options import Option, check_options, defaults_schema, options_schema
@@ -258,15 +258,11 @@ STOP_RUN = ["run", "-N", "8", "-M", "4", "--queries", "4", "--runs", "2", "--tes
 
 
 def _rows(path: Path) -> list[dict]:
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+    return read_csv(path)
 
 
 def _write_rows(path: Path, rows: list[dict]) -> None:
-    with open(path, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(rows)
+    path.write_text(csv_text(rows, list(rows[0])))
 
 
 def _interrupted(out: Path) -> None:
