@@ -69,10 +69,22 @@ DEFAULT_SETTINGS = [label for label in SETTINGS if not label.startswith("value="
 
 def config_for(domain: str, label: str, *, fast: bool, runs: int) -> ExperimentConfig:
     _, agent, asking, teacher = SETTINGS[label]
-    size = dict(n_trajectories=60, n_weights=20, n_queries=8, n_test_states=2) if fast else \
-        dict(n_trajectories=1000, n_weights=100, n_queries=20, n_test_states=10)
-    return ExperimentConfig(domain=domain, agents=(agent,), runs=runs, seed=0, static_state=False,
-                            performance="samples", teacher=teacher, asking=asking, **size).resolve()
+    size = (
+        dict(n_trajectories=60, n_weights=20, n_queries=8, n_test_states=2)
+        if fast
+        else dict(n_trajectories=1000, n_weights=100, n_queries=20, n_test_states=10)
+    )
+    return ExperimentConfig(
+        domain=domain,
+        agents=(agent,),
+        runs=runs,
+        seed=0,
+        static_state=False,
+        performance="samples",
+        teacher=teacher,
+        asking=asking,
+        **size,
+    ).resolve()
 
 
 def time_batches(domain_name: str, repeats: int, *, fast: bool = False) -> dict:
@@ -92,22 +104,35 @@ def time_batches(domain_name: str, repeats: int, *, fast: bool = False) -> dict:
     domain = config.make_domain()
     samples = prepare_run(config, 0, 0, domain)[:5]
     states = query_states(config, domain, 0, 0)[:5]
-    agent = make_agent("inquire-weighted", domain, costs=config.costs, n_trajectories=config.n_trajectories,
-                       n_weights=config.n_weights, beta=config.beta)
-    agent.reset(np.random.default_rng(0),
-                initial=Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, 5, 0, 0)))
+    agent = make_agent(
+        "inquire-weighted",
+        domain,
+        costs=config.costs,
+        n_trajectories=config.n_trajectories,
+        n_weights=config.n_weights,
+        beta=config.beta,
+    )
+    agent.reset(
+        np.random.default_rng(0), initial=Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, 5, 0, 0))
+    )
     offered = list(zip(states, samples))
     out = {}
-    for label, options in (("greedy", {"method": "greedy"}), ("conditional", {"method": "conditional"}),
-                           ("conditional, every query re-scored", {"method": "conditional", "shortlist": None})):
+    for label, options in (
+        ("greedy", {"method": "greedy"}),
+        ("conditional", {"method": "conditional"}),
+        ("conditional, every query re-scored", {"method": "conditional", "shortlist": None}),
+    ):
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()
             chosen = select_batch(agent, offered, 5, np.random.default_rng(1), **options)
             times.append(time.perf_counter() - t0)
         out[label] = {"seconds": min(times), "queries": [(j, s.query.interaction) for j, s in chosen]}
-        print(f"{domain_name} B = 5, {label}: {min(times):.1f} s per batch (best of {repeats}); "
-              f"{', '.join(f'{t} from set {j + 1}' for j, t in out[label]['queries'])}", flush=True)
+        print(
+            f"{domain_name} B = 5, {label}: {min(times):.1f} s per batch (best of {repeats}); "
+            f"{', '.join(f'{t} from set {j + 1}' for j, t in out[label]['queries'])}",
+            flush=True,
+        )
     return out
 
 
@@ -117,8 +142,11 @@ def main(argv=None) -> int:
     parser.add_argument("--runs", type=int, default=10)
     parser.add_argument("--out", default=str(ROOT / "results" / "asking"))
     parser.add_argument("--fast", action="store_true")
-    parser.add_argument("--time-batch", action="store_true",
-                        help="time one batch of B = 5 by each method (and the conditional one before the shortlist)")
+    parser.add_argument(
+        "--time-batch",
+        action="store_true",
+        help="time one batch of B = 5 by each method (and the conditional one before the shortlist)",
+    )
     parser.add_argument("--repeats", type=int, default=1, help="--time-batch: calls per method (the best is kept)")
     parser.add_argument("--settings", default=",".join(DEFAULT_SETTINGS), help="comma-separated labels, in this order")
     args = parser.parse_args(argv)
@@ -155,16 +183,34 @@ def main(argv=None) -> int:
             if samples is None:
                 samples = prepare_run(config, 0, run, domain)
             t0 = time.perf_counter()
-            records, timing = run_unit(config, Unit(config.agents[0], 0, run), domain=domain, task_cache=task_cache,
-                                       run_samples=samples, belief_sampler=belief_sampler, oracle_samples=oracle_sets)
+            records, timing = run_unit(
+                config,
+                Unit(config.agents[0], 0, run),
+                domain=domain,
+                task_cache=task_cache,
+                run_samples=samples,
+                belief_sampler=belief_sampler,
+                oracle_samples=oracle_sets,
+            )
             wall = time.perf_counter() - t0
-            row = {"label": label, "part": SETTINGS[label][0], "run": run, "domain": args.domain, "wall_seconds": wall,
-                   "config": config.to_json(), "timing": timing, "records": records}
+            row = {
+                "label": label,
+                "part": SETTINGS[label][0],
+                "run": run,
+                "domain": args.domain,
+                "wall_seconds": wall,
+                "config": config.to_json(),
+                "timing": timing,
+                "records": records,
+            }
             with path.open("a", encoding="utf-8") as fh:
                 fh.write(json.dumps(row, default=jsonable) + "\n")
-            print(f"{args.domain} run {run} {label}: {len(records) - 1} queries, cost "
-                  f"{records[-1]['cumulative_cost']:g}, distance {records[-1]['distance']:.3f}, {wall:.1f} s "
-                  f"(total {time.perf_counter() - started:.0f} s)", flush=True)
+            print(
+                f"{args.domain} run {run} {label}: {len(records) - 1} queries, cost "
+                f"{records[-1]['cumulative_cost']:g}, distance {records[-1]['distance']:.3f}, {wall:.1f} s "
+                f"(total {time.perf_counter() - started:.0f} s)",
+                flush=True,
+            )
     return 0
 
 

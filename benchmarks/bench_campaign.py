@@ -39,7 +39,9 @@ def campaign_backends(config, workers: int) -> None:
     for backend in ("serial", "local") + (("ray",) if ray is not None else ()):
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            result = run_campaign(config, Path(tmp) / "c", backend=backend, workers=1 if backend == "serial" else workers)
+            result = run_campaign(
+                config, Path(tmp) / "c", backend=backend, workers=1 if backend == "serial" else workers
+            )
             wall = time.perf_counter() - t0
         if backend == "ray":
             ray.shutdown()
@@ -61,14 +63,18 @@ def sharing(config) -> None:
         t0 = time.perf_counter()
         samples = prepare_run(cfg, 0, 0, domain)
         for agent in cfg.agents:
-            run_unit(cfg, Unit(agent, 0, 0), domain=domain, task_cache=task, run_samples=samples, belief_sampler=sampler)
+            run_unit(
+                cfg, Unit(agent, 0, 0), domain=domain, task_cache=task, run_samples=samples, belief_sampler=sampler
+            )
         shared = time.perf_counter() - t0
         t0 = time.perf_counter()
         for agent in cfg.agents:
             run_unit(cfg, Unit(agent, 0, 0), domain=domain, task_cache=task, belief_sampler=sampler)  # samples its own
         own = time.perf_counter() - t0
-        print(f"{cond}: {len(cfg.agents)} agents of one run, sample sets shared {shared:.1f} s, "
-              f"each agent sampling its own {own:.1f} s, ratio {own / shared:.2f}")
+        print(
+            f"{cond}: {len(cfg.agents)} agents of one run, sample sets shared {shared:.1f} s, "
+            f"each agent sampling its own {own:.1f} s, ratio {own / shared:.2f}"
+        )
 
 
 def main(argv=None) -> None:

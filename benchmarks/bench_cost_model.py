@@ -45,8 +45,14 @@ def _clock(seconds: float) -> str:
 
 def measure(config, sample_runs: int, workers: int, log=print) -> dict:
     """CPU and wall seconds of every sampled unit and preparation (see the module docstring)."""
-    model: dict = {"units": defaultdict(list), "wall": defaultdict(list), "prepare_task": {}, "prepare_run": {},
-                   "counts": {}, "paper_runs": {}}
+    model: dict = {
+        "units": defaultdict(list),
+        "wall": defaultdict(list),
+        "prepare_task": {},
+        "prepare_run": {},
+        "counts": {},
+        "paper_runs": {},
+    }
     for name, cfg in config.experiments().items():
         cfg = cfg.resolve()
         model["counts"][name] = {a: cfg.tasks * cfg.runs for a in cfg.agents}
@@ -64,15 +70,25 @@ def measure(config, sample_runs: int, workers: int, log=print) -> dict:
             caches = [{} for _ in range(workers)]  # the oracle's sets, one cache per emulated worker
             for i, agent in enumerate(sample.agents):
                 c0, w0 = time.process_time(), time.perf_counter()
-                run_unit(sample, Unit(agent, 0, run), domain=domain, task_cache={0: task}, run_samples=samples,
-                         belief_sampler=sampler, oracle_samples=caches[i % workers])
+                run_unit(
+                    sample,
+                    Unit(agent, 0, run),
+                    domain=domain,
+                    task_cache={0: task},
+                    run_samples=samples,
+                    belief_sampler=sampler,
+                    oracle_samples=caches[i % workers],
+                )
                 cpu, wall = time.process_time() - c0, time.perf_counter() - w0
                 model["units"][(name, agent)].append(cpu)
                 model["wall"][(name, agent)].append(wall)
                 log(f"  {name:<22} {agent:<18} run {run}: {cpu:7.1f} s CPU, {wall:7.1f} s wall", flush=True)
         model["prepare_run"][name] = sum(runs) / len(runs)
-        log(f"{name}: task preparation {model['prepare_task'][name]:.1f} s, run preparation "
-            f"{model['prepare_run'][name]:.1f} s (CPU)", flush=True)
+        log(
+            f"{name}: task preparation {model['prepare_task'][name]:.1f} s, run preparation "
+            f"{model['prepare_run'][name]:.1f} s (CPU)",
+            flush=True,
+        )
     return model
 
 
@@ -112,8 +128,10 @@ def main(argv=None) -> None:
     print("CPU seconds per learning run (mean of the sample):")
     print(f"{'condition':<22}" + "".join(f"{a[:16]:>18}" for a in agents))
     for name in model["counts"]:
-        cells = [(sum(model["units"][(name, a)]) / len(model["units"][(name, a)])) if (name, a) in model["units"]
-                 else None for a in agents]
+        cells = [
+            (sum(model["units"][(name, a)]) / len(model["units"][(name, a)])) if (name, a) in model["units"] else None
+            for a in agents
+        ]
         print(f"{name:<22}" + "".join(f"{c:>18.1f}" if c is not None else f"{'-':>18}" for c in cells))
     print("\npredicted for the paper's campaign (CPU seconds):")
     print(f"{'condition':<22}{'units':>10}{'preparation':>13}{'share':>8}")
@@ -121,10 +139,14 @@ def main(argv=None) -> None:
         print(f"{name:<22}{units:>10.0f}{prep:>13.0f}{(units + prep) / total:>8.0%}")
     print(f"total {total:.0f} s of work; predicted wall on {args.workers} idle cores: {_clock(wall)} ({wall:.0f} s)")
     if args.json:
-        out = {"units": {f"{c}/{a}": v for (c, a), v in model["units"].items()},
-               "wall": {f"{c}/{a}": v for (c, a), v in model["wall"].items()},
-               "prepare_task": model["prepare_task"], "prepare_run": model["prepare_run"], "counts": model["counts"],
-               "predicted": {"per_condition": per_condition, "total": total, "wall": wall, "workers": args.workers}}
+        out = {
+            "units": {f"{c}/{a}": v for (c, a), v in model["units"].items()},
+            "wall": {f"{c}/{a}": v for (c, a), v in model["wall"].items()},
+            "prepare_task": model["prepare_task"],
+            "prepare_run": model["prepare_run"],
+            "counts": model["counts"],
+            "predicted": {"per_condition": per_condition, "total": total, "wall": wall, "workers": args.workers},
+        }
         with open(args.json, "w", encoding="utf-8") as f:
             json.dump(out, f, indent=1)
 

@@ -54,8 +54,19 @@ def bench(name: str, cases: int, n: int, rng: np.random.Generator) -> dict:
         corr = get_interaction("correction").make_query(int(np.argsort(r)[n // 2]), samples)
         teacher = OracleTeacher(d, w, n_trajectories=n, max_rejection_rounds=d.rejection_rounds)
         _, t_corr = timed(teacher.answer, corr, rng)
-        rows.append(dict(opt=best.reward(w), rand=float(r.max()), least=worst.reward(w), rmin=float(r.min()),
-                         t_opt=t_opt, t_again=t_again, t_least=t_least, t_sample=t_sample, t_corr=t_corr))
+        rows.append(
+            dict(
+                opt=best.reward(w),
+                rand=float(r.max()),
+                least=worst.reward(w),
+                rmin=float(r.min()),
+                t_opt=t_opt,
+                t_again=t_again,
+                t_least=t_least,
+                t_sample=t_sample,
+                t_corr=t_corr,
+            )
+        )
     return {"name": name, "rows": rows, "stats": dict(getattr(d, "stats", {}))}
 
 
@@ -69,24 +80,32 @@ def main(argv=None) -> None:
     rng = np.random.default_rng(args.seed)
     results = [bench(name, cases, n, rng) for name in ("lds", "lander", "pizza")]
     print(f"trajectory optimiser vs best-of-{n} random (rewards phi.w; weights alternate w* and random)")
-    print("| domain | case | optimiser | best of N | gain | least-optimal | worst of N | "
-          "t optimiser (s) | t again, new w (s) | t least (s) | t sample N (s) | t correction (s) |")
+    print(
+        "| domain | case | optimiser | best of N | gain | least-optimal | worst of N | "
+        "t optimiser (s) | t again, new w (s) | t least (s) | t sample N (s) | t correction (s) |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for res in results:
         for k, r in enumerate(res["rows"]):
-            print(f"| {res['name']} | {k} | {r['opt']:.4f} | {r['rand']:.4f} | {r['opt'] - r['rand']:+.4f} | "
-                  f"{r['least']:.4f} | {r['rmin']:.4f} | {r['t_opt']:.3f} | {r['t_again']:.3f} | {r['t_least']:.3f} | "
-                  f"{r['t_sample']:.3f} | {r['t_corr']:.3f} |")
+            print(
+                f"| {res['name']} | {k} | {r['opt']:.4f} | {r['rand']:.4f} | {r['opt'] - r['rand']:+.4f} | "
+                f"{r['least']:.4f} | {r['rmin']:.4f} | {r['t_opt']:.3f} | {r['t_again']:.3f} | {r['t_least']:.3f} | "
+                f"{r['t_sample']:.3f} | {r['t_corr']:.3f} |"
+            )
     print()
-    print("| domain | median t optimiser (s) | median t again (s) | median t sample N (s) | optimiser >= best of N | least <= worst of N | stats |")
+    print(
+        "| domain | median t optimiser (s) | median t again (s) | median t sample N (s) | optimiser >= best of N | least <= worst of N | stats |"
+    )
     print("|---|---|---|---|---|---|---|")
     for res in results:
         rows = res["rows"]
-        print(f"| {res['name']} | {statistics.median(r['t_opt'] for r in rows):.3f} | "
-              f"{statistics.median(r['t_again'] for r in rows):.3f} | "
-              f"{statistics.median(r['t_sample'] for r in rows):.3f} | "
-              f"{sum(r['opt'] >= r['rand'] - 1e-12 for r in rows)}/{len(rows)} | "
-              f"{sum(r['least'] <= r['rmin'] + 1e-12 for r in rows)}/{len(rows)} | {res['stats']} |")
+        print(
+            f"| {res['name']} | {statistics.median(r['t_opt'] for r in rows):.3f} | "
+            f"{statistics.median(r['t_again'] for r in rows):.3f} | "
+            f"{statistics.median(r['t_sample'] for r in rows):.3f} | "
+            f"{sum(r['opt'] >= r['rand'] - 1e-12 for r in rows)}/{len(rows)} | "
+            f"{sum(r['least'] <= r['rmin'] + 1e-12 for r in rows)}/{len(rows)} | {res['stats']} |"
+        )
 
 
 if __name__ == "__main__":

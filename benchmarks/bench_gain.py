@@ -81,7 +81,11 @@ def entries(kind: str, n: int, m: int) -> int:
 
 def dense_bytes(kind: str, n: int, m: int) -> int:
     """Rough peak of the dense reference: ~4 full float64 tensors of its choice space."""
-    return 4 * 8 * {"demonstration": n * m, "binary": 2 * n * m, "preference": n * (n - 1) * m, "correction": n * n * m}[kind]
+    return (
+        4
+        * 8
+        * {"demonstration": n * m, "binary": 2 * n * m, "preference": n * (n - 1) * m, "correction": n * n * m}[kind]
+    )
 
 
 def measure(fn):
@@ -99,9 +103,11 @@ def measure(fn):
 
 def _beliefs(m: int, rng) -> dict[str, np.ndarray]:
     w = unit_rows(rng.standard_normal((1, 8)))
-    return {"uniform": unit_rows(rng.standard_normal((m, 8))),
-            "concentrated": unit_rows(w + 0.1 * rng.standard_normal((m, 8))),
-            "collapsed": unit_rows(w + 0.03 * rng.standard_normal((m, 8)))}
+    return {
+        "uniform": unit_rows(rng.standard_normal((m, 8))),
+        "concentrated": unit_rows(w + 0.1 * rng.standard_normal((m, 8))),
+        "collapsed": unit_rows(w + 0.03 * rng.standard_normal((m, 8))),
+    }
 
 
 def _kernel(kind: str):
@@ -124,10 +130,14 @@ def precision_table(n: int, m: int, rounds: int) -> None:
     """float32-screened against float64, per type and per INQUIRE query, interleaved rounds."""
     rng = np.random.default_rng(0)
     phi = unit_rows(rng.standard_normal((n, 8)))
-    print(f"float32-screened against float64 kernels, N = {n}, M = {m}, d = 8, beta = 20; {rounds} interleaved "
-          f"rounds (order alternating); ratio = float64 s / screened s (median of each; per-round range)")
-    print(f"{'belief':<13}{'type':<15}{'f64 s':>8}{'scr s':>8}{'ratio':>7}{'per-round':>13}{'rescored':>10}"
-          f"{'of':>8}{'margin':>9}{'max err':>9}{'same':>6}")
+    print(
+        f"float32-screened against float64 kernels, N = {n}, M = {m}, d = 8, beta = 20; {rounds} interleaved "
+        f"rounds (order alternating); ratio = float64 s / screened s (median of each; per-round range)"
+    )
+    print(
+        f"{'belief':<13}{'type':<15}{'f64 s':>8}{'scr s':>8}{'ratio':>7}{'per-round':>13}{'rescored':>10}"
+        f"{'of':>8}{'margin':>9}{'max err':>9}{'same':>6}"
+    )
     for belief, omega in _beliefs(m, rng).items():
         r = io.reward_matrix(phi, omega, 20.0)
         plain, screened = GainWorkspace(precision="float64"), GainWorkspace(precision="float32-screened")
@@ -179,18 +189,27 @@ def records_check(runs: int, agents: tuple[str, ...]) -> None:
                 self.log.append(value)
             super().__setattr__(name, value)
 
-    print(f"records identity, N = 1000, M = 100, K = 20, 10 test states, {runs} runs of {', '.join(agents)} per "
-          f"condition: float64 against float32-screened selection")
-    print(f"{'condition':<28}{'records':>8}{'equal':>7}{'f64 sel s':>11}{'scr sel s':>11}{'ratio':>7}"
-          f"{'rescored pref':>15}{'rescored corr':>15}{'max corr':>10}")
+    print(
+        f"records identity, N = 1000, M = 100, K = 20, 10 test states, {runs} runs of {', '.join(agents)} per "
+        f"condition: float64 against float32-screened selection"
+    )
+    print(
+        f"{'condition':<28}{'records':>8}{'equal':>7}{'f64 sel s':>11}{'scr sel s':>11}{'ratio':>7}"
+        f"{'rescored pref':>15}{'rescored corr':>15}{'max corr':>10}"
+    )
     all_equal = True
     for domain, static in PAPER_CONDITIONS:
         out = {}
         for precision in ("float64", "float32-screened"):
             Counting.log = []
             ws = Counting(precision=precision)
-            config = io.ExperimentConfig(domain=domain, static_state=static, agents=agents, runs=runs,
-                                         agent_options={a: {"workspace": ws} for a in agents})
+            config = io.ExperimentConfig(
+                domain=domain,
+                static_state=static,
+                agents=agents,
+                runs=runs,
+                agent_options={a: {"workspace": ws} for a in agents},
+            )
             records, timings = io.run_experiment(config)
             out[precision] = (records, sum(t["select_seconds"] for t in timings), list(Counting.log))
         (exact, t64, _), (screened, tscr, log) = out["float64"], out["float32-screened"]
@@ -198,9 +217,11 @@ def records_check(runs: int, agents: tuple[str, ...]) -> None:
         all_equal &= equal
         frac = {k: [s.fraction for s in log if s.kernel == k] for k in ("preference", "correction")}
         name = f"{domain} {'static' if static else 'changing'}"
-        print(f"{name:<28}{len(exact):>8}{str(equal):>7}{t64:11.1f}{tscr:11.1f}{t64 / tscr:7.2f}"
-              f"{np.mean(frac['preference']):15.2e}{np.mean(frac['correction']):15.2e}{max(frac['correction']):10.3f}",
-              flush=True)
+        print(
+            f"{name:<28}{len(exact):>8}{str(equal):>7}{t64:11.1f}{tscr:11.1f}{t64 / tscr:7.2f}"
+            f"{np.mean(frac['preference']):15.2e}{np.mean(frac['correction']):15.2e}{max(frac['correction']):10.3f}",
+            flush=True,
+        )
     print(f"every record equal: {all_equal}")
 
 
@@ -223,10 +244,14 @@ def main(argv=None) -> None:
         precision_table(1000, m, args.rounds)
         print()
     t_exp = exp_seconds_per_element()
-    print(f"numpy.exp throughput: {1e-9 / t_exp:.2f} G elements/s ({t_exp * 1e9:.2f} ns/element); "
-          f"floor = {TRANSCENDENTALS} exp-equivalents per tensor entry")
-    print(f"{'type':<14}{'N':>6}{'entries':>12}{'fast s':>9}{'fast MB':>9}{'dense s':>9}{'dense MB':>10}"
-          f"{'dense/fast':>11}{'floor s':>9}{'fast/floor':>11}{'max rel err':>13}")
+    print(
+        f"numpy.exp throughput: {1e-9 / t_exp:.2f} G elements/s ({t_exp * 1e9:.2f} ns/element); "
+        f"floor = {TRANSCENDENTALS} exp-equivalents per tensor entry"
+    )
+    print(
+        f"{'type':<14}{'N':>6}{'entries':>12}{'fast s':>9}{'fast MB':>9}{'dense s':>9}{'dense MB':>10}"
+        f"{'dense/fast':>11}{'floor s':>9}{'fast/floor':>11}{'max rel err':>13}"
+    )
     rng = np.random.default_rng(0)
     workspace = GainWorkspace()
     for n in args.sizes:
@@ -240,15 +265,20 @@ def main(argv=None) -> None:
             peak_fast += workspace.nbytes  # the reused buffers are part of query generation's memory
             floor = entries(kind, n, m) * TRANSCENDENTALS * t_exp
             if dense_bytes(kind, n, m) <= args.dense_limit * 1e9:
-                dense, t_dense, peak_dense = measure(lambda: gain_from_log_probabilities(interaction.log_probabilities(r)))
+                dense, t_dense, peak_dense = measure(
+                    lambda: gain_from_log_probabilities(interaction.log_probabilities(r))
+                )
                 err = float(np.max(np.abs(fast - dense) / np.maximum(np.abs(dense), 1e-300)))
                 dense_cells = f"{t_dense:9.3f}{peak_dense / 2**20:10.0f}{t_dense / t_fast:11.1f}"
                 del dense
             else:
                 err = float("nan")
                 dense_cells = f"{'skip':>9}{f'~{dense_bytes(kind, n, m) / 1e9:.0f}GB':>10}{'':>11}"
-            print(f"{kind:<14}{n:>6}{entries(kind, n, m):>12.2e}{t_fast:9.3f}{peak_fast / 2**20:9.0f}"
-                  f"{dense_cells}{floor:9.3f}{t_fast / floor:11.2f}{err:13.1e}", flush=True)
+            print(
+                f"{kind:<14}{n:>6}{entries(kind, n, m):>12.2e}{t_fast:9.3f}{peak_fast / 2**20:9.0f}"
+                f"{dense_cells}{floor:9.3f}{t_fast / floor:11.2f}{err:13.1e}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

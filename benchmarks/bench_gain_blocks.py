@@ -72,7 +72,9 @@ def concurrent_seconds(block_bytes: int, processes: int, n: int, m: int, repeats
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--blocks", type=float, nargs="+", default=[4.0, 2.0, 1.0, 0.5], help="MB; the first is the reference")
+    parser.add_argument(
+        "--blocks", type=float, nargs="+", default=[4.0, 2.0, 1.0, 0.5], help="MB; the first is the reference"
+    )
     parser.add_argument("--processes", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--repeats", type=int, default=3, help="selections per process and measurement")
     parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds over the block sizes")
@@ -90,8 +92,10 @@ def main(argv=None) -> None:
         for p in args.processes:
             for b in blocks:
                 seconds[p, b].append(concurrent_seconds(b, p, n, m, args.repeats))
-    print(f"preference + correction gains, N = {n}, M = {m}: seconds per selection, median over {args.rounds} "
-          f"interleaved rounds of {args.repeats}")
+    print(
+        f"preference + correction gains, N = {n}, M = {m}: seconds per selection, median over {args.rounds} "
+        f"interleaved rounds of {args.repeats}"
+    )
     header = "".join(f"{f'{p} proc s':>11}{'ratio':>7}" for p in args.processes)
     print(f"{'block MB':>9}{header}{'corr equal':>12}{'pref equal':>12}{'pref max diff':>15}")
     ws = GainWorkspace(blocks[0])

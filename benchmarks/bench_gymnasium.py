@@ -60,7 +60,7 @@ def bare(env, u: np.ndarray) -> None:
 def vector(venv, acts: np.ndarray) -> None:
     n = venv.num_envs
     for i in range(0, len(acts), n):
-        block = acts[i:i + n]
+        block = acts[i : i + n]
         if len(block) < n:  # the last pass: pad with copies, their results unused
             block = np.concatenate([block, np.repeat(block[-1:], n - len(block), axis=0)])
         venv.reset(seed=[STATE] * n)
@@ -98,7 +98,7 @@ def main(argv=None) -> None:
     try:
         for r in range(rounds):
             u = rng.uniform(-1, 1, (n, SEGMENTS, 1))
-            order = names[r % len(names):] + names[:r % len(names)]
+            order = names[r % len(names) :] + names[: r % len(names)]
             took = {}
             for m in order:
                 t0 = time.perf_counter()
@@ -121,13 +121,19 @@ def main(argv=None) -> None:
     print(f"{'method':<10} {'rollouts/s (median)':>20} {'range':>18} {'us/step':>9}")
     for m in names:
         x = np.array(rates[m])
-        print(f"{m:<10} {np.median(x):>20.0f} {f'{x.min():.0f}-{x.max():.0f}':>18} {1e6 / np.median(x) / HORIZON:>9.1f}")
+        print(
+            f"{m:<10} {np.median(x):>20.0f} {f'{x.min():.0f}-{x.max():.0f}':>18} {1e6 / np.median(x) / HORIZON:>9.1f}"
+        )
     share = feature_us * 1e-6 * np.median(rates["adapter"])
-    print(f"adapter / bare time per round: median {np.median(ratios):.2f} (range {min(ratios):.2f}-{max(ratios):.2f}); "
-          f"the feature function: {feature_us:.0f} us a call (1000 calls on one rollout), {100 * share:.1f}% of an "
-          "adapter rollout")
-    print(f"one query's sample set (N = 1000 rollouts, sample_trajectories): {sample_set:.2f} s "
-          f"({len(samples)} rollouts, {1000 / sample_set:.0f}/s)")
+    print(
+        f"adapter / bare time per round: median {np.median(ratios):.2f} (range {min(ratios):.2f}-{max(ratios):.2f}); "
+        f"the feature function: {feature_us:.0f} us a call (1000 calls on one rollout), {100 * share:.1f}% of an "
+        "adapter rollout"
+    )
+    print(
+        f"one query's sample set (N = 1000 rollouts, sample_trajectories): {sample_set:.2f} s "
+        f"({len(samples)} rollouts, {1000 / sample_set:.0f}/s)"
+    )
     if args.cem:
         cem(domain, args.cem)
     if args.lander:
@@ -139,8 +145,11 @@ def lander(rounds: int, n: int) -> None:
     from examples.lander import OPTIONS
     from inquire_opt.domains.lander import LunarLanderDomain
 
-    ways = {"adapter": GymnasiumDomain(**OPTIONS), "hand-built fast": LunarLanderDomain(),
-            "hand-built gymnasium": LunarLanderDomain(simulator="gymnasium")}
+    ways = {
+        "adapter": GymnasiumDomain(**OPTIONS),
+        "hand-built fast": LunarLanderDomain(),
+        "hand-built gymnasium": LunarLanderDomain(simulator="gymnasium"),
+    }
     rng = np.random.default_rng(4)
     rates: dict[str, list[float]] = {k: [] for k in ways}
     same = True
@@ -148,7 +157,7 @@ def lander(rounds: int, n: int) -> None:
     for r in range(rounds):
         state, u = int(rng.integers(0, 2**31 - 1)), rng.uniform(-1, 1, (n, 10, 2))
         phis = {}
-        for k in names[r % 3:] + names[:r % 3]:
+        for k in names[r % 3 :] + names[: r % 3]:
             t0 = time.perf_counter()
             phis[k] = ways[k].rollout_features(state, u)
             rates[k].append(n / (time.perf_counter() - t0))
@@ -173,8 +182,10 @@ def cem(domain: GymnasiumDomain, cases: int) -> None:
         best = domain.optimal_trajectory(state, w).reward(w)
         t_best, n_best = time.perf_counter() - t0, domain.stats["rollouts"] - before
         worst = domain.least_optimal_trajectory(state, w).reward(w)
-        print(f"  state {state}: max {best:.4f} (CEM, {t_best:.1f} s, {n_best} rollouts incl. the pool) vs "
-              f"{r.max():.4f} (random, {t_random:.1f} s); min {worst:.4f} vs {r.min():.4f}")
+        print(
+            f"  state {state}: max {best:.4f} (CEM, {t_best:.1f} s, {n_best} rollouts incl. the pool) vs "
+            f"{r.max():.4f} (random, {t_random:.1f} s); min {worst:.4f} vs {r.min():.4f}"
+        )
 
 
 if __name__ == "__main__":

@@ -50,8 +50,10 @@ def main(argv=None) -> None:
             total += len(u)
         frames += sum(len(new.rollout(state, x)[1]) - 1 for x in controls[:20])
     mean_frames = frames / (20 * n_states)
-    print(f"Lunar Lander rollouts: {n_states} states x {n} random control sequences "
-          f"(10 segments x 45 frames, mean episode {mean_frames:.0f} frames)")
+    print(
+        f"Lunar Lander rollouts: {n_states} states x {n} random control sequences "
+        f"(10 segments x 45 frames, mean episode {mean_frames:.0f} frames)"
+    )
     print(f"{'simulator':<12}{'rollouts/s':>12}{'ms/rollout':>12}")
     for name in ("gymnasium", "fast"):
         print(f"{name:<12}{total / seconds[name]:>12.0f}{1e3 * seconds[name] / total:>12.2f}")

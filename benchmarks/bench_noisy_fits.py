@@ -66,8 +66,10 @@ def main() -> None:
     args = parser.parse_args()
     warnings.simplefilter("ignore", SolverWarning)  # statuses are in the table
     names = [s for s in ("gradient-ascent", "ipopt", "clarabel") if SOLVERS.get(s).available()]
-    print(f"solvers: {names}; K={args.K}, N={args.N}, {args.problems} problems per noise model, "
-          f"median of {args.repeats} timed fits after a warm-up, 4 starts each")
+    print(
+        f"solvers: {names}; K={args.K}, N={args.N}, {args.problems} problems per noise model, "
+        f"median of {args.repeats} timed fits after a warm-up, 4 starts each"
+    )
     for label, noise in NOISE.items():
         rows = {name: [] for name in names}
         wrong = []
@@ -90,16 +92,26 @@ def main() -> None:
             best_ll = max(float(fs.log_likelihood(r.best[None] / np.linalg.norm(r.best))[0]) for r, _ in fits.values())
             for name, (r, t) in fits.items():
                 w = r.best / np.linalg.norm(r.best)
-                rows[name].append((t, angle(w, fits["ipopt"][0].best) if "ipopt" in fits else float("nan"),
-                                   best_ll - float(fs.log_likelihood(w[None])[0]), r.status.value,
-                                   int(np.max(r.iterations))))
+                rows[name].append(
+                    (
+                        t,
+                        angle(w, fits["ipopt"][0].best) if "ipopt" in fits else float("nan"),
+                        best_ll - float(fs.log_likelihood(w[None])[0]),
+                        r.status.value,
+                        int(np.max(r.iterations)),
+                    )
+                )
         print(f"\n{label}: answers differing from the oracle's per problem: mean {np.mean(wrong):.1f} of {args.K}")
-        print(f"{'solver':<17}{'ms/fit median':>14}{'ms/fit max':>11}{'deg to ipopt mean':>19}{'max':>7}"
-              f"{'ll gap (sphere) mean':>22}{'iterations max':>16}  statuses")
+        print(
+            f"{'solver':<17}{'ms/fit median':>14}{'ms/fit max':>11}{'deg to ipopt mean':>19}{'max':>7}"
+            f"{'ll gap (sphere) mean':>22}{'iterations max':>16}  statuses"
+        )
         for name in names:
             t, a, gap, status, it = zip(*rows[name])
-            print(f"{name:<17}{1e3 * np.median(t):14.1f}{1e3 * np.max(t):11.1f}{np.mean(a):19.3f}{np.max(a):7.2f}"
-                  f"{np.mean(gap):22.2e}{max(it):16d}  {', '.join(sorted(set(status)))}")
+            print(
+                f"{name:<17}{1e3 * np.median(t):14.1f}{1e3 * np.max(t):11.1f}{np.mean(a):19.3f}{np.max(a):7.2f}"
+                f"{np.mean(gap):22.2e}{max(it):16d}  {', '.join(sorted(set(status)))}"
+            )
 
 
 if __name__ == "__main__":

@@ -87,7 +87,9 @@ def main(argv=None) -> None:
             options = {"tol": 1e-8} if name == "gradient-ascent" else {}
             solver = io.make_solver(name, **options)
             t, result = median_time(lambda: solver.fit(sets[kind], starts), repeats)
-            status = result.status.value.replace("optimal_inaccurate", "inaccurate").replace("max_iterations", "max_iter")
+            status = result.status.value.replace("optimal_inaccurate", "inaccurate").replace(
+                "max_iterations", "max_iter"
+            )
             base = t if base is None else base
             cells.append(f"{t * 1e3:9.1f} ms x{t / base:7.2f} {status[:10]:>10}")
         print(f"{kind:<14}" + "".join(f"{c:>30}" for c in cells))

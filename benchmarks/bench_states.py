@@ -79,8 +79,10 @@ def main(argv=None) -> None:
         base = (select[sizes[0]] + sample[sizes[0]]) / queries
         for s in sizes:
             total = (select[s] + sample[s]) / queries
-            print(f"{name:<8}{s:>4}{select[s] / queries:>11.3f}{select[s] / select[sizes[0]]:>8.1f}"
-                  f"{sample[s] / queries:>11.3f}{total:>10.3f}{total / base:>8.1f}")
+            print(
+                f"{name:<8}{s:>4}{select[s] / queries:>11.3f}{select[s] / select[sizes[0]]:>8.1f}"
+                f"{sample[s] / queries:>11.3f}{total:>10.3f}{total / base:>8.1f}"
+            )
 
 
 if __name__ == "__main__":

@@ -60,8 +60,9 @@ def _get(url: str) -> str:
 
 
 def _post(url: str, payload: dict) -> int:
-    req = urllib.request.Request(url, data=json.dumps(payload).encode(), method="POST",
-                                 headers={"Content-Type": "application/json"})
+    req = urllib.request.Request(
+        url, data=json.dumps(payload).encode(), method="POST", headers={"Content-Type": "application/json"}
+    )
     try:
         with urllib.request.urlopen(req, timeout=120) as r:
             r.read()
@@ -85,8 +86,9 @@ def _question(link: str, deadline: float) -> tuple[int | None, str]:
     raise TimeoutError(f"no question within the time limit: {link}")
 
 
-def _participant(link: str, rng: random.Random, think: tuple[float, float], arrive: float, deadline: float,
-                 out: dict) -> None:
+def _participant(
+    link: str, rng: random.Random, think: tuple[float, float], arrive: float, deadline: float, out: dict
+) -> None:
     time.sleep(arrive)
     acked, answer_ms, next_ms = [], [], []
     try:
@@ -113,9 +115,19 @@ def _pct(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, int(round(q * (len(ordered) - 1))))] if ordered else float("nan")
 
 
-def run_load(*, participants: int = 20, answers: int = 5, think: tuple[float, float] = (1.0, 3.0),
-             arrival: float = 3.0, n_trajectories: int = 50, n_weights: int = 16, domain: str = "pizza",
-             seed: int = 0, time_limit: float = 300.0, folder: str | Path | None = None) -> dict:
+def run_load(
+    *,
+    participants: int = 20,
+    answers: int = 5,
+    think: tuple[float, float] = (1.0, 3.0),
+    arrival: float = 3.0,
+    n_trajectories: int = 50,
+    n_weights: int = 16,
+    domain: str = "pizza",
+    seed: int = 0,
+    time_limit: float = 300.0,
+    folder: str | Path | None = None,
+) -> dict:
     """Run the load; returns the measurements (see the module's docstring)."""
     from inquire_opt.teach.study import Store
 
@@ -124,10 +136,38 @@ def run_load(*, participants: int = 20, answers: int = 5, think: tuple[float, fl
     db, port = folder / "load.sqlite", _free_port()
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
     log = folder / "server.log"
-    cmd = [sys.executable, "-m", "inquire_opt.cli", "teach", "--db", str(db), "--study", "load", "--domain", domain,
-           "-N", str(n_trajectories), "-M", str(n_weights), "--queries", str(answers), "--tests", "1",
-           "--agent", "binary-only", "--agent", "preferences-only", "--sessions", str(participants),
-           "--consent", "none", "--seed", str(seed), "--port", str(port)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "inquire_opt.cli",
+        "teach",
+        "--db",
+        str(db),
+        "--study",
+        "load",
+        "--domain",
+        domain,
+        "-N",
+        str(n_trajectories),
+        "-M",
+        str(n_weights),
+        "--queries",
+        str(answers),
+        "--tests",
+        "1",
+        "--agent",
+        "binary-only",
+        "--agent",
+        "preferences-only",
+        "--sessions",
+        str(participants),
+        "--consent",
+        "none",
+        "--seed",
+        str(seed),
+        "--port",
+        str(port),
+    ]
     with open(log, "w") as fh:
         proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=env)
     try:
@@ -149,9 +189,13 @@ def run_load(*, participants: int = 20, answers: int = 5, think: tuple[float, fl
         results = [dict() for _ in range(participants)]
         started = time.monotonic()
         deadline = started + time_limit
-        threads = [threading.Thread(target=_participant, args=(links[r], random.Random(rng.random()), think,
-                                                               rng.uniform(0, arrival), deadline, results[r]))
-                   for r in range(participants)]
+        threads = [
+            threading.Thread(
+                target=_participant,
+                args=(links[r], random.Random(rng.random()), think, rng.uniform(0, arrival), deadline, results[r]),
+            )
+            for r in range(participants)
+        ]
         for t in threads:
             t.start()
         for t in threads:
@@ -174,16 +218,28 @@ def run_load(*, participants: int = 20, answers: int = 5, think: tuple[float, fl
     answer_ms = [x for r in results for x in r.get("answer_ms", [])]
     next_ms = [x for r in results for x in r.get("next_ms", [])]
     out = {
-        "participants": participants, "answers_per_participant": answers, "think_seconds": list(think),
-        "domain": domain, "N": n_trajectories, "M": n_weights, "acknowledged": acked, "lost": lost,
-        "errors": [r["error"] for r in results if "error" in r], "wall_seconds": round(wall, 1),
+        "participants": participants,
+        "answers_per_participant": answers,
+        "think_seconds": list(think),
+        "domain": domain,
+        "N": n_trajectories,
+        "M": n_weights,
+        "acknowledged": acked,
+        "lost": lost,
+        "errors": [r["error"] for r in results if "error" in r],
+        "wall_seconds": round(wall, 1),
         "answer_ms": {"median": statistics.median(answer_ms), "p95": _pct(answer_ms, 0.95), "max": max(answer_ms)}
-        if answer_ms else None,
+        if answer_ms
+        else None,
         "next_question_ms": {"median": statistics.median(next_ms), "p95": _pct(next_ms, 0.95), "max": max(next_ms)}
-        if next_ms else None,
-        "load_average": [round(load_start, 1), round(load_end, 1)], "cpus": os.cpu_count(),
-        "server_peak_rss_mib": {"start": rss_start and round(rss_start / 2**20, 1),
-                                "end": rss_peak and round(rss_peak / 2**20, 1)},
+        if next_ms
+        else None,
+        "load_average": [round(load_start, 1), round(load_end, 1)],
+        "cpus": os.cpu_count(),
+        "server_peak_rss_mib": {
+            "start": rss_start and round(rss_start / 2**20, 1),
+            "end": rss_peak and round(rss_peak / 2**20, 1),
+        },
     }
     if tmp is not None:
         tmp.cleanup()
@@ -192,20 +248,23 @@ def run_load(*, participants: int = 20, answers: int = 5, think: tuple[float, fl
 
 def summary_text(r: dict) -> str:
     a, n = r["answer_ms"] or {}, r["next_question_ms"] or {}
-    return "\n".join([
-        f"{r['participants']} participants x {r['answers_per_participant']} answers, think "
-        f"{r['think_seconds'][0]:g}-{r['think_seconds'][1]:g} s, {r['domain']} N={r['N']} M={r['M']}, "
-        f"agents binary-only / preferences-only, one server on 127.0.0.1",
-        f"answers acknowledged {r['acknowledged']}, lost {r['lost']}, errors {len(r['errors'])}; "
-        f"wall {r['wall_seconds']} s",
-        f"POST /answer   median {a.get('median', float('nan')):7.1f} ms  p95 {a.get('p95', float('nan')):7.1f} ms  "
-        f"max {a.get('max', float('nan')):7.1f} ms",
-        f"next question  median {n.get('median', float('nan')):7.1f} ms  p95 {n.get('p95', float('nan')):7.1f} ms  "
-        f"max {n.get('max', float('nan')):7.1f} ms",
-        f"server peak RSS {r['server_peak_rss_mib']['start']} MiB before the participants, "
-        f"{r['server_peak_rss_mib']['end']} MiB after; machine load average {r['load_average'][0]} -> "
-        f"{r['load_average'][1]} on {r['cpus']} CPUs (other work shares them: latency grows with it)",
-    ] + [f"error: {e}" for e in r["errors"]])
+    return "\n".join(
+        [
+            f"{r['participants']} participants x {r['answers_per_participant']} answers, think "
+            f"{r['think_seconds'][0]:g}-{r['think_seconds'][1]:g} s, {r['domain']} N={r['N']} M={r['M']}, "
+            f"agents binary-only / preferences-only, one server on 127.0.0.1",
+            f"answers acknowledged {r['acknowledged']}, lost {r['lost']}, errors {len(r['errors'])}; "
+            f"wall {r['wall_seconds']} s",
+            f"POST /answer   median {a.get('median', float('nan')):7.1f} ms  p95 {a.get('p95', float('nan')):7.1f} ms  "
+            f"max {a.get('max', float('nan')):7.1f} ms",
+            f"next question  median {n.get('median', float('nan')):7.1f} ms  p95 {n.get('p95', float('nan')):7.1f} ms  "
+            f"max {n.get('max', float('nan')):7.1f} ms",
+            f"server peak RSS {r['server_peak_rss_mib']['start']} MiB before the participants, "
+            f"{r['server_peak_rss_mib']['end']} MiB after; machine load average {r['load_average'][0]} -> "
+            f"{r['load_average'][1]} on {r['cpus']} CPUs (other work shares them: latency grows with it)",
+        ]
+        + [f"error: {e}" for e in r["errors"]]
+    )
 
 
 def main(argv=None) -> int:
@@ -221,14 +280,25 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default=None, help="also write the summary to this file")
     args = parser.parse_args(argv)
     lo, hi = (float(x) for x in args.think.split(","))
-    result = run_load(participants=args.participants, answers=args.answers, think=(lo, hi), n_trajectories=args.N,
-                      n_weights=args.M, domain=args.domain, seed=args.seed, time_limit=args.time_limit)
+    result = run_load(
+        participants=args.participants,
+        answers=args.answers,
+        think=(lo, hi),
+        n_trajectories=args.N,
+        n_weights=args.M,
+        domain=args.domain,
+        seed=args.seed,
+        time_limit=args.time_limit,
+    )
     text = summary_text(result)
     print(text)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(f"$ python benchmarks/bench_study_load.py {' '.join(argv or sys.argv[1:])}\n"
-                                  f"{text}\n\n{json.dumps(result, indent=1)}\n", encoding="utf-8")
+        Path(args.out).write_text(
+            f"$ python benchmarks/bench_study_load.py {' '.join(argv or sys.argv[1:])}\n"
+            f"{text}\n\n{json.dumps(result, indent=1)}\n",
+            encoding="utf-8",
+        )
     return 0 if result["lost"] == 0 and not result["errors"] else 1
 
 

@@ -66,14 +66,39 @@ def measure_memory(*, huge_mib: int = 400, parallel: int = 4, deep: int = 200, f
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
     log = folder / "server.log"
     with open(log, "w") as fh:
-        proc = subprocess.Popen([sys.executable, "-m", "inquire_opt.cli", "teach", "--db", str(folder / "m.sqlite"),
-                                 "--domain", "pizza", "-N", "12", "-M", "8", "--queries", "2", "--consent", "none",
-                                 "--port", str(port)], stdout=fh, stderr=subprocess.STDOUT, env=env)
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "inquire_opt.cli",
+                "teach",
+                "--db",
+                str(folder / "m.sqlite"),
+                "--domain",
+                "pizza",
+                "-N",
+                "12",
+                "-M",
+                "8",
+                "--queries",
+                "2",
+                "--consent",
+                "none",
+                "--port",
+                str(port),
+            ],
+            stdout=fh,
+            stderr=subprocess.STDOUT,
+            env=env,
+        )
     try:
         link = rlink = None
         for _ in range(1200):
             text = log.read_text()
-            found, rfound = re.findall(r"participant 0 .*: (http\S+)", text), re.findall(r"researcher view: (\S+)", text)
+            found, rfound = (
+                re.findall(r"participant 0 .*: (http\S+)", text),
+                re.findall(r"researcher view: (\S+)", text),
+            )
             if found and rfound:
                 conn = http.client.HTTPConnection("127.0.0.1", port, timeout=2)
                 try:
@@ -96,9 +121,14 @@ def measure_memory(*, huge_mib: int = 400, parallel: int = 4, deep: int = 200, f
         def wave(name: str, run) -> None:
             started = time.perf_counter()
             statuses = run()
-            out["waves"].append({"wave": name, "statuses": sorted({str(s) for s in statuses}),
-                                 "peak_growth_mib": round((_peak_rss(proc.pid) - base) / 2**20, 1),
-                                 "seconds": round(time.perf_counter() - started, 1)})
+            out["waves"].append(
+                {
+                    "wave": name,
+                    "statuses": sorted({str(s) for s in statuses}),
+                    "peak_growth_mib": round((_peak_rss(proc.pid) - base) / 2**20, 1),
+                    "seconds": round(time.perf_counter() - started, 1),
+                }
+            )
 
         def huge():
             statuses = [None] * parallel
@@ -118,12 +148,19 @@ def measure_memory(*, huge_mib: int = 400, parallel: int = 4, deep: int = 200, f
 
         def deep_json():
             body = b"[" * 30_000 + b"]" * 30_000  # 60 KB: inside the size limit, far beyond the depth limit
-            return [_send(port, link + route, body, json_headers) for _ in range(deep)
-                    for route in ("/answer", "/preview")]
+            return [
+                _send(port, link + route, body, json_headers) for _ in range(deep) for route in ("/answer", "/preview")
+            ]
 
         def form():
-            return [_send(port, rlink + "/sessions", b"label=" + b"x" * (1 << 20),
-                          {"Content-Type": "application/x-www-form-urlencoded"})]
+            return [
+                _send(
+                    port,
+                    rlink + "/sessions",
+                    b"label=" + b"x" * (1 << 20),
+                    {"Content-Type": "application/x-www-form-urlencoded"},
+                )
+            ]
 
         wave(f"huge: {parallel} x {huge_mib} MiB chunked", huge)
         wave("declared: Content-Length 10 GB", declared)
@@ -143,10 +180,15 @@ def measure_memory(*, huge_mib: int = 400, parallel: int = 4, deep: int = 200, f
 
 
 def summary_text(r: dict) -> str:
-    lines = [f"server baseline peak RSS {r['baseline_mib']} MiB; {r['sent_mib']} MiB of bad bodies sent; "
-             f"server answering afterwards: {r['alive_after']}"]
-    lines += [f"{w['wave']:<45} -> {', '.join(w['statuses']):<12} peak RSS growth {w['peak_growth_mib']:6.1f} MiB "
-              f"({w['seconds']} s)" for w in r["waves"]]
+    lines = [
+        f"server baseline peak RSS {r['baseline_mib']} MiB; {r['sent_mib']} MiB of bad bodies sent; "
+        f"server answering afterwards: {r['alive_after']}"
+    ]
+    lines += [
+        f"{w['wave']:<45} -> {', '.join(w['statuses']):<12} peak RSS growth {w['peak_growth_mib']:6.1f} MiB "
+        f"({w['seconds']} s)"
+        for w in r["waves"]
+    ]
     return "\n".join(lines)
 
 
@@ -161,8 +203,11 @@ def main(argv=None) -> int:
     text = summary_text(result)
     print(text)
     if args.out:
-        Path(args.out).write_text(f"$ python benchmarks/bench_study_memory.py {' '.join(argv or sys.argv[1:])}\n"
-                                  f"{text}\n\n{json.dumps(result, indent=1)}\n", encoding="utf-8")
+        Path(args.out).write_text(
+            f"$ python benchmarks/bench_study_memory.py {' '.join(argv or sys.argv[1:])}\n"
+            f"{text}\n\n{json.dumps(result, indent=1)}\n",
+            encoding="utf-8",
+        )
     return 0
 
 

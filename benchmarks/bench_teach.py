@@ -41,8 +41,12 @@ from inquire_opt.teach.app import create_app  # noqa: E402
 from inquire_opt.teach.study import Store, study_config  # noqa: E402
 
 CHROMIUM = os.environ.get("INQUIRE_CHROMIUM", "/usr/bin/chromium")
-AGENTS = {"preference": "preferences-only", "binary": "binary-only", "demonstration": "demo-only",
-          "correction": "corrections-only"}
+AGENTS = {
+    "preference": "preferences-only",
+    "binary": "binary-only",
+    "demonstration": "demo-only",
+    "correction": "corrections-only",
+}
 
 
 class Server:
@@ -149,29 +153,44 @@ def stats(values: list[float]) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--domains", default="lds,pizza,parameter-estimation")
-    parser.add_argument("--kinds", default="preference,binary,demonstration,correction",
-                        help="kinds of answer (a domain without one skips it)")
+    parser.add_argument(
+        "--kinds",
+        default="preference,binary,demonstration,correction",
+        help="kinds of answer (a domain without one skips it)",
+    )
     parser.add_argument("--queries", type=int, default=10)
     parser.add_argument("-N", type=int, default=1000)
     parser.add_argument("-M", type=int, default=100)
-    parser.add_argument("--think", type=float, default=2.5,
-                        help="seconds the scripted person looks before answering (0: as fast as the page allows)")
+    parser.add_argument(
+        "--think",
+        type=float,
+        default=2.5,
+        help="seconds the scripted person looks before answering (0: as fast as the page allows)",
+    )
     parser.add_argument("--modes", default="on,off", help="speculation on, off or both (interleaved)")
     parser.add_argument("--ahead", type=int, default=3, help="sample sets a session draws ahead in the background")
-    parser.add_argument("--head-start", type=float, default=0.0,
-                        help="seconds between query 1 shown and its answer (reading the instructions)")
+    parser.add_argument(
+        "--head-start",
+        type=float,
+        default=0.0,
+        help="seconds between query 1 shown and its answer (reading the instructions)",
+    )
     args = parser.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
     from inquire_opt.core.domain import make_domain
 
     modes = [m.strip() == "on" for m in args.modes.split(",")]
-    print(f"click-to-next-query latency in Chromium, N = {args.N}, M = {args.M}, {args.queries} answers per session "
-          f"({args.queries - 1} measured), think {args.think:g} s, {args.ahead} sample sets ahead, head start "
-          f"{args.head_start:g} s; {os.cpu_count()} cores, load average "
-          f"{' '.join(f'{x:.1f}' for x in os.getloadavg())} at the start")
-    print("| domain | answer | speculation | visible s: median | p95 | max | ready s: median | p95 | max | "
-          "of which POST / page / paint: medians | branch hits | load |")
+    print(
+        f"click-to-next-query latency in Chromium, N = {args.N}, M = {args.M}, {args.queries} answers per session "
+        f"({args.queries - 1} measured), think {args.think:g} s, {args.ahead} sample sets ahead, head start "
+        f"{args.head_start:g} s; {os.cpu_count()} cores, load average "
+        f"{' '.join(f'{x:.1f}' for x in os.getloadavg())} at the start"
+    )
+    print(
+        "| domain | answer | speculation | visible s: median | p95 | max | ready s: median | p95 | max | "
+        "of which POST / page / paint: medians | branch hits | load |"
+    )
     print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     sys.stdout.flush()
     with tempfile.TemporaryDirectory() as tmp, sync_playwright() as p:
@@ -182,26 +201,38 @@ def main(argv=None) -> int:
             for i, domain in enumerate(args.domains.split(",")):
                 offered = make_domain(domain).supported_interactions
                 for kind in [k for k in args.kinds.split(",") if k in offered]:
-                    for on in (modes if i % 2 == 0 else modes[::-1]):
+                    for on in modes if i % 2 == 0 else modes[::-1]:
                         store, name = stores[on], f"{domain}-{kind}"
-                        config = study_config(domain, agents=(AGENTS[kind],), n_trajectories=args.N,
-                                              n_weights=args.M, n_queries=args.queries, n_test_states=1)
+                        config = study_config(
+                            domain,
+                            agents=(AGENTS[kind],),
+                            n_trajectories=args.N,
+                            n_weights=args.M,
+                            n_queries=args.queries,
+                            n_test_states=1,
+                        )
                         store.create_study(name, config)
                         token = store.create_session(name).token
-                        rows = session(browser, f"{servers[on].base}/s/{token}", kind, args.queries, args.think,
-                                       args.head_start)
+                        rows = session(
+                            browser, f"{servers[on].base}/s/{token}", kind, args.queries, args.think, args.head_start
+                        )
                         for _ in range(600):  # the session's timing is saved when its thread ends
                             done = store.results(token)
                             if done:
                                 break
                             time.sleep(0.1)
                         timing = done[1] if done else {}
-                        hits = (f"{timing.get('speculation_select_hits', 0)} / {args.queries - 1}"
-                                if "speculation_hits" in timing else "-")
-                        print(f"| {domain} | {kind} | {'on' if on else 'off'} | {stats([r[0] for r in rows])} | "
-                              f"{stats([r[1] for r in rows])} | "
-                              f"{' / '.join(f'{np.median([r[j] for r in rows]):.2f}' for j in (2, 3, 4))} | "
-                              f"{hits} | {os.getloadavg()[0]:.1f} |")
+                        hits = (
+                            f"{timing.get('speculation_select_hits', 0)} / {args.queries - 1}"
+                            if "speculation_hits" in timing
+                            else "-"
+                        )
+                        print(
+                            f"| {domain} | {kind} | {'on' if on else 'off'} | {stats([r[0] for r in rows])} | "
+                            f"{stats([r[1] for r in rows])} | "
+                            f"{' / '.join(f'{np.median([r[j] for r in rows]):.2f}' for j in (2, 3, 4))} | "
+                            f"{hits} | {os.getloadavg()[0]:.1f} |"
+                        )
                         sys.stdout.flush()
         finally:
             for server in servers.values():

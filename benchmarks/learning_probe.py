@@ -48,18 +48,30 @@ def main(argv=None) -> int:
     p.add_argument("--agents", default="inquire,preferences-only,demo-only")
     p.add_argument("--oracles", default="samples,optimal")
     p.add_argument("--beta", type=float, default=20.0, help="the learner's rationality (the paper's 20)")
-    p.add_argument("--agent-option", action="append", default=[], metavar="AGENT:KEY=VALUE",
-                   help="an option of one agent, e.g. inquire:demonstration_contrast=both")
+    p.add_argument(
+        "--agent-option",
+        action="append",
+        default=[],
+        metavar="AGENT:KEY=VALUE",
+        help="an option of one agent, e.g. inquire:demonstration_contrast=both",
+    )
     p.add_argument("--domain-option", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--teacher-option", action="append", default=[], metavar="KEY=VALUE",
-                   help="an oracle option besides demonstration, e.g. resample=state")
+    p.add_argument(
+        "--teacher-option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="an oracle option besides demonstration, e.g. resample=state",
+    )
     p.add_argument("--belief", default="restarts", help="the belief sampler (restarts: the paper's)")
     p.add_argument("--belief-option", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--curves", action="store_true", help="also print the mean distance curve per agent")
     args = p.parse_args(argv)
     agents = tuple(a for a in args.agents.split(",") if a)
-    domain_options = {k: float(v) if v.replace(".", "", 1).isdigit() else v
-                      for k, _, v in (o.partition("=") for o in args.domain_option)}
+    domain_options = {
+        k: float(v) if v.replace(".", "", 1).isdigit() else v
+        for k, _, v in (o.partition("=") for o in args.domain_option)
+    }
     belief_options = {k: _value(v) for k, _, v in (o.partition("=") for o in args.belief_option)}
     teacher_options = {k: _value(v) for k, _, v in (o.partition("=") for o in args.teacher_option)}
     agent_options: dict = {}
@@ -70,11 +82,22 @@ def main(argv=None) -> int:
     rows = []
     for oracle in args.oracles.split(","):
         config = io.ExperimentConfig(
-            domain=args.domain, agents=agents, n_trajectories=args.N, n_weights=args.M, n_queries=args.queries,
-            runs=args.runs, n_test_states=args.tests, seed=args.seed, static_state=args.static,
-            performance="samples", beta=args.beta, agent_options=agent_options,
-            teacher_options={"demonstration": oracle, **teacher_options}, domain_options=domain_options,
-            belief=args.belief, belief_options=belief_options,
+            domain=args.domain,
+            agents=agents,
+            n_trajectories=args.N,
+            n_weights=args.M,
+            n_queries=args.queries,
+            runs=args.runs,
+            n_test_states=args.tests,
+            seed=args.seed,
+            static_state=args.static,
+            performance="samples",
+            beta=args.beta,
+            agent_options=agent_options,
+            teacher_options={"demonstration": oracle, **teacher_options},
+            domain_options=domain_options,
+            belief=args.belief,
+            belief_options=belief_options,
         )
         t0 = time.perf_counter()
         records, _ = io.run_experiment(config)
@@ -87,13 +110,19 @@ def main(argv=None) -> int:
             if args.curves and estimate == "mean":
                 for agent in agents:
                     types = [r["interaction"][:4] for r in records if r["agent"] == agent and r["run"] == 0]
-                    print(f"{oracle} {agent:18s}", " ".join(f"{v:.3f}" for v in curves[("probe", agent)][0]),
-                          "| run 0:", " ".join(t or "-" for t in types))
+                    print(
+                        f"{oracle} {agent:18s}",
+                        " ".join(f"{v:.3f}" for v in curves[("probe", agent)][0]),
+                        "| run 0:",
+                        " ".join(t or "-" for t in types),
+                    )
     cond = f"{args.domain} {'static' if args.static else 'changing'}"
-    print(f"distance AUC on {cond}, beta={args.beta:g}, belief {args.belief} {belief_options or ''}, "
-          f"teacher {teacher_options or ''}, "
-          f"{agent_options or ''} N={args.N}, M={args.M}, "
-          f"K={args.queries}, {args.runs} runs (lower is better)")
+    print(
+        f"distance AUC on {cond}, beta={args.beta:g}, belief {args.belief} {belief_options or ''}, "
+        f"teacher {teacher_options or ''}, "
+        f"{agent_options or ''} N={args.N}, M={args.M}, "
+        f"K={args.queries}, {args.runs} runs (lower is better)"
+    )
     print("| oracle | estimate | " + " | ".join(agents) + " | seconds |")
     print("|---|---|" + "---:|" * (len(agents) + 1))
     for oracle, estimate, aucs, seconds in rows:

@@ -53,8 +53,11 @@ def main(argv=None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    lines = ["| domain | offered | distance AUC (mean +- SE, 10 runs) | paired difference | final distance | "
-             "kinds asked | CPU seconds |", "|---|---|---:|---:|---:|---|---:|"]
+    lines = [
+        "| domain | offered | distance AUC (mean +- SE, 10 runs) | paired difference | final distance | "
+        "kinds asked | CPU seconds |",
+        "|---|---|---:|---:|---:|---|---:|",
+    ]
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharey=True)
     for ax, domain in zip(axes, ("lds", "pizza")):
         curves = {}
@@ -69,8 +72,10 @@ def main(argv=None) -> int:
                 d = aucs - curves["four"].sum(axis=1)
                 diff = f"{d.mean():+.3f} +- {d.std(ddof=1) / math.sqrt(len(d)):.3f}"
             kinds = ", ".join(f"{k} {n}" for k, n in _kinds(folder).most_common())
-            lines.append(f"| {domain} | {label} | {aucs.mean():.3f} +- {se:.3f} | {diff} | "
-                         f"{curves[offer][:, -1].mean():.3f} | {kinds} | {_seconds(folder):.0f} |")
+            lines.append(
+                f"| {domain} | {label} | {aucs.mean():.3f} +- {se:.3f} | {diff} | "
+                f"{curves[offer][:, -1].mean():.3f} | {kinds} | {_seconds(folder):.0f} |"
+            )
             mean = curves[offer].mean(axis=0)
             band = curves[offer].std(axis=0, ddof=1) / math.sqrt(len(curves[offer]))
             q = np.arange(len(mean))

@@ -138,45 +138,79 @@ MODULES = {
 }
 
 
-
 # --------------------------------------------------------------------------- misbehaving plugins (new cases)
 P = "plugins"
 
 
 def plugin_cli(name: str, option: str, ref: str, agent: str, *fragments: str, extra: tuple = ()) -> None:
-    refused_cli(P, name, ["run", "--plugin", PLUGIN, option, f"{PLUGIN}:{ref}", "--agent", agent, *extra],
-                *fragments, during_run=True)
+    refused_cli(
+        P,
+        name,
+        ["run", "--plugin", PLUGIN, option, f"{PLUGIN}:{ref}", "--agent", agent, *extra],
+        *fragments,
+        during_run=True,
+    )
 
 
 plugin_cli("random_weights not unit", "--domain", "LongWeights", "inquire", "random_weights", "unit vector")
 plugin_cli("random_weights of the wrong shape", "--domain", "ShortWeights", "inquire", "random_weights")
-plugin_cli("least_optimal_trajectory None", "--domain", "LeastNone", "inquire", "least_optimal_trajectory", "None",
-           extra=("--performance", "optimise"))
+plugin_cli(
+    "least_optimal_trajectory None",
+    "--domain",
+    "LeastNone",
+    "inquire",
+    "least_optimal_trajectory",
+    "None",
+    extra=("--performance", "optimise"),
+)
 plugin_cli("distance returns a list", "--domain", "DistanceList", "corrections-only", "distance", "list")
 plugin_cli("distance inf", "--domain", "InfDistance", "corrections-only", "distance")
 plugin_cli("dim = 0", "--domain", "ZeroDim", "inquire", "ZeroDim")
 plugin_cli("random_state raises", "--domain", "StateCrash", "inquire", "random_state", "IndexError")
-plugin_cli("optimal trajectory of 7 features", "--domain", "WrongDimOptimal", "demo-only", "optimal_trajectory", "(7,)",
-           extra=("--performance", "optimise"))
-plugin_cli("wrong only from the 6th sample set", "--domain", "SlowlyWrong", "inquire", "returned 7 trajectories",
-           extra=("--runs", "3"))
+plugin_cli(
+    "optimal trajectory of 7 features",
+    "--domain",
+    "WrongDimOptimal",
+    "demo-only",
+    "optimal_trajectory",
+    "(7,)",
+    extra=("--performance", "optimise"),
+)
+plugin_cli(
+    "wrong only from the 6th sample set",
+    "--domain",
+    "SlowlyWrong",
+    "inquire",
+    "returned 7 trajectories",
+    extra=("--runs", "3"),
+)
 plugin_cli("a float for a choice", "--teacher", "FloatChoice", "preferences-only", "answer()", "index")
 plugin_cli("a bool for a choice", "--teacher", "BoolChoice", "preferences-only", "answer()")
 plugin_cli("a trajectory for a binary answer", "--teacher", "TrajectoryForBinary", "binary-only", "answer()", "bool")
 plugin_cli("None for every answer", "--teacher", "NoneAnswer", "inquire", "answer()")
 plugin_cli("a correction with NaN features", "--teacher", "NanTrajectory", "corrections-only", "answer()", "finite")
-plugin_cli("a teacher that moves the query's state", "--teacher", "StateMutator", "preferences-only", "changed the query")
+plugin_cli(
+    "a teacher that moves the query's state", "--teacher", "StateMutator", "preferences-only", "changed the query"
+)
 plugin_cli("a solver's inf in w", "--solver", "InfW", "preferences-only", "inf-w", "non-finite")
 plugin_cli("a solver's start statuses as strings", "--solver", "StartStatuses", "preferences-only", "start statuses")
 plugin_cli("a solver's transposed w", "--solver", "Transposed", "preferences-only", "shape")
 plugin_cli("a solver's short log_likelihood", "--solver", "ShortLikelihood", "preferences-only", "log_likelihood")
 plugin_cli("a solver returning a tuple", "--solver", "TupleResult", "preferences-only", "tuple")
 plugin_cli("a solver raising OSError", "--solver", "OSErrorSolver", "preferences-only", "OSError")
-for module, fragment in (("matrix_missing_dep", "definitely_not_installed_dep"), ("matrix_value_error", "ValueError"),
-                         ("matrix_exit0", "sys.exit(0)"), ("matrix_indent", "syntax error")):
+for module, fragment in (
+    ("matrix_missing_dep", "definitely_not_installed_dep"),
+    ("matrix_value_error", "ValueError"),
+    ("matrix_exit0", "sys.exit(0)"),
+    ("matrix_indent", "syntax error"),
+):
     refused_cli(P, f"module {module} as --plugin", ["run", "--plugin", module], module, fragment)
-refused_cli(P, "a reference to a class that is not a Domain", ["run", "--domain", "matrix_not_domain:Thing"],
-            "not a Domain subclass")
+refused_cli(
+    P,
+    "a reference to a class that is not a Domain",
+    ["run", "--domain", "matrix_not_domain:Thing"],
+    "not a Domain subclass",
+)
 refused_cli(P, "a reference to a missing attribute", ["run", "--domain", f"{PLUGIN}:Nope"], "no attribute")
 
 
@@ -240,25 +274,36 @@ def interrupted_then_resumed(name: str, extra: list[str], after: int, exception:
             return False, f"uninterrupted run: exit {code}"
         same = (tmp / "r" / "records.csv").read_bytes() == (tmp / "whole" / "records.csv").read_bytes()
         return same, "records identical byte for byte" if same else "records differ from the uninterrupted run's"
+
     CASES.append((R, name, check))
 
 
 interrupted_then_resumed("after 1 unit, inquire + binary", ["--agent", "inquire", "--agent", "binary-only"], 1)
-interrupted_then_resumed("after 3 units, pizza static", ["--domain", "pizza", "--static-state", "--agent", "inquire",
-                                                          "--agent", "corrections-only"], 3)
-interrupted_then_resumed("after 2 units, a noisy teacher", ["--agent", "inquire", "--agent", "preferences-only",
-                                                             "--teacher", "noisy:beta=3"], 2)
+interrupted_then_resumed(
+    "after 3 units, pizza static",
+    ["--domain", "pizza", "--static-state", "--agent", "inquire", "--agent", "corrections-only"],
+    3,
+)
+interrupted_then_resumed(
+    "after 2 units, a noisy teacher",
+    ["--agent", "inquire", "--agent", "preferences-only", "--teacher", "noisy:beta=3"],
+    2,
+)
 interrupted_then_resumed("after 1 unit, batches of 2", ["--agent", "inquire", "--batch", "2", "--queries", "4"], 1)
 interrupted_then_resumed("after 1 unit, a kl stopping rule", ["--agent", "inquire", "--stop", "kl=0.5,patience=1"], 1)
 interrupted_then_resumed("after 0 units", ["--agent", "inquire"], 0)
-interrupted_then_resumed("a crash (RuntimeError) after 2 units", ["--agent", "inquire", "--agent", "binary-only"], 2,
-                         RuntimeError)
+interrupted_then_resumed(
+    "a crash (RuntimeError) after 2 units", ["--agent", "inquire", "--agent", "binary-only"], 2, RuntimeError
+)
 
 
 @case(R, "a campaign interrupted after 2 units resumes to identical tables")
 def _campaign_resume(tmp):
-    cfg = io.CampaignConfig(conditions=(io.Condition("parameter-estimation"), io.Condition("pizza", True)),
-                            agents=("inquire", "preferences-only"), base={**small, "n_queries": 2, "runs": 2})
+    cfg = io.CampaignConfig(
+        conditions=(io.Condition("parameter-estimation"), io.Condition("pizza", True)),
+        agents=("inquire", "preferences-only"),
+        base={**small, "n_queries": 2, "runs": 2},
+    )
     import inquire_opt.running.campaign as campaign
 
     real, count = campaign.run_unit, [0]
@@ -281,8 +326,10 @@ def _campaign_resume(tmp):
     io.run_campaign(cfg, tmp / "whole", backend="serial")
 
     def records(folder):
-        return {p.relative_to(folder).as_posix(): json.loads(p.read_text())["records"]
-                for p in sorted((folder / "units").rglob("*.json"))}
+        return {
+            p.relative_to(folder).as_posix(): json.loads(p.read_text())["records"]
+            for p in sorted((folder / "units").rglob("*.json"))
+        }
 
     a, b = records(tmp / "c"), records(tmp / "whole")
     same = a == b and len(a) == 8
@@ -311,6 +358,7 @@ def tampered(name: str, damage: Callable[[Path], None], fragment: str = "", expe
         if ok and folder_digest(r) != before:
             return False, "refused, but the folder was changed"
         return ok, detail
+
     CASES.append((T, name, check))
 
 
@@ -319,54 +367,83 @@ def _cell(column: str, value: str, row: int = 1):
         rows = _rows(r / "records.csv")
         rows[row][column] = value
         _write(r / "records.csv", rows)
+
     return damage
 
 
 tampered("a gain edited", _cell("gain", "0.123"), "checksum")
 tampered("an interaction edited", _cell("interaction", "demonstration"), "checksum")
 tampered("a w_hat entry edited", _cell("w_hat", "[1, 0, 0, 0, 0, 0, 0, 0]"), "checksum")
-tampered("two rows swapped", lambda r: _write(r / "records.csv", (lambda rs: [rs[1], rs[0], *rs[2:]])(
-    _rows(r / "records.csv"))), "")
-tampered("records.csv with a user column", lambda r: _write(r / "records.csv", [
-    {**row, "my_note": "ok"} for row in _rows(r / "records.csv")]), expect="finish")
+tampered(
+    "two rows swapped",
+    lambda r: _write(r / "records.csv", (lambda rs: [rs[1], rs[0], *rs[2:]])(_rows(r / "records.csv"))),
+    "",
+)
+tampered(
+    "records.csv with a user column",
+    lambda r: _write(r / "records.csv", [{**row, "my_note": "ok"} for row in _rows(r / "records.csv")]),
+    expect="finish",
+)
 tampered("units.csv deleted (nothing claimed finished)", lambda r: (r / "units.csv").unlink(), expect="finish")
-tampered("a unit listed twice", lambda r: _write(r / "units.csv", (lambda us: [*us, us[0]])(_rows(r / "units.csv"))), "")
+tampered(
+    "a unit listed twice", lambda r: _write(r / "units.csv", (lambda us: [*us, us[0]])(_rows(r / "units.csv"))), ""
+)
 tampered("config.json not JSON", lambda r: (r / "config.json").write_text("{not json"), "config.json")
 tampered("config.json a list", lambda r: (r / "config.json").write_text("[]"), "config.json")
-tampered("config.json estimate changed", lambda r: (r / "config.json").write_text(
-    json.dumps({**json.loads((r / "config.json").read_text()), "estimate": "fit"})), "estimate")
-tampered("config.json teacher_options added", lambda r: (r / "config.json").write_text(
-    json.dumps({**json.loads((r / "config.json").read_text()), "teacher_options": {"alpha": 0.5}})), "teacher_options")
-tampered("config.json fingerprint removed", lambda r: (r / "config.json").write_text(
-    json.dumps({k: v for k, v in json.loads((r / "config.json").read_text()).items() if k != "fingerprint"})), "")
+tampered(
+    "config.json estimate changed",
+    lambda r: (r / "config.json").write_text(
+        json.dumps({**json.loads((r / "config.json").read_text()), "estimate": "fit"})
+    ),
+    "estimate",
+)
+tampered(
+    "config.json teacher_options added",
+    lambda r: (r / "config.json").write_text(
+        json.dumps({**json.loads((r / "config.json").read_text()), "teacher_options": {"alpha": 0.5}})
+    ),
+    "teacher_options",
+)
+tampered(
+    "config.json fingerprint removed",
+    lambda r: (r / "config.json").write_text(
+        json.dumps({k: v for k, v in json.loads((r / "config.json").read_text()).items() if k != "fingerprint"})
+    ),
+    "",
+)
 tampered("times.csv deleted", lambda r: (r / "times.csv").unlink(), expect="finish")
-tampered("records.csv a symlink to another file", lambda r: ((r / "records.csv").unlink(),
-                                                              (r / "records.csv").symlink_to("/etc/hostname")), "")
+tampered(
+    "records.csv a symlink to another file",
+    lambda r: ((r / "records.csv").unlink(), (r / "records.csv").symlink_to("/etc/hostname")),
+    "",
+)
 tampered("units.csv empty (nothing claimed finished)", lambda r: (r / "units.csv").write_text(""), expect="finish")
 
 
 @case(T, "a campaign unit file with an edited distance")
 def _campaign_unit(tmp):
-    cfg = io.CampaignConfig(conditions=(io.Condition("parameter-estimation"),), agents=("inquire",),
-                            base={**small, "runs": 2})
+    cfg = io.CampaignConfig(
+        conditions=(io.Condition("parameter-estimation"),), agents=("inquire",), base={**small, "runs": 2}
+    )
     io.run_campaign(cfg, tmp / "c", backend="serial")
     unit = sorted((tmp / "c" / "units").rglob("*.json"))[0]
     data = json.loads(unit.read_text())
     data["records"][1]["distance"] = 0.01
     unit.write_text(json.dumps(data))
     code, err, tb = cli(["reproduce", "--resume", str(tmp / "c"), "--quiet", "--backend", "serial"])
-    return (not tb and code in (1, 2) and "checksum" in err.lower() or "damaged" in err.lower()), (tb or err).strip()[-160:]
+    return (not tb and code in (1, 2) and "checksum" in err.lower() or "damaged" in err.lower()), (tb or err).strip()[
+        -160:
+    ]
 
 
 @case(T, "a campaign unit file renamed to another run")
 def _campaign_rename(tmp):
-    cfg = io.CampaignConfig(conditions=(io.Condition("parameter-estimation"),), agents=("inquire",),
-                            base={**small, "runs": 3})
+    cfg = io.CampaignConfig(
+        conditions=(io.Condition("parameter-estimation"),), agents=("inquire",), base={**small, "runs": 3}
+    )
     io.run_campaign(cfg, tmp / "c", backend="serial")
     units = sorted((tmp / "c" / "units").rglob("*.json"))
     units[-1].unlink()
     units[0].rename(units[-1])
     code, err, tb = cli(["reproduce", "--resume", str(tmp / "c"), "--quiet", "--backend", "serial"])
     return (not tb and code in (1, 2)), (tb or err).strip()[-160:]
-
-

@@ -86,13 +86,16 @@ def case(category: str, name: str):
     def add(fn):
         CASES.append((category, name, fn))
         return fn
+
     return add
 
 
-def refused_cli(category: str, name: str, argv: list[str], *fragments: str, tiny: bool = True,
-                during_run: bool = False) -> None:
+def refused_cli(
+    category: str, name: str, argv: list[str], *fragments: str, tiny: bool = True, during_run: bool = False
+) -> None:
     """A command refused with one line; before anything is written, or (``during_run``: a plugin
     that fails while the run goes) with the folder saying how the run ended, so it resumes."""
+
     def check(tmp: Path) -> tuple[bool, str]:
         out = tmp / "out"
         args = [argv[0], *(TINY if tiny else []), *argv[1:]]
@@ -107,6 +110,7 @@ def refused_cli(category: str, name: str, argv: list[str], *fragments: str, tiny
             if not status.startswith("failed: PluginError") and not status.startswith("failed: SolverError"):
                 return False, f"the folder's status is {status[:80]!r}, not the plugin's failure"
         return ok, detail
+
     CASES.append((category, name, check))
 
 
@@ -118,6 +122,7 @@ def finished_cli(category: str, name: str, argv: list[str], check_out: Callable[
             return False, f"exit {code}: {(tb or err).strip()[-200:]}"
         problem = check_out(out) if check_out else ""
         return not problem, problem or "finished"
+
     CASES.append((category, name, check))
 
 
@@ -137,6 +142,7 @@ def refused_api(category: str, name: str, call: Callable[[], object], fragment: 
         except BaseException as exc:  # noqa: BLE001
             return False, f"raw {type(exc).__name__}: {str(exc)[:160]}"
         return False, "accepted silently"
+
     CASES.append((category, name, check))
 
 
@@ -145,7 +151,6 @@ def _records_finite(out: Path) -> str:
         rows = list(csv.DictReader(fh))
     bad = [r for r in rows if not np.isfinite(float(r["distance"])) or not 0 <= float(r["distance"]) <= 1]
     return f"{len(bad)} records with impossible distances" if bad else ""
-
 
 
 def _rows(path: Path) -> list[dict]:

@@ -63,12 +63,36 @@ def setup() -> None:
     commands.run_unit = flaky
     try:
         with contextlib.redirect_stdout(_io.StringIO()), contextlib.redirect_stderr(_io.StringIO()):
-            main(["run", *RESUMABLE, "--agent", "inquire", "--agent", "preferences-only", "--out", str(ROOT / "interrupted")])
+            main(
+                [
+                    "run",
+                    *RESUMABLE,
+                    "--agent",
+                    "inquire",
+                    "--agent",
+                    "preferences-only",
+                    "--out",
+                    str(ROOT / "interrupted"),
+                ]
+            )
     finally:
         commands.run_unit = real
     with contextlib.redirect_stdout(_io.StringIO()), contextlib.redirect_stderr(_io.StringIO()):
-        assert main(["run", *RESUMABLE, "--agent", "inquire", "--agent", "preferences-only",
-                     "--out", str(ROOT / "uninterrupted")]) == 0
+        assert (
+            main(
+                [
+                    "run",
+                    *RESUMABLE,
+                    "--agent",
+                    "inquire",
+                    "--agent",
+                    "preferences-only",
+                    "--out",
+                    str(ROOT / "uninterrupted"),
+                ]
+            )
+            == 0
+        )
 
 
 def run(selected: str | None = None) -> list[tuple[str, str, bool, str, float]]:
@@ -91,16 +115,24 @@ def run(selected: str | None = None) -> list[tuple[str, str, bool, str, float]]:
         finally:
             signal.alarm(0)
         results.append((category, name, bool(ok), detail, time.perf_counter() - t0))
-        print(f"{'clean' if ok else 'NOT CLEAN':>9}  {category}: {name}  ({time.perf_counter() - t0:.1f} s)",
-              file=sys.stderr, flush=True)
+        print(
+            f"{'clean' if ok else 'NOT CLEAN':>9}  {category}: {name}  ({time.perf_counter() - t0:.1f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
     return results
 
 
 def table(results) -> str:
-    lines = ["# The fresh reliability matrix (benchmarks/reliability_matrix.py)", "",
-             f"{len(results)} cases, tiny settings, each in its own temporary folder; "
-             f"run {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}", "",
-             "| category | tried | clean |", "|---|---:|---:|"]
+    lines = [
+        "# The fresh reliability matrix (benchmarks/reliability_matrix.py)",
+        "",
+        f"{len(results)} cases, tiny settings, each in its own temporary folder; "
+        f"run {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}",
+        "",
+        "| category | tried | clean |",
+        "|---|---:|---:|",
+    ]
     categories = list(dict.fromkeys(r[0] for r in results))
     for c in categories:
         rows = [r for r in results if r[0] == c]
@@ -119,8 +151,12 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=None, help="also write the table here")
     parser.add_argument("--only", default=None, help="run the cases whose 'category: name' contains this")
-    parser.add_argument("--memory", type=float, default=6.0, help="address-space limit in GB (a case that would fill "
-                        "the memory fails with MemoryError instead)")
+    parser.add_argument(
+        "--memory",
+        type=float,
+        default=6.0,
+        help="address-space limit in GB (a case that would fill the memory fails with MemoryError instead)",
+    )
     args = parser.parse_args()
     import resource
 
@@ -135,4 +171,3 @@ if __name__ == "__main__":
             Path(args.out).write_text(text)
     finally:
         shutil.rmtree(ROOT, ignore_errors=True)
-

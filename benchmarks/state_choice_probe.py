@@ -60,8 +60,12 @@ def _gains(agent, phi: np.ndarray, omega: np.ndarray, rng) -> dict[str, np.ndarr
     """Every type's gain vector over its queries, from belief samples ``omega`` (Algorithm 2's), all in
     float64 (the gain under B of the query best under A is not a maximum, so it must be exact)."""
     r = reward_matrix(phi, omega, agent.beta)
-    return {t.name: np.asarray(agent.acquisition(t, agent.betas.rewards(t.name, r), workspace=agent.exact_workspace,
-                                                 rng=rng), dtype=float).copy() for t in agent.candidate_types()}
+    return {
+        t.name: np.asarray(
+            agent.acquisition(t, agent.betas.rewards(t.name, r), workspace=agent.exact_workspace, rng=rng), dtype=float
+        ).copy()
+        for t in agent.candidate_types()
+    }
 
 
 def _probe_state(agent, samples, omega_a, omega_b, rng):
@@ -78,15 +82,25 @@ def _distance_after(agent, query, teacher, w_star, rng) -> float:
     own update on a copy of its feedback; the agent itself is left as it was)."""
     answer = teacher.answer(query, rng)
     feedback = query.kind.make_feedback(
-        query, answer, lambda: agent.domain.sample_trajectories(query.state, agent.n_trajectories, rng))
+        query, answer, lambda: agent.domain.sample_trajectories(query.state, agent.n_trajectories, rng)
+    )
     packed = agent._packed.extend(FeedbackSet.from_feedback([feedback], agent.beta))
     return distance(agent.belief_sampler.update(packed, agent.belief, rng).mean, w_star)
 
 
-def probe(domain_name: str, runs: int, checkpoints: list[int], n: int, m: int, k_max: int, seed: int,
-          belief: str = "restarts") -> dict:
-    config = io.ExperimentConfig(domain=domain_name, agents=("inquire",), n_trajectories=n, n_weights=m,
-                                 n_queries=k_max, runs=runs, seed=seed, belief=belief).resolve()
+def probe(
+    domain_name: str, runs: int, checkpoints: list[int], n: int, m: int, k_max: int, seed: int, belief: str = "restarts"
+) -> dict:
+    config = io.ExperimentConfig(
+        domain=domain_name,
+        agents=("inquire",),
+        n_trajectories=n,
+        n_weights=m,
+        n_queries=k_max,
+        runs=runs,
+        seed=seed,
+        belief=belief,
+    ).resolve()
     domain = config.make_domain()
     task = prepare_task(config, 0, domain)
     rows = {s: [] for s in SIZES}
@@ -94,8 +108,14 @@ def probe(domain_name: str, runs: int, checkpoints: list[int], n: int, m: int, k
         states = query_states(config, domain, 0, run)
         sets = prepare_run(config, 0, run, domain)
         extra = candidate_states(config, domain, 0, run, max(SIZES))
-        agent = make_agent("inquire", domain, n_trajectories=n, n_weights=m, beta=config.beta,
-                           belief_sampler=config.make_belief_sampler())
+        agent = make_agent(
+            "inquire",
+            domain,
+            n_trajectories=n,
+            n_weights=m,
+            beta=config.beta,
+            belief_sampler=config.make_belief_sampler(),
+        )
         agent_rng = np.random.default_rng((seed, run, 1))
         agent.reset(agent_rng, initial=Belief.uniform(domain.dim, m, rng_for(seed, 5, 0, run)))
         teacher = config.make_teacher(domain, task.w_star)
@@ -108,18 +128,28 @@ def probe(domain_name: str, runs: int, checkpoints: list[int], n: int, m: int, k
                     omega_b = agent.belief_sampler.update(agent._packed, agent.belief, probe_rng).omega
                 else:
                     omega_b = Belief.uniform(domain.dim, m, probe_rng).omega
-                offered = [sets[k]] + [domain.sample_trajectories(s, n, rng_for(seed, 8, 0, run, k, j))
-                                       for j, s in enumerate(extra[k], start=1)]
+                offered = [sets[k]] + [
+                    domain.sample_trajectories(s, n, rng_for(seed, 8, 0, run, k, j))
+                    for j, s in enumerate(extra[k], start=1)
+                ]
                 scored = [_probe_state(agent, s, agent.belief.omega, omega_b, probe_rng) for s in offered]
                 now = distance(agent.belief.mean, task.w_star)
                 for size in SIZES:
                     first = scored[:size]
                     j = int(np.argmax([a for a, *_ in first]))  # ties: the earlier candidate
                     # the same answer and update draws for every S: a paired comparison
-                    after = _distance_after(agent, first[j][3], probe_teacher, task.w_star,
-                                            np.random.default_rng((seed, run, k, 4)))
-                    rows[size].append((first[j][0], first[j][1], max(b for _, b, *_ in first),
-                                       first[j][2] == "demonstration", now - after))
+                    after = _distance_after(
+                        agent, first[j][3], probe_teacher, task.w_star, np.random.default_rng((seed, run, k, 4))
+                    )
+                    rows[size].append(
+                        (
+                            first[j][0],
+                            first[j][1],
+                            max(b for _, b, *_ in first),
+                            first[j][2] == "demonstration",
+                            now - after,
+                        )
+                    )
             selection = agent.select(states[k], agent_rng, samples=sets[k])
             agent.learn(selection.query, teacher.answer(selection.query, teacher_rng), agent_rng)
     return {s: np.array(v, dtype=float) for s, v in rows.items()}
@@ -144,10 +174,14 @@ def main(argv=None) -> None:
     n, m, runs, checkpoints = args.N, args.M, args.runs, [int(c) for c in args.checkpoints.split(",")]
     if args.quick:
         n, m, runs, checkpoints = 100, 20, 2, [0, 2]
-    print(f"N = {n}, M = {m}, {runs} runs, checkpoints {checkpoints}, belief {args.belief}; gains in nats, "
-          "means over runs and checkpoints")
-    print(f"{'domain':8s} {'S':>3s} {'A':>7s} {'B':>7s} {'A - B':>7s} {'B-best':>7s} {'demo':>5s} {'closer':>8s}"
-          "   (B minus S = 1's B +- SE; closer minus S = 1's +- SE)")
+    print(
+        f"N = {n}, M = {m}, {runs} runs, checkpoints {checkpoints}, belief {args.belief}; gains in nats, "
+        "means over runs and checkpoints"
+    )
+    print(
+        f"{'domain':8s} {'S':>3s} {'A':>7s} {'B':>7s} {'A - B':>7s} {'B-best':>7s} {'demo':>5s} {'closer':>8s}"
+        "   (B minus S = 1's B +- SE; closer minus S = 1's +- SE)"
+    )
     for name in args.domains.split(","):
         t0 = time.perf_counter()
         rows = probe(name, runs, checkpoints, n, m, max(checkpoints) + 1, args.seed, args.belief)
@@ -155,8 +189,10 @@ def main(argv=None) -> None:
         for size in SIZES:
             a, b, best, demo, drop = rows[size].T
             diff, gained = b - base, drop - rows[1][:, 4]
-            print(f"{name:8s} {size:3d} {a.mean():7.3f} {b.mean():7.3f} {(a - b).mean():7.3f} {best.mean():7.3f} "
-                  f"{demo.mean():5.2f} {drop.mean():8.4f}   ({_mean_se(diff)}; {_mean_se(gained, 4)})")
+            print(
+                f"{name:8s} {size:3d} {a.mean():7.3f} {b.mean():7.3f} {(a - b).mean():7.3f} {best.mean():7.3f} "
+                f"{demo.mean():5.2f} {drop.mean():8.4f}   ({_mean_se(diff)}; {_mean_se(gained, 4)})"
+            )
         print(f"{'':8s} ({len(base)} choices per S, {time.perf_counter() - t0:.0f} s)")
 
 

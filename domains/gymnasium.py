@@ -107,15 +107,29 @@ class GymnasiumDomain(Domain):
         rejection_rounds: int = 3,
     ) -> None:
         self._options = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
-        for key, value, lo in (("seed", seed, 0), ("pool_size", pool_size, 1), ("pool_cache", pool_cache, 1),
-                               ("n_starts", n_starts, 1), ("cem_iterations", cem_iterations, 0),
-                               ("cem_population", cem_population, 2), ("cem_elites", cem_elites, 1),
-                               ("least_factor", least_factor, 1), ("polish_rounds", polish_rounds, 0),
-                               ("rejection_rounds", rejection_rounds, 1)):
+        for key, value, lo in (
+            ("seed", seed, 0),
+            ("pool_size", pool_size, 1),
+            ("pool_cache", pool_cache, 1),
+            ("n_starts", n_starts, 1),
+            ("cem_iterations", cem_iterations, 0),
+            ("cem_population", cem_population, 2),
+            ("cem_elites", cem_elites, 1),
+            ("least_factor", least_factor, 1),
+            ("polish_rounds", polish_rounds, 0),
+            ("rejection_rounds", rejection_rounds, 1),
+        ):
             positive_int(f"gymnasium option {key}", value, lo)
         if env_options is not None and not isinstance(env_options, dict):
-            raise ConfigurationError(f"gymnasium option env_options must be a dict of keyword arguments, got {env_options!r}")
-        self.seed, self.pool_size, self.pool_cache, self.n_starts = int(seed), int(pool_size), int(pool_cache), int(n_starts)
+            raise ConfigurationError(
+                f"gymnasium option env_options must be a dict of keyword arguments, got {env_options!r}"
+            )
+        self.seed, self.pool_size, self.pool_cache, self.n_starts = (
+            int(seed),
+            int(pool_size),
+            int(pool_cache),
+            int(n_starts),
+        )
         self.cem_iterations, self.cem_population = int(cem_iterations), int(cem_population)
         self.cem_elites, self.least_factor = min(int(cem_elites), self.cem_population), int(least_factor)
         self.rejection_rounds, self.polish_rounds = int(rejection_rounds), int(polish_rounds)
@@ -124,16 +138,23 @@ class GymnasiumDomain(Domain):
         self._features = closeness_features if features is None else resolve_features(features)
         probe = self._make(None)
         self.controls = controls_for(probe.action_space)
-        self.horizon = default_horizon(probe) if horizon is None else positive_int("gymnasium option horizon", horizon, 1)
+        self.horizon = (
+            default_horizon(probe) if horizon is None else positive_int("gymnasium option horizon", horizon, 1)
+        )
         limit = getattr(getattr(probe, "spec", None), "max_episode_steps", None)
         if isinstance(env, str) and limit is not None and self.horizon > limit:  # TimeLimit would cut it short
             probe.close()
             self._make = env_factory(env, {**(env_options or {}), "max_episode_steps": self.horizon})
             probe = self._make(None)
-        self.segments = default_segments(self.horizon) if segments is None else positive_int(
-            "gymnasium option segments", segments, 1)
+        self.segments = (
+            default_segments(self.horizon)
+            if segments is None
+            else positive_int("gymnasium option segments", segments, 1)
+        )
         if self.segments > self.horizon:
-            raise ConfigurationError(f"gymnasium option segments ({self.segments}) exceeds the horizon ({self.horizon})")
+            raise ConfigurationError(
+                f"gymnasium option segments ({self.segments}) exceeds the horizon ({self.horizon})"
+            )
         self.n_segments = self.segments
         modes = tuple((getattr(probe, "metadata", None) or {}).get("render_modes", ()) or ())
         self.renders_frames = "rgb_array" in modes
@@ -150,13 +171,16 @@ class GymnasiumDomain(Domain):
         if weights is not None:
             w = np.asarray(weights, dtype=float)
             if w.shape != (self.dim,) or not np.all(np.isfinite(w)) or not np.any(w):
-                raise ConfigurationError(f"gymnasium option weights must be {self.dim} finite numbers, not all 0, "
-                                         f"got {weights!r}")
+                raise ConfigurationError(
+                    f"gymnasium option weights must be {self.dim} finite numbers, not all 0, got {weights!r}"
+                )
             self._weights = unit_rows(w[None])[0]
         names = feature_names if feature_names is not None else getattr(self._features, "feature_names", None)
         if names is not None and (isinstance(names, str) or len(list(names)) != self.dim):
             raise ConfigurationError(f"feature_names must name the {self.dim} features, got {names!r}")
-        self.feature_names = [str(n) for n in names] if names is not None else [f"feature {i + 1}" for i in range(self.dim)]
+        self.feature_names = (
+            [str(n) for n in names] if names is not None else [f"feature {i + 1}" for i in range(self.dim)]
+        )
 
     # ----------------------------------------------------------- construction
     def _check_determinism(self) -> np.ndarray:
@@ -168,12 +192,16 @@ class GymnasiumDomain(Domain):
         second = self._replayer.run(state, u)
         for what, a, b in (("observations", first[0], second[0]), ("actions", first[1], second[1])):
             if a.shape != b.shape or not np.array_equal(a, b, equal_nan=True):
-                where = ("lengths " + f"{len(a)} and {len(b)}") if a.shape != b.shape else \
-                    f"first at step {int(np.argmax(np.any((a != b).reshape(len(a), -1), axis=1)))}"
+                where = (
+                    ("lengths " + f"{len(a)} and {len(b)}")
+                    if a.shape != b.shape
+                    else f"first at step {int(np.argmax(np.any((a != b).reshape(len(a), -1), axis=1)))}"
+                )
                 raise ConfigurationError(
                     f"env={self.env_id!r} is not deterministic: two replays of one random control sequence from "
                     f"reset(seed={state}) gave different {what} ({where}). GymnasiumDomain replays every trajectory "
-                    "from (seed, controls): draw all randomness from self.np_random, which reset(seed=...) seeds")
+                    "from (seed, controls): draw all randomness from self.np_random, which reset(seed=...) seeds"
+                )
         return check_phi(self._features(first[0], first[1]), None, f"env={self.env_id!r}, first rollout")
 
     def __reduce__(self):  # environments and closures do not pickle: a copy is rebuilt from the options
@@ -184,7 +212,11 @@ class GymnasiumDomain(Domain):
         return int(rng.integers(0, _MAX_SEED))
 
     def check_state(self, state) -> int:
-        if isinstance(state, (bool, np.bool_)) or not isinstance(state, (int, np.integer)) or not 0 <= state <= _MAX_SEED:
+        if (
+            isinstance(state, (bool, np.bool_))
+            or not isinstance(state, (int, np.integer))
+            or not 0 <= state <= _MAX_SEED
+        ):
             raise ConfigurationError(f"a gymnasium state is an integer reset seed in [0, {_MAX_SEED}], got {state!r}")
         return int(state)
 
@@ -199,7 +231,9 @@ class GymnasiumDomain(Domain):
         u = np.asarray(controls, dtype=float)
         shape = (self.segments, self.controls.width)
         if (u.shape[1:] if batch else u.shape) != shape or (batch and u.ndim != 3):
-            raise ShapeError(f"gymnasium controls must be {'(N, ' if batch else '('}{shape[0]}, {shape[1]}), got {u.shape}")
+            raise ShapeError(
+                f"gymnasium controls must be {'(N, ' if batch else '('}{shape[0]}, {shape[1]}), got {u.shape}"
+            )
         self.controls.check(u)
         return u
 
@@ -239,8 +273,9 @@ class GymnasiumDomain(Domain):
         return self.trajectories(trajectory.state, self.controls.perturb(u, int(n), float(scale), rng))
 
     def distance(self, trajectories: TrajectorySet, reference: Trajectory) -> np.ndarray:
-        return self.controls.distance(np.asarray(trajectories.controls, dtype=float),
-                                      np.asarray(reference.controls, dtype=float))
+        return self.controls.distance(
+            np.asarray(trajectories.controls, dtype=float), np.asarray(reference.controls, dtype=float)
+        )
 
     # ------------------------------------------------------------ optimiser
     def _pool(self, state: int) -> tuple[np.ndarray, np.ndarray]:
@@ -263,10 +298,18 @@ class GymnasiumDomain(Domain):
         pool_u, pool_phi = self._pool(seed)
         key = zlib.crc32(np.ascontiguousarray(w, dtype=float).tobytes())
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, seed, key]))
-        result = optimise_controls(lambda u: self.rollout_features(seed, u) @ w, self.controls, pool_u, pool_phi @ w,
-                                   rng=rng, n_starts=self.n_starts, iterations=iterations,
-                                   population=self.cem_population, elites=self.cem_elites,
-                                   polish_rounds=self.polish_rounds)
+        result = optimise_controls(
+            lambda u: self.rollout_features(seed, u) @ w,
+            self.controls,
+            pool_u,
+            pool_phi @ w,
+            rng=rng,
+            n_starts=self.n_starts,
+            iterations=iterations,
+            population=self.cem_population,
+            elites=self.cem_elites,
+            polish_rounds=self.polish_rounds,
+        )
         self.stats["optimizer_calls"] += 1
         self.stats["optimizer_rollouts"] += result.evaluations
         u = np.asarray(result.controls, dtype=float)
@@ -291,7 +334,9 @@ class GymnasiumDomain(Domain):
         out: list = []
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)  # pygame's import, on first render
-            self.rollout(trajectory.state, trajectory.controls, env=self._render_env, frames=out, every=max(1, int(every)))
+            self.rollout(
+                trajectory.state, trajectory.controls, env=self._render_env, frames=out, every=max(1, int(every))
+            )
         return [np.asarray(f) for f in out if f is not None]
 
     def observations(self, trajectory: Trajectory) -> np.ndarray:
@@ -303,8 +348,14 @@ class GymnasiumDomain(Domain):
         """How a person sets controls: one slider per segment and action channel, in the
         controls' range (Box: [-1, 1], step 0.05; discrete: the integers 0 .. n - 1)."""
         c = self.controls
-        return {"kind": "sliders", "segments": self.segments, "channels": list(c.channels), "low": c.lower,
-                "high": c.upper, "step": 1 if c.discrete else 0.05}
+        return {
+            "kind": "sliders",
+            "segments": self.segments,
+            "channels": list(c.channels),
+            "low": c.lower,
+            "high": c.upper,
+            "step": 1 if c.discrete else 0.05,
+        }
 
     def render(self, trajectory: Trajectory, *, w=None, ax=None, n_frames: int = 5):
         """A filmstrip of ``n_frames`` frames (or the observations over time, when the environment
@@ -314,8 +365,10 @@ class GymnasiumDomain(Domain):
         return render_figure(self, trajectory, w=w, ax=ax, n_frames=n_frames)
 
     def __repr__(self) -> str:
-        return (f"GymnasiumDomain(env={self.env_id!r}, horizon={self.horizon}, segments={self.segments}, "
-                f"d={self.dim}, actions={self.controls.kind})")
+        return (
+            f"GymnasiumDomain(env={self.env_id!r}, horizon={self.horizon}, segments={self.segments}, "
+            f"d={self.dim}, actions={self.controls.kind})"
+        )
 
 
 def _rebuild(cls, options: dict) -> GymnasiumDomain:

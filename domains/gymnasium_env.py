@@ -27,8 +27,15 @@ import numpy as np
 
 from inquire_opt.errors import ConfigurationError, ShapeError
 
-__all__ = ["env_factory", "resolve_features", "controls_for", "BoxControls", "DiscreteControls", "Replayer",
-           "segment_index"]
+__all__ = [
+    "env_factory",
+    "resolve_features",
+    "controls_for",
+    "BoxControls",
+    "DiscreteControls",
+    "Replayer",
+    "segment_index",
+]
 
 
 def _quiet_import(module: str):
@@ -93,8 +100,9 @@ def resolve_features(features: Any) -> Callable:
         if not callable(fn):
             raise ConfigurationError(f"features={features!r}: {module} has no function {attr!r}")
         return fn
-    raise ConfigurationError(f"gymnasium option features must be a function or 'package.module:function', "
-                             f"got {features!r:.80}")
+    raise ConfigurationError(
+        f"gymnasium option features must be a function or 'package.module:function', got {features!r:.80}"
+    )
 
 
 def segment_index(horizon: int, segments: int) -> np.ndarray:
@@ -116,7 +124,8 @@ class BoxControls:
         if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
             raise ConfigurationError(
                 f"the action space {space} has unbounded dimensions: controls need finite bounds "
-                "(wrap the environment in gymnasium.wrappers.ClipAction or RescaleAction)")
+                "(wrap the environment in gymnasium.wrappers.ClipAction or RescaleAction)"
+            )
         self.space, self.shape, self.dtype = space, tuple(space.shape), space.dtype
         self.low, self.high = low, high
         self.width = int(low.size)
@@ -127,8 +136,9 @@ class BoxControls:
 
     def check(self, u: np.ndarray) -> None:
         if not np.all(np.isfinite(u)) or np.any(np.abs(u) > 1 + 1e-9):
-            raise ConfigurationError(f"Box controls must be finite and lie in [-1, 1], got range "
-                                     f"[{np.min(u):.4g}, {np.max(u):.4g}]")
+            raise ConfigurationError(
+                f"Box controls must be finite and lie in [-1, 1], got range [{np.min(u):.4g}, {np.max(u):.4g}]"
+            )
 
     def actions(self, u: np.ndarray) -> list:
         """The environment's action (in its dtype) for each segment's row of ``u`` (S, k)."""
@@ -178,8 +188,10 @@ class DiscreteControls:
 
     def check(self, u: np.ndarray) -> None:
         if not np.all(np.isfinite(u)) or np.any(u != np.round(u)) or np.any(u < 0) or np.any(u >= self.n):
-            raise ConfigurationError(f"discrete controls must be integers in [0, n) with n = {self.n.tolist()}, "
-                                     f"got values {np.unique(u)[:8].tolist()}")
+            raise ConfigurationError(
+                f"discrete controls must be integers in [0, n) with n = {self.n.tolist()}, "
+                f"got values {np.unique(u)[:8].tolist()}"
+            )
 
     def actions(self, u: np.ndarray) -> list:
         ints = u.astype(np.int64) + self.start
@@ -217,7 +229,8 @@ def controls_for(space) -> BoxControls | DiscreteControls:
         return DiscreteControls(space, multi=True)
     raise ConfigurationError(
         f"GymnasiumDomain supports Box, Discrete and MultiDiscrete action spaces, not {space!r} "
-        f"({type(space).__name__}); flatten it with a wrapper first")
+        f"({type(space).__name__}); flatten it with a wrapper first"
+    )
 
 
 def accepts_render_mode(factory: Callable) -> bool:
@@ -280,7 +293,8 @@ class Replayer:
         if obs_arr is None or obs_arr.dtype == object or not np.issubdtype(obs_arr.dtype, np.number):
             raise ConfigurationError(
                 f"GymnasiumDomain needs numeric array observations (a Box or Discrete observation space); "
-                f"{env.observation_space} gives {type(obs0).__name__}: flatten it with a wrapper")
+                f"{env.observation_space} gives {type(obs0).__name__}: flatten it with a wrapper"
+            )
         return obs_arr, np.asarray(actions), ended and len(actions) < self.horizon
 
 

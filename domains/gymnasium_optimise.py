@@ -88,8 +88,15 @@ def categorical_cross_entropy(
     return CemResult(best_u, best_s, evals)
 
 
-def polish(score: Callable[[np.ndarray], np.ndarray], controls, best: CemResult, *, rng: np.random.Generator,
-           rounds: int, population: int) -> CemResult:
+def polish(
+    score: Callable[[np.ndarray], np.ndarray],
+    controls,
+    best: CemResult,
+    *,
+    rng: np.random.Generator,
+    rounds: int,
+    population: int,
+) -> CemResult:
     """``rounds`` rounds of ``population`` candidates near the best point so far, keeping any that
     scores higher.  Box controls: Gaussian steps of 0.2, 0.1, 0.05 and 0.02 (a quarter of the
     round each), clipped; discrete controls: one entry (segment, action dimension) changed to
@@ -119,9 +126,19 @@ def polish(score: Callable[[np.ndarray], np.ndarray], controls, best: CemResult,
     return CemResult(u, value, evals)
 
 
-def optimise_controls(score: Callable[[np.ndarray], np.ndarray], controls, pool: np.ndarray, pool_scores: np.ndarray,
-                      *, rng: np.random.Generator, n_starts: int, iterations: int, population: int,
-                      elites: int, polish_rounds: int = 2) -> CemResult:
+def optimise_controls(
+    score: Callable[[np.ndarray], np.ndarray],
+    controls,
+    pool: np.ndarray,
+    pool_scores: np.ndarray,
+    *,
+    rng: np.random.Generator,
+    n_starts: int,
+    iterations: int,
+    population: int,
+    elites: int,
+    polish_rounds: int = 2,
+) -> CemResult:
     """The CEM for ``controls`` (a Box or discrete adapter), started from the pool's best
     ``n_starts`` (``pool`` (P, S, k) with scores (P,) already evaluated), then :func:`polish`."""
     order = np.argsort(-pool_scores, kind="stable")[: max(1, n_starts)]
@@ -129,9 +146,26 @@ def optimise_controls(score: Callable[[np.ndarray], np.ndarray], controls, pool:
     if iterations == 0:
         return CemResult(pool[order[0]].copy(), incumbent[1], 0)
     if controls.discrete:
-        found = categorical_cross_entropy(score, pool[order], controls.n, rng=rng, iterations=iterations,
-                                          population=population, elites=elites, incumbent=incumbent)
+        found = categorical_cross_entropy(
+            score,
+            pool[order],
+            controls.n,
+            rng=rng,
+            iterations=iterations,
+            population=population,
+            elites=elites,
+            incumbent=incumbent,
+        )
     else:
-        found = cross_entropy(score, pool[order], lower=-1.0, upper=1.0, rng=rng, iterations=iterations,
-                              population=population, elites=elites, incumbent=incumbent)
+        found = cross_entropy(
+            score,
+            pool[order],
+            lower=-1.0,
+            upper=1.0,
+            rng=rng,
+            iterations=iterations,
+            population=population,
+            elites=elites,
+            incumbent=incumbent,
+        )
     return polish(score, controls, found, rng=rng, rounds=polish_rounds, population=population)

@@ -88,22 +88,35 @@ def _features(obs: np.ndarray, horizon: int) -> np.ndarray:
     def mean(x):
         return (np.sum(x) + held * x[-1]) / horizon
 
-    return np.exp(-np.array([
-        mean(np.abs(ang)),
-        mean(np.linalg.norm(vel, axis=1)),
-        mean(np.linalg.norm(pos, axis=1)),
-        float(np.linalg.norm(pos[-1])),
-    ]))
+    return np.exp(
+        -np.array(
+            [
+                mean(np.abs(ang)),
+                mean(np.linalg.norm(vel, axis=1)),
+                mean(np.linalg.norm(pos, axis=1)),
+                float(np.linalg.norm(pos[-1])),
+            ]
+        )
+    )
 
 
 class LunarLanderDomain(Domain):
     name = "lander"
     #: the options' ranges (inquire_opt.core.options): sizes bounded before any work starts
-    option_ranges: ClassVar[dict] = {"seed": (0, 2**63 - 1), "n_segments": (1, 100), "frames_per_segment": (1, 1000),
-                                     "pool_size": (1, 10**6), "pool_cache": (0, 10**5), "n_starts": (1, 1000),
-                                     "cem_iterations": (0, 1000), "cem_population": (1, 10**5),
-                                     "cem_elites": (1, 10**5), "warm_start": ("casadi", "none"),
-                                     "least_factor": (1, 1000), "simulator": ("fast", "gymnasium")}
+    option_ranges: ClassVar[dict] = {
+        "seed": (0, 2**63 - 1),
+        "n_segments": (1, 100),
+        "frames_per_segment": (1, 1000),
+        "pool_size": (1, 10**6),
+        "pool_cache": (0, 10**5),
+        "n_starts": (1, 1000),
+        "cem_iterations": (0, 1000),
+        "cem_population": (1, 10**5),
+        "cem_elites": (1, 10**5),
+        "warm_start": ("casadi", "none"),
+        "least_factor": (1, 1000),
+        "simulator": ("fast", "gymnasium"),
+    }
     has_state = True
     #: a correction batch costs N rollouts (~3 s at N = 1000)
     rejection_rounds = 3
@@ -124,10 +137,18 @@ class LunarLanderDomain(Domain):
         least_factor: int = 3,
         simulator: str = "fast",
     ) -> None:
-        for key, value, lo in (("seed", seed, 0), ("n_segments", n_segments, 1), ("frames_per_segment", frames_per_segment, 1),
-                               ("pool_size", pool_size, 1), ("pool_cache", pool_cache, 1), ("n_starts", n_starts, 1),
-                               ("cem_iterations", cem_iterations, 0), ("cem_population", cem_population, 2),
-                               ("cem_elites", cem_elites, 1), ("least_factor", least_factor, 1)):
+        for key, value, lo in (
+            ("seed", seed, 0),
+            ("n_segments", n_segments, 1),
+            ("frames_per_segment", frames_per_segment, 1),
+            ("pool_size", pool_size, 1),
+            ("pool_cache", pool_cache, 1),
+            ("n_starts", n_starts, 1),
+            ("cem_iterations", cem_iterations, 0),
+            ("cem_population", cem_population, 2),
+            ("cem_elites", cem_elites, 1),
+            ("least_factor", least_factor, 1),
+        ):
             positive_int(f"lander option {key}", value, lo)
         self.seed = int(seed)
         self.n_segments, self.frames_per_segment = int(n_segments), int(frames_per_segment)
@@ -140,7 +161,9 @@ class LunarLanderDomain(Domain):
             raise ConfigurationError(f"lander option warm_start must be 'casadi' or 'none', got {warm_start!r}")
         self.warm_start = warm_start
         if simulator not in SIMULATORS:
-            raise ConfigurationError(f"lander option simulator must be one of {', '.join(SIMULATORS)}, got {simulator!r}")
+            raise ConfigurationError(
+                f"lander option simulator must be one of {', '.join(SIMULATORS)}, got {simulator!r}"
+            )
         self.simulator = simulator
         self._fast = None
         self._model = None
@@ -154,7 +177,11 @@ class LunarLanderDomain(Domain):
         return int(rng.integers(0, _MAX_SEED))
 
     def check_state(self, state) -> int:
-        if isinstance(state, (bool, np.bool_)) or not isinstance(state, (int, np.integer)) or not 0 <= state <= _MAX_SEED:
+        if (
+            isinstance(state, (bool, np.bool_))
+            or not isinstance(state, (int, np.integer))
+            or not 0 <= state <= _MAX_SEED
+        ):
             raise ConfigurationError(f"a lander state is an integer reset seed in [0, {_MAX_SEED}], got {state!r}")
         return int(state)
 
@@ -180,7 +207,9 @@ class LunarLanderDomain(Domain):
                 import pygame  # noqa: F401  (imported here, under the filter, before render() does)
         return LunarLander(render_mode=render_mode, continuous=True)
 
-    def rollout(self, state, controls: np.ndarray, *, env=None, frames: list | None = None) -> tuple[np.ndarray, np.ndarray, str]:
+    def rollout(
+        self, state, controls: np.ndarray, *, env=None, frames: list | None = None
+    ) -> tuple[np.ndarray, np.ndarray, str]:
         """One episode: controls (S, 2) -> (phi (4,), observations (L + 1, 8) incl. the reset one, outcome).
 
         ``outcome`` is "crashed", "left" (off screen), "rested" (landed and asleep)
@@ -254,14 +283,24 @@ class LunarLanderDomain(Domain):
             return self._pools[state]
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, state, 0x9001]))
         shape = (self.n_segments, self.n_u)
-        u = np.concatenate([
-            rng.uniform(-1.0, 1.0, (self.pool_size,) + shape),
-            # throttled descents: main engine in [0, 1], side engines mostly in their dead zone (|a| < 0.5)
-            np.stack([rng.uniform(0.0, 1.0, (self.pool_size // 4,) + shape[:1]),
-                      rng.uniform(-0.7, 0.7, (self.pool_size // 4,) + shape[:1])], axis=-1),
-            # constant main engine, no side engine
-            np.stack([np.repeat(np.linspace(-1, 1, 21)[:, None], self.n_segments, 1), np.zeros((21, self.n_segments))], -1),
-        ])
+        u = np.concatenate(
+            [
+                rng.uniform(-1.0, 1.0, (self.pool_size,) + shape),
+                # throttled descents: main engine in [0, 1], side engines mostly in their dead zone (|a| < 0.5)
+                np.stack(
+                    [
+                        rng.uniform(0.0, 1.0, (self.pool_size // 4,) + shape[:1]),
+                        rng.uniform(-0.7, 0.7, (self.pool_size // 4,) + shape[:1]),
+                    ],
+                    axis=-1,
+                ),
+                # constant main engine, no side engine
+                np.stack(
+                    [np.repeat(np.linspace(-1, 1, 21)[:, None], self.n_segments, 1), np.zeros((21, self.n_segments))],
+                    -1,
+                ),
+            ]
+        )
         entry = (u, self.rollout_features(state, u), self.rollout(state, u[0])[1][0])
         self._pools[state] = entry
         self.stats["pool_builds"] += 1

@@ -101,7 +101,10 @@ class _State:
         smooth_y = [0.33 * (height[i - 1] + height[i + 0] + height[i + 1]) for i in range(chunks)]
         self.edges = [[(chunk_x[i], smooth_y[i]), (chunk_x[i + 1], smooth_y[i + 1])] for i in range(chunks - 1)]
         self.width = W
-        self.force = (rng.uniform(-ll.INITIAL_RANDOM, ll.INITIAL_RANDOM), rng.uniform(-ll.INITIAL_RANDOM, ll.INITIAL_RANDOM))
+        self.force = (
+            rng.uniform(-ll.INITIAL_RANDOM, ll.INITIAL_RANDOM),
+            rng.uniform(-ll.INITIAL_RANDOM, ll.INITIAL_RANDOM),
+        )
         # two per step: the reset's step, then max_frames more
         self.dispersion = (rng.uniform(-1.0, +1.0, size=2 * (sim.max_frames + 1)) / ll.SCALE).tolist()
         self.world = None
@@ -135,8 +138,12 @@ class FastLander:
         self._states: OrderedDict = OrderedDict()
 
     def __getstate__(self) -> dict:  # Box2D worlds do not pickle: a copy rebuilds its own
-        return {"max_frames": self.max_frames, "frames_per_segment": self.frames_per_segment, "cache": self.cache,
-                "reuse_world": self.reuse_world}
+        return {
+            "max_frames": self.max_frames,
+            "frames_per_segment": self.frames_per_segment,
+            "cache": self.cache,
+            "reuse_world": self.reuse_world,
+        }
 
     def __setstate__(self, state: dict) -> None:
         self.__init__(state.pop("max_frames"), state.pop("frames_per_segment"), **state)
@@ -157,9 +164,16 @@ class FastLander:
         S = ll.SCALE
         x0, y0 = ll.VIEWPORT_W / S / 2, ll.VIEWPORT_H / S
         lander = world.CreateDynamicBody(
-            position=(x0, y0), angle=0.0,
-            fixtures=B.b2FixtureDef(shape=B.b2PolygonShape(vertices=[(x / S, y / S) for x, y in ll.LANDER_POLY]),
-                                    density=5.0, friction=0.1, categoryBits=0x0010, maskBits=0x001, restitution=0.0),
+            position=(x0, y0),
+            angle=0.0,
+            fixtures=B.b2FixtureDef(
+                shape=B.b2PolygonShape(vertices=[(x / S, y / S) for x, y in ll.LANDER_POLY]),
+                density=5.0,
+                friction=0.1,
+                categoryBits=0x0010,
+                maskBits=0x001,
+                restitution=0.0,
+            ),
         )
         return lander, x0, y0
 
@@ -169,13 +183,26 @@ class FastLander:
         legs = []
         for i in (-1, +1):
             leg = world.CreateDynamicBody(
-                position=(x0 - i * ll.LEG_AWAY / S, y0), angle=(i * 0.05),
-                fixtures=B.b2FixtureDef(shape=B.b2PolygonShape(box=(ll.LEG_W / S, ll.LEG_H / S)), density=1.0,
-                                        restitution=0.0, categoryBits=0x0020, maskBits=0x001),
+                position=(x0 - i * ll.LEG_AWAY / S, y0),
+                angle=(i * 0.05),
+                fixtures=B.b2FixtureDef(
+                    shape=B.b2PolygonShape(box=(ll.LEG_W / S, ll.LEG_H / S)),
+                    density=1.0,
+                    restitution=0.0,
+                    categoryBits=0x0020,
+                    maskBits=0x001,
+                ),
             )
-            rjd = B.b2RevoluteJointDef(bodyA=lander, bodyB=leg, localAnchorA=(0, 0),
-                                       localAnchorB=(i * ll.LEG_AWAY / S, ll.LEG_DOWN / S), enableMotor=True,
-                                       enableLimit=True, maxMotorTorque=ll.LEG_SPRING_TORQUE, motorSpeed=+0.3 * i)
+            rjd = B.b2RevoluteJointDef(
+                bodyA=lander,
+                bodyB=leg,
+                localAnchorA=(0, 0),
+                localAnchorB=(i * ll.LEG_AWAY / S, ll.LEG_DOWN / S),
+                enableMotor=True,
+                enableLimit=True,
+                maxMotorTorque=ll.LEG_SPRING_TORQUE,
+                motorSpeed=+0.3 * i,
+            )
             if i == -1:
                 rjd.lowerAngle, rjd.upperAngle = +0.9 - 0.5, +0.9
             else:
@@ -214,7 +241,12 @@ class FastLander:
         half_w, half_h = ll.VIEWPORT_W / S / 2, ll.VIEWPORT_H / S / 2
         pad_y = st.helipad_y + ll.LEG_DOWN / S
         main_y = ll.MAIN_ENGINE_Y_LOCATION / S
-        MAIN, SIDE, AWAY, HEIGHT = ll.MAIN_ENGINE_POWER, ll.SIDE_ENGINE_POWER, ll.SIDE_ENGINE_AWAY, ll.SIDE_ENGINE_HEIGHT
+        MAIN, SIDE, AWAY, HEIGHT = (
+            ll.MAIN_ENGINE_POWER,
+            ll.SIDE_ENGINE_POWER,
+            ll.SIDE_ENGINE_AWAY,
+            ll.SIDE_ENGINE_HEIGHT,
+        )
         c = self._contacts
         step, impulse = world.Step, lander.ApplyLinearImpulse
         dt = 1.0 / FPS
@@ -253,8 +285,11 @@ class FastLander:
                 if side_on:
                     ox = tip[0] * d0 + side[0] * (3 * d1 + direction * AWAY / S)
                     oy = -tip[1] * d0 - side[1] * (3 * d1 + direction * AWAY / S)
-                    impulse((-ox * SIDE * s_power, -oy * SIDE * s_power),
-                            (px + ox - tip[0] * 17 / S, py + oy + tip[1] * HEIGHT / S), True)
+                    impulse(
+                        (-ox * SIDE * s_power, -oy * SIDE * s_power),
+                        (px + ox - tip[0] * 17 / S, py + oy + tip[1] * HEIGHT / S),
+                        True,
+                    )
             step(dt, 6 * 30, 2 * 30)
             row, px, py, angle = observe()
             rows.append(row)

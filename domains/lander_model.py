@@ -128,8 +128,7 @@ class SimplifiedLander:
             z = Z[:, seg]
         T = S * F
         phi = ca.exp(-ca.vertcat(sums[0] / T, sums[1] / T, sums[2] / T, ca.sqrt(z[0] ** 2 + z[1] ** 2 + eps)))
-        nlp = {"x": ca.vertcat(ca.vec(U), ca.vec(Z)), "p": p, "f": -ca.dot(w, phi),
-               "g": ca.vertcat(*cons, *heights)}
+        nlp = {"x": ca.vertcat(ca.vec(U), ca.vec(Z)), "p": p, "f": -ca.dot(w, phi), "g": ca.vertcat(*cons, *heights)}
         self._solver = ca.nlpsol("lander_plan", "ipopt", nlp, ipopt_options(1e-6, 200, max_wall_time=5.0))
         self._n_cons = 6 * S
         self._n_heights = len(heights)

@@ -85,13 +85,25 @@ _BLOWUP = 1e6  # |x| beyond this is an unstable simulation
 class LinearDynamicalSystem(Domain):
     name = "lds"
     #: the options' ranges (inquire_opt.core.options): sizes bounded before any work starts
-    option_ranges: ClassVar[dict] = {"seed": (0, 2**63 - 1), "n_segments": (1, 1000), "hold": (1, 1000),
-                                     "dt": (1e-6, 1e3), "a_scale": (1e-9, 1e3), "stability_margin": (0.0, 1.0),
-                                     "dynamics": ("marginal", "stable"), "control_gain": (1e-9, 1e3),
-                                     "x0_low": (-1e6, 1e6), "x0_high": (-1e6, 1e6), "eps": (1e-9, 1e3),
-                                     "n_starts": (1, 1000), "n_candidates": (0, 10**5), "tol": (1e-15, 1.0),
-                                     "max_iter": (1, 10**6), "on_failure": ("fallback", "raise"),
-                                     "max_seconds": (1e-3, 1e6)}
+    option_ranges: ClassVar[dict] = {
+        "seed": (0, 2**63 - 1),
+        "n_segments": (1, 1000),
+        "hold": (1, 1000),
+        "dt": (1e-6, 1e3),
+        "a_scale": (1e-9, 1e3),
+        "stability_margin": (0.0, 1.0),
+        "dynamics": ("marginal", "stable"),
+        "control_gain": (1e-9, 1e3),
+        "x0_low": (-1e6, 1e6),
+        "x0_high": (-1e6, 1e6),
+        "eps": (1e-9, 1e3),
+        "n_starts": (1, 1000),
+        "n_candidates": (0, 10**5),
+        "tol": (1e-15, 1.0),
+        "max_iter": (1, 10**6),
+        "on_failure": ("fallback", "raise"),
+        "max_seconds": (1e-3, 1e6),
+    }
     #: the most steps a trajectory may have (n_segments * hold)
     MAX_HORIZON = 10_000
     has_state = True
@@ -119,11 +131,23 @@ class LinearDynamicalSystem(Domain):
         on_failure: str = "fallback",
         max_seconds: float = 5.0,
     ) -> None:
-        for key, value, lo in (("n_segments", n_segments, 1), ("hold", hold, 1), ("n_starts", n_starts, 1),
-                               ("n_candidates", n_candidates, 0), ("max_iter", max_iter, 1), ("seed", seed, 0)):
+        for key, value, lo in (
+            ("n_segments", n_segments, 1),
+            ("hold", hold, 1),
+            ("n_starts", n_starts, 1),
+            ("n_candidates", n_candidates, 0),
+            ("max_iter", max_iter, 1),
+            ("seed", seed, 0),
+        ):
             positive_int(f"lds option {key}", value, lo)
-        for key, value in (("dt", dt), ("a_scale", a_scale), ("eps", eps), ("tol", tol), ("max_seconds", max_seconds),
-                           ("control_gain", control_gain)):
+        for key, value in (
+            ("dt", dt),
+            ("a_scale", a_scale),
+            ("eps", eps),
+            ("tol", tol),
+            ("max_seconds", max_seconds),
+            ("control_gain", control_gain),
+        ):
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
                 raise ConfigurationError(f"lds option {key} must be a positive number, got {value!r}")
         if not (np.isfinite(x0_low) and np.isfinite(x0_high) and x0_low < x0_high):
@@ -138,8 +162,9 @@ class LinearDynamicalSystem(Domain):
         self.n_segments, self.hold = int(n_segments), int(hold)
         self.horizon = self.n_segments * self.hold
         if self.horizon > self.MAX_HORIZON:
-            raise ConfigurationError(f"lds: n_segments * hold = {self.horizon} steps, more than {self.MAX_HORIZON}; "
-                                     "lower n_segments or hold")
+            raise ConfigurationError(
+                f"lds: n_segments * hold = {self.horizon} steps, more than {self.MAX_HORIZON}; lower n_segments or hold"
+            )
         self.dt, self.eps = float(dt), float(eps)
         self.x0_low, self.x0_high = float(x0_low), float(x0_high)
         self.n_starts, self.tol, self.max_iter, self.on_failure = int(n_starts), float(tol), int(max_iter), on_failure
@@ -158,14 +183,14 @@ class LinearDynamicalSystem(Domain):
         self.control_gain = float(control_gain)
         b = self.control_gain * np.eye(self.n_x, self.n_u)
         self.B = b
-        sysd = control.c2d(control.ss(a, b, np.eye(self.n_x), np.zeros((self.n_x, self.n_u))),
-                           self.dt, method="zoh")
+        sysd = control.c2d(control.ss(a, b, np.eye(self.n_x), np.zeros((self.n_x, self.n_u))), self.dt, method="zoh")
         self.Ad = np.asarray(sysd.A, dtype=float)
         self.Bd = np.asarray(sysd.B, dtype=float)
         # x_{k, j} = P[j] x_k + G[j] u_k for the j-th step (j = 1..hold) of a segment
         self._P = [np.linalg.matrix_power(self.Ad, j) for j in range(self.hold + 1)]
-        self._G = [sum((self._P[i] @ self.Bd for i in range(j)), np.zeros((self.n_x, self.n_u)))
-                   for j in range(self.hold + 1)]
+        self._G = [
+            sum((self._P[i] @ self.Bd for i in range(j)), np.zeros((self.n_x, self.n_u))) for j in range(self.hold + 1)
+        ]
         levels = np.array(np.meshgrid(*[[-1.0, 0.0, 1.0]] * self.n_u, indexing="ij")).reshape(self.n_u, -1).T
         const = np.repeat(levels[:, None, :], self.n_segments, axis=1)
         rand = rng.uniform(-1, 1, (int(n_candidates), self.n_segments, self.n_u))
@@ -213,7 +238,9 @@ class LinearDynamicalSystem(Domain):
         for t in range(self.horizon):
             xs[:, t + 1] = xs[:, t] @ adt + u[:, t // self.hold] @ bdt
         if not np.all(np.isfinite(xs)) or np.max(np.abs(xs)) > _BLOWUP:
-            raise SolverError(f"lds rollout is unstable (|x| > {_BLOWUP:g}); check the dynamics (A = {self.A.tolist()})")
+            raise SolverError(
+                f"lds rollout is unstable (|x| > {_BLOWUP:g}); check the dynamics (A = {self.A.tolist()})"
+            )
         phi_x = bump(xs[:, 1:] - self.goal, self.eps).mean(axis=1)
         phi_u = bump(u, self.eps).mean(axis=1)  # each segment lasts `hold` steps: the mean over steps
         return np.concatenate([phi_x, phi_u], axis=1), xs
@@ -258,7 +285,9 @@ class LinearDynamicalSystem(Domain):
         phi = ca.vertcat(feats_x / self.horizon, feats_u / s)
         z = ca.vertcat(ca.vec(U), ca.vec(X))
         nlp = {"x": z, "p": p, "f": -ca.dot(w, phi), "g": ca.vertcat(*cons)}
-        self._solver = ca.nlpsol("lds_traj", "ipopt", nlp, ipopt_options(self.tol, self.max_iter, max_wall_time=self.max_seconds))
+        self._solver = ca.nlpsol(
+            "lds_traj", "ipopt", nlp, ipopt_options(self.tol, self.max_iter, max_wall_time=self.max_seconds)
+        )
         self._lbz = np.concatenate([-np.ones(nu * s), -np.inf * np.ones(nx * s)])
         self._ubz = -self._lbz
         self.stats["solver_builds"] += 1

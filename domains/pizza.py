@@ -64,9 +64,16 @@ class PizzaState:
 class PizzaArrangement(Domain):
     name = "pizza"
     #: the options' ranges (inquire_opt.core.options): sizes bounded before any work starts
-    option_ranges: ClassVar[dict] = {"radius": (1e-3, 1e4), "topping_radius": (1e-4, 1e4), "spacing": (1e-4, 1e4),
-                                     "min_toppings": (1, 1000), "max_toppings": (1, 1000), "tol": (1e-15, 1.0),
-                                     "max_boxes": (100, 10**8), "on_failure": ("fallback", "raise")}
+    option_ranges: ClassVar[dict] = {
+        "radius": (1e-3, 1e4),
+        "topping_radius": (1e-4, 1e4),
+        "spacing": (1e-4, 1e4),
+        "min_toppings": (1, 1000),
+        "max_toppings": (1, 1000),
+        "tol": (1e-15, 1.0),
+        "max_boxes": (100, 10**8),
+        "on_failure": ("fallback", "raise"),
+    }
     has_state = True
 
     def __init__(
@@ -129,7 +136,9 @@ class PizzaArrangement(Domain):
         """phi (N, 4) of placements ``points`` (N, 2) next to ``toppings`` (k, 2)."""
         d = np.sqrt(np.min(np.sum((points[:, None, :] - toppings[None]) ** 2, axis=2), axis=1))
         big_r = self.radius
-        return np.column_stack([points[:, 0] / big_r, points[:, 1] / big_r, d / big_r, np.abs(d - self.spacing) / big_r])
+        return np.column_stack(
+            [points[:, 0] / big_r, points[:, 1] / big_r, d / big_r, np.abs(d - self.spacing) / big_r]
+        )
 
     def trajectories(self, state, points: np.ndarray) -> TrajectorySet:
         toppings = self.check_state(state)
@@ -224,7 +233,10 @@ class PizzaArrangement(Domain):
         return self._maximise(state, -self.check_weights(w))
 
     def distance(self, trajectories: TrajectorySet, reference: Trajectory) -> np.ndarray:
-        return np.linalg.norm(np.asarray(trajectories.controls) - np.asarray(reference.controls)[None], axis=1) / self.radius
+        return (
+            np.linalg.norm(np.asarray(trajectories.controls) - np.asarray(reference.controls)[None], axis=1)
+            / self.radius
+        )
 
     # ---------------------------------------------------------------- people
     def render(self, trajectory: Trajectory, *, w=None, ax=None):

@@ -16,12 +16,14 @@ OPTIONS = {"env": "CartPole-v1", "features": "examples.cartpole:features", "hori
 
 def features(observations, actions):
     x, angle = observations[1:, 0], observations[1:, 2]
-    return np.array([
-        len(actions) / HORIZON,                 # fraction of the horizon before the pole falls
-        np.mean(np.exp(-np.abs(x))),            # cart near the centre
-        np.mean(np.exp(-np.abs(angle) / 0.1)),  # pole near vertical
-        np.mean(actions),                       # share of pushes to the right
-    ])
+    return np.array(
+        [
+            len(actions) / HORIZON,  # fraction of the horizon before the pole falls
+            np.mean(np.exp(-np.abs(x))),  # cart near the centre
+            np.mean(np.exp(-np.abs(angle) / 0.1)),  # pole near vertical
+            np.mean(actions),  # share of pushes to the right
+        ]
+    )
 
 
 features.feature_names = feature_names

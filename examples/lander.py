@@ -11,8 +11,13 @@ import numpy as np
 
 HORIZON = 450
 feature_names = ["upright", "slow", "near the pad", "ends on the pad"]
-OPTIONS = {"env": "LunarLanderContinuous-v3", "features": "examples.lander:features", "horizon": HORIZON,
-           "segments": 10, "weights": [0.55, 0.55, 0.41, 0.48]}
+OPTIONS = {
+    "env": "LunarLanderContinuous-v3",
+    "features": "examples.lander:features",
+    "horizon": HORIZON,
+    "segments": 10,
+    "weights": [0.55, 0.55, 0.41, 0.48],
+}
 
 
 def features(observations, actions):
@@ -22,12 +27,16 @@ def features(observations, actions):
     def mean(x):
         return (np.sum(x) + held * x[-1]) / HORIZON
 
-    return np.exp(-np.array([
-        mean(np.abs(obs[:, 4])),
-        mean(np.linalg.norm(obs[:, 2:4], axis=1)),
-        mean(np.linalg.norm(obs[:, 0:2], axis=1)),
-        np.linalg.norm(obs[-1, 0:2]),
-    ]))
+    return np.exp(
+        -np.array(
+            [
+                mean(np.abs(obs[:, 4])),
+                mean(np.linalg.norm(obs[:, 2:4], axis=1)),
+                mean(np.linalg.norm(obs[:, 0:2], axis=1)),
+                np.linalg.norm(obs[-1, 0:2]),
+            ]
+        )
+    )
 
 
 features.feature_names = feature_names

@@ -27,8 +27,15 @@ from inquire_opt.running.config import CampaignConfig, Condition
 
 AGENTS = ("inquire", "demo-only", "preferences-only", "corrections-only", "binary-only")
 #: the size of the docs' figures: a few minutes on 2 cores
-SIZE = {"n_trajectories": 200, "n_weights": 50, "n_queries": 10, "runs": 8, "n_test_states": 5,
-        "performance": "samples", "seed": 0}
+SIZE = {
+    "n_trajectories": 200,
+    "n_weights": 50,
+    "n_queries": 10,
+    "runs": 8,
+    "n_test_states": 5,
+    "performance": "samples",
+    "seed": 0,
+}
 
 
 def auc_by_agent(records: list[dict]) -> dict[str, tuple[float, float, int]]:
@@ -45,14 +52,25 @@ def auc_by_agent(records: list[dict]) -> dict[str, tuple[float, float, int]]:
 
 
 def campaign(name: str, domain: str, options: dict, size: dict, agents=AGENTS) -> CampaignConfig:
-    return CampaignConfig(conditions=(Condition(domain),), agents=tuple(agents), base=dict(size), name=name,
-                          domain_options={domain: dict(options)} if options else {})
+    return CampaignConfig(
+        conditions=(Condition(domain),),
+        agents=tuple(agents),
+        base=dict(size),
+        name=name,
+        domain_options={domain: dict(options)} if options else {},
+    )
 
 
 def run(name: str, domain: str, options: dict, out: Path, size: dict, workers: int) -> tuple[dict, float]:
     resume = (Path(out) / "campaign.json").is_file()  # an interrupted campaign continues
-    result = run_campaign(campaign(name, domain, options, size), out, resume=resume, workers=workers,
-                          backend="local", finish=report_campaign)
+    result = run_campaign(
+        campaign(name, domain, options, size),
+        out,
+        resume=resume,
+        workers=workers,
+        backend="local",
+        finish=report_campaign,
+    )
     return auc_by_agent(result.records), result.wall_seconds
 
 
@@ -84,8 +102,10 @@ def main(argv=None) -> int:
         built, built_wall = run("lander-hand-built", "lander", {}, root / "hand-built", size, args.workers)
         rows.append(("lander (hand-built)", built, built_wall))
     command = f"PYTHONPATH=. OPENBLAS_NUM_THREADS=1 python -m examples.learning_curves {' '.join(argv)}".strip()
-    text = (f"Distance AUC (mean over runs ± standard error), {json.dumps(size)}\n\n{table(rows)}\n"
-            f"made by: `{command}` ({time.perf_counter() - started:.0f} s)\n")
+    text = (
+        f"Distance AUC (mean over runs ± standard error), {json.dumps(size)}\n\n{table(rows)}\n"
+        f"made by: `{command}` ({time.perf_counter() - started:.0f} s)\n"
+    )
     (root / "summary.md").write_text(text, encoding="utf-8")
     print(text)
     return 0

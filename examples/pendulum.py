@@ -14,12 +14,14 @@ OPTIONS = {"env": "Pendulum-v1", "features": "examples.pendulum:features", "hori
 
 def features(observations, actions):
     cos, speed = observations[1:, 0], observations[1:, 2]
-    return np.array([
-        np.mean((1 + cos) / 2),              # upright on average, in [0, 1]
-        (1 + observations[-1, 0]) / 2,       # upright at the end
-        np.mean(np.exp(-np.abs(speed) / 2)),  # slow swinging
-        np.mean(np.exp(-np.abs(actions[:, 0]))),  # little torque
-    ])
+    return np.array(
+        [
+            np.mean((1 + cos) / 2),  # upright on average, in [0, 1]
+            (1 + observations[-1, 0]) / 2,  # upright at the end
+            np.mean(np.exp(-np.abs(speed) / 2)),  # slow swinging
+            np.mean(np.exp(-np.abs(actions[:, 0]))),  # little torque
+        ]
+    )
 
 
 features.feature_names = feature_names

@@ -1,4 +1,5 @@
 """Your own environment in 20 lines: a point on a line that should reach x = 1, gently."""
+
 import gymnasium as gym
 import numpy as np
 

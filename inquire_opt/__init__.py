@@ -108,12 +108,7 @@ __all__ = [
 
 
 def information_gain(
-    interaction: str,
-    phi: np.ndarray,
-    omega: np.ndarray,
-    beta: float,
-    *,
-    workspace: GainWorkspace | None = None,
+    interaction: str, phi: np.ndarray, omega: np.ndarray, beta: float, *, workspace: GainWorkspace | None = None
 ) -> np.ndarray:
     """Expected information gain (Eq. 9, divided by M) of every query of one type.
 

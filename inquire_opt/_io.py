@@ -207,7 +207,9 @@ def read_csv(path: str | os.PathLike) -> list[dict]:
         with open(path, newline="", encoding="utf-8") as fh:
             return list(csv.DictReader(fh))
     except UnicodeDecodeError as exc:
-        raise ConfigurationError(f"{path} is not UTF-8 text (byte {exc.start}); not a records file of inquire-opt") from None
+        raise ConfigurationError(
+            f"{path} is not UTF-8 text (byte {exc.start}); not a records file of inquire-opt"
+        ) from None
     except csv.Error as exc:
         raise ConfigurationError(f"{path} is not a readable CSV file ({exc})") from None
     except OSError as exc:

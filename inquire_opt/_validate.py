@@ -11,9 +11,23 @@ import numpy as np
 
 from inquire_opt.errors import ConfigurationError
 
-__all__ = ["positive_int", "finite_number", "check_option_names", "real_array", "real_scalar", "parse_options",
-           "generator", "MAX_BETA", "MAX_TEACHER_BETA", "beta_value", "non_empty_path",
-           "port_number", "sqlite_path", "read_bounded", "MAX_OPTIONS_BYTES"]
+__all__ = [
+    "positive_int",
+    "finite_number",
+    "check_option_names",
+    "real_array",
+    "real_scalar",
+    "parse_options",
+    "generator",
+    "MAX_BETA",
+    "MAX_TEACHER_BETA",
+    "beta_value",
+    "non_empty_path",
+    "port_number",
+    "sqlite_path",
+    "read_bounded",
+    "MAX_OPTIONS_BYTES",
+]
 
 
 def positive_int(name: str, value: Any, minimum: int = 1) -> int:
@@ -201,7 +215,6 @@ def _options_file(path: str, what: str) -> dict:
     return options
 
 
-
 #: the most an options or costs file may hold (a JSON object of settings is a few kB)
 MAX_OPTIONS_BYTES = 1 << 20
 
@@ -223,8 +236,9 @@ def read_bounded(path: str, what: str, limit: int = MAX_OPTIONS_BYTES) -> str:
     except OSError as exc:
         raise ConfigurationError(f"{what}: cannot read it ({exc.strerror or exc})") from None
     if len(data) > limit:
-        raise ConfigurationError(f"{what}: the file holds more than {format_bytes(limit)}; an options file is a "
-                                 "small JSON object")
+        raise ConfigurationError(
+            f"{what}: the file holds more than {format_bytes(limit)}; an options file is a small JSON object"
+        )
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -248,8 +262,10 @@ def generator(name: str, value: Any) -> np.random.Generator:
     saying what to pass (every draw comes from a passed generator: no global or implicit seeding)."""
     if isinstance(value, np.random.Generator):
         return value
-    raise ConfigurationError(f"{name} must be a numpy.random.Generator (e.g. numpy.random.default_rng(seed)), "
-                             f"got {type(value).__name__} {value!r:.40}")
+    raise ConfigurationError(
+        f"{name} must be a numpy.random.Generator (e.g. numpy.random.default_rng(seed)), "
+        f"got {type(value).__name__} {value!r:.40}"
+    )
 
 
 #: the largest finite rationality beta accepted: beyond it the rewards beta * phi . w of ordinary
@@ -268,8 +284,10 @@ def beta_value(name: str, value: Any, *, infinite: bool = False) -> float:
     ok = ok and not math.isnan(value) and value >= 0 and (value <= MAX_BETA or (infinite and value == math.inf))
     if not ok:
         allowed = f"[0, {MAX_BETA:g}]" + (" or inf (noise-free)" if infinite else "")
-        raise ConfigurationError(f"{name} must be a number in {allowed}, got {value!r:.40}: larger betas make "
-                                 "every answer deterministic and overflow the choice probabilities")
+        raise ConfigurationError(
+            f"{name} must be a number in {allowed}, got {value!r:.40}: larger betas make "
+            "every answer deterministic and overflow the choice probabilities"
+        )
     return float(value)
 
 
@@ -304,8 +322,9 @@ def sqlite_path(value: Any, *, must_exist: bool = False) -> str:
         except OSError as exc:
             raise ConfigurationError(f"the database {text} cannot be read ({exc.strerror or exc})") from None
         if header and header != b"SQLite format 3\x00":
-            raise ConfigurationError(f"{text} is not an SQLite database (it holds other data); give a new file name "
-                                     "or an SQLite file")
+            raise ConfigurationError(
+                f"{text} is not an SQLite database (it holds other data); give a new file name or an SQLite file"
+            )
     elif must_exist:
         raise ConfigurationError(f"the database {text} does not exist")
     return text

@@ -3,14 +3,7 @@
 
 from __future__ import annotations
 
-__all__ = [
-    "InquireError",
-    "ConfigurationError",
-    "UnknownNameError",
-    "ShapeError",
-    "SolverError",
-    "PluginError",
-]
+__all__ = ["InquireError", "ConfigurationError", "UnknownNameError", "ShapeError", "SolverError", "PluginError"]
 
 
 class InquireError(Exception):

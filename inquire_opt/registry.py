@@ -247,7 +247,9 @@ class Registry(Generic[T]):
 def plugin_snapshot() -> tuple[tuple[str, str, Any], ...]:
     """Every runtime registration, as ``(registry kind, name, entry)`` triples in
     registration order: what a worker process needs to see the caller's plugins."""
-    return tuple((kind, name, entry) for kind, reg in _REGISTRIES.items() for name, entry in reg.runtime_entries().items())
+    return tuple(
+        (kind, name, entry) for kind, reg in _REGISTRIES.items() for name, entry in reg.runtime_entries().items()
+    )
 
 
 def install_plugins(snapshot) -> None:

@@ -81,7 +81,9 @@ class Clarabel(WeightSolver):
 
     def validate_options(self, config):
         if config["set_valued"] not in ("ccp", "refuse"):
-            raise ConfigurationError(f"clarabel option set_valued must be 'ccp' or 'refuse', got {config['set_valued']!r}")
+            raise ConfigurationError(
+                f"clarabel option set_valued must be 'ccp' or 'refuse', got {config['set_valued']!r}"
+            )
         self.require_positive(config, "sphere_tol", "ccp_tol")
         self.require_positive(config, "ccp_max_iter", "cache_size", integer=True)
         if not isinstance(config["clarabel_options"], dict):
@@ -170,9 +172,14 @@ class Clarabel(WeightSolver):
             if status not in (SolverStatus.OPTIMAL, SolverStatus.OPTIMAL_INACCURATE) or w.value is None:
                 return None, status, steps, f"Clarabel status {problem.status}"
             if not np.all(np.isfinite(w.value)) or np.linalg.norm(w.value) <= _ZERO:
-                return None, SolverStatus.FAILED, steps, (
-                    f"Clarabel's ball optimum is w = 0 (||w|| = {np.linalg.norm(w.value):.2g}): the feedback "
-                    "prefers no direction, so no unit-norm estimate follows from it"
+                return (
+                    None,
+                    SolverStatus.FAILED,
+                    steps,
+                    (
+                        f"Clarabel's ball optimum is w = 0 (||w|| = {np.linalg.norm(w.value):.2g}): the feedback "
+                        "prefers no direction, so no unit-norm estimate follows from it"
+                    ),
                 )
             moved = np.linalg.norm(w.value - point)
             point = np.array(w.value, dtype=float)

@@ -50,9 +50,18 @@ _STATUS = {
 
 
 #: IPOPT options that print (print_level above the silent 0 is checked by value)
-_PRINTING = {"print_user_options", "print_options_documentation", "print_info_string",
-             "print_timing_statistics", "print_advanced_options", "print_frequency_iter",
-             "print_frequency_time", "print_options_mode", "file_print_level", "file_append"}
+_PRINTING = {
+    "print_user_options",
+    "print_options_documentation",
+    "print_info_string",
+    "print_timing_statistics",
+    "print_advanced_options",
+    "print_frequency_iter",
+    "print_frequency_time",
+    "print_options_mode",
+    "file_print_level",
+    "file_append",
+}
 
 
 class Ipopt(WeightSolver):
@@ -177,7 +186,12 @@ def _check_ipopt_options(options: dict) -> None:
             ca.nlpsol("check", "ipopt", {"x": x, "f": x**2}, {"ipopt": {**silent, key: value}, "print_time": False})
         except RuntimeError as exc:
             last = str(exc).strip().splitlines()[-1] if str(exc).strip() else ""
-            why = "IPOPT has no such option" if "No such IPOPT option" in last else \
-                f"a value of the wrong type for it ({last.split(':')[-1].strip() or 'refused'})"
-            raise ConfigurationError(f"ipopt option ipopt_options.{key}={value!r:.40}: {why}; see IPOPT's list of "
-                                     "options (https://coin-or.github.io/Ipopt/OPTIONS.html)") from None
+            why = (
+                "IPOPT has no such option"
+                if "No such IPOPT option" in last
+                else f"a value of the wrong type for it ({last.split(':')[-1].strip() or 'refused'})"
+            )
+            raise ConfigurationError(
+                f"ipopt option ipopt_options.{key}={value!r:.40}: {why}; see IPOPT's list of "
+                "options (https://coin-or.github.io/Ipopt/OPTIONS.html)"
+            ) from None

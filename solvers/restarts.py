@@ -82,8 +82,13 @@ class RestartSampler(BeliefSampler):
             self.sampler = make_solver(cfg["sample_solver"], trusted=trusted)
         estimate_options = dict(cfg["estimate_options"])
         if cfg["estimate_solver"] == "gradient-ascent":
-            estimate_options = {"step": cfg["step"], "step_rule": "adaptive", "max_iter": cfg["max_iter"],
-                                "tol": cfg["estimate_tol"], **estimate_options}
+            estimate_options = {
+                "step": cfg["step"],
+                "step_rule": "adaptive",
+                "max_iter": cfg["max_iter"],
+                "tol": cfg["estimate_tol"],
+                **estimate_options,
+            }
         self.estimator = make_solver(cfg["estimate_solver"], trusted=trusted, **estimate_options)
 
     def update(self, feedback: FeedbackSet, previous: Belief, rng: np.random.Generator) -> Belief:
@@ -92,8 +97,15 @@ class RestartSampler(BeliefSampler):
             return Belief.uniform(d, m, rng)
         starts = unit_rows(rng.standard_normal((m, d)))
         samples = check_result(self.sampler.fit(feedback, starts), what="belief samples")
-        return estimate_belief(self.estimator, feedback, samples.w, samples.log_likelihood,
-                               self.config["estimate_starts"], {"sample_status": samples.status.value,
-                                                                "sample_iterations": int(samples.iterations.max()),
-                                                                "sample_time": samples.time})
-
+        return estimate_belief(
+            self.estimator,
+            feedback,
+            samples.w,
+            samples.log_likelihood,
+            self.config["estimate_starts"],
+            {
+                "sample_status": samples.status.value,
+                "sample_iterations": int(samples.iterations.max()),
+                "sample_time": samples.time,
+            },
+        )

@@ -33,8 +33,16 @@ def test_beta_update_by_hand():
         model.update("preference", True)
 
 
-@pytest.mark.parametrize("prior, strength, words", [(1.0, 2, "strictly between"), (0.0, 2, "strictly between"),
-                                                     (0.5, 0, "> 0"), (0.5, math.inf, "finite"), ("x", 2, "finite")])
+@pytest.mark.parametrize(
+    "prior, strength, words",
+    [
+        (1.0, 2, "strictly between"),
+        (0.0, 2, "strictly between"),
+        (0.5, 0, "> 0"),
+        (0.5, math.inf, "finite"),
+        ("x", 2, "finite"),
+    ],
+)
 def test_bad_priors_are_refused(prior, strength, words):
     with pytest.raises(ConfigurationError, match=words):
         AnswerModel(["binary"], prior=prior, strength=strength)
@@ -56,14 +64,17 @@ def test_a_skip_changes_no_belief_only_the_answer_model():
     assert agent.learn(selection.query, SKIP, rng) is before
     assert not agent.feedback and agent.skips == [selection.query]
     kind = selection.query.interaction
-    assert agent.answers.parameters(kind) == pytest.approx((1.0, 2.0)) and agent.answer_probability(kind) == pytest.approx(1 / 3)
+    assert agent.answers.parameters(kind) == pytest.approx((1.0, 2.0)) and agent.answer_probability(
+        kind
+    ) == pytest.approx(1 / 3)
 
 
 @pytest.mark.parametrize("name, weighted", [("inquire-answers", False), ("inquire-weighted-answers", True)])
 def test_the_type_is_chosen_by_answer_probability_times_gain(name, weighted):
     domain, agent, rng = _agent(name)
-    plain = make_agent("inquire-weighted" if weighted else "inquire", domain, costs=dict(PAPER_COSTS),
-                       n_trajectories=16, n_weights=10)
+    plain = make_agent(
+        "inquire-weighted" if weighted else "inquire", domain, costs=dict(PAPER_COSTS), n_trajectories=16, n_weights=10
+    )
     plain.reset(np.random.default_rng(1), initial=agent.belief)
     state = domain.random_state(rng)
     samples = domain.sample_trajectories(state, 16, rng)
@@ -79,14 +90,25 @@ def test_the_type_is_chosen_by_answer_probability_times_gain(name, weighted):
 
 
 def _tiny(**kw):
-    base = dict(domain="lds", n_trajectories=20, n_weights=10, n_queries=8, runs=2, n_test_states=1, seed=5,
-                teacher="noisy:correction.skip=1")
+    base = dict(
+        domain="lds",
+        n_trajectories=20,
+        n_weights=10,
+        n_queries=8,
+        runs=2,
+        n_test_states=1,
+        seed=5,
+        teacher="noisy:correction.skip=1",
+    )
     return ExperimentConfig(**{**base, **kw})
 
 
 def test_an_agent_that_learns_skips_stops_asking_the_declined_type():
     records, timings = run_experiment(_tiny(agents=("corrections-only", "inquire", "inquire-answers")))
-    asked = {a: [r["interaction"] for r in records if r["agent"] == a and r["query"] > 0] for a in ("inquire", "inquire-answers")}
+    asked = {
+        a: [r["interaction"] for r in records if r["agent"] == a and r["query"] > 0]
+        for a in ("inquire", "inquire-answers")
+    }
     plain_c, aware_c = asked["inquire"].count("correction"), asked["inquire-answers"].count("correction")
     assert aware_c <= plain_c and aware_c < len(asked["inquire-answers"])
     # inquire-answers shares inquire's streams: the same first question, the same skip draw
@@ -95,9 +117,11 @@ def test_an_agent_that_learns_skips_stops_asking_the_declined_type():
 
 
 def test_answer_model_options_reach_the_agent_and_default_records_stay():
-    config = _tiny(agents=("inquire-answers",), agent_options={"inquire-answers": {"answer_prior": 0.999,
-                                                                                   "answer_strength": 1000}},
-                   teacher="oracle")
+    config = _tiny(
+        agents=("inquire-answers",),
+        agent_options={"inquire-answers": {"answer_prior": 0.999, "answer_strength": 1000}},
+        teacher="oracle",
+    )
     near_one, _ = run_experiment(config)
     plain, _ = run_experiment(_tiny(agents=("inquire",), teacher="oracle"))
     # an oracle never skips: p stays above 0.999, too close to 1 to change the choice of type here
@@ -118,12 +142,17 @@ def test_costs_fitted_from_median_answer_times_by_hand():
 
 
 def test_costs_file_from_a_study_export_is_read_by_costs_at_file(tmp_path):
-    records = [{"query": q, "interaction": t, "answer_seconds": s}
-               for q, (t, s) in enumerate([("", ""), ("binary", 2.0), ("correction", 12.0), ("correction", 18.0),
-                                           ("binary", 4.0), ("binary", "")])]
+    records = [
+        {"query": q, "interaction": t, "answer_seconds": s}
+        for q, (t, s) in enumerate(
+            [("", ""), ("binary", 2.0), ("correction", 12.0), ("correction", 18.0), ("binary", 4.0), ("binary", "")]
+        )
+    ]
     fitted = study_costs(records)
-    assert fitted["median_seconds"] == {"binary": 3.0, "correction": 15.0} and fitted["answers"] == {"binary": 2,
-                                                                                                    "correction": 2}
+    assert fitted["median_seconds"] == {"binary": 3.0, "correction": 15.0} and fitted["answers"] == {
+        "binary": 2,
+        "correction": 2,
+    }
     path = tmp_path / "costs.json"
     path.write_text(json.dumps(fitted))
     costs = parse_costs(f"@{path}")
@@ -132,7 +161,10 @@ def test_costs_file_from_a_study_export_is_read_by_costs_at_file(tmp_path):
     (tmp_path / "plain.json").write_text(json.dumps({"binary": 3}))
     assert parse_costs(f"@{tmp_path / 'plain.json'}")["binary"] == 3.0
     (tmp_path / "bad.json").write_text("[1, 2]")
-    for spec, words in [(f"@{tmp_path / 'bad.json'}", "not a {type: cost}"), (f"@{tmp_path / 'none.json'}", "cannot read")]:
+    for spec, words in [
+        (f"@{tmp_path / 'bad.json'}", "not a {type: cost}"),
+        (f"@{tmp_path / 'none.json'}", "cannot read"),
+    ]:
         with pytest.raises(ConfigurationError, match=words):
             parse_costs(spec)
     assert study_costs([{"query": 1, "interaction": "binary", "answer_seconds": ""}]) is None

@@ -43,12 +43,18 @@ def test_auc_scales_read_the_teacher_from_the_configuration():
 
 def test_the_notes_under_a_campaign_table_explain_blank_means_and_the_cost_budget():
     columns = ("parameter_estimation", "lds_static", "lds_changing", "lander_static", "lander_changing")
-    tables = {c: {"inquire": {"distance": 2.0, "performance": 19.0, "cost": 30.0},
-                  "inquire-weighted": {"distance": 2.5, "performance": 19.0, "cost": 28.0}} for c in columns}
+    tables = {
+        c: {
+            "inquire": {"distance": 2.0, "performance": 19.0, "cost": 30.0},
+            "inquire-weighted": {"distance": 2.5, "performance": 19.0, "cost": 28.0},
+        }
+        for c in columns
+    }
     scales = {c: {a: PAPER for a in t} for c, t in tables.items()}
     md = format_auc_markdown(tables, scales=scales)
-    weighted_distance = [line for line in md.split("**performance AUC**")[0].splitlines()
-                         if line.startswith("| inquire-weighted |")]
+    weighted_distance = [
+        line for line in md.split("**performance AUC**")[0].splitlines() if line.startswith("| inquire-weighted |")
+    ]
     assert weighted_distance[0].rstrip().endswith("|  |")  # the paper has no distance for it: the mean is blank
     assert "mean: over the paper's columns, for each metric and agent the paper reports" in md
     assert "a run that spent less held at its last distance" in md

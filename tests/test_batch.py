@@ -74,8 +74,16 @@ def test_a_batch_of_one_is_the_sequential_selection(method, name):
 
 
 def _tiny(**kw) -> ExperimentConfig:
-    base = dict(domain="lds", n_trajectories=20, n_weights=10, n_queries=6, runs=1, n_test_states=1, seed=2,
-                agents=("inquire", "inquire-weighted"))
+    base = dict(
+        domain="lds",
+        n_trajectories=20,
+        n_weights=10,
+        n_queries=6,
+        runs=1,
+        n_test_states=1,
+        seed=2,
+        agents=("inquire", "inquire-weighted"),
+    )
     return ExperimentConfig(**{**base, **kw})
 
 
@@ -89,8 +97,9 @@ def test_b_equal_one_gives_exactly_the_sequential_records():
 
 @pytest.mark.parametrize("method", ["greedy", "conditional"])
 def test_a_batch_is_learned_at_once_and_recorded_with_its_index(method):
-    records, timings = run_experiment(_tiny(asking={"batch": 4, "batch_method": method}, static_state=True,
-                                            agents=("inquire",)))
+    records, timings = run_experiment(
+        _tiny(asking={"batch": 4, "batch_method": method}, static_state=True, agents=("inquire",))
+    )
     rows = records[1:]
     assert [r["batch"] for r in rows] == [1, 1, 1, 1, 2, 2]  # K = 6: a batch of 4, then of 2
     assert all(1 <= r["batch_set"] <= 6 for r in rows)
@@ -121,8 +130,9 @@ def test_fantasy_keeps_only_the_samples_that_agree_with_a_certain_answer():
         assert rows.shape == omega.shape
         kept = {int(np.flatnonzero(np.all(omega == r, axis=1))[0]) for r in rows}
         assert kept <= {0, 1} or kept <= {2, 3}
-    assert np.array_equal(np.sort(fantasy_samples(omega, [], np.random.default_rng(0)), axis=0),
-                          np.sort(omega, axis=0))  # no answers: every sample once (systematic resampling)
+    assert np.array_equal(
+        np.sort(fantasy_samples(omega, [], np.random.default_rng(0)), axis=0), np.sort(omega, axis=0)
+    )  # no answers: every sample once (systematic resampling)
 
 
 def test_per_query_log_probabilities_in_column_blocks_equal_the_dense_definition(monkeypatch):
@@ -177,14 +187,15 @@ def test_weighted_values_are_the_kernels_values_over_the_resampled_rows(acquisit
 def test_the_shortlist_of_every_query_chooses_the_batch_of_the_pooled_rescoring(seed):
     domain, agent, rng = _agent(name="inquire-weighted", n=10, m=8, seed=seed)
     offered = _offered(domain, 10, 3, rng, static=False)
-    every = select_batch(agent, offered, 4, np.random.default_rng(7), method="conditional", scenarios=3,
-                         shortlist=10 ** 6)
-    pooled = select_batch(agent, offered, 4, np.random.default_rng(7), method="conditional", scenarios=3,
-                          shortlist=None)
+    every = select_batch(
+        agent, offered, 4, np.random.default_rng(7), method="conditional", scenarios=3, shortlist=10**6
+    )
+    pooled = select_batch(
+        agent, offered, 4, np.random.default_rng(7), method="conditional", scenarios=3, shortlist=None
+    )
     assert [(j, _key(s)) for j, s in every] == [(j, _key(s)) for j, s in pooled]
     assert [s.value for _, s in every] == pytest.approx([s.value for _, s in pooled], abs=1e-9)
-    short = select_batch(agent, offered, 4, np.random.default_rng(7), method="conditional", scenarios=3,
-                         shortlist=2)
+    short = select_batch(agent, offered, 4, np.random.default_rng(7), method="conditional", scenarios=3, shortlist=2)
     assert _key(short[0][1]) == _key(every[0][1])  # the first query is the pool's best either way
     with pytest.raises(ConfigurationError, match="shortlist must be"):
         select_batch(agent, offered, 2, rng, method="conditional", shortlist=0)

@@ -42,7 +42,10 @@ def test_metropolis_reports_acceptance_and_carries_its_step_over():
     first = sampler.update(fs, io.Belief.uniform(5, 50, rng), rng)
     second = sampler.update(fs, first, rng)
     assert 0 < first.info["acceptance_rate"] < 1
-    assert second.info["scale"] != sampler.config["initial_scale"] or first.info["scale"] != sampler.config["initial_scale"]
+    assert (
+        second.info["scale"] != sampler.config["initial_scale"]
+        or first.info["scale"] != sampler.config["initial_scale"]
+    )
     with pytest.raises(io.ConfigurationError, match="target_accept"):
         io.make_belief_sampler("metropolis", target_accept=1.5)
     with pytest.raises(io.ConfigurationError, match="unknown option"):

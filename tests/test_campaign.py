@@ -203,8 +203,14 @@ KILL_SIZE = {"runs": 4, "n_trajectories": 60, "n_queries": 4}
 def _start(out: Path, resume: bool) -> subprocess.Popen:
     code = _CHILD.format(tests=str(ROOT / "tests"), out=str(out), resume=resume, kill_size=KILL_SIZE)
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
-    return subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    return subprocess.Popen(
+        [sys.executable, "-c", code],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
 
 
 def _wait_for_units(out: Path, n: int, proc: subprocess.Popen, timeout: float = 240.0) -> None:
@@ -253,8 +259,10 @@ def test_a_killed_worker_stops_the_campaign_and_resume_completes_it(tmp_path):
     _wait_for_units(out, 3, proc)
     # loky's workers are the driver's children running loky's worker entry point: kill one
     workers = [
-        pid for pid in _children(proc.pid)
-        if b"loky" in Path(f"/proc/{pid}/cmdline").read_bytes() and b"resource_tracker" not in Path(f"/proc/{pid}/cmdline").read_bytes()
+        pid
+        for pid in _children(proc.pid)
+        if b"loky" in Path(f"/proc/{pid}/cmdline").read_bytes()
+        and b"resource_tracker" not in Path(f"/proc/{pid}/cmdline").read_bytes()
     ]
     assert workers, "no worker processes found"
     os.kill(workers[0], signal.SIGKILL)
@@ -276,12 +284,21 @@ def test_sigterm_stops_the_campaign_and_its_workers_and_resume_completes_it(tmp_
     status "interrupted", no loky worker left running, and resume gives the uninterrupted records."""
     reference = run_campaign(tiny(**KILL_SIZE), tmp_path / "ref", backend="serial").records
     out = tmp_path / "c"
-    code = _CHILD.replace("\nrun_campaign(", "\nfrom inquire_opt.running.executors import terminate_as_interrupt\n"
-                          "with terminate_as_interrupt():\n    run_campaign(")
+    code = _CHILD.replace(
+        "\nrun_campaign(",
+        "\nfrom inquire_opt.running.executors import terminate_as_interrupt\n"
+        "with terminate_as_interrupt():\n    run_campaign(",
+    )
     assert "terminate_as_interrupt():" in code
     code = code.format(tests=str(ROOT / "tests"), out=str(out), resume=False, kill_size=KILL_SIZE)
-    proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code],
+        cwd=ROOT,
+        env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
     _wait_for_units(out, 3, proc)
     workers = [pid for pid in _children(proc.pid) if b"loky" in Path(f"/proc/{pid}/cmdline").read_bytes()]
     assert workers, "no worker processes found"
@@ -294,8 +311,9 @@ def test_sigterm_stops_the_campaign_and_its_workers_and_resume_completes_it(tmp_
     deadline = time.time() + 30
     while time.time() < deadline and any(Path(f"/proc/{pid}").exists() for pid in workers):
         time.sleep(0.5)
-    alive = [pid for pid in workers if Path(f"/proc/{pid}").exists()
-             and b"loky" in Path(f"/proc/{pid}/cmdline").read_bytes()]
+    alive = [
+        pid for pid in workers if Path(f"/proc/{pid}").exists() and b"loky" in Path(f"/proc/{pid}/cmdline").read_bytes()
+    ]
     assert not alive, f"loky workers still running after SIGTERM: {alive}"
     resumed = run_campaign(tiny(**KILL_SIZE), out, resume=True, backend="local", workers=2)
     assert resumed.records == reference

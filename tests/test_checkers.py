@@ -43,8 +43,9 @@ def test_contract_error_is_an_inquire_error_and_an_assertion():
 # ------------------------------------------------------------------ built-ins pass
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n == "gymnasium" else n
-                                  for n in io.DOMAINS.names()])  # the adapter's own tests check it small
+@pytest.mark.parametrize(
+    "name", [pytest.param(n, marks=pytest.mark.slow) if n == "gymnasium" else n for n in io.DOMAINS.names()]
+)  # the adapter's own tests check it small
 def test_every_registered_domain_passes(name):
     report = check_domain(name, n=8, seed=0, **SMALL.get(name, {}))
     assert isinstance(report, CheckReport) and "sample_trajectories is deterministic under a seed" in report
@@ -114,8 +115,13 @@ def test_a_fifth_type_is_checked_with_the_generic_oracle_or_a_given_answer():
             return x - np.logaddexp.reduce(x, axis=1, keepdims=True)
 
         def make_query(self, index, samples):
-            return io.Query(self, samples.state, samples.take([index, index + 1, index + 2]), samples=samples,
-                            index=index if self.with_index else None)
+            return io.Query(
+                self,
+                samples.state,
+                samples.take([index, index + 1, index + 2]),
+                samples=samples,
+                index=index if self.with_index else None,
+            )
 
         def implication(self, feedback):
             phi = feedback.query.trajectories.phi
@@ -150,8 +156,14 @@ def test_a_researchers_own_plugins_pass(labplugins):
     report = check_interaction("labplugins.triple:ChoiceOfThree", n=9, domain=domain)
     assert "the implication of an answer gives c+ and c- of dimension d" in report  # the oracle learnt it
     check_solver("labplugins.solver:SphereSearch")
-    report = check_teacher("labplugins.teacher:EpsilonTeacher", domain, epsilon=0.0, n_trajectories=20,
-                           easy_pairs=5, interactions=[*domain.interactions, "choice-of-three"])
+    report = check_teacher(
+        "labplugins.teacher:EpsilonTeacher",
+        domain,
+        epsilon=0.0,
+        n_trajectories=20,
+        easy_pairs=5,
+        interactions=[*domain.interactions, "choice-of-three"],
+    )
     assert "answers to choice-of-three queries are accepted by the type" in report
 
 
@@ -210,8 +222,9 @@ def test_interaction_whose_probabilities_do_not_sum_to_one_fails():
 
 
 def test_interaction_whose_fast_gains_disagree_with_enumeration_fails(monkeypatch):
-    monkeypatch.setattr(io.get_interaction("preference"), "gain_kernel",
-                        lambda kind, r, ws: 1.01 * G.preference_gains(r, ws))
+    monkeypatch.setattr(
+        io.get_interaction("preference"), "gain_kernel", lambda kind, r, ws: 1.01 * G.preference_gains(r, ws)
+    )
     with broken("gains match the enumeration of Eq. 9 from the dense probabilities"):
         check_interaction("preference")
 
@@ -221,8 +234,9 @@ class NonUnit(WeightSolver):
 
     def fit(self, feedback, starts, *, tol=None):
         inner = io.make_solver("gradient-ascent").fit(feedback, starts)
-        return SolverResult(2.0 * inner.w, inner.status, inner.log_likelihood, inner.iterations, inner.time,
-                            solver=self.name)
+        return SolverResult(
+            2.0 * inner.w, inner.status, inner.log_likelihood, inner.iterations, inner.time, solver=self.name
+        )
 
 
 def test_solver_returning_non_unit_vectors_fails():
@@ -239,7 +253,9 @@ class Collapsing(BeliefSampler):
 
 
 def test_belief_that_collapses_to_one_point_fails():
-    with pytest.raises(ContractError, match=r"the belief does not collapse \(spread > 0.02\)' broken: spread [-+.e0-9]+ after 4"):
+    with pytest.raises(
+        ContractError, match=r"the belief does not collapse \(spread > 0.02\)' broken: spread [-+.e0-9]+ after 4"
+    ):
         check_belief(Collapsing())
 
 

@@ -66,8 +66,23 @@ def test_existing_nonempty_folder_is_not_overwritten(tmp_path, capsys):
 
 def test_help_explains_every_option():
     text = build_parser()._subparsers._group_actions[0].choices["run"].format_help()
-    for option in ["--domain", "--agent", "--trajectories", "-N", "--weights", "-M", "--queries", "--runs",
-                   "--tasks", "--tests", "--beta", "--costs", "--seed", "--out", "--static-state"]:
+    for option in [
+        "--domain",
+        "--agent",
+        "--trajectories",
+        "-N",
+        "--weights",
+        "-M",
+        "--queries",
+        "--runs",
+        "--tasks",
+        "--tests",
+        "--beta",
+        "--costs",
+        "--seed",
+        "--out",
+        "--static-state",
+    ]:
         assert option in text
     assert "parameter-estimation" in text and "corrections-only" in text
 
@@ -79,8 +94,23 @@ def test_console_script_entry_point_runs():
 
 def test_solver_and_belief_are_chosen_by_name(tmp_path):
     out = tmp_path / "run"
-    assert main(["run", *SMALL, "--agent", "corrections-only", "--solver", "ipopt", "--belief", "metropolis",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "run",
+                *SMALL,
+                "--agent",
+                "corrections-only",
+                "--solver",
+                "ipopt",
+                "--belief",
+                "metropolis",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     config = json.loads((out / "config.json").read_text())
     assert config["solver"] == "ipopt" and config["belief"] == "metropolis"
     with open(out / "records.csv", newline="") as fh:
@@ -110,8 +140,23 @@ def test_run_with_volume_removal_and_random_acquisition(tmp_path):
     gains = {}
     for acq in ("volume-removal", "random"):
         out = tmp_path / acq
-        assert main(["run", *SMALL, "--agent", "preferences-only", "--acquisition", acq, "--performance", "samples",
-                     "--out", str(out)]) == 0
+        assert (
+            main(
+                [
+                    "run",
+                    *SMALL,
+                    "--agent",
+                    "preferences-only",
+                    "--acquisition",
+                    acq,
+                    "--performance",
+                    "samples",
+                    "--out",
+                    str(out),
+                ]
+            )
+            == 0
+        )
         assert json.loads((out / "config.json").read_text())["acquisition"] == acq
         with open(out / "records.csv", newline="") as fh:
             gains[acq] = [float(r["gain"]) for r in csv.DictReader(fh) if r["query"] != "0"]
@@ -132,9 +177,29 @@ def test_reproduce_with_optimal_demonstrations(tmp_path):
     import json
 
     out = tmp_path / "opt"
-    assert main(["reproduce", "--fast", "--optimal-demonstrations", "--conditions", "lds_static", "--agents",
-                 "inquire,demo-only", "--runs", "1", "--workers", "1", "--backend", "serial", "--out", str(out),
-                 "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "reproduce",
+                "--fast",
+                "--optimal-demonstrations",
+                "--conditions",
+                "lds_static",
+                "--agents",
+                "inquire,demo-only",
+                "--runs",
+                "1",
+                "--workers",
+                "1",
+                "--backend",
+                "serial",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     meta = json.loads((out / "campaign.json").read_text())
     assert meta["name"] == "paper-fast-optimal" and meta["base"]["teacher_options"] == {"demonstration": "optimal"}
     assert meta["base"]["agent_options"]["demo-only"] == {"demonstration_contrast": "both"}
@@ -147,8 +212,31 @@ def test_run_reports_the_chosen_estimate(tmp_path):
 
     for estimate in ("mean", "fit"):
         out = tmp_path / estimate
-        assert main(["run", "--domain", "parameter-estimation", "-N", "20", "-M", "8", "--queries", "3", "--runs", "1",
-                     "--tests", "1", "--estimate", estimate, "--out", str(out), "--quiet"]) == 0
+        assert (
+            main(
+                [
+                    "run",
+                    "--domain",
+                    "parameter-estimation",
+                    "-N",
+                    "20",
+                    "-M",
+                    "8",
+                    "--queries",
+                    "3",
+                    "--runs",
+                    "1",
+                    "--tests",
+                    "1",
+                    "--estimate",
+                    estimate,
+                    "--out",
+                    str(out),
+                    "--quiet",
+                ]
+            )
+            == 0
+        )
         with open(out / "records.csv", newline="") as fh:
             rows = list(csv.DictReader(fh))
         assert all(r["distance"] == r[f"distance_{estimate}"] for r in rows)
@@ -157,10 +245,19 @@ def test_run_reports_the_chosen_estimate(tmp_path):
     assert not (tmp_path / "bad").exists()
 
 
-@pytest.mark.parametrize("text, name", [
-    ("lds", "lds"), ("mylab:Reach", "mylab-Reach"), ("pkg.mod:Env v2", "pkg.mod-Env-v2"),
-    ("reproduce-fast", "reproduce-fast"), ("a/b\\c", "a-b-c"), (":lead.", "lead"), ("..", "run"), ("Zürich", "Z-rich"),
-])
+@pytest.mark.parametrize(
+    "text, name",
+    [
+        ("lds", "lds"),
+        ("mylab:Reach", "mylab-Reach"),
+        ("pkg.mod:Env v2", "pkg.mod-Env-v2"),
+        ("reproduce-fast", "reproduce-fast"),
+        ("a/b\\c", "a-b-c"),
+        (":lead.", "lead"),
+        ("..", "run"),
+        ("Zürich", "Z-rich"),
+    ],
+)
 def test_portable_name_keeps_letters_digits_dash_underscore_dot(text, name):
     from inquire_opt.running.run_folder import portable_name
 
@@ -177,8 +274,24 @@ def test_default_run_folder_name_is_portable_and_a_folder_named_with_a_colon_sti
 
     monkeypatch.chdir(tmp_path)
     ref = "inquire_opt.domains.lds:LinearDynamicalSystem"
-    argv = ["run", "--domain", ref, "--agent", "inquire", "-N", "8", "-M", "4", "--queries", "2", "--runs", "2",
-            "--tests", "2", "--quiet"]
+    argv = [
+        "run",
+        "--domain",
+        ref,
+        "--agent",
+        "inquire",
+        "-N",
+        "8",
+        "-M",
+        "4",
+        "--queries",
+        "2",
+        "--runs",
+        "2",
+        "--tests",
+        "2",
+        "--quiet",
+    ]
     real, count = commands.run_unit, [0]
 
     def interrupted_after_one(*args, **kwargs):

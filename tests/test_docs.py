@@ -33,8 +33,9 @@ def test_the_guides_code_runs(tmp_path):
     pytest.importorskip("pandas")
     code = "\n".join(code_blocks(GUIDE.read_text()))
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=str(tmp_path), env=env,
-                          timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=str(tmp_path), env=env, timeout=300
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     out = proc.stdout
     assert "records of K = 4" in out and "select_seconds" in out and "interaction" in out

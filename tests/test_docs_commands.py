@@ -33,8 +33,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-PAGES = sorted([p for d in ("tutorials", "howto", "reference", "explanation") for p in (DOCS / d).glob("*.rst")]
-               + [DOCS / "gymnasium.rst", DOCS / "interactions.rst"])
+PAGES = sorted(
+    [p for d in ("tutorials", "howto", "reference", "explanation") for p in (DOCS / d).glob("*.rst")]
+    + [DOCS / "gymnasium.rst", DOCS / "interactions.rst"]
+)
 MODES = ("run", "slow", "file", "skip")
 
 _BLOCK = re.compile(
@@ -82,8 +84,16 @@ def rst_blocks(path: Path) -> list[Block]:
         if mode == "skip:":
             mode, arg = "skip", marker.split(":", 1)[1]
         line = text.count("\n", 0, m.start("language")) + 1
-        blocks.append(Block(path.relative_to(ROOT).as_posix(), line, m.group("language"),
-                            textwrap.dedent(m.group("body")).rstrip() + "\n", mode, arg.strip()))
+        blocks.append(
+            Block(
+                path.relative_to(ROOT).as_posix(),
+                line,
+                m.group("language"),
+                textwrap.dedent(m.group("body")).rstrip() + "\n",
+                mode,
+                arg.strip(),
+            )
+        )
     return blocks
 
 
@@ -142,7 +152,7 @@ def test_every_inquire_opt_command_in_the_docs_parses():
 
     seen = 0
     for b in ALL + readme_blocks():
-        for command in (b.commands() if b.language == "console" else []):
+        for command in b.commands() if b.language == "console" else []:
             for argv in _argv(command):
                 if argv[0] != "inquire-opt":
                     continue
@@ -243,7 +253,8 @@ def test_the_plugins_pyproject_snippet_declares_working_entry_points(tmp_path):
     dist.mkdir()
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: mylab\nVersion: 0.1.0\n")
     (dist / "entry_points.txt").write_text(
-        "".join(f"[{g}]\n" + "".join(f"{k} = {v}\n" for k, v in eps.items()) + "\n" for g, eps in groups.items()))
+        "".join(f"[{g}]\n" + "".join(f"{k} = {v}\n" for k, v in eps.items()) + "\n" for g, eps in groups.items())
+    )
     (command,) = next(b for b in blocks if b.language == "console").commands()
     _run_block(Block(page.name, 0, "console", f"$ {command} --quiet --out runs/ep\n", "run"), tmp_path)
     records = (tmp_path / "runs" / "ep" / "records.csv").read_text()

@@ -301,7 +301,8 @@ def test_lds_control_matters():
     zero, optimum = _dominations(make_domain("lds", n_starts=2))
     assert zero == 0 and optimum <= 3
     zero_old, optimum_old = _dominations(
-        make_domain("lds", n_starts=2, dynamics="stable", control_gain=1.0, x0_high=15.0), pairs=4)
+        make_domain("lds", n_starts=2, dynamics="stable", control_gain=1.0, x0_high=15.0), pairs=4
+    )
     assert optimum_old == 4
 
 

@@ -30,9 +30,22 @@ def records(conditions, agents=AGENTS, runs=3, k=5) -> list[dict]:
                     t = "" if q == 0 else TYPES[int(rng.integers(1 if cond == "parameter_estimation" else 0, 4))]
                     cumulative += COST.get(t, 0.0)
                     d = float(0.5 * 0.8**q + 0.05 * rng.random())
-                    out.append({"condition": cond, "agent": agent, "task": 0, "run": run, "query": q,
-                                "interaction": t, "cost": COST.get(t, 0.0), "cumulative_cost": cumulative,
-                                "distance": d, "performance": 1 - d, "distance_mean": d, "distance_fit": d * 1.1})
+                    out.append(
+                        {
+                            "condition": cond,
+                            "agent": agent,
+                            "task": 0,
+                            "run": run,
+                            "query": q,
+                            "interaction": t,
+                            "cost": COST.get(t, 0.0),
+                            "cumulative_cost": cumulative,
+                            "distance": d,
+                            "performance": 1 - d,
+                            "distance_mean": d,
+                            "distance_fit": d * 1.1,
+                        }
+                    )
     return out
 
 
@@ -75,8 +88,14 @@ def test_no_text_is_clipped(n_panels, drawn, tmp_path):
     conds = CONDITIONS[:n_panels]
     paths = write_figures(records(conds), tmp_path, formats=("png",))
     assert len(drawn) == 6  # distance, performance, cost, two heatmaps, estimates
-    assert {p.name for p in paths} == {"distance.png", "performance.png", "cost.png", "estimates.png",
-                                       "interaction_types_inquire.png", "interaction_types_inquire-weighted.png"}
+    assert {p.name for p in paths} == {
+        "distance.png",
+        "performance.png",
+        "cost.png",
+        "estimates.png",
+        "interaction_types_inquire.png",
+        "interaction_types_inquire-weighted.png",
+    }
     for fig in drawn:
         assert texts_outside(fig) == [], fig._suptitle.get_text()
 
@@ -113,9 +132,18 @@ def test_the_band_is_the_sample_standard_deviation():
 def test_panels_show_readable_names_and_heatmap_rows_agree(drawn, tmp_path):
     write_figures(records(CONDITIONS), tmp_path, formats=("png",))
     titles = [ax.get_title() for ax in drawn[0].axes if ax.get_visible() and ax.get_title()]
-    assert titles == [CONDITION_LABELS[c] for c in ["parameter_estimation", "lds_changing", "lds_static",
-                                                   "lander_changing", "lander_static", "pizza_changing",
-                                                   "pizza_static"]]
+    assert titles == [
+        CONDITION_LABELS[c]
+        for c in [
+            "parameter_estimation",
+            "lds_changing",
+            "lds_static",
+            "lander_changing",
+            "lander_static",
+            "pizza_changing",
+            "pizza_static",
+        ]
+    ]
     assert not any("_" in t for t in titles)
     heat = drawn[3]
     rows = [tuple(t.get_text() for t in ax.get_yticklabels()) for ax in heat.axes if ax.get_images()]
@@ -128,8 +156,9 @@ def test_panels_show_readable_names_and_heatmap_rows_agree(drawn, tmp_path):
 
 def test_pdf_and_svg_beside_png_and_subsets_in_order(drawn, tmp_path):
     recs = records(CONDITIONS[:3])
-    paths = write_figures(recs, tmp_path, conditions=["lds_static", "parameter_estimation"],
-                          agents=["preferences-only", "inquire"])
+    paths = write_figures(
+        recs, tmp_path, conditions=["lds_static", "parameter_estimation"], agents=["preferences-only", "inquire"]
+    )
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == sorted(p.name for p in paths)
     for stem in ("distance", "performance", "cost", "interaction_types_inquire", "estimates"):

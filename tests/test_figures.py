@@ -101,7 +101,9 @@ def check_png(path):
 def test_estimate_figure_draws_both_estimates(tmp_path):
     """Records that carry the distance of both estimates get estimates.png: the fit's
     dashed line beside the mean's solid one, per agent and condition."""
-    records = [{**r, "distance_mean": r["distance"], "distance_fit": 0.5 * float(r["distance"])} for r in make_records()]
+    records = [
+        {**r, "distance_mean": r["distance"], "distance_fit": 0.5 * float(r["distance"])} for r in make_records()
+    ]
     paths = write_figures(records, tmp_path / "figs")
     assert paths[-3].name == "estimates.png"
     check_png(paths[-3])
@@ -159,7 +161,15 @@ def test_cost_curve_hand_computed():
     # run 1: binary, correction, correction, binary -> cumulative 0, 5, 20, 35, 40
     d, e = DISTANCES
     expected = np.empty(51)
-    for lo, hi, i, j in [(0, 5, 0, 0), (5, 10, 1, 1), (10, 20, 2, 1), (20, 25, 2, 2), (25, 35, 3, 2), (35, 40, 4, 3), (40, 51, 4, 4)]:
+    for lo, hi, i, j in [
+        (0, 5, 0, 0),
+        (5, 10, 1, 1),
+        (10, 20, 2, 1),
+        (20, 25, 2, 2),
+        (25, 35, 3, 2),
+        (35, 40, 4, 3),
+        (40, 51, 4, 4),
+    ]:
         expected[lo:hi] = (d[i] + e[j]) / 2
     np.testing.assert_allclose(cost_curve(records, 50), expected, rtol=0, atol=1e-12)
     np.testing.assert_allclose(cost_curve(as_csv(records), 50), expected, rtol=0, atol=1e-12)
@@ -202,7 +212,9 @@ def test_missing_key_raises(tmp_path):
     with pytest.raises(ConfigurationError, match="record 3 lacks key.*cumulative_cost"):
         write_figures(records, tmp_path)
     with pytest.raises(ConfigurationError, match="lacks key.*distance"):
-        plot_metric_curves([{k: v for k, v in r.items() if k != "distance"} for r in records], "distance", tmp_path / "x.png")
+        plot_metric_curves(
+            [{k: v for k, v in r.items() if k != "distance"} for r in records], "distance", tmp_path / "x.png"
+        )
     assert not list(tmp_path.iterdir())
 
 
@@ -214,7 +226,15 @@ def test_unknown_condition_or_agent_raises(tmp_path):
 
 
 def test_condition_order_and_fixed_colours():
-    shuffled = ["pizza_static", "lds_static", "lander_changing", "parameter_estimation", "pizza_changing", "lds_changing", "lander_static"]
+    shuffled = [
+        "pizza_static",
+        "lds_static",
+        "lander_changing",
+        "parameter_estimation",
+        "pizza_changing",
+        "lds_changing",
+        "lander_static",
+    ]
     assert order_conditions(shuffled) == [
         "parameter_estimation",
         "lds_changing",
@@ -224,7 +244,15 @@ def test_condition_order_and_fixed_colours():
         "pizza_changing",
         "pizza_static",
     ]
-    known = ["inquire", "inquire-weighted", "dempref", "demo-only", "preferences-only", "corrections-only", "binary-only"]
+    known = [
+        "inquire",
+        "inquire-weighted",
+        "dempref",
+        "demo-only",
+        "preferences-only",
+        "corrections-only",
+        "binary-only",
+    ]
     assert len({agent_color(a) for a in known}) == len(known)
     assert agent_color("my-agent") == agent_color("my-agent")
     assert agent_color("my-agent").startswith("#")
@@ -233,7 +261,15 @@ def test_condition_order_and_fixed_colours():
 def test_tables_order_conditions_as_the_paper_columns():
     from inquire_opt.paper import PAPER_COLUMNS
 
-    shuffled = ["pizza_changing", "lander_changing", "lds_static", "pizza_static", "parameter_estimation", "lander_static", "lds_changing"]
+    shuffled = [
+        "pizza_changing",
+        "lander_changing",
+        "lds_static",
+        "pizza_static",
+        "parameter_estimation",
+        "lander_static",
+        "lds_changing",
+    ]
     assert order_conditions(shuffled, static_first=True) == list(PAPER_COLUMNS) + ["pizza_static", "pizza_changing"]
 
 
@@ -243,7 +279,7 @@ def test_campaign_and_figure_curves_agree():
     records = make_records()
     tables = auc_by_condition(as_csv(records))
     assert list(tables) == ["parameter_estimation", "lds_changing"]
-    for (condition, agent) in SEQUENCES:
+    for condition, agent in SEQUENCES:
         row = tables[condition][agent]
         assert row["cost"] == pytest.approx(cost_curve(only(records, condition, agent)).sum(), abs=1e-12)
         mean, _ = metric_curves(records, "distance")[(condition, agent)]

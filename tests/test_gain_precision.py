@@ -33,7 +33,9 @@ def _screen_and_bound(kind: str, r: np.ndarray, ws) -> tuple[np.ndarray, float]:
         bound = S.correction_bound(n, m, f32.spread, h=h, kt=kt) + S.correction_bound(n, m, f32.spread, float64=True)
         assert bound <= S.correction_bound(n, m, f32.spread) + S.correction_bound(n, m, f32.spread, float64=True)
         return screen, bound
-    return preference_screen(f32, ws), S.preference_bound(m, f32.spread) + S.preference_bound(m, f32.spread, float64=True)
+    return preference_screen(f32, ws), S.preference_bound(m, f32.spread) + S.preference_bound(
+        m, f32.spread, float64=True
+    )
 
 
 def _rewards(rng, n, m, d=4, beta=20.0, scale=1.0, duplicates=0, jitter=0.0):
@@ -99,8 +101,15 @@ def test_decision_equals_float64_over_many_seeds_shapes_and_blocks(kind):
     rng = np.random.default_rng(42)
     for _ in range(60):
         n, m = int(rng.integers(2, 70)), int(rng.integers(1, 50))
-        r = _rewards(rng, n, m, d=int(rng.integers(1, 9)), beta=float(rng.uniform(0.1, 40)),
-                     duplicates=int(rng.integers(0, n // 2 + 1)), jitter=float(rng.choice([0, 1e-12, 1e-7])))
+        r = _rewards(
+            rng,
+            n,
+            m,
+            d=int(rng.integers(1, 9)),
+            beta=float(rng.uniform(0.1, 40)),
+            duplicates=int(rng.integers(0, n // 2 + 1)),
+            jitter=float(rng.choice([0, 1e-12, 1e-7])),
+        )
         if np.ptp(r, axis=0).max() <= S.FLOAT32_RANGE:
             _check_decision(kind, r, block_bytes=int(rng.choice([8, 4 * n * m * 3, 2**22])))
 
@@ -117,8 +126,9 @@ def test_rescoring_any_rows_reproduces_the_whole_float64_pass_bit_for_bit(block_
     pairs_whole = F.preference_gains_factored(u, log_u, ws)
     pairs = np.sort(np.random.default_rng(2).choice(len(pairs_whole), 40, replace=False))
     np.testing.assert_array_equal(F.preference_gains_factored(u, log_u, ws, pairs=pairs), pairs_whole[pairs])
-    np.testing.assert_array_equal(F.preference_gains_factored(u, log_u, ws, pairs=np.arange(len(pairs_whole))),
-                                  pairs_whole)
+    np.testing.assert_array_equal(
+        F.preference_gains_factored(u, log_u, ws, pairs=np.arange(len(pairs_whole))), pairs_whole
+    )
     log_p = binary_log_probabilities(r)
     np.testing.assert_array_equal(G._dense_gains(log_p[rows]), G._dense_gains(log_p)[rows])
 
@@ -221,9 +231,14 @@ TINY = dict(n_trajectories=40, n_weights=12, n_queries=4, runs=2, n_test_states=
 def _records(domain, static, precision, **sizes):
     _CountingWorkspace.log = []
     ws = _CountingWorkspace(precision=precision)
-    config = io.ExperimentConfig(domain=domain, static_state=static, agents=AGENTS,
-                                 domain_options=FAST_OPTIONS.get(domain, {}),
-                                 agent_options={a: {"workspace": ws} for a in AGENTS}, **{**TINY, **sizes})
+    config = io.ExperimentConfig(
+        domain=domain,
+        static_state=static,
+        agents=AGENTS,
+        domain_options=FAST_OPTIONS.get(domain, {}),
+        agent_options={a: {"workspace": ws} for a in AGENTS},
+        **{**TINY, **sizes},
+    )
     return io.run_experiment(config)[0], list(_CountingWorkspace.log)
 
 

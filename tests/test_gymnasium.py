@@ -100,8 +100,14 @@ def toy_features(observations, actions):
     """Near the origin, slow, little force, and ends right of the start."""
     x, v = observations[1:, 0], observations[1:, 1]
     a = np.asarray(actions, dtype=float).reshape(len(actions), -1)
-    return np.array([np.mean(np.exp(-np.abs(x))), np.mean(np.exp(-np.abs(v))), np.mean(np.exp(-np.abs(a))),
-                     np.tanh(observations[-1, 0] - observations[0, 0])])
+    return np.array(
+        [
+            np.mean(np.exp(-np.abs(x))),
+            np.mean(np.exp(-np.abs(v))),
+            np.mean(np.exp(-np.abs(a))),
+            np.tanh(observations[-1, 0] - observations[0, 0]),
+        ]
+    )
 
 
 toy_features.feature_names = ["near 0", "slow", "little force", "moves right"]
@@ -225,8 +231,10 @@ def test_cem_beats_the_best_of_many_random_rollouts(cls):
         t_cem = time.perf_counter() - t0
         worst = d.least_optimal_trajectory(state, w)
         spent = d.stats["rollouts"] - before
-        print(f"{cls.__name__}: CEM {best.reward(w):.5f} in {t_cem:.2f} s vs best of 2000 random {r.max():.5f} "
-              f"in {t_random:.2f} s; both optimisers {spent} rollouts")
+        print(
+            f"{cls.__name__}: CEM {best.reward(w):.5f} in {t_cem:.2f} s vs best of 2000 random {r.max():.5f} "
+            f"in {t_random:.2f} s; both optimisers {spent} rollouts"
+        )
         assert best.reward(w) >= r.max() - 1e-12
         assert worst.reward(w) <= r.min() + 1e-12
         assert spent < 2000
@@ -255,18 +263,50 @@ def test_make_domain_by_name_and_the_module_env_id_form():
 
 
 def test_a_horizon_beyond_the_time_limit_is_kept():
-    d = make_domain("gymnasium", env=f"{HERE}:InquireToyDiscrete-v0", features=f"{HERE}:toy_features", horizon=90,
-                    segments=3, **SMALL)  # registered with max_episode_steps=60
+    d = make_domain(
+        "gymnasium",
+        env=f"{HERE}:InquireToyDiscrete-v0",
+        features=f"{HERE}:toy_features",
+        horizon=90,
+        segments=3,
+        **SMALL,
+    )  # registered with max_episode_steps=60
     _, obs, act = d.rollout(0, np.ones((3, 1)))  # no push: the point never leaves the track
     assert len(act) == 90 and len(obs) == 91
 
 
 def test_the_cli_runs_a_gymnasium_domain(tmp_path, capsys):
     out = tmp_path / "run"
-    code = main(["run", "--domain", "gymnasium", "--domain-option", f"env={HERE}:InquireToyDiscrete-v0",
-                 "--domain-option", f"features={HERE}:toy_features", "--domain-option", "pool_size=10",
-                 "-N", "10", "-M", "6", "--queries", "2", "--runs", "1", "--tests", "2",
-                 "--agent", "inquire", "--agent", "corrections-only", "--out", str(out), "--quiet"])
+    code = main(
+        [
+            "run",
+            "--domain",
+            "gymnasium",
+            "--domain-option",
+            f"env={HERE}:InquireToyDiscrete-v0",
+            "--domain-option",
+            f"features={HERE}:toy_features",
+            "--domain-option",
+            "pool_size=10",
+            "-N",
+            "10",
+            "-M",
+            "6",
+            "--queries",
+            "2",
+            "--runs",
+            "1",
+            "--tests",
+            "2",
+            "--agent",
+            "inquire",
+            "--agent",
+            "corrections-only",
+            "--out",
+            str(out),
+            "--quiet",
+        ]
+    )
     assert code == 0
     config = json.loads((out / "config.json").read_text())
     assert config["domain"] == "gymnasium" and config["domain_options"]["env"] == f"{HERE}:InquireToyDiscrete-v0"
@@ -283,8 +323,9 @@ def test_two_workers_give_the_serial_records(tmp_path):
         conditions=(Condition("gymnasium"), Condition("gymnasium", True)),
         agents=("inquire", "demo-only", "binary-only"),
         base={"n_trajectories": 12, "n_weights": 6, "n_queries": 3, "runs": 2, "n_test_states": 2},
-        domain_options={"gymnasium": {"env": f"{HERE}:InquireToyBox-v0", "features": f"{HERE}:toy_features",
-                                      "segments": 4, **SMALL}},
+        domain_options={
+            "gymnasium": {"env": f"{HERE}:InquireToyBox-v0", "features": f"{HERE}:toy_features", "segments": 4, **SMALL}
+        },
     )
     serial = run_campaign(config, tmp_path / "serial", backend="serial")
     parallel = run_campaign(config, tmp_path / "parallel", backend="local", workers=2)

@@ -48,14 +48,24 @@ def test_the_editors_build_trajectories_and_refuse_bad_controls():
     box, disc = make_view(_domain(ToyBox)), make_view(_domain(ToyDiscrete))
     spec = box.editor_spec(0)
     assert {k: spec[k] for k in ("kind", "segments", "channels", "low", "high", "knots")} == {
-        "kind": "curve", "segments": 6, "channels": ["action 1"], "low": -1.0, "high": 1.0, "knots": 6}
+        "kind": "curve",
+        "segments": 6,
+        "channels": ["action 1"],
+        "low": -1.0,
+        "high": 1.0,
+        "knots": 6,
+    }
     assert disc.editor_spec(0)["kind"] == "sliders"
     assert disc.editor_spec(0)["high"] == 2.0 and disc.editor_spec(0)["step"] == 1
     u = np.linspace(-1, 1, 6)[:, None]
     made = box.make(4, u.tolist())
     np.testing.assert_array_equal(made.phi, box.domain.trajectories(4, u[None]).phi[0])
-    for bad, view, match in (([[0.0]] * 5, box, "shape"), ([[2.0]] * 6, box, r"\[-1, 1\]"),
-                             ([["a"]] * 6, box, "numbers"), ([[0.5]] * 6, disc, "integers")):
+    for bad, view, match in (
+        ([[0.0]] * 5, box, "shape"),
+        ([[2.0]] * 6, box, r"\[-1, 1\]"),
+        ([["a"]] * 6, box, "numbers"),
+        ([[0.5]] * 6, disc, "integers"),
+    ):
         with pytest.raises(AnswerError, match=match) as err:
             view.make(4, bad)
         assert err.value.status == 422
@@ -70,9 +80,20 @@ def test_a_study_session_asks_every_type_of_question(tmp_path, env):
 
     from inquire_opt.teach.app import create_app
 
-    config = study_config("gymnasium", agents=SINGLE, n_trajectories=10, n_weights=6, n_queries=1, n_test_states=1,
-                          domain_options={"env": f"{HERE}:{env}", "features": f"{HERE}:toy_features",
-                                          "pool_size": 10, "cem_iterations": 1})
+    config = study_config(
+        "gymnasium",
+        agents=SINGLE,
+        n_trajectories=10,
+        n_weights=6,
+        n_queries=1,
+        n_test_states=1,
+        domain_options={
+            "env": f"{HERE}:{env}",
+            "features": f"{HERE}:toy_features",
+            "pool_size": 10,
+            "cem_iterations": 1,
+        },
+    )
     store = Store(tmp_path / "s.sqlite")
     store.create_study("gym", config)
     tokens = [store.create_session("gym").token for _ in SINGLE]
@@ -96,8 +117,9 @@ def test_a_study_session_asks_every_type_of_question(tmp_path, env):
                 preview = client.post(f"/s/{token}/preview", json={"query": 1, "controls": good})
                 assert preview.status_code == 200 and "lasts" in preview.json()["summary"]
                 refused = client.post(f"/s/{token}/answer", json={"query": 1, "controls": bad})
-                assert refused.status_code == 422 and ("[-1, 1]" in refused.json()["error"]
-                                                       or "integers" in refused.json()["error"])
+                assert refused.status_code == 422 and (
+                    "[-1, 1]" in refused.json()["error"] or "integers" in refused.json()["error"]
+                )
                 body = {"query": 1, "controls": good}
             else:
                 body = {"query": 1, "choice": 1} if kind == "preference" else {"query": 1, "good": True}
@@ -119,13 +141,41 @@ def test_pendulum_pages_in_chromium(tmp_path):
 
     shots = Path(os.environ.get("INQUIRE_SCREENSHOTS") or tmp_path / "screenshots")
     shots.mkdir(parents=True, exist_ok=True)
-    options = ["--domain-option", "env=Pendulum-v1", "--domain-option", "features=examples.pendulum:features",
-               "--domain-option", "horizon=100", "--domain-option", "segments=5", "--domain-option", "pool_size=10",
-               "--domain-option", "cem_iterations=1"]
+    options = [
+        "--domain-option",
+        "env=Pendulum-v1",
+        "--domain-option",
+        "features=examples.pendulum:features",
+        "--domain-option",
+        "horizon=100",
+        "--domain-option",
+        "segments=5",
+        "--domain-option",
+        "pool_size=10",
+        "--domain-option",
+        "cem_iterations=1",
+    ]
     agents = [a for name in SINGLE for a in ("--agent", name)]
     os.environ.setdefault("PYTHONPATH", str(ROOT))  # the server imports examples.pendulum from the repository
-    server = Server(tmp_path / "t.sqlite", "--study", "gym-pendulum", "--domain", "gymnasium", *options,
-                    "-N", "12", "-M", "8", "--tests", "1", "--queries", "1", *agents, "--sessions", "4")
+    server = Server(
+        tmp_path / "t.sqlite",
+        "--study",
+        "gym-pendulum",
+        "--domain",
+        "gymnasium",
+        *options,
+        "-N",
+        "12",
+        "-M",
+        "8",
+        "--tests",
+        "1",
+        "--queries",
+        "1",
+        *agents,
+        "--sessions",
+        "4",
+    )
     try:
         with sync_api.sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
@@ -136,8 +186,10 @@ def test_pendulum_pages_in_chromium(tmp_path):
                 _, kind, _ = _wait_query(page, 1)
                 seen.append(kind)
                 assert page.locator("#belief > svg.bars rect.bar").count() == 4  # the learned weights
-                page.wait_for_function("[...document.querySelectorAll('img.frames')].every(i => i.complete && "
-                                       "i.naturalWidth > 0)", timeout=60_000)
+                page.wait_for_function(
+                    "[...document.querySelectorAll('img.frames')].every(i => i.complete && i.naturalWidth > 0)",
+                    timeout=60_000,
+                )
                 _answer(page, "gymnasium", kind, shots)
                 assert _wait_query(page) is None
             browser.close()

@@ -67,8 +67,9 @@ def best_of_three():
 
 
 def _tiny(**kw) -> ExperimentConfig:
-    base = dict(domain="lds", n_trajectories=24, n_weights=10, n_queries=4, runs=2, n_test_states=1, seed=3,
-                agents=("inquire",))
+    base = dict(
+        domain="lds", n_trajectories=24, n_weights=10, n_queries=4, runs=2, n_test_states=1, seed=3, agents=("inquire",)
+    )
     return ExperimentConfig(**{**base, **kw})
 
 
@@ -77,8 +78,13 @@ def test_a_type_with_only_the_interface_runs_under_the_oracle_and_the_noisy_teac
     domain = io.make_domain("lds")
     assert best_of_three.name in domain.interactions  # INQUIRE offers it (a plugin is offered by default)
     for teacher in ("oracle", "noisy:beta=3", "noisy:model=error,epsilon=0.5"):
-        records, _ = run_experiment(_tiny(teacher=teacher, interactions=("preference", BestOfThree.name),
-                                          agents=("inquire", "best-of-three-test-only")))
+        records, _ = run_experiment(
+            _tiny(
+                teacher=teacher,
+                interactions=("preference", BestOfThree.name),
+                agents=("inquire", "best-of-three-test-only"),
+            )
+        )
         asked = [r for r in records if r["query"] > 0 and r["interaction"] == BestOfThree.name]
         assert asked and all(r["answer"] in (0, 1, 2) for r in asked)
         assert all(r["cost"] == io.core.interactions.base.GENERIC_COST for r in asked)  # its default cost
@@ -108,9 +114,13 @@ def test_the_generic_oracle_and_noise_follow_the_types_own_model(best_of_three):
 
 def test_the_checker_exercises_every_hook_of_a_type_with_none(best_of_three):
     report = check_interaction(best_of_three)
-    for rule in ("noisy_answer answers what the implication accepts (Boltzmann)", "the noisy teacher skips with skip=1",
-                 "a person's choices: labels, text answers and answer_of_choice agree",
-                 "the widget reference names a study-app widget", "default_cost is a number > 1"):
+    for rule in (
+        "noisy_answer answers what the implication accepts (Boltzmann)",
+        "the noisy teacher skips with skip=1",
+        "a person's choices: labels, text answers and answer_of_choice agree",
+        "the widget reference names a study-app widget",
+        "default_cost is a number > 1",
+    ):
         assert rule in report
     assert not report.skipped
 
@@ -139,9 +149,14 @@ def _name_constants():
     for folder in ("inquire_opt", "domains", "solvers"):
         for path in sorted((ROOT / folder).rglob("*.py")):
             tree = ast.parse(path.read_text())
-            docs = {id(n.body[0].value) for n in ast.walk(tree)
-                    if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and n.body
-                    and isinstance(n.body[0], ast.Expr) and isinstance(n.body[0].value, ast.Constant)}
+            docs = {
+                id(n.body[0].value)
+                for n in ast.walk(tree)
+                if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+                and n.body
+                and isinstance(n.body[0], ast.Expr)
+                and isinstance(n.body[0].value, ast.Constant)
+            }
             for node in ast.walk(tree):
                 if isinstance(node, ast.Constant) and node.value in NAMES and id(node) not in docs:
                     hits.append((path.relative_to(ROOT).as_posix(), node.lineno, node.value))
@@ -197,8 +212,9 @@ def test_a_weak_preference_answer_enters_the_likelihood_as_davidsons_probability
     model = kind.query_log_probabilities(q, r)  # (3, M)
     for choice in (0, 1, 2):
         fb = kind.make_feedback(q, choice, lambda: None)
-        np.testing.assert_allclose(FeedbackSet.from_feedback([fb], 20.0).log_likelihood(omega), model[choice],
-                                   rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(
+            FeedbackSet.from_feedback([fb], 20.0).log_likelihood(omega), model[choice], rtol=1e-10, atol=1e-12
+        )
 
 
 def test_the_generic_oracle_says_about_equal_exactly_below_its_threshold():
@@ -214,8 +230,9 @@ def test_the_generic_oracle_says_about_equal_exactly_below_its_threshold():
 def test_weak_preferences_are_offered_when_named_and_learn():
     """Beyond the paper, so INQUIRE asks them only when named; named, its curve falls."""
     assert "weak-preference" not in io.make_domain("lds").interactions
-    records, _ = run_experiment(_tiny(domain="pizza", n_queries=8, runs=4, agents=("weak-preferences-only",),
-                                      n_trajectories=40))
+    records, _ = run_experiment(
+        _tiny(domain="pizza", n_queries=8, runs=4, agents=("weak-preferences-only",), n_trajectories=40)
+    )
     first = np.mean([r["distance"] for r in records if r["query"] == 0])
     last = np.mean([r["distance"] for r in records if r["query"] == 8])
     assert last < 0.8 * first
@@ -308,7 +325,11 @@ def test_a_ranking_is_k_minus_1_likelihood_terms_equal_to_plackett_luce():
         got = FeedbackSet.from_feedback(made, 20.0).log_likelihood(omega)
         want = kind.query_log_probabilities(q, r)[kind.choice_of_answer(q, order)]
         np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
-    assert kind.parse_text("C > A > B", q) == (2, 0, 1) and kind.parse_answer({"order": [1, 2, 0]}, q, None) == (1, 2, 0)
+    assert kind.parse_text("C > A > B", q) == (2, 0, 1) and kind.parse_answer({"order": [1, 2, 0]}, q, None) == (
+        1,
+        2,
+        0,
+    )
     with pytest.raises(ValueError):
         kind.parse_answer({"order": [1, 1, 0]}, q, None)
     teacher = io.OracleTeacher(domain, domain.random_weights(rng), n_trajectories=10)
@@ -317,8 +338,9 @@ def test_a_ranking_is_k_minus_1_likelihood_terms_equal_to_plackett_luce():
 
 
 def test_rankings_learn_and_record_their_order():
-    records, _ = run_experiment(_tiny(domain="pizza", n_queries=6, runs=3, agents=("rankings-only",),
-                                      n_trajectories=30))
+    records, _ = run_experiment(
+        _tiny(domain="pizza", n_queries=6, runs=3, agents=("rankings-only",), n_trajectories=30)
+    )
     first = np.mean([r["distance"] for r in records if r["query"] == 0])
     last = np.mean([r["distance"] for r in records if r["query"] == 6])
     assert last < 0.8 * first
@@ -333,9 +355,17 @@ def test_the_docs_example_of_a_new_type_runs_as_written(tmp_path):
     import textwrap
 
     text = (ROOT / "docs" / "interactions.rst").read_text()
-    (block,) = [textwrap.dedent(m.group(1)) for m in
-                re.finditer(r"^\.\. code-block:: python\n\n((?:(?:    .*)?\n)+)", text, flags=re.M)]
-    done = subprocess.run([sys.executable, "-c", block], capture_output=True, text=True, cwd=str(tmp_path),
-                          env={**os.environ, "OPENBLAS_NUM_THREADS": "1"}, timeout=300)
+    (block,) = [
+        textwrap.dedent(m.group(1))
+        for m in re.finditer(r"^\.\. code-block:: python\n\n((?:(?:    .*)?\n)+)", text, flags=re.M)
+    ]
+    done = subprocess.run(
+        [sys.executable, "-c", block],
+        capture_output=True,
+        text=True,
+        cwd=str(tmp_path),
+        env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     assert "rule(s) passed" in done.stdout and "best-of-three" in done.stdout.splitlines()[-1]

@@ -100,7 +100,11 @@ def test_the_domain_gives_the_same_features_and_optimum_with_either_simulator(re
     w = rng.normal(size=4)
     w /= np.linalg.norm(w)
     ta, tb = fast.optimal_trajectory(99, w), slow.optimal_trajectory(99, w)
-    assert np.array_equal(ta.controls, tb.controls) and np.array_equal(ta.phi, tb.phi) and np.array_equal(ta.states, tb.states)
+    assert (
+        np.array_equal(ta.controls, tb.controls)
+        and np.array_equal(ta.phi, tb.phi)
+        and np.array_equal(ta.states, tb.states)
+    )
 
 
 def test_a_different_state_or_control_changes_the_observations(reference):
@@ -129,9 +133,18 @@ def test_a_lander_unit_has_the_same_records_with_either_simulator():
     small = {"pool_size": 12, "cem_iterations": 1, "cem_population": 4}
     records = []
     for simulator in ("fast", "gymnasium"):
-        config = io.ExperimentConfig(domain="lander", n_trajectories=15, n_weights=8, n_queries=3, runs=1,
-                                     n_test_states=2, performance="samples", seed=2, agents=("corrections-only",),
-                                     domain_options={**small, "simulator": simulator}).resolve()
+        config = io.ExperimentConfig(
+            domain="lander",
+            n_trajectories=15,
+            n_weights=8,
+            n_queries=3,
+            runs=1,
+            n_test_states=2,
+            performance="samples",
+            seed=2,
+            agents=("corrections-only",),
+            domain_options={**small, "simulator": simulator},
+        ).resolve()
         records.append(run_unit(config, Unit("corrections-only", 0, 0))[0])
     assert records[0] == records[1]
 

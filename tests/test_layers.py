@@ -29,30 +29,61 @@ ROOT = Path(__file__).resolve().parents[1]
 #: registry strings ("module:attr"), which are not imports.
 LAYERS: list[tuple[str, int, tuple[str, ...], tuple[str, ...]]] = [
     # name         level  modules                                   may import
-    ("errors",      0, ("inquire_opt.errors",),                     ()),
-    ("leaves",      1, ("inquire_opt.registry", "inquire_opt._arrays", "inquire_opt._io",
-                        "inquire_opt._validate", "inquire_opt.paper"),
-                                                                    ("errors",)),  # not each other
-    ("core",        2, ("inquire_opt.core.*",),                     ("errors", "leaves", "core")),
-    ("acquisition", 3, ("inquire_opt.acquisition.*",),              ("errors", "leaves", "core", "acquisition")),
-    ("learning",    4, ("inquire_opt.learning.*",),                 ("errors", "leaves", "core", "acquisition", "learning")),
-    ("teachers",    4, ("inquire_opt.teachers.*",),                 ("errors", "leaves", "core", "acquisition", "teachers")),
+    ("errors", 0, ("inquire_opt.errors",), ()),
+    (
+        "leaves",
+        1,
+        (
+            "inquire_opt.registry",
+            "inquire_opt._arrays",
+            "inquire_opt._io",
+            "inquire_opt._validate",
+            "inquire_opt.paper",
+        ),
+        ("errors",),
+    ),  # not each other
+    ("core", 2, ("inquire_opt.core.*",), ("errors", "leaves", "core")),
+    ("acquisition", 3, ("inquire_opt.acquisition.*",), ("errors", "leaves", "core", "acquisition")),
+    ("learning", 4, ("inquire_opt.learning.*",), ("errors", "leaves", "core", "acquisition", "learning")),
+    ("teachers", 4, ("inquire_opt.teachers.*",), ("errors", "leaves", "core", "acquisition", "teachers")),
     # plugins: domains and weight solvers / belief samplers
-    ("solvers",     5, ("inquire_opt.solvers.*",),                  ("errors", "leaves", "core", "solvers",
-                                                                     "inquire_opt.learning.solvers",
-                                                                     "inquire_opt.learning.beliefs")),
-    ("domains",     5, ("inquire_opt.domains.*",),                  ("errors", "leaves", "core", "domains",
-                                                                     "inquire_opt.solvers.trajectory")),
-    ("running",     6, ("inquire_opt.running.*",),                  ("errors", "leaves", "core", "acquisition",
-                                                                     "learning", "teachers", "running")),
-    ("reporting",   7, ("inquire_opt.reporting.*",),                ("errors", "leaves", "core", "acquisition",
-                                                                     "learning", "teachers", "running", "reporting")),
-    ("testing",     7, ("inquire_opt.testing.*",),                  ("errors", "leaves", "core", "acquisition",
-                                                                     "learning", "teachers", "running", "testing")),
-    ("teach",       8, ("inquire_opt.teach.*",),                  ("errors", "leaves", "core", "acquisition", "learning",
-                                                                     "teachers", "running", "reporting", "domains",
-                                                                     "teach")),
-    ("top",         8, ("inquire_opt", "inquire_opt.cli", "inquire_opt.cli.*"), ("*",)),
+    (
+        "solvers",
+        5,
+        ("inquire_opt.solvers.*",),
+        ("errors", "leaves", "core", "solvers", "inquire_opt.learning.solvers", "inquire_opt.learning.beliefs"),
+    ),
+    (
+        "domains",
+        5,
+        ("inquire_opt.domains.*",),
+        ("errors", "leaves", "core", "domains", "inquire_opt.solvers.trajectory"),
+    ),
+    (
+        "running",
+        6,
+        ("inquire_opt.running.*",),
+        ("errors", "leaves", "core", "acquisition", "learning", "teachers", "running"),
+    ),
+    (
+        "reporting",
+        7,
+        ("inquire_opt.reporting.*",),
+        ("errors", "leaves", "core", "acquisition", "learning", "teachers", "running", "reporting"),
+    ),
+    (
+        "testing",
+        7,
+        ("inquire_opt.testing.*",),
+        ("errors", "leaves", "core", "acquisition", "learning", "teachers", "running", "testing"),
+    ),
+    (
+        "teach",
+        8,
+        ("inquire_opt.teach.*",),
+        ("errors", "leaves", "core", "acquisition", "learning", "teachers", "running", "reporting", "domains", "teach"),
+    ),
+    ("top", 8, ("inquire_opt", "inquire_opt.cli", "inquire_opt.cli.*"), ("*",)),
 ]
 
 MAX_LINES = 400
@@ -241,9 +272,7 @@ def import_cycles(modules: list[Module]) -> list[list[str]]:
 
 
 def long_modules(modules: list[Module], limit: int = MAX_LINES) -> list[str]:
-    return sorted(
-        f"{m.path or m.name}: {n} lines" for m in modules if (n := len(m.source.splitlines())) > limit
-    )
+    return sorted(f"{m.path or m.name}: {n} lines" for m in modules if (n := len(m.source.splitlines())) > limit)
 
 
 def repository_modules(root: Path = ROOT) -> list[Module]:
@@ -343,8 +372,7 @@ def _synthetic() -> list[Module]:
         Module("inquire_opt.domains", "", True),
         Module(
             "inquire_opt.domains.lds",
-            "from inquire_opt.solvers.trajectory import x\nfrom inquire_opt.solvers import ipopt\n"
-            + "\n" * 400,
+            "from inquire_opt.solvers.trajectory import x\nfrom inquire_opt.solvers import ipopt\n" + "\n" * 400,
         ),
         Module("inquire_opt.solvers", "", True),
         Module("inquire_opt.solvers.trajectory", "from inquire_opt.core.types import T\n"),

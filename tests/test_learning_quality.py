@@ -26,10 +26,14 @@ SIZES = {"lds": dict(n_trajectories=200, n_weights=40)}
 
 def _distances(domain: str, oracle: str, acquisition: str, agent: str = "inquire", **overrides) -> tuple[float, float]:
     """Mean distance to w* before any query and after the last, over the runs."""
-    config = io.ExperimentConfig(domain=domain, agents=(agent,), acquisition=acquisition,
-                                 domain_options=FAST_OPTIONS.get(domain, {}),
-                                 teacher_options={"demonstration": oracle},
-                                 **{**SMALL, **SIZES.get(domain, {}), **overrides})
+    config = io.ExperimentConfig(
+        domain=domain,
+        agents=(agent,),
+        acquisition=acquisition,
+        domain_options=FAST_OPTIONS.get(domain, {}),
+        teacher_options={"demonstration": oracle},
+        **{**SMALL, **SIZES.get(domain, {}), **overrides},
+    )
     records, _ = io.run_experiment(config)
     k = config.n_queries
     start = np.mean([r["distance"] for r in records if r["query"] == 0])
@@ -41,9 +45,15 @@ def _distances(domain: str, oracle: str, acquisition: str, agent: str = "inquire
 # parameter estimation 0.143 / 0.242 (0.476); lds (N = 200, M = 40) 0.150 / 0.229 (0.396),
 # optimal oracle 0.120;
 # pizza 0.098 / 0.351 (0.717), optimal 0.101; lander 0.070 / 0.173 (0.467), optimal 0.096
-CASES = [("parameter-estimation", "samples"), ("lds", "samples"), ("lds", "optimal"), ("pizza", "samples"),
-         ("pizza", "optimal"), ("lander", "samples"),
-         pytest.param("lander", "optimal", marks=pytest.mark.slow)]  # ~16 s; lander-samples stays in the default run
+CASES = [
+    ("parameter-estimation", "samples"),
+    ("lds", "samples"),
+    ("lds", "optimal"),
+    ("pizza", "samples"),
+    ("pizza", "optimal"),
+    ("lander", "samples"),
+    pytest.param("lander", "optimal", marks=pytest.mark.slow),
+]  # ~16 s; lander-samples stays in the default run
 
 
 @pytest.mark.parametrize("domain,oracle", CASES)
@@ -55,9 +65,14 @@ def test_inquire_learns_faster_than_random_queries(domain, oracle):
 
 
 def _spread_after_one_demonstration(domain: str, oracle: str, **agent_options) -> tuple[float, float]:
-    config = io.ExperimentConfig(domain=domain, agents=("demo-only",), domain_options=FAST_OPTIONS.get(domain, {}),
-                                 teacher_options={"demonstration": oracle},
-                                 agent_options={"demo-only": agent_options}, **{**SMALL, "n_queries": 1})
+    config = io.ExperimentConfig(
+        domain=domain,
+        agents=("demo-only",),
+        domain_options=FAST_OPTIONS.get(domain, {}),
+        teacher_options={"demonstration": oracle},
+        agent_options={"demo-only": agent_options},
+        **{**SMALL, "n_queries": 1},
+    )
     records, _ = io.run_experiment(config)
     before = np.mean([r["spread"] for r in records if r["query"] == 0])
     after = np.mean([r["spread"] for r in records if r["query"] == 1])
@@ -87,10 +102,17 @@ def test_no_second_demonstration_from_a_state_when_demonstrations_are_optima():
     """With demonstrations modelled as optima, the same state gives the same answer again:
     INQUIRE asks at most one demonstration per state in the static condition (the paper's
     learner, c- = T with a fresh T' per answer, may ask again)."""
+
     def asked(**options):
-        config = io.ExperimentConfig(domain="lds", agents=("inquire",), static_state=True,
-                                     domain_options=FAST_OPTIONS["lds"], teacher_options={"demonstration": "optimal"},
-                                     agent_options={"inquire": options}, **{**SMALL, "n_queries": 8, "runs": 2})
+        config = io.ExperimentConfig(
+            domain="lds",
+            agents=("inquire",),
+            static_state=True,
+            domain_options=FAST_OPTIONS["lds"],
+            teacher_options={"demonstration": "optimal"},
+            agent_options={"inquire": options},
+            **{**SMALL, "n_queries": 8, "runs": 2},
+        )
         records, _ = io.run_experiment(config)
         return [sum(r["interaction"] == "demonstration" for r in records if r["run"] == run) for run in range(2)]
 
@@ -109,10 +131,15 @@ def test_binary_answers_read_by_the_gains_model_teach_more_than_table_1s_sets():
     Measured (seed 5, N = 60, M = 20, K = 10, 4 runs): distance AUC 3.16 against 3.80,
     last distance 0.262 against 0.363.  At the paper's scale (10 runs, lds changing, on the
     strongly coupled system of earlier versions): 4.95 against 6.39 (the paper: 4.91)."""
+
     def auc(update: str) -> float:
-        config = io.ExperimentConfig(domain="lds", agents=("binary-only",), domain_options=FAST_OPTIONS["lds"],
-                                     agent_options={"binary-only": {"binary_update": update}},
-                                     **{**SMALL, "n_queries": 10, "runs": 4})
+        config = io.ExperimentConfig(
+            domain="lds",
+            agents=("binary-only",),
+            domain_options=FAST_OPTIONS["lds"],
+            agent_options={"binary-only": {"binary_update": update}},
+            **{**SMALL, "n_queries": 10, "runs": 4},
+        )
         records, _ = io.run_experiment(config)
         return float(sum(np.mean([r["distance"] for r in records if r["query"] == k]) for k in range(11)))
 
@@ -129,10 +156,15 @@ def test_binary_answers_judged_against_the_rest_of_the_query_set_still_teach(dom
     parameter estimation 4.31 / 3.95, 0.288 / 0.487; lds 3.23 / 3.11, 0.271 / 0.488;
     pizza 3.63 / 3.75, 0.144 / 0.542.  At the paper's scale (10 runs) binary-only's
     five-column mean went from 5.58 (fresh) to 5.42 (T \\ q)."""
+
     def curve(contrast: str) -> tuple[float, float, float]:
-        config = io.ExperimentConfig(domain=domain, agents=("binary-only",), domain_options=FAST_OPTIONS.get(domain, {}),
-                                     agent_options={"binary-only": {"binary_contrast": contrast}},
-                                     **{**SMALL, "n_queries": 10, "runs": 8})
+        config = io.ExperimentConfig(
+            domain=domain,
+            agents=("binary-only",),
+            domain_options=FAST_OPTIONS.get(domain, {}),
+            agent_options={"binary-only": {"binary_contrast": contrast}},
+            **{**SMALL, "n_queries": 10, "runs": 8},
+        )
         records, _ = io.run_experiment(config)
         mean = [np.mean([r["distance"] for r in records if r["query"] == k]) for k in range(11)]
         return float(sum(mean)), float(mean[0]), float(mean[-1])
@@ -150,10 +182,16 @@ def test_in_the_static_state_the_papers_oracle_repeats_its_demonstration():
     demo-only 0.216 after one demonstration, 0.244 after eight, AUC 2.25; INQUIRE 1.74;
     preferences-only 2.34; with ``resample="query"`` demo-only gets 8 different
     demonstrations and reaches 0.157 (AUC 1.81)."""
+
     def run(agent: str, **teacher):
-        config = io.ExperimentConfig(domain="lds", agents=(agent,), static_state=True,
-                                     domain_options=FAST_OPTIONS["lds"], teacher_options=teacher,
-                                     **{**SMALL, **SIZES["lds"], "n_queries": 8})
+        config = io.ExperimentConfig(
+            domain="lds",
+            agents=(agent,),
+            static_state=True,
+            domain_options=FAST_OPTIONS["lds"],
+            teacher_options=teacher,
+            **{**SMALL, **SIZES["lds"], "n_queries": 8},
+        )
         records, _ = io.run_experiment(config)
         curve = [np.mean([r["distance"] for r in records if r["query"] == k]) for k in range(9)]
         demos = {str(r["answer_phi"]) for r in records if r["run"] == 0 and r["interaction"] == "demonstration"}

@@ -100,7 +100,9 @@ def _index_in(fixed):
 def test_boltzmann_demonstration_frequencies_are_the_softmax_over_the_oracles_set(setting):
     domain, w, fixed = setting
     teacher = _teacher(setting, **{"demonstration.beta": 3.0})
-    query = get_interaction("demonstration").make_query(0, domain.sample_trajectories(None, 5, np.random.default_rng(1)))
+    query = get_interaction("demonstration").make_query(
+        0, domain.sample_trajectories(None, 5, np.random.default_rng(1))
+    )
     counts = _counts(teacher, query, list(range(len(fixed))), _index_in(fixed))
     p = _softmax(3.0 * fixed.phi @ w)
     assert _chi_square_ok(counts, p)
@@ -203,15 +205,26 @@ def test_a_teacher_with_beta_to_infinity_answers_as_the_oracle():
 
 def _tiny(domain="lds", **kw):
     options = {"pizza": {}, "lds": {"n_starts": 1}}.get(domain, {})
-    return ExperimentConfig(domain=domain, n_trajectories=30, n_weights=12, n_queries=4, runs=2, n_test_states=2,
-                            domain_options=options, **kw)
+    return ExperimentConfig(
+        domain=domain,
+        n_trajectories=30,
+        n_weights=12,
+        n_queries=4,
+        runs=2,
+        n_test_states=2,
+        domain_options=options,
+        **kw,
+    )
 
 
-@pytest.mark.parametrize("teacher", [
-    {"teacher": "noisy"},
-    {"teacher": "noisy", "teacher_options": {"beta": "inf", "binary.model": "error", "binary.epsilon": 0}},
-    {"teacher": "noisy:model=error,epsilon=0"},
-])
+@pytest.mark.parametrize(
+    "teacher",
+    [
+        {"teacher": "noisy"},
+        {"teacher": "noisy", "teacher_options": {"beta": "inf", "binary.model": "error", "binary.epsilon": 0}},
+        {"teacher": "noisy:model=error,epsilon=0"},
+    ],
+)
 def test_noise_free_options_reproduce_the_oracle_records_exactly(teacher):
     base, _ = run_experiment(_tiny())
     noisy, timings = run_experiment(_tiny(**teacher))
@@ -237,19 +250,22 @@ def test_noisy_records_are_seeded_and_differ_from_the_oracles():
 
 
 # ------------------------------------------------------------------ bad options
-@pytest.mark.parametrize("options, message", [
-    ({"beta": -1}, "beta must lie in"),
-    ({"binary.beta": float("nan")}, "binary.beta"),
-    ({"epsilon": 1.5}, "epsilon must lie in"),
-    ({"preference.epsilon": -0.1}, "preference.epsilon"),
-    ({"demo.beta": 2}, "unknown interaction type 'demo'"),
-    ({"beta": {"binry": 2}}, "Did you mean 'binary'"),
-    ({"binary.gamma": 2}, "unknown noisy teacher option"),
-    ({"binary.model": "gaussian"}, "model of binary"),
-    ({"binary.model": "boltzmann", "binary.epsilon": 0.2}, "does not apply"),
-    ({"beta": 2, "epsilon": 0.1}, "say which model"),
-    ({"beta": "high"}, "must be a number"),
-])
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"beta": -1}, "beta must lie in"),
+        ({"binary.beta": float("nan")}, "binary.beta"),
+        ({"epsilon": 1.5}, "epsilon must lie in"),
+        ({"preference.epsilon": -0.1}, "preference.epsilon"),
+        ({"demo.beta": 2}, "unknown interaction type 'demo'"),
+        ({"beta": {"binry": 2}}, "Did you mean 'binary'"),
+        ({"binary.gamma": 2}, "unknown noisy teacher option"),
+        ({"binary.model": "gaussian"}, "model of binary"),
+        ({"binary.model": "boltzmann", "binary.epsilon": 0.2}, "does not apply"),
+        ({"beta": 2, "epsilon": 0.1}, "say which model"),
+        ({"beta": "high"}, "must be a number"),
+    ],
+)
 def test_bad_noise_options_are_configuration_errors(options, message):
     with pytest.raises(ConfigurationError, match=message):
         noise_settings(options)
@@ -260,14 +276,52 @@ def test_bad_noise_options_are_configuration_errors(options, message):
 def test_bad_teacher_options_on_the_cli_write_nothing(tmp_path, capsys):
     for i, teacher in enumerate(["noisy:beta=-2", "noisy:binary.epsilon=2", "noisy:bnary.beta=1"]):
         out = tmp_path / f"run{i}"
-        code = main(["run", "--domain", "parameter-estimation", "-N", "20", "-M", "5", "--queries", "2", "--runs", "1",
-                     "--teacher", teacher, "--out", str(out), "--quiet"])
+        code = main(
+            [
+                "run",
+                "--domain",
+                "parameter-estimation",
+                "-N",
+                "20",
+                "-M",
+                "5",
+                "--queries",
+                "2",
+                "--runs",
+                "1",
+                "--teacher",
+                teacher,
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
         assert code != 0
         assert not out.exists()
         assert "noisy teacher" in capsys.readouterr().err
     out = tmp_path / "opt"
-    code = main(["run", "--domain", "parameter-estimation", "-N", "20", "-M", "5", "--queries", "2", "--runs", "1",
-                 "--teacher", "noisy", "--teacher-option", "epsilon=-1", "--out", str(out), "--quiet"])
+    code = main(
+        [
+            "run",
+            "--domain",
+            "parameter-estimation",
+            "-N",
+            "20",
+            "-M",
+            "5",
+            "--queries",
+            "2",
+            "--runs",
+            "1",
+            "--teacher",
+            "noisy",
+            "--teacher-option",
+            "epsilon=-1",
+            "--out",
+            str(out),
+            "--quiet",
+        ]
+    )
     assert code != 0 and not out.exists()
 
 
@@ -276,7 +330,9 @@ def test_inline_teacher_options_parse_like_teacher_options():
 
     assert split_teacher("noisy:beta=2,binary.epsilon=0.3") == ("noisy", {"beta": 2, "binary.epsilon": 0.3})
     assert split_teacher('noisy:beta={"binary": 1, "preference": 5}') == (
-        "noisy", {"beta": {"binary": 1, "preference": 5}})
+        "noisy",
+        {"beta": {"binary": 1, "preference": 5}},
+    )
     assert split_teacher("mylab.teachers:Person") == ("mylab.teachers:Person", {})
     assert split_teacher("oracle") == ("oracle", {})
 
@@ -295,8 +351,9 @@ def test_type_betas_scale_the_gain_and_the_likelihood_exactly():
     f = binary.make_feedback(binary.make_query(3, samples), True, lambda: domain.sample_trajectories(None, 10, rng))
     packed = betas.pack([f], FeedbackSet.from_sets([], 20.0))
     w = omega
-    np.testing.assert_allclose(packed.log_likelihood(w), FeedbackSet.from_feedback([f], 5.0).log_likelihood(w),
-                               rtol=1e-10)
+    np.testing.assert_allclose(
+        packed.log_likelihood(w), FeedbackSet.from_feedback([f], 5.0).log_likelihood(w), rtol=1e-10
+    )
     for bad in ({"binary": -1.0}, {"demonstration": 2.0}, "guess"):
         with pytest.raises(ConfigurationError):
             TypeBetas(20.0, bad, ("preference", "binary"))
@@ -314,8 +371,13 @@ def test_estimated_beta_drops_for_the_type_whose_answers_conflict():
         r = pq.trajectories.phi @ w
         feedback.append(Feedback(query=pq, answer=int(np.argmax(r))))  # consistent with w*
         bq = binary.make_query(k, samples)
-        feedback.append(binary.make_feedback(bq, bool(rng.random() < 0.5),  # coin flips
-                                             lambda: domain.sample_trajectories(None, 20, rng)))
+        feedback.append(
+            binary.make_feedback(
+                bq,
+                bool(rng.random() < 0.5),  # coin flips
+                lambda: domain.sample_trajectories(None, 20, rng),
+            )
+        )
     betas = TypeBetas(20.0, "estimate", ("preference", "binary"))
     betas.reset(np.random.default_rng(1), domain.dim)
     packed = FeedbackSet.from_sets([], 20.0)
@@ -333,12 +395,25 @@ def test_robustness_study_runs_resumes_and_reports(tmp_path):
     from inquire_opt.reporting.robustness import write_robustness_report
     from inquire_opt.running.robustness import robustness_study, run_robustness
 
-    study = robustness_study(fast=True, levels=["perfect", "binary-strong"], conditions=["parameter_estimation"],
-                             agents=["inquire", "inquire-betas", "binary-only"])
+    study = robustness_study(
+        fast=True,
+        levels=["perfect", "binary-strong"],
+        conditions=["parameter_estimation"],
+        agents=["inquire", "inquire-betas", "binary-only"],
+    )
     out = tmp_path / "study"
     report = run_robustness(study, out, report=write_robustness_report)
-    for name in ("auc.csv", "auc.md", "paired.csv", "type_mix.csv", "figures/auc_vs_noise.png", "figures/type_mix.png",
-                 "perfect/campaign.json", "binary-strong/campaign.json", "study.json"):
+    for name in (
+        "auc.csv",
+        "auc.md",
+        "paired.csv",
+        "type_mix.csv",
+        "figures/auc_vs_noise.png",
+        "figures/type_mix.png",
+        "perfect/campaign.json",
+        "binary-strong/campaign.json",
+        "study.json",
+    ):
         assert (out / name).is_file(), name
     assert len(report["rows"]) == 2 * 3  # levels x agents
     assert "Best agent per noise level" in report["markdown"]
@@ -349,9 +424,17 @@ def test_robustness_study_runs_resumes_and_reports(tmp_path):
     with pytest.raises(ConfigurationError, match="holds files"):
         run_robustness(study, out)
     # the noise-free level is the oracle's
-    oracle = {n: c for n, c in robustness_study(fast=True, levels=["perfect"], conditions=["parameter_estimation"],
-                                                 agents=["inquire", "inquire-betas", "binary-only"],
-                                                 teacher="oracle", teacher_options={}).items()}
+    oracle = {
+        n: c
+        for n, c in robustness_study(
+            fast=True,
+            levels=["perfect"],
+            conditions=["parameter_estimation"],
+            agents=["inquire", "inquire-betas", "binary-only"],
+            teacher="oracle",
+            teacher_options={},
+        ).items()
+    }
     plain = run_robustness(oracle, tmp_path / "oracle")
     assert plain["records"]["perfect"] == report["records"]["perfect"]
     with pytest.raises(ConfigurationError, match="unknown noise levels"):
@@ -362,17 +445,27 @@ def test_the_paired_comparison_pairs_runs_and_averages_conditions():
     from inquire_opt.reporting.robustness import _paired_markdown, paired_difference
 
     def rows(agent, condition, run, distances):
-        return [{"agent": agent, "condition": condition, "task": 0, "run": run, "query": k, "distance": d}
-                for k, d in enumerate(distances)]
+        return [
+            {"agent": agent, "condition": condition, "task": 0, "run": run, "query": k, "distance": d}
+            for k, d in enumerate(distances)
+        ]
 
     # run 0: per-type ahead by 0.3 on pe, behind by 0.1 on lds -> +(-0.3 + 0.1) / 2 = -0.1
     # run 1: equal on both; run 2 has no reference row on lds: its pe difference alone, +0.4
-    recs = (rows("inquire", "pe", 0, [1.0, 0.5]) + rows("inquire-betas", "pe", 0, [1.0, 0.2])
-            + rows("inquire", "lds", 0, [1.0, 0.3]) + rows("inquire-betas", "lds", 0, [1.0, 0.4])
-            + rows("inquire", "pe", 1, [1.0, 0.5]) + rows("inquire-betas", "pe", 1, [1.0, 0.5])
-            + rows("inquire", "lds", 1, [0.7]) + rows("inquire-betas", "lds", 1, [0.7])
-            + rows("inquire", "pe", 2, [1.0]) + rows("inquire-betas", "pe", 2, [1.4])
-            + rows("inquire-betas", "lds", 2, [9.0]) + rows("binary-only", "pe", 0, [5.0]))
+    recs = (
+        rows("inquire", "pe", 0, [1.0, 0.5])
+        + rows("inquire-betas", "pe", 0, [1.0, 0.2])
+        + rows("inquire", "lds", 0, [1.0, 0.3])
+        + rows("inquire-betas", "lds", 0, [1.0, 0.4])
+        + rows("inquire", "pe", 1, [1.0, 0.5])
+        + rows("inquire-betas", "pe", 1, [1.0, 0.5])
+        + rows("inquire", "lds", 1, [0.7])
+        + rows("inquire-betas", "lds", 1, [0.7])
+        + rows("inquire", "pe", 2, [1.0])
+        + rows("inquire-betas", "pe", 2, [1.4])
+        + rows("inquire-betas", "lds", 2, [9.0])
+        + rows("binary-only", "pe", 0, [5.0])
+    )
     (row,) = paired_difference({"mild": recs})
     d = np.array([-0.1, 0.0, 0.4])
     assert row["level"] == "mild" and row["runs"] == 3
@@ -385,8 +478,19 @@ def test_the_paired_comparison_pairs_runs_and_averages_conditions():
 @pytest.mark.slow
 def test_robustness_command(tmp_path, capsys):
     out = tmp_path / "study"
-    argv = ["robustness", "--fast", "--levels", "perfect,strong", "--conditions", "lds_changing",
-            "--agents", "inquire,inquire-betas", "--out", str(out), "--quiet"]
+    argv = [
+        "robustness",
+        "--fast",
+        "--levels",
+        "perfect,strong",
+        "--conditions",
+        "lds_changing",
+        "--agents",
+        "inquire,inquire-betas",
+        "--out",
+        str(out),
+        "--quiet",
+    ]
     assert main(argv) == 0
     printed = capsys.readouterr().out
     assert "Best agent per noise level" in printed and "wall time" in printed

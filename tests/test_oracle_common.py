@@ -62,8 +62,10 @@ def test_every_agents_oracle_sees_the_same_set_at_a_query(lds):
 def test_purposes_and_rounds_draw_different_sets(lds):
     common = CommonSamples(3, (6, 1, 2))
     state = lds.random_state(np.random.default_rng(0))
-    sets = [common.draw(lds, state, 30, 1, p, r).controls for p, r in
-            (("demonstration", 0), ("binary", 0), ("correction", 0), ("correction", 1))]
+    sets = [
+        common.draw(lds, state, 30, 1, p, r).controls
+        for p, r in (("demonstration", 0), ("binary", 0), ("correction", 0), ("correction", 1))
+    ]
     for i in range(len(sets)):
         for j in range(i):
             assert not np.array_equal(sets[i], sets[j])
@@ -89,8 +91,9 @@ def test_the_cache_shares_draws_and_never_changes_them(lds):
 
 
 def test_records_are_the_same_with_or_without_the_shared_sets():
-    config = io.ExperimentConfig(domain="lds", static_state=True, seed=4,
-                                 agents=("demo-only", "dempref", "corrections-only"), **SMALL).resolve()
+    config = io.ExperimentConfig(
+        domain="lds", static_state=True, seed=4, agents=("demo-only", "dempref", "corrections-only"), **SMALL
+    ).resolve()
     domain = Counting(config.make_domain())
     cache: dict = {}
     shared = [run_unit(config, Unit(a, 0, 0), domain=domain, oracle_samples=cache)[0] for a in config.agents]
@@ -135,8 +138,10 @@ def test_by_default_a_state_asked_again_gets_the_same_set(lds, common):
     assert not np.array_equal(demo[0], demo[2])
     threshold = [o.own_samples(_query(lds, "binary", s, g), "binary", rng).phi for s in (a, b, a)]
     assert np.array_equal(threshold[0], threshold[2]) and not np.array_equal(threshold[0], threshold[1])
-    assert not np.array_equal(o.own_samples(_query(lds, "binary", a, g), "correction", rng, attempt=1).phi,
-                              o.own_samples(_query(lds, "binary", a, g), "correction", rng, attempt=0).phi)
+    assert not np.array_equal(
+        o.own_samples(_query(lds, "binary", a, g), "correction", rng, attempt=1).phi,
+        o.own_samples(_query(lds, "binary", a, g), "correction", rng, attempt=0).phi,
+    )
     # another oracle with the same stream (or the same run's sets) starts from the same set
     again = oracle().answer(_query(lds, "demonstration", a, g), np.random.default_rng(5)).controls
     assert np.array_equal(again, demo[0])

@@ -175,8 +175,9 @@ def _fresh_venv(env_dir: Path) -> Path:
 
 def test_the_fresh_venv_sees_the_test_environment_and_not_the_checkout(tmp_path):
     python = _fresh_venv(tmp_path / "venv")
-    done = _run([str(python), "-c", "import matplotlib, numpy, sys; print(numpy.__file__); print(sys.prefix)"],
-                cwd=tmp_path)
+    done = _run(
+        [str(python), "-c", "import matplotlib, numpy, sys; print(numpy.__file__); print(sys.prefix)"], cwd=tmp_path
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     numpy_file, prefix = done.stdout.strip().splitlines()[-2:]
     import numpy
@@ -185,7 +186,8 @@ def test_the_fresh_venv_sees_the_test_environment_and_not_the_checkout(tmp_path)
     assert Path(prefix).resolve() == (tmp_path / "venv").resolve()
     done = _run([str(python), "-c", "import inquire_opt"], cwd=tmp_path)
     assert done.returncode != 0 and "No module named 'inquire_opt'" in done.stderr, (
-        "the checkout's editable install leaked into the fresh venv")
+        "the checkout's editable install leaked into the fresh venv"
+    )
 
 
 def test_wheel_installs_and_runs_in_a_fresh_venv(wheel, tmp_path):
@@ -215,8 +217,28 @@ def test_wheel_installs_and_runs_in_a_fresh_venv(wheel, tmp_path):
     assert json.loads(deps.stdout.strip().splitlines()[-1]) == {"unmet": []}
     # the wheel's console script, as a user runs it
     script = env_dir / ("Scripts/inquire-opt.exe" if os.name == "nt" else "bin/inquire-opt")
-    done = _run([str(script), "run", "--agent", "inquire", "-N", "8", "-M", "4", "--queries", "1", "--runs", "1",
-                 "--tests", "2", "--quiet", "--out", "cli-run"], cwd=work)
+    done = _run(
+        [
+            str(script),
+            "run",
+            "--agent",
+            "inquire",
+            "-N",
+            "8",
+            "-M",
+            "4",
+            "--queries",
+            "1",
+            "--runs",
+            "1",
+            "--tests",
+            "2",
+            "--quiet",
+            "--out",
+            "cli-run",
+        ],
+        cwd=work,
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     assert (work / "cli-run" / "records.csv").read_text().count("\n") == 1 + 2
 
@@ -267,9 +289,17 @@ def _check_report(report: dict, env_dir: Path) -> None:
 
 
 #: what pip prints when it cannot reach a package index (no network, a proxy, no DNS)
-_UNREACHABLE = ("Failed to establish a new connection", "Temporary failure in name resolution",
-                "Could not fetch URL", "NewConnectionError", "ConnectTimeoutError", "Network is unreachable",
-                "ProxyError", "connection broken", "Read timed out")
+_UNREACHABLE = (
+    "Failed to establish a new connection",
+    "Temporary failure in name resolution",
+    "Could not fetch URL",
+    "NewConnectionError",
+    "ConnectTimeoutError",
+    "Network is unreachable",
+    "ProxyError",
+    "connection broken",
+    "Read timed out",
+)
 
 
 @pytest.mark.slow
@@ -284,8 +314,9 @@ def test_wheel_and_its_declared_dependencies_install_into_an_isolated_venv(wheel
         pytest.skip(f"venv is unavailable here: {exc}")
     python = env_dir / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
     # the running environment's pip installs into the venv (--python), which has no pip of its own
-    done = _run([sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--prefer-binary",
-                 str(wheel)])
+    done = _run(
+        [sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--prefer-binary", str(wheel)]
+    )
     if done.returncode != 0:
         log = done.stdout + done.stderr
         if "No module named pip" in log or "no such option: --python" in log:
@@ -300,7 +331,8 @@ def test_wheel_and_its_declared_dependencies_install_into_an_isolated_venv(wheel
     assert done.returncode == 0, done.stdout + done.stderr
     _check_report(json.loads(done.stdout.strip().splitlines()[-1]), env_dir)
     # its dependencies are its own, installed from the index, not the running environment's
-    found = _run([str(python), "-c", "import casadi, matplotlib, numpy; print(numpy.__file__, casadi.__file__)"],
-                 cwd=work)
+    found = _run(
+        [str(python), "-c", "import casadi, matplotlib, numpy; print(numpy.__file__, casadi.__file__)"], cwd=work
+    )
     assert found.returncode == 0, found.stderr
     assert all(Path(f).resolve().is_relative_to(env_dir.resolve()) for f in found.stdout.split()), found.stdout

@@ -33,8 +33,14 @@ def _env(extra: Path | None = None) -> dict:
 
 
 def _python(code: str, extra: Path | None = None, timeout: int = 300) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
-                          env=_env(extra), timeout=timeout, cwd=str(ROOT))
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)],
+        capture_output=True,
+        text=True,
+        env=_env(extra),
+        timeout=timeout,
+        cwd=str(ROOT),
+    )
 
 
 @pytest.fixture
@@ -75,7 +81,9 @@ def test_bad_references_say_what_is_wrong(labplugins):
         io.get_interaction("labplugins.toy:ToyDomain")
     with pytest.raises(io.ConfigurationError, match="not a Teacher subclass"):
         io.make_teacher("labplugins.toy:ToyDomain", io.make_domain("parameter-estimation"), np.eye(8)[0])
-    with pytest.raises(io.ConfigurationError, match=r"unknown option\(s\) \['epsilon'\] for teacher 'oracle'; known: alpha"):
+    with pytest.raises(
+        io.ConfigurationError, match=r"unknown option\(s\) \['epsilon'\] for teacher 'oracle'; known: alpha"
+    ):
         io.make_teacher("oracle", io.make_domain("parameter-estimation"), np.eye(8)[0], epsilon=0.1)
     with pytest.raises(io.UnknownNameError, match="package.module:Name"):
         io.make_domain("toy")
@@ -94,14 +102,26 @@ def test_new_type_is_offered_by_inquire_on_a_built_in_domain(labplugins):
     assert set(selection.values) == {"demonstration", "preference", "correction", "binary", "choice-of-three"}
     assert all(np.isfinite(v) and v >= 0 for v in selection.values.values())
     # the single-type agent of the new type learns on the linear system from the oracle
-    config = io.ExperimentConfig(domain="lds", agents=("choice-of-three-only", "inquire"), n_trajectories=30,
-                                 n_weights=8, n_queries=3, runs=1, n_test_states=2, performance="samples",
-                                 domain_options={"n_starts": 1}, costs={**io.PAPER_COSTS, "choice-of-three": 8.0},
-                                 interactions=("preference", TRIPLE)).resolve()
+    config = io.ExperimentConfig(
+        domain="lds",
+        agents=("choice-of-three-only", "inquire"),
+        n_trajectories=30,
+        n_weights=8,
+        n_queries=3,
+        runs=1,
+        n_test_states=2,
+        performance="samples",
+        domain_options={"n_starts": 1},
+        costs={**io.PAPER_COSTS, "choice-of-three": 8.0},
+        interactions=("preference", TRIPLE),
+    ).resolve()
     records, _ = io.run_experiment(config)
     asked = {r["interaction"] for r in records if r["agent"] == "choice-of-three-only" and r["query"] > 0}
     assert asked == {"choice-of-three"}
-    assert {r["interaction"] for r in records if r["agent"] == "inquire" and r["query"] > 0} <= {"preference", "choice-of-three"}
+    assert {r["interaction"] for r in records if r["agent"] == "inquire" and r["query"] > 0} <= {
+        "preference",
+        "choice-of-three",
+    }
 
 
 def test_runtime_registrations_are_snapshotted_for_workers(labplugins):
@@ -118,13 +138,45 @@ def test_runtime_registrations_are_snapshotted_for_workers(labplugins):
 
 def test_cli_runs_a_domain_type_teacher_and_solver_of_a_users_package(tmp_path):
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "inquire_opt.cli", "run", "--domain", "labplugins.toy:ToyDomain",
-           "--domain-option", "spread=0.5", "--plugin", "labplugins.triple",
-           "--agent", "inquire", "--agent", "choice-of-three-only",
-           "--teacher", "labplugins.teacher:EpsilonTeacher", "--teacher-option", "epsilon=0.2",
-           "--solver", "labplugins.solver:SphereSearch", "--solver-option", "candidates=400",
-           "--costs", "choice-of-three=8", "-N", "30", "-M", "10", "--queries", "4", "--runs", "2", "--tests", "2",
-           "--quiet", "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "inquire_opt.cli",
+        "run",
+        "--domain",
+        "labplugins.toy:ToyDomain",
+        "--domain-option",
+        "spread=0.5",
+        "--plugin",
+        "labplugins.triple",
+        "--agent",
+        "inquire",
+        "--agent",
+        "choice-of-three-only",
+        "--teacher",
+        "labplugins.teacher:EpsilonTeacher",
+        "--teacher-option",
+        "epsilon=0.2",
+        "--solver",
+        "labplugins.solver:SphereSearch",
+        "--solver-option",
+        "candidates=400",
+        "--costs",
+        "choice-of-three=8",
+        "-N",
+        "30",
+        "-M",
+        "10",
+        "--queries",
+        "4",
+        "--runs",
+        "2",
+        "--tests",
+        "2",
+        "--quiet",
+        "--out",
+        str(out),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, env=_env(), timeout=300, cwd=str(ROOT))
     assert proc.returncode == 0, proc.stderr
     config = json.loads((out / "config.json").read_text())
@@ -135,8 +187,14 @@ def test_cli_runs_a_domain_type_teacher_and_solver_of_a_users_package(tmp_path):
     # records.csv leads with the condition column (intended: run folders carry it too)
     assert any(",choice-of-three," in r for r in rows if r.split(",")[1] == "choice-of-three-only")
     # an unknown plugin module is a message, not a traceback
-    bad = subprocess.run(cmd[:4] + ["--plugin", "labplugins.nope", "--out", str(tmp_path / "x")],
-                         capture_output=True, text=True, env=_env(), timeout=60, cwd=str(ROOT))
+    bad = subprocess.run(
+        cmd[:4] + ["--plugin", "labplugins.nope", "--out", str(tmp_path / "x")],
+        capture_output=True,
+        text=True,
+        env=_env(),
+        timeout=60,
+        cwd=str(ROOT),
+    )
     assert bad.returncode == 2 and "cannot import plugin module 'labplugins.nope'" in bad.stderr
     assert not (tmp_path / "x").exists()
 
@@ -156,8 +214,8 @@ def test_two_worker_campaign_with_plugins_gives_the_serial_records(tmp_path):
                  "teacher": "labplugins.teacher:EpsilonTeacher", "teacher_options": {{"epsilon": 0.3}},
                  "solver": "labplugins.solver:SphereSearch", "solver_options": {{"candidates": 300}}}}
         config = io.CampaignConfig((io.Condition("toy"), io.Condition("toy", True)), ("inquire", "choice-of-three-only"), base)
-        serial = io.run_campaign(config, r"{tmp_path / 'serial'}", backend="serial")
-        local = io.run_campaign(config, r"{tmp_path / 'local'}", workers=2, backend="local")
+        serial = io.run_campaign(config, r"{tmp_path / "serial"}", backend="serial")
+        local = io.run_campaign(config, r"{tmp_path / "local"}", workers=2, backend="local")
         print(json.dumps({{"same": serial.records == local.records, "n": len(serial.records),
                           "types": sorted({{r["interaction"] for r in serial.records}})}}))
     """)
@@ -177,12 +235,15 @@ def test_entry_points_of_an_installed_plugin_package(tmp_path):
         "[inquire_opt.domains]\ntoy-ep = labplugins.toy:ToyDomain\n\n"
         f"[inquire_opt.interactions]\ntriple-ep = {TRIPLE}\n"
     )
-    proc = _python("""
+    proc = _python(
+        """
         import inquire_opt as io
         d = io.make_domain("toy-ep")
         t = io.get_interaction("triple-ep")
         print(type(d).__name__, t.name)
-    """, extra=tmp_path)
+    """,
+        extra=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.split() == ["ToyDomain", "choice-of-three"]
 
@@ -217,21 +278,39 @@ def test_plugin_module_in_the_working_directory_without_pythonpath(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"} | {"OPENBLAS_NUM_THREADS": "1"}
     script = _console_script()
     small = ["--agent", "inquire", "-N", "12", "-M", "6", "--queries", "2", "--runs", "1", "--tests", "2", "--quiet"]
-    run = subprocess.run([str(script), "run", "--plugin", "mylab", "--domain", "mylab:Reach", *small, "--out", "lab"],
-                         capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300)
+    run = subprocess.run(
+        [str(script), "run", "--plugin", "mylab", "--domain", "mylab:Reach", *small, "--out", "lab"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stderr[-2000:]
     assert json.loads((tmp_path / "lab" / "config.json").read_text())["domain"] == "mylab:Reach"
     assert (tmp_path / "lab" / "records.csv").read_text().count("\n") == 1 + 3  # a header, K + 1 records
     imports = (tmp_path / "imported.txt").read_text().split()
     # without --plugin the folder's configuration does not import mylab, although mylab.py is right there
     (tmp_path / "imported.txt").unlink()
-    report = subprocess.run([str(script), "report", "lab", "--formats", "png"], capture_output=True, text=True,
-                            env=env, cwd=tmp_path, timeout=300)
+    report = subprocess.run(
+        [str(script), "report", "lab", "--formats", "png"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+        timeout=300,
+    )
     assert report.returncode == 2 and "--trust-folder-plugins" in report.stderr, report.stderr[-2000:]
     assert not (tmp_path / "imported.txt").exists()
     # a module that is neither installed nor in the working directory is still a one-line error
-    bad = subprocess.run([str(script), "run", "--plugin", "notmylab", *small, "--out", "x"], capture_output=True,
-                         text=True, env=env, cwd=tmp_path, timeout=120)
+    bad = subprocess.run(
+        [str(script), "run", "--plugin", "notmylab", *small, "--out", "x"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+        timeout=120,
+    )
     assert bad.returncode == 2 and "cannot import plugin module 'notmylab'" in bad.stderr
     assert imports and not (tmp_path / "x").exists()
 

@@ -62,8 +62,14 @@ def test_a_campaign_plans_every_step_and_reports_measured_costs(tmp_path):
     config = CampaignConfig(
         conditions=(Condition("parameter-estimation"), Condition("lds", True)),
         agents=("inquire", "demo-only", "preferences-only"),
-        base={"n_trajectories": 12, "n_weights": 6, "n_queries": 3, "runs": 2, "n_test_states": 2,
-              "performance": "samples"},
+        base={
+            "n_trajectories": 12,
+            "n_weights": 6,
+            "n_queries": 3,
+            "runs": 2,
+            "n_test_states": 2,
+            "performance": "samples",
+        },
         domain_options={"lds": {"n_starts": 1}},
     )
     seen: dict = {}

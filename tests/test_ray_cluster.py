@@ -68,11 +68,19 @@ def _worker_port_base(taken: list[int], rng: random.Random) -> int:
 def _node_args(ports: list[int], worker_base: int) -> list[str]:
     manager, objects, agent, agent_grpc, runtime_env, metrics = ports
     return [
-        "--node-ip-address=127.0.0.1", "--num-cpus=1", "--num-gpus=0", "--block", "--disable-usage-stats",
-        f"--node-manager-port={manager}", f"--object-manager-port={objects}",
-        f"--dashboard-agent-listen-port={agent}", f"--dashboard-agent-grpc-port={agent_grpc}",
-        f"--runtime-env-agent-port={runtime_env}", f"--metrics-export-port={metrics}",
-        f"--min-worker-port={worker_base}", f"--max-worker-port={worker_base + 99}",
+        "--node-ip-address=127.0.0.1",
+        "--num-cpus=1",
+        "--num-gpus=0",
+        "--block",
+        "--disable-usage-stats",
+        f"--node-manager-port={manager}",
+        f"--object-manager-port={objects}",
+        f"--dashboard-agent-listen-port={agent}",
+        f"--dashboard-agent-grpc-port={agent_grpc}",
+        f"--runtime-env-agent-port={runtime_env}",
+        f"--metrics-export-port={metrics}",
+        f"--min-worker-port={worker_base}",
+        f"--max-worker-port={worker_base + 99}",
         f"--object-store-memory={200 * 1024 * 1024}",
     ]
 
@@ -99,8 +107,15 @@ class Cluster:
             raise
 
     def _start_nodes(self, ray_cli: str, gcs: int, ports: list[int], base: int) -> None:
-        head = [ray_cli, "start", "--head", f"--port={gcs}", "--include-dashboard=false", f"--temp-dir={self.temp}",
-                *_node_args(ports[:6], base)]
+        head = [
+            ray_cli,
+            "start",
+            "--head",
+            f"--port={gcs}",
+            "--include-dashboard=false",
+            f"--temp-dir={self.temp}",
+            *_node_args(ports[:6], base),
+        ]
         self._start(head, 0)
         self._wait_for_nodes(1)
         worker = [ray_cli, "start", f"--address={self.address}", *_node_args(ports[6:], base + 100)]
@@ -108,8 +123,9 @@ class Cluster:
         self._wait_for_nodes(2)
 
     def _start(self, cmd: list[str], i: int) -> None:
-        self.procs.append(subprocess.Popen(cmd, env=self.env, stdout=self.logs[i], stderr=subprocess.STDOUT,
-                                           start_new_session=True))
+        self.procs.append(
+            subprocess.Popen(cmd, env=self.env, stdout=self.logs[i], stderr=subprocess.STDOUT, start_new_session=True)
+        )
 
     def _wait_for_nodes(self, n: int, timeout: float = 90.0) -> None:
         probe = textwrap.dedent(f"""
@@ -123,8 +139,9 @@ class Cluster:
                 if p.poll() is not None:
                     raise RuntimeError(f"ray start exited with {p.returncode}: {self.log()}")
             try:
-                out = subprocess.run([sys.executable, "-c", probe], env=self.env, capture_output=True, text=True,
-                                     timeout=30)
+                out = subprocess.run(
+                    [sys.executable, "-c", probe], env=self.env, capture_output=True, text=True, timeout=30
+                )
             except subprocess.TimeoutExpired:
                 continue
             if out.returncode == 0 and out.stdout.strip() and int(out.stdout.split()[-1]) >= n:
@@ -205,8 +222,13 @@ def test_a_campaign_on_a_two_node_ray_cluster_equals_the_serial_one(tmp_path):
     started = time.perf_counter() - t0
     try:
         env = {**cluster.env, "RAY_ADDRESS": cluster.address, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
-        out = subprocess.run([sys.executable, "-c", CAMPAIGN, str(tmp_path / "ray")], env=env, capture_output=True,
-                             text=True, timeout=600)
+        out = subprocess.run(
+            [sys.executable, "-c", CAMPAIGN, str(tmp_path / "ray")],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
         assert out.returncode == 0, out.stderr[-3000:]
         info = json.loads(out.stdout.strip().splitlines()[-1])
     finally:

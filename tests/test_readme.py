@@ -27,8 +27,11 @@ def _blocks(language: str) -> list[str]:
 
 
 def _env(folder: Path) -> dict:
-    return {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(folder), os.environ.get("PYTHONPATH")])),
-            "OPENBLAS_NUM_THREADS": "1"}
+    return {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(filter(None, [str(folder), os.environ.get("PYTHONPATH")])),
+        "OPENBLAS_NUM_THREADS": "1",
+    }
 
 
 def test_the_own_domain_tutorial_runs_from_the_cli_and_a_two_worker_campaign(tmp_path):
@@ -40,15 +43,31 @@ def test_the_own_domain_tutorial_runs_from_the_cli_and_a_two_worker_campaign(tmp
     argv = [a for a in argv[2:] if not a.startswith("runs/")]
     assert argv[-1] == "--out"  # the tutorial's --out runs/mylab is replaced by the test's folder
     out = tmp_path / "run"
-    proc = subprocess.run([sys.executable, "-m", "inquire_opt.cli", *argv[:-1], "--quiet", "--out", str(out)],
-                          capture_output=True, text=True, env=_env(tmp_path), cwd=str(tmp_path), timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "inquire_opt.cli", *argv[:-1], "--quiet", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        env=_env(tmp_path),
+        cwd=str(tmp_path),
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     records = (out / "records.csv").read_text().splitlines()
     # records.csv leads with the condition column (intended: run folders carry it too)
     assert any(",best-of-three," in r for r in records if r.split(",")[1] == "best-of-three-only")
-    checked = subprocess.run([sys.executable, "-c", "import mylab\nfrom inquire_opt.testing import check_domain, "
-                              "check_interaction\ncheck_domain(mylab.Reach())\ncheck_interaction(mylab.BestOfThree())"],
-                             capture_output=True, text=True, env=_env(tmp_path), cwd=str(tmp_path), timeout=300)
+    checked = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import mylab\nfrom inquire_opt.testing import check_domain, "
+            "check_interaction\ncheck_domain(mylab.Reach())\ncheck_interaction(mylab.BestOfThree())",
+        ],
+        capture_output=True,
+        text=True,
+        env=_env(tmp_path),
+        cwd=str(tmp_path),
+        timeout=300,
+    )
     assert checked.returncode == 0, checked.stderr[-3000:]  # the checkers the tutorial recommends pass on it
     config = json.loads((out / "config.json").read_text())
     assert config["interactions"] == ["demonstration", "preference", "correction", "binary", "best-of-three"]
@@ -59,8 +78,14 @@ def test_the_own_domain_tutorial_runs_from_the_cli_and_a_two_worker_campaign(tmp
         print(json.dumps({"same": serial.records == result.records, "n": len(result.records),
                           "types": sorted({r["interaction"] for r in result.records})}))
     """)
-    proc = subprocess.run([sys.executable, "-c", "import json\n" + script], capture_output=True, text=True,
-                          env=_env(tmp_path), cwd=str(tmp_path), timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-c", "import json\n" + script],
+        capture_output=True,
+        text=True,
+        env=_env(tmp_path),
+        cwd=str(tmp_path),
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     assert result["same"] and result["n"] == 2 * 2 * 2 * 7

@@ -22,8 +22,9 @@ def _rows(path):
         return list(csv.DictReader(fh))
 
 
-@pytest.mark.parametrize("domain,agent", [("parameter-estimation", "inquire"), ("lds", "demo-only"),
-                                          ("parameter-estimation", "binary-only")])
+@pytest.mark.parametrize(
+    "domain,agent", [("parameter-estimation", "inquire"), ("lds", "demo-only"), ("parameter-estimation", "binary-only")]
+)
 def test_records_hold_the_query_the_answer_and_the_estimates(domain, agent):
     config = io.ExperimentConfig(domain=domain, agents=(agent,), **SMALL).resolve()
     seen: list[QueryRecord] = []
@@ -43,7 +44,7 @@ def test_records_hold_the_query_the_answer_and_the_estimates(domain, agent):
         callback = seen[k - 1]
         assert callback.row is r and callback.select_seconds >= 0 and callback.update_seconds >= 0
         assert callback.selection.query.interaction == r["interaction"]
-        values = {key[len("value_"):]: v for key, v in r.items() if key.startswith("value_")}
+        values = {key[len("value_") :]: v for key, v in r.items() if key.startswith("value_")}
         assert values == callback.selection.values and r["gain"] == values[r["interaction"]]
         phi = samples[k - 1].phi
         if r["interaction"] == "demonstration":  # shows all of T; the answer is a trajectory
@@ -60,8 +61,23 @@ def test_records_hold_the_query_the_answer_and_the_estimates(domain, agent):
     assert timing["update_seconds"] == pytest.approx(sum(timing["query_update_seconds"]))
 
 
-SMALL_CLI = ["-N", "20", "-M", "6", "--queries", "3", "--runs", "2", "--tests", "2", "--quiet",
-             "--agent", "inquire", "--agent", "binary-only"]
+SMALL_CLI = [
+    "-N",
+    "20",
+    "-M",
+    "6",
+    "--queries",
+    "3",
+    "--runs",
+    "2",
+    "--tests",
+    "2",
+    "--quiet",
+    "--agent",
+    "inquire",
+    "--agent",
+    "binary-only",
+]
 
 
 def test_run_folder_has_conditions_times_and_readable_vectors(tmp_path):
@@ -76,8 +92,14 @@ def test_run_folder_has_conditions_times_and_readable_vectors(tmp_path):
     asked = [r for r in rows if r["query"] != "0" and r["interaction"] != "demonstration"]
     assert asked and all(len(json.loads(r["shown"])) == int(r["n_shown"]) for r in asked)
     times = _rows(out / "times.csv")
-    assert len(times) == 2 * 2 * 3 and list(times[0]) == ["agent", "task", "run", "query", "select_seconds",
-                                                          "update_seconds"]
+    assert len(times) == 2 * 2 * 3 and list(times[0]) == [
+        "agent",
+        "task",
+        "run",
+        "query",
+        "select_seconds",
+        "update_seconds",
+    ]
     assert "query_select_seconds" not in _rows(out / "units.csv")[0]
 
 
@@ -141,11 +163,11 @@ def _documented_columns() -> set[str]:
     from pathlib import Path
 
     text = (Path(__file__).resolve().parents[1] / "docs" / "reference" / "records.rst").read_text(encoding="utf-8")
-    section = text[text.index("Record columns\n---"):text.index("The two estimates\n---")]
+    section = text[text.index("Record columns\n---") : text.index("The two estimates\n---")]
     names = set()
     for line in section.splitlines():
         if line.startswith("   * - ``"):
-            names |= set(re.findall(r"``([^`]+)``", line[len("   * - "):]))
+            names |= set(re.findall(r"``([^`]+)``", line[len("   * - ") :]))
     return names
 
 

@@ -24,16 +24,55 @@ from inquire_opt.running.store import CampaignFolder, records_checksum
 
 ROOT = Path(__file__).resolve().parents[1]
 OLD_RUN = ROOT / "tests" / "fixtures" / "old_run"  # written before checksums: 1 of 2 units, interrupted
-RUN = ["run", "-N", "8", "-M", "4", "--queries", "2", "--runs", "2", "--tests", "2", "--performance", "samples",
-       "--agent", "inquire", "--agent", "preferences-only", "--seed", "3", "--quiet"]
-OLD_RUN_ARGS = ["run", "-N", "8", "-M", "4", "--queries", "2", "--runs", "2", "--tests", "2", "--performance",
-                "samples", "--agent", "inquire", "--seed", "3", "--quiet"]
+RUN = [
+    "run",
+    "-N",
+    "8",
+    "-M",
+    "4",
+    "--queries",
+    "2",
+    "--runs",
+    "2",
+    "--tests",
+    "2",
+    "--performance",
+    "samples",
+    "--agent",
+    "inquire",
+    "--agent",
+    "preferences-only",
+    "--seed",
+    "3",
+    "--quiet",
+]
+OLD_RUN_ARGS = [
+    "run",
+    "-N",
+    "8",
+    "-M",
+    "4",
+    "--queries",
+    "2",
+    "--runs",
+    "2",
+    "--tests",
+    "2",
+    "--performance",
+    "samples",
+    "--agent",
+    "inquire",
+    "--seed",
+    "3",
+    "--quiet",
+]
 BASE = {"n_trajectories": 8, "n_weights": 4, "n_queries": 2, "runs": 1, "n_test_states": 2, "performance": "samples"}
 
 
 def tiny(**base) -> CampaignConfig:
-    return CampaignConfig(conditions=(Condition("parameter-estimation"),), agents=("inquire", "preferences-only"),
-                          base={**BASE, **base})
+    return CampaignConfig(
+        conditions=(Condition("parameter-estimation"),), agents=("inquire", "preferences-only"), base={**BASE, **base}
+    )
 
 
 def _interrupted(out: Path, argv=RUN, after: int = 3) -> None:
@@ -93,6 +132,7 @@ def _cell(key, value, index=1):
         rows = _rows(r / "records.csv")
         rows[index][key] = value
         _write_rows(r / "records.csv", rows)
+
     return edit
 
 
@@ -117,12 +157,16 @@ DAMAGE = {
     "truncated mid-line": (_truncate_mid, "incomplete records"),
     "truncated to 0 bytes": (lambda r: (r / "records.csv").write_bytes(b""), "holds no records of unit"),
     "records.csv deleted": (lambda r: (r / "records.csv").unlink(), "is missing, but units.csv lists 3"),
-    "a unit's last rows dropped": (lambda r: _write_rows(r / "records.csv", _rows(r / "records.csv")[:-1]),
-                                   "incomplete records of the finished unit agent=inquire task=0 run=1"),
+    "a unit's last rows dropped": (
+        lambda r: _write_rows(r / "records.csv", _rows(r / "records.csv")[:-1]),
+        "incomplete records of the finished unit agent=inquire task=0 run=1",
+    ),
     "units.csv claims a unit records.csv lacks": (_units_claim, "holds no records of unit agent=preferences-only"),
     "units.csv garbage": (lambda r: (r / "units.csv").write_text("x,y\n1,2\n"), "units.csv is damaged"),
-    "units.csv names another run's unit": (lambda r: _write_rows(r / "units.csv", [
-        {**_rows(r / "units.csv")[0], "run": "7"}]), "which this run does not have"),
+    "units.csv names another run's unit": (
+        lambda r: _write_rows(r / "units.csv", [{**_rows(r / "units.csv")[0], "run": "7"}]),
+        "which this run does not have",
+    ),
     "records.csv is a folder": (_records_dir, "records.csv is not a file"),
 }
 
@@ -143,7 +187,7 @@ CONFIG_EDITS = {
     "seed 3 to 4": ("seed", lambda v: 4, "seed (now 4)"),
     "beta 20 to 5": ("beta", lambda v: 5.0, "beta (now 5.0)"),
     "runs 2 to 1": ("runs", lambda v: 1, "runs (now 1)"),
-    "an agent removed": ("agents", lambda v: v[:1], "agents (now [\"inquire\"])"),
+    "an agent removed": ("agents", lambda v: v[:1], 'agents (now ["inquire"])'),
     "the fingerprint edited to match": ("fingerprint", lambda v: "0" * 16, "fingerprint record"),
 }
 
@@ -166,8 +210,9 @@ def test_a_resumed_run_ends_with_the_uninterrupted_records(made, tmp_path, capsy
     assert main(["run", "--resume", str(r), "--quiet"]) == 0
     whole = made["whole"]
     assert (r / "records.csv").read_bytes() == (whole / "records.csv").read_bytes()
-    assert [u["records_sha256"] for u in _rows(r / "units.csv")] == \
-        [u["records_sha256"] for u in _rows(whole / "units.csv")]
+    assert [u["records_sha256"] for u in _rows(r / "units.csv")] == [
+        u["records_sha256"] for u in _rows(whole / "units.csv")
+    ]
     assert main(["run", "--resume", str(r), "--quiet"]) == 0  # finished: resumed again, nothing to do
 
 
@@ -190,8 +235,9 @@ def test_a_changed_campaign_json_is_refused_though_its_fingerprint_was_kept(case
     change, fragment = CAMPAIGN_EDITS[case]
     change(meta)
     (c / "campaign.json").write_text(json.dumps(meta))
-    err = _refused(["reproduce", "--resume", str(c), "--backend", "serial", "--quiet"], capsys,
-                   "was changed after it was written")
+    err = _refused(
+        ["reproduce", "--resume", str(c), "--backend", "serial", "--quiet"], capsys, "was changed after it was written"
+    )
     assert fragment in err or seal != "sealed", err
     assert not missing.exists()
     with pytest.raises(CampaignError, match="changed after it was written"):
@@ -271,9 +317,15 @@ def test_a_folder_names_plugins_but_imports_them_only_when_named_again(kind, tmp
         assert mark.exists()  # the resume builds the folder's configuration: its plugin imported
 
 
-@pytest.mark.parametrize("key, value", [("teacher", "evilplug:Teacher"), ("domain", "evilplug:Domain"),
-                                        ("domain_options", {"features": "evilplug:features"}),
-                                        ("agents", ["inquire", "evilplug:Agent"])])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("teacher", "evilplug:Teacher"),
+        ("domain", "evilplug:Domain"),
+        ("domain_options", {"features": "evilplug:features"}),
+        ("agents", ["inquire", "evilplug:Agent"]),
+    ],
+)
 def test_a_reference_in_a_folders_settings_imports_nothing(key, value, made, tmp_path, evilplug, capsys):
     r = _copy(made, "interrupted", tmp_path)
     config = json.loads((r / "config.json").read_text())
@@ -298,7 +350,9 @@ def test_a_study_names_plugins_but_imports_none(tmp_path, evilplug, capsys):
 # ---------------------------------------------------------------- item 7: report refuses impossible records
 def _unsealed(r: Path) -> None:
     """units.csv as written before checksums (so that a record's value itself is what is checked)."""
-    _write_rows(r / "units.csv", [{k: v for k, v in u.items() if k != "records_sha256"} for u in _rows(r / "units.csv")])
+    _write_rows(
+        r / "units.csv", [{k: v for k, v in u.items() if k != "records_sha256"} for u in _rows(r / "units.csv")]
+    )
 
 
 @pytest.mark.parametrize("value", ["nan", "inf", "-5", "1.5"])
@@ -344,8 +398,23 @@ def test_report_out_inside_the_folder_is_refused(made, tmp_path, capsys):
 def test_a_bad_teacher_or_a_missing_ray_writes_nothing(tmp_path, monkeypatch, capsys):
     _refused([*RUN, "--teacher", "orcle", "--out", str(tmp_path / "a")], capsys, "orcle")
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray fails
-    _refused(["reproduce", "--fast", "--conditions", "parameter_estimation", "--agents", "inquire", "--backend", "ray",
-              "--quiet", "--out", str(tmp_path / "b")], capsys, "needs Ray")
+    _refused(
+        [
+            "reproduce",
+            "--fast",
+            "--conditions",
+            "parameter_estimation",
+            "--agents",
+            "inquire",
+            "--backend",
+            "ray",
+            "--quiet",
+            "--out",
+            str(tmp_path / "b"),
+        ],
+        capsys,
+        "needs Ray",
+    )
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 
 
@@ -360,8 +429,23 @@ def test_a_folder_holding_only_the_tools_lock_is_reused(command, tmp_path, capsy
     out = tmp_path / "o"
     out.mkdir()
     (out / ".lock").write_text("12345\n")
-    argv = [*RUN] if command == "run" else ["reproduce", "--fast", "--conditions", "parameter_estimation",
-                                           "--agents", "inquire", "--runs", "1", "--backend", "serial", "--quiet"]
+    argv = (
+        [*RUN]
+        if command == "run"
+        else [
+            "reproduce",
+            "--fast",
+            "--conditions",
+            "parameter_estimation",
+            "--agents",
+            "inquire",
+            "--runs",
+            "1",
+            "--backend",
+            "serial",
+            "--quiet",
+        ]
+    )
     _refused(["run", "--resume", str(out), "--quiet"], capsys, "holds no run yet", f"--out {out}")
     assert main([*argv, "--out", str(out)]) == 0
     (tmp_path / "p").mkdir()
@@ -384,22 +468,46 @@ def test_resume_deletes_a_dead_writers_temp_file_only(made, tmp_path):
 
 def test_workers_are_capped_at_the_cores(tmp_path, capsys):
     cores = usable_cores()
-    assert cap_workers(10000) == (cores, f"--workers 10000 capped at {cores}, the cores this machine has for the campaign")
+    assert cap_workers(10000) == (
+        cores,
+        f"--workers 10000 capped at {cores}, the cores this machine has for the campaign",
+    )
     assert cap_workers(1) == (1, None) and cap_workers(10000, "ray") == (10000, None)
     with pytest.raises(Exception, match="--workers must be >= 1"):
         cap_workers(0)
-    assert main(["reproduce", "--fast", "--conditions", "parameter_estimation", "--agents", "inquire", "--runs", "1",
-                 "--workers", "10000", "--quiet", "--out", str(tmp_path / "c")]) == 0
+    assert (
+        main(
+            [
+                "reproduce",
+                "--fast",
+                "--conditions",
+                "parameter_estimation",
+                "--agents",
+                "inquire",
+                "--runs",
+                "1",
+                "--workers",
+                "10000",
+                "--quiet",
+                "--out",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 0
+    )
     assert f"capped at {cores}" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("given, fragment", [
-    (["-N", "1000"], "-N 1000 (the run has n_trajectories = 8)"),
-    (["--seed", "0"], "--seed 0 (the run has seed = 3)"),
-    (["--beta", "20"], None),  # its own value: accepted
-    (["-N", "8", "--seed", "3", "--agent", "inquire", "--agent", "preferences-only"], None),
-    (["--out", "elsewhere"], "drop --out"),
-])
+@pytest.mark.parametrize(
+    "given, fragment",
+    [
+        (["-N", "1000"], "-N 1000 (the run has n_trajectories = 8)"),
+        (["--seed", "0"], "--seed 0 (the run has seed = 3)"),
+        (["--beta", "20"], None),  # its own value: accepted
+        (["-N", "8", "--seed", "3", "--agent", "inquire", "--agent", "preferences-only"], None),
+        (["--out", "elsewhere"], "drop --out"),
+    ],
+)
 def test_resume_options_are_compared_with_the_folders_even_at_the_default(given, fragment, made, tmp_path, capsys):
     r = _copy(made, "interrupted", tmp_path)
     if fragment is None:
@@ -414,8 +522,26 @@ def test_reproduce_resume_refuses_any_setting_at_its_default_too(made, tmp_path,
 
 
 # ---------------------------------------------------------------- units a stopping rule ended
-STOP_RUN = ["run", "-N", "8", "-M", "4", "--queries", "4", "--runs", "2", "--tests", "2", "--performance", "samples",
-            "--agent", "inquire", "--stop", "budget=25", "--quiet"]
+STOP_RUN = [
+    "run",
+    "-N",
+    "8",
+    "-M",
+    "4",
+    "--queries",
+    "4",
+    "--runs",
+    "2",
+    "--tests",
+    "2",
+    "--performance",
+    "samples",
+    "--agent",
+    "inquire",
+    "--stop",
+    "budget=25",
+    "--quiet",
+]
 
 
 def test_a_run_whose_units_stopped_early_resumes_and_reports(tmp_path, capsys):

@@ -47,7 +47,8 @@ BAD_INPUTS = {
     "beta 1e308": (lambda: io.information_gain("preference", PHI, OMEGA, 1e308), "beta = 1e+308"),
     "features 1e307": (lambda: io.information_gain("correction", PHI * 1e307, OMEGA, 20.0), "rescale the features"),
     "reward spread overflows": (
-        lambda: io.reward_matrix(np.array([[1.0], [-1.0]]), np.array([[1.0]]), 1e308), "overflow"
+        lambda: io.reward_matrix(np.array([[1.0], [-1.0]]), np.array([[1.0]]), 1e308),
+        "overflow",
     ),
     "preference answer 1.0": (lambda: io.Feedback(PREFERENCE.make_query(0, SAMPLES), 1.0), "integer index"),
     "binary answer a list": (
@@ -87,7 +88,9 @@ def test_good_inputs_still_pass():
 @pytest.mark.skipif(not HAS_CLARABEL, reason="cvxpy/clarabel not installed")
 def test_clarabel_zero_solution_is_a_solver_failure():
     a, b = np.array([[1.0, 0.0]]), np.array([[0.0, 1.0]])
-    feedback = FeedbackSet.from_sets([(a, b), (b, a)], 0.0)  # beta = 0: a constant likelihood, the ball optimum is w = 0
+    feedback = FeedbackSet.from_sets(
+        [(a, b), (b, a)], 0.0
+    )  # beta = 0: a constant likelihood, the ball optimum is w = 0
     result = make_solver("clarabel").fit(feedback, np.array([[1.0, 0.2]]))
     assert result.status is io.SolverStatus.FAILED
     with pytest.raises(SolverError, match="clarabel") as info:
@@ -125,11 +128,14 @@ def test_options_that_name_files_or_print_are_refused_unless_trusted(name, optio
     assert make_solver(name, trusted=True, **options).config[f"{name}_options"] == options[f"{name}_options"]
 
 
-@pytest.mark.parametrize("name, options", [
-    ("ipopt", {"tol": 1e-8, "ipopt_options": {"print_level": 0, "sb": "yes", "mu_strategy": "adaptive"}}),
-    ("clarabel", {"clarabel_options": {"verbose": False, "max_iter": 50}}),
-    ("gradient-ascent", {"step": 1e-3}),
-])
+@pytest.mark.parametrize(
+    "name, options",
+    [
+        ("ipopt", {"tol": 1e-8, "ipopt_options": {"print_level": 0, "sb": "yes", "mu_strategy": "adaptive"}}),
+        ("clarabel", {"clarabel_options": {"verbose": False, "max_iter": 50}}),
+        ("gradient-ascent", {"step": 1e-3}),
+    ],
+)
 def test_ordinary_options_pass_untrusted(name, options):
     if not _available(name):
         pytest.skip(f"{name} not installed")
@@ -151,7 +157,11 @@ def test_belief_samplers_pass_the_flag_to_their_estimate_solver(sampler, tmp_pat
 def test_memory_estimate_refuses_what_cannot_fit_and_says_how_much():
     paper = estimate_bytes(1000, 100, 20, dim=8, runs=10, agents=7, held_runs=10)
     assert check_memory(paper, available=8 * 2**30) == paper["total"] < 2**30
-    for n, m, k, part in [(10**12, 100, 20, "pair gains"), (1000, 100, 10**13, "likelihood"), (1000, 10**9, 20, "gain")]:
+    for n, m, k, part in [
+        (10**12, 100, 20, "pair gains"),
+        (1000, 100, 10**13, "likelihood"),
+        (1000, 10**9, 20, "gain"),
+    ]:
         with pytest.raises(ConfigurationError, match="needs about") as info:
             check_memory(estimate_bytes(n, m, k), what=f"N={n}, M={m}, K={k}", available=32 * 2**30)
         assert f"N={n}" in str(info.value) and part in str(info.value) and "34.4 GB" in str(info.value)
@@ -218,7 +228,9 @@ print("FINISHED: the interrupt was swallowed", flush=True)
 
 def _run_child(code: str, timeout: float = 90) -> subprocess.CompletedProcess:
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout, cwd=ROOT, env=env)
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout, cwd=ROOT, env=env
+    )
 
 
 @needs_casadi

@@ -45,28 +45,45 @@ def _refused_cli(argv, capsys, tmp_path, *fragments) -> str:
 
 # ------------------------------------------------------------------ item 4: options
 CLI_REFUSED = {
-    "unknown domain option": (["run", "--domain", "pizza", "--domain-option", "foo=1"],
-                              ("unknown option(s) ['foo'] for domain 'pizza'", "known: max_boxes, max_toppings")),
-    "unknown teacher option": (["run", "--teacher-option", "foo=3"],
-                               ("unknown option(s) ['foo'] for teacher 'oracle'", "known: alpha")),
-    "unknown belief option": (["run", "--belief", "metropolis", "--belief-option", "nope=1"],
-                              ("nope", "metropolis")),
-    "radius=abc": (["run", "--domain", "pizza", "--domain-option", "radius=abc"],
-                   ("domain 'pizza' option radius must be a finite number", "'abc'")),
+    "unknown domain option": (
+        ["run", "--domain", "pizza", "--domain-option", "foo=1"],
+        ("unknown option(s) ['foo'] for domain 'pizza'", "known: max_boxes, max_toppings"),
+    ),
+    "unknown teacher option": (
+        ["run", "--teacher-option", "foo=3"],
+        ("unknown option(s) ['foo'] for teacher 'oracle'", "known: alpha"),
+    ),
+    "unknown belief option": (["run", "--belief", "metropolis", "--belief-option", "nope=1"], ("nope", "metropolis")),
+    "radius=abc": (
+        ["run", "--domain", "pizza", "--domain-option", "radius=abc"],
+        ("domain 'pizza' option radius must be a finite number", "'abc'"),
+    ),
     "x0_low=abc": (["run", "--domain", "lds", "--domain-option", "x0_low=abc"], ("lds", "x0_low", "'abc'")),
-    "target_accept=abc": (["run", "--belief", "metropolis", "--belief-option", "target_accept=abc"],
-                          ("belief sampler 'metropolis' option target_accept",)),
-    "initial_scale=abc": (["run", "--belief", "metropolis", "--belief-option", "initial_scale=abc"],
-                          ("initial_scale",)),
-    "max_toppings=1e9": (["run", "--domain", "pizza", "--domain-option", "max_toppings=1000000000"],
-                         ("max_toppings must be an integer in [1, 1000]",)),
-    "hold=1e6": (["run", "--domain", "lds", "--domain-option", "hold=1000000"], ("hold must be an integer in [1, 1000]",)),
+    "target_accept=abc": (
+        ["run", "--belief", "metropolis", "--belief-option", "target_accept=abc"],
+        ("belief sampler 'metropolis' option target_accept",),
+    ),
+    "initial_scale=abc": (
+        ["run", "--belief", "metropolis", "--belief-option", "initial_scale=abc"],
+        ("initial_scale",),
+    ),
+    "max_toppings=1e9": (
+        ["run", "--domain", "pizza", "--domain-option", "max_toppings=1000000000"],
+        ("max_toppings must be an integer in [1, 1000]",),
+    ),
+    "hold=1e6": (
+        ["run", "--domain", "lds", "--domain-option", "hold=1000000"],
+        ("hold must be an integer in [1, 1000]",),
+    ),
     "--tests huge": (["run", "--tests", "1000000000000"], ("test state(s) needs about", "test sets")),
     "@/dev/zero": (["run", "--domain-option", "@/dev/zero"], ("/dev/zero is not a regular file",)),
     "--costs a type twice": (["run", "--costs", "preference=3,preference=4"], ("names preference more than once",)),
     "--costs @/dev/zero": (["run", "--costs", "@/dev/zero"], ("not a regular file",)),
     "--out ''": (["run", "--out", ""], ("--out is empty",)),
-    "noisy: with a trailing colon": (["run", "--teacher", "noisy:"], ("unknown teacher 'noisy:'", "Did you mean 'noisy'")),
+    "noisy: with a trailing colon": (
+        ["run", "--teacher", "noisy:"],
+        ("unknown teacher 'noisy:'", "Did you mean 'noisy'"),
+    ),
     "--workers 0": (["reproduce", "--fast", "--workers", "0"], ("--workers must be an integer >= 1",)),
     "reproduce --out ''": (["reproduce", "--fast", "--out", ""], ("--out is empty",)),
 }
@@ -84,8 +101,9 @@ def test_duplicate_keys_in_an_options_or_costs_file_are_refused(capsys, tmp_path
     twice.write_text('{"preference": 3, "preference": 4}')
     _refused_cli(["run", *TINY, "--costs", f"@{twice}"], capsys, tmp_path, "'preference' are given twice")
     twice.write_text('{"radius": 10, "radius": 12}')
-    _refused_cli(["run", *TINY, "--domain", "pizza", "--domain-option", f"@{twice}"], capsys, tmp_path,
-                 "'radius' is given twice")
+    _refused_cli(
+        ["run", *TINY, "--domain", "pizza", "--domain-option", f"@{twice}"], capsys, tmp_path, "'radius' is given twice"
+    )
     big = tmp_path / "big.json"
     big.write_text('{"radius": 10, "pad": "' + "x" * (1 << 20) + '"}')
     _refused_cli(["run", *TINY, "--domain-option", f"@{big}"], capsys, tmp_path, "more than 1.05 MB")
@@ -102,11 +120,17 @@ def test_report_refuses_an_empty_formats_list_before_writing(text, capsys, tmp_p
 
 
 @pytest.mark.skipif(not HAS_CASADI, reason="casadi not installed")
-@pytest.mark.parametrize("options, fragment", [('{"bogus_opt": 1}', "IPOPT has no such option"),
-                                               ('{"tol": "abc"}', "wrong type")])
+@pytest.mark.parametrize(
+    "options, fragment", [('{"bogus_opt": 1}', "IPOPT has no such option"), ('{"tol": "abc"}', "wrong type")]
+)
 def test_an_unknown_or_mistyped_ipopt_option_is_refused_before_any_fit(options, fragment, capsys, tmp_path):
-    _refused_cli(["run", *TINY, "--solver", "ipopt", "--solver-option", f"ipopt_options={options}"], capsys, tmp_path,
-                 "ipopt_options.", fragment)
+    _refused_cli(
+        ["run", *TINY, "--solver", "ipopt", "--solver-option", f"ipopt_options={options}"],
+        capsys,
+        tmp_path,
+        "ipopt_options.",
+        fragment,
+    )
 
 
 def test_workers_are_capped_with_a_message():
@@ -114,8 +138,9 @@ def test_workers_are_capped_with_a_message():
     assert 1 <= workers < 10000 and "10000" in note
 
 
-@pytest.mark.parametrize("value, ok", [("0", 0), ("8080", 8080), (65535, 65535), ("-1", None), ("99999", None),
-                                       ("abc", None), (True, None)])
+@pytest.mark.parametrize(
+    "value, ok", [("0", 0), ("8080", 8080), (65535, 65535), ("-1", None), ("99999", None), ("abc", None), (True, None)]
+)
 def test_port_numbers_are_checked(value, ok):
     if ok is None:
         with pytest.raises(ConfigurationError, match="0 .. 65535"):
@@ -146,13 +171,23 @@ def test_a_schema_is_derived_from_a_constructor_and_its_declared_ranges():
             pass
 
     schema = options_schema(Toy)
-    assert [(o.name, o.kind) for o in schema.values()] == [("size", "int"), ("scale", "number"), ("mode", "text"),
-                                                           ("extra", "mapping")]
+    assert [(o.name, o.kind) for o in schema.values()] == [
+        ("size", "int"),
+        ("scale", "number"),
+        ("mode", "text"),
+        ("extra", "mapping"),
+    ]
     assert schema["extra"].optional and schema["size"].high == 10 and schema["mode"].choices == ("a", "b")
     check_options("toy", schema, {"size": 3, "scale": 2, "mode": "b", "extra": None})
-    for bad, fragment in (({"size": 11}, "in [1, 10]"), ({"size": 2.5}, "an integer"), ({"scale": math.inf}, "finite"),
-                          ({"scale": "x"}, "finite number"), ({"mode": "c"}, "one of a, b"), ({"nope": 1}, "known: extra"),
-                          (["size"], "mapping")):
+    for bad, fragment in (
+        ({"size": 11}, "in [1, 10]"),
+        ({"size": 2.5}, "an integer"),
+        ({"scale": math.inf}, "finite"),
+        ({"scale": "x"}, "finite number"),
+        ({"mode": "c"}, "one of a, b"),
+        ({"nope": 1}, "known: extra"),
+        (["size"], "mapping"),
+    ):
         with pytest.raises(ConfigurationError, match=fragment.replace("[", r"\[")):
             check_options("toy", schema, bad)
 
@@ -177,17 +212,31 @@ def test_read_bounded_reads_a_small_file_only(tmp_path):
 
 # ------------------------------------------------------------------ item 5: the Python API
 def _small(**kw) -> ExperimentConfig:
-    return ExperimentConfig(**{"n_trajectories": 8, "n_weights": 4, "n_queries": 1, "runs": 1, "n_test_states": 1,
-                               "agents": ("preferences-only",), **kw})
+    return ExperimentConfig(
+        **{
+            "n_trajectories": 8,
+            "n_weights": 4,
+            "n_queries": 1,
+            "runs": 1,
+            "n_test_states": 1,
+            "agents": ("preferences-only",),
+            **kw,
+        }
+    )
 
 
 API_REFUSED = {
     "costs as a list": (lambda: _small(costs=[20, 10]).resolve(), "costs must be a JSON object"),
     "costs as a string": (lambda: _small(costs="paper").resolve(), "a mapping interaction type -> cost"),
-    "domain_options as a list": (lambda: _small(domain="pizza", domain_options=["radius", 10]).resolve(),
-                                 "domain_options must be a JSON object"),
+    "domain_options as a list": (
+        lambda: _small(domain="pizza", domain_options=["radius", 10]).resolve(),
+        "domain_options must be a JSON object",
+    ),
     "teacher_options=None": (lambda: _small(teacher_options=None).resolve(), "teacher_options must be"),
-    "static_state='no'": (lambda: _small(domain="pizza", static_state="no").resolve(), "static_state must be true or false"),
+    "static_state='no'": (
+        lambda: _small(domain="pizza", static_state="no").resolve(),
+        "static_state must be true or false",
+    ),
     "agents as names of numbers": (lambda: _small(agents=(1,)).resolve(), "a list of names"),
     "a non-callable on_query": (lambda: run_experiment(_small(), on_query=3), "on_query must be callable"),
     "a non-callable on_unit": (lambda: run_experiment(_small(), on_unit="print"), "on_unit must be callable"),
@@ -213,8 +262,11 @@ def test_an_agent_needs_a_generator(rng, method):
     agent = io.make_agent("inquire", domain, n_trajectories=8, n_weights=4)
     good = np.random.default_rng(0)
     agent.reset(good)
-    call = {"reset": lambda: agent.reset(rng), "select": lambda: agent.select(None, rng),
-            "learn": lambda: agent.learn(agent.select(None, good).query, 0, rng)}[method]
+    call = {
+        "reset": lambda: agent.reset(rng),
+        "select": lambda: agent.select(None, rng),
+        "learn": lambda: agent.learn(agent.select(None, good).query, 0, rng),
+    }[method]
     with pytest.raises(ConfigurationError, match="must be a numpy.random.Generator"):
         call()
 
@@ -229,13 +281,23 @@ def test_a_good_config_still_runs_and_the_records_are_unchanged():
 NUMERICS = {
     "--beta 1e308": (["run", "--beta", "1e308"], ("beta", "[0, 1e+06]")),
     "--beta nan": (["run", "--beta", "nan"], ("beta",)),
-    "pizza radius=1e300": (["run", "--domain", "pizza", "--domain-option", "radius=1e300"], ("radius", "[0.001, 10000]")),
+    "pizza radius=1e300": (
+        ["run", "--domain", "pizza", "--domain-option", "radius=1e300"],
+        ("radius", "[0.001, 10000]"),
+    ),
     "noisy:beta=1e308": (["run", "--teacher", "noisy:beta=1e308"], ("at most 1e+100 or inf",)),
-    "epsilon to the Boltzmann model": (["run", "--teacher", "noisy:model=boltzmann,epsilon=0.1"],
-                                       ("epsilon does not apply to the boltzmann model",)),
-    "beta to the error model": (["run", "--teacher", "noisy:model=error,beta=3"], ("beta does not apply to the error model",)),
-    "an inline option given again": (["run", "--teacher", "noisy:beta=2", "--teacher-option", "beta=3"],
-                                     ("beta (2 inline, 3 as an option) given twice",)),
+    "epsilon to the Boltzmann model": (
+        ["run", "--teacher", "noisy:model=boltzmann,epsilon=0.1"],
+        ("epsilon does not apply to the boltzmann model",),
+    ),
+    "beta to the error model": (
+        ["run", "--teacher", "noisy:model=error,beta=3"],
+        ("beta does not apply to the error model",),
+    ),
+    "an inline option given again": (
+        ["run", "--teacher", "noisy:beta=2", "--teacher-option", "beta=3"],
+        ("beta (2 inline, 3 as an option) given twice",),
+    ),
 }
 
 
@@ -253,8 +315,24 @@ def test_large_but_stable_teacher_settings_still_run(teacher, capsys, tmp_path):
 
 
 # ------------------------------------------------------------------ the stop column's checksum
-STOP_RUN = ["run", "-N", "8", "-M", "4", "--queries", "4", "--runs", "2", "--tests", "2", "--agent", "inquire",
-            "--stop", "budget=25", "--quiet"]
+STOP_RUN = [
+    "run",
+    "-N",
+    "8",
+    "-M",
+    "4",
+    "--queries",
+    "4",
+    "--runs",
+    "2",
+    "--tests",
+    "2",
+    "--agent",
+    "inquire",
+    "--stop",
+    "budget=25",
+    "--quiet",
+]
 
 
 def _rows(path: Path) -> list[dict]:

@@ -164,31 +164,82 @@ def _one_error_line(err: str) -> str:
 
 # (plugin option, reference, agent [and options], fragments the one line names)
 MISBEHAVING = {
-    "features of the wrong dimension": ("--domain", "WrongDim", "inquire",
-                                        ("sample_trajectories", "shape (8, 9)", "expected (8, 8)")),
-    "too few trajectories": ("--domain", "TooFew", "inquire", ("sample_trajectories", "returned 7 trajectories, expected 8")),
+    "features of the wrong dimension": (
+        "--domain",
+        "WrongDim",
+        "inquire",
+        ("sample_trajectories", "shape (8, 9)", "expected (8, 8)"),
+    ),
+    "too few trajectories": (
+        "--domain",
+        "TooFew",
+        "inquire",
+        ("sample_trajectories", "returned 7 trajectories, expected 8"),
+    ),
     "too many trajectories": ("--domain", "TooMany", "inquire", ("sample_trajectories", "returned 11 trajectories")),
-    "None instead of a TrajectorySet": ("--domain", "ReturnsNone", "inquire", ("returned None, expected a TrajectorySet",)),
-    "an array instead of a TrajectorySet": ("--domain", "ReturnsArray", "inquire",
-                                            ("returned a ndarray, expected a TrajectorySet",)),
-    "an array instead of a Trajectory": ("--domain", "OptimalArray", "inquire --performance optimise",
-                                         ("optimal_trajectory", "expected a Trajectory")),
+    "None instead of a TrajectorySet": (
+        "--domain",
+        "ReturnsNone",
+        "inquire",
+        ("returned None, expected a TrajectorySet",),
+    ),
+    "an array instead of a TrajectorySet": (
+        "--domain",
+        "ReturnsArray",
+        "inquire",
+        ("returned a ndarray, expected a TrajectorySet",),
+    ),
+    "an array instead of a Trajectory": (
+        "--domain",
+        "OptimalArray",
+        "inquire --performance optimise",
+        ("optimal_trajectory", "expected a Trajectory"),
+    ),
     "NaN features": ("--domain", "NanFeatures", "inquire", ("sample_trajectories", "finite")),
     "NaN distances": ("--domain", "NanDistance", "corrections-only", ("distance", "NaN, infinite or negative")),
-    "negative distances": ("--domain", "NegDistance", "corrections-only", ("distance", "distances are finite and >= 0")),
+    "negative distances": (
+        "--domain",
+        "NegDistance",
+        "corrections-only",
+        ("distance", "distances are finite and >= 0"),
+    ),
     "distances of the wrong shape": ("--domain", "ShortDistance", "corrections-only", ("distance", "returned shape (")),
     "constant features": ("--domain", "ConstantFeatures", "inquire", ("constant features",)),
     "a domain that raises": ("--domain", "RaisingDomain", "inquire", ("sample_trajectories", "raised KeyError")),
-    "a teacher that raises": ("--teacher", "RaisingTeacher", "inquire", ("answer()", "raised RuntimeError: teacher broke")),
+    "a teacher that raises": (
+        "--teacher",
+        "RaisingTeacher",
+        "inquire",
+        ("answer()", "raised RuntimeError: teacher broke"),
+    ),
     "a teacher's bad answer": ("--teacher", "BadAnswerTeacher", "preferences-only", ("answer()", "'yes please'")),
-    "a teacher's out-of-range choice": ("--teacher", "OutOfRangeTeacher", "preferences-only", ("answer()", "choice 0 .. 1")),
-    "a teacher's bad trajectory": ("--teacher", "BadTrajectoryTeacher", "corrections-only",
-                                   ("answer() to a correction query", "shape (3,)")),
+    "a teacher's out-of-range choice": (
+        "--teacher",
+        "OutOfRangeTeacher",
+        "preferences-only",
+        ("answer()", "choice 0 .. 1"),
+    ),
+    "a teacher's bad trajectory": (
+        "--teacher",
+        "BadTrajectoryTeacher",
+        "corrections-only",
+        ("answer() to a correction query", "shape (3,)"),
+    ),
     "a teacher that mutates the query": ("--teacher", "MutatingTeacher", "preferences-only", ("changed the query",)),
-    "a solver's rows of the wrong shape": ("--solver", "RowsSolver", "preferences-only", ("solver 'rows' fit()", "(4, 7)")),
+    "a solver's rows of the wrong shape": (
+        "--solver",
+        "RowsSolver",
+        "preferences-only",
+        ("solver 'rows' fit()", "(4, 7)"),
+    ),
     "a solver's NaN likelihood": ("--solver", "NanSolver", "preferences-only", ("solver 'nan' fit()", "non-finite")),
     "a solver's status string": ("--solver", "StatusSolver", "preferences-only", ("status 'optimal' (str)",)),
-    "a solver returning None": ("--solver", "NoneSolver", "preferences-only", ("returned None, expected a SolverResult",)),
+    "a solver returning None": (
+        "--solver",
+        "NoneSolver",
+        "preferences-only",
+        ("returned None, expected a SolverResult",),
+    ),
     "a solver that raises": ("--solver", "RaiseSolver", "preferences-only", ("fit() raised ZeroDivisionError",)),
 }
 
@@ -229,8 +280,9 @@ def test_a_failing_plugin_keeps_the_finished_units_and_the_folder_resumes(capsys
     assert main(["run", "--resume", str(tmp_path / "out"), "--plugin", PLUGIN, "--quiet"]) == 0
     capsys.readouterr()
     whole = tmp_path / "whole"
-    assert main(["run", "--plugin", PLUGIN, *TINY, *base, "--domain-option", "fail_after=1000",
-                 "--out", str(whole)]) == 0
+    assert (
+        main(["run", "--plugin", PLUGIN, *TINY, *base, "--domain-option", "fail_after=1000", "--out", str(whole)]) == 0
+    )
     capsys.readouterr()
     assert (tmp_path / "out" / "records.csv").read_text() == (whole / "records.csv").read_text()
 
@@ -239,7 +291,12 @@ def test_the_guard_changes_no_value_and_keeps_the_domain_s_attributes():
     inner = io.make_domain("pizza")
     guarded = guard_domain(inner, "pizza")
     assert isinstance(guarded, io.Domain) and guard_domain(guarded) is guarded
-    assert guarded.name == "pizza" and guarded.dim == 4 and guarded.has_state and guarded.interactions == inner.interactions
+    assert (
+        guarded.name == "pizza"
+        and guarded.dim == 4
+        and guarded.has_state
+        and guarded.interactions == inner.interactions
+    )
     state = guarded.random_state(np.random.default_rng(3))
     a = guarded.sample_trajectories(state, 6, np.random.default_rng(4))
     b = inner.sample_trajectories(state, 6, np.random.default_rng(4))
@@ -260,8 +317,20 @@ def test_the_guard_lets_the_library_s_own_errors_through():
 
 
 # ------------------------------------------------------------------ the checkers, before a run
-DOMAIN_CASES = ["WrongDim", "TooFew", "TooMany", "ReturnsNone", "ReturnsArray", "OptimalArray", "NanFeatures",
-                "NanDistance", "NegDistance", "ShortDistance", "ConstantFeatures", "RaisingDomain"]
+DOMAIN_CASES = [
+    "WrongDim",
+    "TooFew",
+    "TooMany",
+    "ReturnsNone",
+    "ReturnsArray",
+    "OptimalArray",
+    "NanFeatures",
+    "NanDistance",
+    "NegDistance",
+    "ShortDistance",
+    "ConstantFeatures",
+    "RaisingDomain",
+]
 
 
 @pytest.mark.parametrize("name", DOMAIN_CASES)
@@ -270,8 +339,9 @@ def test_check_domain_catches_the_same_domains(name):
         check_domain(f"{PLUGIN}:{name}", n=6)
 
 
-@pytest.mark.parametrize("name", ["RaisingTeacher", "BadAnswerTeacher", "OutOfRangeTeacher", "BadTrajectoryTeacher",
-                                  "MutatingTeacher"])
+@pytest.mark.parametrize(
+    "name", ["RaisingTeacher", "BadAnswerTeacher", "OutOfRangeTeacher", "BadTrajectoryTeacher", "MutatingTeacher"]
+)
 def test_check_teacher_catches_the_same_teachers(name):
     with pytest.raises(ContractError, match="check_teacher"):
         check_teacher(f"{PLUGIN}:{name}", "parameter-estimation", n=6)

@@ -26,15 +26,44 @@ CHILD = textwrap.dedent("""
     console_main(sys.argv[1:])
 """)
 #: a campaign long enough (a dozen seconds on 2 workers) that signals land while it runs
-CAMPAIGN = ["reproduce", "--fast", "--conditions", "parameter_estimation,lds_static", "--agents",
-            "inquire,preferences-only,demo-only", "--runs", "3", "--quiet", "--workers", "2"]
-STUDY = ["robustness", "--fast", "--levels", "perfect,mild", "--conditions", "parameter-estimation",
-         "--agents", "inquire,preferences-only", "--backend", "serial", "--quiet"]
+CAMPAIGN = [
+    "reproduce",
+    "--fast",
+    "--conditions",
+    "parameter_estimation,lds_static",
+    "--agents",
+    "inquire,preferences-only,demo-only",
+    "--runs",
+    "3",
+    "--quiet",
+    "--workers",
+    "2",
+]
+STUDY = [
+    "robustness",
+    "--fast",
+    "--levels",
+    "perfect,mild",
+    "--conditions",
+    "parameter-estimation",
+    "--agents",
+    "inquire,preferences-only",
+    "--backend",
+    "serial",
+    "--quiet",
+]
 
 
 def _start(argv, cwd: Path, patch: str = "") -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-c", CHILD.format(patch=patch), *argv], cwd=cwd, env=ENV,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    return subprocess.Popen(
+        [sys.executable, "-c", CHILD.format(patch=patch), *argv],
+        cwd=cwd,
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
 
 
 def _wait(predicate, proc: subprocess.Popen, timeout: float = 240.0) -> None:
@@ -86,11 +115,15 @@ def _alive(pids) -> list[int]:
     return alive
 
 
-@pytest.mark.parametrize("signals, gap, group", [
-    ([signal.SIGINT, signal.SIGINT], 0.05, True),
-    ([signal.SIGINT] * 3, 0.01, True),
-    ([signal.SIGTERM, signal.SIGINT], 0.05, False),
-], ids=["two SIGINTs", "three SIGINTs 10 ms apart", "SIGTERM then SIGINT to the driver"])
+@pytest.mark.parametrize(
+    "signals, gap, group",
+    [
+        ([signal.SIGINT, signal.SIGINT], 0.05, True),
+        ([signal.SIGINT] * 3, 0.01, True),
+        ([signal.SIGTERM, signal.SIGINT], 0.05, False),
+    ],
+    ids=["two SIGINTs", "three SIGINTs 10 ms apart", "SIGTERM then SIGINT to the driver"],
+)
 def test_signals_during_the_shutdown_print_no_traceback(signals, gap, group, tmp_path):
     out = tmp_path / "c"
     proc = _start([*CAMPAIGN, "--out", str(out)], tmp_path)
@@ -124,8 +157,16 @@ def _reference(tmp_path: Path) -> list[dict]:
     from inquire_opt.running.store import CampaignFolder
 
     ref = tmp_path / "ref"
-    assert subprocess.run([sys.executable, "-m", "inquire_opt.cli", *CAMPAIGN, "--backend", "serial", "--out",
-                           str(ref)], env=ENV, cwd=tmp_path, capture_output=True, timeout=900).returncode == 0
+    assert (
+        subprocess.run(
+            [sys.executable, "-m", "inquire_opt.cli", *CAMPAIGN, "--backend", "serial", "--out", str(ref)],
+            env=ENV,
+            cwd=tmp_path,
+            capture_output=True,
+            timeout=900,
+        ).returncode
+        == 0
+    )
     config = CampaignFolder(ref).config()
     del run_campaign
     return CampaignFolder(ref).collect(config.experiments())[0]
@@ -145,9 +186,14 @@ def test_a_sigkill_of_the_driver_leaves_no_worker_and_the_folder_resumes_identic
     while time.time() < deadline and _alive(workers):
         time.sleep(0.2)
     assert not _alive(workers), "workers still running after their driver was killed"
-    resumed = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "reproduce", "--resume", str(out),
-                              "--workers", "2", "--quiet"], env=ENV, cwd=tmp_path, capture_output=True, text=True,
-                             timeout=900)
+    resumed = subprocess.run(
+        [sys.executable, "-m", "inquire_opt.cli", "reproduce", "--resume", str(out), "--workers", "2", "--quiet"],
+        env=ENV,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     config = CampaignFolder(out).config()
     assert CampaignFolder(out).collect(config.experiments())[0] == _reference(tmp_path)
@@ -161,9 +207,14 @@ def test_a_study_stopped_in_its_first_level_resumes(tmp_path):
     code, err = _end(proc)
     assert code == 130 and "Traceback" not in err and f"robustness --resume {out}" in err, err[-2000:]
     assert not (out / "mild").exists(), "the study got past its first level; the test proves nothing"
-    resumed = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "robustness", "--resume", str(out),
-                              "--backend", "serial", "--quiet"], env=ENV, cwd=tmp_path, capture_output=True,
-                             text=True, timeout=900)
+    resumed = subprocess.run(
+        [sys.executable, "-m", "inquire_opt.cli", "robustness", "--resume", str(out), "--backend", "serial", "--quiet"],
+        env=ENV,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     assert json.loads((out / "mild" / "campaign.json").read_text())["status"] == "finished"
 
@@ -190,8 +241,27 @@ def test_a_sigint_during_a_levels_report_prints_no_traceback(tmp_path):
 
 def test_a_run_given_two_sigints_prints_no_traceback(tmp_path):
     out = tmp_path / "r"
-    proc = _start(["run", "-N", "60", "-M", "10", "--queries", "4", "--runs", "6", "--tests", "2", "--quiet",
-                   "--performance", "samples", "--out", str(out)], tmp_path)
+    proc = _start(
+        [
+            "run",
+            "-N",
+            "60",
+            "-M",
+            "10",
+            "--queries",
+            "4",
+            "--runs",
+            "6",
+            "--tests",
+            "2",
+            "--quiet",
+            "--performance",
+            "samples",
+            "--out",
+            str(out),
+        ],
+        tmp_path,
+    )
     _wait(lambda: (out / "units.csv").is_file(), proc)
     os.killpg(proc.pid, signal.SIGINT)
     time.sleep(0.02)

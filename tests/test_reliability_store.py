@@ -23,21 +23,41 @@ from inquire_opt.running.store import CampaignFolder, records_checksum
 ROOT = Path(__file__).resolve().parents[1]
 OLD = ROOT / "tests" / "fixtures" / "old_campaign"  # written by the previous schema (fingerprint v1, unit v1)
 BASE = {"n_trajectories": 8, "n_weights": 4, "n_queries": 2, "runs": 1, "n_test_states": 2, "performance": "samples"}
-RUN = ["run", "-N", "8", "-M", "4", "--queries", "2", "--runs", "1", "--tests", "2", "--performance", "samples",
-       "--agent", "inquire", "--quiet"]
+RUN = [
+    "run",
+    "-N",
+    "8",
+    "-M",
+    "4",
+    "--queries",
+    "2",
+    "--runs",
+    "1",
+    "--tests",
+    "2",
+    "--performance",
+    "samples",
+    "--agent",
+    "inquire",
+    "--quiet",
+]
 UNIT = "units/parameter_estimation/inquire-t0-r0.json"
 
 
 def tiny(**base) -> CampaignConfig:
-    return CampaignConfig(conditions=(Condition("parameter-estimation"),), agents=("inquire", "preferences-only"),
-                          base={**BASE, **base})
+    return CampaignConfig(
+        conditions=(Condition("parameter-estimation"),), agents=("inquire", "preferences-only"), base={**BASE, **base}
+    )
 
 
 def digests(folder: Path) -> dict[str, str]:
     """sha256 of every file under ``folder`` except the derived tables and figures."""
     derived = {"auc.csv", "auc.md", ".lock"}
-    return {p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file() and p.name not in derived and "figures" not in p.parts}
+    return {
+        p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and p.name not in derived and "figures" not in p.parts
+    }
 
 
 @pytest.fixture
@@ -111,13 +131,33 @@ def test_a_second_process_is_refused_with_the_holders_pid(tmp_path):
     out, spec, go = tmp_path / "c", tmp_path / "spec.json", tmp_path / "go"
     spec.write_text(json.dumps(tiny().to_json()))
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
-    holder = subprocess.Popen([sys.executable, "-c", HOLDER, str(out), str(spec), str(go)], stdout=subprocess.PIPE,
-                              text=True, env=env, cwd=tmp_path)
+    holder = subprocess.Popen(
+        [sys.executable, "-c", HOLDER, str(out), str(spec), str(go)],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+    )
     try:
         assert holder.stdout.readline().strip() == "holding"
         assert (out / ".lock").read_text().strip() == str(holder.pid)
-        second = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "reproduce", "--resume", str(out),
-                                 "--backend", "serial", "--quiet"], capture_output=True, text=True, env=env, timeout=120)
+        second = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "inquire_opt.cli",
+                "reproduce",
+                "--resume",
+                str(out),
+                "--backend",
+                "serial",
+                "--quiet",
+            ],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=120,
+        )
         assert second.returncode == 2, second.stderr
         assert f"PID {holder.pid}" in second.stderr and "in use" in second.stderr
         assert "Traceback" not in second.stderr
@@ -128,8 +168,13 @@ def test_a_second_process_is_refused_with_the_holders_pid(tmp_path):
         holder.wait(timeout=120)
         holder.stdout.close()
     # the lock went with its holder: resuming now works and finds everything finished
-    third = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "reproduce", "--resume", str(out),
-                            "--backend", "serial", "--quiet"], capture_output=True, text=True, env=env, timeout=120)
+    third = subprocess.run(
+        [sys.executable, "-m", "inquire_opt.cli", "reproduce", "--resume", str(out), "--backend", "serial", "--quiet"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
     assert third.returncode == 0, third.stderr
     assert "0 learning runs" in third.stdout
 
@@ -226,6 +271,7 @@ def _campaign_json(text):
         shutil.copytree(OLD, root / "c")
         (root / "c" / "campaign.json").write_text(text)
         return ["report", str(root / "c")]
+
     return make
 
 
@@ -244,6 +290,7 @@ def _run_folder(config=None, records=None):
         if records is not None:
             (out / "records.csv").write_bytes(records(out / "records.csv"))
         return ["report", str(out)]
+
     return make
 
 
@@ -258,23 +305,46 @@ BAD = {
     "campaign.json not JSON": (_campaign_json("{"), "corrupt"),
     "campaign n_queries three": (_old_base(n_queries="three"), "K (--queries) must be an integer"),
     "campaign unknown key": (_old_base(colour="blue"), "unknown campaign settings"),
-    "campaign conditions": (_campaign_json(json.dumps({"format": "inquire-opt campaign v1", "conditions": 3,
-                                                       "agents": []})), "conditions must be a list"),
+    "campaign conditions": (
+        _campaign_json(json.dumps({"format": "inquire-opt campaign v1", "conditions": 3, "agents": []})),
+        "conditions must be a list",
+    ),
     "config.json []": (_run_folder(config="[]"), "not a run configuration"),
     "config.json {}": (_run_folder(config="{}"), "names no domain"),
-    "config n_queries three": (_run_folder(config='{"domain": "parameter-estimation", "n_queries": "three"}'),
-                               "must be an integer"),
-    "records not UTF-8": (_run_folder(records=lambda p: p.read_bytes().replace(b"inquire", b"inq\xff\xfeire")),
-                          "not UTF-8"),
-    "records non-numeric": (_run_folder(records=lambda p: p.read_bytes().replace(b",0,0,0,", b",0,0,zero,", 1)),
-                            "is not a number"),
-    "report --out under a file": (lambda root: ["report", str(OLD), "--out", str(_file(root) / "sub")],
-                                  "cannot write the report"),
+    "config n_queries three": (
+        _run_folder(config='{"domain": "parameter-estimation", "n_queries": "three"}'),
+        "must be an integer",
+    ),
+    "records not UTF-8": (
+        _run_folder(records=lambda p: p.read_bytes().replace(b"inquire", b"inq\xff\xfeire")),
+        "not UTF-8",
+    ),
+    "records non-numeric": (
+        _run_folder(records=lambda p: p.read_bytes().replace(b",0,0,0,", b",0,0,zero,", 1)),
+        "is not a number",
+    ),
+    "report --out under a file": (
+        lambda root: ["report", str(OLD), "--out", str(_file(root) / "sub")],
+        "cannot write the report",
+    ),
     "report --out a file": (lambda root: ["report", str(OLD), "--out", str(_file(root))], "is a file"),
     "run --out under a file": (lambda root: [*RUN, "--out", str(_file(root) / "sub")], "cannot create output folder"),
-    "reproduce --out under a file": (lambda root: ["reproduce", "--fast", "--conditions", "parameter_estimation",
-                                                   "--agents", "inquire", "--backend", "serial", "--quiet",
-                                                   "--out", str(_file(root) / "sub")], "cannot create output folder"),
+    "reproduce --out under a file": (
+        lambda root: [
+            "reproduce",
+            "--fast",
+            "--conditions",
+            "parameter_estimation",
+            "--agents",
+            "inquire",
+            "--backend",
+            "serial",
+            "--quiet",
+            "--out",
+            str(_file(root) / "sub"),
+        ],
+        "cannot create output folder",
+    ),
     "resume a folder that is not one": (lambda root: ["reproduce", "--resume", str(root)], "no campaign.json"),
     "rerun-damaged without resume": (lambda root: ["reproduce", "--fast", "--rerun-damaged"], "--resume"),
 }
@@ -306,8 +376,13 @@ def test_a_read_only_out_is_a_message(tmp_path, capsys):
 def test_bad_folder_in_a_real_process_prints_no_traceback(tmp_path):
     shutil.copytree(OLD, tmp_path / "c")
     (tmp_path / "c" / "campaign.json").write_text("[]")
-    proc = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "report", str(tmp_path / "c")],
-                          capture_output=True, text=True, timeout=120, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    proc = subprocess.run(
+        [sys.executable, "-m", "inquire_opt.cli", "report", str(tmp_path / "c")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
+    )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.startswith("inquire-opt: error: ") and proc.stderr.strip().count("\n") == 0
 
@@ -337,8 +412,24 @@ def test_a_crashing_run_marks_its_folder_failed(tmp_path, monkeypatch):
 
 def test_reproduce_with_an_unwritable_out_does_not_offer_a_resume(tmp_path, capsys):
     _file(tmp_path)
-    assert main(["reproduce", "--fast", "--conditions", "parameter_estimation", "--agents", "inquire",
-                 "--backend", "serial", "--quiet", "--out", str(tmp_path / "afile" / "c")]) == 2
+    assert (
+        main(
+            [
+                "reproduce",
+                "--fast",
+                "--conditions",
+                "parameter_estimation",
+                "--agents",
+                "inquire",
+                "--backend",
+                "serial",
+                "--quiet",
+                "--out",
+                str(tmp_path / "afile" / "c"),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "finished units are saved" not in err and "--resume" not in err
 
@@ -347,8 +438,29 @@ def test_report_refuses_to_write_through_a_link_out_of_the_folder(tmp_path):
     """A folder received from someone else may hold a figures/ link to elsewhere: report
     writes nothing through it."""
     run = tmp_path / "run"
-    assert main(["run", "--domain", "parameter-estimation", "-N", "10", "-M", "4", "--queries", "2", "--runs", "1",
-                 "--tests", "1", "--out", str(run), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--domain",
+                "parameter-estimation",
+                "-N",
+                "10",
+                "-M",
+                "4",
+                "--queries",
+                "2",
+                "--runs",
+                "1",
+                "--tests",
+                "1",
+                "--out",
+                str(run),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     (run / "figures").symlink_to(elsewhere, target_is_directory=True)
@@ -362,8 +474,29 @@ def test_figures_are_written_with_the_ordinary_file_mode(tmp_path):
     import stat
 
     run = tmp_path / "run"
-    assert main(["run", "--domain", "parameter-estimation", "-N", "10", "-M", "4", "--queries", "2", "--runs", "1",
-                 "--tests", "1", "--out", str(run), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--domain",
+                "parameter-estimation",
+                "-N",
+                "10",
+                "-M",
+                "4",
+                "--queries",
+                "2",
+                "--runs",
+                "1",
+                "--tests",
+                "1",
+                "--out",
+                str(run),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert main(["report", str(run)]) == 0
     umask = os.umask(0)
     os.umask(umask)
@@ -385,9 +518,32 @@ def test_a_full_disk_is_a_message_and_keeps_the_last_complete_records(tmp_path):
         pytest.skip(f"cannot mount a small tmpfs here: {mounted.stderr.decode().strip()}")
     try:
         out = disk / "run"
-        proc = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "run", "--domain", "parameter-estimation",
-                               "-N", "10", "-M", "4", "--queries", "20", "--runs", "10", "--tests", "1",
-                               "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=300)
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "inquire_opt.cli",
+                "run",
+                "--domain",
+                "parameter-estimation",
+                "-N",
+                "10",
+                "-M",
+                "4",
+                "--queries",
+                "20",
+                "--runs",
+                "10",
+                "--tests",
+                "1",
+                "--out",
+                str(out),
+                "--quiet",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert proc.returncode == 2, proc.stderr[-2000:]
         assert "No space left" in proc.stderr and "Traceback" not in proc.stderr
         with open(out / "records.csv", newline="") as fh:
@@ -403,8 +559,29 @@ def test_folders_record_their_provenance(tmp_path):
     """config.json (and campaign.json) say what produced them: the package and library
     versions, Python, the core count, and the git commit when run from a checkout."""
     run = tmp_path / "run"
-    assert main(["run", "--domain", "parameter-estimation", "-N", "10", "-M", "4", "--queries", "2", "--runs", "1",
-                 "--tests", "1", "--out", str(run), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--domain",
+                "parameter-estimation",
+                "-N",
+                "10",
+                "-M",
+                "4",
+                "--queries",
+                "2",
+                "--runs",
+                "1",
+                "--tests",
+                "1",
+                "--out",
+                str(run),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     prov = json.loads((run / "config.json").read_text())["provenance"]
     assert prov["inquire_opt"] and prov["python"] and prov["cores"] >= 1
     assert prov["packages"]["numpy"] and prov["packages"]["casadi"]

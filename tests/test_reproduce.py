@@ -12,8 +12,14 @@ from inquire_opt.cli import main
 from inquire_opt.paper import PAPER_AGENTS
 from inquire_opt.running.presets import PAPER_CONDITIONS
 
-FIGURES = ("distance.png", "performance.png", "cost.png", "interaction_types_inquire.png",
-           "interaction_types_inquire-weighted.png", "estimates.png")
+FIGURES = (
+    "distance.png",
+    "performance.png",
+    "cost.png",
+    "interaction_types_inquire.png",
+    "interaction_types_inquire-weighted.png",
+    "estimates.png",
+)
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +54,9 @@ def test_fast_reproduce_has_the_paper_shape(fast_run):
     assert len(records) == meta["total_units"] * (6 + 1)
     # DemPref asks its 3 demonstrations, then preferences only
     dempref = [r for r in records if r["agent"] == "dempref" and r["condition"] == "lds_changing" and r["run"] == "0"]
-    assert [r["interaction"] for r in sorted(dempref, key=lambda r: int(r["query"]))][1:] == ["demonstration"] * 3 + ["preference"] * 3
+    assert [r["interaction"] for r in sorted(dempref, key=lambda r: int(r["query"]))][1:] == ["demonstration"] * 3 + [
+        "preference"
+    ] * 3
 
 
 def test_fast_reproduce_tables_compare_like_with_like(fast_run):
@@ -58,7 +66,9 @@ def test_fast_reproduce_tables_compare_like_with_like(fast_run):
     assert "(2.98)" not in md and "K = 6 (paper 20), N = 40 (paper 1000), M = 20 (paper 100), runs = 2" in md
     with open(fast_run / "auc.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
-    cell = [r for r in rows if (r["condition"], r["agent"], r["metric"]) == ("lander_static", "binary-only", "distance")]
+    cell = [
+        r for r in rows if (r["condition"], r["agent"], r["metric"]) == ("lander_static", "binary-only", "distance")
+    ]
     assert len(cell) == 1 and cell[0]["paper"] == "" and float(cell[0]["value"]) > 0
     assert cell[0]["paper_note"].startswith("not the paper's scale: K = 6 (paper 20)")
     pizza = [r for r in rows if r["condition"] == "pizza_static" and r["agent"] == "inquire"]
@@ -68,8 +78,10 @@ def test_fast_reproduce_tables_compare_like_with_like(fast_run):
 def test_tables_at_the_papers_scale_sit_beside_the_paper():
     from inquire_opt.reporting.tables import auc_rows, format_auc_markdown
 
-    tables = {"lander_static": {"binary-only": {"distance": 6.0, "performance": 17.0, "cost": 60.0}},
-              "lds_static": {"inquire-weighted": {"distance": 3.0, "performance": 18.0, "cost": 30.0}}}
+    tables = {
+        "lander_static": {"binary-only": {"distance": 6.0, "performance": 17.0, "cost": 60.0}},
+        "lds_static": {"inquire-weighted": {"distance": 3.0, "performance": 18.0, "cost": 30.0}},
+    }
     paper = {"n_queries": 20, "n_trajectories": 1000, "n_weights": 100, "runs": 10}
     scales = {c: {a: paper for a in t} for c, t in tables.items()}
     rows = {(r["condition"], r["agent"], r["metric"]): r for r in auc_rows(tables, scales)}
@@ -94,8 +106,29 @@ def test_report_redraws_the_same_tables(fast_run, tmp_path, capsys):
 
 def test_report_reads_a_run_folder(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main(["run", "--domain", "parameter-estimation", "-N", "20", "-M", "8", "--queries", "3", "--runs", "2",
-                 "--tests", "2", "--out", str(out), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--domain",
+                "parameter-estimation",
+                "-N",
+                "20",
+                "-M",
+                "8",
+                "--queries",
+                "3",
+                "--runs",
+                "2",
+                "--tests",
+                "2",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert main(["report", str(out)]) == 0
     assert (out / "figures" / "distance.png").stat().st_size > 10_000
     assert "parameter_estimation" in (out / "auc.md").read_text()

@@ -8,9 +8,20 @@ from inquire_opt.running.seeds import SeedKey, rng_for, seed_sequence
 from inquire_opt.teach import practice, study, texts
 
 #: the keys' values when they were bare integers: changing one would change every draw it seeds
-PINNED = {"TASK": 0, "QUERY_STATES": 1, "AGENT": 2, "QUERY_SAMPLES": 3, "TEST_SAMPLES": 4, "INITIAL_BELIEF": 5,
-          "ORACLE_SAMPLES": 6, "CANDIDATE_STATES": 7, "CANDIDATE_SAMPLES": 8, "ASSIGNMENT": 11, "PRACTICE": 13,
-          "EXAMPLE": 14}
+PINNED = {
+    "TASK": 0,
+    "QUERY_STATES": 1,
+    "AGENT": 2,
+    "QUERY_SAMPLES": 3,
+    "TEST_SAMPLES": 4,
+    "INITIAL_BELIEF": 5,
+    "ORACLE_SAMPLES": 6,
+    "CANDIDATE_STATES": 7,
+    "CANDIDATE_SAMPLES": 8,
+    "ASSIGNMENT": 11,
+    "PRACTICE": 13,
+    "EXAMPLE": 14,
+}
 
 
 def test_seed_keys_keep_their_values_and_none_is_reused():
@@ -20,8 +31,10 @@ def test_seed_keys_keep_their_values_and_none_is_reused():
 
 def test_a_named_key_draws_what_its_integer_drew():
     for key in SeedKey:
-        named, bare = rng_for(7, key, 1, 2), np.random.Generator(np.random.PCG64(
-            np.random.SeedSequence(7, spawn_key=(int(key), 1, 2))))
+        named, bare = (
+            rng_for(7, key, 1, 2),
+            np.random.Generator(np.random.PCG64(np.random.SeedSequence(7, spawn_key=(int(key), 1, 2)))),
+        )
         assert np.array_equal(named.integers(0, 2**62, 4), bare.integers(0, 2**62, 4))
     assert seed_sequence(7, SeedKey.AGENT, 3).spawn_key == (2, 3)
     assert all(type(k) is int for k in seed_sequence(7, SeedKey.AGENT, 3).spawn_key)

@@ -225,8 +225,12 @@ def test_ipopt_is_silent(capfd):
 def test_best_start_is_a_converged_one_and_only_it_is_judged():
     w = unit_rows(np.eye(3)[:3])
     result = io.SolverResult(
-        w=w, status=io.SolverStatus.MAX_ITERATIONS, log_likelihood=np.array([-1.0, -0.5, -2.0]),
-        iterations=np.ones(3), time=0.0, solver="ipopt",
+        w=w,
+        status=io.SolverStatus.MAX_ITERATIONS,
+        log_likelihood=np.array([-1.0, -0.5, -2.0]),
+        iterations=np.ones(3),
+        time=0.0,
+        solver="ipopt",
         start_statuses=(io.SolverStatus.OPTIMAL, io.SolverStatus.MAX_ITERATIONS, io.SolverStatus.OPTIMAL),
     )
     assert result.best_index == 0  # start 1 is more likely but did not converge

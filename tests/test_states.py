@@ -21,8 +21,17 @@ COSTS = {"demonstration": 20.0, "preference": 10.0, "correction": 15.0, "binary"
 
 
 def _small(domain: str, agents, **kw) -> io.ExperimentConfig:
-    return io.ExperimentConfig(domain=domain, agents=tuple(agents), n_trajectories=40, n_weights=12, n_queries=4,
-                               runs=2, n_test_states=2, seed=11, **kw)
+    return io.ExperimentConfig(
+        domain=domain,
+        agents=tuple(agents),
+        n_trajectories=40,
+        n_weights=12,
+        n_queries=4,
+        runs=2,
+        n_test_states=2,
+        seed=11,
+        **kw,
+    )
 
 
 def _by_unit(records, agent):
@@ -59,8 +68,14 @@ def test_other_agents_are_asked_from_the_first_candidate():
 
 
 def _agent(domain, states, weighted, seed=0):
-    agent = make_agent("inquire-weighted-s4" if weighted else "inquire-s4", domain, costs=COSTS if weighted else None,
-                       n_trajectories=30, n_weights=10, states=states)
+    agent = make_agent(
+        "inquire-weighted-s4" if weighted else "inquire-s4",
+        domain,
+        costs=COSTS if weighted else None,
+        n_trajectories=30,
+        n_weights=10,
+        states=states,
+    )
     agent.reset(np.random.default_rng(seed))
     return agent
 
@@ -121,8 +136,9 @@ def test_bad_state_options_are_refused():
     agent = _agent(lds, 4, False)
     state = lds.random_state(np.random.default_rng(0))
     with pytest.raises(ConfigurationError, match="offered 2"):
-        agent.select_state([(state, lds.sample_trajectories(state, 30, np.random.default_rng(0)))] * 2,
-                           np.random.default_rng(0))
+        agent.select_state(
+            [(state, lds.sample_trajectories(state, 30, np.random.default_rng(0)))] * 2, np.random.default_rng(0)
+        )
     with pytest.raises(ConfigurationError, match="at least one"):
         choose_state(agent, [], np.random.default_rng(0))
     assert isinstance(agent, StateSelectingAgent)
@@ -195,8 +211,11 @@ def test_candidate_states_come_from_the_seed_and_grow_by_prefix(static):
 def test_a_campaign_leaves_state_choosers_out_of_stateless_domains():
     from inquire_opt.running.config import CampaignConfig, Condition
 
-    campaign = CampaignConfig((Condition("parameter-estimation"), Condition("lds")), ("inquire", "inquire-s4"),
-                              {"n_trajectories": 30, "n_weights": 10, "n_queries": 2, "runs": 1})
+    campaign = CampaignConfig(
+        (Condition("parameter-estimation"), Condition("lds")),
+        ("inquire", "inquire-s4"),
+        {"n_trajectories": 30, "n_weights": 10, "n_queries": 2, "runs": 1},
+    )
     experiments = campaign.experiments()
     assert experiments["parameter_estimation"].agents == ("inquire",)
     assert experiments["lds_changing"].agents == ("inquire", "inquire-s4")

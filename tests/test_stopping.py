@@ -20,8 +20,9 @@ COSTS = {"demonstration": 20.0, "preference": 10.0, "correction": 15.0, "binary"
 
 
 def _tiny(**kw) -> ExperimentConfig:
-    base = dict(domain="lds", n_trajectories=24, n_weights=12, n_queries=6, runs=1, n_test_states=1, seed=4,
-                agents=("inquire",))
+    base = dict(
+        domain="lds", n_trajectories=24, n_weights=12, n_queries=6, runs=1, n_test_states=1, seed=4, agents=("inquire",)
+    )
     return ExperimentConfig(**{**base, **kw})
 
 
@@ -34,9 +35,15 @@ def test_rules_parse_to_canonical_text_and_bad_rules_are_refused():
     assert parse_stop("value=0.010") == StopRule("value", 0.01)
     assert canonical_stops(["kl=0.5,patience=2", "budget=150"]) == ("kl=0.5,patience=2", "budget=150")
     assert canonical_stops("spread=0.1") == ("spread=0.1,patience=3",)
-    for bad, words in [("gain=1", "unknown stopping rule"), ("value", "KIND=THRESHOLD"), ("value=-1", ">= 0"),
-                       ("value=x", "not a number"), ("kl=1,patience=0", "patience"), ("value=1,patience=2", "no patience"),
-                       ("kl=1,wait=2", "unknown part")]:
+    for bad, words in [
+        ("gain=1", "unknown stopping rule"),
+        ("value", "KIND=THRESHOLD"),
+        ("value=-1", ">= 0"),
+        ("value=x", "not a number"),
+        ("kl=1,patience=0", "patience"),
+        ("value=1,patience=2", "no patience"),
+        ("kl=1,wait=2", "unknown part"),
+    ]:
         with pytest.raises(ConfigurationError, match=words):
             parse_stop(bad)
     with pytest.raises(ConfigurationError, match="twice"):
@@ -51,8 +58,10 @@ def test_value_rule_by_hand():
     assert stop.before(values, lambda t: 1.0, cost, 10.0, 0.0) == "value" and stop.reason == "value"
     assert stop.measures["value"] == pytest.approx(0.03)
     # with answer probabilities: preference 0.5 * 0.3 / 10 = 0.015 < binary 0.02 < 0.025
-    assert Stopping(["value=0.025"]).before(values, {"preference": 0.5, "binary": 1.0}.__getitem__, cost, 10.0,
-                                            0.0) == "value"
+    assert (
+        Stopping(["value=0.025"]).before(values, {"preference": 0.5, "binary": 1.0}.__getitem__, cost, 10.0, 0.0)
+        == "value"
+    )
     # a later question of a batch (values None) is not judged by value
     assert Stopping(["value=1"]).before(None, lambda t: 1.0, cost, 10.0, 0.0) is None
 
@@ -123,7 +132,7 @@ def test_spread_rule_stops_where_the_recorded_spreads_say():
     spreads = [r["spread"] for r in plain]
     threshold, patience = sorted(spreads[1:])[3] + 1e-12, 2
     below = [s < threshold for s in spreads]
-    k = next(j for j in range(patience, len(spreads)) if all(below[j - patience + 1: j + 1]))
+    k = next(j for j in range(patience, len(spreads)) if all(below[j - patience + 1 : j + 1]))
     records, _ = run_experiment(_tiny(asking={"stop": [f"spread={threshold!r},patience={patience}"]}))
     assert len(records) == k + 1 and records[-1]["stop"] == "spread"
     assert _without_stop(records) == plain[: k + 1]
@@ -160,28 +169,37 @@ def test_asking_options_are_checked_and_leave_the_fingerprint_at_the_paper_defau
     assert _tiny(asking={"batch": 1, "stop": []}).resolve().asking == {}
 
     def fingerprint(**base):
-        return CampaignConfig((Condition("lds"),), ("inquire",), {"n_trajectories": 20, "n_weights": 8, **base}).fingerprint()
+        return CampaignConfig(
+            (Condition("lds"),), ("inquire",), {"n_trajectories": 20, "n_weights": 8, **base}
+        ).fingerprint()
 
     same = fingerprint()
     assert fingerprint(asking={}) == same and fingerprint(asking={"batch": 1, "batch_method": "conditional"}) == same
     assert fingerprint(asking={"stop": ["value=0.01"]}) != same
     assert json.loads(json.dumps(_tiny(asking={"stop": ["value=0.01"]}).resolve().to_json()))["asking"] == {
-        "stop": ["value=0.01"]}
+        "stop": ["value=0.01"]
+    }
 
 
 # ------------------------------------------------------------------ curves of runs of different lengths
 def test_curves_carry_a_stopped_runs_last_value_forward():
-    rows = [{"agent": "a", "task": 0, "run": 0, "query": q, "distance": d, "performance": 1 - d, "cumulative_cost": 10 * q}
-            for q, d in enumerate([0.5, 0.3, 0.1])]  # stopped after 2 queries
-    rows += [{"agent": "a", "task": 0, "run": 1, "query": q, "distance": d, "performance": 1 - d, "cumulative_cost": 10 * q}
-             for q, d in enumerate([0.5, 0.4, 0.3, 0.2, 0.2])]
+    rows = [
+        {"agent": "a", "task": 0, "run": 0, "query": q, "distance": d, "performance": 1 - d, "cumulative_cost": 10 * q}
+        for q, d in enumerate([0.5, 0.3, 0.1])
+    ]  # stopped after 2 queries
+    rows += [
+        {"agent": "a", "task": 0, "run": 1, "query": q, "distance": d, "performance": 1 - d, "cumulative_cost": 10 * q}
+        for q, d in enumerate([0.5, 0.4, 0.3, 0.2, 0.2])
+    ]
     unit_map = units(rows, ("distance",), condition=False)[("", "a")]
     assert query_matrix(unit_map, "distance").tolist() == [[0.5, 0.3, 0.1, 0.1, 0.1], [0.5, 0.4, 0.3, 0.2, 0.2]]
     auc = auc_table(rows, max_cost=40)["a"]
     assert auc["distance"] == pytest.approx(0.5 + 0.35 + 0.2 + 0.15 + 0.15)
     # cost: run 0 holds 0.1 from cost 20 on; run 1 steps at 10, 20, 30, 40
-    want = sum(np.mean([a, b]) for a, b in zip([0.5] * 10 + [0.3] * 10 + [0.1] * 21,
-                                               [0.5] * 10 + [0.4] * 10 + [0.3] * 10 + [0.2] * 11))
+    want = sum(
+        np.mean([a, b])
+        for a, b in zip([0.5] * 10 + [0.3] * 10 + [0.1] * 21, [0.5] * 10 + [0.4] * 10 + [0.3] * 10 + [0.2] * 11)
+    )
     assert auc["cost"] == pytest.approx(want)
     assert not math.isnan(auc["performance"])
 
@@ -189,8 +207,24 @@ def test_curves_carry_a_stopped_runs_last_value_forward():
 def test_cli_stop_and_batch_options(tmp_path):
     from inquire_opt.cli import main
 
-    small = ["run", "--domain", "lds", "-N", "20", "-M", "8", "--queries", "4", "--runs", "1", "--tests", "1",
-             "--agent", "corrections-only", "--quiet"]
+    small = [
+        "run",
+        "--domain",
+        "lds",
+        "-N",
+        "20",
+        "-M",
+        "8",
+        "--queries",
+        "4",
+        "--runs",
+        "1",
+        "--tests",
+        "1",
+        "--agent",
+        "corrections-only",
+        "--quiet",
+    ]
     assert main([*small, "--stop", "budget=40", "--out", str(tmp_path / "a")]) == 0
     config = json.loads((tmp_path / "a" / "config.json").read_text())
     assert config["asking"] == {"stop": ["budget=40"]}
@@ -201,8 +235,19 @@ def test_cli_stop_and_batch_options(tmp_path):
 
 
 def test_an_auc_table_sums_every_agent_over_the_same_queries():
-    rows = [{"agent": a, "task": 0, "run": 0, "query": q, "distance": 0.5 - 0.1 * q, "performance": 0.1 * q,
-             "cumulative_cost": 10 * q} for a, n in (("stopped", 2), ("full", 4)) for q in range(n + 1)]
+    rows = [
+        {
+            "agent": a,
+            "task": 0,
+            "run": 0,
+            "query": q,
+            "distance": 0.5 - 0.1 * q,
+            "performance": 0.1 * q,
+            "cumulative_cost": 10 * q,
+        }
+        for a, n in (("stopped", 2), ("full", 4))
+        for q in range(n + 1)
+    ]
     table = auc_table(rows)
     assert table["stopped"]["distance"] == pytest.approx(0.5 + 0.4 + 0.3 + 0.3 + 0.3)  # 0.3 carried to query 4
     assert table["full"]["distance"] == pytest.approx(0.5 + 0.4 + 0.3 + 0.2 + 0.1)

@@ -83,8 +83,10 @@ def test_a_session_gives_the_records_of_run_unit_and_resumes_by_replay(tmp_path,
     resumed = _drive(second, view)
     assert resumed[0] == shown[1]  # the same next query after the restart
     records, _ = store.results(session.token)
-    expected, _ = run_unit(config.__class__(**{**config.__dict__, "teacher": Scripted, "teacher_options": {"view": view}}),
-                           Unit("inquire", 0, 0))
+    expected, _ = run_unit(
+        config.__class__(**{**config.__dict__, "teacher": Scripted, "teacher_options": {"view": view}}),
+        Unit("inquire", 0, 0),
+    )
     assert json.loads(json.dumps(expected)) == records
 
 
@@ -95,13 +97,22 @@ def test_answers_are_checked_against_the_query():
     from inquire_opt.core.interactions import get_interaction
 
     samples = domain.sample_trajectories(domain.random_state(np.random.default_rng(0)), 12, np.random.default_rng(1))
-    pref, corr = get_interaction("preference").make_query(3, samples), get_interaction("correction").make_query(2, samples)
+    pref, corr = (
+        get_interaction("preference").make_query(3, samples),
+        get_interaction("correction").make_query(2, samples),
+    )
     assert learner_answer({"choice": 1}, pref, view) == 1
     traj = learner_answer({"controls": np.zeros((15, 4)).tolist()}, corr, view)
     assert traj.phi.shape == (8,)
-    for saved, query, status in [({"choice": 2}, pref, 422), ({"choice": True}, pref, 422), ({"good": 1}, pref, 422),
-                                 ({"controls": [[1.5] * 4] * 15}, corr, 422), ({"controls": [[0] * 3] * 15}, corr, 422),
-                                 ({"controls": [["a"] * 4] * 15}, corr, 422), ({"alternative": 9}, corr, 422)]:
+    for saved, query, status in [
+        ({"choice": 2}, pref, 422),
+        ({"choice": True}, pref, 422),
+        ({"good": 1}, pref, 422),
+        ({"controls": [[1.5] * 4] * 15}, corr, 422),
+        ({"controls": [[0] * 3] * 15}, corr, 422),
+        ({"controls": [["a"] * 4] * 15}, corr, 422),
+        ({"alternative": 9}, corr, 422),
+    ]:
         with pytest.raises(AnswerError) as err:
             learner_answer(saved, query, view, alternatives=[])
         assert err.value.status == status
@@ -128,7 +139,11 @@ def test_store_keeps_studies_sessions_and_answers(tmp_path):
     with pytest.raises(ConfigurationError):
         store.create_study("no spaces", config)
     a, b, c = (store.create_session("pilot") for _ in range(3))
-    assert (a.run, b.run, c.run) == (0, 1, 2) and (a.agent, b.agent, c.agent) == ("inquire", "preferences-only", "inquire")
+    assert (a.run, b.run, c.run) == (0, 1, 2) and (a.agent, b.agent, c.agent) == (
+        "inquire",
+        "preferences-only",
+        "inquire",
+    )
     assert len({a.token, b.token, c.token, token}) == 4 and min(len(t) for t in (a.token, token)) >= 32
     store.save_answer(a.token, 1, "preference", {"choice": 0})
     with pytest.raises(ConfigurationError):
@@ -141,8 +156,25 @@ def test_store_keeps_studies_sessions_and_answers(tmp_path):
 def test_terminal_teacher_and_export_then_report(tmp_path):
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
     out = tmp_path / "term"
-    cmd = [sys.executable, "-m", "inquire_opt.cli", "teach", "--terminal", "--domain", "pizza", "-N", "12", "-M", "8",
-           "--queries", "3", "--tests", "1", "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "inquire_opt.cli",
+        "teach",
+        "--terminal",
+        "--domain",
+        "pizza",
+        "-N",
+        "12",
+        "-M",
+        "8",
+        "--queries",
+        "3",
+        "--tests",
+        "1",
+        "--out",
+        str(out),
+    ]
     done = subprocess.run(cmd, input="x\n1\ny\n2\nn\n1\n", capture_output=True, text=True, env=env, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "(or s to skip)" in done.stdout and "cm from the nearest one" in done.stdout
@@ -156,12 +188,18 @@ def test_terminal_teacher_and_export_then_report(tmp_path):
     store.create_study("pilot", config)
     s = store.create_session("pilot", "p1")
     store.create_session("pilot", "p2")  # unfinished: left out of the records
-    runner = SessionRunner(StudyShared("pilot", config), s, store,
-                           lambda saved, q, dom: learner_answer(saved, q, make_view(dom))).start()
+    runner = SessionRunner(
+        StudyShared("pilot", config), s, store, lambda saved, q, dom: learner_answer(saved, q, make_view(dom))
+    ).start()
     _drive(runner, make_view(config.make_domain()))
     folder = tmp_path / "export"
-    done = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "teach", "export", "pilot", "--db", str(db),
-                           "--out", str(folder)], capture_output=True, text=True, env=env, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-m", "inquire_opt.cli", "teach", "export", "pilot", "--db", str(db), "--out", str(folder)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     assert "1 unfinished" in done.stdout
     import csv
@@ -171,8 +209,13 @@ def test_terminal_teacher_and_export_then_report(tmp_path):
     assert len(records) == 4 and all(float(r["answer_seconds"]) >= 0 for r in records[1:])
     assert records[1]["session_label"] == "p1" and (folder / "auc.md").is_file() and (folder / "answers.csv").is_file()
     assert json.loads((folder / "config.json").read_text())["teacher"] == "person"
-    report = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "report", str(folder)], capture_output=True,
-                            text=True, env=env, timeout=300)
+    report = subprocess.run(
+        [sys.executable, "-m", "inquire_opt.cli", "report", str(folder)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert report.returncode == 0, report.stderr
 
 

@@ -36,13 +36,41 @@ sync_api = pytest.importorskip("playwright.sync_api", reason="browser tests need
 
 SMALL = ["-N", "12", "-M", "8", "--tests", "1"]
 #: every kind of question, one single-type agent each (a session per kind)
-EVERY_KIND = ("demo-only", "preferences-only", "corrections-only", "binary-only", "weak-preferences-only",
-              "rankings-only")
-GYM = ["--domain", "gymnasium", "--domain-option", "env=Pendulum-v1", "--domain-option",
-       "features=examples.pendulum:features", "--domain-option", "horizon=100", "--domain-option", "segments=5",
-       "--domain-option", "pool_size=10", "--domain-option", "cem_iterations=1"]
+EVERY_KIND = (
+    "demo-only",
+    "preferences-only",
+    "corrections-only",
+    "binary-only",
+    "weak-preferences-only",
+    "rankings-only",
+)
+GYM = [
+    "--domain",
+    "gymnasium",
+    "--domain-option",
+    "env=Pendulum-v1",
+    "--domain-option",
+    "features=examples.pendulum:features",
+    "--domain-option",
+    "horizon=100",
+    "--domain-option",
+    "segments=5",
+    "--domain-option",
+    "pool_size=10",
+    "--domain-option",
+    "cem_iterations=1",
+]
 ROOT = Path(__file__).resolve().parents[1]
-SINGLE = ["--agent", "preferences-only", "--agent", "binary-only", "--agent", "corrections-only", "--agent", "demo-only"]
+SINGLE = [
+    "--agent",
+    "preferences-only",
+    "--agent",
+    "binary-only",
+    "--agent",
+    "corrections-only",
+    "--agent",
+    "demo-only",
+]
 
 
 def _free_port() -> int:
@@ -56,13 +84,21 @@ class Server:
 
     def __init__(self, db: Path, *args: str, port: int | None = None) -> None:
         self.port = port or _free_port()
-        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore",
-               "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+        env = {
+            **os.environ,
+            "OPENBLAS_NUM_THREADS": "1",
+            "PYTHONWARNINGS": "ignore",
+            "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])),
+        }
         self.log = db.parent / f"server-{self.port}-{time.monotonic_ns()}.log"
         with open(self.log, "w") as out:
-            self.proc = subprocess.Popen([sys.executable, "-m", "inquire_opt.cli", "teach", "--db", str(db),
-                                          "--port", str(self.port), *args], stdout=out, stderr=subprocess.STDOUT,
-                                         text=True, env=env)
+            self.proc = subprocess.Popen(
+                [sys.executable, "-m", "inquire_opt.cli", "teach", "--db", str(db), "--port", str(self.port), *args],
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                text=True,
+                env=env,
+            )
         self.links: dict[int, str] = {}
         self.researcher = ""
         base = f"http://127.0.0.1:{self.port}/"
@@ -228,8 +264,13 @@ def _drag_knot(page, k: int, c: int, height: float) -> None:
 
 
 #: the domains of the whole-study test: the options of their studies
-STUDY_DOMAINS = {"lds": ["--domain", "lds"], "pizza": ["--domain", "pizza"], "lander": ["--domain", "lander"],
-                 "parameter-estimation": ["--domain", "parameter-estimation"], "gymnasium": GYM}
+STUDY_DOMAINS = {
+    "lds": ["--domain", "lds"],
+    "pizza": ["--domain", "pizza"],
+    "lander": ["--domain", "lander"],
+    "parameter-estimation": ["--domain", "parameter-estimation"],
+    "gymnasium": GYM,
+}
 
 
 @pytest.mark.slow
@@ -242,18 +283,49 @@ def test_a_whole_study_asks_every_kind_of_question_on_every_domain(tmp_path, bro
     from inquire_opt.core.domain import make_domain
 
     options = STUDY_DOMAINS[domain]
-    offered = make_domain(domain, **({"env": "Pendulum-v1", "features": "examples.pendulum:features", "horizon": 100,
-                                      "segments": 5, "pool_size": 10, "cem_iterations": 1}
-                                     if domain == "gymnasium" else {})).supported_interactions
-    agents = [a for a in EVERY_KIND if a.replace("-only", "").replace("preferences", "preference").replace(
-        "corrections", "correction").replace("rankings", "ranking").replace("demo", "demonstration") in offered]
+    offered = make_domain(
+        domain,
+        **(
+            {
+                "env": "Pendulum-v1",
+                "features": "examples.pendulum:features",
+                "horizon": 100,
+                "segments": 5,
+                "pool_size": 10,
+                "cem_iterations": 1,
+            }
+            if domain == "gymnasium"
+            else {}
+        ),
+    ).supported_interactions
+    agents = [
+        a
+        for a in EVERY_KIND
+        if a.replace("-only", "")
+        .replace("preferences", "preference")
+        .replace("corrections", "correction")
+        .replace("rankings", "ranking")
+        .replace("demo", "demonstration")
+        in offered
+    ]
     shots = Path(os.environ["INQUIRE_SCREENSHOTS"]) if os.environ.get("INQUIRE_SCREENSHOTS") else None
     if shots:
         shots.mkdir(parents=True, exist_ok=True)
     db = tmp_path / "t.sqlite"
-    server = Server(db, "--study", "whole", *options, *SMALL, "--queries", "2",
-                    *[x for a in agents for x in ("--agent", a)], "--sessions", str(len(agents)),
-                    "--completion-code", "DONE-7")
+    server = Server(
+        db,
+        "--study",
+        "whole",
+        *options,
+        *SMALL,
+        "--queries",
+        "2",
+        *[x for a in agents for x in ("--agent", a)],
+        "--sessions",
+        str(len(agents)),
+        "--completion-code",
+        "DONE-7",
+    )
     seen, practised = [], []
     try:
         page = browser.new_page(viewport={"width": 1280, "height": 900})
@@ -272,8 +344,11 @@ def test_a_whole_study_asks_every_kind_of_question_on_every_domain(tmp_path, bro
             _, kind, _ = _wait_query(page, 1, practice=False)
             seen.append(kind)
             text = page.inner_text("body").lower()
-            internal = re.findall(r"\b(?:seeds?|frames?|steps?|inquire|\w+-only|lds|parameter-estimation|gymnasium|"
-                                  r"trajector(?:y|ies)|segments?)\b", text)
+            internal = re.findall(
+                r"\b(?:seeds?|frames?|steps?|inquire|\w+-only|lds|parameter-estimation|gymnasium|"
+                r"trajector(?:y|ies)|segments?)\b",
+                text,
+            )
             assert not internal, f"{internal} on the {kind} page"
             _shoot(page, shots, f"{domain}-{kind}")
             if page.locator("button.choice").count() and kind != "binary":
@@ -290,13 +365,23 @@ def test_a_whole_study_asks_every_kind_of_question_on_every_domain(tmp_path, bro
                 _shoot(page, shots, f"{domain}-thanks")
     finally:
         server.stop()
-    kinds = {"demo-only": "demonstration", "preferences-only": "preference", "corrections-only": "correction",
-             "binary-only": "binary", "weak-preferences-only": "weak-preference", "rankings-only": "ranking"}
+    kinds = {
+        "demo-only": "demonstration",
+        "preferences-only": "preference",
+        "corrections-only": "correction",
+        "binary-only": "binary",
+        "weak-preferences-only": "weak-preference",
+        "rankings-only": "ranking",
+    }
     assert seen == [kinds[a] for a in agents] and practised == seen  # each practised the kind it is asked
     out = tmp_path / "export"
-    done = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "teach", "export", "whole", "--db", str(db),
-                           "--out", str(out)], capture_output=True, text=True,
-                          env={**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-m", "inquire_opt.cli", "teach", "export", "whole", "--db", str(db), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)},
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     with open(out / "practice.csv", newline="") as fh:
         practice = list(csv.DictReader(fh))
@@ -311,9 +396,26 @@ def test_new_kinds_of_question_and_skips_in_the_browser(tmp_path, browser, shots
     the weak preference (three buttons) and the ranking (the ordering widget), each answered
     once and skipped once."""
     monkeypatch.setenv("INQUIRE_TEST_TYPES", "1")  # tests/test_interaction_hooks.py registers its type
-    server = Server(tmp_path / "t.sqlite", "--study", "new-types", "--domain", "pizza", *SMALL, "--queries", "2",
-                    "--plugin", "tests.test_interaction_hooks", "--agent", "best-of-three-test-only",
-                    "--agent", "weak-preferences-only", "--agent", "rankings-only", "--sessions", "3")
+    server = Server(
+        tmp_path / "t.sqlite",
+        "--study",
+        "new-types",
+        "--domain",
+        "pizza",
+        *SMALL,
+        "--queries",
+        "2",
+        "--plugin",
+        "tests.test_interaction_hooks",
+        "--agent",
+        "best-of-three-test-only",
+        "--agent",
+        "weak-preferences-only",
+        "--agent",
+        "rankings-only",
+        "--sessions",
+        "3",
+    )
     try:
         page = browser.new_page(viewport={"width": 1200, "height": 900})
         seen = {}
@@ -334,9 +436,26 @@ def test_new_kinds_of_question_and_skips_in_the_browser(tmp_path, browser, shots
         server.stop()
     db = tmp_path / "t.sqlite"
     out = tmp_path / "export"
-    done = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "teach", "--plugin", "tests.test_interaction_hooks",
-                           "export", "new-types", "--db", str(db), "--out", str(out)], capture_output=True,
-                          text=True, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"}, timeout=300)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "inquire_opt.cli",
+            "teach",
+            "--plugin",
+            "tests.test_interaction_hooks",
+            "export",
+            "new-types",
+            "--db",
+            str(db),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     rows = _records(out)
     answered = [r for r in rows if r["query"] == "1"]
@@ -390,8 +509,12 @@ def test_killed_server_resumes_the_same_query_with_identical_records(tmp_path, b
     outs = []
     for study in ("killed", "uninterrupted"):
         out = tmp_path / study
-        done = subprocess.run([sys.executable, "-m", "inquire_opt.cli", "teach", "export", study, "--db", str(db),
-                               "--out", str(out)], capture_output=True, text=True, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+        done = subprocess.run(
+            [sys.executable, "-m", "inquire_opt.cli", "teach", "export", study, "--db", str(db), "--out", str(out)],
+            capture_output=True,
+            text=True,
+            env={**os.environ, "PYTHONWARNINGS": "ignore"},
+        )
         assert done.returncode == 0, done.stderr
         outs.append(_records(out))
     assert len(outs[0]) == 5 and outs[0] == outs[1]
@@ -399,8 +522,22 @@ def test_killed_server_resumes_the_same_query_with_identical_records(tmp_path, b
 
 @pytest.mark.slow  # 25-65 s on 2 shared cores
 def test_bad_answers_are_refused_and_change_nothing(tmp_path, browser, shots):
-    server = Server(tmp_path / "t.sqlite", "--study", "bad", "--domain", "lds", *SMALL, "--queries", "3",
-                    "--agent", "corrections-only", "--agent", "preferences-only", "--sessions", "2")
+    server = Server(
+        tmp_path / "t.sqlite",
+        "--study",
+        "bad",
+        "--domain",
+        "lds",
+        *SMALL,
+        "--queries",
+        "3",
+        "--agent",
+        "corrections-only",
+        "--agent",
+        "preferences-only",
+        "--sessions",
+        "2",
+    )
     try:
         page = browser.new_page(viewport={"width": 1200, "height": 900})
         for run, kind in ((0, "correction"), (1, "preference")):
@@ -408,12 +545,18 @@ def test_bad_answers_are_refused_and_change_nothing(tmp_path, browser, shots):
             page.goto(link)
             k, shown, finger = _wait_query(page, 1)
             assert shown == kind
-            cases = [("{not json", 400), (json.dumps({"choice": 0}), 422), (json.dumps([1, 2]), 400),
-                     (json.dumps({"query": 1, "choice": 2}), 422), (json.dumps({"query": 1, "good": "yes"}), 422),
-                     (json.dumps({"query": 1, "controls": [[2.0] * 4] * 15}), 422),
-                     (json.dumps({"query": 1, "controls": [[0.0] * 4] * 14}), 422),
-                     (json.dumps({"query": 1, "controls": "left"}), 422),
-                     (json.dumps({"query": 2, "choice": 0}), 409), (json.dumps({"query": 0, "choice": 0}), 409)]
+            cases = [
+                ("{not json", 400),
+                (json.dumps({"choice": 0}), 422),
+                (json.dumps([1, 2]), 400),
+                (json.dumps({"query": 1, "choice": 2}), 422),
+                (json.dumps({"query": 1, "good": "yes"}), 422),
+                (json.dumps({"query": 1, "controls": [[2.0] * 4] * 15}), 422),
+                (json.dumps({"query": 1, "controls": [[0.0] * 4] * 14}), 422),
+                (json.dumps({"query": 1, "controls": "left"}), 422),
+                (json.dumps({"query": 2, "choice": 0}), 409),
+                (json.dumps({"query": 0, "choice": 0}), 409),
+            ]
             for body, code in cases:
                 status, reply = _post(link + "/answer", body)
                 assert status == code and reply["error"], (body, status, reply)
@@ -435,8 +578,20 @@ def test_bad_answers_are_refused_and_change_nothing(tmp_path, browser, shots):
 
 @pytest.mark.slow  # 25-65 s on 2 shared cores
 def test_two_participants_at_once_reach_only_their_own_session(tmp_path, browser, shots):
-    server = Server(tmp_path / "t.sqlite", "--study", "two", "--domain", "lander", *SMALL, "--queries", "2",
-                    "--agent", "preferences-only", "--sessions", "2")
+    server = Server(
+        tmp_path / "t.sqlite",
+        "--study",
+        "two",
+        "--domain",
+        "lander",
+        *SMALL,
+        "--queries",
+        "2",
+        "--agent",
+        "preferences-only",
+        "--sessions",
+        "2",
+    )
     try:
         a, b = browser.new_context().new_page(), browser.new_context().new_page()
         a.goto(server.links[0])
@@ -449,8 +604,13 @@ def test_two_participants_at_once_reach_only_their_own_session(tmp_path, browser
         with urllib.request.urlopen(server.links[0].rsplit("/s/", 1)[0] + media_a) as r:
             assert r.headers["Content-Type"] == "image/webp" and r.read(4) == b"RIFF"
         base = server.links[0].rsplit("/s/", 1)[0]
-        for url in (base + media_a.replace(token_a, token_b), base + "/s/not-a-token", base + "/s/not-a-token/status",
-                    base + "/r/" + token_a, base + "/r/" + token_b + "/sessions.json"):
+        for url in (
+            base + media_a.replace(token_a, token_b),
+            base + "/s/not-a-token",
+            base + "/s/not-a-token/status",
+            base + "/r/" + token_a,
+            base + "/r/" + token_b + "/sessions.json",
+        ):
             with pytest.raises(urllib.error.HTTPError) as err:
                 urllib.request.urlopen(url)
             assert err.value.code == 404, url
@@ -470,8 +630,20 @@ def test_two_participants_at_once_reach_only_their_own_session(tmp_path, browser
 
 
 def test_a_phone_sees_the_whole_question_answers_by_key_and_waits_for_pictures(tmp_path, browser, shots):
-    server = Server(tmp_path / "t.sqlite", "--study", "phone", "--domain", "lander", *SMALL, "--queries", "2",
-                    "--agent", "preferences-only", "--sessions", "1")
+    server = Server(
+        tmp_path / "t.sqlite",
+        "--study",
+        "phone",
+        "--domain",
+        "lander",
+        *SMALL,
+        "--queries",
+        "2",
+        "--agent",
+        "preferences-only",
+        "--sessions",
+        "1",
+    )
     try:
         page = browser.new_page(viewport={"width": 390, "height": 844}, device_scale_factor=2)
         page.goto(server.links[0])
@@ -505,8 +677,20 @@ def test_the_instructions_show_an_example_and_the_practice_question_comes_first(
     finds the answer in flight), then the real questions by key 2; the practice answer is saved
     apart from the learner's answers (tests/test_teach.py checks that it changes no record)."""
     db = tmp_path / "t.sqlite"
-    server = Server(db, "--study", "practised", "--domain", "lds", *SMALL, "--queries", "1", "--agent",
-                    "preferences-only", "--sessions", "1")
+    server = Server(
+        db,
+        "--study",
+        "practised",
+        "--domain",
+        "lds",
+        *SMALL,
+        "--queries",
+        "1",
+        "--agent",
+        "preferences-only",
+        "--sessions",
+        "1",
+    )
     try:
         page = browser.new_page(viewport={"width": 1280, "height": 900})
         page.goto(server.links[0])
@@ -548,8 +732,24 @@ def test_the_linear_systems_demonstration_is_drawn_by_dragging_and_by_keys(tmp_p
     from inquire_opt.teach.views import curve_controls
 
     db = tmp_path / "t.sqlite"
-    server = Server(db, "--study", "drawn", "--domain", "lds", *SMALL, "--queries", "1", "--agent", "demo-only",
-                    "--sessions", "1", "--practice", "none", "--consent", "none")
+    server = Server(
+        db,
+        "--study",
+        "drawn",
+        "--domain",
+        "lds",
+        *SMALL,
+        "--queries",
+        "1",
+        "--agent",
+        "demo-only",
+        "--sessions",
+        "1",
+        "--practice",
+        "none",
+        "--consent",
+        "none",
+    )
     try:
         page = browser.new_page(viewport={"width": 1280, "height": 900})
         page.goto(server.links[0])

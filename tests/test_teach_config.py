@@ -69,11 +69,21 @@ def test_a_study_file_makes_the_study_and_a_rerun_adds_nothing(tmp_path, start, 
     assert start("--config", str(path)) == 0
     store = Store(tmp_path / "s.sqlite")
     config = store.study("pilot")
-    assert (config.domain, config.n_queries, config.n_trajectories, config.n_weights, config.seed) == \
-        ("pizza", 2, 12, 8, 3)
+    assert (config.domain, config.n_queries, config.n_trajectories, config.n_weights, config.seed) == (
+        "pizza",
+        2,
+        12,
+        8,
+        3,
+    )
     assert config.costs["preference"] == 10 and config.agents == ("binary-only", "preferences-only", "inquire")
-    assert store.texts("pilot") == {"consent": "I agree.", "instructions": "Put the topping where it looks best.",
-                                    "completion_code": "CODE-7", "hide_belief": True, "practice": "auto"}
+    assert store.texts("pilot") == {
+        "consent": "I agree.",
+        "instructions": "Put the topping where it looks best.",
+        "completion_code": "CODE-7",
+        "hide_belief": True,
+        "practice": "auto",
+    }
     sessions = store.sessions("pilot")
     assert len(sessions) == 6
     assert Counter(s.agent for s in sessions) == Counter({a: 2 for a in config.agents})  # balanced
@@ -104,20 +114,23 @@ def test_a_changed_study_file_is_refused_naming_what_changed(tmp_path, start):
     assert start("--config", str(path)) == 0  # restored: served again
 
 
-@pytest.mark.parametrize("text, message", [
-    ('domain = "pizza"\nagent = "inquire"\nqueires = 3\n', "unknown key 'queires'; known keys: name, domain"),
-    ('domain = "pizza"\nagent = "inquire"\n[texts]\nconsnet = "x"\n', "unknown key 'consnet'; known keys: consent"),
-    ('domain = "pizza"\n', "give agent"),
-    ('agent = "inquire"\n', "domain is missing"),
-    ('domain = "pizza"\nagent = "inquire"\nqueries = "3"\n', "queries must be int"),
-    ('domain = "pizza"\nagent = "inquire"\nqueries = true\n', "queries must be int"),
-    ('domain = "pizza"\nagents = ["inquire", "inquire"]\n', "distinct"),
-    ('domain = "pizza"\nagent = "inquire"\nassignment = "random"\n', "assignment must be one of rotate, balanced"),
-    ('domain = "pizza"\nagent = "inquire"\nsessions = -1\n', "sessions must be >= 0"),
-    ('domain = "pizza"\nagent = "inquire"\n[texts]\nthanks_file = "missing.txt"\n', "cannot read thanks_file"),
-    ('domain = "pizza"\nagent = "inquire"\n[texts]\npractice = "no-such-kind"\n', "no-such-kind"),
-    ('domain = "pizza"\nagent = "inquire\n', "not valid TOML"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ('domain = "pizza"\nagent = "inquire"\nqueires = 3\n', "unknown key 'queires'; known keys: name, domain"),
+        ('domain = "pizza"\nagent = "inquire"\n[texts]\nconsnet = "x"\n', "unknown key 'consnet'; known keys: consent"),
+        ('domain = "pizza"\n', "give agent"),
+        ('agent = "inquire"\n', "domain is missing"),
+        ('domain = "pizza"\nagent = "inquire"\nqueries = "3"\n', "queries must be int"),
+        ('domain = "pizza"\nagent = "inquire"\nqueries = true\n', "queries must be int"),
+        ('domain = "pizza"\nagents = ["inquire", "inquire"]\n', "distinct"),
+        ('domain = "pizza"\nagent = "inquire"\nassignment = "random"\n', "assignment must be one of rotate, balanced"),
+        ('domain = "pizza"\nagent = "inquire"\nsessions = -1\n', "sessions must be >= 0"),
+        ('domain = "pizza"\nagent = "inquire"\n[texts]\nthanks_file = "missing.txt"\n', "cannot read thanks_file"),
+        ('domain = "pizza"\nagent = "inquire"\n[texts]\npractice = "no-such-kind"\n', "no-such-kind"),
+        ('domain = "pizza"\nagent = "inquire\n', "not valid TOML"),
+    ],
+)
 def test_a_bad_study_file_is_refused_in_one_line(tmp_path, text, message):
     path = tmp_path / "bad.toml"
     path.write_text(text, encoding="utf-8")
@@ -128,8 +141,12 @@ def test_a_bad_study_file_is_refused_in_one_line(tmp_path, text, message):
 
 def test_study_options_beside_a_study_file_are_refused(tmp_path, start):
     path = _write(tmp_path)
-    for extra, named in ((["--queries", "3"], "--queries"), (["--study", "x"], "--study"),
-                         (["--sessions", "2"], "--sessions"), (["--completion-code", "Z"], "--completion-code")):
+    for extra, named in (
+        (["--queries", "3"], "--queries"),
+        (["--study", "x"], "--study"),
+        (["--sessions", "2"], "--sessions"),
+        (["--completion-code", "Z"], "--completion-code"),
+    ):
         with pytest.raises(ConfigurationError, match=f"drop {named}"):
             start("--config", str(path), *extra)
 
@@ -140,8 +157,8 @@ def test_the_balanced_assignment_is_seeded_and_balanced_in_every_block():
     assert order == [assign_agent(agents, r, 5, "balanced") for r in range(30)]  # seeded: the same again
     assert order != [assign_agent(agents, r, 6, "balanced") for r in range(30)]
     for block in range(10):
-        assert sorted(order[3 * block: 3 * block + 3]) == ["a", "b", "c"]
-    assert len({tuple(order[i:i + 3]) for i in range(0, 30, 3)}) > 1  # not simply in turn
+        assert sorted(order[3 * block : 3 * block + 3]) == ["a", "b", "c"]
+    assert len({tuple(order[i : i + 3]) for i in range(0, 30, 3)}) > 1  # not simply in turn
     assert [assign_agent(agents, r, 5, "rotate") for r in range(4)] == ["a", "b", "c", "a"]
 
 
@@ -149,8 +166,9 @@ def test_several_studies_in_one_database_have_their_own_links_and_exports(tmp_pa
     from inquire_opt.teach.export import export_study
 
     a = _write(tmp_path, STUDY, "a.toml")
-    b = _write(tmp_path, STUDY.replace('name = "pilot"', 'name = "main"').replace("sessions = 6", "sessions = 2"),
-               "b.toml")
+    b = _write(
+        tmp_path, STUDY.replace('name = "pilot"', 'name = "main"').replace("sessions = 6", "sessions = 2"), "b.toml"
+    )
     assert start("--config", str(a)) == 0 and start("--config", str(b)) == 0
     capsys.readouterr()
     assert start() == 0  # no study named: serve the database's studies as they are
@@ -203,8 +221,22 @@ def test_a_second_server_on_one_database_is_refused_naming_the_first(tmp_path):
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
     db, port = tmp_path / "s.sqlite", _free_port()
     log = tmp_path / "first.log"
-    args = [sys.executable, "-m", "inquire_opt.cli", "teach", "--db", str(db), "--domain", "pizza", "-N", "12",
-            "-M", "8", "--queries", "2"]
+    args = [
+        sys.executable,
+        "-m",
+        "inquire_opt.cli",
+        "teach",
+        "--db",
+        str(db),
+        "--domain",
+        "pizza",
+        "-N",
+        "12",
+        "-M",
+        "8",
+        "--queries",
+        "2",
+    ]
     with open(log, "w") as out:
         first = subprocess.Popen([*args, "--port", str(port)], stdout=out, stderr=subprocess.STDOUT, env=env)
     try:
@@ -213,11 +245,18 @@ def test_a_second_server_on_one_database_is_refused_naming_the_first(tmp_path):
                 break
             assert first.poll() is None, log.read_text()
             time.sleep(0.05)
-        second = subprocess.run([*args, "--port", str(_free_port()), "--sessions", "2"], capture_output=True,
-                                text=True, env=env, timeout=120, check=False)
+        second = subprocess.run(
+            [*args, "--port", str(_free_port()), "--sessions", "2"],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=120,
+            check=False,
+        )
         assert second.returncode != 0
-        assert f"served by another inquire-opt teach (PID {first.pid}, serving http://127.0.0.1:{port}" \
-            in second.stderr, second.stderr
+        assert (
+            f"served by another inquire-opt teach (PID {first.pid}, serving http://127.0.0.1:{port}" in second.stderr
+        ), second.stderr
         assert len(second.stderr.strip().splitlines()) == 1
         assert len(Store(db).sessions("pizza")) == 1  # the refused one wrote nothing
     finally:
@@ -235,10 +274,16 @@ def test_a_second_server_on_one_database_is_refused_naming_the_first(tmp_path):
 
 def test_study_config_in_memory_matches_the_file(tmp_path):
     spec = read_study_file(_write(tmp_path))
-    same = study_config("pizza", agents=("binary-only", "preferences-only", "inquire"), n_trajectories=12,
-                        n_weights=8, n_queries=2, n_test_states=1, seed=3,
-                        costs={**study_config("pizza", n_trajectories=12, n_weights=8).costs, "preference": 10,
-                               "binary": 5})
+    same = study_config(
+        "pizza",
+        agents=("binary-only", "preferences-only", "inquire"),
+        n_trajectories=12,
+        n_weights=8,
+        n_queries=2,
+        n_test_states=1,
+        seed=3,
+        costs={**study_config("pizza", n_trajectories=12, n_weights=8).costs, "preference": 10, "binary": 5},
+    )
     assert spec.config.to_json() == same.to_json() and spec.sessions == 6 and spec.assignment == "balanced"
 
 

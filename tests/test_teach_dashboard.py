@@ -122,8 +122,12 @@ def test_new_withdrawn_and_deleted_sessions(study):
         assert client.post(f"/r/{rtoken}/sessions/1/delete").status_code == 400  # no confirmation
         client.get(f"/s/{second.token}")
         client.post(f"/s/{second.token}/answer", json={"query": 1, "choice": 0})
-        assert client.post(f"/r/{rtoken}/sessions/1/delete", data={"confirm": "delete"},
-                           follow_redirects=False).status_code == 303
+        assert (
+            client.post(
+                f"/r/{rtoken}/sessions/1/delete", data={"confirm": "delete"}, follow_redirects=False
+            ).status_code
+            == 303
+        )
         assert store.session(second.token) is None and store.answers(second.token) == []
         assert client.get(f"/s/{second.token}").status_code == 404
         assert client.post(f"/r/{rtoken}/sessions/99/delete", data={"confirm": "delete"}).status_code == 404
@@ -135,7 +139,7 @@ def test_new_withdrawn_and_deleted_sessions(study):
 
 def test_the_export_downloads_records_answers_and_a_report(study):
     store, rtoken = study
-    store.create_session("pilot", "=HYPERLINK(\"x\")")
+    store.create_session("pilot", '=HYPERLINK("x")')
     store.create_session("pilot", "to withdraw")
     with TestClient(_app(store)) as client:
         early = zipfile.ZipFile(io.BytesIO(client.get(f"/r/{rtoken}/export.zip").content))
@@ -202,10 +206,37 @@ def test_the_dashboard_in_chromium_refreshes_creates_withdraws_and_downloads(tmp
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
     log = tmp_path / "server.log"
     with open(log, "w") as out:
-        proc = subprocess.Popen([sys.executable, "-m", "inquire_opt.cli", "teach", "--db", str(db), "--study", "w",
-                                 "--domain", "pizza", "-N", "12", "-M", "8", "--queries", "2", "--tests", "1",
-                                 "--agent", "binary-only", "--consent", "none", "--port", str(port)],
-                                stdout=out, stderr=subprocess.STDOUT, env=env)
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "inquire_opt.cli",
+                "teach",
+                "--db",
+                str(db),
+                "--study",
+                "w",
+                "--domain",
+                "pizza",
+                "-N",
+                "12",
+                "-M",
+                "8",
+                "--queries",
+                "2",
+                "--tests",
+                "1",
+                "--agent",
+                "binary-only",
+                "--consent",
+                "none",
+                "--port",
+                str(port),
+            ],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            env=env,
+        )
     try:
         for _ in range(600):
             text = log.read_text()

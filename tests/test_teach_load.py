@@ -26,8 +26,16 @@ def _bench():
 
 def test_five_participants_at_once_lose_no_answer(tmp_path):
     bench = _bench()
-    result = bench.run_load(participants=5, answers=3, think=(0.1, 0.4), arrival=0.5, n_trajectories=12,
-                            n_weights=8, time_limit=120.0, folder=tmp_path)
+    result = bench.run_load(
+        participants=5,
+        answers=3,
+        think=(0.1, 0.4),
+        arrival=0.5,
+        n_trajectories=12,
+        n_weights=8,
+        time_limit=120.0,
+        folder=tmp_path,
+    )
     print(bench.summary_text(result))
     assert result["errors"] == []
     assert result["acknowledged"] == 15 and result["lost"] == 0

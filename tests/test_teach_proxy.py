@@ -50,7 +50,7 @@ class Proxy:
                 if not (self.path == PREFIX or self.path.startswith(PREFIX + "/")):
                     self.send_error(404, "not the study's path")
                     return
-                path = (self.path[len(PREFIX):] or "/") if strip else self.path
+                path = (self.path[len(PREFIX) :] or "/") if strip else self.path
                 length = int(self.headers.get("Content-Length") or 0)
                 body = self.rfile.read(length) if length else None
                 conn = http.client.HTTPConnection("127.0.0.1", upstream, timeout=60)
@@ -89,10 +89,39 @@ def served(tmp_path):
     log = tmp_path / "server.log"
     base = f"http://127.0.0.1:{proxy_port}{PREFIX}"
     with open(log, "w") as out:
-        proc = subprocess.Popen([sys.executable, "-m", "inquire_opt.cli", "teach", "--db", str(tmp_path / "s.sqlite"),
-                                 "--study", "p", "--domain", "pizza", "-N", "12", "-M", "8", "--queries", "2",
-                                 "--tests", "1", "--agent", "binary-only", "--consent", "none", "--port", str(app_port),
-                                 "--base-url", base], stdout=out, stderr=subprocess.STDOUT, env=env)
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "inquire_opt.cli",
+                "teach",
+                "--db",
+                str(tmp_path / "s.sqlite"),
+                "--study",
+                "p",
+                "--domain",
+                "pizza",
+                "-N",
+                "12",
+                "-M",
+                "8",
+                "--queries",
+                "2",
+                "--tests",
+                "1",
+                "--agent",
+                "binary-only",
+                "--consent",
+                "none",
+                "--port",
+                str(app_port),
+                "--base-url",
+                base,
+            ],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            env=env,
+        )
     try:
         for _ in range(600):
             if "participant 0" in log.read_text():
@@ -104,9 +133,13 @@ def served(tmp_path):
             assert proc.poll() is None, log.read_text()
             time.sleep(0.05)
         text = log.read_text()
-        yield {"base": base, "proxy_port": proxy_port, "app_port": app_port,
-               "researcher": re.findall(r"researcher view: (\S+)", text)[0],
-               "link": re.findall(r"participant 0 .*: (http\S+)", text)[0]}
+        yield {
+            "base": base,
+            "proxy_port": proxy_port,
+            "app_port": app_port,
+            "researcher": re.findall(r"researcher view: (\S+)", text)[0],
+            "link": re.findall(r"participant 0 .*: (http\S+)", text)[0],
+        }
     finally:
         proc.terminate()
         proc.wait(10)
@@ -125,8 +158,12 @@ def test_links_redirects_and_answers_go_through_the_proxy(served, strip):
         assert "evil" not in body and body.count(base + "/s/") == 1
         # a new session through the proxy: the redirect names the proxy's address, not the Host sent
         conn = http.client.HTTPConnection("127.0.0.1", served["proxy_port"], timeout=30)
-        conn.request("POST", served["researcher"].split(str(served["proxy_port"]), 1)[1] + "/sessions",
-                     body="label=late&count=1", headers={**forged, "Content-Type": "application/x-www-form-urlencoded"})
+        conn.request(
+            "POST",
+            served["researcher"].split(str(served["proxy_port"]), 1)[1] + "/sessions",
+            body="label=late&count=1",
+            headers={**forged, "Content-Type": "application/x-www-form-urlencoded"},
+        )
         reply = conn.getresponse()
         reply.read()
         assert reply.status == 303 and reply.getheader("Location") == served["researcher"]

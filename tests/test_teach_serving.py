@@ -26,6 +26,7 @@ def TestClient(app):  # noqa: N802 - starlette's client, imported where its http
         from starlette.testclient import TestClient as Client
     return Client(app)
 
+
 from inquire_opt.teach.app import create_app, json_depth  # noqa: E402
 from inquire_opt.teach.study import Store, study_config  # noqa: E402
 
@@ -45,8 +46,12 @@ def test_the_researchers_form_creates_a_session_and_links_use_the_base_url(study
     store, rtoken, _ = study
     app = create_app(store, base_url="https://study.example.org/inquire")
     with TestClient(app) as client:
-        done = client.post(f"/r/{rtoken}/sessions", data={"label": "p2 =HYPERLINK(x)"}, follow_redirects=False,
-                           headers={"Host": "evil.example.com"})
+        done = client.post(
+            f"/r/{rtoken}/sessions",
+            data={"label": "p2 =HYPERLINK(x)"},
+            follow_redirects=False,
+            headers={"Host": "evil.example.com"},
+        )
         assert done.status_code == 303 and done.headers["location"] == f"https://study.example.org/inquire/r/{rtoken}"
         sessions = client.get(f"/r/{rtoken}/sessions.json", headers={"Host": "evil.example.com"}).json()["sessions"]
         assert [s["label"] for s in sessions] == ["", "p2 =HYPERLINK(x)"]
@@ -66,7 +71,6 @@ def test_bodies_are_bounded_while_read_and_deep_json_is_a_400(study):
         for route in ("answer", "preview"):
             reply = client.post(f"/s/{token}/{route}", content=deep, headers={"Content-Type": "application/json"})
             assert reply.status_code == 400 and "nested" in reply.json()["error"]
-
 
 
 def _peak_rss(pid: int) -> int:
@@ -92,10 +96,31 @@ def test_a_huge_body_is_refused_while_it_arrives_and_the_servers_memory_stays_bo
     log = tmp_path / "server.log"
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
     with open(log, "w") as out:
-        proc = subprocess.Popen([sys.executable, "-m", "inquire_opt.cli", "teach", "--db", str(tmp_path / "s.sqlite"),
-                                 "--domain", "pizza", "-N", "12", "-M", "8", "--queries", "2", "--port", str(port),
-                                 "--consent", "none"],
-                                stdout=out, stderr=subprocess.STDOUT, env=env)
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "inquire_opt.cli",
+                "teach",
+                "--db",
+                str(tmp_path / "s.sqlite"),
+                "--domain",
+                "pizza",
+                "-N",
+                "12",
+                "-M",
+                "8",
+                "--queries",
+                "2",
+                "--port",
+                str(port),
+                "--consent",
+                "none",
+            ],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            env=env,
+        )
     try:
         link = None
         for _ in range(600):
@@ -122,8 +147,13 @@ def test_a_huge_body_is_refused_while_it_arrives_and_the_servers_memory_stays_bo
         conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
         status = None
         try:
-            conn.request("POST", link.split(str(port), 1)[1] + "/answer", body=chunks(), encode_chunked=True,
-                         headers={"Content-Type": "application/json"})
+            conn.request(
+                "POST",
+                link.split(str(port), 1)[1] + "/answer",
+                body=chunks(),
+                encode_chunked=True,
+                headers={"Content-Type": "application/json"},
+            )
             status = conn.getresponse().status
         except (BrokenPipeError, ConnectionResetError):
             status = "closed"  # the server stopped reading: refused while it arrived
@@ -166,13 +196,35 @@ def test_a_correction_without_an_editor_shows_the_trajectory_to_improve(tmp_path
 
 def _cli(*args, cwd, stdin=None):
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
-    return subprocess.run([sys.executable, "-m", "inquire_opt.cli", "teach", *args], capture_output=True, text=True,
-                          env=env, timeout=300, cwd=cwd, input=stdin)
+    return subprocess.run(
+        [sys.executable, "-m", "inquire_opt.cli", "teach", *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+        cwd=cwd,
+        input=stdin,
+    )
 
 
 def test_the_terminal_records_hold_the_answer_columns(tmp_path):
-    done = _cli("--terminal", "--domain", "pizza", "-N", "12", "-M", "8", "--queries", "3", "--tests", "1",
-                "--out", str(tmp_path / "term"), cwd=tmp_path, stdin="a\ny\ns\nb\nn\n")
+    done = _cli(
+        "--terminal",
+        "--domain",
+        "pizza",
+        "-N",
+        "12",
+        "-M",
+        "8",
+        "--queries",
+        "3",
+        "--tests",
+        "1",
+        "--out",
+        str(tmp_path / "term"),
+        cwd=tmp_path,
+        stdin="a\ny\ns\nb\nn\n",
+    )
     assert done.returncode == 0, done.stderr
     header = (tmp_path / "term" / "records.csv").read_text().splitlines()[0].split(",")
     for column in ("answer", "shown", "w_mean", "w_hat", "answer_phi"):
@@ -187,8 +239,23 @@ def test_the_start_command_is_idempotent_and_checks_the_base_url(tmp_path, monke
 
     parser = build_parser()
     db = str(tmp_path / "s.sqlite")
-    argv = ["teach", "--db", db, "--study", "s", "--domain", "pizza", "-N", "12", "-M", "8", "--queries", "2",
-            "--sessions", "3"]
+    argv = [
+        "teach",
+        "--db",
+        db,
+        "--study",
+        "s",
+        "--domain",
+        "pizza",
+        "-N",
+        "12",
+        "-M",
+        "8",
+        "--queries",
+        "2",
+        "--sessions",
+        "3",
+    ]
     for _ in range(2):
         assert teach_cli.teach_command(parser.parse_args(argv)) == 0
     assert len(Store(db).sessions("s")) == 3
@@ -202,9 +269,9 @@ def test_the_export_neutralises_formulas_and_counts_compute_time_from_the_previo
 
     from inquire_opt.teach.export import export_study, safe_cell
 
-    assert safe_cell("=HYPERLINK(\"x\")") == "'=HYPERLINK(\"x\")" and safe_cell("p1") == "p1"
+    assert safe_cell('=HYPERLINK("x")') == '\'=HYPERLINK("x")' and safe_cell("p1") == "p1"
     store, rtoken, token = study
-    store.create_session("pilot", "=HYPERLINK(\"http://x\")")
+    store.create_session("pilot", '=HYPERLINK("http://x")')
     with TestClient(create_app(store, wait_seconds=30.0)) as client:
         for tok in [s.token for s in store.sessions("pilot")]:
             for k in (1, 2):
@@ -215,7 +282,7 @@ def test_the_export_neutralises_formulas_and_counts_compute_time_from_the_previo
     assert done == 2
     with open(tmp_path / "export" / "records.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
-    assert {r["session_label"] for r in rows} == {"", "'=HYPERLINK(\"http://x\")"}
+    assert {r["session_label"] for r in rows} == {"", '\'=HYPERLINK("http://x")'}
     assert all(r["compute_seconds"] == "" for r in rows if r["query"] == "1")
     assert all(float(r["compute_seconds"]) >= 0 for r in rows if r["query"] == "2")
     answers = (tmp_path / "export" / "answers.csv").read_text()
@@ -225,8 +292,15 @@ def test_the_export_neutralises_formulas_and_counts_compute_time_from_the_previo
 def test_a_study_with_consent_starts_with_it_and_ends_with_thanks_and_a_code(tmp_path):
     store = Store(tmp_path / "s.sqlite")
     store.create_study("c", study_config("lander", agents=("binary-only",), **{**SMALL, "n_queries": 1}))
-    store.set_texts("c", {"consent": "I agree to <b>this</b>.", "completion_code": "XK-42", "hide_belief": True,
-                          "thanks": "Thanks a lot."})
+    store.set_texts(
+        "c",
+        {
+            "consent": "I agree to <b>this</b>.",
+            "completion_code": "XK-42",
+            "hide_belief": True,
+            "thanks": "Thanks a lot.",
+        },
+    )
     token = store.create_session("c").token
     with pytest.raises(Exception, match="unknown study text"):
         store.set_texts("c", {"consnet": "typo"})
@@ -257,7 +331,9 @@ def test_the_start_command_sets_the_texts_and_keeps_them_on_a_rerun(tmp_path, mo
     parser = build_parser()
     assert teach_cli.teach_command(parser.parse_args(base)) == 0
     assert Store(db).texts("t")["consent"].startswith("This study records")  # the default consent
-    assert teach_cli.teach_command(parser.parse_args([*base, "--consent", str(consent), "--completion-code", "Z9"])) == 0
+    assert (
+        teach_cli.teach_command(parser.parse_args([*base, "--consent", str(consent), "--completion-code", "Z9"])) == 0
+    )
     assert teach_cli.teach_command(parser.parse_args(base)) == 0  # a rerun without them keeps them
     assert Store(db).texts("t") == {"consent": "You agree to take part.", "completion_code": "Z9", "practice": "auto"}
     assert teach_cli.teach_command(parser.parse_args([*base, "--consent", "none"])) == 0

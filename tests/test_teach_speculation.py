@@ -69,9 +69,16 @@ def run_session(tmp_path, domain: str, agent: str, speculate: bool, think: float
     return json.dumps(answers), json.dumps(records), timing, runner, post_answer
 
 
-@pytest.mark.parametrize("domain,agent", [("lds", "preferences-only"), ("pizza", "binary-only"),
-                                          ("parameter-estimation", "preferences-only"),
-                                          ("lds", "inquire"), ("pizza", "corrections-only")])
+@pytest.mark.parametrize(
+    "domain,agent",
+    [
+        ("lds", "preferences-only"),
+        ("pizza", "binary-only"),
+        ("parameter-estimation", "preferences-only"),
+        ("lds", "inquire"),
+        ("pizza", "corrections-only"),
+    ],
+)
 def test_records_are_the_same_with_and_without_speculation(tmp_path, domain, agent):
     off = run_session(tmp_path, domain, agent, speculate=False)
     on = run_session(tmp_path, domain, agent, speculate=True, think=0.3)
@@ -116,8 +123,9 @@ def test_a_branch_is_refused_unless_query_answer_and_stream_match_and_a_hit_is_t
     domain = make_domain("pizza")
 
     def fresh():
-        agent = make_agent("preferences-only", domain, n_trajectories=40, n_weights=12,
-                           belief_sampler=config.make_belief_sampler())
+        agent = make_agent(
+            "preferences-only", domain, n_trajectories=40, n_weights=12, belief_sampler=config.make_belief_sampler()
+        )
         rng = rng_for(0, 1)
         agent.reset(rng)
         return agent, rng
@@ -160,8 +168,9 @@ def test_a_branch_is_refused_unless_query_answer_and_stream_match_and_a_hit_is_t
 
 def test_the_next_query_after_a_preference_needs_no_learning_work_when_the_branch_hit(tmp_path):
     """N = 200, M = 30: with the person thinking, the post-answer path only adopts (well under a second)."""
-    *_, timing, _, post = run_session(tmp_path, "lds", "preferences-only", speculate=True, think=1.5,
-                                      n_trajectories=200, n_weights=30, n_queries=3)
+    *_, timing, _, post = run_session(
+        tmp_path, "lds", "preferences-only", speculate=True, think=1.5, n_trajectories=200, n_weights=30, n_queries=3
+    )
     assert timing["speculation_select_hits"] == 2 and timing["speculation_hits"] == 3
     assert all(u < 0.05 for u in timing["query_update_seconds"])  # the update was adopted, not recomputed
     assert max(post[:-1]) < 0.5, post

@@ -101,7 +101,9 @@ def test_agent_construction_errors(domain):
         io.InquireAgent(domain, ["binary"], costs={"binary": 0.5})
     # a type without a given cost costs its own default_cost (the paper's, for the paper's types)
     assert io.InquireAgent(domain, ["binary", "preference"], costs={"binary": 6.0}).costs == {
-        "binary": 6.0, "preference": 10.0}
+        "binary": 6.0,
+        "preference": 10.0,
+    }
     with pytest.raises(io.ConfigurationError, match="unknown agent option 'binary_updat'; did you mean"):
         io.InquireAgent(domain, ["binary"], binary_updat="mean")
     with pytest.raises(io.ConfigurationError, match="M"):

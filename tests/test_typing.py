@@ -24,8 +24,10 @@ STRICT_PACKAGES = ("inquire_opt.core", "inquire_opt.acquisition", "inquire_opt.l
 #: modules of those packages not annotated yet (issue 30, item 4): checked by the default rules only
 PENDING: set[str] = set()  # modules of the strict packages not annotated yet (none)
 
-needs_mypy = pytest.mark.skipif(importlib.util.find_spec("mypy") is None,
-                                reason="mypy is not installed (it is in the test extra: pip install -e '.[test]')")
+needs_mypy = pytest.mark.skipif(
+    importlib.util.find_spec("mypy") is None,
+    reason="mypy is not installed (it is in the test extra: pip install -e '.[test]')",
+)
 
 
 def _mypy_config() -> dict:
@@ -79,8 +81,20 @@ def test_the_strict_packages_pass_mypy():
     # imported modules outside the list (the rest of the package) are followed for their types
     # but their own errors are not reported here
     result = subprocess.run(
-        [sys.executable, "-m", "mypy", "--config-file", str(CONFIG), "--follow-imports=silent",
-         "--no-error-summary", *(str(f.relative_to(ROOT)) for f in files)],
-        cwd=ROOT, capture_output=True, text=True, timeout=900, check=False,
+        [
+            sys.executable,
+            "-m",
+            "mypy",
+            "--config-file",
+            str(CONFIG),
+            "--follow-imports=silent",
+            "--no-error-summary",
+            *(str(f.relative_to(ROOT)) for f in files),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+        check=False,
     )
     assert result.returncode == 0, f"mypy --strict on {STRICT_PACKAGES}:\n{result.stdout}{result.stderr}"

@@ -211,21 +211,29 @@ class OptionsDirective(Directive):
             spec = AGENTS.get(name)
             types = "every type offered" if spec.interactions is None else ", ".join(spec.interactions)
             options = ", ".join(f"{k}={v!r}" for k, v in dict(spec.options).items())
-            rows.append([_literal(name), types, "yes" if spec.weighted else "", self._text(spec.description),
-                         _literal(options) if options else ""])
+            rows.append(
+                [
+                    _literal(name),
+                    types,
+                    "yes" if spec.weighted else "",
+                    self._text(spec.description),
+                    _literal(options) if options else "",
+                ]
+            )
         for name in INTERACTIONS.names():
             kind = INTERACTIONS.get(name)
             rows.append([_literal(kind.agent_name), name, "", f"asks only {name} queries", ""])
-        return [_table(["agent", "asks", "cost-weighted (Eq. 10)", "what it is", "its options"], rows,
-                       [3, 3, 2, 6, 3])]
+        return [_table(["agent", "asks", "cost-weighted (Eq. 10)", "what it is", "its options"], rows, [3, 3, 2, 6, 3])]
 
     def _agent_options(self):
         from inquire_opt.core.interactions import INTERACTIONS
         from inquire_opt.learning.agents import InquireAgent
 
-        rows = [[_literal(name), "every agent", _literal(repr(p.default))]
-                for name, p in inspect.signature(InquireAgent.__init__).parameters.items()
-                if p.kind is p.KEYWORD_ONLY and name not in ("workspace", "name")]
+        rows = [
+            [_literal(name), "every agent", _literal(repr(p.default))]
+            for name, p in inspect.signature(InquireAgent.__init__).parameters.items()
+            if p.kind is p.KEYWORD_ONLY and name not in ("workspace", "name")
+        ]
         for name in INTERACTIONS.names():
             kind = INTERACTIONS.get(name)
             parameters = inspect.signature(type(kind).__init__).parameters

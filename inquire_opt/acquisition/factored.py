@@ -21,8 +21,16 @@ from inquire_opt.errors import ConfigurationError
 if TYPE_CHECKING:
     from inquire_opt.acquisition.information_gain import GainWorkspace
 
-__all__ = ["FACTORED_RANGE", "KERNELS", "factor", "pick", "correction_gains_factored", "preference_gains_factored",
-           "pair_rows", "pair_rows_cost"]
+__all__ = [
+    "FACTORED_RANGE",
+    "KERNELS",
+    "factor",
+    "pick",
+    "correction_gains_factored",
+    "preference_gains_factored",
+    "pair_rows",
+    "pair_rows_cost",
+]
 
 
 #: largest per-column spread of R (max - min) for which the factored kernels are used:
@@ -54,8 +62,9 @@ def pick(r: np.ndarray, kernel: str) -> Factors | None:
     return factored
 
 
-def correction_gains_factored(u: np.ndarray, log_u: np.ndarray, ws: GainWorkspace,
-                              rows: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
+def correction_gains_factored(
+    u: np.ndarray, log_u: np.ndarray, ws: GainWorkspace, rows: Sequence[int] | np.ndarray | None = None
+) -> np.ndarray:
     """Correction gains with ``e^{R_c - R_q} = u_c / u_q``: per entry one add, one log,
     one division and three fused multiply-sums (einsum), no exp.
 
@@ -86,8 +95,9 @@ def correction_gains_factored(u: np.ndarray, log_u: np.ndarray, ws: GainWorkspac
     return gains
 
 
-def preference_gains_factored(u: np.ndarray, log_u: np.ndarray, ws: GainWorkspace,
-                              pairs: np.ndarray | None = None) -> np.ndarray:
+def preference_gains_factored(
+    u: np.ndarray, log_u: np.ndarray, ws: GainWorkspace, pairs: np.ndarray | None = None
+) -> np.ndarray:
     """Preference gains of the pairs i < j with ``P(i) = u_i / (u_i + u_j)``: per entry
     one add, one log, one reciprocal and fused multiply-sums (einsum), no exp.
 
@@ -131,8 +141,9 @@ def pair_rows_cost(n: int, pairs: np.ndarray) -> float:
     return float(np.sum(n - rows)) / (n * (n + 1) / 2 - 1)
 
 
-def _preference_rows(u: np.ndarray, a: np.ndarray, au: np.ndarray, ws: GainWorkspace, i0: int, i1: int, lo: int,
-                     hi: int, log_m: float) -> np.ndarray:
+def _preference_rows(
+    u: np.ndarray, a: np.ndarray, au: np.ndarray, ws: GainWorkspace, i0: int, i1: int, lo: int, hi: int, log_m: float
+) -> np.ndarray:
     """Pair gains (hi - lo, n - i0 - 1) of rows lo..hi of the block [i0, i1) (columns j > i0),
     computed in the rows' own slots of the block's buffers."""
     n, m = u.shape

@@ -43,20 +43,13 @@ from numpy.typing import DTypeLike
 from inquire_opt.acquisition import screening
 from inquire_opt.acquisition._blocks import scatter_triu as _scatter_triu
 from inquire_opt.acquisition._blocks import xlogx
-from inquire_opt.acquisition.factored import (
-    FACTORED_RANGE,
-    KERNELS,
-)
+from inquire_opt.acquisition.factored import FACTORED_RANGE, KERNELS
 from inquire_opt.acquisition.factored import correction_gains_factored as _correction_gains_factored
 from inquire_opt.acquisition.factored import pair_rows_cost as _pair_rows_cost
 from inquire_opt.acquisition.factored import pick as _pick
 from inquire_opt.acquisition.factored import preference_gains_factored as _preference_gains_factored
 from inquire_opt.acquisition.float32 import correction_screen, dense_screen, factor32, preference_screen
-from inquire_opt.core.response import (
-    binary_log_probabilities,
-    demonstration_log_probabilities,
-    reward_matrix,
-)
+from inquire_opt.core.response import binary_log_probabilities, demonstration_log_probabilities, reward_matrix
 from inquire_opt.errors import ConfigurationError, ShapeError
 from inquire_opt.registry import load_entry_point
 
@@ -107,9 +100,7 @@ class GainWorkspace:
         if block_bytes < 8:
             raise ConfigurationError(f"block_bytes must be >= 8, got {block_bytes}")
         if precision not in screening.PRECISIONS:
-            raise ConfigurationError(
-                f"unknown gain precision {precision!r}; known: {', '.join(screening.PRECISIONS)}"
-            )
+            raise ConfigurationError(f"unknown gain precision {precision!r}; known: {', '.join(screening.PRECISIONS)}")
         self.block_bytes = int(block_bytes)
         self.precision = precision
         self.last_screening: screening.Screening | None = None
@@ -134,8 +125,6 @@ class GainWorkspace:
         return sum(b.nbytes for b in self._buffers.values())
 
 
-
-
 def _screens(ws: GainWorkspace) -> bool:
     """Whether ``ws`` asks for float32 screening; if so its ``last_screening`` is reset
     (the call sets it again when it screens)."""
@@ -157,8 +146,13 @@ def gain_from_log_probabilities(log_p: np.ndarray, workspace: GainWorkspace | No
         return _dense_gains(log_p)
     _, c, m = log_p.shape
     bound = screening.dense_bound(c, m) + screening.dense_bound(c, m, float64=True)
-    return screening.decide(workspace, "dense", lambda: (dense_screen(log_p), bound),
-                            lambda rows: _dense_gains(log_p[rows]), lambda: _dense_gains(log_p))
+    return screening.decide(
+        workspace,
+        "dense",
+        lambda: (dense_screen(log_p), bound),
+        lambda rows: _dense_gains(log_p[rows]),
+        lambda: _dense_gains(log_p),
+    )
 
 
 def _dense_gains(log_p: np.ndarray) -> np.ndarray:
@@ -170,13 +164,9 @@ def _dense_gains(log_p: np.ndarray) -> np.ndarray:
     return gains
 
 
-
-
 def demonstration_gain(r: np.ndarray) -> np.ndarray:
     """Gain of the single demonstration query, shape (1,)."""
     return gain_from_log_probabilities(demonstration_log_probabilities(r))
-
-
 
 
 def binary_gains(r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
@@ -185,8 +175,9 @@ def binary_gains(r: np.ndarray, workspace: GainWorkspace | None = None) -> np.nd
     return gain_from_log_probabilities(binary_log_probabilities(r), workspace)
 
 
-def _sigmoid_softplus(d: np.ndarray, a: np.ndarray, sp: np.ndarray, inv: np.ndarray, mask: np.ndarray,
-                      tmp: np.ndarray) -> None:
+def _sigmoid_softplus(
+    d: np.ndarray, a: np.ndarray, sp: np.ndarray, inv: np.ndarray, mask: np.ndarray, tmp: np.ndarray
+) -> None:
     """Fill, for the difference block ``d``: ``a = exp(-|d|)``, ``sp = softplus(d)``,
     ``inv = 1/(1+a)`` and ``mask = d > 0``; ``tmp`` is scratch."""
     np.abs(d, out=a)
@@ -228,8 +219,6 @@ def _correction_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
     return gains
 
 
-
-
 def _preference_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
     """Preference gains from differences ``D = R_j - R_i``: valid for any range of R."""
     n, m = r.shape
@@ -256,8 +245,6 @@ def _preference_gains_stable(r: np.ndarray, ws: GainWorkspace) -> np.ndarray:
         plogp = sigv.sum(axis=2)
         _scatter_triu(out, n, i0, log_m + (plogp - xlogx(s_i) - xlogx(s_j)) / m)
     return out
-
-
 
 
 def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, kernel: str = "auto") -> np.ndarray:
@@ -288,9 +275,13 @@ def correction_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
         bound = screening.correction_bound(n, m, f32.spread, h=h, kt=kt)
         return values, bound + screening.correction_bound(n, m, f32.spread, float64=True)
 
-    return screening.decide(ws, "correction", screen,
-                            lambda rows: _correction_gains_factored(*factored, ws, rows=rows),
-                            lambda: _correction_gains_factored(*factored, ws))
+    return screening.decide(
+        ws,
+        "correction",
+        screen,
+        lambda rows: _correction_gains_factored(*factored, ws, rows=rows),
+        lambda: _correction_gains_factored(*factored, ws),
+    )
 
 
 def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, kernel: str = "auto") -> np.ndarray:
@@ -314,10 +305,14 @@ def preference_gains(r: np.ndarray, workspace: GainWorkspace | None = None, *, k
     n = r.shape[0]
     m = r.shape[1]
     bound = screening.preference_bound(m, f32.spread) + screening.preference_bound(m, f32.spread, float64=True)
-    return screening.decide(ws, "preference", lambda: (preference_screen(f32, ws), bound),
-                            lambda pairs: _preference_gains_factored(*factored, ws, pairs=pairs),
-                            lambda: _preference_gains_factored(*factored, ws),
-                            cost=lambda pairs: _pair_rows_cost(n, pairs))
+    return screening.decide(
+        ws,
+        "preference",
+        lambda: (preference_screen(f32, ws), bound),
+        lambda pairs: _preference_gains_factored(*factored, ws, pairs=pairs),
+        lambda: _preference_gains_factored(*factored, ws),
+        cost=lambda pairs: _pair_rows_cost(n, pairs),
+    )
 
 
 def _checked(kernel: Callable[[np.ndarray, GainWorkspace | None], np.ndarray]) -> Kernel:
@@ -330,8 +325,9 @@ def _checked(kernel: Callable[[np.ndarray, GainWorkspace | None], np.ndarray]) -
 
 # The fast kernels of the paper's four types, named by the types' own ``gain_kernel``
 # references: ``kernel(interaction, r, workspace) -> (Q,) gains`` in the type's query order.
-def demonstration_kernel(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None
-                         ) -> np.ndarray:
+def demonstration_kernel(
+    interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None
+) -> np.ndarray:
     return demonstration_gain(r)
 
 

@@ -126,8 +126,9 @@ def _gamma(k: int, u: float) -> float:
     return k * u / (1.0 - k * u)
 
 
-def correction_bound(n: int, m: int, spread: float, *, h: float | None = None, kt: float | None = None,
-                     float64: bool = False) -> float:
+def correction_bound(
+    n: int, m: int, spread: float, *, h: float | None = None, kt: float | None = None, float64: bool = False
+) -> float:
     """Bound on ``|g - gain|`` for every correction query: of the float32 kernel, or with
     ``float64`` of the float64 factored kernel (module docstring).  ``h`` and ``kt``: the
     largest ``|B| / Z`` and ``(1/M) sum_c S_c |1 + log S_c|`` as the float32 kernel

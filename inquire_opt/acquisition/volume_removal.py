@@ -42,8 +42,6 @@ __all__ = [
 ]
 
 
-
-
 def expected_removal(pbar: np.ndarray) -> np.ndarray:
     """``sum_c pbar_c * sum_{c' != c} pbar_c'`` over the last axis (= ``1 - sum_c pbar_c^2``
     when the choices' mean probabilities sum to one), from non-negative terms only.
@@ -119,8 +117,9 @@ def preference_volume_removal(
     return out
 
 
-def _sigmoid_halves(r_a: np.ndarray, r_b: np.ndarray, ws: GainWorkspace, shape: tuple[int, ...]
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _sigmoid_halves(
+    r_a: np.ndarray, r_b: np.ndarray, ws: GainWorkspace, shape: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """With ``D = R_b - R_a`` over the broadcast block: ``(a, inv, mask)`` holding
     ``sigmoid(-|D|)``, ``sigmoid(|D|)`` and ``D > 0``, from ``exp(-|D|)`` (no overflow
     for any range of R), in workspace buffers."""
@@ -137,8 +136,9 @@ def _sigmoid_halves(r_a: np.ndarray, r_b: np.ndarray, ws: GainWorkspace, shape: 
     return a, inv, mask
 
 
-def _stable_pair_sums(r_i: np.ndarray, r_j: np.ndarray, ws: GainWorkspace, shape: tuple[int, ...]
-                      ) -> tuple[np.ndarray, np.ndarray]:
+def _stable_pair_sums(
+    r_i: np.ndarray, r_j: np.ndarray, ws: GainWorkspace, shape: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray]:
     """``(sum_m sigmoid(R_i - R_j), sum_m sigmoid(R_j - R_i))`` over the last axis of the
     broadcast block: each from its own sigmoid, so the smaller keeps its precision."""
     a, inv, mask = _sigmoid_halves(r_i, r_j, ws, shape)
@@ -194,23 +194,27 @@ def _stable_sigmoid_block(r_q: np.ndarray, r_c: np.ndarray, ws: GainWorkspace, s
 
 # The fast kernels of the paper's four types, named by the types' own ``volume_kernel``
 # references: ``kernel(interaction, r, workspace, kernel=...) -> (Q,)`` in the type's query order.
-def demonstration_kernel(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None,
-                         **_: Any) -> np.ndarray:
+def demonstration_kernel(
+    interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None, **_: Any
+) -> np.ndarray:
     return demonstration_volume_removal(r)
 
 
-def binary_kernel(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None,
-                  **_: Any) -> np.ndarray:
+def binary_kernel(
+    interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None, **_: Any
+) -> np.ndarray:
     return binary_volume_removal(r)
 
 
-def preference_kernel(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None, *,
-                      kernel: str = "auto") -> np.ndarray:
+def preference_kernel(
+    interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None, *, kernel: str = "auto"
+) -> np.ndarray:
     interaction.check_samples(r.shape[0])
     return preference_volume_removal(r, workspace, kernel=kernel)
 
 
-def correction_kernel(interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None, *,
-                      kernel: str = "auto") -> np.ndarray:
+def correction_kernel(
+    interaction: InteractionType, r: np.ndarray, workspace: GainWorkspace | None = None, *, kernel: str = "auto"
+) -> np.ndarray:
     interaction.check_samples(r.shape[0])
     return correction_volume_removal(r, workspace, kernel=kernel)

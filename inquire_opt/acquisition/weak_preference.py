@@ -45,7 +45,7 @@ def _rows(r: np.ndarray, nu: float, score: Callable[..., np.ndarray]) -> np.ndar
     out = np.empty(n * (n - 1) // 2)
     start = 0
     for i in range(n - 1):
-        out[start:start + n - i - 1] = score(*_probabilities(0.5 * (r[i] - r[i + 1:]), nu), m)
+        out[start : start + n - i - 1] = score(*_probabilities(0.5 * (r[i] - r[i + 1 :]), nu), m)
         start += n - i - 1
     return out
 
@@ -66,14 +66,17 @@ def _volume(first: np.ndarray, second: np.ndarray, tie: np.ndarray, plogp: np.nd
     return cast(np.ndarray, 1.0 - sum(p.mean(axis=1) ** 2 for p in (first, second, tie)))
 
 
-def weak_preference_kernel(interaction: WeakPreference, r: np.ndarray, workspace: GainWorkspace | None = None) -> np.ndarray:
+def weak_preference_kernel(
+    interaction: WeakPreference, r: np.ndarray, workspace: GainWorkspace | None = None
+) -> np.ndarray:
     """Expected information gain (Eq. 9 / M) of every pair i < j in triu order."""
     interaction.check_samples(r.shape[0])
     return _rows(r, interaction.tie, _gain)
 
 
-def weak_preference_volume_kernel(interaction: WeakPreference, r: np.ndarray, workspace: GainWorkspace | None = None,
-                                  **_: Any) -> np.ndarray:
+def weak_preference_volume_kernel(
+    interaction: WeakPreference, r: np.ndarray, workspace: GainWorkspace | None = None, **_: Any
+) -> np.ndarray:
     """Expected volume removed, ``1 - sum_c Pbar(c)^2``, of every pair i < j in triu order."""
     interaction.check_samples(r.shape[0])
     return _rows(r, interaction.tie, _volume)

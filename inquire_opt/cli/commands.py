@@ -45,7 +45,9 @@ def _costs_text(text: str) -> str:
     names = [p.partition("=")[0].strip() for p in text.split(",") if p.strip()]
     twice = sorted({n for n in names if names.count(n) > 1})
     if "=" in text and twice:
-        raise ConfigurationError(f"--costs names {', '.join(twice)} more than once ({text!r}); give each type's cost once")
+        raise ConfigurationError(
+            f"--costs names {', '.join(twice)} more than once ({text!r}); give each type's cost once"
+        )
     return text
 
 
@@ -98,16 +100,23 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
         belief_options=parse_options(args.belief_options, "belief"),
         interactions=interactions,
         plugins=tuple(args.plugins),
-        asking={"stop": list(args.stop), "batch": args.batch, "batch_method": args.batch_method,
-                "batch_scenarios": args.batch_scenarios},
+        asking={
+            "stop": list(args.stop),
+            "batch": args.batch,
+            "batch_method": args.batch_method,
+            "batch_scenarios": args.batch_scenarios,
+        },
         agent_options=_answer_options(args),
     ).resolve()
 
 
 def _answer_options(args: argparse.Namespace) -> dict:
     """``--answer-prior`` / ``--answer-strength`` as the agent options of the answer-model agents."""
-    given = {k: v for k, v in (("answer_prior", args.answer_prior), ("answer_strength", args.answer_strength))
-             if v is not None}
+    given = {
+        k: v
+        for k, v in (("answer_prior", args.answer_prior), ("answer_strength", args.answer_strength))
+        if v is not None
+    }
     if not given:
         return {}
     from inquire_opt.learning.agents import agent_spec
@@ -116,8 +125,10 @@ def _answer_options(args: argparse.Namespace) -> dict:
     AnswerModel((), **{k.replace("answer_", ""): v for k, v in given.items()})  # a bad value fails here
     agents = [a for a in args.agents or () if agent_spec(a).factory is AnswerAwareAgent]
     if not agents:
-        raise ConfigurationError("--answer-prior and --answer-strength apply to the answer-model agents "
-                                 "(--agent inquire-answers or inquire-weighted-answers); none is asked for")
+        raise ConfigurationError(
+            "--answer-prior and --answer-strength apply to the answer-model agents "
+            "(--agent inquire-answers or inquire-weighted-answers); none is asked for"
+        )
     return {a: dict(given) for a in agents}
 
 
@@ -126,7 +137,10 @@ def _preflight(config: ExperimentConfig, *, trusted: bool):
     be refused is built before a file is written."""
     from inquire_opt.core.teacher import TEACHERS
 
-    domain, belief_sampler = guard_domain(config.make_domain(), config.domain), config.make_belief_sampler(trusted=trusted)
+    domain, belief_sampler = (
+        guard_domain(config.make_domain(), config.domain),
+        config.make_belief_sampler(trusted=trusted),
+    )
     if isinstance(config.teacher, str):
         TEACHERS.get(config.teacher)  # an unknown teacher: an error with close matches
     return domain, belief_sampler
@@ -150,8 +164,11 @@ def run_command(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         with interrupts_ignored():  # a second Ctrl-C does not break the saving of the status
             folder.write_config({**settings, "finished_units": len(timings)}, status="interrupted")
-            print(f"\ninterrupted: {len(timings)} of {n_before + len(units)} runs finished and saved in {folder.path}; "
-                  f"continue with: inquire-opt run --resume {folder.path}", file=sys.stderr)
+            print(
+                f"\ninterrupted: {len(timings)} of {n_before + len(units)} runs finished and saved in {folder.path}; "
+                f"continue with: inquire-opt run --resume {folder.path}",
+                file=sys.stderr,
+            )
         return 130
     except Exception as exc:  # the folder says how the run ended
         folder.write_config({**settings, "finished_units": len(timings)}, status=f"failed: {type(exc).__name__}: {exc}")
@@ -159,8 +176,10 @@ def run_command(args: argparse.Namespace) -> int:
     finally:
         folder.close()
     condition = " (static state)" if config.static_state else ""
-    print(f"AUC on {config.domain}{condition}: {config.tasks} task(s) x {config.runs} run(s), K={config.n_queries}, "
-          f"N={config.n_trajectories}, M={config.n_weights}; wall time {wall:.1f} s")
+    print(
+        f"AUC on {config.domain}{condition}: {config.tasks} task(s) x {config.runs} run(s), K={config.n_queries}, "
+        f"N={config.n_trajectories}, M={config.n_weights}; wall time {wall:.1f} s"
+    )
     print(md, end="")
     print(f"results: {folder.path}")
     return 0
@@ -184,13 +203,17 @@ def _open_run(args: argparse.Namespace):
         folder.close()
         raise
     if not state.checksummed:  # even with --quiet: the folder is trusted less than a new one
-        print(f"note: {folder.path} was written before records carried checksums: its {len(state.timings)} finished "
-              "units were checked for completeness only, and carry checksums from now on", file=sys.stderr)
+        print(
+            f"note: {folder.path} was written before records carried checksums: its {len(state.timings)} finished "
+            "units were checked for completeness only, and carry checksums from now on",
+            file=sys.stderr,
+        )
     return config, folder, (state.records, state.timings, state.times, wall_before), parts
 
 
-def _run_units(config, units, folder, records: list, timings: list, times, condition: str, parts, *,
-               quiet: bool) -> None:
+def _run_units(
+    config, units, folder, records: list, timings: list, times, condition: str, parts, *, quiet: bool
+) -> None:
     """Run ``units`` in order, saving the folder's records and unit timings after each (``records``
     and ``timings`` grow in place, so an interrupted run's caller can say how far it got)."""
     domain, belief_sampler = parts
@@ -201,8 +224,13 @@ def _run_units(config, units, folder, records: list, timings: list, times, condi
         if (unit.task, unit.run) not in run_samples:  # units come run by run: keep one run's sample sets
             run_samples = {(unit.task, unit.run): prepare_run(config, unit.task, unit.run, domain)}
         unit_records, timing = run_unit(
-            config, unit, domain=domain, task_cache=cache, run_samples=run_samples[(unit.task, unit.run)],
-            belief_sampler=belief_sampler, on_query=lambda record: progress.advance(),
+            config,
+            unit,
+            domain=domain,
+            task_cache=cache,
+            run_samples=run_samples[(unit.task, unit.run)],
+            belief_sampler=belief_sampler,
+            on_query=lambda record: progress.advance(),
         )
         records += [{"condition": condition, **r} for r in unit_records]
         timings.append(timing)
@@ -274,20 +302,35 @@ def reproduce_command(args: argparse.Namespace) -> int:
     experiments = config.experiments()  # every check before anything is written
     n_units = sum(len(c.agents) * c.runs * c.tasks for c in experiments.values())
     if not args.quiet:
-        print(f"{config.name}: {len(experiments)} conditions, {n_units} learning runs, {workers} worker(s) "
-              f"({args.backend}); folder {out}", file=sys.stderr)
+        print(
+            f"{config.name}: {len(experiments)} conditions, {n_units} learning runs, {workers} worker(s) "
+            f"({args.backend}); folder {out}",
+            file=sys.stderr,
+        )
     # time remaining from the expected cost of each remaining unit (per condition and agent)
     bar = Progress(1, label="steps", interval=60.0, enabled=not args.quiet)
 
     try:
-        result = run_campaign(config, out, resume=bool(args.resume), trusted=not args.resume, workers=workers,
-                              backend=args.backend,
-                              progress=bar, finish=report_campaign, rerun_damaged=args.rerun_damaged)
+        result = run_campaign(
+            config,
+            out,
+            resume=bool(args.resume),
+            trusted=not args.resume,
+            workers=workers,
+            backend=args.backend,
+            progress=bar,
+            finish=report_campaign,
+            rerun_damaged=args.rerun_damaged,
+        )
     except InquireError:
         raise
     except (KeyboardInterrupt, Exception) as exc:  # a dead worker, a lost Ray node, a failed report
         saved = (Path(out) / "campaign.json").is_file()  # a folder that was never made holds nothing to resume
-        hint = f"finished units are saved; continue with: inquire-opt reproduce --resume {out}" if saved else "nothing was saved"
+        hint = (
+            f"finished units are saved; continue with: inquire-opt reproduce --resume {out}"
+            if saved
+            else "nothing was saved"
+        )
         if isinstance(exc, KeyboardInterrupt):
             with interrupts_ignored():
                 print(f"\ninterrupted: {hint}", file=sys.stderr)
@@ -295,8 +338,10 @@ def reproduce_command(args: argparse.Namespace) -> int:
         print(f"inquire-opt: the campaign stopped ({type(exc).__name__}: {exc}); {hint}", file=sys.stderr)
         return 1
     md = (Path(result.folder) / "auc.md").read_text(encoding="utf-8")
-    print(f"{config.name}: {result.ran_units} learning runs in {result.wall_seconds:.1f} s wall time "
-          f"({workers} worker(s), {args.backend})")
+    print(
+        f"{config.name}: {result.ran_units} learning runs in {result.wall_seconds:.1f} s wall time "
+        f"({workers} worker(s), {args.backend})"
+    )
     print(md, end="")
     print(f"results and figures: {result.folder}")
     return 0
@@ -312,13 +357,20 @@ def report_command(args: argparse.Namespace) -> int:
     for option in ("conditions", "agents", "formats"):
         text = getattr(args, option)
         if text is not None and not names(text):
-            raise ConfigurationError(f"--{option} is empty ({text!r}); give a comma-separated list"
-                                     + (" such as png,pdf" if option == "formats" else "") + " or leave it out")
+            raise ConfigurationError(
+                f"--{option} is empty ({text!r}); give a comma-separated list"
+                + (" such as png,pdf" if option == "formats" else "")
+                + " or leave it out"
+            )
     options = {"conditions": names(args.conditions), "agents": names(args.agents), "formats": names(args.formats)}
     import_plugins(args.plugins)
     # never rewrites records; --out only into a report folder
-    report = report_folder(args.folder, args.out, figure_options=options,
-                           plugins=None if args.trust_folder_plugins else tuple(args.plugins))
+    report = report_folder(
+        args.folder,
+        args.out,
+        figure_options=options,
+        plugins=None if args.trust_folder_plugins else tuple(args.plugins),
+    )
     print(report["markdown"], end="")
     figures = report["figures"]
     if figures:

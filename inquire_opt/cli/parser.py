@@ -84,11 +84,19 @@ def _add_run_parser(sub) -> None:
         )
     _plugin_argument(run)
     run.add_argument("--seed", type=int, default=0, help="root seed; every draw derives from it")
-    run.add_argument("--static-state", action="store_true", help="ask every query from one state (domains with a state)")
-    run.add_argument("--out", default=None, help="run folder to create (default: runs/DOMAIN-TIMESTAMP); must not hold files")
-    run.add_argument("--resume", metavar="FOLDER", default=None,
-                     help="continue the run in FOLDER (after Ctrl-C or a crash) with its own settings: only the "
-                     "learning runs it has not finished are run, and its records end as an uninterrupted run's")
+    run.add_argument(
+        "--static-state", action="store_true", help="ask every query from one state (domains with a state)"
+    )
+    run.add_argument(
+        "--out", default=None, help="run folder to create (default: runs/DOMAIN-TIMESTAMP); must not hold files"
+    )
+    run.add_argument(
+        "--resume",
+        metavar="FOLDER",
+        default=None,
+        help="continue the run in FOLDER (after Ctrl-C or a crash) with its own settings: only the "
+        "learning runs it has not finished are run, and its records end as an uninterrupted run's",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -172,28 +180,50 @@ def _add_reproduce_parser(sub) -> None:
         "the paper's (where the scale is the paper's) and the figures. --fast runs a smaller campaign of the same shape.",
         formatter_class=_Help,
     )
-    rep.add_argument("--fast", action="store_true", help="a smaller preset of the same shape (N=40, M=20, K=6, 2 runs; about 40 s on 2 cores)")
+    rep.add_argument(
+        "--fast",
+        action="store_true",
+        help="a smaller preset of the same shape (N=40, M=20, K=6, 2 runs; about 40 s on 2 cores)",
+    )
     rep.add_argument("--out", default=None, help="campaign folder (default: runs/reproduce[-fast]-TIMESTAMP)")
-    rep.add_argument("--resume", metavar="FOLDER", default=None,
-                     help="resume the campaign in FOLDER: run only its missing units (its own settings are used)")
-    rep.add_argument("--rerun-damaged", action="store_true", help="with --resume: move damaged units aside (.damaged), rerun them")
+    rep.add_argument(
+        "--resume",
+        metavar="FOLDER",
+        default=None,
+        help="resume the campaign in FOLDER: run only its missing units (its own settings are used)",
+    )
+    rep.add_argument(
+        "--rerun-damaged", action="store_true", help="with --resume: move damaged units aside (.damaged), rerun them"
+    )
     rep.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
-    rep.add_argument("--backend", default="local", choices=("local", "ray", "serial"),
-                     help="local: joblib worker processes; ray: joblib's Ray backend (RAY_ADDRESS for a cluster); "
-                     "serial: this process")
-    rep.add_argument("--conditions", default=None,
-                     help="comma-separated subset of the conditions (e.g. lds_static,lander_changing)")
+    rep.add_argument(
+        "--backend",
+        default="local",
+        choices=("local", "ray", "serial"),
+        help="local: joblib worker processes; ray: joblib's Ray backend (RAY_ADDRESS for a cluster); "
+        "serial: this process",
+    )
+    rep.add_argument(
+        "--conditions", default=None, help="comma-separated subset of the conditions (e.g. lds_static,lander_changing)"
+    )
     rep.add_argument("--agents", default=None, help="comma-separated subset of the agents")
     rep.add_argument("--runs", type=int, default=None, help="runs per condition and agent (default: the preset's)")
     rep.add_argument("--seed", type=int, default=None, help="root seed (default: 0)")
     rep.add_argument("--quiet", action="store_true", help="no progress display")
-    rep.add_argument("--study", default="paper", choices=("paper", "states"),
-                     help="paper: the paper's evaluation; states: INQUIRE choosing its query state among S = 1, 4, "
-                     "16 candidates (unweighted and cost-weighted) beside the single-type agents, on the linear "
-                     "system, the lander and pizza (changing state)")
-    rep.add_argument("--optimal-demonstrations", action="store_true",
-                     help="the oracle demonstrates the domain optimiser's trajectory (not the paper's best of its own "
-                     "sample set), and every agent compares a demonstration also with its own neighbourhood")
+    rep.add_argument(
+        "--study",
+        default="paper",
+        choices=("paper", "states"),
+        help="paper: the paper's evaluation; states: INQUIRE choosing its query state among S = 1, 4, "
+        "16 candidates (unweighted and cost-weighted) beside the single-type agents, on the linear "
+        "system, the lander and pizza (changing state)",
+    )
+    rep.add_argument(
+        "--optimal-demonstrations",
+        action="store_true",
+        help="the oracle demonstrates the domain optimiser's trajectory (not the paper's best of its own "
+        "sample set), and every agent compares a demonstration also with its own neighbourhood",
+    )
     _plugin_argument(rep)
 
 
@@ -207,31 +237,57 @@ def _add_report_parser(sub) -> None:
         formatter_class=_Help,
     )
     show.add_argument("folder", metavar="FOLDER")
-    show.add_argument("--out", default=None, help="write the report here instead of into FOLDER (empty, new, or made by report)")
-    show.add_argument("--conditions", default=None,
-                      help="comma-separated conditions to draw, in this order (default: all, in the paper's order)")
-    show.add_argument("--agents", default=None,
-                      help="comma-separated agents of the curve figures, in this order (default: all, in the paper's order)")
+    show.add_argument(
+        "--out", default=None, help="write the report here instead of into FOLDER (empty, new, or made by report)"
+    )
+    show.add_argument(
+        "--conditions",
+        default=None,
+        help="comma-separated conditions to draw, in this order (default: all, in the paper's order)",
+    )
+    show.add_argument(
+        "--agents",
+        default=None,
+        help="comma-separated agents of the curve figures, in this order (default: all, in the paper's order)",
+    )
     show.add_argument("--formats", default="png,pdf,svg", help="comma-separated figure formats")
     _plugin_argument(show)
 
 
 def _asking_arguments(run: argparse.ArgumentParser) -> None:
     """Stopping rules, batches and the answer model (inquire_opt.learning.asking, .answers)."""
-    run.add_argument("--stop", action="append", default=[], metavar="RULE",
-                     help="end a run before K queries; repeat for several (the first that fires ends it): "
-                     "value=X (best p_i * gain_i / cost_i below X nats per unit cost), kl=X[,patience=P] (KL between "
-                     "consecutive beliefs below X for P answers, default 3), spread=X[,patience=P], budget=C (total cost)")
+    run.add_argument(
+        "--stop",
+        action="append",
+        default=[],
+        metavar="RULE",
+        help="end a run before K queries; repeat for several (the first that fires ends it): "
+        "value=X (best p_i * gain_i / cost_i below X nats per unit cost), kl=X[,patience=P] (KL between "
+        "consecutive beliefs below X for P answers, default 3), spread=X[,patience=P], budget=C (total cost)",
+    )
     run.add_argument("--batch", type=int, default=1, help="B, questions asked before each update (1: the paper's)")
-    run.add_argument("--batch-method", default="greedy", choices=("greedy", "conditional"),
-                     help="how a batch is chosen: greedy (the B best queries) or conditional (greedy conditional "
-                     "gain with sampled answers)")
-    run.add_argument("--batch-scenarios", type=int, default=2,
-                     help="fantasised answer sets per step of --batch-method conditional")
-    run.add_argument("--answer-prior", type=float, default=None,
-                     help="inquire-answers agents: the prior mean of every type's answer probability (default 0.9)")
-    run.add_argument("--answer-strength", type=float, default=None,
-                     help="inquire-answers agents: the prior's strength in pseudo-questions (default 2)")
+    run.add_argument(
+        "--batch-method",
+        default="greedy",
+        choices=("greedy", "conditional"),
+        help="how a batch is chosen: greedy (the B best queries) or conditional (greedy conditional "
+        "gain with sampled answers)",
+    )
+    run.add_argument(
+        "--batch-scenarios", type=int, default=2, help="fantasised answer sets per step of --batch-method conditional"
+    )
+    run.add_argument(
+        "--answer-prior",
+        type=float,
+        default=None,
+        help="inquire-answers agents: the prior mean of every type's answer probability (default 0.9)",
+    )
+    run.add_argument(
+        "--answer-strength",
+        type=float,
+        default=None,
+        help="inquire-answers agents: the prior's strength in pseudo-questions (default 2)",
+    )
 
 
 def _plugin_argument(parser: argparse.ArgumentParser) -> None:

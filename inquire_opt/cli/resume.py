@@ -24,8 +24,9 @@ from inquire_opt.registry import import_plugins
 __all__ = ["explicit_options", "check_resume_options", "resumed_run", "PROCESS_OPTIONS"]
 
 #: options that steer the process, not the records: a resume may give them
-PROCESS_OPTIONS = frozenset({"command", "resume", "quiet", "workers", "backend", "plugins", "trust_folder_plugins",
-                             "rerun_damaged", "given"})
+PROCESS_OPTIONS = frozenset(
+    {"command", "resume", "quiet", "workers", "backend", "plugins", "trust_folder_plugins", "rerun_damaged", "given"}
+)
 
 
 def explicit_options(argv: Sequence[str] | None) -> set[str]:
@@ -85,7 +86,12 @@ _RUN_OPTIONS: dict[str, tuple[str, str, Callable[[Any], Any]]] = {
     "belief_options": ("--belief-option", "belief_options", lambda v: parse_options(v, "belief")),
 }
 #: run options kept under the configuration's ``asking`` (stopping rules and batches)
-_ASKING = {"stop": "--stop", "batch": "--batch", "batch_method": "--batch-method", "batch_scenarios": "--batch-scenarios"}
+_ASKING = {
+    "stop": "--stop",
+    "batch": "--batch",
+    "batch_method": "--batch-method",
+    "batch_scenarios": "--batch-scenarios",
+}
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -106,8 +112,10 @@ def check_resume_options(args: argparse.Namespace, settings: Mapping[str, Any] |
     if settings is None or "out" in given:
         if given:
             flags = ", ".join("--" + g.replace("_", "-") for g in given)
-            raise ConfigurationError(f"--resume takes the {what}'s own settings: drop {flags} (give only "
-                                     "--workers/--backend/--quiet/--plugin)")
+            raise ConfigurationError(
+                f"--resume takes the {what}'s own settings: drop {flags} (give only "
+                "--workers/--backend/--quiet/--plugin)"
+            )
         return
     differ = []
     for dest in given:
@@ -126,8 +134,10 @@ def check_resume_options(args: argparse.Namespace, settings: Mapping[str, Any] |
         if not _same(mine, theirs):
             differ.append(f"{flag} {getattr(args, dest)!r} (the run has {key} = {theirs!r})")
     if differ:
-        raise ConfigurationError(f"--resume takes the run's own settings (its config.json), and these differ from "
-                                 f"them: {'; '.join(differ)}; drop them, or start a new run with --out")
+        raise ConfigurationError(
+            f"--resume takes the run's own settings (its config.json), and these differ from "
+            f"them: {'; '.join(differ)}; drop them, or start a new run with --out"
+        )
 
 
 def resumed_run(args: argparse.Namespace):

@@ -16,7 +16,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "robustness",
         help="the robustness study: every agent under teacher noise (an error-rate teacher), per domain",
-        description="Run one campaign per teacher noise level (" + ", ".join(lv.name for lv in NOISE_LEVELS)
+        description="Run one campaign per teacher noise level ("
+        + ", ".join(lv.name for lv in NOISE_LEVELS)
         + f") over parameter estimation, the linear system and pizza with the agents {', '.join(STUDY_AGENTS)}, "
         f"at {size}; each level in OUT/LEVEL (a campaign folder like reproduce's), then the study's figures and "
         "tables (distance AUC against noise, INQUIRE's type mix) in OUT.",
@@ -71,21 +72,39 @@ def robustness_command(args: argparse.Namespace) -> int:
         study = {n: CampaignConfig.from_json(c) for n, c in campaigns.items()}
     else:
         overrides = {} if args.runs is None else {"runs": args.runs}
-        study = robustness_study(fast=args.fast, levels=names(args.levels), agents=names(args.agents),
-                                 conditions=names(args.conditions), **overrides)
+        study = robustness_study(
+            fast=args.fast,
+            levels=names(args.levels),
+            agents=names(args.agents),
+            conditions=names(args.conditions),
+            **overrides,
+        )
         out = Path(args.out or default_folder("robustness"))
     say = None if args.quiet else (lambda text: print(text, file=sys.stderr))
     try:
-        report = run_robustness(study, out, resume=bool(args.resume), workers=workers, backend=args.backend,
-                                progress=say, finish=report_campaign, report=write_robustness_report)
+        report = run_robustness(
+            study,
+            out,
+            resume=bool(args.resume),
+            workers=workers,
+            backend=args.backend,
+            progress=say,
+            finish=report_campaign,
+            report=write_robustness_report,
+        )
     except KeyboardInterrupt:
         with interrupts_ignored():
             saved = (out / "study.json").is_file()
-            hint = f"finished units are saved; continue with: inquire-opt robustness --resume {out}" if saved \
+            hint = (
+                f"finished units are saved; continue with: inquire-opt robustness --resume {out}"
+                if saved
                 else "nothing was saved"
+            )
             print(f"\ninterrupted: {hint}", file=sys.stderr)
         return 130
     print(report["markdown"], end="")
-    print(f"wall time: {sum(report['wall_seconds'].values()):.1f} s ({workers} worker(s)); "
-          f"figures: {', '.join(str(p) for p in report['figures'])}")
+    print(
+        f"wall time: {sum(report['wall_seconds'].values()):.1f} s ({workers} worker(s)); "
+        f"figures: {', '.join(str(p) for p in report['figures'])}"
+    )
     return 0

@@ -17,8 +17,16 @@ from inquire_opt.core.interactions import INTERACTIONS, InteractionType
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.paper import PAPER_COSTS
 
-__all__ = ["PAPER_COSTS", "COST_PRESETS", "parse_costs", "validate_costs", "complete_costs", "cost_of", "read_costs",
-           "fit_costs"]
+__all__ = [
+    "PAPER_COSTS",
+    "COST_PRESETS",
+    "parse_costs",
+    "validate_costs",
+    "complete_costs",
+    "cost_of",
+    "read_costs",
+    "fit_costs",
+]
 
 COST_PRESETS: dict[str, dict[str, float]] = {"paper": PAPER_COSTS}
 
@@ -99,8 +107,9 @@ def read_costs(path: str | Path) -> dict[str, float]:
     if isinstance(data, Mapping) and isinstance(data.get("costs"), Mapping):
         data = data["costs"]
     if not isinstance(data, Mapping):
-        raise ConfigurationError(f"the costs file {str(path)!r} holds a {type(data).__name__}, not a {{type: cost}} "
-                                 "object")
+        raise ConfigurationError(
+            f"the costs file {str(path)!r} holds a {type(data).__name__}, not a {{type: cost}} object"
+        )
     return validate_costs({**PAPER_COSTS, **data})
 
 
@@ -114,8 +123,11 @@ def fit_costs(seconds: Mapping[str, Sequence[float]], *, mean_cost: float | None
         times = [float(v) for v in values if v is not None and math.isfinite(float(v)) and float(v) > 0]
         if not times:
             raise ConfigurationError(f"no answer time > 0 of type {name!r} to fit its cost from")
-        medians[name] = float(sorted(times)[len(times) // 2] if len(times) % 2 else
-                              0.5 * sum(sorted(times)[len(times) // 2 - 1: len(times) // 2 + 1]))
+        medians[name] = float(
+            sorted(times)[len(times) // 2]
+            if len(times) % 2
+            else 0.5 * sum(sorted(times)[len(times) // 2 - 1 : len(times) // 2 + 1])
+        )
     if not medians:
         raise ConfigurationError("no answer times to fit costs from")
     if mean_cost is None:

@@ -83,7 +83,9 @@ class Domain(ABC):
             if name not in self.excluded_interactions and INTERACTIONS.get(name).applies_to(self)
         )
 
-    def neighbours(self, trajectory: Trajectory, n: int, rng: np.random.Generator, *, scale: float = 0.1) -> TrajectorySet:
+    def neighbours(
+        self, trajectory: Trajectory, n: int, rng: np.random.Generator, *, scale: float = 0.1
+    ) -> TrajectorySet:
         """``n`` trajectories from the same state near ``trajectory`` (its controls perturbed by
         ``scale`` of their range): alternatives of the trajectory's own quality, against which a
         learner can compare a near-optimal demonstration.  Optional: a domain without it

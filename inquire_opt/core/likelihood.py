@@ -53,13 +53,16 @@ class FeedbackSet:
         if not np.isfinite(self.beta) or self.beta < 0:
             raise ConfigurationError(f"beta must be finite and >= 0, got {self.beta}")
         if self.offsets is not None and np.shape(self.offsets) != (int(self.bounds[-1]),):
-            raise ShapeError(f"offsets must have one log-weight per row ({int(self.bounds[-1])}), got {np.shape(self.offsets)}")
+            raise ShapeError(
+                f"offsets must have one log-weight per row ({int(self.bounds[-1])}), got {np.shape(self.offsets)}"
+            )
         object.__setattr__(self, "_sizes", np.diff(self.bounds))
 
     @classmethod
     def from_feedback(cls, feedback: Sequence[Feedback], beta: float) -> FeedbackSet:
-        return cls.from_sets([(f.c_plus, f.c_minus, f.log_weights) for f in feedback], beta,
-                             tuple(f.interaction for f in feedback))
+        return cls.from_sets(
+            [(f.c_plus, f.c_minus, f.log_weights) for f in feedback], beta, tuple(f.interaction for f in feedback)
+        )
 
     @classmethod
     def from_sets(cls, sets: Iterable[Sequence[Any]], beta: float, interactions: tuple[str, ...] = ()) -> FeedbackSet:
@@ -87,13 +90,20 @@ class FeedbackSet:
             else:
                 wp, wm = (np.asarray(x, dtype=float).ravel() for x in weights)
                 if len(wp) != len(plus) or len(wm) != len(minus):
-                    raise ShapeError(f"feedback item {k}: log-weights {len(wp)}/{len(wm)} for {len(plus)}/{len(minus)} rows")
+                    raise ShapeError(
+                        f"feedback item {k}: log-weights {len(wp)}/{len(wm)} for {len(plus)}/{len(minus)} rows"
+                    )
                 offsets.append(np.concatenate([wp, wm]))
         bounds.append(start)
         rows = np.concatenate(blocks) if blocks else np.zeros((0, 0))
         weighted = any(np.any(o) for o in offsets)
-        return cls(rows=rows, bounds=np.asarray(bounds, dtype=np.intp), beta=float(beta), interactions=interactions,
-                   offsets=np.concatenate(offsets) if weighted else None)
+        return cls(
+            rows=rows,
+            bounds=np.asarray(bounds, dtype=np.intp),
+            beta=float(beta),
+            interactions=interactions,
+            offsets=np.concatenate(offsets) if weighted else None,
+        )
 
     @property
     def size(self) -> int:

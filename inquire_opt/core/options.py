@@ -50,8 +50,11 @@ class Option:
     choices: tuple[Any, ...] | None = None
 
     def describe(self) -> str:
-        text = ("a finite number" if self.kind == "number" and math.inf not in (self.high, -(self.low or 0.0))
-                else KINDS[self.kind]) + (" or null" if self.optional else "")
+        text = (
+            "a finite number"
+            if self.kind == "number" and math.inf not in (self.high, -(self.low or 0.0))
+            else KINDS[self.kind]
+        ) + (" or null" if self.optional else "")
         if self.low is not None or self.high is not None:
             text += f" in [{'-inf' if self.low is None else f'{self.low:g}'}, {'inf' if self.high is None else f'{self.high:g}'}]"
         if self.choices:
@@ -64,8 +67,11 @@ class Option:
             return
         checks: dict[str, Callable[[Any], bool]] = {
             "int": lambda v: isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)),
-            "number": lambda v: isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
-            and not math.isnan(v),
+            "number": lambda v: (
+                isinstance(v, (int, float, np.integer, np.floating))
+                and not isinstance(v, (bool, np.bool_))
+                and not math.isnan(v)
+            ),
             "bool": lambda v: isinstance(v, (bool, np.bool_)),
             "text": lambda v: isinstance(v, str),
             "mapping": lambda v: isinstance(v, Mapping),
@@ -83,8 +89,17 @@ class Option:
             raise ConfigurationError(f"{owner} option {self.name} must be {self.describe()}, got {value!r:.80}")
 
 
-_ANNOTATION_KINDS = (("bool", "bool"), ("int", "int"), ("float", "number"), ("str", "text"), ("Mapping", "mapping"),
-                     ("dict", "mapping"), ("Sequence", "sequence"), ("tuple", "sequence"), ("list", "sequence"))
+_ANNOTATION_KINDS = (
+    ("bool", "bool"),
+    ("int", "int"),
+    ("float", "number"),
+    ("str", "text"),
+    ("Mapping", "mapping"),
+    ("dict", "mapping"),
+    ("Sequence", "sequence"),
+    ("tuple", "sequence"),
+    ("list", "sequence"),
+)
 
 
 def _kind_of(annotation: Any, default: Any) -> tuple[str, bool]:
@@ -93,8 +108,14 @@ def _kind_of(annotation: Any, default: Any) -> tuple[str, bool]:
     if annotation is inspect.Parameter.empty or annotation is Any:
         if default is inspect.Parameter.empty or default is None:
             return "any", True
-        for kind, types in (("bool", bool), ("int", int), ("number", float), ("text", str), ("mapping", dict),
-                            ("sequence", (list, tuple))):
+        for kind, types in (
+            ("bool", bool),
+            ("int", int),
+            ("number", float),
+            ("text", str),
+            ("mapping", dict),
+            ("sequence", (list, tuple)),
+        ):
             if isinstance(default, types):
                 return kind, False
         return "any", True
@@ -110,7 +131,9 @@ def _kind_of(annotation: Any, default: Any) -> tuple[str, bool]:
     return (kinds.pop() if len(kinds) == 1 else "any"), optional
 
 
-def options_schema(target: Any, *, skip: Sequence[str] = (), ranges: Mapping[str, Any] | None = None) -> dict[str, Option] | None:
+def options_schema(
+    target: Any, *, skip: Sequence[str] = (), ranges: Mapping[str, Any] | None = None
+) -> dict[str, Option] | None:
     """The options ``target`` (a class or function) takes, name -> :class:`Option`, derived from
     its signature (keyword parameters after ``skip``, their annotations or defaults) and from
     ``ranges`` (default: the class's ``option_ranges``: name -> ``(low, high)`` or a tuple of
@@ -144,8 +167,12 @@ def defaults_schema(defaults: Mapping[str, Any], ranges: Mapping[str, Any] | Non
 def _with_range(option: Option, spec: Any) -> Option:
     if spec is None:
         return option
-    if isinstance(spec, tuple) and len(spec) == 2 and all(x is None or isinstance(x, (int, float)) for x in spec) \
-            and option.kind in ("int", "number"):
+    if (
+        isinstance(spec, tuple)
+        and len(spec) == 2
+        and all(x is None or isinstance(x, (int, float)) for x in spec)
+        and option.kind in ("int", "number")
+    ):
         return Option(option.name, option.kind, option.optional, spec[0], spec[1])
     return Option(option.name, option.kind, option.optional, choices=tuple(spec))
 
@@ -155,8 +182,9 @@ def check_options(owner: str, schema: Mapping[str, Option] | None, given: Any) -
     (listing the known ones), or a value of the wrong kind or out of range.  ``schema`` None
     (a plugin that takes ``**kwargs``) checks only that ``given`` is a mapping with string keys."""
     if not isinstance(given, Mapping):
-        raise ConfigurationError(f"the options of {owner} must be a mapping of name -> value, got "
-                                 f"{type(given).__name__} {given!r:.60}")
+        raise ConfigurationError(
+            f"the options of {owner} must be a mapping of name -> value, got {type(given).__name__} {given!r:.60}"
+        )
     bad_keys = [k for k in given if not isinstance(k, str)]
     if bad_keys:
         raise ConfigurationError(f"the options of {owner} are named by strings, got {bad_keys[0]!r}")

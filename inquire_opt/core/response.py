@@ -37,9 +37,7 @@ def reward_matrix(phi: ArrayLike, omega: ArrayLike, beta: float) -> NDArray[np.f
     phi = as_features(real_array("phi", phi), name="phi")
     omega = as_features(real_array("omega", omega), name="omega")
     if phi.shape[1] != omega.shape[1]:
-        raise ShapeError(
-            f"feature dimension of phi and omega disagree: {phi.shape=} (N, d) vs {omega.shape=} (M, d)"
-        )
+        raise ShapeError(f"feature dimension of phi and omega disagree: {phi.shape=} (N, d) vs {omega.shape=} (M, d)")
     if omega.shape[0] < 1:
         raise ConfigurationError(f"need M >= 1 weight samples, got {omega.shape=}")
     if phi.shape[0] < 1:

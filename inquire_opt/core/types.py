@@ -228,8 +228,11 @@ class Feedback:
         except InquireError:
             raise
         except (IndexError, KeyError, TypeError, ValueError) as exc:  # an answer of the wrong kind
-            hint = " (an answer that picks a trajectory is an integer index)" if isinstance(
-                self.answer, (float, np.floating)) else ""
+            hint = (
+                " (an answer that picks a trajectory is an integer index)"
+                if isinstance(self.answer, (float, np.floating))
+                else ""
+            )
             raise ConfigurationError(
                 f"{self.query.interaction} feedback cannot take the answer {self.answer!r:.60} "
                 f"({type(self.answer).__name__}){hint}: {type(exc).__name__}: {exc}"
@@ -246,8 +249,9 @@ class Feedback:
         if weights is not None:
             plus_w, minus_w = (np.asarray(x, dtype=float) for x in weights)
             if plus_w.shape != (len(c_plus),) or minus_w.shape != (len(c_minus),):
-                raise ShapeError(f"log-weights {plus_w.shape}/{minus_w.shape} do not match c+ {c_plus.shape} "
-                                 f"and c- {c_minus.shape}")
+                raise ShapeError(
+                    f"log-weights {plus_w.shape}/{minus_w.shape} do not match c+ {c_plus.shape} and c- {c_minus.shape}"
+                )
             if not (np.all(np.isfinite(plus_w)) and np.all(np.isfinite(minus_w))):
                 raise ConfigurationError("feedback log-weights must be finite")
             object.__setattr__(self, "log_weights", (_frozen(plus_w), _frozen(minus_w)))

@@ -48,7 +48,9 @@ def _as_agent_spec(obj: Any, reference: str) -> AgentSpec:
         return obj
     if callable(obj):
         return AgentSpec(reference, None, False, getattr(obj, "__doc__", "") or "", factory=obj)
-    raise ConfigurationError(f"agent reference {reference!r} names {obj!r}, which is neither an AgentSpec nor an agent class")
+    raise ConfigurationError(
+        f"agent reference {reference!r} names {obj!r}, which is neither an AgentSpec nor an agent class"
+    )
 
 
 AGENTS: Registry[AgentSpec] = Registry("agent", group="inquire_opt.agents", coerce=_as_agent_spec)
@@ -57,8 +59,17 @@ AGENTS.register(
     "inquire-weighted",
     AgentSpec("inquire-weighted", None, True, "INQUIRE over every type the domain offers, gains weighted by cost"),
 )
-AGENTS.register("inquire-betas", AgentSpec("inquire-betas", None, False, "INQUIRE with a beta per interaction type, "
-                                           "estimated", options={"betas": "estimate"}, stream="inquire"))
+AGENTS.register(
+    "inquire-betas",
+    AgentSpec(
+        "inquire-betas",
+        None,
+        False,
+        "INQUIRE with a beta per interaction type, estimated",
+        options={"betas": "estimate"},
+        stream="inquire",
+    ),
+)
 for _name in ("inquire-s4", "inquire-s16", "inquire-weighted-s4", "inquire-weighted-s16"):  # choosing the state too
     AGENTS.register(_name, "inquire_opt.learning.states:" + _name.upper().replace("-", "_"))
 for _name in ("inquire-answers", "inquire-weighted-answers"):  # weighing gains by the chance of an answer
@@ -99,8 +110,9 @@ def agent_spec(name: str) -> AgentSpec:
 def applicable_agents(domain: Domain) -> list[str]:
     """The default agents for ``domain``: INQUIRE and the single-type agents of its types
     (DemPref and the weighted INQUIRE are chosen by name)."""
-    singles = [s.name for s in _single_type_specs().values()
-               if s.interactions and s.interactions[0] in domain.interactions]
+    singles = [
+        s.name for s in _single_type_specs().values() if s.interactions and s.interactions[0] in domain.interactions
+    ]
     return ["inquire"] + singles
 
 

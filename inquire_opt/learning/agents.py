@@ -43,8 +43,19 @@ from inquire_opt.learning.beliefs import BeliefSampler, make_belief_sampler
 from inquire_opt.learning.rationality import TypeBetas
 
 __all__ = [  # noqa: F822 (DemPrefAgent: the module __getattr__ imports it when asked for)
-    "Selection", "InquireAgent", "DemPrefAgent", "AgentSpec", "AGENTS", "agent_names", "agent_spec",
-    "applicable_agents", "agent_types", "DEMPREF_TYPES", "make_agent", "asking_options"]
+    "Selection",
+    "InquireAgent",
+    "DemPrefAgent",
+    "AgentSpec",
+    "AGENTS",
+    "agent_names",
+    "agent_spec",
+    "applicable_agents",
+    "agent_types",
+    "DEMPREF_TYPES",
+    "make_agent",
+    "asking_options",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,7 +127,8 @@ class InquireAgent:
                 f"unknown agent option {unknown[0]!r}"
                 + (f"; did you mean {' or '.join(map(repr, hint))}?" if hint else "")
                 + f" (the agent's own: costs, n_trajectories, n_weights, beta, belief_sampler, acquisition, "
-                  f"betas; the interaction types': {', '.join(sorted(known))})")
+                f"betas; the interaction types': {', '.join(sorted(known))})"
+            )
         types = [t.configured(type_options) for t in types]  # the learner's own variant of each type
         unsupported = [t.name for t in types if t.name not in domain.supported_interactions]
         if unsupported:
@@ -209,8 +221,15 @@ class InquireAgent:
             query=t.make_query(k, samples), value=value, score=score, values=values, acquisition=self.acquisition.name
         )
 
-    def type_values(self, state: Any, samples: TrajectorySet, rng: np.random.Generator,
-                    omega: np.ndarray | None = None, *, exact: bool = False) -> Iterator[tuple[Any, np.ndarray]]:
+    def type_values(
+        self,
+        state: Any,
+        samples: TrajectorySet,
+        rng: np.random.Generator,
+        omega: np.ndarray | None = None,
+        *,
+        exact: bool = False,
+    ) -> Iterator[tuple[Any, np.ndarray]]:
         """``(type, values)`` for every type that may be asked from ``state``: the acquisition
         value of each of its queries over ``samples`` (in its ``query_order``), under the
         belief's samples or ``omega`` (M, d).  ``values`` may be a reused buffer: consume it
@@ -259,6 +278,7 @@ class InquireAgent:
             interaction = query.kind  # the type that asked (an agent's own variant, e.g. its binary update)
             if interaction.asks_once_per_state:
                 self._answered.setdefault(interaction.name, []).append(query.state)
+
             def resample(q: Query = query) -> TrajectorySet:
                 return self.domain.sample_trajectories(q.state, self.n_trajectories, rng)
 

@@ -37,8 +37,14 @@ from inquire_opt.core.types import SKIP, Belief, Query
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.agents import AgentSpec, InquireAgent
 
-__all__ = ["AnswerModel", "AnswerAwareAgent", "DEFAULT_PRIOR", "DEFAULT_STRENGTH", "INQUIRE_ANSWERS",
-           "INQUIRE_WEIGHTED_ANSWERS"]
+__all__ = [
+    "AnswerModel",
+    "AnswerAwareAgent",
+    "DEFAULT_PRIOR",
+    "DEFAULT_STRENGTH",
+    "INQUIRE_ANSWERS",
+    "INQUIRE_WEIGHTED_ANSWERS",
+]
 
 #: prior mean of every type's answer probability: most questions are answered
 DEFAULT_PRIOR = 0.9
@@ -61,8 +67,9 @@ class AnswerModel:
     """A Beta posterior per interaction type over the probability of an answer (see the
     module docstring)."""
 
-    def __init__(self, types: Iterable[str], *, prior: float = DEFAULT_PRIOR,
-                 strength: float = DEFAULT_STRENGTH) -> None:
+    def __init__(
+        self, types: Iterable[str], *, prior: float = DEFAULT_PRIOR, strength: float = DEFAULT_STRENGTH
+    ) -> None:
         self.prior, self.strength = _check(prior, strength)
         self.types = tuple(types)
         self.reset()
@@ -93,8 +100,15 @@ class AnswerAwareAgent(InquireAgent):
     """INQUIRE that weighs each type's gain by the probability that the teacher answers it
     (:class:`AnswerModel`; see the module docstring)."""
 
-    def __init__(self, domain: Domain, interactions: Any, *, answer_prior: float = DEFAULT_PRIOR,
-                 answer_strength: float = DEFAULT_STRENGTH, **options: Any) -> None:
+    def __init__(
+        self,
+        domain: Domain,
+        interactions: Any,
+        *,
+        answer_prior: float = DEFAULT_PRIOR,
+        answer_strength: float = DEFAULT_STRENGTH,
+        **options: Any,
+    ) -> None:
         super().__init__(domain, interactions, **options)
         self.answers = AnswerModel(self.interactions, prior=answer_prior, strength=answer_strength)
 
@@ -115,9 +129,14 @@ class AnswerAwareAgent(InquireAgent):
 def _spec(weighted: bool) -> AgentSpec:
     base = "inquire-weighted" if weighted else "inquire"
     how = "p_i * gain_i / log(cost_i)" if weighted else "p_i * gain_i"
-    return AgentSpec(f"{base}-answers", None, weighted,
-                     f"INQUIRE choosing the type by {how}, p_i a Beta posterior of the teacher answering type i",
-                     factory=AnswerAwareAgent, stream=base)
+    return AgentSpec(
+        f"{base}-answers",
+        None,
+        weighted,
+        f"INQUIRE choosing the type by {how}, p_i a Beta posterior of the teacher answering type i",
+        factory=AnswerAwareAgent,
+        stream=base,
+    )
 
 
 #: the registered agents (``learning.agents`` registers them by reference)

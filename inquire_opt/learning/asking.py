@@ -61,8 +61,11 @@ class AskingOptions:
         if unknown:
             raise ConfigurationError(f"unknown asking option(s) {unknown}; known: {', '.join(ASKING_KEYS)}")
         stop = canonical_stops(options.get("stop"))
-        batch, method, scenarios = check_batch(options.get("batch", 1), options.get("batch_method", "greedy"),
-                                               options.get("batch_scenarios", DEFAULT_SCENARIOS))
+        batch, method, scenarios = check_batch(
+            options.get("batch", 1),
+            options.get("batch_method", "greedy"),
+            options.get("batch_scenarios", DEFAULT_SCENARIOS),
+        )
         return cls(stop, batch, method, scenarios)
 
     def to_mapping(self) -> dict[str, Any]:

@@ -65,9 +65,20 @@ from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.agents import InquireAgent, Selection
 from inquire_opt.learning.asking import BATCH_METHODS, DEFAULT_SCENARIOS, check_batch
 
-__all__ = ["BATCH_METHODS", "DEFAULT_SCENARIOS", "SHORTLIST", "select_batch", "query_log_probabilities",
-           "log_probabilities_of", "correction_rows", "weighted_values", "fantasy_samples", "fantasy_indices",
-           "check_batch", "WEIGHTED_ACQUISITIONS"]
+__all__ = [
+    "BATCH_METHODS",
+    "DEFAULT_SCENARIOS",
+    "SHORTLIST",
+    "select_batch",
+    "query_log_probabilities",
+    "log_probabilities_of",
+    "correction_rows",
+    "weighted_values",
+    "fantasy_samples",
+    "fantasy_indices",
+    "check_batch",
+    "WEIGHTED_ACQUISITIONS",
+]
 
 #: the most entries a generic dense log-probability block may hold (its columns are split to fit)
 BLOCK_ENTRIES = 1 << 22
@@ -94,8 +105,9 @@ def log_probabilities_of(agent: InquireAgent, queries: Sequence[Query], omega: n
         return correction_rows(r, rows)
     n = r.shape[0]
     block = max(1, BLOCK_ENTRIES // max(1, kind.num_queries(n) * n))
-    parts = [np.asarray(kind.log_probabilities(r[:, i:i + block]), dtype=float)[rows]
-             for i in range(0, r.shape[1], block)]
+    parts = [
+        np.asarray(kind.log_probabilities(r[:, i : i + block]), dtype=float)[rows] for i in range(0, r.shape[1], block)
+    ]
     joined: np.ndarray = np.concatenate(parts, axis=2)
     return joined
 
@@ -129,8 +141,9 @@ def weighted_values(acquisition: str, p: np.ndarray, plogp: np.ndarray, pi: np.n
         return cast(np.ndarray, plogp @ pi - xlogx(bar).sum(axis=1))
     if acquisition == "volume-removal":
         return cast(np.ndarray, 1.0 - np.square(bar).sum(axis=1))
-    raise ConfigurationError(f"no weighted values for the acquisition {acquisition!r}; known: "
-                             f"{', '.join(WEIGHTED_ACQUISITIONS)}")
+    raise ConfigurationError(
+        f"no weighted values for the acquisition {acquisition!r}; known: {', '.join(WEIGHTED_ACQUISITIONS)}"
+    )
 
 
 def fantasy_indices(m: int, log_probabilities: Sequence[np.ndarray], rng: np.random.Generator) -> np.ndarray:
@@ -182,8 +195,9 @@ def _same_state(a: Any, b: Any) -> bool:
     return a is b or bool(same_array(a, b))
 
 
-def _pick(agent: InquireAgent, offered: Offered, pool: list[Entry],
-          taken: list[tuple[str, int, int]]) -> tuple[InteractionType, int, int, float, float] | None:
+def _pick(
+    agent: InquireAgent, offered: Offered, pool: list[Entry], taken: list[tuple[str, int, int]]
+) -> tuple[InteractionType, int, int, float, float] | None:
     """The best entry of ``pool`` not in ``taken`` (ties: the earlier entry, the earlier query)."""
     several = len(agent.candidate_types()) > 1
     best: tuple[InteractionType, int, int, float, float] | None = None
@@ -210,8 +224,11 @@ class _Short:
         order = np.argsort(-s, kind="stable")
         self.t, self.j, self.n = t, j, len(s)
         self.ks = order[np.isfinite(s[order])][:size]
-        self.log_p = log_probabilities_of(agent, [t.make_query(int(k), offered[j][1]) for k in self.ks], omega) \
-            if len(self.ks) else np.zeros((0, 1, omega.shape[0]))
+        self.log_p = (
+            log_probabilities_of(agent, [t.make_query(int(k), offered[j][1]) for k in self.ks], omega)
+            if len(self.ks)
+            else np.zeros((0, 1, omega.shape[0]))
+        )
         self.p = np.exp(self.log_p)
         self.plogp = np.einsum("lcm,lcm->lm", self.p, np.where(self.p > 0, self.log_p, 0.0))
 
@@ -225,9 +242,16 @@ class _Short:
         return [self.t, self.j, values, scores]
 
 
-def select_batch(agent: InquireAgent, offered: Sequence[tuple[Any, TrajectorySet]], size: int,
-                 rng: np.random.Generator, *, method: str = "greedy",
-                 scenarios: int = DEFAULT_SCENARIOS, shortlist: int | None = SHORTLIST) -> list[tuple[int, Selection]]:
+def select_batch(
+    agent: InquireAgent,
+    offered: Sequence[tuple[Any, TrajectorySet]],
+    size: int,
+    rng: np.random.Generator,
+    *,
+    method: str = "greedy",
+    scenarios: int = DEFAULT_SCENARIOS,
+    shortlist: int | None = SHORTLIST,
+) -> list[tuple[int, Selection]]:
     """``size`` distinct queries from the pooled ``offered`` ``(state, samples)`` pairs by
     ``method`` (see the module docstring); returns ``(index into offered, selection)`` in the
     order chosen.  A selection's ``values`` are the best value of each type in the pool it was
@@ -237,8 +261,9 @@ def select_batch(agent: InquireAgent, offered: Sequence[tuple[Any, TrajectorySet
     outside :data:`WEIGHTED_ACQUISITIONS`).  Raises when the pool holds fewer than ``size``
     queries the agent may ask."""
     size, method, scenarios = check_batch(size, method, scenarios)
-    if shortlist is not None and (isinstance(shortlist, bool) or not isinstance(shortlist, (int, np.integer))
-                                  or shortlist < 1):
+    if shortlist is not None and (
+        isinstance(shortlist, bool) or not isinstance(shortlist, (int, np.integer)) or shortlist < 1
+    ):
         raise ConfigurationError(f"shortlist must be a whole number >= 1 or None, got {shortlist!r}")
     if agent.belief is None:
         raise ConfigurationError("call reset(rng) before select_batch()")
@@ -251,8 +276,12 @@ def select_batch(agent: InquireAgent, offered: Sequence[tuple[Any, TrajectorySet
     log_ps: list[np.ndarray] = []
     pool = _pool(agent, offered, rng, [None])
     shorts = None
-    if method == "conditional" and size > 1 and shortlist is not None \
-            and agent.acquisition.name in WEIGHTED_ACQUISITIONS:
+    if (
+        method == "conditional"
+        and size > 1
+        and shortlist is not None
+        and agent.acquisition.name in WEIGHTED_ACQUISITIONS
+    ):
         shorts = {(e[0].name, e[1]): _Short(agent, offered, e, int(shortlist), omega) for e in pool}
     for b in range(size):
         if method == "conditional" and b > 0:
@@ -267,13 +296,25 @@ def select_batch(agent: InquireAgent, offered: Sequence[tuple[Any, TrajectorySet
                 pool = _pool(agent, offered, rng, [fantasy_samples(omega, log_ps, rng) for _ in range(scenarios)])
         best = _pick(agent, offered, pool, taken)
         if best is None:
-            raise ConfigurationError(f"{agent.name}: a batch of {size} needs {size} distinct queries; the "
-                                     f"{len(offered)} offered sample set(s) hold only {b} it may ask")
+            raise ConfigurationError(
+                f"{agent.name}: a batch of {size} needs {size} distinct queries; the "
+                f"{len(offered)} offered sample set(s) hold only {b} it may ask"
+            )
         t, j, k, score, value = best
         values: dict[str, float] = {}
         for et, _, ev, _ in pool:
             values[et.name] = max(values.get(et.name, -math.inf), float(ev.max()))
         taken.append((t.name, j, k))
-        chosen.append((j, Selection(query=t.make_query(k, offered[j][1]), value=value, score=score, values=values,
-                                    acquisition=agent.acquisition.name)))
+        chosen.append(
+            (
+                j,
+                Selection(
+                    query=t.make_query(k, offered[j][1]),
+                    value=value,
+                    score=score,
+                    values=values,
+                    acquisition=agent.acquisition.name,
+                ),
+            )
+        )
     return chosen

@@ -44,8 +44,9 @@ class BeliefSampler(ABC):
         """The belief after ``feedback`` (all items so far), given the previous belief."""
 
 
-BELIEFS: Registry[type[BeliefSampler]] = Registry("belief sampler", group="inquire_opt.beliefs",
-                                                  coerce=subclass_of(BeliefSampler))
+BELIEFS: Registry[type[BeliefSampler]] = Registry(
+    "belief sampler", group="inquire_opt.beliefs", coerce=subclass_of(BeliefSampler)
+)
 BELIEFS.register("restarts", "inquire_opt.solvers.restarts:RestartSampler")
 BELIEFS.register("metropolis", "inquire_opt.solvers.metropolis:MetropolisSampler")
 

@@ -94,8 +94,16 @@ class TypeBetas:
     ``betas``: None (every type at ``beta``), a mapping type -> beta (unnamed types keep
     ``beta``), or ``"estimate"``.  ``types``: the agent's interaction types."""
 
-    def __init__(self, beta: float, betas: Mapping[str, float] | str | None, types: Sequence[str], *,
-                 n_points: int = 1000, min_items: int | None = None, evidence: float | None = None) -> None:
+    def __init__(
+        self,
+        beta: float,
+        betas: Mapping[str, float] | str | None,
+        types: Sequence[str],
+        *,
+        n_points: int = 1000,
+        min_items: int | None = None,
+        evidence: float | None = None,
+    ) -> None:
         self.beta = float(beta)
         self.types = tuple(types)
         self.estimating = betas == ESTIMATE
@@ -106,10 +114,15 @@ class TypeBetas:
         if isinstance(betas, Mapping):
             unknown = sorted(set(betas) - set(self.types))
             if unknown:
-                raise ConfigurationError(f"betas names {unknown}, which the agent does not ask; it asks {list(self.types)}")
+                raise ConfigurationError(
+                    f"betas names {unknown}, which the agent does not ask; it asks {list(self.types)}"
+                )
             for name, value in betas.items():
-                if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                        math.isfinite(value) and value >= 0):
+                if (
+                    isinstance(value, bool)
+                    or not isinstance(value, (int, float))
+                    or not (math.isfinite(value) and value >= 0)
+                ):
                     raise ConfigurationError(f"betas[{name!r}] must be a finite number >= 0, got {value!r}")
                 fixed[name] = float(value)
         elif betas is not None and not self.estimating:
@@ -151,8 +164,9 @@ class TypeBetas:
         scale = self.of(f.interaction) / self.beta if self.beta > 0 else 1.0
         if scale == 1.0:
             return FeedbackSet.from_feedback([f], self.beta)
-        return FeedbackSet.from_sets([(f.c_plus * scale, f.c_minus * scale, f.log_weights)], self.beta,
-                                     (f.interaction,))
+        return FeedbackSet.from_sets(
+            [(f.c_plus * scale, f.c_minus * scale, f.log_weights)], self.beta, (f.interaction,)
+        )
 
     def pack(self, feedback: Sequence[Feedback], packed: FeedbackSet) -> FeedbackSet:
         """The likelihood's packed feedback after ``feedback[-1]`` was added to ``feedback``
@@ -181,8 +195,10 @@ class TypeBetas:
         unit = FeedbackSet.from_feedback(items, 1.0)
         cached = self._cache.get(interaction)
         if cached is None or cached[0] != len(items):
-            cached = (len(items), np.stack([replace(unit, beta=float(b)).log_likelihood(self._points)
-                                            for b in self.grid]))
+            cached = (
+                len(items),
+                np.stack([replace(unit, beta=float(b)).log_likelihood(self._points) for b in self.grid]),
+            )
             self._cache[interaction] = cached
         if self._omega is None:
             return cached[1]
@@ -221,4 +237,3 @@ class TypeBetas:
     def __repr__(self) -> str:
         mode = ESTIMATE if self.estimating else (self.fixed or None)
         return f"TypeBetas(beta={self.beta:g}, betas={mode!r})"
-

@@ -209,8 +209,15 @@ class WeightSolver(ABC):
 
     def trivial_result(self, starts: np.ndarray, t0: float) -> SolverResult:
         """The result for empty feedback: the likelihood is constant, every start optimal."""
-        return SolverResult(starts, SolverStatus.OPTIMAL, np.zeros(len(starts)), np.zeros(len(starts), int),
-                            time.perf_counter() - t0, "no feedback: every start is optimal", self.name)
+        return SolverResult(
+            starts,
+            SolverStatus.OPTIMAL,
+            np.zeros(len(starts)),
+            np.zeros(len(starts), int),
+            time.perf_counter() - t0,
+            "no feedback: every start is optimal",
+            self.name,
+        )
 
     def check_feedback(self, feedback: FeedbackSet) -> None:
         """Refuse feedback this solver cannot represent, with a clear error."""
@@ -241,14 +248,17 @@ def _checked_fit(fit: Callable[..., SolverResult]) -> Callable[..., SolverResult
         return fit
 
     @functools.wraps(fit)
-    def checked(self: WeightSolver, feedback: FeedbackSet, starts: np.ndarray, *args: Any, **kwargs: Any
-                ) -> SolverResult:
+    def checked(
+        self: WeightSolver, feedback: FeedbackSet, starts: np.ndarray, *args: Any, **kwargs: Any
+    ) -> SolverResult:
         try:
             result = fit(self, feedback, starts, *args, **kwargs)
         except InquireError:
             raise
         except Exception as exc:  # noqa: BLE001 - a failure inside the plugin, named
-            raise SolverError(" ".join(f"solver {self.name!r} fit() raised {type(exc).__name__}: {exc}".split())) from exc
+            raise SolverError(
+                " ".join(f"solver {self.name!r} fit() raised {type(exc).__name__}: {exc}".split())
+            ) from exc
         return check_fit(result, starts, self.name)
 
     checked._checked = True  # type: ignore[attr-defined]
@@ -260,9 +270,12 @@ def check_fit(result: Any, starts: Any, solver: str = "") -> SolverResult:
     is wrong: not a :class:`SolverResult` (None), a status that is not a :class:`SolverStatus` (a
     string), ``w`` not of the starts' shape (S, d), ``log_likelihood`` not (S,), or non-finite
     values at a start whose status says it converged."""
+
     def fail(detail: str) -> SolverError:
-        return SolverError(f"solver {solver!r} fit() {detail}; a fit returns SolverResult(w (S, d), "
-                           "status: SolverStatus, log_likelihood (S,), ...)")
+        return SolverError(
+            f"solver {solver!r} fit() {detail}; a fit returns SolverResult(w (S, d), "
+            "status: SolverStatus, log_likelihood (S,), ...)"
+        )
 
     if not isinstance(result, SolverResult):
         raise fail(f"returned {'None' if result is None else 'a ' + type(result).__name__}, expected a SolverResult")
@@ -280,13 +293,16 @@ def check_fit(result: Any, starts: Any, solver: str = "") -> SolverResult:
         raise fail(f"returned w of dtype {w.dtype} and log_likelihood of dtype {ll.dtype}, expected floats")
     for i in range(shape[0]):
         if result.status_of(i).ok and not (np.all(np.isfinite(w[i])) and np.isfinite(ll[i])):
-            raise fail(f"returned non-finite values at start {i} (log_likelihood {float(ll[i])!r}) with status "
-                       f"{result.status_of(i).value}")
+            raise fail(
+                f"returned non-finite values at start {i} (log_likelihood {float(ll[i])!r}) with status "
+                f"{result.status_of(i).value}"
+            )
     return result
 
 
-SOLVERS: Registry[type[WeightSolver]] = Registry("weight solver", group="inquire_opt.solvers",
-                                                 coerce=subclass_of(WeightSolver))
+SOLVERS: Registry[type[WeightSolver]] = Registry(
+    "weight solver", group="inquire_opt.solvers", coerce=subclass_of(WeightSolver)
+)
 SOLVERS.register("gradient-ascent", "inquire_opt.solvers.gradient_ascent:GradientAscent")
 SOLVERS.register("ipopt", "inquire_opt.solvers.ipopt:Ipopt")
 SOLVERS.register("clarabel", "inquire_opt.solvers.clarabel:Clarabel")
@@ -321,8 +337,6 @@ def check_result(result: SolverResult, *, what: str = "weight estimate", start: 
         )
     if status is not SolverStatus.OPTIMAL:
         warnings.warn(
-            f"solver {result.solver!r}: {what} is {status.value}: {result.message}",
-            SolverWarning,
-            stacklevel=2,
+            f"solver {result.solver!r}: {what} is {status.value}: {result.message}", SolverWarning, stacklevel=2
         )
     return result

@@ -40,8 +40,9 @@ from inquire_opt.learning.agents import AgentSpec, InquireAgent, Selection
 __all__ = ["StateSelectingAgent", "choose_state"]
 
 
-def choose_state(agent: InquireAgent, candidates: Sequence[tuple[Any, TrajectorySet]],
-                 rng: np.random.Generator) -> tuple[int, Selection]:
+def choose_state(
+    agent: InquireAgent, candidates: Sequence[tuple[Any, TrajectorySet]], rng: np.random.Generator
+) -> tuple[int, Selection]:
     """The candidate (index into ``candidates``: ``(state, samples)`` pairs) whose best query
     scores highest by Eq. 10, and that query; ties go to the earlier candidate."""
     if not candidates:
@@ -67,8 +68,9 @@ class StateSelectingAgent(InquireAgent):
             raise ConfigurationError(f"{domain.name} has no query state to choose: use states=1 or plain INQUIRE")
         super().__init__(domain, interactions, **options)
 
-    def select_state(self, candidates: Sequence[tuple[Any, TrajectorySet]],
-                     rng: np.random.Generator) -> tuple[int, Selection]:
+    def select_state(
+        self, candidates: Sequence[tuple[Any, TrajectorySet]], rng: np.random.Generator
+    ) -> tuple[int, Selection]:
         """Choose among the first ``n_states`` of ``candidates``; returns (index, selection)."""
         if len(candidates) < self.n_states:
             raise ConfigurationError(f"{self.name} chooses among {self.n_states} states, offered {len(candidates)}")
@@ -78,9 +80,15 @@ class StateSelectingAgent(InquireAgent):
 def _spec(states: int, weighted: bool) -> AgentSpec:
     base = "inquire-weighted" if weighted else "inquire"
     how = "gains weighted by cost" if weighted else "unweighted"
-    return AgentSpec(f"{base}-s{states}", None, weighted,
-                     f"INQUIRE choosing the query state among {states} candidates as well, {how}",
-                     factory=StateSelectingAgent, options={"states": states}, stream=base)
+    return AgentSpec(
+        f"{base}-s{states}",
+        None,
+        weighted,
+        f"INQUIRE choosing the query state among {states} candidates as well, {how}",
+        factory=StateSelectingAgent,
+        options={"states": states},
+        stream=base,
+    )
 
 
 #: the registered state-selecting agents (``learning.agents`` registers them by these names)

@@ -38,8 +38,16 @@ import numpy as np
 from inquire_opt.core.types import Belief
 from inquire_opt.errors import ConfigurationError
 
-__all__ = ["StopRule", "Stopping", "parse_stop", "canonical_stops", "gaussian_kl", "STOP_KINDS", "KL_RIDGE",
-           "DEFAULT_PATIENCE"]
+__all__ = [
+    "StopRule",
+    "Stopping",
+    "parse_stop",
+    "canonical_stops",
+    "gaussian_kl",
+    "STOP_KINDS",
+    "KL_RIDGE",
+    "DEFAULT_PATIENCE",
+]
 
 #: the kinds of rule: the value of asking per unit cost, the belief's movement (KL) and spread, the total cost
 STOP_KINDS = ("value", "kl", "spread", "budget")
@@ -60,13 +68,19 @@ class StopRule:
     def __post_init__(self) -> None:
         if self.kind not in STOP_KINDS:
             raise ConfigurationError(f"unknown stopping rule {self.kind!r}; known: {', '.join(STOP_KINDS)}")
-        if isinstance(self.threshold, bool) or not isinstance(self.threshold, (int, float)) or \
-                not math.isfinite(self.threshold) or self.threshold < 0:
-            raise ConfigurationError(f"the threshold of the {self.kind} stopping rule must be a finite number >= 0, "
-                                     f"got {self.threshold!r}")
+        if (
+            isinstance(self.threshold, bool)
+            or not isinstance(self.threshold, (int, float))
+            or not math.isfinite(self.threshold)
+            or self.threshold < 0
+        ):
+            raise ConfigurationError(
+                f"the threshold of the {self.kind} stopping rule must be a finite number >= 0, got {self.threshold!r}"
+            )
         if isinstance(self.patience, bool) or not isinstance(self.patience, int) or self.patience < 1:
-            raise ConfigurationError(f"the patience of the {self.kind} stopping rule must be an integer >= 1, "
-                                     f"got {self.patience!r}")
+            raise ConfigurationError(
+                f"the patience of the {self.kind} stopping rule must be an integer >= 1, got {self.patience!r}"
+            )
         if self.kind in ("value", "budget") and self.patience != DEFAULT_PATIENCE:
             raise ConfigurationError(f"the {self.kind} stopping rule takes no patience (only kl and spread do)")
 
@@ -84,8 +98,10 @@ def parse_stop(text: str | StopRule) -> StopRule:
     if isinstance(text, StopRule):
         return text
     if not isinstance(text, str) or "=" not in text:
-        raise ConfigurationError(f"a stopping rule looks like KIND=THRESHOLD[,patience=P] with KIND one of "
-                                 f"{', '.join(STOP_KINDS)}, got {text!r}")
+        raise ConfigurationError(
+            f"a stopping rule looks like KIND=THRESHOLD[,patience=P] with KIND one of "
+            f"{', '.join(STOP_KINDS)}, got {text!r}"
+        )
     head, *rest = [p.strip() for p in text.split(",")]
     kind, _, value = head.partition("=")
     options: dict[str, Any] = {}
@@ -160,8 +176,14 @@ class Stopping:
         """The belief before the first question."""
         self._previous = belief
 
-    def before(self, values: Mapping[str, float] | None, probability: Callable[[str], float],
-               cost: Callable[[str], float], next_cost: float, cumulative: float) -> str | None:
+    def before(
+        self,
+        values: Mapping[str, float] | None,
+        probability: Callable[[str], float],
+        cost: Callable[[str], float],
+        next_cost: float,
+        cumulative: float,
+    ) -> str | None:
         for rule in self.rules:
             if rule.kind == "value" and values is not None:  # None: a later question of a batch
                 best = max((probability(t) * v / cost(t) for t, v in values.items()), default=-math.inf)

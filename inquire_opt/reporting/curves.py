@@ -80,9 +80,16 @@ def _float(value, key: str, index: int) -> float:
 
 #: the interval a recorded value lies in (a value outside it, or a NaN or infinity written as
 #: such, is impossible: the records were damaged); an empty cell stays a missing value
-_BOUNDS = {"distance": (0.0, 1.0), "distance_mean": (0.0, 1.0), "distance_fit": (0.0, 1.0),
-           "cost": (0.0, math.inf), "cumulative_cost": (0.0, math.inf), "performance": (-math.inf, math.inf),
-           "performance_mean": (-math.inf, math.inf), "performance_fit": (-math.inf, math.inf)}
+_BOUNDS = {
+    "distance": (0.0, 1.0),
+    "distance_mean": (0.0, 1.0),
+    "distance_fit": (0.0, 1.0),
+    "cost": (0.0, math.inf),
+    "cumulative_cost": (0.0, math.inf),
+    "performance": (-math.inf, math.inf),
+    "performance_mean": (-math.inf, math.inf),
+    "performance_fit": (-math.inf, math.inf),
+}
 
 
 def _checked(x: float, raw, key: str, index: int, record: Mapping) -> float:
@@ -92,10 +99,14 @@ def _checked(x: float, raw, key: str, index: int, record: Mapping) -> float:
     low, high = bounds
     if not math.isfinite(x) or not low <= x <= high:
         where = ", ".join(f"{k}={record.get(k)}" for k in ("condition", "agent", "task", "run", "query") if k in record)
-        limits = f"a {key} lies in [{low:g}, {high:g}]" if math.isfinite(high) or math.isfinite(low) else \
-            f"a {key} is a finite number"
-        raise ConfigurationError(f"record {index} ({where}): {key}={raw!r} is impossible ({limits}): the records "
-                                 "are damaged")
+        limits = (
+            f"a {key} lies in [{low:g}, {high:g}]"
+            if math.isfinite(high) or math.isfinite(low)
+            else f"a {key} is a finite number"
+        )
+        raise ConfigurationError(
+            f"record {index} ({where}): {key}={raw!r} is impossible ({limits}): the records are damaged"
+        )
     return x
 
 
@@ -172,8 +183,12 @@ def query_matrix(unit_map: UnitMap, key: str, k: int | None = None) -> np.ndarra
     over the queries it did not ask (carried forward); NaN where a unit lacks a query before its last."""
     if k is None:
         k = max(max(u) for u in unit_map.values())
-    return np.array([[u[i][key] if i in u else (u[max(u)][key] if i > max(u) else math.nan) for i in range(k + 1)]
-                     for u in unit_map.values()])
+    return np.array(
+        [
+            [u[i][key] if i in u else (u[max(u)][key] if i > max(u) else math.nan) for i in range(k + 1)]
+            for u in unit_map.values()
+        ]
+    )
 
 
 def check_max_cost(max_cost) -> int:
@@ -245,7 +260,7 @@ def cost_curve(records: Sequence[Mapping], max_cost: int = COST_AUC_MAX) -> np.n
         raise ConfigurationError(
             f"cost_curve needs the records of one (condition, agent); got {sorted(by_key)}: filter them first"
         )
-    ((cond, agent), unit_map), = by_key.items()
+    (((cond, agent), unit_map),) = by_key.items()
     mean, _, _ = mean_std(cost_steps(unit_map, max_cost, describe(cond, agent)))
     return mean
 
@@ -253,7 +268,9 @@ def cost_curve(records: Sequence[Mapping], max_cost: int = COST_AUC_MAX) -> np.n
 # ----------------------------------------------------------------- areas under the curves
 
 
-def unit_auc(unit_map: UnitMap, max_cost: int = COST_AUC_MAX, where: str = "", k: int | None = None) -> dict[str, float]:
+def unit_auc(
+    unit_map: UnitMap, max_cost: int = COST_AUC_MAX, where: str = "", k: int | None = None
+) -> dict[str, float]:
     """{"distance", "performance", "cost"} AUC of one (condition, agent)'s units: the sums of the
     mean distance and performance curves over queries 0..K (``k``; default the units' largest
     query index) and of the mean cost step curve."""
@@ -268,8 +285,7 @@ def _agent_units(records: Sequence[Mapping], keys: Sequence[str]) -> dict[str, U
     conditions = list(dict.fromkeys(c for c, _ in by_key))
     if len(conditions) > 1:
         raise ConfigurationError(
-            f"an AUC table needs the records of one condition; got {conditions} "
-            "(tables.auc_by_condition takes several)"
+            f"an AUC table needs the records of one condition; got {conditions} (tables.auc_by_condition takes several)"
         )
     return {agent: unit_map for (_, agent), unit_map in by_key.items()}
 

@@ -71,8 +71,9 @@ def _check_band(band: str) -> tuple[int, bool, str]:
     return BANDS[band]
 
 
-def _panels(by_key, conditions, agents, draw, *, xlabel: str, ylabel: str, title: str, caption: str,
-            xlim=None) -> Figure:
+def _panels(
+    by_key, conditions, agents, draw, *, xlabel: str, ylabel: str, title: str, caption: str, xlim=None
+) -> Figure:
     """One subplot per condition, ``draw(ax, unit_map, condition, agent)`` for every agent that
     has records there, then the shared axes labels, grid, legend, title and caption (with n)."""
     conds, ags = select(by_key, conditions, agents)
@@ -126,8 +127,16 @@ def plot_metric_curves(
         draw_band(ax, np.arange(mean.size), mean, spread, agent)
 
     label = metric_label(metric)
-    fig = _panels(units(records, (metric,)), conditions, agents, draw, xlabel="queries", ylabel=label,
-                  title=title if title is not None else f"{label} by query", caption=f"band: {words}.")
+    fig = _panels(
+        units(records, (metric,)),
+        conditions,
+        agents,
+        draw,
+        xlabel="queries",
+        ylabel=label,
+        title=title if title is not None else f"{label} by query",
+        caption=f"band: {words}.",
+    )
     return save(fig, path, also)
 
 
@@ -152,10 +161,17 @@ def plot_cost_curves(
         mean, spread = _band_of(cost_steps(unit_map, max_cost, describe(cond, agent)), band)
         draw_band(ax, grid, mean, spread, agent, step=True)
 
-    fig = _panels(units(records, ("cumulative_cost", "distance")), conditions, agents, draw,
-                  xlabel="cumulative cost", ylabel=metric_label("distance"), xlim=(0, max(max_cost, 1)),
-                  title=title if title is not None else "distance to w* by cumulative cost",
-                  caption=f"band: {words}.")
+    fig = _panels(
+        units(records, ("cumulative_cost", "distance")),
+        conditions,
+        agents,
+        draw,
+        xlabel="cumulative cost",
+        ylabel=metric_label("distance"),
+        xlim=(0, max(max_cost, 1)),
+        title=title if title is not None else "distance to w* by cumulative cost",
+        caption=f"band: {words}.",
+    )
     return save(fig, path, also)
 
 
@@ -175,20 +191,38 @@ def plot_estimate_curves(
     def draw(ax, unit_map, cond, agent):
         for key, style in (("distance_mean", "-"), ("distance_fit", "--")):
             mean, _, _ = mean_std(query_matrix(unit_map, key))
-            ax.plot(np.arange(mean.size), mean, style, color=agent_color(agent), lw=1.4,
-                    label=agent if style == "-" else None)
+            ax.plot(
+                np.arange(mean.size),
+                mean,
+                style,
+                color=agent_color(agent),
+                lw=1.4,
+                label=agent if style == "-" else None,
+            )
 
-    fig = _panels(units(records, ("distance_mean", "distance_fit")), conditions, agents, draw, xlabel="queries",
-                  ylabel=metric_label("distance"),
-                  title=title if title is not None else "distance to w* of the two estimates",
-                  caption="solid: the mean of the belief samples (the paper's estimate); dashed: the converged "
-                  "maximum-likelihood fit; no band.")
+    fig = _panels(
+        units(records, ("distance_mean", "distance_fit")),
+        conditions,
+        agents,
+        draw,
+        xlabel="queries",
+        ylabel=metric_label("distance"),
+        title=title if title is not None else "distance to w* of the two estimates",
+        caption="solid: the mean of the belief samples (the paper's estimate); dashed: the converged "
+        "maximum-likelihood fit; no band.",
+    )
     return save(fig, path, also)
 
 
-def check_figure_options(records: Sequence[Mapping], *, conditions: Sequence[str] | None = None,
-                         agents: Sequence[str] | None = None, formats: Sequence[str] = FORMATS,
-                         band: str = "std", heatmap_agents: Sequence[str] = HEATMAP_AGENTS) -> None:
+def check_figure_options(
+    records: Sequence[Mapping],
+    *,
+    conditions: Sequence[str] | None = None,
+    agents: Sequence[str] | None = None,
+    formats: Sequence[str] = FORMATS,
+    band: str = "std",
+    heatmap_agents: Sequence[str] = HEATMAP_AGENTS,
+) -> None:
     """Raise what :func:`write_figures` would raise for these options, before anything is drawn
     (an unknown format, band, condition or agent)."""
     check_formats(formats)
@@ -231,8 +265,11 @@ def write_figures(
     present = {str(r["agent"]) for r in records}
     for agent in heatmap_agents:
         if agent in present and (agents is None or agent in agents):
-            drawn.append(plot_interaction_heatmaps(records, name(f"interaction_types_{agent}"), agents=(agent,),
-                                                   conditions=conditions, also=also))
+            drawn.append(
+                plot_interaction_heatmaps(
+                    records, name(f"interaction_types_{agent}"), agents=(agent,), conditions=conditions, also=also
+                )
+            )
     if all(str(records[0].get(k, "")) != "" for k in ("distance_mean", "distance_fit")):
         drawn.append(plot_estimate_curves(records, name("estimates"), also=also, **chosen))
     return [p.with_suffix("." + fmt) for p in drawn for fmt in formats]

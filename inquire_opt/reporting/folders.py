@@ -42,8 +42,9 @@ def load_configs(folder: str | os.PathLike, *, plugins: Collection[str] | None =
     raise ConfigurationError(f"{str(path)!r} has neither campaign.json nor config.json")
 
 
-def load_records(folder: str | os.PathLike, *, plugins: Collection[str] | None = ()
-                 ) -> tuple[list[dict], list[dict], int | None]:
+def load_records(
+    folder: str | os.PathLike, *, plugins: Collection[str] | None = ()
+) -> tuple[list[dict], list[dict], int | None]:
     """(records, timings, K) of a campaign folder (from its unit files, each verified; from
     its ``records.csv`` when the unit files were left out, as in published results)
     or of an ``inquire-opt run`` folder (its finished units, verified:
@@ -92,7 +93,7 @@ def _run_config(path: Path, plugins: Collection[str] | None = ()) -> dict:
     (:meth:`~inquire_opt.running.store.RunFolder.settings`) and checked for what a report reads from it."""
     config = RunFolder(path.parent).settings(plugins=plugins)
     if not isinstance(config.get("domain"), str):
-        raise ConfigurationError(f"{path} names no domain (\"domain\": {config.get('domain')!r})")
+        raise ConfigurationError(f'{path} names no domain ("domain": {config.get("domain")!r})')
     if not isinstance(config.get("static_state", False), bool):
         raise ConfigurationError(f"{path}: static_state must be true or false, got {config['static_state']!r}")
     positive_int(f"n_queries of {path}", config.get("n_queries", 20))

@@ -102,9 +102,7 @@ def plot_interaction_heatmaps(
     ags = [a for a in ags if any((c, a) in by_key for c in conds)]
     if not ags:
         fig = new_figure((6, 2))
-        fig.text(
-            0.5, 0.5, f"no records for agent(s) {list(agents)}\nin condition(s) {conds}", ha="center", va="center"
-        )
+        fig.text(0.5, 0.5, f"no records for agent(s) {list(agents)}\nin condition(s) {conds}", ha="center", va="center")
         return save(fig, path, also)
 
     asked_by_cond = {c: set(_condition_types(by_key, c)) for c in conds}
@@ -153,7 +151,9 @@ def plot_interaction_heatmaps(
         cbar = fig.colorbar(image, ax=used, shrink=0.9)
         cbar.set_label("fraction of runs")
     names = " and ".join(agent_label(a) for a in ags)
-    caption = (f"Colour: the fraction of the {n_text(counts or [0])} that asked the type at that "
-               "query; grey: no agent asked that type in that condition.")
+    caption = (
+        f"Colour: the fraction of the {n_text(counts or [0])} that asked the type at that "
+        "query; grey: no agent asked that type in that condition."
+    )
     titled(fig, title if title is not None else f"Interaction type {names} asks at each query", caption)
     return save(fig, path, also)

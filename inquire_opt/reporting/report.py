@@ -40,16 +40,33 @@ from inquire_opt.reporting.states import chooses_states, state_descriptions, wri
 from inquire_opt.reporting.tables import auc_by_condition, auc_rows, auc_scales, format_auc_markdown
 from inquire_opt.running.records import TIME_FIELDS, record_fields, time_rows, unit_rows
 
-__all__ = ["write_report", "check_report", "report_folder", "report_campaign", "REPORT_MARKER", "load_records", "load_configs",
-           "published_units", "rerun_unit"]
+__all__ = [
+    "write_report",
+    "check_report",
+    "report_folder",
+    "report_campaign",
+    "REPORT_MARKER",
+    "load_records",
+    "load_configs",
+    "published_units",
+    "rerun_unit",
+]
 
 #: the file that marks a folder made by ``inquire-opt report --out``
 REPORT_MARKER = ".inquire-opt-report"
 
 
-def write_report(folder: str | os.PathLike, records: Sequence[Mapping], timings: Sequence[Mapping] = (), *,
-                 n_queries: int | None = None, figures: bool = True, write_records: bool = False,
-                 configs: Mapping[str, Mapping] | None = None, figure_options: Mapping | None = None) -> dict:
+def write_report(
+    folder: str | os.PathLike,
+    records: Sequence[Mapping],
+    timings: Sequence[Mapping] = (),
+    *,
+    n_queries: int | None = None,
+    figures: bool = True,
+    write_records: bool = False,
+    configs: Mapping[str, Mapping] | None = None,
+    figure_options: Mapping | None = None,
+) -> dict:
     """Write the tables and figures of ``records`` into ``folder`` (and ``records.csv`` /
     ``units.csv`` / ``times.csv`` only with ``write_records``); returns
     ``{"tables": ..., "markdown": ..., "figures": [paths]}``.
@@ -59,8 +76,9 @@ def write_report(folder: str | os.PathLike, records: Sequence[Mapping], timings:
     ``figure_options`` go to :func:`inquire_opt.reporting.figures.write_figures`
     (``conditions``, ``agents``, ``formats``)."""
     path = Path(folder)
-    tables, scales = check_report(records, n_queries=n_queries, figures=figures, configs=configs,
-                                  figure_options=figure_options)
+    tables, scales = check_report(
+        records, n_queries=n_queries, figures=figures, configs=configs, figure_options=figure_options
+    )
     md = format_auc_markdown(tables, n_queries=n_queries, scales=scales)
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -74,11 +92,13 @@ def write_report(folder: str | os.PathLike, records: Sequence[Mapping], timings:
                 atomic_write_text(path / "units.csv", csv_text(rows, list(dict.fromkeys(k for t in rows for k in t))))
                 times = time_rows(timings)
                 if times:
-                    atomic_write_text(path / "times.csv", csv_text(times, ["condition", "agent", "task", "run",
-                                                                          *TIME_FIELDS]))
-        atomic_write_text(path / "auc.csv", csv_text(auc_rows(tables, scales),
-                                                         ["condition", "agent", "metric", "value", "paper",
-                                                          "paper_note"]))
+                    atomic_write_text(
+                        path / "times.csv", csv_text(times, ["condition", "agent", "task", "run", *TIME_FIELDS])
+                    )
+        atomic_write_text(
+            path / "auc.csv",
+            csv_text(auc_rows(tables, scales), ["condition", "agent", "metric", "value", "paper", "paper_note"]),
+        )
         atomic_write_text(path / "auc.md", md)
         paths = []
         if figures:
@@ -86,8 +106,9 @@ def write_report(folder: str | os.PathLike, records: Sequence[Mapping], timings:
 
             paths = write_figures(records, path / "figures", **dict(figure_options or {}))
         if chooses_states(records):  # agents that chose their query state: the study's table and figure
-            paths += write_states_report(path, records, timings, figures=figures,
-                                         descriptions=state_descriptions(configs))[1:]
+            paths += write_states_report(
+                path, records, timings, figures=figures, descriptions=state_descriptions(configs)
+            )[1:]
     except OSError as exc:
         raise ConfigurationError(f"cannot write the report into {str(path)!r}: {exc.strerror or exc}") from None
     except ValueError as exc:  # check_inside
@@ -95,8 +116,14 @@ def write_report(folder: str | os.PathLike, records: Sequence[Mapping], timings:
     return {"tables": tables, "markdown": md, "figures": paths}
 
 
-def check_report(records: Sequence[Mapping], *, n_queries: int | None = None, figures: bool = True,
-                 configs: Mapping[str, Mapping] | None = None, figure_options: Mapping | None = None):
+def check_report(
+    records: Sequence[Mapping],
+    *,
+    n_queries: int | None = None,
+    figures: bool = True,
+    configs: Mapping[str, Mapping] | None = None,
+    figure_options: Mapping | None = None,
+):
     """``(tables, scales)`` of ``records``; raises what :func:`write_report` would raise for these
     records and options (impossible values, unknown formats or agents), before anything is written."""
     tables = auc_by_condition(records)
@@ -118,8 +145,14 @@ def report_campaign(folder, records: Sequence[Mapping], timings: Sequence[Mappin
     return write_report(path, records, timings, n_queries=k, write_records=True, configs=configs)
 
 
-def report_folder(folder: str | os.PathLike, out: str | os.PathLike | None = None, *, figures: bool = True,
-                  figure_options: Mapping | None = None, plugins: Collection[str] | None = ()) -> dict:
+def report_folder(
+    folder: str | os.PathLike,
+    out: str | os.PathLike | None = None,
+    *,
+    figures: bool = True,
+    figure_options: Mapping | None = None,
+    plugins: Collection[str] | None = (),
+) -> dict:
     """``inquire-opt report FOLDER [--out OUT]``: the report of ``folder``'s records, in
     place (derived files only) or into ``out`` (see the module docstring).  The folder is
     read under a shared lock (a folder that a run or campaign is writing is refused) and
@@ -130,13 +163,19 @@ def report_folder(folder: str | os.PathLike, out: str | os.PathLike | None = Non
     in_place = target.resolve() == source.resolve()
     if not in_place:
         if source.resolve() in target.resolve().parents:
-            raise ConfigurationError(f"--out {str(target)!r} is inside {str(source)!r}, the folder reported: a report "
-                                     "there would be taken for the folder's own files; choose a folder outside it")
+            raise ConfigurationError(
+                f"--out {str(target)!r} is inside {str(source)!r}, the folder reported: a report "
+                "there would be taken for the folder's own files; choose a folder outside it"
+            )
         _check_report_out(target)
     with FolderLock(source).shared():  # no writer while the records are read (and the report written in place)
         records, timings, k = load_records(source, plugins=plugins)
-        options = {"n_queries": k, "figures": figures, "configs": load_configs(source, plugins=plugins),
-                   "figure_options": figure_options}
+        options = {
+            "n_queries": k,
+            "figures": figures,
+            "configs": load_configs(source, plugins=plugins),
+            "figure_options": figure_options,
+        }
         check_report(records, **options)  # bad records or options: before anything is written
         if in_place:
             return write_report(source, records, timings, **options)

@@ -50,13 +50,22 @@ def auc_by_level(records: Mapping[str, Sequence[Mapping]]) -> list[dict]:
     for level, recs in records.items():
         for (condition, agent), by_unit in _unit_aucs(recs).items():
             values = np.array(list(by_unit.values()))
-            rows.append({"level": level, "condition": condition, "agent": agent, "distance_auc": float(values.mean()),
-                         "std": float(values.std(ddof=1)) if len(values) > 1 else 0.0, "runs": len(values)})
+            rows.append(
+                {
+                    "level": level,
+                    "condition": condition,
+                    "agent": agent,
+                    "distance_auc": float(values.mean()),
+                    "std": float(values.std(ddof=1)) if len(values) > 1 else 0.0,
+                    "runs": len(values),
+                }
+            )
     return rows
 
 
-def paired_difference(records: Mapping[str, Sequence[Mapping]], agent: str = "inquire-betas",
-                      reference: str = "inquire") -> list[dict]:
+def paired_difference(
+    records: Mapping[str, Sequence[Mapping]], agent: str = "inquire-betas", reference: str = "inquire"
+) -> list[dict]:
     """One row per level: ``agent``'s distance AUC minus ``reference``'s, paired by learning run
     (the same task, run and hence the same states, ground truth and teacher draws), averaged over
     the conditions both ran; its mean over runs, standard error, and how many runs ``agent`` was
@@ -72,24 +81,38 @@ def paired_difference(records: Mapping[str, Sequence[Mapping]], agent: str = "in
         if not per_run:
             continue
         d = np.array([np.mean(v) for v in per_run.values()])
-        rows.append({"level": level, "difference": float(d.mean()),
-                     "se": float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else math.nan, "runs": len(d),
-                     "ahead": int(np.sum(d < -1e-9)), "behind": int(np.sum(d > 1e-9)),
-                     "equal": int(np.sum(np.abs(d) <= 1e-9))})
+        rows.append(
+            {
+                "level": level,
+                "difference": float(d.mean()),
+                "se": float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else math.nan,
+                "runs": len(d),
+                "ahead": int(np.sum(d < -1e-9)),
+                "behind": int(np.sum(d > 1e-9)),
+                "equal": int(np.sum(np.abs(d) <= 1e-9)),
+            }
+        )
     return rows
 
 
 def _paired_markdown(rows: list[dict]) -> list[str]:
     if not rows:
         return []
-    out = ["## Per-type betas against one beta, paired by run", "",
-           "INQUIRE with per-type betas minus INQUIRE with one beta: the distance AUC of each learning run "
-           "(the same states, ground truth and teacher draws for both), averaged over the conditions; mean over "
-           "runs +- standard error, and the runs in which per-type betas were ahead (lower), behind or equal.", "",
-           "| level | difference | runs | ahead | behind | equal |", "|---|---:|---:|---:|---:|---:|"]
+    out = [
+        "## Per-type betas against one beta, paired by run",
+        "",
+        "INQUIRE with per-type betas minus INQUIRE with one beta: the distance AUC of each learning run "
+        "(the same states, ground truth and teacher draws for both), averaged over the conditions; mean over "
+        "runs +- standard error, and the runs in which per-type betas were ahead (lower), behind or equal.",
+        "",
+        "| level | difference | runs | ahead | behind | equal |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
     for r in rows:
-        out.append(f"| {r['level']} | {r['difference']:+.4f} +- {r['se']:.4f} | {r['runs']} | {r['ahead']} | "
-                   f"{r['behind']} | {r['equal']} |")
+        out.append(
+            f"| {r['level']} | {r['difference']:+.4f} +- {r['se']:.4f} | {r['runs']} | {r['ahead']} | "
+            f"{r['behind']} | {r['equal']} |"
+        )
     return out + [""]
 
 
@@ -107,24 +130,40 @@ def type_mix(records: Mapping[str, Sequence[Mapping]], agents: Sequence[str] = T
                     continue
                 _, frac = interaction_fractions(recs, agent, condition, TYPES)
                 for t, f in zip(TYPES, np.nanmean(frac, axis=1)):
-                    rows.append({"level": level, "condition": condition, "agent": agent, "type": t,
-                                 "fraction": float(f) if (condition, t) in asked else math.nan})
+                    rows.append(
+                        {
+                            "level": level,
+                            "condition": condition,
+                            "agent": agent,
+                            "type": t,
+                            "fraction": float(f) if (condition, t) in asked else math.nan,
+                        }
+                    )
     return rows
 
 
-def _markdown(rows: list[dict], levels: Sequence[str], descriptions: Mapping[str, str],
-              paired: Sequence[dict] = ()) -> str:
+def _markdown(
+    rows: list[dict], levels: Sequence[str], descriptions: Mapping[str, str], paired: Sequence[dict] = ()
+) -> str:
     conditions = list(dict.fromkeys(r["condition"] for r in rows))
     agents = list(dict.fromkeys(r["agent"] for r in rows))
     cell = {(r["level"], r["condition"], r["agent"]): r for r in rows}
     runs = sorted({r["runs"] for r in rows})
-    out = ["# Robustness study: distance AUC (lower is better) against teacher noise", "",
-           f"Distance AUC: the sum over queries 0..K of the distance to w*, mean over {'/'.join(map(str, runs))} "
-           "runs (+- sample standard deviation); best agent of each column in bold.", ""]
+    out = [
+        "# Robustness study: distance AUC (lower is better) against teacher noise",
+        "",
+        f"Distance AUC: the sum over queries 0..K of the distance to w*, mean over {'/'.join(map(str, runs))} "
+        "runs (+- sample standard deviation); best agent of each column in bold.",
+        "",
+    ]
     out += ["Noise levels:", ""] + [f"- `{lv}`: {descriptions.get(lv, '')}" for lv in levels] + [""]
     for condition in conditions:
-        out += [f"## {condition_label(condition)}", "", "| agent | " + " | ".join(levels) + " |",
-                "|---|" + "---|" * len(levels)]
+        out += [
+            f"## {condition_label(condition)}",
+            "",
+            "| agent | " + " | ".join(levels) + " |",
+            "|---|" + "---|" * len(levels),
+        ]
         best = {}
         for lv in levels:
             here = [cell[(lv, condition, a)] for a in agents if (lv, condition, a) in cell]
@@ -138,10 +177,14 @@ def _markdown(rows: list[dict], levels: Sequence[str], descriptions: Mapping[str
             if any(cells):
                 out.append(f"| {agent_label(a)} | " + " | ".join(cells) + " |")
         out.append("")
-    out += ["## Best agent per noise level", "",
-            "| level | " + " | ".join(condition_label(c) for c in conditions) +
-            " | INQUIRE, mean over conditions | INQUIRE per-type betas, mean over conditions |",
-            "|---|" + "---|" * (len(conditions) + 2)]
+    out += [
+        "## Best agent per noise level",
+        "",
+        "| level | "
+        + " | ".join(condition_label(c) for c in conditions)
+        + " | INQUIRE, mean over conditions | INQUIRE per-type betas, mean over conditions |",
+        "|---|" + "---|" * (len(conditions) + 2),
+    ]
     for lv in levels:
         cells = []
         for c in conditions:
@@ -162,14 +205,17 @@ def _type_mix_markdown(rows: list[dict], levels: Sequence[str]) -> str:
     keys = list(dict.fromkeys((r["condition"], r["agent"]) for r in rows))
     cell = {(r["level"], r["condition"], r["agent"], r["type"]): r["fraction"] for r in rows}
     for condition, agent in keys:
-        out += [f"## {condition_label(condition)}, {agent_label(agent)}", "", "| type | " + " | ".join(levels) + " |",
-                "|---|" + "---|" * len(levels)]
+        out += [
+            f"## {condition_label(condition)}, {agent_label(agent)}",
+            "",
+            "| type | " + " | ".join(levels) + " |",
+            "|---|" + "---|" * len(levels),
+        ]
         for t in TYPES:
             vals = [cell.get((lv, condition, agent, t)) for lv in levels]
             if all(v is None or v == 0 or math.isnan(v) for v in vals):
                 continue
-            out.append(f"| {t} | " + " | ".join("" if v is None or math.isnan(v) else f"{v:.2f}" for v in vals)
-                       + " |")
+            out.append(f"| {t} | " + " | ".join("" if v is None or math.isnan(v) else f"{v:.2f}" for v in vals) + " |")
         out.append("")
     return "\n".join(out)
 
@@ -189,8 +235,17 @@ def _auc_figure(rows: list[dict], levels: Sequence[str], path: Path) -> Path:
             xs = np.array([i for i, _ in pts]) + (k - len(agents) / 2) * 0.04
             ys = np.array([r["distance_auc"] for _, r in pts])
             err = np.array([r["std"] / math.sqrt(r["runs"]) for _, r in pts])
-            ax.errorbar(xs, ys, yerr=err, marker="o", ms=4, lw=2.2 if agent.startswith("inquire") else 1.2,
-                        color=agent_color(agent), label=agent_label(agent), capsize=2)
+            ax.errorbar(
+                xs,
+                ys,
+                yerr=err,
+                marker="o",
+                ms=4,
+                lw=2.2 if agent.startswith("inquire") else 1.2,
+                color=agent_color(agent),
+                label=agent_label(agent),
+                capsize=2,
+            )
         ax.set_xticks(x, levels, rotation=30, ha="right", fontsize=8)
         ax.set_title(condition_label(condition), fontsize=10)
         ax.set_ylabel("distance AUC (lower is better)")
@@ -202,8 +257,11 @@ def _auc_figure(rows: list[dict], levels: Sequence[str], path: Path) -> Path:
                 labels.append(lab)
     fig.legend(handles, labels, loc="outside lower center", ncol=min(4, len(labels)), fontsize=8)
     n = sorted({r["runs"] for r in rows})
-    titled(fig, "Distance AUC against teacher noise",
-           f"Mean over {'/'.join(map(str, n))} runs, bars +-1 standard error; noise: the error-rate teacher.")
+    titled(
+        fig,
+        "Distance AUC against teacher noise",
+        f"Mean over {'/'.join(map(str, n))} runs, bars +-1 standard error; noise: the error-rate teacher.",
+    )
     return save(fig, path)
 
 
@@ -222,8 +280,9 @@ def _type_mix_figure(rows: list[dict], levels: Sequence[str], path: Path) -> Pat
         for j, condition in enumerate(conditions):
             ax = grid[i, j]
             frac = np.array([[cell.get((lv, condition, agent, t), math.nan) for lv in levels] for t in TYPES])
-            image = ax.imshow(np.ma.masked_invalid(frac), cmap=cmap, vmin=0, vmax=1, aspect="auto",
-                              interpolation="nearest")
+            image = ax.imshow(
+                np.ma.masked_invalid(frac), cmap=cmap, vmin=0, vmax=1, aspect="auto", interpolation="nearest"
+            )
             for (a, b), v in np.ndenumerate(frac):
                 if not math.isnan(v):
                     ax.text(b, a, f"{v:.2f}", ha="center", va="center", fontsize=7, color="w" if v < 0.6 else "k")
@@ -232,14 +291,18 @@ def _type_mix_figure(rows: list[dict], levels: Sequence[str], path: Path) -> Pat
             ax.set_title(f"{condition_label(condition)}\n{agent_label(agent)}", fontsize=9)
     if image is not None:
         fig.colorbar(image, ax=grid.ravel().tolist(), shrink=0.8).set_label("fraction of queries")
-    titled(fig, "Interaction types INQUIRE asks as the teacher's noise grows",
-           "Colour: the fraction of queries 1..K (all runs) that asked the type; grey: no agent asked that type "
-           "in that condition (parameter estimation offers no demonstrations).")
+    titled(
+        fig,
+        "Interaction types INQUIRE asks as the teacher's noise grows",
+        "Colour: the fraction of queries 1..K (all runs) that asked the type; grey: no agent asked that type "
+        "in that condition (parameter estimation offers no demonstrations).",
+    )
     return save(fig, path)
 
 
-def write_robustness_report(folder, records: Mapping[str, Sequence[Mapping]], descriptions: Mapping[str, str] = {},
-                            *, figures: bool = True) -> dict:
+def write_robustness_report(
+    folder, records: Mapping[str, Sequence[Mapping]], descriptions: Mapping[str, str] = {}, *, figures: bool = True
+) -> dict:
     """The study's tables and figures (see the module docstring) into ``folder``; returns
     ``{"rows", "type_mix", "markdown", "figures"}``."""
     path = Path(folder)
@@ -250,13 +313,16 @@ def write_robustness_report(folder, records: Mapping[str, Sequence[Mapping]], de
     md = _markdown(rows, levels, descriptions, paired)
     atomic_write_text(path / "auc.csv", csv_text(rows, ["level", "condition", "agent", "distance_auc", "std", "runs"]))
     atomic_write_text(path / "auc.md", md)
-    atomic_write_text(path / "paired.csv", csv_text(paired, ["level", "difference", "se", "runs", "ahead", "behind",
-                                                             "equal"]))
+    atomic_write_text(
+        path / "paired.csv", csv_text(paired, ["level", "difference", "se", "runs", "ahead", "behind", "equal"])
+    )
     atomic_write_text(path / "type_mix.csv", csv_text(mix, ["level", "condition", "agent", "type", "fraction"]))
     atomic_write_text(path / "type_mix.md", _type_mix_markdown(mix, levels))
     paths = []
     if figures:
         (path / "figures").mkdir(parents=True, exist_ok=True)
-        paths = [_auc_figure(rows, levels, path / "figures" / "auc_vs_noise.png"),
-                 _type_mix_figure(mix, levels, path / "figures" / "type_mix.png")]
+        paths = [
+            _auc_figure(rows, levels, path / "figures" / "auc_vs_noise.png"),
+            _type_mix_figure(mix, levels, path / "figures" / "type_mix.png"),
+        ]
     return {"rows": rows, "paired": paired, "type_mix": mix, "markdown": md, "figures": paths}

@@ -128,15 +128,21 @@ def states_markdown(records: Sequence[Mapping], timings: Sequence[Mapping] = ())
         queries[r.get("condition", "")] = max(queries[r.get("condition", "")], int(float(r["query"])))
     clock = _per_query(timings, "select_seconds", queries)
     sampling = _per_query(timings, "candidate_seconds", queries)
-    lines = ["# Choosing the query state: distance AUC by the number of candidate states S", "",
-             "Distance AUC (the sum over queries 0..K of the mean distance to w*; lower is better). "
-             "In parentheses: the change from S = 1. Seconds: the selection's mean time per query "
-             "(the state-choosing agent's S selections and gains) + the time of drawing and describing the S - 1 "
-             "extra candidates' sample sets (shared by the run's agents in one worker, so the first agent of a run "
-             "pays it), from the units' clocks. A cell with fewer runs than S = 1 compares with S = 1 on the same runs.", ""]
+    lines = [
+        "# Choosing the query state: distance AUC by the number of candidate states S",
+        "",
+        "Distance AUC (the sum over queries 0..K of the mean distance to w*; lower is better). "
+        "In parentheses: the change from S = 1. Seconds: the selection's mean time per query "
+        "(the state-choosing agent's S selections and gains) + the time of drawing and describing the S - 1 "
+        "extra candidates' sample sets (shared by the run's agents in one worker, so the first agent of a run "
+        "pays it), from the units' clocks. A cell with fewer runs than S = 1 compares with S = 1 on the same runs.",
+        "",
+    ]
     head = " | ".join(f"S = {s}" for s in sizes)
-    lines += [f"| condition | agent | {head} | best single type | " + " | ".join(f"s/query S = {s}" for s in sizes)
-              + " |", "|---|---|" + "---:|" * (2 * len(sizes) + 1)]
+    lines += [
+        f"| condition | agent | {head} | best single type | " + " | ".join(f"s/query S = {s}" for s in sizes) + " |",
+        "|---|---|" + "---:|" * (2 * len(sizes) + 1),
+    ]
     for condition, table in tables.items():
         auc = {agent: cells.get("distance") for agent, cells in table.items()}
         singles = {a: v for a, v in auc.items() if v is not None and a.endswith("-only")}
@@ -156,8 +162,10 @@ def states_markdown(records: Sequence[Mapping], timings: Sequence[Mapping] = ())
                         common = own & full
                         paired = _distance_auc(records, condition, agent, common)
                         before = _distance_auc(records, condition, by_s[1], common)
-                        change = (f" ({len(own)} runs; {paired - before:+.2f} from S = 1's {before:.2f} "
-                                  f"on the same {len(common)})")
+                        change = (
+                            f" ({len(own)} runs; {paired - before:+.2f} from S = 1's {before:.2f} "
+                            f"on the same {len(common)})"
+                        )
                     cells.append(f"{value:.2f}{change}")
                 seconds = clock.get((condition, agent)) if agent else None
                 drawn = sampling.get((condition, agent)) if agent else None
@@ -165,8 +173,13 @@ def states_markdown(records: Sequence[Mapping], timings: Sequence[Mapping] = ())
             if not any(cells):
                 continue
             single = f"{best}: {singles[best]:.2f}" if best else ""
-            lines.append(f"| {condition_label(condition)} | {agent_label(family)} | " + " | ".join(cells)
-                         + f" | {single} | " + " | ".join(times) + " |")
+            lines.append(
+                f"| {condition_label(condition)} | {agent_label(family)} | "
+                + " | ".join(cells)
+                + f" | {single} | "
+                + " | ".join(times)
+                + " |"
+            )
     return "\n".join(lines) + "\n"
 
 
@@ -192,22 +205,42 @@ def states_figure(records: Sequence[Mapping], descriptions: Mapping[str, str] | 
             for k in ks:
                 offered_all[k] += [o for _, o in per_query[k]]
         ks = sorted(offered_all)
-        (line,) = ax.plot(ks, [np.mean(offered_all[k]) for k in ks], color="#7f7f7f", linestyle=":",
-                          label="mean over the candidates offered")
+        (line,) = ax.plot(
+            ks,
+            [np.mean(offered_all[k]) for k in ks],
+            color="#7f7f7f",
+            linestyle=":",
+            label="mean over the candidates offered",
+        )
         handles.setdefault(line.get_label(), line)
         ax.set_title(condition_label(condition), fontsize=9)
         ax.set_xlabel("query")
         ax.set_ylabel((descriptions or {}).get(condition, "state description"), fontsize=8)
-    fig.legend(list(handles.values()), list(handles), loc="outside lower center", ncol=min(5, len(handles)),
-               fontsize=7, frameon=False)
-    titled(fig, "The states INQUIRE chooses to query from",
-           "Mean over runs of the domain's description of the chosen state (solid), and of all the candidates "
-           "the state-choosing agents were offered at that query (dotted).")
+    fig.legend(
+        list(handles.values()),
+        list(handles),
+        loc="outside lower center",
+        ncol=min(5, len(handles)),
+        fontsize=7,
+        frameon=False,
+    )
+    titled(
+        fig,
+        "The states INQUIRE chooses to query from",
+        "Mean over runs of the domain's description of the chosen state (solid), and of all the candidates "
+        "the state-choosing agents were offered at that query (dotted).",
+    )
     return fig
 
 
-def write_states_report(folder: str | Path, records: Sequence[Mapping], timings: Sequence[Mapping] = (), *,
-                        figures: bool = True, descriptions: Mapping[str, str] | None = None) -> list[Path]:
+def write_states_report(
+    folder: str | Path,
+    records: Sequence[Mapping],
+    timings: Sequence[Mapping] = (),
+    *,
+    figures: bool = True,
+    descriptions: Mapping[str, str] | None = None,
+) -> list[Path]:
     """``states.md`` and (with ``figures``) ``figures/states.{png,pdf,svg}`` in ``folder``;
     ``descriptions``: condition -> what its states' description measures (the figure's axis)."""
     path = Path(folder)

@@ -24,9 +24,27 @@ from inquire_opt.errors import ConfigurationError
 if TYPE_CHECKING:  # matplotlib is imported by the first figure, not by ``import inquire_opt``
     from matplotlib.figure import Figure
 
-__all__ = ["DPI", "MAX_COLS", "FORMATS", "CONDITION_LABELS", "AGENT_LABELS", "BANDS", "agent_color",
-           "agent_label", "condition_label", "metric_label", "grid_shape", "new_figure", "curve_figure",
-           "shared_legend", "band", "n_text", "titled", "check_formats", "save"]
+__all__ = [
+    "DPI",
+    "MAX_COLS",
+    "FORMATS",
+    "CONDITION_LABELS",
+    "AGENT_LABELS",
+    "BANDS",
+    "agent_color",
+    "agent_label",
+    "condition_label",
+    "metric_label",
+    "grid_shape",
+    "new_figure",
+    "curve_figure",
+    "shared_legend",
+    "band",
+    "n_text",
+    "titled",
+    "check_formats",
+    "save",
+]
 
 DPI = 120
 _PANEL_W, _PANEL_H = 4.0, 3.0  # inches per curve subplot
@@ -82,10 +100,7 @@ AGENT_LABELS = {
 }
 
 #: band -> (ddof of the standard deviation, divide by sqrt(n), caption words)
-BANDS = {
-    "std": (1, False, "\u00b11 sample standard deviation"),
-    "sem": (1, True, "\u00b11 standard error of the mean"),
-}
+BANDS = {"std": (1, False, "\u00b11 sample standard deviation"), "sem": (1, True, "\u00b11 standard error of the mean")}
 
 
 def condition_label(condition: str) -> str:
@@ -147,8 +162,13 @@ def shared_legend(fig: Figure, axes: Sequence, agents: Sequence[str]) -> None:
         return
     renderer = fig.canvas.get_renderer()
     for ncols in range(min(len(labels), 7), 0, -1):  # as many columns as fit the figure's width
-        legend = fig.legend([handles[a] for a in labels], [agent_label(a) for a in labels],
-                            loc="outside lower center", ncols=ncols, frameon=False)
+        legend = fig.legend(
+            [handles[a] for a in labels],
+            [agent_label(a) for a in labels],
+            loc="outside lower center",
+            ncols=ncols,
+            frameon=False,
+        )
         if ncols == 1 or legend.get_window_extent(renderer).width <= 0.98 * fig.bbox.width:
             break
         legend.remove()
@@ -169,7 +189,7 @@ def band(ax, x, mean, std, agent: str, step: bool = False) -> None:
 
 
 def n_text(counts: Sequence[int]) -> str:
-    """"n = 10 learning runs" (or "n = 2-10 learning runs" when the curves average different
+    """ "n = 10 learning runs" (or "n = 2-10 learning runs" when the curves average different
     numbers of (task, run) units)."""
     lo, hi = min(counts), max(counts)
     return f"n = {lo} learning run{'s' if hi != 1 else ''}" if lo == hi else f"n = {lo}-{hi} learning runs"

@@ -53,8 +53,10 @@ Scales = Mapping[str, Mapping[str, Mapping[str, int | None]]]
 
 #: what must equal the paper's for its value to stand beside ours, and its short name
 _SCALE = (("n_queries", "K"), ("n_trajectories", "N"), ("n_weights", "M"), ("runs", "runs"))
-_PAPER_SCALE = {**{k: PAPER_CONFIG[k] for k in ("n_queries", "n_trajectories", "n_weights")},
-                "runs": PAPER_CONFIG["runs"] * PAPER_CONFIG["tasks"]}
+_PAPER_SCALE = {
+    **{k: PAPER_CONFIG[k] for k in ("n_queries", "n_trajectories", "n_weights")},
+    "runs": PAPER_CONFIG["runs"] * PAPER_CONFIG["tasks"],
+}
 
 
 def _teacher_name(teacher) -> str | None:
@@ -70,8 +72,11 @@ def paper_mismatch(scale: Mapping[str, int | None] | None) -> str:
     N = 1000, M = 100, 10 runs) and the teacher, when known, is the paper's perfect oracle."""
     if scale is None:
         return "scale unknown (K, N, M, runs)"
-    diffs = [f"{label} = {'?' if scale.get(key) is None else scale.get(key)} (paper {_PAPER_SCALE[key]})"
-             for key, label in _SCALE if scale.get(key) != _PAPER_SCALE[key]]
+    diffs = [
+        f"{label} = {'?' if scale.get(key) is None else scale.get(key)} (paper {_PAPER_SCALE[key]})"
+        for key, label in _SCALE
+        if scale.get(key) != _PAPER_SCALE[key]
+    ]
     teacher = _teacher_name(scale.get("teacher"))
     if teacher is not None and teacher != "oracle":
         diffs.append(f"teacher = {teacher} (paper: the perfect oracle)")
@@ -103,8 +108,14 @@ def _shown_paper(scales: Scales | None, metric: str, agent: str, cond: str) -> t
     if paper is None:
         return None, "no paper value"
     if cond == "mean":
-        why = sorted({paper_mismatch((scales or {}).get(c, {}).get(agent)) for c in PAPER_COLUMNS
-                      if paper_cell(metric, agent, c) is not None} - {""})
+        why = sorted(
+            {
+                paper_mismatch((scales or {}).get(c, {}).get(agent))
+                for c in PAPER_COLUMNS
+                if paper_cell(metric, agent, c) is not None
+            }
+            - {""}
+        )
         why = "; ".join(why)
     else:
         why = paper_mismatch((scales or {}).get(cond, {}).get(agent))
@@ -151,13 +162,29 @@ def auc_rows(tables: Tables, scales: Scales | None = None) -> list[dict]:
             for cond, table in tables.items():
                 if agent in table:
                     paper, note = _shown_paper(scales, metric, agent, cond)
-                    rows.append({"condition": cond, "agent": agent, "metric": metric,
-                                 "value": table[agent].get(metric), "paper": paper, "paper_note": note})
+                    rows.append(
+                        {
+                            "condition": cond,
+                            "agent": agent,
+                            "metric": metric,
+                            "value": table[agent].get(metric),
+                            "paper": paper,
+                            "paper_note": note,
+                        }
+                    )
             mean = _our_mean(tables, metric, agent)
             if mean is not None:
                 paper, note = _shown_paper(scales, metric, agent, "mean")
-                rows.append({"condition": "mean", "agent": agent, "metric": metric, "value": mean,
-                             "paper": paper, "paper_note": note})
+                rows.append(
+                    {
+                        "condition": "mean",
+                        "agent": agent,
+                        "metric": metric,
+                        "value": mean,
+                        "paper": paper,
+                        "paper_note": note,
+                    }
+                )
     return rows
 
 
@@ -167,16 +194,27 @@ def _number(x) -> str:
 
 def _scale_note(tables: Tables, scales: Scales | None) -> str | None:
     """The sentence under a table whose paper values are (partly) withheld, or None."""
-    why = sorted({paper_mismatch((scales or {}).get(c, {}).get(a)) for c, t in tables.items() for a in t
-                  if any(paper_cell(m, a, c) is not None for m in METRICS)} - {""})
+    why = sorted(
+        {
+            paper_mismatch((scales or {}).get(c, {}).get(a))
+            for c, t in tables.items()
+            for a in t
+            if any(paper_cell(m, a, c) is not None for m in METRICS)
+        }
+        - {""}
+    )
     if not why:
         return None
-    return ("The paper's values are shown only beside cells of its scale (K = 20 queries, N = 1000, M = 100, "
-            f"10 runs) and its perfect oracle; these cells have {'; '.join(why)}, so their paper values are left out.")
+    return (
+        "The paper's values are shown only beside cells of its scale (K = 20 queries, N = 1000, M = 100, "
+        f"10 runs) and its perfect oracle; these cells have {'; '.join(why)}, so their paper values are left out."
+    )
 
 
-_COST_NOTE = ("cost: distance summed over cumulative costs 0..200, a run that spent less held at its last "
-              "distance (lower is better).")
+_COST_NOTE = (
+    "cost: distance summed over cumulative costs 0..200, a run that spent less held at its last "
+    "distance (lower is better)."
+)
 
 
 def format_auc_markdown(tables: Tables, *, n_queries: int | None = None, scales: Scales | None = None) -> str:
@@ -195,8 +233,11 @@ def format_auc_markdown(tables: Tables, *, n_queries: int | None = None, scales:
 
     out = []
     for metric in METRICS:
-        shown = any(_shown_paper(scales, metric, a, c)[0] is not None
-                    for a in agents for c in conditions + (["mean"] if show_mean else []))
+        shown = any(
+            _shown_paper(scales, metric, a, c)[0] is not None
+            for a in agents
+            for c in conditions + (["mean"] if show_mean else [])
+        )
         paper = "; the paper's Fig. 4 value in parentheses" if shown else ""
         out.append(f"**{metric} AUC** ({_BETTER[metric]}{paper})")
         out.append("")
@@ -204,17 +245,25 @@ def format_auc_markdown(tables: Tables, *, n_queries: int | None = None, scales:
         out.append("| " + " | ".join(head) + " |")
         out.append("|---|" + "---:|" * (len(head) - 1))
         for agent in agents:
-            cells = [cell(tables[c].get(agent, {}).get(metric), _shown_paper(scales, metric, agent, c)[0])
-                     for c in conditions]
+            cells = [
+                cell(tables[c].get(agent, {}).get(metric), _shown_paper(scales, metric, agent, c)[0])
+                for c in conditions
+            ]
             if show_mean:
                 cells.append(cell(_our_mean(tables, metric, agent), _shown_paper(scales, metric, agent, "mean")[0]))
             out.append(f"| {agent} | " + " | ".join(cells) + " |")
         out.append("")
-    out.append("AUC: the mean curve summed over query indices 0..K; " + _COST_NOTE[0].lower() + _COST_NOTE[1:]
-               + " The paper's INQUIRE cost value is its cost-weighted condition, shown on inquire-weighted.")
+    out.append(
+        "AUC: the mean curve summed over query indices 0..K; "
+        + _COST_NOTE[0].lower()
+        + _COST_NOTE[1:]
+        + " The paper's INQUIRE cost value is its cost-weighted condition, shown on inquire-weighted."
+    )
     if show_mean:
-        out.append("mean: over the paper's columns, for each metric and agent the paper reports (so blank for the "
-                   "others, such as the cost-weighted INQUIRE's distance).")
+        out.append(
+            "mean: over the paper's columns, for each metric and agent the paper reports (so blank for the "
+            "others, such as the cost-weighted INQUIRE's distance)."
+        )
     note = _scale_note(tables, scales)
     if note:
         out.append(note)
@@ -224,8 +273,12 @@ def format_auc_markdown(tables: Tables, *, n_queries: int | None = None, scales:
 # ----------------------------------------------------------------- one condition (a run folder)
 
 
-def condition_rows(table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool,
-                   scales: Mapping[str, Mapping] | None = None) -> list[dict]:
+def condition_rows(
+    table: Mapping[str, Mapping[str, float]],
+    domain: str,
+    static_state: bool,
+    scales: Mapping[str, Mapping] | None = None,
+) -> list[dict]:
     """Rows (agent, metric, value, paper, paper_note) of one condition's ``table`` (agent ->
     metric -> AUC; ``scales``: agent -> scale): :func:`auc_rows` of that condition alone, by
     agent in ``table``'s order, then by metric."""
@@ -236,8 +289,12 @@ def condition_rows(table: Mapping[str, Mapping[str, float]], domain: str, static
     return [{k: r[k] for k in ("agent", "metric", "value", "paper", "paper_note")} for r in rows]
 
 
-def format_auc_table(table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool,
-                     scales: Mapping[str, Mapping] | None = None) -> str:
+def format_auc_table(
+    table: Mapping[str, Mapping[str, float]],
+    domain: str,
+    static_state: bool,
+    scales: Mapping[str, Mapping] | None = None,
+) -> str:
     """A Markdown table: one row per agent, each metric beside the paper's value where the
     agent's runs have the paper's scale (``scales``: agent -> scale), with a sentence saying
     why the others are empty."""
@@ -250,15 +307,21 @@ def format_auc_table(table: Mapping[str, Mapping[str, float]], domain: str, stat
     lines.append("")
     lines.append("AUC over query indices 0..K (distance: lower is better; performance: higher is better);")
     lines.append(_COST_NOTE)
-    note = _scale_note({condition_name(domain, static_state): table},
-                       {condition_name(domain, static_state): scales or {}})
+    note = _scale_note(
+        {condition_name(domain, static_state): table}, {condition_name(domain, static_state): scales or {}}
+    )
     if note:
         lines.append(note)
     return "\n".join(lines) + "\n"
 
 
-def write_auc_tables(folder, table: Mapping[str, Mapping[str, float]], domain: str, static_state: bool,
-                     scales: Mapping[str, Mapping] | None = None) -> str:
+def write_auc_tables(
+    folder,
+    table: Mapping[str, Mapping[str, float]],
+    domain: str,
+    static_state: bool,
+    scales: Mapping[str, Mapping] | None = None,
+) -> str:
     """Write ``auc.csv`` and ``auc.md`` of one condition into ``folder``; returns the Markdown."""
     path = Path(folder)
     md = format_auc_table(table, domain, static_state, scales)

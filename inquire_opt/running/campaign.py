@@ -60,6 +60,7 @@ __all__ = ["run_campaign", "CampaignResult"]
 #: what changed in the code defaults at each :data:`~inquire_opt.running.config.DEFAULTS_VERSION`
 DEFAULTS_CHANGED = "since version 2 a binary answer is judged against T \\ q, not fresh samples"
 
+
 # --------------------------------------------------------------------------- the driver
 def _config_json(cfg: ExperimentConfig) -> str:
     return json.dumps(cfg.to_json(), sort_keys=True, default=jsonable)
@@ -122,14 +123,16 @@ def run_campaign(
     folder = CampaignFolder(out)
     done = folder.start(config, resume=resume, rerun_damaged=rerun_damaged)  # locks the folder
     try:
-        return _run_locked(config, experiments, folder, done, resume, workers, backend, on_progress, finish, trusted,
-                           progress)
+        return _run_locked(
+            config, experiments, folder, done, resume, workers, backend, on_progress, finish, trusted, progress
+        )
     finally:
         folder.close()
 
 
-def _run_locked(config, experiments, folder, done, resume, workers, backend, on_progress, finish, trusted=True,
-                bar=None) -> CampaignResult:
+def _run_locked(
+    config, experiments, folder, done, resume, workers, backend, on_progress, finish, trusted=True, bar=None
+) -> CampaignResult:
     """Run the units of ``experiments`` not in ``done`` in the locked ``folder``, then collect and
     report; an interrupt or a failure leaves the folder's status saying so (its finished units kept)."""
     fingerprint = folder.campaign_id
@@ -144,9 +147,12 @@ def _run_locked(config, experiments, folder, done, resume, workers, backend, on_
     try:
         executor = make_executor(backend, workers)
         if bar is not None:
-            bar.plan([("prepare task", json.loads(ident[0])["domain"]) for ident, _ in plan.task_jobs]
-                     + [("sample run", c) for c, _, _ in plan.run_keys] + [(u.condition, u.agent) for u in todo],
-                     parallel=executor.parallelism)
+            bar.plan(
+                [("prepare task", json.loads(ident[0])["domain"]) for ident, _ in plan.task_jobs]
+                + [("sample run", c) for c, _, _ in plan.run_keys]
+                + [(u.condition, u.agent) for u in todo],
+                parallel=executor.parallelism,
+            )
         tasks = _prepare_tasks(executor, plan, counter)
         runs = _prepare_runs(executor, plan, counter)
         _run_units(executor, plan, todo, tasks, runs, folder, fingerprint, counter)
@@ -172,8 +178,9 @@ def _run_locked(config, experiments, folder, done, resume, workers, backend, on_
             if executor is not None:
                 executor.close(kill=True)
                 executor = None
-            _write_status(folder, config, f"failed: {type(exc).__name__}: {exc}"[:300], len(done) + counter.ran,
-                          len(all_units))
+            _write_status(
+                folder, config, f"failed: {type(exc).__name__}: {exc}"[:300], len(done) + counter.ran, len(all_units)
+            )
         raise
     finally:
         if executor is not None:
@@ -211,8 +218,10 @@ class _Plan:
         setups = {c: (_config_json(cfg), plugins, trusted) for c, cfg in experiments.items()}
         task_keys = sorted({(u.condition, u.task) for u in todo}, key=lambda k: (order.index(k[0]), k[1]))
         # a task does not depend on the state condition or the agents: lds_static and lds_changing share theirs
-        identity = {c: (_config_json(replace(cfg, static_state=False, agents=())), plugins, trusted)
-                    for c, cfg in experiments.items()}
+        identity = {
+            c: (_config_json(replace(cfg, static_state=False, agents=())), plugins, trusted)
+            for c, cfg in experiments.items()
+        }
         task_jobs = list(dict.fromkeys((identity[c], t) for c, t in task_keys))
         run_keys = sorted({(u.condition, u.task, u.run) for u in todo}, key=lambda k: (order.index(k[0]), k[1], k[2]))
         return cls(setups, identity, task_keys, task_jobs, run_keys)
@@ -256,13 +265,15 @@ def _prepare_runs(executor, plan: _Plan, progress: _Counter) -> dict:
     calls = [(_prepare_run_job, (plan.setups[c], t, r)) for c, t, r in plan.run_keys]
     for i, (data, seconds) in executor.map_unordered(calls):
         runs[plan.run_keys[i]] = data
-        progress(f"sampled run {plan.run_keys[i][2]} of {plan.run_keys[i][0]}", ("sample run", plan.run_keys[i][0]),
-                 seconds)
+        progress(
+            f"sampled run {plan.run_keys[i][2]} of {plan.run_keys[i][0]}", ("sample run", plan.run_keys[i][0]), seconds
+        )
     return runs
 
 
-def _run_units(executor, plan: _Plan, todo: list, tasks: dict, runs: dict, folder: CampaignFolder, fingerprint,
-               progress: _Counter) -> None:
+def _run_units(
+    executor, plan: _Plan, todo: list, tasks: dict, runs: dict, folder: CampaignFolder, fingerprint, progress: _Counter
+) -> None:
     """Every unit of ``todo`` on the workers, each written to the folder as it finishes; a run's sample
     sets are freed when its last unit is done."""
     remaining = {k: 0 for k in plan.run_keys}

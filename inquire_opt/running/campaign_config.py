@@ -20,8 +20,17 @@ from inquire_opt.paper import condition_name
 from inquire_opt.registry import import_plugins
 from inquire_opt.running.experiment_config import ExperimentConfig, upgrade_keys
 
-__all__ = ["Condition", "CampaignConfig", "CampaignUnit", "CampaignError", "agent_applies", "iter_campaign_units",
-           "CAMPAIGN_FORMAT", "FINGERPRINT_SCHEMA", "DEFAULTS_VERSION"]
+__all__ = [
+    "Condition",
+    "CampaignConfig",
+    "CampaignUnit",
+    "CampaignError",
+    "agent_applies",
+    "iter_campaign_units",
+    "CAMPAIGN_FORMAT",
+    "FINGERPRINT_SCHEMA",
+    "DEFAULTS_VERSION",
+]
 
 CAMPAIGN_FORMAT = "inquire-opt campaign v1"
 #: version of :meth:`CampaignConfig.fingerprint`'s recipe (1: the resolved JSON of every field).
@@ -106,8 +115,10 @@ class CampaignConfig:
         if not self.agents:
             raise ConfigurationError("a campaign needs at least one agent")
         if isinstance(self.conditions, (str, Condition)) or not all(isinstance(c, Condition) for c in self.conditions):
-            raise ConfigurationError(f"a campaign's conditions are a tuple of Condition (Condition('pizza', "
-                                     f"static_state=True), or Condition.parse('pizza_static')), got {self.conditions!r:.80}")
+            raise ConfigurationError(
+                f"a campaign's conditions are a tuple of Condition (Condition('pizza', "
+                f"static_state=True), or Condition.parse('pizza_static')), got {self.conditions!r:.80}"
+            )
         if isinstance(self.agents, str) or not all(isinstance(a, str) for a in self.agents):
             raise ConfigurationError(f"a campaign's agents are a tuple of agent names, got {self.agents!r:.80}")
         if not isinstance(self.base, Mapping) or not isinstance(self.domain_options, Mapping):
@@ -144,7 +155,9 @@ class CampaignConfig:
             "conditions": [asdict(c) for c in self.conditions],
             "agents": list(self.agents),
             "base": json.loads(json.dumps(dict(self.base), default=jsonable)),
-            "domain_options": json.loads(json.dumps({k: dict(v) for k, v in self.domain_options.items()}, default=jsonable)),
+            "domain_options": json.loads(
+                json.dumps({k: dict(v) for k, v in self.domain_options.items()}, default=jsonable)
+            ),
         }
 
     @classmethod
@@ -153,18 +166,25 @@ class CampaignConfig:
         if not isinstance(d, Mapping):
             raise CampaignError(f"not an inquire-opt campaign (a JSON {type(d).__name__}, expected an object)")
         if d.get("format") != CAMPAIGN_FORMAT:
-            raise CampaignError(f"not an inquire-opt campaign (format {d.get('format')!r}, expected {CAMPAIGN_FORMAT!r})")
+            raise CampaignError(
+                f"not an inquire-opt campaign (format {d.get('format')!r}, expected {CAMPAIGN_FORMAT!r})"
+            )
         conditions, agents = d.get("conditions"), d.get("agents")
         base, domain_options = d.get("base", {}), d.get("domain_options", {})
         if not isinstance(conditions, list) or not all(
-            isinstance(c, Mapping) and isinstance(c.get("domain"), str) and set(c) <= {"domain", "static_state"}
-            and isinstance(c.get("static_state", False), bool) for c in conditions
+            isinstance(c, Mapping)
+            and isinstance(c.get("domain"), str)
+            and set(c) <= {"domain", "static_state"}
+            and isinstance(c.get("static_state", False), bool)
+            for c in conditions
         ):
             raise CampaignError(f"campaign conditions must be a list of {{domain, static_state}}, got {conditions!r}")
         if not isinstance(agents, list) or not all(isinstance(a, str) for a in agents):
             raise CampaignError(f"campaign agents must be a list of names, got {agents!r}")
-        if not isinstance(base, Mapping) or not isinstance(domain_options, Mapping) or not all(
-            isinstance(v, Mapping) for v in domain_options.values()
+        if (
+            not isinstance(base, Mapping)
+            or not isinstance(domain_options, Mapping)
+            or not all(isinstance(v, Mapping) for v in domain_options.values())
         ):
             raise CampaignError("campaign base and domain_options must be JSON objects")
         base = upgrade_keys(base)
@@ -190,8 +210,12 @@ class CampaignConfig:
         for name, cfg in self.experiments().items():
             values = _canonical(cfg.to_json())
             experiments[name] = {k: v for k, v in values.items() if k not in defaults or v != defaults[k]}
-        text = json.dumps({"schema": FINGERPRINT_SCHEMA, "experiments": experiments}, sort_keys=True,
-                          separators=(",", ":"), default=jsonable)
+        text = json.dumps(
+            {"schema": FINGERPRINT_SCHEMA, "experiments": experiments},
+            sort_keys=True,
+            separators=(",", ":"),
+            default=jsonable,
+        )
         return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 

@@ -54,8 +54,14 @@ from inquire_opt.running.integrity import (
 from inquire_opt.running.records import RECORD_FIELDS
 from inquire_opt.running.run_folder import stopped
 
-__all__ = ["CampaignFolder", "UNIT_FORMAT", "LEGACY_UNIT_FORMATS", "CAMPAIGN_RECORD_FIELDS", "records_checksum",
-           "campaign_settings"]
+__all__ = [
+    "CampaignFolder",
+    "UNIT_FORMAT",
+    "LEGACY_UNIT_FORMATS",
+    "CAMPAIGN_RECORD_FIELDS",
+    "records_checksum",
+    "campaign_settings",
+]
 
 UNIT_FORMAT = "inquire-opt unit v2"
 #: unit files of earlier versions, still read (they carry no checksum)
@@ -67,8 +73,9 @@ def campaign_settings(description: Mapping[str, Any]) -> dict[str, Any]:
     """What decides a campaign's records, one entry per setting (``base.seed``,
     ``domain_options.lds``, ``conditions``, ``agents``): the input of its seal."""
     conditions = description.get("conditions")
-    if isinstance(conditions, list) and all(isinstance(c, Mapping) and isinstance(c.get("domain"), str)
-                                            for c in conditions):  # by name: lds_static, parameter_estimation
+    if isinstance(conditions, list) and all(
+        isinstance(c, Mapping) and isinstance(c.get("domain"), str) for c in conditions
+    ):  # by name: lds_static, parameter_estimation
         conditions = [condition_name(c["domain"], bool(c.get("static_state", False))) for c in conditions]
     out = {"conditions": conditions, "agents": description.get("agents")}
     for part in ("base", "domain_options"):
@@ -92,7 +99,17 @@ def _imports_of(description: Mapping[str, Any]) -> list[dict]:
 
 
 #: top-level files and folders a campaign writes besides the unit files; all rebuilt from the units
-_DERIVED = {"campaign.json", "records.csv", "units.csv", "times.csv", "auc.csv", "auc.md", "figures", "units", LOCK_NAME}
+_DERIVED = {
+    "campaign.json",
+    "records.csv",
+    "units.csv",
+    "times.csv",
+    "auc.csv",
+    "auc.md",
+    "figures",
+    "units",
+    LOCK_NAME,
+}
 _DAMAGED = re.compile(r"^(?P<name>.+\.json)\.damaged(\.\d+)?$")
 
 
@@ -164,9 +181,17 @@ class CampaignFolder:
         defaults = self.read_meta().get("defaults_version", 1) if exists else DEFAULTS_VERSION  # the first write's
         description = config.to_json()
         sealed = seal(campaign_settings(description))
-        body = {**description, "fingerprint": cid, "fingerprint_schema": schema, "defaults_version": defaults,
-                "settings_fingerprint": sealed["fingerprint"], "settings_keys": sealed["fingerprint_keys"],
-                "status": status, **extra, "provenance": provenance()}
+        body = {
+            **description,
+            "fingerprint": cid,
+            "fingerprint_schema": schema,
+            "defaults_version": defaults,
+            "settings_fingerprint": sealed["fingerprint"],
+            "settings_keys": sealed["fingerprint_keys"],
+            "status": status,
+            **extra,
+            "provenance": provenance(),
+        }
         atomic_write_text(self.path / "campaign.json", json.dumps(body, indent=2, default=jsonable) + "\n")
 
     def read_meta(self) -> dict:
@@ -193,8 +218,13 @@ class CampaignFolder:
         meta = self.read_meta()
         where = str(self.path / "campaign.json")
         if "settings_keys" in meta or "settings_fingerprint" in meta:
-            check_sealed(campaign_settings(meta), meta.get("settings_keys"), meta.get("settings_fingerprint"), where,
-                         CampaignError)
+            check_sealed(
+                campaign_settings(meta),
+                meta.get("settings_keys"),
+                meta.get("settings_fingerprint"),
+                where,
+                CampaignError,
+            )
         stored = meta.get("fingerprint")
         if meta.get("fingerprint_schema") == FINGERPRINT_SCHEMA and isinstance(stored, str) and stored:
             try:
@@ -204,7 +234,8 @@ class CampaignFolder:
             if now != stored:
                 raise CampaignError(
                     f"{where} was changed after it was written: its settings give fingerprint {now}, not the "
-                    f"{stored} its units carry; restore them, or start a new folder")
+                    f"{stored} its units carry; restore them, or start a new folder"
+                )
         return config
 
     # ---- units
@@ -282,8 +313,10 @@ class CampaignFolder:
             listing = "\n  ".join(problems + [f"{p.relative_to(self.path).as_posix()}: {why}" for p, why in damaged])
             hint = "Move them away and resume again"
             if damaged and not problems:
-                hint = f"Rerun the damaged units (moved aside to NAME.damaged) with --rerun-damaged: " \
-                       f"inquire-opt reproduce --resume {self.path} --rerun-damaged"
+                hint = (
+                    f"Rerun the damaged units (moved aside to NAME.damaged) with --rerun-damaged: "
+                    f"inquire-opt reproduce --resume {self.path} --rerun-damaged"
+                )
             raise CampaignError(
                 f"{str(self.path)!r} holds files this campaign cannot use; they are left untouched. {hint}:\n  {listing}"
             )
@@ -300,7 +333,9 @@ class CampaignFolder:
         rel = target.relative_to(self.path).as_posix()
         return rel in expected or (rel in _DERIVED and rel != LOCK_NAME) or rel.startswith("figures/")
 
-    def collect(self, experiments: Mapping[str, ExperimentConfig], fingerprint: str | None = None) -> tuple[list[dict], list[dict]]:
+    def collect(
+        self, experiments: Mapping[str, ExperimentConfig], fingerprint: str | None = None
+    ) -> tuple[list[dict], list[dict]]:
         """Records and timings of every finished unit, in the campaign's order; the
         unit's own condition, agent, task and run are authoritative."""
         records: list[dict] = []
@@ -331,7 +366,7 @@ def _unit_problem(body: Any, unit: CampaignUnit, fingerprint: str, n_queries: in
     if missing:
         return f"lacks record fields {missing}"
     queries, expected = [r["query"] for r in records], list(range(n_queries + 1))
-    if queries != expected and not (queries == expected[:len(queries)] and stopped(records[-1])):
+    if queries != expected and not (queries == expected[: len(queries)] and stopped(records[-1])):
         return f"is incomplete: query indices {[r['query'] for r in records]}, expected 0..{n_queries}"
     own = {"condition": unit.condition, "agent": unit.agent, "task": unit.task, "run": unit.run}
     for r in records:
@@ -348,8 +383,13 @@ def _unit_problem(body: Any, unit: CampaignUnit, fingerprint: str, n_queries: in
 
 
 #: record values and the interval each must lie in (None: the value may be missing)
-_BOUNDS = {"distance": (0.0, 1.0), "distance_mean": (0.0, 1.0), "distance_fit": (0.0, 1.0),
-           "cost": (0.0, math.inf), "cumulative_cost": (0.0, math.inf)}
+_BOUNDS = {
+    "distance": (0.0, 1.0),
+    "distance_mean": (0.0, 1.0),
+    "distance_fit": (0.0, 1.0),
+    "cost": (0.0, math.inf),
+    "cumulative_cost": (0.0, math.inf),
+}
 
 
 def _impossible(record: Mapping) -> str | None:
@@ -358,7 +398,11 @@ def _impossible(record: Mapping) -> str | None:
         value = record.get(key)
         if value is None and key != "distance":
             continue
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                or not low <= value <= high:
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+            or not low <= value <= high
+        ):
             return f"{key}={value!r} (it lies in [{low:g}, {high:g}])"
     return None

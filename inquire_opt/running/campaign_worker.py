@@ -71,7 +71,12 @@ def _oracle_sets(setup: tuple, task: int, run: int) -> dict:
 def _unit_job(setup: tuple, unit: CampaignUnit, task: TaskData, samples: list) -> tuple[CampaignUnit, list, dict]:
     cfg, domain, belief_sampler = _worker_parts(setup)
     records, timing = run_unit(
-        cfg, Unit(unit.agent, unit.task, unit.run), domain=domain, task_cache={unit.task: task},
-        run_samples=samples, belief_sampler=belief_sampler, oracle_samples=_oracle_sets(setup, unit.task, unit.run),
+        cfg,
+        Unit(unit.agent, unit.task, unit.run),
+        domain=domain,
+        task_cache={unit.task: task},
+        run_samples=samples,
+        belief_sampler=belief_sampler,
+        oracle_samples=_oracle_sets(setup, unit.task, unit.run),
     )
     return unit, records, timing

@@ -14,22 +14,22 @@ the JSON, so a worker imports the same plugin.
 from __future__ import annotations
 
 from inquire_opt.running.campaign_config import (
-                                                 CAMPAIGN_FORMAT,
-                                                 DEFAULTS_VERSION,
-                                                 FINGERPRINT_SCHEMA,
-                                                 CampaignConfig,
-                                                 CampaignError,
-                                                 CampaignUnit,
-                                                 Condition,
-                                                 agent_applies,
-                                                 iter_campaign_units,
+    CAMPAIGN_FORMAT,
+    DEFAULTS_VERSION,
+    FINGERPRINT_SCHEMA,
+    CampaignConfig,
+    CampaignError,
+    CampaignUnit,
+    Condition,
+    agent_applies,
+    iter_campaign_units,
 )
 from inquire_opt.running.experiment_config import (
-                                                 ESTIMATES,
-                                                 PERFORMANCE_MODES,
-                                                 RENAMED_KEYS,
-                                                 ExperimentConfig,
-                                                 upgrade_keys,
+    ESTIMATES,
+    PERFORMANCE_MODES,
+    RENAMED_KEYS,
+    ExperimentConfig,
+    upgrade_keys,
 )
 
 __all__ = [

@@ -28,8 +28,13 @@ __all__ = ["check_fields", "merge_teacher_options", "lenient", "FIELD_KINDS"]
 FIELD_KINDS: dict[str, Option | None] = {
     "domain": None,  # a name, a reference, or (in Python) a Domain instance
     "agents": Option("agents", "sequence", optional=True),
-    "n_trajectories": None, "n_weights": None, "n_queries": None, "runs": None, "tasks": None,
-    "n_test_states": None, "seed": None,  # counted by positive_int in resolve()
+    "n_trajectories": None,
+    "n_weights": None,
+    "n_queries": None,
+    "runs": None,
+    "tasks": None,
+    "n_test_states": None,
+    "seed": None,  # counted by positive_int in resolve()
     "beta": None,  # beta_value
     "costs": Option("costs", "mapping"),
     "static_state": Option("static_state", "bool"),
@@ -51,7 +56,7 @@ FIELD_KINDS: dict[str, Option | None] = {
 
 _HINTS = {
     "costs": " (a mapping interaction type -> cost > 1, e.g. {'preference': 10, 'binary': 5}; "
-             "paper.PAPER_COSTS are the paper's)",
+    "paper.PAPER_COSTS are the paper's)",
     "static_state": " (True or False)",
 }
 
@@ -70,8 +75,10 @@ def check_fields(config: Any) -> None:
         if option.kind == "sequence" and value is not None:
             bad = [v for v in value if not isinstance(v, str)]
             if bad:
-                raise ConfigurationError(f"ExperimentConfig option {f.name} must be a list of names, got {bad[0]!r:.40} "
-                                         f"in {list(value)!r:.80}")
+                raise ConfigurationError(
+                    f"ExperimentConfig option {f.name} must be a list of names, got {bad[0]!r:.40} "
+                    f"in {list(value)!r:.80}"
+                )
     beta_value("beta (the learner's rationality, --beta)", config.beta)
 
 
@@ -81,8 +88,10 @@ def merge_teacher_options(name: str, inline: Mapping[str, Any], options: Mapping
     both = sorted(set(inline) & set(options))
     if both:
         shown = ", ".join(f"{k} ({inline[k]!r} inline, {options[k]!r} as an option)" for k in both)
-        raise ConfigurationError(f"teacher {name!r}: {shown} given twice; give each option once, inline "
-                                 f"({name}:KEY=VALUE) or with --teacher-option")
+        raise ConfigurationError(
+            f"teacher {name!r}: {shown} given twice; give each option once, inline "
+            f"({name}:KEY=VALUE) or with --teacher-option"
+        )
     return {**inline, **dict(options)}
 
 

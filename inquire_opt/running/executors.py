@@ -28,8 +28,16 @@ from typing import Any
 
 from inquire_opt.errors import ConfigurationError
 
-__all__ = ["BACKENDS", "Executor", "make_executor", "terminate_as_interrupt", "interrupts_ignored", "cap_workers",
-           "check_backend", "usable_cores"]
+__all__ = [
+    "BACKENDS",
+    "Executor",
+    "make_executor",
+    "terminate_as_interrupt",
+    "interrupts_ignored",
+    "cap_workers",
+    "check_backend",
+    "usable_cores",
+]
 
 
 @contextlib.contextmanager
@@ -102,6 +110,7 @@ def terminate_as_interrupt() -> Iterator[None]:
     finally:
         signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
 
+
 BACKENDS = ("local", "ray", "serial")
 
 
@@ -128,8 +137,9 @@ class _LokyExecutor(Executor):
 
         self.parallelism = min(int(workers), usable_cores())
         threads = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
-        self._pool = ProcessPoolExecutor(max_workers=self.parallelism, initializer=_worker_start,
-                                         initargs=(os.getpid(),), env=threads)
+        self._pool = ProcessPoolExecutor(
+            max_workers=self.parallelism, initializer=_worker_start, initargs=(os.getpid(),), env=threads
+        )
 
     def map_unordered(self, calls):
         """Calls in their order, at most two per worker queued at a time (as joblib dispatches)."""
@@ -214,7 +224,9 @@ class _RayExecutor(Executor):
         try:
             import ray
         except ImportError:
-            raise ConfigurationError('the ray backend needs Ray: pip install "inquire-opt[ray]" (or pip install ray)') from None
+            raise ConfigurationError(
+                'the ray backend needs Ray: pip install "inquire-opt[ray]" (or pip install ray)'
+            ) from None
         self.ray = ray
         self._started = False
         if not ray.is_initialized():

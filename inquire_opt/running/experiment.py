@@ -124,20 +124,34 @@ def run_unit(
     _check_call("run_unit", config, on_query)
     if not isinstance(unit, Unit):
         raise ConfigurationError(f"run_unit needs a Unit(agent, task, run), got {type(unit).__name__} {unit!r:.60}")
-    return UnitRun(config, unit, domain=domain, task_cache=task_cache, run_samples=run_samples,
-                   belief_sampler=belief_sampler, on_query=on_query, oracle_samples=oracle_samples,
-                   on_agent=on_agent).run()
+    return UnitRun(
+        config,
+        unit,
+        domain=domain,
+        task_cache=task_cache,
+        run_samples=run_samples,
+        belief_sampler=belief_sampler,
+        on_query=on_query,
+        oracle_samples=oracle_samples,
+        on_agent=on_agent,
+    ).run()
 
 
 def _check_call(function: str, config, on_query) -> None:
     """A :class:`ConfigurationError` unless ``config`` is an :class:`ExperimentConfig` and ``on_query``
     None or callable."""
     if not isinstance(config, ExperimentConfig):
-        hint = " (build one with ExperimentConfig(**d) or ExperimentConfig.from_json(d))" if isinstance(config, dict) else ""
+        hint = (
+            " (build one with ExperimentConfig(**d) or ExperimentConfig.from_json(d))"
+            if isinstance(config, dict)
+            else ""
+        )
         raise ConfigurationError(f"{function} needs an ExperimentConfig, got {type(config).__name__}{hint}")
     if on_query is not None and not callable(on_query):
-        raise ConfigurationError(f"{function}: on_query must be callable (it is called with each QueryRecord), got "
-                                 f"{type(on_query).__name__} {on_query!r:.40}")
+        raise ConfigurationError(
+            f"{function}: on_query must be callable (it is called with each QueryRecord), got "
+            f"{type(on_query).__name__} {on_query!r:.40}"
+        )
 
 
 def run_experiment(
@@ -150,8 +164,10 @@ def run_experiment(
     with each finished unit's records, so a caller can save them as they come."""
     _check_call("run_experiment", config, on_query)
     if on_unit is not None and not callable(on_unit):
-        raise ConfigurationError(f"run_experiment: on_unit must be callable (unit, records, timing), got "
-                                 f"{type(on_unit).__name__} {on_unit!r:.40}")
+        raise ConfigurationError(
+            f"run_experiment: on_unit must be callable (unit, records, timing), got "
+            f"{type(on_unit).__name__} {on_unit!r:.40}"
+        )
     config = config.resolve()
     domain = guard_domain(config.make_domain(), config.domain)
     belief_sampler = config.make_belief_sampler()
@@ -166,8 +182,14 @@ def run_experiment(
             run_cache[key] = prepare_run(config, unit.task, unit.run, domain)
             oracle_cache: dict = {}  # the oracle's common sets of this run
         unit_records, timing = run_unit(
-            config, unit, domain=domain, task_cache=cache, run_samples=run_cache[key], belief_sampler=belief_sampler, on_query=on_query,
-            oracle_samples=oracle_cache
+            config,
+            unit,
+            domain=domain,
+            task_cache=cache,
+            run_samples=run_cache[key],
+            belief_sampler=belief_sampler,
+            on_query=on_query,
+            oracle_samples=oracle_cache,
         )
         records += unit_records
         timings.append(timing)

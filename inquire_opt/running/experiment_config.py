@@ -97,8 +97,9 @@ class ExperimentConfig:
     def __post_init__(self) -> None:
         # every process that builds this configuration (a worker too) imports the plugins first
         if isinstance(self.plugins, str) or not all(isinstance(m, str) for m in self.plugins):
-            raise ConfigurationError(f"ExperimentConfig option plugins must be a list of module names, got "
-                                     f"{self.plugins!r:.60}")
+            raise ConfigurationError(
+                f"ExperimentConfig option plugins must be a list of module names, got {self.plugins!r:.60}"
+            )
         import_plugins(self.plugins)
 
     def resolve(self) -> ExperimentConfig:
@@ -115,8 +116,13 @@ class ExperimentConfig:
         agents, costs = self._agents_and_costs(domain, interactions, costs)
         self._check_memory(domain, len(agents))
         self._check_plugin_options()
-        resolved = {"agents": agents, "costs": costs, "beta": float(self.beta), "interactions": interactions,
-                    "asking": asking_options(self.asking)}
+        resolved = {
+            "agents": agents,
+            "costs": costs,
+            "beta": float(self.beta),
+            "interactions": interactions,
+            "asking": asking_options(self.asking),
+        }
         if isinstance(self.teacher, str):  # "noisy:beta=2" -> "noisy" and its options
             name, inline = split_teacher(self.teacher)
             resolved.update(teacher=name, teacher_options=merge_teacher_options(name, inline, self.teacher_options))
@@ -168,11 +174,19 @@ class ExperimentConfig:
 
     def _check_memory(self, domain, n_agents: int) -> None:
         check_memory(
-            estimate_bytes(self.n_trajectories, self.n_weights, self.n_queries, dim=domain.dim, runs=self.runs,
-                           tasks=self.tasks, agents=n_agents, held_runs=self.runs * self.tasks,
-                           test_states=self.tasks * self.n_test_states),
+            estimate_bytes(
+                self.n_trajectories,
+                self.n_weights,
+                self.n_queries,
+                dim=domain.dim,
+                runs=self.runs,
+                tasks=self.tasks,
+                agents=n_agents,
+                held_runs=self.runs * self.tasks,
+                test_states=self.tasks * self.n_test_states,
+            ),
             what=f"N={self.n_trajectories}, M={self.n_weights}, K={self.n_queries}, {self.runs} run(s), "
-                 f"{self.tasks} task(s), {self.n_test_states} test state(s)",
+            f"{self.tasks} task(s), {self.n_test_states} test state(s)",
         )
 
     def _check_plugin_options(self) -> None:
@@ -181,8 +195,10 @@ class ExperimentConfig:
         from inquire_opt.learning.beliefs import BELIEFS
         from inquire_opt.learning.solvers import SOLVERS
 
-        for kind, registry, name, options in (("belief sampler", BELIEFS, self.belief, self.belief_options),
-                                              ("solver", SOLVERS, self.solver, self.solver_options)):
+        for kind, registry, name, options in (
+            ("belief sampler", BELIEFS, self.belief, self.belief_options),
+            ("solver", SOLVERS, self.solver, self.solver_options),
+        ):
             if isinstance(name, str):  # wrong kinds of value named before the plugin's own checks
                 check_options(f"{kind} {name!r}", lenient(defaults_schema(registry.get(name).options)), options)
         self.make_belief_sampler()
@@ -192,8 +208,11 @@ class ExperimentConfig:
         teacher built once: bad options fail here, before any work."""
         if isinstance(self.teacher, (str, type)):
             cls = TEACHERS.get(self.teacher) if isinstance(self.teacher, str) else self.teacher
-            check_options(f"teacher {getattr(cls, 'name', self.teacher)!r}",
-                          options_schema(cls, skip=("domain", "w_star")), self.teacher_options)
+            check_options(
+                f"teacher {getattr(cls, 'name', self.teacher)!r}",
+                options_schema(cls, skip=("domain", "w_star")),
+                self.teacher_options,
+            )
         if oracle_like(self.teacher):
             self.make_teacher(domain, domain.random_weights(np.random.default_rng(0)))
 

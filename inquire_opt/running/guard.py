@@ -30,8 +30,14 @@ from inquire_opt.errors import InquireError, PluginError
 __all__ = ["GuardedDomain", "GuardedTeacher", "guard_domain", "guard_teacher", "query_fingerprint"]
 
 #: the methods of a domain whose results are checked
-_CHECKED = ("random_weights", "sample_trajectories", "optimal_trajectory", "least_optimal_trajectory", "distance",
-            "neighbours")
+_CHECKED = (
+    "random_weights",
+    "sample_trajectories",
+    "optimal_trajectory",
+    "least_optimal_trajectory",
+    "distance",
+    "neighbours",
+)
 
 
 def _one_line(text: str) -> str:
@@ -122,8 +128,9 @@ class GuardedDomain(Domain):
             raise self._fail(method, f"returned {len(out)} trajectories, expected {n}")
         if not np.all(np.isfinite(out.phi)):
             rows = np.flatnonzero(~np.all(np.isfinite(out.phi), axis=1))
-            raise self._fail(method, f"returned non-finite features in {rows.size} of {n} trajectories "
-                                     f"(first: row {rows[0]})")
+            raise self._fail(
+                method, f"returned non-finite features in {rows.size} of {n} trajectories (first: row {rows[0]})"
+            )
         return out
 
     # ------------------------------------------------------------------ the checked methods
@@ -133,8 +140,11 @@ class GuardedDomain(Domain):
         if not isinstance(out, np.ndarray):
             raise self._fail("random_weights", f"returned {_what(out)}, expected an array of shape ({d},)")
         if out.shape != (d,) or not np.all(np.isfinite(out)) or abs(float(np.linalg.norm(out)) - 1.0) > 1e-6:
-            raise self._fail("random_weights", f"returned shape {out.shape} with norm {np.linalg.norm(out):.6g}, "
-                                               f"expected a finite unit vector of shape ({d},)")
+            raise self._fail(
+                "random_weights",
+                f"returned shape {out.shape} with norm {np.linalg.norm(out):.6g}, "
+                f"expected a finite unit vector of shape ({d},)",
+            )
         return out
 
     def random_state(self, rng: np.random.Generator) -> Any:
@@ -144,8 +154,11 @@ class GuardedDomain(Domain):
         method = f"sample_trajectories(state, n={n})"
         out = self._trajectory_set(method, self._call("sample_trajectories", f"state, n={n}", state, n, rng), int(n))
         if n >= 2 and np.all(out.phi == out.phi[0]):
-            raise self._fail(method, f"returned {n} trajectories with the same features {_row(out.phi[0])} "
-                                     "(constant features: no query can tell weights apart)")
+            raise self._fail(
+                method,
+                f"returned {n} trajectories with the same features {_row(out.phi[0])} "
+                "(constant features: no query can tell weights apart)",
+            )
         return out
 
     def optimal_trajectory(self, state: Any, w: np.ndarray, rng: np.random.Generator) -> Trajectory:
@@ -165,11 +178,16 @@ class GuardedDomain(Domain):
         bad = ~np.isfinite(out) | (out < 0) if out.dtype.kind == "f" else out < 0
         if np.any(bad):
             i = int(np.flatnonzero(bad)[0])
-            raise self._fail("distance", f"returned {int(bad.sum())} distance(s) that are NaN, infinite or negative "
-                                         f"(first: {float(out[i])!r} at row {i}); distances are finite and >= 0")
+            raise self._fail(
+                "distance",
+                f"returned {int(bad.sum())} distance(s) that are NaN, infinite or negative "
+                f"(first: {float(out[i])!r} at row {i}); distances are finite and >= 0",
+            )
         return out
 
-    def neighbours(self, trajectory: Trajectory, n: int, rng: np.random.Generator, *, scale: float = 0.1) -> TrajectorySet:
+    def neighbours(
+        self, trajectory: Trajectory, n: int, rng: np.random.Generator, *, scale: float = 0.1
+    ) -> TrajectorySet:
         out = self._call("neighbours", f"trajectory, n={n}", trajectory, n, rng, scale=scale)
         return self._trajectory_set(f"neighbours(trajectory, n={n})", out, int(n))
 
@@ -235,22 +253,29 @@ class GuardedTeacher:
         except Exception as exc:  # noqa: BLE001
             raise self._fail(query, f"raised {type(exc).__name__}: {exc}") from exc
         if query_fingerprint(query) != before:
-            raise self._fail(query, "changed the query it was asked (its index, state or shown trajectories); "
-                                    "a teacher must leave the query as it is")
+            raise self._fail(
+                query,
+                "changed the query it was asked (its index, state or shown trajectories); "
+                "a teacher must leave the query as it is",
+            )
         if answer is SKIP:
             return answer
         if isinstance(answer, Trajectory):
             d = query.trajectories.dim
             if answer.phi.shape != (d,) or not np.all(np.isfinite(answer.phi)):
-                raise self._fail(query, f"returned a trajectory with features of shape {answer.phi.shape}, expected "
-                                        f"finite features of shape ({d},)")
+                raise self._fail(
+                    query,
+                    f"returned a trajectory with features of shape {answer.phi.shape}, expected "
+                    f"finite features of shape ({d},)",
+                )
         try:
             query.kind.choice_of_answer(query, answer)
         except InquireError as exc:
             raise self._fail(query, f"returned {answer!r:.60}, which the query does not accept: {exc}") from None
         except Exception as exc:  # noqa: BLE001
-            raise self._fail(query, f"returned {answer!r:.60}, which the query does not accept "
-                                    f"({type(exc).__name__}: {exc})") from None
+            raise self._fail(
+                query, f"returned {answer!r:.60}, which the query does not accept ({type(exc).__name__}: {exc})"
+            ) from None
         return answer
 
 

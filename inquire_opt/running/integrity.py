@@ -88,21 +88,29 @@ def _shown(value: Any) -> str:
     return text if len(text) <= 80 else text[:77] + "..."
 
 
-def check_sealed(settings: Mapping[str, Any], keys: Any, fingerprint: Any, where: str,
-                 error: type[Exception] = ConfigurationError) -> None:
+def check_sealed(
+    settings: Mapping[str, Any], keys: Any, fingerprint: Any, where: str, error: type[Exception] = ConfigurationError
+) -> None:
     """Raise ``error`` unless ``settings`` still give the ``keys`` and ``fingerprint`` stored
     beside them; the message names every setting that changed (with its value now)."""
-    if not isinstance(keys, Mapping) or not all(isinstance(v, str) for v in keys.values()) \
-            or settings_fingerprint(keys) != fingerprint:
-        raise error(f"{where}: its fingerprint record (fingerprint, fingerprint_keys) was changed after it was "
-                    "written, so its settings cannot be checked; restore the file, or start a new folder")
+    if (
+        not isinstance(keys, Mapping)
+        or not all(isinstance(v, str) for v in keys.values())
+        or settings_fingerprint(keys) != fingerprint
+    ):
+        raise error(
+            f"{where}: its fingerprint record (fingerprint, fingerprint_keys) was changed after it was "
+            "written, so its settings cannot be checked; restore the file, or start a new folder"
+        )
     now = settings_keys(settings)
     changed = sorted(k for k in set(now) | set(keys) if now.get(k) != keys.get(k))
     if changed:
         what = ", ".join(f"{k} (now {_shown(settings[k])})" if k in settings else f"{k} (removed)" for k in changed)
-        raise error(f"{where} was changed after it was written: {what} no longer match its fingerprint "
-                    f"{fingerprint}, and its finished units were made with the settings it had; restore them, "
-                    "or start a new folder")
+        raise error(
+            f"{where} was changed after it was written: {what} no longer match its fingerprint "
+            f"{fingerprint}, and its finished units were made with the settings it had; restore them, "
+            "or start a new folder"
+        )
 
 
 def rows_checksum(rows: Sequence[Mapping[str, Any]], covered: Callable[[str], bool]) -> str:
@@ -160,7 +168,8 @@ def check_folder_imports(settings: Iterable[Mapping[str, Any]], allowed: Collect
         raise ConfigurationError(
             f"{where} names plugin module(s) {missing}, which were not imported: a folder is data, so the code it "
             f"names is imported only when you name it again: add {again} (or {TRUST_HINT} to import every module "
-            "the folder names)")
+            "the folder names)"
+        )
 
 
 def remove_dead_temp_files(folder: Path, writes: Callable[[Path], bool]) -> list[Path]:
@@ -230,18 +239,28 @@ def provenance() -> dict:
         except metadata.PackageNotFoundError:
             return None
 
-    out = {"inquire_opt": version("inquire-opt"), "python": platform.python_version(),
-           "packages": {d: version(d) for d in _KEY_PACKAGES}, "cores": os.cpu_count(),
-           "platform": platform.platform(), "executable": sys.executable}
+    out = {
+        "inquire_opt": version("inquire-opt"),
+        "python": platform.python_version(),
+        "packages": {d: version(d) for d in _KEY_PACKAGES},
+        "cores": os.cpu_count(),
+        "platform": platform.platform(),
+        "executable": sys.executable,
+    }
     source = Path(__file__).resolve().parents[2]  # the checkout, when running from one
     try:
         if not (source / ".git").exists():
             return out
-        commit = subprocess.run(["git", "-C", str(source), "rev-parse", "HEAD"], capture_output=True, text=True,
-                                timeout=5)
+        commit = subprocess.run(
+            ["git", "-C", str(source), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
+        )
         if commit.returncode == 0:
-            dirty = subprocess.run(["git", "-C", str(source), "status", "--porcelain", "--untracked-files=no"],
-                                   capture_output=True, text=True, timeout=5)
+            dirty = subprocess.run(
+                ["git", "-C", str(source), "status", "--porcelain", "--untracked-files=no"],
+                capture_output=True,
+                text=True,
+                timeout=5,
+            )
             out["git_commit"] = commit.stdout.strip()
             out["git_dirty"] = bool(dirty.stdout.strip())
     except (OSError, subprocess.SubprocessError):

@@ -8,8 +8,15 @@ from inquire_opt import paper as _paper
 from inquire_opt.paper import PAPER_AGENTS
 from inquire_opt.running.config import CampaignConfig, Condition
 
-__all__ = ["PAPER_CONDITIONS", "STATE_STUDY_AGENTS", "STATE_STUDY_CONDITIONS", "paper_campaign", "fast_campaign",
-           "state_selection_campaign", "with_optimal_demonstrations"]
+__all__ = [
+    "PAPER_CONDITIONS",
+    "STATE_STUDY_AGENTS",
+    "STATE_STUDY_CONDITIONS",
+    "paper_campaign",
+    "fast_campaign",
+    "state_selection_campaign",
+    "with_optimal_demonstrations",
+]
 
 PAPER_CONDITIONS = tuple(Condition(domain, static) for domain, static in _paper.PAPER_CONDITIONS)
 
@@ -47,10 +54,7 @@ def fast_campaign(**overrides: Any) -> CampaignConfig:
         "agent_options": {"dempref": {"n_demonstrations": 3}},
     }
     base.update(overrides)
-    domain_options = {
-        "lander": {"pool_size": 40, "cem_iterations": 1, "cem_population": 8},
-        "lds": {"n_starts": 1},
-    }
+    domain_options = {"lander": {"pool_size": 40, "cem_iterations": 1, "cem_population": 8}, "lds": {"n_starts": 1}}
     return CampaignConfig(PAPER_CONDITIONS, PAPER_AGENTS, base, name="paper-fast", domain_options=domain_options)
 
 
@@ -65,14 +69,25 @@ def with_optimal_demonstrations(config: CampaignConfig) -> CampaignConfig:
         agent_options.setdefault(agent, {})["demonstration_contrast"] = "both"
     base["agent_options"] = agent_options
     base["teacher_options"] = {**dict(base.get("teacher_options", {})), "demonstration": "optimal"}
-    return CampaignConfig(config.conditions, config.agents, base, name=f"{config.name}-optimal",
-                          domain_options=config.domain_options)
+    return CampaignConfig(
+        config.conditions, config.agents, base, name=f"{config.name}-optimal", domain_options=config.domain_options
+    )
 
 
 #: the state-selection study (issue: choosing the query state too): INQUIRE with S = 1, 4, 16
 #: candidate states, unweighted and cost-weighted, beside the single-type agents
-STATE_STUDY_AGENTS = ("inquire", "inquire-s4", "inquire-s16", "inquire-weighted", "inquire-weighted-s4",
-                      "inquire-weighted-s16", "demo-only", "preferences-only", "corrections-only", "binary-only")
+STATE_STUDY_AGENTS = (
+    "inquire",
+    "inquire-s4",
+    "inquire-s16",
+    "inquire-weighted",
+    "inquire-weighted-s4",
+    "inquire-weighted-s16",
+    "demo-only",
+    "preferences-only",
+    "corrections-only",
+    "binary-only",
+)
 STATE_STUDY_CONDITIONS = (Condition("lds", False), Condition("lander", False), Condition("pizza", False))
 
 
@@ -82,5 +97,10 @@ def state_selection_campaign(*, fast: bool = False, **overrides: Any) -> Campaig
     :data:`STATE_STUDY_AGENTS`.  The agents that do not choose are asked from the first
     candidate, the run's own query state, so their records are the paper campaign's."""
     config = (fast_campaign if fast else paper_campaign)(**overrides)
-    return CampaignConfig(STATE_STUDY_CONDITIONS, STATE_STUDY_AGENTS, config.base,
-                          name=f"states{'-fast' if fast else ''}", domain_options=config.domain_options)
+    return CampaignConfig(
+        STATE_STUDY_CONDITIONS,
+        STATE_STUDY_AGENTS,
+        config.base,
+        name=f"states{'-fast' if fast else ''}",
+        domain_options=config.domain_options,
+    )

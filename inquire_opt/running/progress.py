@@ -106,7 +106,13 @@ class Progress:
     """A progress line: ``advance()`` after every step (see the module docstring)."""
 
     def __init__(
-        self, total: int, label: str = "", *, stream: TextIO | None = None, enabled: bool = True, interval: float = 30.0,
+        self,
+        total: int,
+        label: str = "",
+        *,
+        stream: TextIO | None = None,
+        enabled: bool = True,
+        interval: float = 30.0,
         parallel: int = 1,
     ) -> None:
         self.total = max(1, int(total))
@@ -150,7 +156,9 @@ class Progress:
             sure = sure and self.costs.learned(key)
         return total / self.parallel, sure
 
-    def advance(self, n: int = 1, status: str | None = None, *, key: Hashable = None, seconds: float | None = None) -> None:
+    def advance(
+        self, n: int = 1, status: str | None = None, *, key: Hashable = None, seconds: float | None = None
+    ) -> None:
         """``n`` steps done; with a plan, ``key`` names the step and ``seconds`` its measured cost."""
         self.done = min(self.total, self.done + n)
         if status is not None:
@@ -165,7 +173,9 @@ class Progress:
         elapsed = time.perf_counter() - self.start
         remaining, sure = self.remaining_seconds()
         frac = self.done / self.total
-        eta = "--:--" if remaining != remaining else _clock(remaining) + ("" if sure or self._remaining is None else "?")
+        eta = (
+            "--:--" if remaining != remaining else _clock(remaining) + ("" if sure or self._remaining is None else "?")
+        )
         text = f"{self.label} {self.done}/{self.total} {frac:4.0%} elapsed {_clock(elapsed)} left {eta} {self.status}"
         if self.tty:
             width = 24

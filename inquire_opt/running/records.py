@@ -178,6 +178,8 @@ def time_rows(timings: Sequence[Mapping]) -> list[dict]:
         if not isinstance(select, (list, tuple)) or not isinstance(update, (list, tuple)):
             continue
         keys = {k: t[k] for k in ("condition", "agent", "task", "run") if k in t}
-        rows += [{**keys, "query": q, "select_seconds": s, "update_seconds": u}
-                 for q, (s, u) in enumerate(zip(select, update), start=1)]
+        rows += [
+            {**keys, "query": q, "select_seconds": s, "update_seconds": u}
+            for q, (s, u) in enumerate(zip(select, update), start=1)
+        ]
     return rows

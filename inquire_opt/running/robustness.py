@@ -43,17 +43,27 @@ NOISE_LEVELS: tuple[NoiseLevel, ...] = (
     NoiseLevel("perfect", "no noise (the oracle's answers)", {}),
     NoiseLevel("mild", "every type errs with probability 0.1", {"model": "error", "epsilon": 0.1}),
     NoiseLevel("strong", "every type errs with probability 0.3", {"model": "error", "epsilon": 0.3}),
-    NoiseLevel("binary-strong", "binary answers err with probability 0.4, the others are perfect",
-               {"binary.epsilon": 0.4}),
-    NoiseLevel("preference-strong", "preferences err with probability 0.4, the others are perfect",
-               {"preference.epsilon": 0.4}),
-    NoiseLevel("correction-strong", "corrections err with probability 0.4, the others are perfect",
-               {"correction.epsilon": 0.4}),
+    NoiseLevel(
+        "binary-strong", "binary answers err with probability 0.4, the others are perfect", {"binary.epsilon": 0.4}
+    ),
+    NoiseLevel(
+        "preference-strong", "preferences err with probability 0.4, the others are perfect", {"preference.epsilon": 0.4}
+    ),
+    NoiseLevel(
+        "correction-strong", "corrections err with probability 0.4, the others are perfect", {"correction.epsilon": 0.4}
+    ),
 )
 
 #: INQUIRE with one beta and with per-type betas, DemPref and the single-type agents
-STUDY_AGENTS = ("inquire", "inquire-betas", "dempref", "demo-only", "preferences-only", "corrections-only",
-                "binary-only")
+STUDY_AGENTS = (
+    "inquire",
+    "inquire-betas",
+    "dempref",
+    "demo-only",
+    "preferences-only",
+    "corrections-only",
+    "binary-only",
+)
 STUDY_CONDITIONS = (Condition("parameter-estimation"), Condition("lds"), Condition("pizza"))
 
 #: the study's size: N, M, K, runs, test states
@@ -61,8 +71,14 @@ SIZE = {"n_trajectories": 200, "n_weights": 50, "n_queries": 10, "runs": 5, "tas
 FAST_SIZE = {"n_trajectories": 30, "n_weights": 10, "n_queries": 4, "runs": 2, "tasks": 1, "n_test_states": 2}
 
 
-def robustness_study(*, fast: bool = False, levels: Sequence[str] | None = None, agents: Sequence[str] | None = None,
-                     conditions: Sequence[str] | None = None, **overrides: Any) -> dict[str, CampaignConfig]:
+def robustness_study(
+    *,
+    fast: bool = False,
+    levels: Sequence[str] | None = None,
+    agents: Sequence[str] | None = None,
+    conditions: Sequence[str] | None = None,
+    **overrides: Any,
+) -> dict[str, CampaignConfig]:
     """Noise level name -> its campaign.  ``fast``: a tiny size for tests; ``levels``,
     ``agents``, ``conditions``: subsets; ``overrides``: campaign settings (runs, seed, ...)."""
     known = {level.name: level for level in NOISE_LEVELS}
@@ -78,20 +94,39 @@ def robustness_study(*, fast: bool = False, levels: Sequence[str] | None = None,
         if missing:
             raise ConfigurationError(f"unknown conditions {missing}; known: {', '.join(have)}")
         conds = tuple(have[c.name] for c in wanted)
-    base = {**(FAST_SIZE if fast else SIZE), "beta": 20.0, "seed": 0, "performance": "samples",
-            "agent_options": {"dempref": {"n_demonstrations": 3}}, "teacher": "noisy"}
+    base = {
+        **(FAST_SIZE if fast else SIZE),
+        "beta": 20.0,
+        "seed": 0,
+        "performance": "samples",
+        "agent_options": {"dempref": {"n_demonstrations": 3}},
+        "teacher": "noisy",
+    }
     base.update(overrides)
     domain_options = {"lds": {"n_starts": 1}}
     return {
-        name: CampaignConfig(conds, tuple(agents or STUDY_AGENTS), {**base, "teacher_options": dict(known[name].options)},
-                             name=f"robustness-{name}", domain_options=domain_options)
+        name: CampaignConfig(
+            conds,
+            tuple(agents or STUDY_AGENTS),
+            {**base, "teacher_options": dict(known[name].options)},
+            name=f"robustness-{name}",
+            domain_options=domain_options,
+        )
         for name in chosen
     }
 
 
-def run_robustness(study: Mapping[str, CampaignConfig], out: str | os.PathLike, *, resume: bool = False,
-                   workers: int = 1, backend: str = "local", progress: Callable[[str], None] | None = None,
-                   finish: Callable | None = None, report: Callable | None = None) -> dict:
+def run_robustness(
+    study: Mapping[str, CampaignConfig],
+    out: str | os.PathLike,
+    *,
+    resume: bool = False,
+    workers: int = 1,
+    backend: str = "local",
+    progress: Callable[[str], None] | None = None,
+    finish: Callable | None = None,
+    report: Callable | None = None,
+) -> dict:
     """Run (or resume) every level's campaign into ``OUT/LEVEL`` (``finish``: each campaign's
     report, as :func:`run_campaign` takes it) and, with ``report(OUT, records by level,
     descriptions)`` (e.g. :func:`inquire_opt.reporting.robustness.write_robustness_report`),
@@ -112,9 +147,14 @@ def run_robustness(study: Mapping[str, CampaignConfig], out: str | os.PathLike, 
     walls = dict(meta.get("wall_seconds", {}))
 
     def write_meta() -> None:  # before the first level too: a study stopped in its first level resumes
-        atomic_write_text(meta_path, json.dumps({"levels": list(study), "wall_seconds": walls,
-                                                 "campaigns": {n: c.to_json() for n, c in study.items()}},
-                                                indent=1) + "\n")
+        atomic_write_text(
+            meta_path,
+            json.dumps(
+                {"levels": list(study), "wall_seconds": walls, "campaigns": {n: c.to_json() for n, c in study.items()}},
+                indent=1,
+            )
+            + "\n",
+        )
 
     write_meta()
     records = {}

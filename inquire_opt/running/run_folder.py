@@ -49,8 +49,16 @@ from inquire_opt.running.integrity import (
 )
 from inquire_opt.running.records import QUERY_FIELDS, RECORD_FIELDS, TIME_FIELDS, VALUE_PREFIX, time_rows, unit_rows
 
-__all__ = ["RunFolder", "RunState", "RUN_STATUS_KEYS", "RUN_FILES", "CHECKSUM_FIELD", "stopped", "portable_name",
-           "default_folder"]
+__all__ = [
+    "RunFolder",
+    "RunState",
+    "RUN_STATUS_KEYS",
+    "RUN_FILES",
+    "CHECKSUM_FIELD",
+    "stopped",
+    "portable_name",
+    "default_folder",
+]
 
 #: a run of characters outside the portable file-name set (POSIX's: letters, digits, ``.``, ``_``, ``-``)
 _NOT_PORTABLE = re.compile(r"[^A-Za-z0-9._-]+")
@@ -70,6 +78,7 @@ def default_folder(stem: str, now: datetime | None = None) -> str:
     still read and resumed by the path it has)."""
     return str(Path("runs") / f"{portable_name(stem)}-{(now or datetime.now()):%Y%m%d-%H%M%S}")
 
+
 #: keys of config.json that are not settings: the run's status and the folder's own records
 RUN_STATUS_KEYS = ("status", "provenance", "wall_seconds", "finished_units", "fingerprint", "fingerprint_keys")
 #: the files a run folder writes (a dead writer's ``.NAME.PID.tmp`` of these is deleted on resume)
@@ -82,8 +91,16 @@ _HINT = "the folder is left untouched: restore the file, or start a new run (--o
 
 #: the columns a unit's records may carry beyond RECORD_FIELDS and QUERY_FIELDS: why it stopped, its
 #: batches, the query states it chose among, its per-type betas (checksummed from checksum version 2)
-UNIT_EXTRA_FIELDS = ("stop", "betas", "batch", "batch_set", "state_index", "state_candidates", "state_summary",
-                     "state_summary_mean")
+UNIT_EXTRA_FIELDS = (
+    "stop",
+    "betas",
+    "batch",
+    "batch_set",
+    "state_index",
+    "state_candidates",
+    "state_summary",
+    "state_summary_mean",
+)
 #: the prefix of a version-2 checksum in units.csv (one without it covers the version-1 columns)
 CHECKSUM_V2 = "v2:"
 
@@ -152,8 +169,10 @@ class RunFolder:
         folder = cls(path)
         if not (folder.path / "config.json").is_file():
             if folder.path.is_dir() and [p.name for p in folder.path.iterdir()] == [LOCK_NAME]:
-                raise ConfigurationError(f"{str(folder.path)!r} holds no run yet (only the lock of an attempt that "
-                                         f"wrote nothing): start the run there with --out {folder.path}")
+                raise ConfigurationError(
+                    f"{str(folder.path)!r} holds no run yet (only the lock of an attempt that "
+                    f"wrote nothing): start the run there with --out {folder.path}"
+                )
             raise ConfigurationError(f"{str(folder.path)!r} has no config.json: it is not a run folder to resume")
         folder.lock = FolderLock(folder.path).acquire()
         remove_dead_temp_files(folder.path, folder._writes)
@@ -239,17 +258,21 @@ class RunFolder:
         also reads folders of people's sessions) a unit's queries run 0..k for some k <= K.  A unit
         a stopping rule ended (its last record's ``stop``) holds queries 0..k, k <= K, either way."""
         agents = [str(a) for a in settings.get("agents") or ()]
-        k, tasks, runs = (positive_int(f"{n} of {self.path / 'config.json'}", settings.get(n, d))
-                          for n, d in (("n_queries", 20), ("tasks", 1), ("runs", 10)))
+        k, tasks, runs = (
+            positive_int(f"{n} of {self.path / 'config.json'}", settings.get(n, d))
+            for n, d in (("n_queries", 20), ("tasks", 1), ("runs", 10))
+        )
         units = self._table("units.csv") or []
         done: dict[tuple[str, str, str], dict] = {}
         for row in units:
             key = _key(row)
-            if exact and (key[0] not in agents or key[1] not in map(str, range(tasks))
-                          or key[2] not in map(str, range(runs))):
+            if exact and (
+                key[0] not in agents or key[1] not in map(str, range(tasks)) or key[2] not in map(str, range(runs))
+            ):
                 raise ConfigurationError(
                     f"{self.path / 'units.csv'} lists unit agent={key[0]} task={key[1]} run={key[2]}, which this run "
-                    f"does not have (agents {agents}, tasks 0..{tasks - 1}, runs 0..{runs - 1}); {_HINT}")
+                    f"does not have (agents {agents}, tasks 0..{tasks - 1}, runs 0..{runs - 1}); {_HINT}"
+                )
             if key in done:
                 raise ConfigurationError(f"{self.path / 'units.csv'} lists unit {'/'.join(key)} twice; {_HINT}")
             done[key] = row
@@ -265,21 +288,32 @@ class RunFolder:
             mine = groups.get(key, [])
             name = f"agent={key[0]} task={key[1]} run={key[2]}"
             if not mine:
-                raise ConfigurationError(f"{self.path / 'records.csv'} holds no records of unit {name}, which units.csv "
-                                         f"lists as finished; {_HINT}")
+                raise ConfigurationError(
+                    f"{self.path / 'records.csv'} holds no records of unit {name}, which units.csv "
+                    f"lists as finished; {_HINT}"
+                )
             queries = [r.get("query") for r in mine]
             bad = [q for q in queries if not (isinstance(q, str) and q.isdigit())]
             if bad:
-                raise ConfigurationError(f"{self.path / 'records.csv'}: a record of unit {name} has query={bad[0]!r}, "
-                                         f"which is not a number; {_HINT}")
-            if queries != expected and not (queries == expected[:len(queries)] and (stopped(mine[-1]) or not exact)):
-                raise ConfigurationError(f"{self.path / 'records.csv'} holds incomplete records of the finished unit "
-                                         f"{name} (queries {queries}, expected 0..{k}); {_HINT}")
+                raise ConfigurationError(
+                    f"{self.path / 'records.csv'}: a record of unit {name} has query={bad[0]!r}, "
+                    f"which is not a number; {_HINT}"
+                )
+            if queries != expected and not (queries == expected[: len(queries)] and (stopped(mine[-1]) or not exact)):
+                raise ConfigurationError(
+                    f"{self.path / 'records.csv'} holds incomplete records of the finished unit "
+                    f"{name} (queries {queries}, expected 0..{k}); {_HINT}"
+                )
             stored = unit.get(CHECKSUM_FIELD)
             if stored and not checksum_matches(mine, str(stored)):
-                raise ConfigurationError(f"{self.path / 'records.csv'}: the records of unit {name} fail their checksum "
-                                         f"(they were changed after they were written); {_HINT}")
-        state = RunState(records=[r for r in rows if _key(r) in done], timings=list(done.values()),
-                         checksummed=all(u.get(CHECKSUM_FIELD) for u in done.values()))
+                raise ConfigurationError(
+                    f"{self.path / 'records.csv'}: the records of unit {name} fail their checksum "
+                    f"(they were changed after they were written); {_HINT}"
+                )
+        state = RunState(
+            records=[r for r in rows if _key(r) in done],
+            timings=list(done.values()),
+            checksummed=all(u.get(CHECKSUM_FIELD) for u in done.values()),
+        )
         state.times = [t for t in (self._table("times.csv") or []) if _key(t) in done]
         return state

@@ -20,15 +20,25 @@ and a report reads a folder only while no writer holds it.
 from __future__ import annotations
 
 from inquire_opt.running.campaign_folder import (
-                                                 CAMPAIGN_RECORD_FIELDS,
-                                                 LEGACY_UNIT_FORMATS,
-                                                 UNIT_FORMAT,
-                                                 CampaignFolder,
-                                                 campaign_settings,
-                                                 records_checksum,
+    CAMPAIGN_RECORD_FIELDS,
+    LEGACY_UNIT_FORMATS,
+    UNIT_FORMAT,
+    CampaignFolder,
+    campaign_settings,
+    records_checksum,
 )
 from inquire_opt.running.integrity import provenance
 from inquire_opt.running.run_folder import RUN_STATUS_KEYS, RunFolder, RunState
 
-__all__ = ["provenance", "RunFolder", "RunState", "CampaignFolder", "UNIT_FORMAT", "LEGACY_UNIT_FORMATS",
-           "CAMPAIGN_RECORD_FIELDS", "records_checksum", "campaign_settings", "RUN_STATUS_KEYS"]
+__all__ = [
+    "provenance",
+    "RunFolder",
+    "RunState",
+    "CampaignFolder",
+    "UNIT_FORMAT",
+    "LEGACY_UNIT_FORMATS",
+    "CAMPAIGN_RECORD_FIELDS",
+    "records_checksum",
+    "campaign_settings",
+    "RUN_STATUS_KEYS",
+]

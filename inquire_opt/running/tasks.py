@@ -42,8 +42,9 @@ def prepare_task(config: ExperimentConfig, task: int, domain: Domain | None = No
     states = [domain.random_state(rng) for _ in range(config.n_test_states)]
     if config.performance == "samples":
         test_phi = [
-            domain.sample_trajectories(s, config.n_trajectories,
-                                       rng_for(config.seed, SeedKey.TEST_SAMPLES, task, x)).phi
+            domain.sample_trajectories(
+                s, config.n_trajectories, rng_for(config.seed, SeedKey.TEST_SAMPLES, task, x)
+            ).phi
             for x, s in enumerate(states)
         ]
         rewards = [phi @ w_star for phi in test_phi]
@@ -107,7 +108,8 @@ def prepare_run(config: ExperimentConfig, task: int, run: int, domain: Domain | 
     domain = domain or config.make_domain()
     states = query_states(config, domain, task, run)
     return [
-        domain.sample_trajectories(state, config.n_trajectories,
-                                   rng_for(config.seed, SeedKey.QUERY_SAMPLES, task, run, k))
+        domain.sample_trajectories(
+            state, config.n_trajectories, rng_for(config.seed, SeedKey.QUERY_SAMPLES, task, run, k)
+        )
         for k, state in enumerate(states)
     ]

@@ -42,9 +42,19 @@ class UnitRun:
     """The state of one unit while it runs (see the module's docstring and
     :func:`~inquire_opt.running.experiment.run_unit` for the arguments)."""
 
-    def __init__(self, config, unit, *, domain=None, task_cache: dict | None = None, run_samples: list | None = None,
-                 belief_sampler=None, on_query=None, oracle_samples: dict | None = None,
-                 on_agent: Callable[[Any, np.random.Generator], None] | None = None) -> None:
+    def __init__(
+        self,
+        config,
+        unit,
+        *,
+        domain=None,
+        task_cache: dict | None = None,
+        run_samples: list | None = None,
+        belief_sampler=None,
+        on_query=None,
+        oracle_samples: dict | None = None,
+        on_agent: Callable[[Any, np.random.Generator], None] | None = None,
+    ) -> None:
         self.t0 = time.perf_counter()
         self.config, self.unit, self.on_query, self.oracle_samples = config, unit, on_query, oracle_samples
         self.domain = guard_domain(domain or config.make_domain(), config.domain)
@@ -55,7 +65,9 @@ class UnitRun:
         self.states = query_states(config, self.domain, unit.task, unit.run)
         self.samples = run_samples if run_samples is not None else prepare_run(config, unit.task, unit.run, self.domain)
         if len(self.samples) != len(self.states):
-            raise ConfigurationError(f"run_samples holds {len(self.samples)} sample sets for {len(self.states)} queries")
+            raise ConfigurationError(
+                f"run_samples holds {len(self.samples)} sample sets for {len(self.states)} queries"
+            )
         self.agent_rng, self.teacher_rng, self.eval_rng = self._generators()
         self.agent = self._make_agent(belief_sampler)
         self.stats_before = dict(getattr(self.domain, "stats", {}))
@@ -114,8 +126,9 @@ class UnitRun:
         task = self.task
         if task.test_phi is not None:  # performance="samples": the best of each test state's set under w_hat
             return np.array([phi[int(np.argmax(phi @ w_hat))] @ task.w_star for phi in task.test_phi])
-        return np.array([self.domain.optimal_trajectory(s, w_hat, self.eval_rng).reward(task.w_star)
-                         for s in task.test_states])
+        return np.array(
+            [self.domain.optimal_trajectory(s, w_hat, self.eval_rng).reward(task.w_star) for s in task.test_states]
+        )
 
     def _performances(self, estimates: dict) -> dict:
         """Each estimate's performance per test state (the two coincide before any feedback: one
@@ -123,12 +136,24 @@ class UnitRun:
         task = self.task
         perfs = {"mean": performance(self._test_rewards(estimates["mean"]), task.reward_min, task.reward_max)}
         same = np.array_equal(estimates["mean"], estimates["fit"])
-        perfs["fit"] = perfs["mean"] if same else performance(self._test_rewards(estimates["fit"]), task.reward_min,
-                                                                task.reward_max)
+        perfs["fit"] = (
+            perfs["mean"]
+            if same
+            else performance(self._test_rewards(estimates["fit"]), task.reward_min, task.reward_max)
+        )
         return perfs
 
-    def record(self, k: int, interaction: str, gain: float, cost: float, cumulative: float, belief: Belief,
-               selection=None, answer=None) -> dict:
+    def record(
+        self,
+        k: int,
+        interaction: str,
+        gain: float,
+        cost: float,
+        cumulative: float,
+        belief: Belief,
+        selection=None,
+        answer=None,
+    ) -> dict:
         """The record of query ``k`` (0: before any query); its columns are
         :mod:`inquire_opt.running.records`'."""
         unit, w_star, estimate = self.unit, self.task.w_star, self.config.estimate
@@ -165,8 +190,9 @@ class UnitRun:
         config, unit = self.config, self.unit
         self.records = [self.record(0, "", 0.0, 0.0, 0.0, self.belief)]
         self.choosing = callable(getattr(self.agent, "select_state", None))  # chooses its query state too
-        self.extra = (candidate_states(config, self.domain, unit.task, unit.run, self.agent.n_states)
-                      if self.choosing else None)
+        self.extra = (
+            candidate_states(config, self.domain, unit.task, unit.run, self.agent.n_states) if self.choosing else None
+        )
         self.asking = AskingOptions.from_mapping(config.asking)
         if self.choosing and self.asking.batch > 1:
             raise ConfigurationError(f"{unit.agent} chooses its query state: it asks one question at a time (batch 1)")
@@ -189,8 +215,9 @@ class UnitRun:
         choice = None
         if self.choosing:
             tc = time.perf_counter()
-            offered = _candidates(self.config, self.domain, self.unit, k, state, sample_set, self.extra[k],
-                                  self.oracle_samples)
+            offered = _candidates(
+                self.config, self.domain, self.unit, k, state, sample_set, self.extra[k], self.oracle_samples
+            )
             summaries = [self.domain.describe_state(s) for s, _ in offered]
             self.candidate_seconds += time.perf_counter() - tc
         ts = time.perf_counter()
@@ -202,8 +229,14 @@ class UnitRun:
             batch = [(k, agent.select(state, self.agent_rng, samples=sample_set))]
         else:  # B questions from the batch's B query states' sample sets, pooled
             chunk = range(k, min(k + asking.batch, len(states)))
-            picked = select_batch(agent, [(states[i], samples[i]) for i in chunk], len(chunk), self.agent_rng,
-                                  method=asking.batch_method, scenarios=asking.batch_scenarios)
+            picked = select_batch(
+                agent,
+                [(states[i], samples[i]) for i in chunk],
+                len(chunk),
+                self.agent_rng,
+                method=asking.batch_method,
+                scenarios=asking.batch_scenarios,
+            )
             batch = [(chunk[j], sel) for j, sel in picked]
         return batch, time.perf_counter() - ts, choice
 
@@ -214,8 +247,13 @@ class UnitRun:
         asked = []
         for position, (set_index, selection) in enumerate(batch):
             cost = cost_of(costs, selection.query.kind)  # a skipped question costs its cost too
-            if stopping and stopping.before(selection.values if position == 0 else None, self.agent.answer_probability,
-                                            lambda name: cost_of(costs, name), cost, self.cumulative):
+            if stopping and stopping.before(
+                selection.values if position == 0 else None,
+                self.agent.answer_probability,
+                lambda name: cost_of(costs, name),
+                cost,
+                self.cumulative,
+            ):
                 break
             answer = self.teacher.answer(selection.query, self.teacher_rng)
             self.cumulative += cost
@@ -236,28 +274,45 @@ class UnitRun:
                 self.stopping.after(self.belief, any(a is not SKIP for _, a, *_ in asked))
         return beliefs, time.perf_counter() - tu
 
-    def _log(self, asked: list[tuple], beliefs: list[Belief], seconds: float, update_seconds: float,
-             choice: tuple | None) -> None:
+    def _log(
+        self, asked: list[tuple], beliefs: list[Belief], seconds: float, update_seconds: float, choice: tuple | None
+    ) -> None:
         """A record per answered query, its clocks, and ``on_query``."""
         unit = self.unit
         for position, ((selection, answer, cost, total, set_index), shown) in enumerate(zip(asked, beliefs)):
             self.k += 1
             self.select_times.append(seconds if position == 0 else 0.0)  # the batch's clock on its first and last
             self.update_times.append(update_seconds if position == len(asked) - 1 else 0.0)
-            record = self.record(self.k, selection.query.interaction, selection.value, cost, total, shown,
-                                 selection, answer)
+            record = self.record(
+                self.k, selection.query.interaction, selection.value, cost, total, shown, selection, answer
+            )
             if self.asking.batch > 1:  # which batch, and which query state's sample set T the query came from
                 record.update(batch=self.n_batches, batch_set=set_index + 1)
             if choice is not None:  # which of the S candidates it chose, and what the domain says of them
                 index, offered, summaries = choice
                 known = None not in summaries
-                record.update(state_index=index, state_candidates=len(offered),
-                              state_summary=summaries[index] if known else None,
-                              state_summary_mean=float(np.mean(summaries)) if known else None)
+                record.update(
+                    state_index=index,
+                    state_candidates=len(offered),
+                    state_summary=summaries[index] if known else None,
+                    state_summary_mean=float(np.mean(summaries)) if known else None,
+                )
             self.records.append(record)
             if self.on_query is not None:
-                self.on_query(QueryRecord(unit.agent, unit.task, unit.run, self.k, selection, answer, shown, record,
-                                          self.select_times[-1], self.update_times[-1]))
+                self.on_query(
+                    QueryRecord(
+                        unit.agent,
+                        unit.task,
+                        unit.run,
+                        self.k,
+                        selection,
+                        answer,
+                        shown,
+                        record,
+                        self.select_times[-1],
+                        self.update_times[-1],
+                    )
+                )
 
     # ------------------------------------------------------------------ timing
     def timing(self) -> dict:
@@ -273,8 +328,15 @@ class UnitRun:
             "query_select_seconds": self.select_times,  # the per-query clock: times.csv, not the records
             "query_update_seconds": self.update_times,
             **({"candidate_seconds": self.candidate_seconds} if self.choosing else {}),
-            **({"stop_reason": self.records[-1]["stop"], "stop_query": self.k,
-                **{f"stop_{m}": v for m, v in stopping.measures.items()}} if stopping else {}),
+            **(
+                {
+                    "stop_reason": self.records[-1]["stop"],
+                    "stop_query": self.k,
+                    **{f"stop_{m}": v for m, v in stopping.measures.items()},
+                }
+                if stopping
+                else {}
+            ),
             "correction_fallbacks": teacher.stats["correction_fallbacks"],
             "correction_short_samples": teacher.stats["correction_short_samples"],
         }

@@ -42,12 +42,15 @@ def _integer(value: Any, what: str) -> int:
 def parse_body(body: Any) -> tuple[int, dict]:
     """(query index k, the saved form) of a request body, checked for shape only."""
     if not isinstance(body, dict):
-        raise AnswerError(400, "an answer is a JSON object such as {\"query\": 1, \"choice\": 0}")
-    k = _integer(body.get("query"), "\"query\" (the number of the query answered)")
+        raise AnswerError(400, 'an answer is a JSON object such as {"query": 1, "choice": 0}')
+    k = _integer(body.get("query"), '"query" (the number of the query answered)')
     keys = sorted(set(body) - {"query"})
     if len(keys) != 1 or not isinstance(keys[0], str) or not _KEY.match(keys[0]):
-        raise AnswerError(422, "an answer has \"query\" and one answer field, such as \"choice\", \"controls\", "
-                               "\"alternative\", \"order\" or \"skip\"")
+        raise AnswerError(
+            422,
+            'an answer has "query" and one answer field, such as "choice", "controls", '
+            '"alternative", "order" or "skip"',
+        )
     return k, {keys[0]: body[keys[0]]}
 
 
@@ -71,7 +74,7 @@ def learner_answer(saved: dict, query: Query, view, alternatives=None) -> Any:
     :data:`~inquire_opt.core.types.SKIP` for ``{"skip": true}``."""
     if set(saved) == {"skip"}:
         if saved["skip"] is not True:
-            raise AnswerError(422, "a skip is {\"skip\": true}")
+            raise AnswerError(422, 'a skip is {"skip": true}')
         return SKIP
     try:
         return query.kind.parse_answer(saved, query, _Person(query, view, alternatives))

@@ -96,9 +96,15 @@ class TeachApp:
         with self._lock:
             if token not in self._runners:
                 self._runners[token] = SessionRunner(
-                    shared, session, self.store, decode, speculate=self.speculate,
-                    pool=shared_pool() if self.speculate else None, ahead=self.ahead,
-                    prepare=lambda query, belief: self.prepare_pictures(session.study, query, belief))
+                    shared,
+                    session,
+                    self.store,
+                    decode,
+                    speculate=self.speculate,
+                    pool=shared_pool() if self.speculate else None,
+                    ahead=self.ahead,
+                    prepare=lambda query, belief: self.prepare_pictures(session.study, query, belief),
+                )
                 self._runners[token].start()
             return self._runners[token]
 
@@ -179,6 +185,6 @@ class _StripPrefix:
         if scope["type"] in ("http", "websocket"):
             path = scope.get("path", "")
             if path == self.prefix or path.startswith(self.prefix + "/"):
-                rest = path[len(self.prefix):] or "/"
+                rest = path[len(self.prefix) :] or "/"
                 scope = {**scope, "path": rest, "raw_path": rest.encode("latin-1")}
         await self.app(scope, receive, send)

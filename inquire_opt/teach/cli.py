@@ -32,20 +32,35 @@ DEFAULT_DB = "teach.sqlite"
 def add_parser(sub) -> argparse.ArgumentParser:
     """The ``teach`` sub-command (its own ``export`` sub-command) on the ``inquire-opt`` parser."""
     teach = sub.add_parser(
-        "teach", help="a person as the teacher: a browser study app (or --terminal)",
+        "teach",
+        help="a person as the teacher: a browser study app (or --terminal)",
         description="Serve a study: every participant link runs one learning run (the agent of the study) with the "
         "person answering in the browser; answers are saved in SQLite and a session resumes where it stopped. "
         "'teach export STUDY' writes the records and AUC tables like 'run'.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     teach.add_argument("--db", default=DEFAULT_DB, help="the study database (SQLite); it may hold several studies")
-    teach.add_argument("--config", default=None, metavar="STUDY.toml",
-                       help="the study from a file (domain, agents and their assignment, sizes, costs, seed, "
-                            "sessions, texts; see inquire_opt.teach.config); the same file again serves the same study")
-    teach.add_argument("--study", default=None, help="study name (default: the domain's name); created if new, "
-                       "served as it was made when it exists and no study option is given")
+    teach.add_argument(
+        "--config",
+        default=None,
+        metavar="STUDY.toml",
+        help="the study from a file (domain, agents and their assignment, sizes, costs, seed, "
+        "sessions, texts; see inquire_opt.teach.config); the same file again serves the same study",
+    )
+    teach.add_argument(
+        "--study",
+        default=None,
+        help="study name (default: the domain's name); created if new, "
+        "served as it was made when it exists and no study option is given",
+    )
     teach.add_argument("--domain", default="lds", help="domain (lds, lander, pizza, or package.module:Class)")
-    teach.add_argument("--agent", action="append", dest="agents", metavar="AGENT",
-                       help="agent of the study; repeat for several (participants get them in turn). Default inquire")
+    teach.add_argument(
+        "--agent",
+        action="append",
+        dest="agents",
+        metavar="AGENT",
+        help="agent of the study; repeat for several (participants get them in turn). Default inquire",
+    )
     teach.add_argument("-N", "--trajectories", type=int, default=1000, help="N, trajectories sampled per query")
     teach.add_argument("-M", "--weights", type=int, default=100, help="M, weight samples in the belief")
     teach.add_argument("--queries", type=int, default=20, help="K, queries per participant")
@@ -56,28 +71,52 @@ def add_parser(sub) -> argparse.ArgumentParser:
     teach.add_argument("--static-state", action="store_true", help="ask every query from one state")
     teach.add_argument("--domain-option", action="append", default=[], dest="domain_options", metavar="KEY=VALUE")
     teach.add_argument("--plugin", action="append", default=[], dest="plugins", metavar="MODULE")
-    teach.add_argument("--sessions", type=int, default=None,
-                       help="participant sessions the study should have: new ones are created up to this number "
-                            "(default 1), so running the command again adds none")
+    teach.add_argument(
+        "--sessions",
+        type=int,
+        default=None,
+        help="participant sessions the study should have: new ones are created up to this number "
+        "(default 1), so running the command again adds none",
+    )
     teach.add_argument("--host", default="127.0.0.1", help="address to bind; anything but loopback exposes the study")
     teach.add_argument("--port", type=int, default=8765, help="TCP port to listen on (1-65535)")
-    teach.add_argument("--consent", default=None, metavar="FILE",
-                       help="the consent text participants agree to before the first question (a text file; "
-                            "default: a short statement of what is recorded); --consent none shows no consent page")
-    teach.add_argument("--instructions", default=None, metavar="FILE",
-                       help="the instructions shown with the consent (default: the task's goal and how to answer)")
+    teach.add_argument(
+        "--consent",
+        default=None,
+        metavar="FILE",
+        help="the consent text participants agree to before the first question (a text file; "
+        "default: a short statement of what is recorded); --consent none shows no consent page",
+    )
+    teach.add_argument(
+        "--instructions",
+        default=None,
+        metavar="FILE",
+        help="the instructions shown with the consent (default: the task's goal and how to answer)",
+    )
     teach.add_argument("--thanks", default=None, metavar="FILE", help="the text of the thank-you page")
     teach.add_argument("--completion-code", default=None, help="a code the thank-you page shows (crowd studies)")
-    teach.add_argument("--practice", default=None, metavar="KIND",
-                       help="the practice question before query 1, recorded apart and never learned from: 'auto' "
-                            "(a new study's default: a comparison when the agent asks them, else its first kind), "
-                            "an interaction type's name, or 'none'")
-    teach.add_argument("--hide-belief", action="store_true", default=None,
-                       help="do not show participants what the robot believes")
-    teach.add_argument("--base-url", default=None, help="the public address of the links, e.g. behind a reverse "
-                       "proxy https://study.example.org/inquire (default http://HOST:PORT)")
-    teach.add_argument("--terminal", action="store_true",
-                       help="answer at the terminal (questions with a finite choice set: comparisons, yes or no, ...)")
+    teach.add_argument(
+        "--practice",
+        default=None,
+        metavar="KIND",
+        help="the practice question before query 1, recorded apart and never learned from: 'auto' "
+        "(a new study's default: a comparison when the agent asks them, else its first kind), "
+        "an interaction type's name, or 'none'",
+    )
+    teach.add_argument(
+        "--hide-belief", action="store_true", default=None, help="do not show participants what the robot believes"
+    )
+    teach.add_argument(
+        "--base-url",
+        default=None,
+        help="the public address of the links, e.g. behind a reverse "
+        "proxy https://study.example.org/inquire (default http://HOST:PORT)",
+    )
+    teach.add_argument(
+        "--terminal",
+        action="store_true",
+        help="answer at the terminal (questions with a finite choice set: comparisons, yes or no, ...)",
+    )
     teach.add_argument("--out", default=None, help="--terminal: the run folder to write (default runs/teach-...)")
     tsub = teach.add_subparsers(dest="teach_command", metavar="ACTION")
     export = tsub.add_parser("export", help="write a study's records and AUC tables as a run folder")
@@ -104,20 +143,42 @@ def _config(args):
         offered = interactions or make_domain(args.domain, **parse_options(args.domain_options, "domain")).interactions
         interactions = terminal_interactions(offered)
         if not interactions:
-            raise ConfigurationError(f"--terminal answers questions with a finite choice set; none of "
-                                     f"{', '.join(offered)} has one (a trajectory is made in the study app)")
-    return study_config(args.domain, agents=tuple(args.agents or ("inquire",)), n_trajectories=args.trajectories,
-                        n_weights=args.weights, n_queries=args.queries, n_test_states=args.tests,
-                        costs=parse_costs(args.costs), seed=args.seed, static_state=args.static_state,
-                        interactions=interactions, domain_options=parse_options(args.domain_options, "domain"),
-                        plugins=tuple(args.plugins))
+            raise ConfigurationError(
+                f"--terminal answers questions with a finite choice set; none of "
+                f"{', '.join(offered)} has one (a trajectory is made in the study app)"
+            )
+    return study_config(
+        args.domain,
+        agents=tuple(args.agents or ("inquire",)),
+        n_trajectories=args.trajectories,
+        n_weights=args.weights,
+        n_queries=args.queries,
+        n_test_states=args.tests,
+        costs=parse_costs(args.costs),
+        seed=args.seed,
+        static_state=args.static_state,
+        interactions=interactions,
+        domain_options=parse_options(args.domain_options, "domain"),
+        plugins=tuple(args.plugins),
+    )
 
 
 #: the study options and their defaults: a study that exists is served as it was made
 #: when none of them is given
-_CONFIG_DEFAULTS = {"domain": "lds", "agents": None, "trajectories": 1000, "weights": 100, "queries": 20, "tests": 3,
-                    "costs": "paper", "interactions": None, "seed": 0, "static_state": False, "domain_options": [],
-                    "plugins": []}
+_CONFIG_DEFAULTS = {
+    "domain": "lds",
+    "agents": None,
+    "trajectories": 1000,
+    "weights": 100,
+    "queries": 20,
+    "tests": 3,
+    "costs": "paper",
+    "interactions": None,
+    "seed": 0,
+    "static_state": False,
+    "domain_options": [],
+    "plugins": [],
+}
 
 
 def teach_command(args: argparse.Namespace) -> int:
@@ -129,8 +190,10 @@ def teach_command(args: argparse.Namespace) -> int:
         store = Store(getattr(args, "db", DEFAULT_DB))
         out = getattr(args, "out", None) or str(Path("runs") / f"{args.study}-{datetime.now():%Y%m%d-%H%M%S}")
         folder, done, unfinished = export_study(store, args.study, out)
-        print(f"study {args.study}: {done} finished session(s) exported to {folder}"
-              + (f"; {unfinished} unfinished left out (their answers are in answers.csv)" if unfinished else ""))
+        print(
+            f"study {args.study}: {done} finished session(s) exported to {folder}"
+            + (f"; {unfinished} unfinished left out (their answers are in answers.csv)" if unfinished else "")
+        )
         print((Path(folder) / "auc.md").read_text(encoding="utf-8"), end="")
         return 0
     if args.terminal:
@@ -175,8 +238,9 @@ def _base_url(args) -> str:
     if args.base_url:
         url = args.base_url.rstrip("/")
         if not url.startswith(("http://", "https://")) or " " in url:
-            raise ConfigurationError(f"--base-url must be an http(s) URL such as https://study.example.org/inquire, "
-                                     f"got {args.base_url!r}")
+            raise ConfigurationError(
+                f"--base-url must be an http(s) URL such as https://study.example.org/inquire, got {args.base_url!r}"
+            )
         return url
     host = f"[{args.host}]" if ":" in args.host else args.host
     return f"http://{host}:{args.port}"
@@ -207,8 +271,9 @@ def _read_config(args):
     if args.study:
         given.insert(0, "study")
     if given:
-        raise ConfigurationError(f"--config gives the study; drop --{given[0].replace('_', '-')} (or put it in "
-                                 f"{args.config})")
+        raise ConfigurationError(
+            f"--config gives the study; drop --{given[0].replace('_', '-')} (or put it in {args.config})"
+        )
     return read_study_file(args.config)
 
 
@@ -224,8 +289,10 @@ def _study_from_file(args, spec, store) -> str:
         before = {"assignment": store.design(spec.name).get("assignment", "rotate"), "texts": store.texts(spec.name)}
         changed = config_changes(before, {"assignment": spec.assignment, "texts": spec.texts})
         if changed:
-            raise ConfigurationError(f"study {spec.name!r} exists in {args.db} with other settings ({changed}); "
-                                     "restore the file or give the study another name")
+            raise ConfigurationError(
+                f"study {spec.name!r} exists in {args.db} with other settings ({changed}); "
+                "restore the file or give the study another name"
+            )
     else:
         store.set_design(spec.name, design)
         store.set_texts(spec.name, spec.texts)
@@ -243,8 +310,9 @@ def _study_from_options(args, store) -> str | None:
         if args.sessions is None and all(getattr(args, k) is None for k in _TEXT_OPTIONS):
             return None  # serve what the database holds
         if len(names) > 1:
-            raise ConfigurationError(f"{args.db} holds several studies ({', '.join(names)}); name the one to "
-                                     "change with --study")
+            raise ConfigurationError(
+                f"{args.db} holds several studies ({', '.join(names)}); name the one to change with --study"
+            )
         args.study = names[0]
     if args.study and args.study in names and not given:
         name, config = args.study, store.study(args.study)  # serve it as it was made
@@ -286,18 +354,28 @@ def _serve(args, Store) -> int:
         for study in store.study_names():
             config = store.study(study)
             sessions = store.sessions(study)
-            print(f"study {study} in {args.db}: {config.domain}, K={config.n_queries}, N={config.n_trajectories}, "
-                  f"M={config.n_weights}, agents {', '.join(config.agents)}, {len(sessions)} session(s)")
+            print(
+                f"study {study} in {args.db}: {config.domain}, K={config.n_queries}, N={config.n_trajectories}, "
+                f"M={config.n_weights}, agents {', '.join(config.agents)}, {len(sessions)} session(s)"
+            )
             print(f"researcher view: {base}/r/{store.researcher_token(study)}")
             if name is not None and study != name:
                 continue  # the links of the study started now (the others: on their researcher view)
             for s in sessions:
-                state = "withdrawn" if s.withdrawn else "finished" if s.finished else \
-                    f"{store.count_answers(s.token)} answered"
+                state = (
+                    "withdrawn"
+                    if s.withdrawn
+                    else "finished"
+                    if s.finished
+                    else f"{store.count_answers(s.token)} answered"
+                )
                 print(f"participant {s.run} ({s.agent}, {state}): {base}/s/{s.token}")
         if not loopback:
-            print(f"warning: bound to {args.host}: anyone who can reach it and has a link can answer; serve it "
-                  "behind a reverse proxy with TLS (docs: serving a study)", file=sys.stderr)
+            print(
+                f"warning: bound to {args.host}: anyone who can reach it and has a link can answer; serve it "
+                "behind a reverse proxy with TLS (docs: serving a study)",
+                file=sys.stderr,
+            )
         sys.stdout.flush()
         import uvicorn
 
@@ -323,8 +401,9 @@ def _terminal(args) -> int:
         raise ConfigurationError("--terminal runs one agent (one --agent)")
     asked = agent_types(agent_spec(config.agents[0]), config.make_domain(), config.interactions)
     if set(asked) - set(terminal_interactions(asked)):
-        raise ConfigurationError(f"--terminal answers questions with a finite choice set; agent {config.agents[0]!r} "
-                                 f"asks {', '.join(asked)}")
+        raise ConfigurationError(
+            f"--terminal answers questions with a finite choice set; agent {config.agents[0]!r} asks {', '.join(asked)}"
+        )
     out = args.out or str(Path("runs") / f"teach-{config.domain}-{datetime.now():%Y%m%d-%H%M%S}")
     folder = RunFolder.create(out)
     settings = {**config.to_json(), "teacher": "terminal"}

@@ -40,14 +40,35 @@ __all__ = ["STUDY_KEYS", "TEXT_FILE_KEYS", "StudySpec", "read_study_file"]
 
 #: the top-level keys of a study file and what each must be
 STUDY_KEYS: dict[str, type | tuple[type, ...]] = {
-    "name": str, "domain": str, "agent": str, "agents": list, "assignment": str, "sessions": int, "queries": int,
-    "trajectories": int, "weights": int, "tests": int, "seed": int, "costs": (str, dict), "interactions": list,
-    "static_state": bool, "domain_options": dict, "plugins": list, "texts": dict,
+    "name": str,
+    "domain": str,
+    "agent": str,
+    "agents": list,
+    "assignment": str,
+    "sessions": int,
+    "queries": int,
+    "trajectories": int,
+    "weights": int,
+    "tests": int,
+    "seed": int,
+    "costs": (str, dict),
+    "interactions": list,
+    "static_state": bool,
+    "domain_options": dict,
+    "plugins": list,
+    "texts": dict,
 }
 #: the keys of the ``[texts]`` table
 TEXT_FILE_KEYS: dict[str, type | tuple[type, ...]] = {
-    "consent": str, "consent_file": str, "instructions": str, "instructions_file": str, "thanks": str,
-    "thanks_file": str, "completion_code": str, "hide_belief": bool, "practice": str,
+    "consent": str,
+    "consent_file": str,
+    "instructions": str,
+    "instructions_file": str,
+    "thanks": str,
+    "thanks_file": str,
+    "completion_code": str,
+    "hide_belief": bool,
+    "practice": str,
 }
 
 
@@ -70,8 +91,7 @@ def _check_keys(table: dict, known: dict, where: str) -> None:
         want = known[key]
         if isinstance(value, bool) and want is int or not isinstance(value, want):
             names = " or ".join(t.__name__ for t in (want if isinstance(want, tuple) else (want,)))
-            raise ConfigurationError(f"{where}: {key} must be {names.replace('dict', 'a table')}, "
-                                     f"got {value!r:.60}")
+            raise ConfigurationError(f"{where}: {key} must be {names.replace('dict', 'a table')}, got {value!r:.60}")
 
 
 def _texts(table: dict, folder: Path, where: str) -> dict:
@@ -123,10 +143,11 @@ def read_study_file(path: str | Path) -> StudySpec:
         raise ConfigurationError(f"--config: {where} is not valid TOML ({exc})") from None
     _check_keys(table, STUDY_KEYS, where)
     if "domain" not in table:
-        raise ConfigurationError(f"{where}: the study's domain is missing (domain = \"pizza\", \"lds\", ...)")
+        raise ConfigurationError(f'{where}: the study\'s domain is missing (domain = "pizza", "lds", ...)')
     if ("agent" in table) == ("agents" in table):
-        raise ConfigurationError(f"{where}: give agent = \"NAME\" or agents = [\"A\", \"B\"] (between subjects), "
-                                 "one of the two")
+        raise ConfigurationError(
+            f'{where}: give agent = "NAME" or agents = ["A", "B"] (between subjects), one of the two'
+        )
     agents = [table["agent"]] if "agent" in table else table["agents"]
     if not agents or not all(isinstance(a, str) for a in agents) or len(set(agents)) != len(agents):
         raise ConfigurationError(f"{where}: agents must be distinct agent names, got {agents!r}")
@@ -141,11 +162,18 @@ def read_study_file(path: str | Path) -> StudySpec:
             raise ConfigurationError(f"{where}: {key} must be a list of names, got {table[key]!r:.60}")
     name = table.get("name", path.stem)
     config = study_config(
-        table["domain"], agents=tuple(agents), n_trajectories=table.get("trajectories", 1000),
-        n_weights=table.get("weights", 100), n_queries=table.get("queries", 20), n_test_states=table.get("tests", 3),
-        costs=parse_costs(table.get("costs", "paper")), seed=table.get("seed", 0),
+        table["domain"],
+        agents=tuple(agents),
+        n_trajectories=table.get("trajectories", 1000),
+        n_weights=table.get("weights", 100),
+        n_queries=table.get("queries", 20),
+        n_test_states=table.get("tests", 3),
+        costs=parse_costs(table.get("costs", "paper")),
+        seed=table.get("seed", 0),
         static_state=table.get("static_state", False),
         interactions=tuple(table["interactions"]) if "interactions" in table else None,
-        domain_options=table.get("domain_options", {}), plugins=tuple(table.get("plugins", ())))
+        domain_options=table.get("domain_options", {}),
+        plugins=tuple(table.get("plugins", ())),
+    )
     texts = _texts(table.get("texts", {}), path.parent, where)
     return StudySpec(name, config, assignment, int(table.get("sessions", 1)), texts, text)

@@ -36,8 +36,21 @@ if TYPE_CHECKING:
 __all__ = ["SESSION_FIELDS", "dashboard_html", "session_summary", "study_archive", "study_summary", "table_html"]
 
 #: the columns of ``sessions.csv`` in the export
-SESSION_FIELDS = ("run", "label", "agent", "state", "answered", "skipped", "total", "median_answer_seconds",
-                  "created", "finished", "withdrawn", "distance", "w_mean")
+SESSION_FIELDS = (
+    "run",
+    "label",
+    "agent",
+    "state",
+    "answered",
+    "skipped",
+    "total",
+    "median_answer_seconds",
+    "created",
+    "finished",
+    "withdrawn",
+    "distance",
+    "w_mean",
+)
 
 
 def _state(teach: TeachApp, s: SessionRow, answered: int) -> str:
@@ -59,8 +72,10 @@ def _estimate(teach: TeachApp, s: SessionRow) -> tuple[list[float] | None, float
             last = result[0][-1]
             w = last.get("w_mean")
             w = json.loads(w) if isinstance(w, str) else w
-            return (np.round(np.asarray(w, float), 3).tolist() if w is not None else None,
-                    float(last["distance_mean"]) if last.get("distance_mean") is not None else None)
+            return (
+                np.round(np.asarray(w, float), 3).tolist() if w is not None else None,
+                float(last["distance_mean"]) if last.get("distance_mean") is not None else None,
+            )
         return None, None
     runner = teach._runners.get(s.token)
     beliefs = getattr(runner, "beliefs", None)
@@ -86,17 +101,33 @@ def session_summary(teach: TeachApp, s: SessionRow, total: int) -> dict[str, Any
     w_mean, away = _estimate(teach, s)
     practice = teach.store.practice_answer(s.token)
     return {
-        "run": s.run, "label": s.label, "agent": s.agent, "answered": len(answers), "total": total,
+        "run": s.run,
+        "label": s.label,
+        "agent": s.agent,
+        "answered": len(answers),
+        "total": total,
         "skipped": sum(1 for a in answers if a["answer"] == {"skip": True}),
-        "state": _state(teach, s, len(answers)), "link": f"{teach.public}/s/{s.token}",
+        "state": _state(teach, s, len(answers)),
+        "link": f"{teach.public}/s/{s.token}",
         "median_answer_seconds": round(statistics.median(seconds), 2) if seconds else None,
         "last_answer_seconds": seconds[-1] if seconds else None,
-        "answers": [{"k": a["k"], "interaction": a["interaction"], "answer": json.dumps(a["answer"])[:60],
-                     "seconds": _seconds(a)} for a in answers],
+        "answers": [
+            {
+                "k": a["k"],
+                "interaction": a["interaction"],
+                "answer": json.dumps(a["answer"])[:60],
+                "seconds": _seconds(a),
+            }
+            for a in answers
+        ],
         "practice": {"interaction": practice["interaction"], "answer": json.dumps(practice["answer"])[:60]}
-        if practice else None,
-        "w_mean": w_mean, "distance": away,
-        "created": s.created, "finished": s.finished, "withdrawn": s.withdrawn,
+        if practice
+        else None,
+        "w_mean": w_mean,
+        "distance": away,
+        "created": s.created,
+        "finished": s.finished,
+        "withdrawn": s.withdrawn,
     }
 
 
@@ -107,9 +138,16 @@ def study_summary(teach: TeachApp, study: str) -> dict[str, Any]:
     for s in sessions:
         key = "running" if s["state"] not in ("finished", "withdrawn", "not opened yet") else s["state"]
         counts[key] = counts.get(key, 0) + 1
-    return {"study": study, "domain": config.domain, "queries": config.n_queries, "agents": list(config.agents),
-            "assignment": teach.store.design(study).get("assignment", "rotate"), "sessions": sessions,
-            "counts": counts, "answers": sum(s["answered"] for s in sessions)}
+    return {
+        "study": study,
+        "domain": config.domain,
+        "queries": config.n_queries,
+        "agents": list(config.agents),
+        "assignment": teach.store.design(study).get("assignment", "rotate"),
+        "sessions": sessions,
+        "counts": counts,
+        "answers": sum(s["answered"] for s in sessions),
+    }
 
 
 _TABLE = """<table class="list" id="sessions"><thead><tr><th>run</th><th>label</th><th>agent</th><th>progress</th>
@@ -171,8 +209,12 @@ def table_html(teach: TeachApp, study: str, base: str) -> str:
 def dashboard_html(teach: TeachApp, study: str, base: str, refresh_ms: int = 3000) -> str:
     summary = study_summary(teach, study)
     return templates.from_string(_DASHBOARD).render(
-        summary=summary, config=teach.store.study(study), base=base, refresh_ms=int(refresh_ms),
-        table=table_html(teach, study, base))
+        summary=summary,
+        config=teach.store.study(study),
+        base=base,
+        refresh_ms=int(refresh_ms),
+        table=table_html(teach, study, base),
+    )
 
 
 def answers_csv(teach: TeachApp, study: str) -> str:
@@ -180,25 +222,50 @@ def answers_csv(teach: TeachApp, study: str) -> str:
     for s in teach.store.sessions(study):
         if s.withdrawn is not None:
             continue  # as the export: a withdrawn session is left out
-        rows += [{"run": s.run, "label": safe_cell(s.label), "agent": s.agent, "k": a["k"],
-                  "interaction": a["interaction"], "answer": json.dumps(a["answer"]), "seconds": _seconds(a),
-                  "ready_at": a["ready_at"], "viewed_at": a["viewed_at"], "answered_at": a["answered_at"]}
-                 for a in teach.store.answers(s.token)]
-    return csv_text(rows, ["run", "label", "agent", "k", "interaction", "answer", "seconds", "ready_at", "viewed_at",
-                           "answered_at"])
+        rows += [
+            {
+                "run": s.run,
+                "label": safe_cell(s.label),
+                "agent": s.agent,
+                "k": a["k"],
+                "interaction": a["interaction"],
+                "answer": json.dumps(a["answer"]),
+                "seconds": _seconds(a),
+                "ready_at": a["ready_at"],
+                "viewed_at": a["viewed_at"],
+                "answered_at": a["answered_at"],
+            }
+            for a in teach.store.answers(s.token)
+        ]
+    return csv_text(
+        rows, ["run", "label", "agent", "k", "interaction", "answer", "seconds", "ready_at", "viewed_at", "answered_at"]
+    )
 
 
 def _report(summary: dict, auc_md: str | None, costs: str | None) -> str:
-    lines = [f"# Study {summary['study']}", "",
-             (f"{summary['domain']}, K = {summary['queries']}, agents {', '.join(summary['agents'])} "
-              f"({summary['assignment']} assignment); {len(summary['sessions'])} session(s), "
-              f"{summary['answers']} answer(s)."), "",
-             "| run | label | agent | state | answered | skipped | median s/answer | distance |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# Study {summary['study']}",
+        "",
+        (
+            f"{summary['domain']}, K = {summary['queries']}, agents {', '.join(summary['agents'])} "
+            f"({summary['assignment']} assignment); {len(summary['sessions'])} session(s), "
+            f"{summary['answers']} answer(s)."
+        ),
+        "",
+        "| run | label | agent | state | answered | skipped | median s/answer | distance |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for s in summary["sessions"]:
-        cells = [s["run"], s["label"].replace("|", "/"), s["agent"], s["state"], f"{s['answered']}/{s['total']}",
-                 s["skipped"], s["median_answer_seconds"] if s["median_answer_seconds"] is not None else "",
-                 s["distance"] if s["distance"] is not None else ""]
+        cells = [
+            s["run"],
+            s["label"].replace("|", "/"),
+            s["agent"],
+            s["state"],
+            f"{s['answered']}/{s['total']}",
+            s["skipped"],
+            s["median_answer_seconds"] if s["median_answer_seconds"] is not None else "",
+            s["distance"] if s["distance"] is not None else "",
+        ]
         lines.append("| " + " | ".join(str(c) for c in cells) + " |")
     lines += ["", "## Finished sessions: AUC", "", auc_md.strip() if auc_md else "(no finished session yet)", ""]
     if costs:
@@ -212,8 +279,10 @@ def study_archive(teach: TeachApp, study: str) -> bytes:
     ``answers.csv`` and ``sessions.csv`` always, and ``report.md`` (sessions and AUC)."""
     summary = study_summary(teach, study)
     buf = io.BytesIO()
-    with tempfile.TemporaryDirectory(prefix="inquire-export-") as tmp, \
-            zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+    with (
+        tempfile.TemporaryDirectory(prefix="inquire-export-") as tmp,
+        zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf,
+    ):
         folder = Path(tmp) / study
         auc_md = costs = None
         try:
@@ -229,8 +298,14 @@ def study_archive(teach: TeachApp, study: str) -> bytes:
             costs = (folder / "costs.json").read_text(encoding="utf-8")
         if not (folder / "answers.csv").exists():
             zf.writestr(f"{study}/answers.csv", answers_csv(teach, study))
-        rows = [{**{k: s[k] for k in SESSION_FIELDS if k in s}, "label": safe_cell(s["label"]),
-                 "w_mean": json.dumps(s["w_mean"]) if s["w_mean"] is not None else ""} for s in summary["sessions"]]
+        rows = [
+            {
+                **{k: s[k] for k in SESSION_FIELDS if k in s},
+                "label": safe_cell(s["label"]),
+                "w_mean": json.dumps(s["w_mean"]) if s["w_mean"] is not None else "",
+            }
+            for s in summary["sessions"]
+        ]
         zf.writestr(f"{study}/sessions.csv", csv_text(rows, SESSION_FIELDS))
         zf.writestr(f"{study}/report.md", _report(summary, auc_md, costs))
     return buf.getvalue()

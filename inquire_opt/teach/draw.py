@@ -18,8 +18,16 @@ from html import escape
 
 import numpy as np
 
-__all__ = ["curves_svg", "pizza_svg", "bars_svg", "lander_animation", "frames_animation", "crop_box", "series_svg",
-           "COLORS"]
+__all__ = [
+    "curves_svg",
+    "pizza_svg",
+    "bars_svg",
+    "lander_animation",
+    "frames_animation",
+    "crop_box",
+    "series_svg",
+    "COLORS",
+]
 
 COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
 
@@ -30,8 +38,15 @@ def _polyline(xs, ys, color: str, width: float = 1.6, dash: str = "") -> str:
     return f'<polyline fill="none" stroke="{color}" stroke-width="{width}"{extra} points="{pts}"/>'
 
 
-def curves_svg(states: np.ndarray, controls: np.ndarray, hold: int, *, scale: tuple[float, float] | None = None,
-               width: int = 380, height: int = 250) -> str:
+def curves_svg(
+    states: np.ndarray,
+    controls: np.ndarray,
+    hold: int,
+    *,
+    scale: tuple[float, float] | None = None,
+    width: int = 380,
+    height: int = 250,
+) -> str:
     """States (T + 1, n) on top, controls (S, m) held ``hold`` steps below; goal 0 dashed.
     ``scale``: the state axis range, shared by pictures that are compared."""
     states, controls = np.asarray(states, dtype=float), np.asarray(controls, dtype=float)
@@ -51,20 +66,28 @@ def curves_svg(states: np.ndarray, controls: np.ndarray, hold: int, *, scale: tu
     def y_control(v):
         return bot0 + bot_h * (1.0 - np.asarray(v, dtype=float)) / 2.0
 
-    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" class="curves" width="{width}" height="{height}" '
-             f'viewBox="0 0 {width} {height}" role="img" aria-label="states and controls over time">',
-             f'<rect x="{left}" y="{top0}" width="{right - left}" height="{top_h:.1f}" fill="#fafafa" stroke="#ccc"/>',
-             f'<rect x="{left}" y="{bot0:.1f}" width="{right - left}" height="{bot_h:.1f}" fill="#fafafa" stroke="#ccc"/>',
-             _polyline([left, right], [float(y_state(0.0))] * 2, "#000", 0.8, "4 3")]
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" class="curves" width="{width}" height="{height}" '
+        f'viewBox="0 0 {width} {height}" role="img" aria-label="states and controls over time">',
+        f'<rect x="{left}" y="{top0}" width="{right - left}" height="{top_h:.1f}" fill="#fafafa" stroke="#ccc"/>',
+        f'<rect x="{left}" y="{bot0:.1f}" width="{right - left}" height="{bot_h:.1f}" fill="#fafafa" stroke="#ccc"/>',
+        _polyline([left, right], [float(y_state(0.0))] * 2, "#000", 0.8, "4 3"),
+    ]
     for v in (lo, hi):
-        parts.append(f'<text x="{left - 3}" y="{float(y_state(v)) + 4:.1f}" font-size="9" text-anchor="end">{v:.1f}</text>')
+        parts.append(
+            f'<text x="{left - 3}" y="{float(y_state(v)) + 4:.1f}" font-size="9" text-anchor="end">{v:.1f}</text>'
+        )
     for v in (-1, 1):
-        parts.append(f'<text x="{left - 3}" y="{float(y_control(v)) + 4:.1f}" font-size="9" text-anchor="end">{v}</text>')
+        parts.append(
+            f'<text x="{left - 3}" y="{float(y_control(v)) + 4:.1f}" font-size="9" text-anchor="end">{v}</text>'
+        )
     parts.append(f'<text x="{left + 3}" y="{top0 + 11}" font-size="10" fill="#555">x1 to x4 (goal: 0)</text>')
     parts.append(f'<text x="{left + 3}" y="{bot0 - 5:.1f}" font-size="10" fill="#555">pushes p1 to p4</text>')
     for i in range(states.shape[1]):  # the legend: x_i and u_i share a colour
-        parts.append(f'<text x="{right - 4 - 32 * (states.shape[1] - 1 - i)}" y="{top0 + 11}" font-size="10" '
-                     f'text-anchor="end" fill="{COLORS[i % len(COLORS)]}">x{i + 1}/p{i + 1}</text>')
+        parts.append(
+            f'<text x="{right - 4 - 32 * (states.shape[1] - 1 - i)}" y="{top0 + 11}" font-size="10" '
+            f'text-anchor="end" fill="{COLORS[i % len(COLORS)]}">x{i + 1}/p{i + 1}</text>'
+        )
     ts = np.arange(t_max + 1)
     for i in range(states.shape[1]):
         parts.append(_polyline(x_of(ts), y_state(np.clip(states[:, i], lo, hi)), COLORS[i % len(COLORS)]))
@@ -79,28 +102,42 @@ def curves_svg(states: np.ndarray, controls: np.ndarray, hold: int, *, scale: tu
     return "".join(parts)
 
 
-def pizza_svg(toppings: np.ndarray, point, radius: float, topping_radius: float, spacing: float, *,
-              size: int = 260, element_id: str | None = None) -> str:
+def pizza_svg(
+    toppings: np.ndarray,
+    point,
+    radius: float,
+    topping_radius: float,
+    spacing: float,
+    *,
+    size: int = 260,
+    element_id: str | None = None,
+) -> str:
     """The pizza from above (x right, y up, cm); ``point`` the candidate topping (or None).
     With ``element_id`` the picture is interactive (the page moves the candidate)."""
     r = radius * 1.06
     ident = f' id="{escape(element_id)}"' if element_id else ""
-    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" class="pizza"{ident} width="{size}" height="{size}" '
-             f'viewBox="{-r:.2f} {-r:.2f} {2 * r:.2f} {2 * r:.2f}" data-radius="{radius}" '
-             f'data-reach="{radius - topping_radius}" data-toppings="{json.dumps(np.asarray(toppings).round(4).tolist())}" role="img" aria-label="pizza from above">',
-             '<g transform="scale(1,-1)">',
-             f'<circle cx="0" cy="0" r="{radius}" fill="#e8c07d" stroke="#b8863b" stroke-width="0.4"/>',
-             f'<line x1="0" y1="{-radius}" x2="0" y2="{radius}" stroke="#000" stroke-width="0.08" opacity="0.4"/>']
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" class="pizza"{ident} width="{size}" height="{size}" '
+        f'viewBox="{-r:.2f} {-r:.2f} {2 * r:.2f} {2 * r:.2f}" data-radius="{radius}" '
+        f'data-reach="{radius - topping_radius}" data-toppings="{json.dumps(np.asarray(toppings).round(4).tolist())}" role="img" aria-label="pizza from above">',
+        '<g transform="scale(1,-1)">',
+        f'<circle cx="0" cy="0" r="{radius}" fill="#e8c07d" stroke="#b8863b" stroke-width="0.4"/>',
+        f'<line x1="0" y1="{-radius}" x2="0" y2="{radius}" stroke="#000" stroke-width="0.08" opacity="0.4"/>',
+    ]
     for c in np.asarray(toppings, dtype=float):
         parts.append(f'<circle cx="{c[0]:.3f}" cy="{c[1]:.3f}" r="{topping_radius}" fill="#a33"/>')
     show = point is not None
     p = np.asarray(point if show else [0.0, 0.0], dtype=float)
     nearest = np.asarray(toppings)[int(np.argmin(np.linalg.norm(np.asarray(toppings) - p, axis=1)))]
     vis = "" if show else ' visibility="hidden"'
-    parts.append(f'<circle class="ring" cx="{nearest[0]:.3f}" cy="{nearest[1]:.3f}" r="{spacing}" fill="none" '
-                 f'stroke="#000" stroke-width="0.12" stroke-dasharray="0.5 0.4"{vis}/>')
-    parts.append(f'<circle class="candidate" cx="{p[0]:.3f}" cy="{p[1]:.3f}" r="{topping_radius}" fill="#2a7" '
-                 f'stroke="#000" stroke-width="0.3"{vis}/>')
+    parts.append(
+        f'<circle class="ring" cx="{nearest[0]:.3f}" cy="{nearest[1]:.3f}" r="{spacing}" fill="none" '
+        f'stroke="#000" stroke-width="0.12" stroke-dasharray="0.5 0.4"{vis}/>'
+    )
+    parts.append(
+        f'<circle class="candidate" cx="{p[0]:.3f}" cy="{p[1]:.3f}" r="{topping_radius}" fill="#2a7" '
+        f'stroke="#000" stroke-width="0.3"{vis}/>'
+    )
     parts.append("</g></svg>")
     return "".join(parts)
 
@@ -112,16 +149,22 @@ def bars_svg(values, names, *, width: int = 300) -> str:
     height = row * len(values) + 6
     mid = label_w + (width - label_w) / 2
     half = (width - label_w) / 2 - 4
-    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" class="bars" width="{width}" height="{height}" '
-             f'viewBox="0 0 {width} {height}" role="img" aria-label="learned weights">',
-             f'<line x1="{mid}" y1="0" x2="{mid}" y2="{height}" stroke="#888" stroke-width="1"/>']
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" class="bars" width="{width}" height="{height}" '
+        f'viewBox="0 0 {width} {height}" role="img" aria-label="learned weights">',
+        f'<line x1="{mid}" y1="0" x2="{mid}" y2="{height}" stroke="#888" stroke-width="1"/>',
+    ]
     for i, (v, name) in enumerate(zip(values, names)):
         y = 3 + i * row
         x0, w = (mid, v * half) if v >= 0 else (mid + v * half, -v * half)
         color = "#2a7" if v >= 0 else "#c44"
-        parts.append(f'<text x="{label_w - 6}" y="{y + 12}" font-size="11" text-anchor="end">{escape(str(name))}</text>')
-        parts.append(f'<rect class="bar" data-value="{v:.4f}" x="{x0:.1f}" y="{y + 2}" width="{max(w, 0.5):.1f}" '
-                     f'height="{row - 5}" fill="{color}"/>')
+        parts.append(
+            f'<text x="{label_w - 6}" y="{y + 12}" font-size="11" text-anchor="end">{escape(str(name))}</text>'
+        )
+        parts.append(
+            f'<rect class="bar" data-value="{v:.4f}" x="{x0:.1f}" y="{y + 2}" width="{max(w, 0.5):.1f}" '
+            f'height="{row - 5}" fill="{color}"/>'
+        )
     parts.append("</svg>")
     return "".join(parts)
 
@@ -150,7 +193,9 @@ class _EveryNth:
         return getattr(self.env, name)
 
 
-def lander_animation(domain, env, state, controls, *, every: int = 3, size: tuple[int, int] = (300, 200)) -> tuple[bytes, str]:
+def lander_animation(
+    domain, env, state, controls, *, every: int = 3, size: tuple[int, int] = (300, 200)
+) -> tuple[bytes, str]:
     """(animated WebP bytes, outcome) of one lander episode from gymnasium's rendered frames
     (``env`` renders ``rgb_array``; every ``every``-th frame, shown in real time), the final
     frame held for a second."""
@@ -163,13 +208,15 @@ def lander_animation(domain, env, state, controls, *, every: int = 3, size: tupl
     fps = int(getattr(env, "metadata", {}).get("render_fps", 50) or 50)
     durations = [int(1000 * every / fps)] * (len(images) - 1) + [1000]
     out = io.BytesIO()
-    images[0].save(out, format="WEBP", save_all=True, append_images=images[1:], duration=durations, loop=0,
-                   quality=70, method=0)
+    images[0].save(
+        out, format="WEBP", save_all=True, append_images=images[1:], duration=durations, loop=0, quality=70, method=0
+    )
     return out.getvalue(), outcome
 
 
-def frames_animation(frames, *, fps: float, every: int = 1, size: tuple[int, int] | None = None,
-                     hold_ms: int = 1000) -> bytes:
+def frames_animation(
+    frames, *, fps: float, every: int = 1, size: tuple[int, int] | None = None, hold_ms: int = 1000
+) -> bytes:
     """Animated WebP bytes of ``frames`` (H x W x 3 arrays, one per ``every`` environment steps,
     shown in real time at the environment's ``fps``), the last frame held ``hold_ms``; ``size``
     (width, height) resizes, keeping the aspect ratio when one of them is 0."""
@@ -186,8 +233,9 @@ def frames_animation(frames, *, fps: float, every: int = 1, size: tuple[int, int
     step_ms = max(20, int(round(1000 * every / max(float(fps), 1e-6))))
     durations = [step_ms] * (len(images) - 1) + [int(hold_ms)]
     out = io.BytesIO()
-    images[0].save(out, format="WEBP", save_all=True, append_images=images[1:], duration=durations, loop=0,
-                   quality=70, method=0)
+    images[0].save(
+        out, format="WEBP", save_all=True, append_images=images[1:], duration=durations, loop=0, quality=70, method=0
+    )
     return out.getvalue()
 
 
@@ -224,9 +272,11 @@ def series_svg(observations, *, names=None, width: int = 380, height: int = 200)
     names = list(names) if names is not None else [f"obs {i + 1}" for i in range(n)]
     left, right, top, bottom = 8, width - 8, 8, height - 34
     t_max = max(len(obs) - 1, 1)
-    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" class="series" width="{width}" height="{height}" '
-             f'viewBox="0 0 {width} {height}" role="img" aria-label="observations over time">',
-             f'<rect x="{left}" y="{top}" width="{right - left}" height="{bottom - top}" fill="#fafafa" stroke="#ccc"/>']
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" class="series" width="{width}" height="{height}" '
+        f'viewBox="0 0 {width} {height}" role="img" aria-label="observations over time">',
+        f'<rect x="{left}" y="{top}" width="{right - left}" height="{bottom - top}" fill="#fafafa" stroke="#ccc"/>',
+    ]
     for i in range(n):
         lo, hi = float(obs[:, i].min()), float(obs[:, i].max())
         span = hi - lo if hi - lo > 1e-12 else 1.0
@@ -234,8 +284,10 @@ def series_svg(observations, *, names=None, width: int = 380, height: int = 200)
         ys = bottom - (bottom - top) * (obs[:, i] - lo) / span
         color = COLORS[i % len(COLORS)]
         parts.append(_polyline(xs, ys, color))
-        parts.append(f'<text x="{left + 4 + (i % 3) * ((right - left) // 3)}" y="{bottom + 13 + 11 * (i // 3)}" '
-                     f'font-size="9" fill="{color}">{escape(str(names[i]))} [{lo:.2g}, {hi:.2g}]</text>')
+        parts.append(
+            f'<text x="{left + 4 + (i % 3) * ((right - left) // 3)}" y="{bottom + 13 + 11 * (i // 3)}" '
+            f'font-size="9" fill="{color}">{escape(str(names[i]))} [{lo:.2g}, {hi:.2g}]</text>'
+        )
     parts.append(f'<text x="{right}" y="{top + 10}" font-size="9" text-anchor="end">step {len(obs) - 1}</text>')
     parts.append("</svg>")
     return "".join(parts)

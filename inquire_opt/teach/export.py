@@ -73,8 +73,12 @@ def study_costs(records: list[dict]) -> dict | None:
         return None
     costs = fit_costs(seconds)
     medians = {t: float(np.median([x for x in v if x > 0])) for t, v in seconds.items()}
-    return {"costs": costs, "median_seconds": medians, "answers": {t: len(v) for t, v in seconds.items()},
-            "how": "median seconds per type, scaled so that the costs' mean is the paper's mean cost of these types"}
+    return {
+        "costs": costs,
+        "median_seconds": medians,
+        "answers": {t: len(v) for t, v in seconds.items()},
+        "how": "median seconds per type, scaled so that the costs' mean is the paper's mean cost of these types",
+    }
 
 
 def export_study(store: Store, study: str, out: str | Path) -> tuple[Path, int, int]:
@@ -88,12 +92,31 @@ def export_study(store: Store, study: str, out: str | Path) -> tuple[Path, int, 
         answers = store.answers(s.token)
         p = store.practice_answer(s.token)
         if p is not None:
-            practice.append({"run": s.run, "label": safe_cell(s.label), "agent": s.agent, "interaction": p["interaction"],
-                             "answer": json.dumps(p["answer"]), "viewed_at": p["viewed_at"],
-                             "answered_at": p["answered_at"]})
-        all_answers += [{"run": s.run, "label": safe_cell(s.label), "agent": s.agent, "k": a["k"], "interaction": a["interaction"],
-                         "answer": json.dumps(a["answer"]), "ready_at": a["ready_at"], "viewed_at": a["viewed_at"],
-                         "answered_at": a["answered_at"]} for a in answers]
+            practice.append(
+                {
+                    "run": s.run,
+                    "label": safe_cell(s.label),
+                    "agent": s.agent,
+                    "interaction": p["interaction"],
+                    "answer": json.dumps(p["answer"]),
+                    "viewed_at": p["viewed_at"],
+                    "answered_at": p["answered_at"],
+                }
+            )
+        all_answers += [
+            {
+                "run": s.run,
+                "label": safe_cell(s.label),
+                "agent": s.agent,
+                "k": a["k"],
+                "interaction": a["interaction"],
+                "answer": json.dumps(a["answer"]),
+                "ready_at": a["ready_at"],
+                "viewed_at": a["viewed_at"],
+                "answered_at": a["answered_at"],
+            }
+            for a in answers
+        ]
         result = store.results(s.token)
         if result is None:
             unfinished += 1
@@ -105,8 +128,14 @@ def export_study(store: Store, study: str, out: str | Path) -> tuple[Path, int, 
         raise ConfigurationError(f"study {study!r} has no finished session yet ({len(sessions)} started)")
     folder = RunFolder.create(out)
     try:
-        settings = {**config.to_json(), "teacher": "person", "runs": len(timings), "study": study,
-                    "unfinished_sessions": unfinished, "withdrawn_sessions": withdrawn}
+        settings = {
+            **config.to_json(),
+            "teacher": "person",
+            "runs": len(timings),
+            "study": study,
+            "unfinished_sessions": unfinished,
+            "withdrawn_sessions": withdrawn,
+        }
         folder.write_config(settings, status="finished")
         keys = [k for r in records for k in r if k not in TIMING_FIELDS]
         folder.write_records(records, list(dict.fromkeys([*RECORD_FIELDS, *keys, *TIMING_FIELDS])))
@@ -114,8 +143,9 @@ def export_study(store: Store, study: str, out: str | Path) -> tuple[Path, int, 
         fields = ["run", "label", "agent", "k", "interaction", "answer", "ready_at", "viewed_at", "answered_at"]
         atomic_write_text(folder.path / "answers.csv", csv_text(all_answers, fields))
         if practice:
-            atomic_write_text(folder.path / "practice.csv", csv_text(practice, [f for f in fields if f not in (
-                "k", "ready_at")]))
+            atomic_write_text(
+                folder.path / "practice.csv", csv_text(practice, [f for f in fields if f not in ("k", "ready_at")])
+            )
         write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state)
         fitted = study_costs(records)
         if fitted is not None:  # a pilot study's times set the main study's costs: --costs @costs.json

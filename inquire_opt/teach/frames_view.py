@@ -35,16 +35,23 @@ class FramesView(View):
         if self._editor and self._editor.get("kind") == "sliders" and float(self._editor.get("step", 1)) < 1:
             from inquire_opt.teach.draw import COLORS  # continuous controls: the curve editor
 
-            self._editor = {**self._editor, "kind": "curve", "colors": list(COLORS),
-                            "knots": min(KNOTS, int(self._editor["segments"])),
-                            "help": f"The controls over the episode (from {self._editor['low']:g} to "
-                                    f"{self._editor['high']:g})."}
+            self._editor = {
+                **self._editor,
+                "kind": "curve",
+                "colors": list(COLORS),
+                "knots": min(KNOTS, int(self._editor["segments"])),
+                "help": f"The controls over the episode (from {self._editor['low']:g} to {self._editor['high']:g}).",
+            }
         self.editor = self._editor["kind"] if self._editor else None
         env = str(getattr(domain, "env_id", "") or getattr(domain, "name", ""))
         self.title = env.rsplit(":", 1)[-1].split("-v")[0].replace("_", " ") if env else ""
-        self.goal = str(getattr(domain, "goal", "") or
-                        f"The robot acts in {self.title or 'an environment'}. Teach it what a good episode is: the "
-                        "bars under each film say how it scores on " + ", ".join(self.feature_names) + ".")
+        self.goal = str(
+            getattr(domain, "goal", "")
+            or f"The robot acts in {self.title or 'an environment'}. Teach it what a good episode is: the "
+            "bars under each film say how it scores on "
+            + ", ".join(self.feature_names)
+            + "."
+        )
         if not getattr(domain, "renders_frames", True):
             self.how_to_read = "Each picture shows one episode: its observations over time, its features below."
         self._cache: OrderedDict = OrderedDict()

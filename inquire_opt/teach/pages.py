@@ -135,7 +135,11 @@ _CONSENT = """{% extends "base" %}{% block body %}
 _INDEX = """{% extends "base" %}{% block body %}<header><b>inquire-opt teach</b></header>
 <main><section class="card ask"><p>Open the session link the researcher gave you.</p></section></main>{% endblock %}"""
 
-templates = Environment(loader=DictLoader({"base": _BASE, "query": _QUERY, "wait": _WAIT, "researcher": _RESEARCHER,
-                                           "index": _INDEX, "consent": _CONSENT}), autoescape=select_autoescape(default=True))
+templates = Environment(
+    loader=DictLoader(
+        {"base": _BASE, "query": _QUERY, "wait": _WAIT, "researcher": _RESEARCHER, "index": _INDEX, "consent": _CONSENT}
+    ),
+    autoescape=select_autoescape(default=True),
+)
 #: the icon inline, so that no page asks for /favicon.ico (which a reverse proxy on a path would not route)
 templates.globals["favicon"] = "data:image/svg+xml;base64," + base64.b64encode(FAVICON).decode("ascii")

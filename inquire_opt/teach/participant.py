@@ -51,30 +51,59 @@ def participant_routes(teach: TeachApp) -> list[Route]:
         shared, view = teach.study(runner.session.study)
         return runner, shared, view
 
-    def query_page(runner: SessionRunner, shared: StudyShared, view: View, pending: Pending, *,
-                   show_belief: bool = True, is_practice: bool = False) -> str:
+    def query_page(
+        runner: SessionRunner,
+        shared: StudyShared,
+        view: View,
+        pending: Pending,
+        *,
+        show_belief: bool = True,
+        is_practice: bool = False,
+    ) -> str:
         token, q = runner.token, pending.query
         kind, widget = q.kind, widget_of(q.kind)
         media = lambda traj: teach.media_url(token, traj)  # noqa: E731
         shows_all = q.samples is not None and len(q.trajectories) == len(q.samples) and widget.needs_editor
-        shown = [] if shows_all else [q.trajectories[i] for i in range(len(q.trajectories))]  # a demonstration: the state
+        shown = (
+            [] if shows_all else [q.trajectories[i] for i in range(len(q.trajectories))]
+        )  # a demonstration: the state
         scale = view.scale(shown + [pending.best]) if shown else None
         pictures = [view.picture(t, media, scale=scale) for t in shown]
-        context: dict[str, Any] = {"pictures": pictures, "letters": [_letter(i) for i in range(max(len(shown), 1))],
-                                   "interaction": kind, "prompt": kind.prompt, "labels": [], "editor": None,
-                                   "alternatives": [], "start": None, "preview": "", "summary": "", "state_picture": ""}
+        context: dict[str, Any] = {
+            "pictures": pictures,
+            "letters": [_letter(i) for i in range(max(len(shown), 1))],
+            "interaction": kind,
+            "prompt": kind.prompt,
+            "labels": [],
+            "editor": None,
+            "alternatives": [],
+            "start": None,
+            "preview": "",
+            "summary": "",
+            "state_picture": "",
+        }
         if widget.needs_editor:
             context.update(_editor_context(teach, token, shared, view, pending, media, scale))
         else:
             context["labels"] = kind.choice_labels(q)
         return templates.get_template("query").render(
-            title=view.title, practice=is_practice, k=pending.k, total=runner.k_total,
+            title=view.title,
+            practice=is_practice,
+            k=pending.k,
+            total=runner.k_total,
             remaining=runner.k_total - pending.k,
-            name=kind.name, prompt=kind.prompt or f"Answer this {kind.label or kind.name}.",
+            name=kind.name,
+            prompt=kind.prompt or f"Answer this {kind.label or kind.name}.",
             widget_html=templates.from_string(widget.template).render(**context),
             widget_script=templates.from_string(widget.script).render(**context) if widget.script else "",
-            editor=context["editor"], start=context["start"], fingerprint=fingerprint(q), show_belief=show_belief,
-            bars=_bars(view, pending), best=view.picture(pending.best, media, scale=scale), base=f"{prefix}/s/{token}")
+            editor=context["editor"],
+            start=context["start"],
+            fingerprint=fingerprint(q),
+            show_belief=show_belief,
+            bars=_bars(view, pending),
+            best=view.picture(pending.best, media, scale=scale),
+            base=f"{prefix}/s/{token}",
+        )
 
     def session_page(request: Request) -> Response:
         try:
@@ -83,14 +112,27 @@ def participant_routes(teach: TeachApp) -> list[Route]:
             return HTMLResponse(f"<h1>{exc.message}</h1>", status_code=exc.status)
         texts = store.texts(runner.session.study)
         if texts.get("consent") and store.consented(runner.token) is None and not runner.done:
-            return HTMLResponse(templates.get_template("consent").render(
-                total=runner.k_total, consent=texts["consent"], base=f"{prefix}/s/{runner.token}",
-                instructions=texts.get("instructions") or default_instructions(view, runner.k_total),
-                example=instruction_example(view, shared.config.seed, lambda t: teach.media_url(runner.token, t)),
-                practice=practice.due(runner, texts)))
+            return HTMLResponse(
+                templates.get_template("consent").render(
+                    total=runner.k_total,
+                    consent=texts["consent"],
+                    base=f"{prefix}/s/{runner.token}",
+                    instructions=texts.get("instructions") or default_instructions(view, runner.k_total),
+                    example=instruction_example(view, shared.config.seed, lambda t: teach.media_url(runner.token, t)),
+                    practice=practice.due(runner, texts),
+                )
+            )
         if practice.due(runner, texts):
-            return HTMLResponse(query_page(runner, shared, view, practice.pending(runner, shared, view, texts),
-                                           show_belief=not texts.get("hide_belief"), is_practice=True))
+            return HTMLResponse(
+                query_page(
+                    runner,
+                    shared,
+                    view,
+                    practice.pending(runner, shared, view, texts),
+                    show_belief=not texts.get("hide_belief"),
+                    is_practice=True,
+                )
+            )
         runner.wait_ready(teach.wait_seconds)
         pending = runner.pending
         if pending is not None and not runner.done:
@@ -99,9 +141,15 @@ def participant_routes(teach: TeachApp) -> list[Route]:
             runner.viewed(pending.k)  # its background work (speculation, sample sets) may start now
             return HTMLResponse(html)
         html = templates.get_template("wait").render(
-            answered=runner.answered, total=runner.k_total, done=runner.done, error=runner.error, phase=runner.phase,
-            base=f"{prefix}/s/{runner.token}", thanks=texts.get("thanks", ""),
-            completion_code=texts.get("completion_code", ""))
+            answered=runner.answered,
+            total=runner.k_total,
+            done=runner.done,
+            error=runner.error,
+            phase=runner.phase,
+            base=f"{prefix}/s/{runner.token}",
+            thanks=texts.get("thanks", ""),
+            completion_code=texts.get("completion_code", ""),
+        )
         return HTMLResponse(html)
 
     def consent(request: Request) -> Response:
@@ -118,10 +166,18 @@ def participant_routes(teach: TeachApp) -> list[Route]:
         except AnswerError as exc:
             return _error(exc.status, exc.message)
         pending = runner.pending
-        return JSONResponse({"ready": pending is not None, "k": pending.k if pending else None, "phase": runner.phase,
-                             "answered": runner.answered, "total": runner.k_total, "done": runner.done,
-                             "error": runner.error,
-                             "fingerprint": fingerprint(pending.query) if pending else None})
+        return JSONResponse(
+            {
+                "ready": pending is not None,
+                "k": pending.k if pending else None,
+                "phase": runner.phase,
+                "answered": runner.answered,
+                "total": runner.k_total,
+                "done": runner.done,
+                "error": runner.error,
+                "fingerprint": fingerprint(pending.query) if pending else None,
+            }
+        )
 
     async def answer(request: Request) -> Response:
         try:
@@ -134,7 +190,8 @@ def participant_routes(teach: TeachApp) -> list[Route]:
                 if k != 0:
                     raise AnswerError(409, "answer the practice question first (reload the page)")
                 alts = lambda: teach.alternatives(  # noqa: E731
-                    runner.token, shared, view, practice.pending(runner, shared, view, texts).query, 0)
+                    runner.token, shared, view, practice.pending(runner, shared, view, texts).query, 0
+                )
                 await run_in_threadpool(practice.submit, runner, shared, view, texts, saved, alts)
                 return JSONResponse({"ok": True, "answered": 0, "practice": True})
 
@@ -152,15 +209,21 @@ def participant_routes(teach: TeachApp) -> list[Route]:
             runner, shared, view = session_of(request)
             k, saved = parse_body(await json_body(request))
             texts = store.texts(runner.session.study)
-            pending = practice.pending(runner, shared, view, texts) if k == 0 and practice.due(runner, texts) \
+            pending = (
+                practice.pending(runner, shared, view, texts)
+                if k == 0 and practice.due(runner, texts)
                 else runner.pending
+            )
             if pending is None or pending.k != k or "controls" not in saved:
                 raise AnswerError(409, "no such query to preview")
 
             def build() -> dict:
                 traj = view.make(pending.query.state, saved["controls"])
-                return {"html": view.picture(traj, None), "summary": view.describe(traj),
-                        "features": np.asarray(traj.phi).round(6).tolist()}
+                return {
+                    "html": view.picture(traj, None),
+                    "summary": view.describe(traj),
+                    "features": np.asarray(traj.phi).round(6).tolist(),
+                }
 
             body = await run_in_threadpool(build)
         except AnswerError as exc:
@@ -196,19 +259,28 @@ def _letter(i: int) -> str:
     return chr(65 + i) if i < 26 else str(i + 1)
 
 
-def _editor_context(teach: TeachApp, token: str, shared: StudyShared, view: View, pending: Pending, media,
-                    scale) -> dict:
+def _editor_context(
+    teach: TeachApp, token: str, shared: StudyShared, view: View, pending: Pending, media, scale
+) -> dict:
     """The editor widget's context: the domain's editor starting from the shown trajectory
     (a type that ``edits_shown``) or from rest, and alternatives to pick among."""
     q = pending.query
     edits_shown = bool(getattr(q.kind, "edits_shown", False))
     editor = view.editor_spec(q.state)
-    out: dict[str, Any] = {"editor": editor, "alternatives": [], "start": None, "preview": "", "summary": "",
-                           "state_picture": "" if edits_shown else view.state_picture(q.state, media)}
+    out: dict[str, Any] = {
+        "editor": editor,
+        "alternatives": [],
+        "start": None,
+        "preview": "",
+        "summary": "",
+        "state_picture": "" if edits_shown else view.state_picture(q.state, media),
+    }
     if editor is None or (edits_shown and editor["kind"] != "point"):
         alts = teach.alternatives(token, shared, view, q, pending.k)
-        out["alternatives"] = [{"picture": view.picture(alts[i], media, scale=scale),
-                                "controls": json.dumps(view.controls_of(alts[i]))} for i in range(len(alts))]
+        out["alternatives"] = [
+            {"picture": view.picture(alts[i], media, scale=scale), "controls": json.dumps(view.controls_of(alts[i]))}
+            for i in range(len(alts))
+        ]
     if editor is not None:
         if edits_shown:  # start from the shown trajectory
             out["start"] = view.controls_of(q.trajectories[0])

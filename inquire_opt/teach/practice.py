@@ -59,8 +59,10 @@ def practice_kind(setting: Any, config, domain, agent: str):
         raise ConfigurationError(f"practice must be 'auto', 'none' or an interaction type's name, got {setting!r}")
     kind = get_interaction(setting)
     if kind.name not in domain.supported_interactions:
-        raise ConfigurationError(f"practice {setting!r}: domain {domain.name} does not ask it (it asks "
-                                 f"{', '.join(domain.supported_interactions)}); give one of them, 'auto' or 'none'")
+        raise ConfigurationError(
+            f"practice {setting!r}: domain {domain.name} does not ask it (it asks "
+            f"{', '.join(domain.supported_interactions)}); give one of them, 'auto' or 'none'"
+        )
     return kind
 
 
@@ -87,8 +89,12 @@ class PracticeQuestions:
 
     def due(self, runner, texts: dict) -> bool:
         """Whether ``runner``'s participant is to answer a practice question now."""
-        return (texts.get("practice") not in (None, False, "none", "") and not runner.done and runner.answered == 0
-                and self.store.practice_answer(runner.token) is None)
+        return (
+            texts.get("practice") not in (None, False, "none", "")
+            and not runner.done
+            and runner.answered == 0
+            and self.store.practice_answer(runner.token) is None
+        )
 
     def pending(self, runner, shared, view, texts: dict) -> Pending:
         """The practice question of ``runner``'s session (drawn on the view's domain, under its lock)."""
@@ -99,7 +105,9 @@ class PracticeQuestions:
                 with view.lock:
                     kind = practice_kind(texts.get("practice"), config, view.domain, session.agent)
                     query = practice_query(kind, config, view.domain, session.run)
-                belief = Belief.uniform(view.domain.dim, config.n_weights, rng_for(config.seed, SeedKey.INITIAL_BELIEF, 0, session.run))
+                belief = Belief.uniform(
+                    view.domain.dim, config.n_weights, rng_for(config.seed, SeedKey.INITIAL_BELIEF, 0, session.run)
+                )
                 self._pending[token] = Pending(0, query, belief, time.time())
             self._viewed.setdefault(token, time.time())
             return self._pending[token]

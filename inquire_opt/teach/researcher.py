@@ -27,13 +27,7 @@ from starlette.routing import Route
 
 from inquire_opt.teach.answers import AnswerError
 from inquire_opt.teach.bodies import bounded_body
-from inquire_opt.teach.dashboard import (
-    answers_csv,
-    dashboard_html,
-    study_archive,
-    study_summary,
-    table_html,
-)
+from inquire_opt.teach.dashboard import answers_csv, dashboard_html, study_archive, study_summary, table_html
 
 if TYPE_CHECKING:
     from inquire_opt.teach.app import TeachApp

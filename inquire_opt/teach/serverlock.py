@@ -35,8 +35,9 @@ class ServerLock:
         try:
             import fcntl
         except ImportError:  # pragma: no cover - not Linux/macOS
-            raise ConfigurationError("the study app locks its database with fcntl.flock, which this platform "
-                                     "lacks; run it on Linux or macOS") from None
+            raise ConfigurationError(
+                "the study app locks its database with fcntl.flock, which this platform lacks; run it on Linux or macOS"
+            ) from None
         try:
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
@@ -48,7 +49,8 @@ class ServerLock:
             os.close(fd)
             raise ConfigurationError(
                 f"{str(self.db)!r} is served by another inquire-opt teach ({holder}; lock {self.path}); "
-                "stop that server or give another --db (one server per study database)") from None
+                "stop that server or give another --db (one server per study database)"
+            ) from None
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"{os.getpid()} {self.address}\n".encode(), 0)
         self._fd = fd

@@ -59,7 +59,9 @@ class WatchedBeliefs(BeliefSampler):
 
     name = "watched"
 
-    def __init__(self, inner: BeliefSampler, initial: Belief, on_phase: Callable[[str], None] = lambda text: None) -> None:
+    def __init__(
+        self, inner: BeliefSampler, initial: Belief, on_phase: Callable[[str], None] = lambda text: None
+    ) -> None:
         self.inner, self.latest, self.on_phase = inner, initial, on_phase
         self.trusted, self.config = inner.trusted, inner.config
 
@@ -75,8 +77,15 @@ class LazySamples:
     ``(3, task, run, k)`` (as :func:`prepare_run` draws it); :meth:`prefetch_next` draws
     the next one in the background on ``spare`` (a second domain instance)."""
 
-    def __init__(self, config: ExperimentConfig, domain: Domain, spare: Domain, task: int, run: int,
-                 on_wait: Callable[[int], None] = lambda k: None) -> None:
+    def __init__(
+        self,
+        config: ExperimentConfig,
+        domain: Domain,
+        spare: Domain,
+        task: int,
+        run: int,
+        on_wait: Callable[[int], None] = lambda k: None,
+    ) -> None:
         self.config, self.domain, self.task, self.run = config, domain, task, run
         self.states = query_states(config, domain, task, run)
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="inquire-samples")
@@ -181,9 +190,18 @@ class SessionRunner:
     """One participant's learning run in a thread; ``decode(saved_answer, query, domain)``
     turns a saved answer back into the learner's form (the same function checks live ones)."""
 
-    def __init__(self, shared: StudyShared, session, store, decode: Callable[[Any, Query, Domain], Any], *,
-                 speculate: bool = True, pool=None, ahead: int = 3,
-                 prepare: Callable[[Query, Belief], None] | None = None) -> None:
+    def __init__(
+        self,
+        shared: StudyShared,
+        session,
+        store,
+        decode: Callable[[Any, Query, Domain], Any],
+        *,
+        speculate: bool = True,
+        pool=None,
+        ahead: int = 3,
+        prepare: Callable[[Query, Belief], None] | None = None,
+    ) -> None:
         """``speculate``: the next query for both answers of a two-answer question while the
         person looks, on ``pool`` (the app's); ``ahead``: the sample sets drawn ahead in the
         background; ``prepare(query, belief)``: called on a speculative branch's next query
@@ -225,18 +243,30 @@ class SessionRunner:
             self.domain = domain
             self._set_phase("getting ready")
             self.shared.task(domain)
-            initial = Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, SeedKey.INITIAL_BELIEF, 0, self.session.run))
-            watched = WatchedBeliefs(config.make_belief_sampler(), initial,
-                                     on_phase=self._set_phase)
+            initial = Belief.uniform(
+                domain.dim, config.n_weights, rng_for(config.seed, SeedKey.INITIAL_BELIEF, 0, self.session.run)
+            )
+            watched = WatchedBeliefs(config.make_belief_sampler(), initial, on_phase=self._set_phase)
             self.beliefs = watched
-            self.samples = samples = LazySamples(config, domain, spare, 0, self.session.run,
-                                  on_wait=lambda k: self._set_phase(
-                                      f"trying out {config.n_trajectories} ways to do the task"))
+            self.samples = samples = LazySamples(
+                config,
+                domain,
+                spare,
+                0,
+                self.session.run,
+                on_wait=lambda k: self._set_phase(f"trying out {config.n_trajectories} ways to do the task"),
+            )
             samples.prefetch_next(self.ahead)  # the sets do not depend on the answers: drawn ahead from the start
             person = replace(config, teacher=PersonTeacher, teacher_options={"ask": self._ask})
-            records, timing = run_unit(person, Unit(self.session.agent, 0, self.session.run), domain=domain,
-                                       task_cache=self.shared.task_cache, run_samples=samples, belief_sampler=watched,
-                                       on_agent=self._attach)
+            records, timing = run_unit(
+                person,
+                Unit(self.session.agent, 0, self.session.run),
+                domain=domain,
+                task_cache=self.shared.task_cache,
+                run_samples=samples,
+                belief_sampler=watched,
+                on_agent=self._attach,
+            )
             if self.speculator is not None:  # what speculation did (a clock-like column: not in the records)
                 timing.update(self.speculator.stats.as_timing())
             self.timing = timing
@@ -265,16 +295,18 @@ class SessionRunner:
         from inquire_opt.learning.asking import AskingOptions
 
         config = self.shared.config
-        if not self.speculate or callable(getattr(agent, "select_state", None)) \
-                or AskingOptions.from_mapping(config.asking).batch != 1:
+        if (
+            not self.speculate
+            or callable(getattr(agent, "select_state", None))
+            or AskingOptions.from_mapping(config.asking).batch != 1
+        ):
             return
 
         def adopted(belief) -> None:
             self.beliefs.latest = belief
             self._set_phase("choosing its next question")
 
-        self.speculator = Speculator(config.make_belief_sampler, self._pool, on_adopt=adopted,
-                                     on_selected=self.prepare)
+        self.speculator = Speculator(config.make_belief_sampler, self._pool, on_adopt=adopted, on_selected=self.prepare)
         self.speculator.attach(agent, rng)
 
     def _speculate(self, query: Query) -> None:
@@ -345,8 +377,11 @@ class SessionRunner:
             if pending is None:
                 raise AnswerError(409, "no query is waiting for an answer yet; reload the page")
             if k != pending.k:
-                raise AnswerError(409, f"this answers query {k}, but the current query is {pending.k} "
-                                       "(an old or repeated answer); reload the page")
+                raise AnswerError(
+                    409,
+                    f"this answers query {k}, but the current query is {pending.k} "
+                    "(an old or repeated answer); reload the page",
+                )
             answer = check(pending)
             self.store.save_answer(self.token, k, pending.query.interaction, payload)
             self.saved.append(payload)

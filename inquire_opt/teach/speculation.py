@@ -103,10 +103,15 @@ class SpeculationStats:
     queries: list = field(default_factory=list)  # per live answer: "hit", "miss" or "none"
 
     def as_timing(self) -> dict:
-        return {"speculation_started": self.started, "speculation_hits": self.hits,
-                "speculation_select_hits": self.select_hits, "speculation_misses": self.misses,
-                "speculation_discarded": self.discarded, "speculation_ordinary_selections": self.ordinary_selections,
-                "speculation_queries": list(self.queries)}
+        return {
+            "speculation_started": self.started,
+            "speculation_hits": self.hits,
+            "speculation_select_hits": self.select_hits,
+            "speculation_misses": self.misses,
+            "speculation_discarded": self.discarded,
+            "speculation_ordinary_selections": self.ordinary_selections,
+            "speculation_queries": list(self.queries),
+        }
 
 
 @dataclass
@@ -128,9 +133,13 @@ class Speculator:
     ``on_agent``), ``start`` while the person looks at a question, and the agent's
     ``learn_many`` and ``select`` then use a matching branch."""
 
-    def __init__(self, make_sampler: Callable[[], Any], pool: ThreadPoolExecutor | None = None,
-                 on_adopt: Callable[[Any], None] = lambda belief: None,
-                 on_selected: Callable[[Any, Any], None] | None = None) -> None:
+    def __init__(
+        self,
+        make_sampler: Callable[[], Any],
+        pool: ThreadPoolExecutor | None = None,
+        on_adopt: Callable[[Any], None] = lambda belief: None,
+        on_selected: Callable[[Any, Any], None] | None = None,
+    ) -> None:
         self.make_sampler, self.pool, self.on_adopt = make_sampler, pool or shared_pool(), on_adopt
         self.on_selected = on_selected  # (query, belief) of a branch's next query: its pictures
         self.stats = SpeculationStats()
@@ -200,8 +209,11 @@ class Speculator:
         clone.belief_sampler = sampler
         workspace = type(agent.workspace)(precision=agent.workspace.precision)
         clone.workspace = workspace
-        clone.exact_workspace = workspace if agent.exact_workspace is agent.workspace else \
-            type(agent.exact_workspace)(precision=agent.exact_workspace.precision)
+        clone.exact_workspace = (
+            workspace
+            if agent.exact_workspace is agent.workspace
+            else type(agent.exact_workspace)(precision=agent.exact_workspace.precision)
+        )
         return clone
 
     def _run(self, branch: _Branch, query, next_state, next_samples) -> None:
@@ -293,8 +305,12 @@ class Speculator:
         branch, self._adopted = self._adopted, None
         if branch is None or branch.selection is None:
             return None
-        if not (_same_state(state, branch.state) and samples is branch.samples and rng is self.rng
-                and rng.bit_generator.state == branch.after_update):
+        if not (
+            _same_state(state, branch.state)
+            and samples is branch.samples
+            and rng is self.rng
+            and rng.bit_generator.state == branch.after_update
+        ):
             return None
         rng.bit_generator.state = branch.after_select
         self.stats.select_hits += 1

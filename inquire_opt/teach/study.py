@@ -87,8 +87,16 @@ def new_token() -> str:
     return secrets.token_urlsafe(24)
 
 
-def study_config(domain: str, *, agents=("inquire",), n_trajectories: int = 1000, n_weights: int = 100,
-                 n_queries: int = 20, n_test_states: int = 3, **options: Any) -> ExperimentConfig:
+def study_config(
+    domain: str,
+    *,
+    agents=("inquire",),
+    n_trajectories: int = 1000,
+    n_weights: int = 100,
+    n_queries: int = 20,
+    n_test_states: int = 3,
+    **options: Any,
+) -> ExperimentConfig:
     """A study's resolved configuration: an experiment whose runs are the participants.
 
     Performance is the sample-set metric (``performance="samples"``: no optimiser per
@@ -96,9 +104,17 @@ def study_config(domain: str, *, agents=("inquire",), n_trajectories: int = 1000
     weights of task 0 (what participants are asked to teach; see the README).  The teacher is
     ``"person"``: the app gives each session its :class:`~inquire_opt.teach.session.PersonTeacher`."""
     options.setdefault("performance", "samples")
-    config = ExperimentConfig(domain=domain, agents=tuple(agents), n_trajectories=n_trajectories,
-                              n_weights=n_weights, n_queries=n_queries, n_test_states=n_test_states, runs=1,
-                              teacher="person", **options).resolve()
+    config = ExperimentConfig(
+        domain=domain,
+        agents=tuple(agents),
+        n_trajectories=n_trajectories,
+        n_weights=n_weights,
+        n_queries=n_queries,
+        n_test_states=n_test_states,
+        runs=1,
+        teacher="person",
+        **options,
+    ).resolve()
     return config
 
 
@@ -118,8 +134,10 @@ def assign_agent(agents, run: int, seed: int, assignment: str = "rotate") -> str
 def config_changes(old: Any, new: Any, path: str = "") -> str:
     """What differs between two JSON configurations, as ``key old -> new`` (empty: nothing)."""
     if isinstance(old, dict) and isinstance(new, dict):
-        parts = [config_changes(old.get(k), new.get(k), f"{path}.{k}" if path else str(k))
-                 for k in sorted(set(old) | set(new))]
+        parts = [
+            config_changes(old.get(k), new.get(k), f"{path}.{k}" if path else str(k))
+            for k in sorted(set(old) | set(new))
+        ]
         return "; ".join(p for p in parts if p)
     if old == new:
         return ""
@@ -147,16 +165,20 @@ class Store:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         if self.path.is_dir():
-            raise ConfigurationError(f"the study database {str(self.path)!r} is a directory; give a file, "
-                                     f"e.g. {str(self.path / 'teach.sqlite')!r}")
+            raise ConfigurationError(
+                f"the study database {str(self.path)!r} is a directory; give a file, "
+                f"e.g. {str(self.path / 'teach.sqlite')!r}"
+            )
         self._lock = threading.RLock()
         try:
             self._db = sqlite3.connect(str(self.path), check_same_thread=False, isolation_level=None, timeout=30)
             tables = {r[0] for r in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
             if tables and "studies" not in tables:
                 self._db.close()
-                raise ConfigurationError(f"{str(self.path)!r} is an SQLite database of something else (tables "
-                                         f"{', '.join(sorted(tables)[:5])}), not a study database")
+                raise ConfigurationError(
+                    f"{str(self.path)!r} is an SQLite database of something else (tables "
+                    f"{', '.join(sorted(tables)[:5])}), not a study database"
+                )
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=FULL")
             self._db.execute("PRAGMA foreign_keys=ON")
@@ -197,8 +219,10 @@ class Store:
         if found:
             changed = config_changes(json.loads(found[0][0]), json.loads(body))
             if changed:
-                raise ConfigurationError(f"study {name!r} exists in {self.path} with another configuration "
-                                         f"({changed}); choose another study name or keep its settings")
+                raise ConfigurationError(
+                    f"study {name!r} exists in {self.path} with another configuration "
+                    f"({changed}); choose another study name or keep its settings"
+                )
             return found[0][1]
         token = new_token()
         self._write("INSERT INTO studies VALUES (?, ?, ?, ?)", (name, body, token, time.time()))
@@ -231,8 +255,10 @@ class Store:
             run = self._rows("SELECT COALESCE(MAX(run) + 1, 0) FROM sessions WHERE study = ?", (study,))[0][0]
             agent = assign_agent(config.agents, run, config.seed, assignment)
             token = new_token()
-            self._write("INSERT INTO sessions (token, study, run, agent, label, created) VALUES (?, ?, ?, ?, ?, ?)",
-                        (token, study, run, agent, str(label)[:80], time.time()))
+            self._write(
+                "INSERT INTO sessions (token, study, run, agent, label, created) VALUES (?, ?, ?, ?, ?, ?)",
+                (token, study, run, agent, str(label)[:80], time.time()),
+            )
         return self.session(token)
 
     def session(self, token: str) -> SessionRow | None:
@@ -246,8 +272,10 @@ class Store:
     def withdraw_session(self, token: str) -> bool:
         """Close a session: its link answers nothing more and the export leaves it out (its
         answers are kept); False when there is no such session or it was withdrawn before."""
-        return self._write("UPDATE sessions SET withdrawn = ? WHERE token = ? AND withdrawn IS NULL",
-                           (time.time(), token)) > 0
+        return (
+            self._write("UPDATE sessions SET withdrawn = ? WHERE token = ? AND withdrawn IS NULL", (time.time(), token))
+            > 0
+        )
 
     def delete_session(self, token: str) -> bool:
         """Remove a session with its answers and times (one transaction); False when there is none."""
@@ -267,8 +295,9 @@ class Store:
     def set_design(self, study: str, design: dict) -> None:
         """How ``study``'s sessions get their agents and the study file it came from."""
         if design.get("assignment", "rotate") not in ASSIGNMENTS:
-            raise ConfigurationError(f"assignment must be one of {', '.join(ASSIGNMENTS)}, got "
-                                     f"{design.get('assignment')!r}")
+            raise ConfigurationError(
+                f"assignment must be one of {', '.join(ASSIGNMENTS)}, got {design.get('assignment')!r}"
+            )
         self._write("INSERT OR REPLACE INTO designs VALUES (?, ?)", (study, json.dumps(design, sort_keys=True)))
 
     def design(self, study: str) -> dict:
@@ -276,8 +305,10 @@ class Store:
         return json.loads(found[0][0]) if found else {}
 
     def finish(self, token: str, records: list[dict], timing: dict) -> None:
-        self._write("UPDATE sessions SET finished = ?, records = ?, timing = ? WHERE token = ? AND finished IS NULL",
-                    (time.time(), json.dumps(records, default=jsonable), json.dumps(timing, default=jsonable), token))
+        self._write(
+            "UPDATE sessions SET finished = ?, records = ?, timing = ? WHERE token = ? AND finished IS NULL",
+            (time.time(), json.dumps(records, default=jsonable), json.dumps(timing, default=jsonable), token),
+        )
 
     def results(self, token: str) -> tuple[list[dict], dict] | None:
         found = self._rows("SELECT records, timing FROM sessions WHERE token = ? AND finished IS NOT NULL", (token,))
@@ -285,10 +316,14 @@ class Store:
 
     # ------------------------------------------------------------------ answers
     def answers(self, token: str) -> list[dict]:
-        rows = self._rows("SELECT k, interaction, answer, ready_at, viewed_at, answered_at FROM answers "
-                          "WHERE token = ? ORDER BY k", (token,))
-        return [{"k": k, "interaction": i, "answer": json.loads(a), "ready_at": r, "viewed_at": v, "answered_at": t}
-                for k, i, a, r, v, t in rows]
+        rows = self._rows(
+            "SELECT k, interaction, answer, ready_at, viewed_at, answered_at FROM answers WHERE token = ? ORDER BY k",
+            (token,),
+        )
+        return [
+            {"k": k, "interaction": i, "answer": json.loads(a), "ready_at": r, "viewed_at": v, "answered_at": t}
+            for k, i, a, r, v, t in rows
+        ]
 
     def count_answers(self, token: str) -> int:
         return self._rows("SELECT COUNT(*) FROM answers WHERE token = ?", (token,))[0][0]
@@ -301,13 +336,18 @@ class Store:
                 raise ConfigurationError(f"answer {k} of a session that has {have} answers")
             shown = self._rows("SELECT ready_at, viewed_at FROM shown WHERE token = ? AND k = ?", (token, k))
             ready, viewed = shown[0] if shown else (None, None)
-            self._write("INSERT INTO answers VALUES (?, ?, ?, ?, ?, ?, ?)",
-                        (token, k, interaction, json.dumps(answer, default=jsonable), ready, viewed, time.time()))
+            self._write(
+                "INSERT INTO answers VALUES (?, ?, ?, ?, ?, ?, ?)",
+                (token, k, interaction, json.dumps(answer, default=jsonable), ready, viewed, time.time()),
+            )
 
     def mark_ready(self, token: str, k: int) -> None:
         """Query ``k`` is computed and can be shown (the first time counts; nothing for a deleted session)."""
-        self._write("INSERT OR IGNORE INTO shown (token, k, ready_at) SELECT ?, ?, ? "
-                    "WHERE EXISTS (SELECT 1 FROM sessions WHERE token = ?)", (token, k, time.time(), token))
+        self._write(
+            "INSERT OR IGNORE INTO shown (token, k, ready_at) SELECT ?, ?, ? "
+            "WHERE EXISTS (SELECT 1 FROM sessions WHERE token = ?)",
+            (token, k, time.time(), token),
+        )
 
     def set_texts(self, study: str, texts: dict) -> None:
         """The participant's texts of ``study`` (keys of :data:`TEXT_KEYS`; others are an error)."""
@@ -329,8 +369,10 @@ class Store:
 
     def save_practice(self, token: str, interaction: str, answer: Any, viewed_at: float | None) -> None:
         """Commit the practice question's answer (once; the learner never reads it)."""
-        self._write("INSERT OR IGNORE INTO practice VALUES (?, ?, ?, ?, ?)",
-                    (token, interaction, json.dumps(answer, default=jsonable), viewed_at, time.time()))
+        self._write(
+            "INSERT OR IGNORE INTO practice VALUES (?, ?, ?, ?, ?)",
+            (token, interaction, json.dumps(answer, default=jsonable), viewed_at, time.time()),
+        )
 
     def practice_answer(self, token: str) -> dict | None:
         found = self._rows("SELECT interaction, answer, viewed_at, answered_at FROM practice WHERE token = ?", (token,))
@@ -340,5 +382,6 @@ class Store:
         return {"interaction": interaction, "answer": json.loads(answer), "viewed_at": viewed, "answered_at": answered}
 
     def mark_viewed(self, token: str, k: int) -> None:
-        self._write("UPDATE shown SET viewed_at = ? WHERE token = ? AND k = ? AND viewed_at IS NULL",
-                    (time.time(), token, k))
+        self._write(
+            "UPDATE shown SET viewed_at = ? WHERE token = ? AND k = ? AND viewed_at IS NULL", (time.time(), token, k)
+        )

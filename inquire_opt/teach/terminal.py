@@ -39,8 +39,15 @@ class TerminalTeacher(Teacher):
 
     name = "terminal"
 
-    def __init__(self, domain: Domain, w_star=None, *, stdin: IO | None = None, stdout: IO | None = None,
-                 total: int | None = None) -> None:
+    def __init__(
+        self,
+        domain: Domain,
+        w_star=None,
+        *,
+        stdin: IO | None = None,
+        stdout: IO | None = None,
+        total: int | None = None,
+    ) -> None:
         super().__init__(domain, None)
         from inquire_opt.teach.views import make_view
 
@@ -53,8 +60,10 @@ class TerminalTeacher(Teacher):
     def answer(self, query: Query, rng: np.random.Generator):
         kind = query.kind
         if not kind.answers_in_terminal:
-            raise ConfigurationError(f"the terminal teacher cannot answer {query.interaction} queries "
-                                     "(their answer is a trajectory: use the study app)")
+            raise ConfigurationError(
+                f"the terminal teacher cannot answer {query.interaction} queries "
+                "(their answer is a trajectory: use the study app)"
+            )
         self.asked += 1
         of = f" of {self.total}" if self.total else ""
         self.stdout.write(f"\nquery {self.asked}{of} ({kind.label or kind.name})\n")
@@ -65,8 +74,9 @@ class TerminalTeacher(Teacher):
             letter = f"{chr(65 + i)}: " if len(shown) > 1 else ""
             self.stdout.write(f"  {letter}{self.view.describe(shown[i])}\n")
         labels = kind.choice_labels(query)
-        self.stdout.write("  answers: " + "; ".join(f"{i + 1} = {label}" for i, label in enumerate(labels))
-                          + "; s = skip\n")
+        self.stdout.write(
+            "  answers: " + "; ".join(f"{i + 1} = {label}" for i, label in enumerate(labels)) + "; s = skip\n"
+        )
         while True:
             self.stdout.write("your answer: ")
             self.stdout.flush()

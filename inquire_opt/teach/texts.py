@@ -21,21 +21,27 @@ EXAMPLE_SAMPLES = 16
 _example_lock = threading.Lock()
 
 #: the app's icon (a robot's head), so no page asks for a missing /favicon.ico
-FAVICON = (b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 16 16"><rect x="2" y="4" width="12" height="10" '
-           b'rx="2" fill="#234"/><circle cx="6" cy="9" r="1.5" fill="#fff"/><circle cx="10" cy="9" r="1.5" '
-           b'fill="#fff"/><rect x="7" y="1" width="2" height="3" fill="#234"/></svg>')
+FAVICON = (
+    b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 16 16"><rect x="2" y="4" width="12" height="10" '
+    b'rx="2" fill="#234"/><circle cx="6" cy="9" r="1.5" fill="#fff"/><circle cx="10" cy="9" r="1.5" '
+    b'fill="#fff"/><rect x="7" y="1" width="2" height="3" fill="#234"/></svg>'
+)
 
 #: what the study asks of the participant when the researcher gives no consent text of their own
-DEFAULT_CONSENT = ("This study records your answers and how long each one takes; it records no name and nothing "
-                   "else about you. You can stop at any time by closing this page, and you may skip any question.")
+DEFAULT_CONSENT = (
+    "This study records your answers and how long each one takes; it records no name and nothing "
+    "else about you. You can stop at any time by closing this page, and you may skip any question."
+)
 
 
 def default_instructions(view: View, total: int) -> str:
     """The default instructions: the task's goal in plain words (the view's) and how to answer."""
-    return (f"{view.goal}\n\nYou will answer {total} questions. Each shows one or more ways the robot could do the "
-            "task and asks you about them: which is better, whether one is good, or to show or improve one. "
-            "Answer by what you think does the task best; there are no wrong answers. If you cannot answer a "
-            "question, skip it.")
+    return (
+        f"{view.goal}\n\nYou will answer {total} questions. Each shows one or more ways the robot could do the "
+        "task and asks you about them: which is better, whether one is good, or to show or improve one. "
+        "Answer by what you think does the task best; there are no wrong answers. If you cannot answer a "
+        "question, skip it."
+    )
 
 
 def _has_goal(view: View) -> bool:
@@ -48,8 +54,10 @@ def _has_goal(view: View) -> bool:
 
 def _cell(view: View, key: str, title: str, traj, media, scale=None) -> str:
     head = f"<b>{title}</b><br>" if title else ""
-    return (f'<div class="option" id="example-{key}">{head}{view.picture(traj, media, scale=scale)}<br>'
-            f'<span class="hint">{escape(view.describe(traj))}</span></div>')
+    return (
+        f'<div class="option" id="example-{key}">{head}{view.picture(traj, media, scale=scale)}<br>'
+        f'<span class="hint">{escape(view.describe(traj))}</span></div>'
+    )
 
 
 def instruction_example(view: View, seed: int, media) -> str:
@@ -81,12 +89,17 @@ def instruction_example(view: View, seed: int, media) -> str:
     if not _has_goal(view):
         return read + f'<div class="options">{_cell(view, "sample", "", sample, media)}</div>'
     if good is None:
-        return (read + f'<div class="options">{_cell(view, "poor", "A poor way", poor, media)}</div>'
-                '<p id="good-answer">Asked whether this is a good way, a good answer is no: it does not do what '
-                "the task asks. Asked to improve it, change it until it does.</p>")
+        return (
+            read + f'<div class="options">{_cell(view, "poor", "A poor way", poor, media)}</div>'
+            '<p id="good-answer">Asked whether this is a good way, a good answer is no: it does not do what '
+            "the task asks. Asked to improve it, change it until it does.</p>"
+        )
     scale = view.scale([good, poor])
-    cells = _cell(view, "good", "A: a good way", good, media, scale) + _cell(view, "poor", "B: a poor way", poor,
-                                                                              media, scale)
-    return (read + f'<div class="options">{cells}</div><p id="good-answer">Asked which of these two does the task '
-            "better, a good answer is A. Asked whether B is a good way, a good answer is no. Asked to improve B, "
-            "change it until it looks more like A.</p>")
+    cells = _cell(view, "good", "A: a good way", good, media, scale) + _cell(
+        view, "poor", "B: a poor way", poor, media, scale
+    )
+    return (
+        read + f'<div class="options">{cells}</div><p id="good-answer">Asked which of these two does the task '
+        "better, a good answer is A. Asked whether B is a good way, a good answer is no. Asked to improve B, "
+        "change it until it looks more like A.</p>"
+    )

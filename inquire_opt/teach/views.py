@@ -40,8 +40,18 @@ from inquire_opt.running.seeds import rng_for
 from inquire_opt.teach.answers import AnswerError
 from inquire_opt.teach.draw import bars_svg, curves_svg, lander_animation, pizza_svg
 
-__all__ = ["View", "CurvesView", "LanderView", "PizzaView", "FeatureView", "ProfileView", "make_view",
-           "curve_controls", "N_ALTERNATIVES", "KNOTS"]  # and FramesView (teach.frames_view), by __getattr__
+__all__ = [
+    "View",
+    "CurvesView",
+    "LanderView",
+    "PizzaView",
+    "FeatureView",
+    "ProfileView",
+    "make_view",
+    "curve_controls",
+    "N_ALTERNATIVES",
+    "KNOTS",
+]  # and FramesView (teach.frames_view), by __getattr__
 
 #: nearby alternatives offered with a correction
 N_ALTERNATIVES = 4
@@ -167,9 +177,11 @@ class ProfileView(FeatureView):
     """Parameter estimation: a trajectory is eight numbers, shown as bars."""
 
     title = "profiles of eight scores"
-    goal = ("Each option is a profile of eight scores, drawn as bars (green: above zero, red: below). There is "
-            "no right answer: the robot is learning which profiles you like better, that is, how much each of "
-            "the eight scores matters to you. Decide by your own taste, and stay consistent.")
+    goal = (
+        "Each option is a profile of eight scores, drawn as bars (green: above zero, red: below). There is "
+        "no right answer: the robot is learning which profiles you like better, that is, how much each of "
+        "the eight scores matters to you. Decide by your own taste, and stay consistent."
+    )
     how_to_read = "One profile: its eight scores as bars, from -1 (long red bar) through 0 to +1 (long green bar)."
 
     def __init__(self, domain):
@@ -192,9 +204,17 @@ class _Sliders(View):
     def editor_spec(self, state):
         from inquire_opt.teach.draw import COLORS
 
-        return {"kind": "curve", "segments": int(self.domain.n_segments), "channels": list(self.channels),
-                "low": -1.0, "high": 1.0, "step": 0.05, "knots": min(KNOTS, int(self.domain.n_segments)),
-                "colors": list(COLORS), "help": self.help}
+        return {
+            "kind": "curve",
+            "segments": int(self.domain.n_segments),
+            "channels": list(self.channels),
+            "low": -1.0,
+            "high": 1.0,
+            "step": 0.05,
+            "knots": min(KNOTS, int(self.domain.n_segments)),
+            "colors": list(COLORS),
+            "help": self.help,
+        }
 
     def make(self, state, controls):
         shape = (self.domain.n_segments, len(self.channels))
@@ -207,12 +227,16 @@ class _Sliders(View):
 
 class CurvesView(_Sliders):
     title = "bring four quantities to zero"
-    goal = ("The robot controls four quantities, x1 to x4. Each starts somewhere above zero, and the goal is to "
-            "bring all four to zero and keep them there. It can push on each quantity (pushes p1 to p4), but "
-            "pushing costs effort: a good way reaches the goal without pushing harder than needed.")
-    how_to_read = ("Top: the four quantities over time, one colour each; the dashed line is the goal, zero. "
-                   "Bottom: how hard the robot pushes on each quantity over time, in the same colours "
-                   "(from -1, full push down, to +1, full push up).")
+    goal = (
+        "The robot controls four quantities, x1 to x4. Each starts somewhere above zero, and the goal is to "
+        "bring all four to zero and keep them there. It can push on each quantity (pushes p1 to p4), but "
+        "pushing costs effort: a good way reaches the goal without pushing harder than needed."
+    )
+    how_to_read = (
+        "Top: the four quantities over time, one colour each; the dashed line is the goal, zero. "
+        "Bottom: how hard the robot pushes on each quantity over time, in the same colours "
+        "(from -1, full push down, to +1, full push up)."
+    )
     help = "How hard the robot pushes on each quantity over time (-1: full push down, +1: full push up)."
     example_optimal = True
     channels = ("push p1 on x1", "push p2 on x2", "push p3 on x3", "push p4 on x4")
@@ -236,28 +260,42 @@ class CurvesView(_Sliders):
 
     def state_picture(self, state, media):
         x = np.asarray(state, dtype=float)
-        return ("x1 to x4 start at " + ", ".join(f"{v:.1f}" for v in x[:-1]) + f" and {x[-1]:.1f}; "
-                "the goal is to bring them to 0")
+        return (
+            "x1 to x4 start at " + ", ".join(f"{v:.1f}" for v in x[:-1]) + f" and {x[-1]:.1f}; "
+            "the goal is to bring them to 0"
+        )
 
     def describe(self, traj):
         xs = self._states(traj)
-        return (f"ends {np.linalg.norm(xs[-1]):.1f} from the goal (it started {np.linalg.norm(xs[0]):.1f} away); "
-                f"pushes at {100 * np.mean(np.abs(traj.controls)):.0f}% of full strength on average")
+        return (
+            f"ends {np.linalg.norm(xs[-1]):.1f} from the goal (it started {np.linalg.norm(xs[0]):.1f} away); "
+            f"pushes at {100 * np.mean(np.abs(traj.controls)):.0f}% of full strength on average"
+        )
 
 
 #: the lander's outcomes in plain words
-_OUTCOMES = {"crashed": "crashed", "left": "flew off the screen", "rested": "landed and came to rest",
-             "timeout": "was still flying when the time ran out"}
+_OUTCOMES = {
+    "crashed": "crashed",
+    "left": "flew off the screen",
+    "rested": "landed and came to rest",
+    "timeout": "was still flying when the time ran out",
+}
 
 
 class LanderView(_Sliders):
     title = "land the lunar lander"
-    goal = ("The robot flies a lunar lander. It should come down gently and upright, and land on the pad "
-            "between the two flags.")
-    how_to_read = ("Each picture is a short film of one flight (it plays on its own and repeats): the lander "
-                   "starts at the top, the pad is between the two yellow flags.")
-    help = ("The engines over time: main engine (below 0 off, 0 to +1 from half to full thrust) and side engines "
-            "(below -0.5 push left, above +0.5 push right, in between off).")
+    goal = (
+        "The robot flies a lunar lander. It should come down gently and upright, and land on the pad "
+        "between the two flags."
+    )
+    how_to_read = (
+        "Each picture is a short film of one flight (it plays on its own and repeats): the lander "
+        "starts at the top, the pad is between the two yellow flags."
+    )
+    help = (
+        "The engines over time: main engine (below 0 off, 0 to +1 from half to full thrust) and side engines "
+        "(below -0.5 push left, above +0.5 push right, in between off)."
+    )
     channels = ("main engine", "side engines")
 
     def __init__(self, domain):
@@ -300,10 +338,14 @@ class LanderView(_Sliders):
 
 class PizzaView(View):
     title = "place the next topping"
-    goal = ("The robot puts the next topping on a pizza. A good place is on the left half of the pizza, about "
-            "4 cm from the nearest topping (about the width of two toppings).")
-    how_to_read = ("The pizza seen from above: red circles are the toppings already on it, the green one is "
-                   "where the new topping goes; the dashed ring marks 4 cm around the nearest topping.")
+    goal = (
+        "The robot puts the next topping on a pizza. A good place is on the left half of the pizza, about "
+        "4 cm from the nearest topping (about the width of two toppings)."
+    )
+    how_to_read = (
+        "The pizza seen from above: red circles are the toppings already on it, the green one is "
+        "where the new topping goes; the dashed ring marks 4 cm around the nearest topping."
+    )
     editor = "point"
     example_optimal = True
 
@@ -356,8 +398,12 @@ def make_view(domain: Domain) -> View:
     seen = domain  # a wrapper (a checking GuardedDomain) is shown as the domain it wraps, and calls through it
     while isinstance(getattr(type(seen), "inner", None), property):
         seen = seen.inner
-    for cls, view in ((LinearDynamicalSystem, CurvesView), (LunarLanderDomain, LanderView), (PizzaArrangement, PizzaView),
-                      (ParameterEstimation, ProfileView)):
+    for cls, view in (
+        (LinearDynamicalSystem, CurvesView),
+        (LunarLanderDomain, LanderView),
+        (PizzaArrangement, PizzaView),
+        (ParameterEstimation, ProfileView),
+    ):
         if type(seen) is cls:
             return view(domain)
     if callable(getattr(domain, "frames", None)) and callable(getattr(domain, "observations", None)):

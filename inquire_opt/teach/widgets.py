@@ -48,15 +48,20 @@ class Widget:
     needs_editor: bool = False
 
 
-CHOICE = Widget("choice", """
+CHOICE = Widget(
+    "choice",
+    """
 <div class="options">{% for pic in pictures %}<div class="option" id="option-{{ loop.index0 }}">
 {% if pictures|length > 1 %}<b class="letter">{{ letters[loop.index0] }}</b><br>{% endif %}{{ pic|safe }}</div>{% endfor %}</div>
 <div class="choices">{% for label in labels %}<button class="primary choice" id="choice-{{ loop.index0 }}"
  data-answer='{"choice": {{ loop.index0 }}}' title="key {{ loop.index }}">{{ label }}</button>{% endfor %}</div>
 <p class="hint" id="keys">Keys: {% for label in labels %}{{ loop.index }} for {{ label }}{{ "; " if not loop.last else "." }}{% endfor %}</p>
-""")
+""",
+)
 
-EDITOR = Widget("editor", """
+EDITOR = Widget(
+    "editor",
+    """
 {% if editor %}
 <div class="options">
 {% if interaction.edits_shown %}<div class="option"><b>The robot's try</b><br>{{ pictures[0]|safe }}</div>{% else %}
@@ -87,7 +92,8 @@ max="{{ editor.high }}" step="{{ editor.step }}" value="{{ start[s][ci] }}" aria
 <div class="options">{% for alt in alternatives %}<div class="option">{{ alt.picture|safe }}<br>
 <button class="primary" data-answer='{"alternative": {{ loop.index0 }}}'>pick this one</button></div>{% endfor %}</div>
 {% endif %}
-""", script=r"""
+""",
+    script=r"""
 (() => {
   if (!EDITOR) return;
   const previewBox = document.getElementById("preview"), summary = document.getElementById("preview-summary");
@@ -212,15 +218,20 @@ max="{{ editor.high }}" step="{{ editor.step }}" value="{{ start[s][ci] }}" aria
   });
   window.editorControls = () => controls();
 })();
-""", needs_editor=True)
+""",
+    needs_editor=True,
+)
 
-ORDER = Widget("order", """
+ORDER = Widget(
+    "order",
+    """
 <div class="options">{% for pic in pictures %}<div class="option rankable" id="option-{{ loop.index0 }}" data-i="{{ loop.index0 }}">
 <b class="letter">{{ letters[loop.index0] }}</b> <span class="rank" id="rank-{{ loop.index0 }}"></span><br>{{ pic|safe }}<br>
 <button class="pick" data-i="{{ loop.index0 }}">{{ letters[loop.index0] }}</button></div>{% endfor %}</div>
 <p>Click the letters from the best one to the worst one. Your order: <b id="order-text">none yet</b></p>
 <button id="order-reset">Start again</button> <button class="primary" id="order-submit" disabled>Submit this order</button>
-""", script="""
+""",
+    script="""
 (() => {
   const order = [], n = document.querySelectorAll(".rankable").length, L = {{ letters|tojson }};
   const text = document.getElementById("order-text"), submit = document.getElementById("order-submit");
@@ -237,7 +248,8 @@ ORDER = Widget("order", """
   submit.addEventListener("click", () => send({order: order.slice()}));
   show();
 })();
-""")
+""",
+)
 
 
 def widget_of(interaction) -> Widget:

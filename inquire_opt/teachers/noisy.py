@@ -109,8 +109,10 @@ def _number(key: str, value: Any, low: float, high: float) -> float:
     if math.isnan(value) or not low <= value <= high:
         raise ConfigurationError(f"noisy teacher option {key} must lie in [{low:g}, {high:g}], got {value!r}")
     if key.rpartition(".")[2] == "beta" and math.isfinite(value) and value > MAX_TEACHER_BETA:
-        raise ConfigurationError(f"noisy teacher option {key} must be at most {MAX_TEACHER_BETA:g} or inf (noise-free), got "
-                                 f"{value!r}: a larger finite beta overflows the answer probabilities")
+        raise ConfigurationError(
+            f"noisy teacher option {key} must be at most {MAX_TEACHER_BETA:g} or inf (noise-free), got "
+            f"{value!r}: a larger finite beta overflows the answer probabilities"
+        )
     return value
 
 
@@ -122,8 +124,9 @@ def _type_name(key: str, name: str, types: Mapping[str, InteractionType]) -> str
     if name not in types:
         close = difflib.get_close_matches(name, list(types), n=2, cutoff=0.4)
         hint = f" Did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
-        raise ConfigurationError(f"noisy teacher option {key}: unknown interaction type {name!r}.{hint} "
-                                 f"Registered types: {', '.join(types)}")
+        raise ConfigurationError(
+            f"noisy teacher option {key}: unknown interaction type {name!r}.{hint} Registered types: {', '.join(types)}"
+        )
     return name
 
 
@@ -154,8 +157,9 @@ def noise_settings(options: Mapping[str, Any]) -> tuple[dict[str, TypeNoise], di
             if tail not in known:
                 close = difflib.get_close_matches(tail, list(known), n=2, cutoff=0.5)
                 hint = f" Did you mean {' or '.join(repr(f'{head}.{c}') for c in close)}?" if close else ""
-                raise ConfigurationError(f"unknown noisy teacher option {key!r}.{hint} Per-type parameters: "
-                                         f"{', '.join(known)}")
+                raise ConfigurationError(
+                    f"unknown noisy teacher option {key!r}.{hint} Per-type parameters: {', '.join(known)}"
+                )
             per_type[_type_name(key, head, types)][tail] = value
         elif key in known and isinstance(value, Mapping):
             for name, v in value.items():
@@ -172,10 +176,13 @@ def noise_settings(options: Mapping[str, Any]) -> tuple[dict[str, TypeNoise], di
             if not used:
                 raise ConfigurationError(
                     f"noisy teacher: {key} does not apply to the {uniform['model']} model (boltzmann takes beta, "
-                    f"error takes epsilon); drop {key} or say model={PARAMETERS[key][0]}")
+                    f"error takes epsilon); drop {key} or say model={PARAMETERS[key][0]}"
+                )
     if "model" not in uniform and "beta" in uniform and "epsilon" in uniform:
-        raise ConfigurationError("noisy teacher: both beta and epsilon given for every type: say which model "
-                                 "(model=boltzmann or model=error, or TYPE.model=...)")
+        raise ConfigurationError(
+            "noisy teacher: both beta and epsilon given for every type: say which model "
+            "(model=boltzmann or model=error, or TYPE.model=...)"
+        )
     return {name: _type_noise(name, per_type[name], uniform, extras[name]) for name in types}, rest
 
 
@@ -185,23 +192,30 @@ def _type_noise(name: str, own: dict, uniform: dict, extra: dict) -> TypeNoise:
         uses_epsilon = "epsilon" in own or ("epsilon" in uniform and "beta" not in own)
         model = "error" if uses_epsilon and "beta" not in own else "boltzmann"
     if model not in NOISE_MODELS:
-        raise ConfigurationError(f"noisy teacher: the model of {name} must be one of {', '.join(NOISE_MODELS)}, "
-                                 f"got {model!r}")
+        raise ConfigurationError(
+            f"noisy teacher: the model of {name} must be one of {', '.join(NOISE_MODELS)}, got {model!r}"
+        )
     models = {**PARAMETERS, **{k: spec[3] for k, spec in extra.items()}}
     foreign = [k for k in own if k not in models]
     if foreign:
-        raise ConfigurationError(f"noisy teacher: {', '.join(f'{name}.{k}' for k in foreign)} does not apply to "
-                                 f"{name} (its own parameters: {', '.join(extra) or 'none'})")
+        raise ConfigurationError(
+            f"noisy teacher: {', '.join(f'{name}.{k}' for k in foreign)} does not apply to "
+            f"{name} (its own parameters: {', '.join(extra) or 'none'})"
+        )
     ignored = [k for k in own if model not in models[k]]
     if ignored:
-        raise ConfigurationError(f"noisy teacher: {', '.join(f'{name}.{k}' for k in ignored)} does not apply to "
-                                 f"the {model} model of {name}")
+        raise ConfigurationError(
+            f"noisy teacher: {', '.join(f'{name}.{k}' for k in ignored)} does not apply to the {model} model of {name}"
+        )
     values = {k: v for k, v in uniform.items() if k != "model" and k in models and model in models[k]}
     values.update({k: v for k, v in own.items() if k != "model"})
-    numbers = {k: _number(f"{name}.{k}", values.get(k, default), low, high)
-               for k, (default, low, high) in {**RANGES, **{k: s[:3] for k, s in extra.items()}}.items()}
-    return TypeNoise(model=model, beta=numbers.pop("beta"), epsilon=numbers.pop("epsilon"),
-                     skip=numbers.pop("skip"), extra=numbers)
+    numbers = {
+        k: _number(f"{name}.{k}", values.get(k, default), low, high)
+        for k, (default, low, high) in {**RANGES, **{k: s[:3] for k, s in extra.items()}}.items()
+    }
+    return TypeNoise(
+        model=model, beta=numbers.pop("beta"), epsilon=numbers.pop("epsilon"), skip=numbers.pop("skip"), extra=numbers
+    )
 
 
 class NoisyTeacher(OracleTeacher):

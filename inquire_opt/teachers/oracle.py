@@ -142,7 +142,9 @@ class OracleTeacher(Teacher):
             )
         self.demonstration = demonstration
         if resample not in self.RESAMPLE:
-            raise ConfigurationError(f"oracle option resample must be one of {', '.join(self.RESAMPLE)}, got {resample!r}")
+            raise ConfigurationError(
+                f"oracle option resample must be one of {', '.join(self.RESAMPLE)}, got {resample!r}"
+            )
         self.resample = resample
         #: (state, first answer index, seed) of every state answered from, for ``resample="state"``
         self._visits: list[tuple[Any, int, int | None]] = []
@@ -167,8 +169,9 @@ class OracleTeacher(Teacher):
             index = next((i for i, v in enumerate(self._visits) if _same_state(v[0], query.state)), None)
             if index is None:
                 index = len(self._visits)
-                self._visits.append((query.state, self.answers, None if self.common is not None else
-                                     int(rng.integers(2**63))))
+                self._visits.append(
+                    (query.state, self.answers, None if self.common is not None else int(rng.integers(2**63)))
+                )
             _, k, seed = self._visits[index]
             slot = ("state", index)
         if self._kept_for != slot:

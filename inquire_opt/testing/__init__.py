@@ -46,4 +46,3 @@ __all__ = [
     "paper_queries",
     "boltzmann",
 ]
-

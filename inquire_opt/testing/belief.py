@@ -68,6 +68,8 @@ def check_belief(
         _require(ll_belief > ll_prior, f"mean log-likelihood of the samples {ll_belief:.4g} <= uniform {ll_prior:.4g}")
     with rules.rule("update is deterministic under a seed"):
         again = sampler.update(fs, prior, _rng(seed))
-        _require(np.array_equal(again.omega, belief.omega) and np.array_equal(again.w_hat, belief.w_hat),
-                 "two updates from the same seed differ")
+        _require(
+            np.array_equal(again.omega, belief.omega) and np.array_equal(again.w_hat, belief.w_hat),
+            "two updates from the same seed differ",
+        )
     return rules.done()

@@ -109,20 +109,30 @@ def _check_sampling(rules: _Rules, domain: Domain, state: Any, n: int, d: int, s
         _require(samples.phi.shape == (n, d), f"phi has shape {samples.phi.shape}, expected ({n}, {d})")
         _require(np.all(np.isfinite(samples.phi)), "phi has non-finite entries")
     with rules.rule("sample_trajectories gives features that vary across the samples"):
-        _require(n < 2 or not np.all(samples.phi == samples.phi[0]),
-                 f"all {n} samples have the features {samples.phi[0]} (constant features: no query can tell "
-                 "weights apart)")
+        _require(
+            n < 2 or not np.all(samples.phi == samples.phi[0]),
+            f"all {n} samples have the features {samples.phi[0]} (constant features: no query can tell weights apart)",
+        )
     with rules.rule("sample_trajectories is deterministic under a seed"):
         again = domain.sample_trajectories(state, n, _rng(seed))
         _require(np.array_equal(samples.phi, again.phi), "two draws from the same seed differ")
     with rules.rule("sample_trajectories changes with the seed"):
         other = domain.sample_trajectories(state, n, _rng(seed + 1000))
-        _require(not np.array_equal(samples.phi, other.phi), f"default_rng({seed}) and ({seed + 1000}) gave equal samples")
+        _require(
+            not np.array_equal(samples.phi, other.phi), f"default_rng({seed}) and ({seed + 1000}) gave equal samples"
+        )
     return samples
 
 
-def _check_optima(rules: _Rules, domain: Domain, states: list, samples: TrajectorySet, w: np.ndarray, seed: int,
-                  optimum_tolerance: float) -> None:
+def _check_optima(
+    rules: _Rules,
+    domain: Domain,
+    states: list,
+    samples: TrajectorySet,
+    w: np.ndarray,
+    seed: int,
+    optimum_tolerance: float,
+) -> None:
     """On every state and two weight vectors, the optimiser's best and worst bound the samples'."""
     n, d = samples.phi.shape
     for k, s in enumerate(states):
@@ -133,15 +143,19 @@ def _check_optima(rules: _Rules, domain: Domain, states: list, samples: Trajecto
             with rules.rule("optimal_trajectory scores at least the best sample"):
                 best = domain.optimal_trajectory(s, w_test, _rng(seed))
                 _require(isinstance(best, Trajectory) and best.phi.shape == (d,), f"got {best!r}")
-                _require(best.reward(w_test) >= r.max() - scale,
-                         f"state {s!r}, w {np.round(w_test, 4)}: optimal reward {best.reward(w_test):.6g} "
-                         f"< best of {n} samples {r.max():.6g}")
+                _require(
+                    best.reward(w_test) >= r.max() - scale,
+                    f"state {s!r}, w {np.round(w_test, 4)}: optimal reward {best.reward(w_test):.6g} "
+                    f"< best of {n} samples {r.max():.6g}",
+                )
             with rules.rule("least_optimal_trajectory scores at most the worst sample"):
                 worst = domain.least_optimal_trajectory(s, w_test, _rng(seed))
                 _require(isinstance(worst, Trajectory) and worst.phi.shape == (d,), f"got {worst!r}")
-                _require(worst.reward(w_test) <= r.min() + scale,
-                         f"state {s!r}, w {np.round(w_test, 4)}: least optimal reward {worst.reward(w_test):.6g} "
-                         f"> worst of {n} samples {r.min():.6g}")
+                _require(
+                    worst.reward(w_test) <= r.min() + scale,
+                    f"state {s!r}, w {np.round(w_test, 4)}: least optimal reward {worst.reward(w_test):.6g} "
+                    f"> worst of {n} samples {r.min():.6g}",
+                )
     with rules.rule("optimal_trajectory is deterministic under a seed"):
         a, b = domain.optimal_trajectory(states[0], w, _rng(seed)), domain.optimal_trajectory(states[0], w, _rng(seed))
         _require(np.array_equal(a.phi, b.phi), f"{a.phi} vs {b.phi}")

@@ -37,6 +37,7 @@ def enumerated_gain(probabilities: np.ndarray) -> np.ndarray:
 
 def boltzmann(c_plus, c_minus, w, beta) -> float:
     """Eq. 3 in linear space: sum_{c+} e^{beta phi.w} / sum_{c+ u c-} e^{beta phi.w}."""
+
     def e(phi):
         return math.exp(beta * sum(a * b for a, b in zip(phi, w)))
 
@@ -73,8 +74,9 @@ def paper_choice_probabilities(kind: str, query, phi, w, beta) -> list[float]:
 
 def _paper_probabilities(kind: str, phi, omega, beta) -> np.ndarray:
     phi, omega = np.asarray(phi, float).tolist(), np.asarray(omega, float).tolist()
-    return np.array([[paper_choice_probabilities(kind, q, phi, w, beta) for w in omega]
-                     for q in paper_queries(kind, len(phi))]).transpose(0, 2, 1)  # (Q, C, M)
+    return np.array(
+        [[paper_choice_probabilities(kind, q, phi, w, beta) for w in omega] for q in paper_queries(kind, len(phi))]
+    ).transpose(0, 2, 1)  # (Q, C, M)
 
 
 def paper_gain(kind: str, phi, omega, beta) -> np.ndarray:

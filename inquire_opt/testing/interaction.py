@@ -68,15 +68,20 @@ def check_interaction(
         n_q = kind.num_queries(n)
         _require(isinstance(n_q, (int, np.integer)) and n_q >= 1, f"num_queries({n}) = {n_q!r}")
     tolerances = (rtol, atol, prob_tol)
-    for label, r in (("", reward_matrix(samples.phi, omega, beta)), (" at large rewards", reward_matrix(big_phi, omega, 20.0))):
+    for label, r in (
+        ("", reward_matrix(samples.phi, omega, beta)),
+        (" at large rewards", reward_matrix(big_phi, omega, 20.0)),
+    ):
         _check_probabilities(rules, kind, r, n_q, m, label, tolerances)
     if kind.name in PAPER_KINDS:
         with rules.rule("log_probabilities follow the paper's model (Eq. 3-8)"):
             r = reward_matrix(samples.phi, omega, beta)
             want = _paper_probabilities(kind.name, samples.phi, omega, beta)
             got = np.exp(kind.log_probabilities(r))
-            _require(got.shape == want.shape and np.allclose(got, want, rtol=rtol, atol=atol),
-                     f"largest difference {np.max(np.abs(got - want)) if got.shape == want.shape else got.shape}")
+            _require(
+                got.shape == want.shape and np.allclose(got, want, rtol=rtol, atol=atol),
+                f"largest difference {np.max(np.abs(got - want)) if got.shape == want.shape else got.shape}",
+            )
     queries = _check_queries(rules, kind, samples, n_q)
     _check_implication(rules, kind, dom, queries, answer, g, n)
     if hooks:
@@ -96,15 +101,24 @@ def _problem(domain: Any, d: int, n: int, m: int, g: np.random.Generator) -> tup
     return dom, samples, omega, big_phi
 
 
-def _check_probabilities(rules: _Rules, kind: InteractionType, r: np.ndarray, n_q: int, m: int, label: str,
-                         tolerances: tuple[float, float, float]) -> None:
+def _check_probabilities(
+    rules: _Rules,
+    kind: InteractionType,
+    r: np.ndarray,
+    n_q: int,
+    m: int,
+    label: str,
+    tolerances: tuple[float, float, float],
+) -> None:
     """On one reward matrix: the shape, finiteness and normalisation of ``log_probabilities``, and the
     gains against the enumeration of Eq. 9 and their bounds."""
     rtol, atol, prob_tol = tolerances
     with rules.rule("log_probabilities has shape (Q, C, M) with Q = num_queries(n)" + label):
         log_p = np.asarray(kind.log_probabilities(r), dtype=float)
-        _require(log_p.ndim == 3 and log_p.shape[0] == n_q and log_p.shape[2] == m and log_p.shape[1] >= 1,
-                 f"shape {log_p.shape}, expected ({n_q}, C, {m})")
+        _require(
+            log_p.ndim == 3 and log_p.shape[0] == n_q and log_p.shape[2] == m and log_p.shape[1] >= 1,
+            f"shape {log_p.shape}, expected ({n_q}, C, {m})",
+        )
     with rules.rule("log_probabilities are finite" + label):
         _require(np.all(np.isfinite(log_p)), f"{np.sum(~np.isfinite(log_p))} non-finite entries")
     with rules.rule("each (q, w) is a distribution over the choices" + label):
@@ -117,12 +131,17 @@ def _check_probabilities(rules: _Rules, kind: InteractionType, r: np.ndarray, n_
         slow = enumerated_gain(np.exp(log_p))
         _require(fast.shape == slow.shape, f"gains have shape {fast.shape}, expected {slow.shape}")
         bad = ~np.isclose(fast, slow, rtol=rtol, atol=atol)
-        _require(not bad.any(), f"{bad.sum()} of {len(slow)} gains differ, first at query {np.argmax(bad)}: "
-                                f"{fast[np.argmax(bad)]!r} vs enumeration {slow[np.argmax(bad)]!r}")
+        _require(
+            not bad.any(),
+            f"{bad.sum()} of {len(slow)} gains differ, first at query {np.argmax(bad)}: "
+            f"{fast[np.argmax(bad)]!r} vs enumeration {slow[np.argmax(bad)]!r}",
+        )
     with rules.rule("0 <= gain <= min(log M, log C)" + label):
         bound = min(math.log(m), math.log(log_p.shape[1]))
-        _require(np.all(fast >= -1e-12) and np.all(fast <= bound + 1e-9),
-                 f"gains in [{fast.min():.6g}, {fast.max():.6g}], bound {bound:.6g}")
+        _require(
+            np.all(fast >= -1e-12) and np.all(fast <= bound + 1e-9),
+            f"gains in [{fast.min():.6g}, {fast.max():.6g}], bound {bound:.6g}",
+        )
 
 
 def _check_queries(rules: _Rules, kind: InteractionType, samples, n_q: int) -> list[Query]:
@@ -133,7 +152,9 @@ def _check_queries(rules: _Rules, kind: InteractionType, samples, n_q: int) -> l
         for index in range(n_q):
             q = kind.make_query(index, samples)
             _require(isinstance(q, Query), f"make_query({index}) gave {type(q).__name__}")
-            _require(q.kind is kind or q.interaction == kind.name, f"make_query({index}) gave a {q.interaction!r} query")
+            _require(
+                q.kind is kind or q.interaction == kind.name, f"make_query({index}) gave a {q.interaction!r} query"
+            )
             kind.validate_query(q)
             shown = [tuple(row) for row in q.trajectories.phi.tolist()]
             _require(all(s in rows for s in shown), f"make_query({index}) shows trajectories not in the samples")
@@ -149,8 +170,10 @@ def _check_implication(rules: _Rules, kind: InteractionType, dom, queries: list[
         if oracle.can_answer(kind.name):
             answer = oracle.answer
     if answer is None:
-        rules.skip("the implication of an answer gives c+ and c- of dimension d",
-                   f"no answer: pass answer=... or OracleTeacher.register_answer({kind.name!r}, ...)")
+        rules.skip(
+            "the implication of an answer gives c+ and c- of dimension d",
+            f"no answer: pass answer=... or OracleTeacher.register_answer({kind.name!r}, ...)",
+        )
         return
     with rules.rule("the implication of an answer gives c+ and c- of dimension d"):
         for q in {id(x): x for x in (queries[0], queries[len(queries) // 2], queries[-1])}.values():
@@ -158,8 +181,10 @@ def _check_implication(rules: _Rules, kind: InteractionType, dom, queries: list[
             made = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g))
             for name, c in ((name, c) for fb in _items(made) for name, c in zip(("c+", "c-"), kind.implication(fb))):
                 c = np.asarray(c, dtype=float)
-                _require(c.ndim == 2 and c.shape[0] >= 1 and c.shape[1] == d,
-                         f"{name} of the answer {reply!r} to query {q.index!r} has shape {c.shape}, expected (k, {d})")
+                _require(
+                    c.ndim == 2 and c.shape[0] >= 1 and c.shape[1] == d,
+                    f"{name} of the answer {reply!r} to query {q.index!r} has shape {c.shape}, expected (k, {d})",
+                )
 
 
 def _check_hooks(rules: _Rules, kind: InteractionType, dom, samples, queries, g, n: int) -> None:
@@ -171,12 +196,16 @@ def _check_hooks(rules: _Rules, kind: InteractionType, dom, samples, queries, g,
     w = dom.random_weights(g)
     oracle = OracleTeacher(dom, w, n_trajectories=max(n, 20))
     extra = {k: spec[0] for k, spec in dict(kind.noise_parameters).items()}
-    for label, noise in (("Boltzmann", TypeNoise("boltzmann", beta=2.0, extra=extra)),
-                         ("error", TypeNoise("error", epsilon=1.0, extra=extra))):
+    for label, noise in (
+        ("Boltzmann", TypeNoise("boltzmann", beta=2.0, extra=extra)),
+        ("error", TypeNoise("error", epsilon=1.0, extra=extra)),
+    ):
         with rules.rule(f"noisy_answer answers what the implication accepts ({label})"):
             for q in picked:
                 exact, reply = kind.noisy_answer(oracle, q, g, noise)
-                _require(isinstance(exact, (bool, np.bool_)), f"noisy_answer's first value is {exact!r:.40}, not a bool")
+                _require(
+                    isinstance(exact, (bool, np.bool_)), f"noisy_answer's first value is {exact!r:.40}, not a bool"
+                )
                 for fb in _items(kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g))):
                     kind.implication(fb)
     if kind.name in INTERACTIONS and INTERACTIONS.get(kind.name) is kind:
@@ -188,8 +217,10 @@ def _check_hooks(rules: _Rules, kind: InteractionType, dom, samples, queries, g,
         if kind.answers_in_terminal:
             with rules.rule("a person's choices: labels, text answers and answer_of_choice agree"):
                 labels, count = kind.choice_labels(q), kind.n_choices(q)
-                _require(len(labels) == count and all(isinstance(x, str) and x for x in labels),
-                         f"{len(labels)} labels for {count} choices: {labels!r:.80}")
+                _require(
+                    len(labels) == count and all(isinstance(x, str) and x for x in labels),
+                    f"{len(labels)} labels for {count} choices: {labels!r:.80}",
+                )
                 for c in range(count):
                     a = kind.answer_of_choice(q, c)
                     _require(kind.choice_of_answer(q, a) == c, f"choice_of_answer(answer_of_choice({c})) != {c}")
@@ -205,7 +236,9 @@ def _check_hooks(rules: _Rules, kind: InteractionType, dom, samples, queries, g,
     with rules.rule("the widget reference names a study-app widget"):
         ref = kind.widget
         widget = load_entry_point(ref) if isinstance(ref, str) else ref
-        _require(all(hasattr(widget, a) for a in ("template", "script", "needs_editor")), f"{ref!r} names {widget!r:.60}")
+        _require(
+            all(hasattr(widget, a) for a in ("template", "script", "needs_editor")), f"{ref!r} names {widget!r:.60}"
+        )
 
 
 def _items(made) -> list:

@@ -81,8 +81,9 @@ def _check_unknown_option(rules: _Rules, solver: WeightSolver) -> None:
 class _Fits:
     """The rules that fit the solver to problems drawn, in a fixed order, from one generator ``g``."""
 
-    def __init__(self, rules: _Rules, solver: WeightSolver, g: np.random.Generator, angle_tolerance: float,
-                 ll_tolerance: float) -> None:
+    def __init__(
+        self, rules: _Rules, solver: WeightSolver, g: np.random.Generator, angle_tolerance: float, ll_tolerance: float
+    ) -> None:
         self.rules, self.solver, self.g = rules, solver, g
         self.angle_tolerance, self.ll_tolerance = angle_tolerance, ll_tolerance
 
@@ -94,15 +95,19 @@ class _Fits:
         statuses = (result.status, *result.start_statuses)
         with rules.rule("statuses come from the shared SolverStatus set"):
             _require(all(isinstance(s, SolverStatus) for s in statuses), f"statuses {statuses!r}")
-            _require(not result.start_statuses or len(result.start_statuses) == len(starts),
-                     f"{len(result.start_statuses)} start statuses for {len(starts)} starts")
+            _require(
+                not result.start_statuses or len(result.start_statuses) == len(starts),
+                f"{len(result.start_statuses)} start statuses for {len(starts)} starts",
+            )
         with rules.rule("results are unit vectors of shape (S, d) with per-start arrays of length S"):
             w = np.asarray(result.w, dtype=float)
             _require(w.shape == starts.shape, f"w has shape {w.shape}, expected {starts.shape}")
             norms = np.linalg.norm(w, axis=1)
             _require(np.all(np.isfinite(w)) and np.allclose(norms, 1.0, atol=1e-8), f"norms {norms}")
-            _require(np.shape(result.log_likelihood) == (len(starts),) and np.shape(result.iterations) == (len(starts),),
-                     f"log_likelihood {np.shape(result.log_likelihood)}, iterations {np.shape(result.iterations)}")
+            _require(
+                np.shape(result.log_likelihood) == (len(starts),) and np.shape(result.iterations) == (len(starts),),
+                f"log_likelihood {np.shape(result.log_likelihood)}, iterations {np.shape(result.iterations)}",
+            )
         return result
 
     def empty_feedback(self) -> None:
@@ -127,10 +132,14 @@ class _Fits:
             result = self.fit(circle, starts)
             _require(result.status.ok, f"status {result.status.value}: {result.message}")
             best = result.best
-            _require(float(circle.log_likelihood(best[None])[0]) >= ll_grid - self.ll_tolerance,
-                     f"log-likelihood {circle.log_likelihood(best[None])[0]:.9g} < grid optimum {ll_grid:.9g}")
-            _require(_angle_deg(best, w_grid) <= self.angle_tolerance,
-                     f"{_angle_deg(best, w_grid):.4g} degrees from the grid optimum")
+            _require(
+                float(circle.log_likelihood(best[None])[0]) >= ll_grid - self.ll_tolerance,
+                f"log-likelihood {circle.log_likelihood(best[None])[0]:.9g} < grid optimum {ll_grid:.9g}",
+            )
+            _require(
+                _angle_deg(best, w_grid) <= self.angle_tolerance,
+                f"{_angle_deg(best, w_grid):.4g} degrees from the grid optimum",
+            )
         return circle, sets, starts, result
 
     def closed_form(self) -> None:
@@ -143,27 +152,34 @@ class _Fits:
                 sets3.append((base[None], (base - g.uniform(0.2, 1.0) * u)[None]))
             result3 = self.fit(FeedbackSet.from_sets(sets3, 5.0), _unit(g, 3, 3))
             _require(result3.status.ok, f"status {result3.status.value}: {result3.message}")
-            _require(_angle_deg(result3.best, u) <= self.angle_tolerance,
-                     f"{_angle_deg(result3.best, u):.4g} degrees from u")
+            _require(
+                _angle_deg(result3.best, u) <= self.angle_tolerance, f"{_angle_deg(result3.best, u):.4g} degrees from u"
+            )
 
     def log_weights(self, sets: list, starts: np.ndarray) -> None:
         g = self.g
         with self.rules.rule("log-weighted rows are fitted like repeated rows (weight log 2 = the row twice)"):
             extra = [(g.standard_normal((1, 2)), g.standard_normal((3, 2))) for _ in range(2)]
-            weighted = FeedbackSet.from_sets(sets + [(p, m, (np.zeros(1), np.array([np.log(2.0), 0.0, 0.0])))
-                                                     for p, m in extra], 3.0)
+            weighted = FeedbackSet.from_sets(
+                sets + [(p, m, (np.zeros(1), np.array([np.log(2.0), 0.0, 0.0]))) for p, m in extra], 3.0
+            )
             repeated = FeedbackSet.from_sets(sets + [(p, np.vstack([m[:1], m])) for p, m in extra], 3.0)
-            _require(np.allclose(weighted.log_likelihood(starts), repeated.log_likelihood(starts)),
-                     "FeedbackSet log-weights disagree with repeated rows")
+            _require(
+                np.allclose(weighted.log_likelihood(starts), repeated.log_likelihood(starts)),
+                "FeedbackSet log-weights disagree with repeated rows",
+            )
             got, want = self.fit(weighted, starts), self.fit(repeated, starts)
             _require(got.status.ok and want.status.ok, f"statuses {got.status.value}, {want.status.value}")
-            _require(_angle_deg(got.best, want.best) <= self.angle_tolerance,
-                     f"{_angle_deg(got.best, want.best):.4g} degrees between the weighted and the repeated fit")
+            _require(
+                _angle_deg(got.best, want.best) <= self.angle_tolerance,
+                f"{_angle_deg(got.best, want.best):.4g} degrees between the weighted and the repeated fit",
+            )
 
     def set_valued(self, sets: list, starts: np.ndarray) -> None:
         with self.rules.rule("feedback with |c+| > 1 is fitted or refused with a SolverError"):
-            set_valued = FeedbackSet.from_sets(sets + [(self.g.standard_normal((4, 2)), self.g.standard_normal((1, 2)))],
-                                               3.0)
+            set_valued = FeedbackSet.from_sets(
+                sets + [(self.g.standard_normal((4, 2)), self.g.standard_normal((1, 2)))], 3.0
+            )
             if not self.solver.handles_set_valued:
                 try:
                     self.solver.fit(set_valued, starts)
@@ -176,5 +192,6 @@ class _Fits:
                 if result.status is SolverStatus.OPTIMAL:
                     _, ll_sv = _circle_grid(set_valued)
                     got = float(set_valued.log_likelihood(result.best[None])[0])
-                    _require(got >= ll_sv - max(self.ll_tolerance, 1e-6),
-                             f"OPTIMAL but {got:.9g} < grid optimum {ll_sv:.9g}")
+                    _require(
+                        got >= ll_sv - max(self.ll_tolerance, 1e-6), f"OPTIMAL but {got:.9g} < grid optimum {ll_sv:.9g}"
+                    )

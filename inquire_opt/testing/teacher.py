@@ -82,14 +82,18 @@ def _check_answers(rules: _Rules, teacher: Teacher, dom, kind, samples, n: int, 
             except Exception as exc:  # noqa: BLE001
                 raise _Broken(f"the answer {reply!r} to query {q.index!r} was refused: {exc}") from exc
             for fb in made if isinstance(made, (list, tuple)) else [made]:
-                _require(fb.c_plus.shape[1] == dom.dim and fb.c_minus.shape[1] == dom.dim,
-                         f"c+ {fb.c_plus.shape} and c- {fb.c_minus.shape} for d = {dom.dim}")
+                _require(
+                    fb.c_plus.shape[1] == dom.dim and fb.c_minus.shape[1] == dom.dim,
+                    f"c+ {fb.c_plus.shape} and c- {fb.c_minus.shape} for d = {dom.dim}",
+                )
     with rules.rule(f"answers to {name} queries leave the query unchanged"):
         for q in [kind.make_query(i, samples) for i in sorted({0, n_q // 2, n_q - 1})]:  # fresh: never answered
             before = query_fingerprint(q)
             teacher.answer(q, _rng(seed))
-            _require(query_fingerprint(q) == before, f"answering query {q.index!r} changed the query "
-                                                      "(its index, state or shown trajectories)")
+            _require(
+                query_fingerprint(q) == before,
+                f"answering query {q.index!r} changed the query (its index, state or shown trajectories)",
+            )
     with rules.rule(f"answers to {name} queries are deterministic under a seed"):
         for q in queries:
             a, b = teacher.answer(q, _rng(seed)), teacher.answer(q, _rng(seed))

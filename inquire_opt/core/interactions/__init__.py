@@ -15,12 +15,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from inquire_opt.core.interactions.base import (
-    SAMPLE_PURPOSES,
-    FeedbackContext,
-    InteractionType,
-    purpose_key,
-)
+from inquire_opt.core.interactions.base import SAMPLE_PURPOSES, FeedbackContext, InteractionType, purpose_key
 from inquire_opt.core.interactions.binary import Binary
 from inquire_opt.core.interactions.correction import Correction, correction_candidates
 from inquire_opt.core.interactions.demonstration import Demonstration
@@ -70,8 +65,10 @@ def _add_purposes(interaction: InteractionType) -> None:
     for purpose, key in dict(interaction.sample_purposes).items():
         known = SAMPLE_PURPOSES.setdefault(str(purpose), int(key))
         if known != int(key):
-            raise ConfigurationError(f"the {interaction.name} type's sample purpose {purpose!r} has seed key {key}, "
-                                     f"but {known} is registered for it")
+            raise ConfigurationError(
+                f"the {interaction.name} type's sample purpose {purpose!r} has seed key {key}, "
+                f"but {known} is registered for it"
+            )
 
 
 def register_interaction(interaction: InteractionType, *, replace: bool = False) -> None:
@@ -80,8 +77,10 @@ def register_interaction(interaction: InteractionType, *, replace: bool = False)
         raise ConfigurationError(f"register_interaction takes an InteractionType instance, got {interaction!r:.80}")
     default_cost = getattr(interaction, "default_cost", None)
     if not isinstance(default_cost, (int, float)) or not default_cost > 1.0:
-        raise ConfigurationError(f"the {interaction.name} type's default_cost must be a number > 1 (Eq. 10 divides "
-                                 f"by its log), got {default_cost!r}")
+        raise ConfigurationError(
+            f"the {interaction.name} type's default_cost must be a number > 1 (Eq. 10 divides "
+            f"by its log), got {default_cost!r}"
+        )
     _add_purposes(interaction)
     INTERACTIONS.register(interaction.name, interaction, replace=replace)
 

@@ -109,7 +109,7 @@ def parse_trajectory_answer(kind: str, saved: Mapping[str, Any], person: Any) ->
             raise ValueError(f"alternative {i} does not exist")
         chosen: Trajectory = alts[i]
         return chosen
-    raise ValueError(f"a {kind} answer is {{\"controls\": ...}} or {{\"alternative\": i}}")
+    raise ValueError(f'a {kind} answer is {{"controls": ...}} or {{"alternative": i}}')
 
 
 def expect_trajectory(answer: Any, kind: str) -> Trajectory:
@@ -125,8 +125,12 @@ class FeedbackContext:
     feedback judged against fresh samples needs); ``domain`` and ``rng`` are the
     learner's (a demonstration compared with its own neighbourhood uses both)."""
 
-    def __init__(self, resample: Callable[[], TrajectorySet], domain: Domain | None = None,
-                 rng: np.random.Generator | None = None) -> None:
+    def __init__(
+        self,
+        resample: Callable[[], TrajectorySet],
+        domain: Domain | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
         self.resample, self.domain, self.rng = resample, domain, rng
 
     def __call__(self) -> TrajectorySet:
@@ -163,7 +167,9 @@ class InteractionType(ABC):
     #: purposes of the oracle's sample sets T' this type draws -> their seed-key integers
     sample_purposes: ClassVar[Mapping[str, int]] = {}
     #: noise parameters beyond model, beta, epsilon and skip: name -> (default, low, high, models using it)
-    noise_parameters: ClassVar[Mapping[str, tuple[float, float, float] | tuple[float, float, float, tuple[str, ...]]]] = {}
+    noise_parameters: ClassVar[
+        Mapping[str, tuple[float, float, float] | tuple[float, float, float, tuple[str, ...]]]
+    ] = {}
     #: agent options this type takes (agent option name -> constructor keyword), see :meth:`configured`
     learner_options: ClassVar[Mapping[str, str]] = {}
     #: whether a domain offers the type to INQUIRE by default (``Domain.interactions``); a type
@@ -248,7 +254,8 @@ class InteractionType(ABC):
         raise ConfigurationError(
             f"the generic hooks of the {self.name} type need the query's index in query_order (got {index!r}): "
             "make_query should set index to the query's position (or a tuple found among its queries), "
-            "or override position()")
+            "or override position()"
+        )
 
     def query_log_probabilities(self, query: Query, r: np.ndarray) -> np.ndarray:
         """log P(c | this query, w) as (C, M), from R (N, M) of the query's sample set T."""
@@ -258,13 +265,19 @@ class InteractionType(ABC):
     def query_rewards(self, query: Query, w: np.ndarray, beta: float) -> np.ndarray:
         """R (N, 1) of the query's sample set T under one weight vector ``w``."""
         if query.samples is None:
-            raise ConfigurationError(f"the generic hooks of the {self.name} type need the query's sample set: "
-                                     "make_query should pass samples=... to Query")
+            raise ConfigurationError(
+                f"the generic hooks of the {self.name} type need the query's sample set: "
+                "make_query should pass samples=... to Query"
+            )
         return reward_matrix(query.samples.phi, np.asarray(w, dtype=float)[None, :], beta)
 
     def n_choices(self, query: Query) -> int:
         """The number of choices C of ``query``."""
-        return int(self.query_log_probabilities(query, self.query_rewards(query, np.zeros(query.trajectories.dim), 0.0)).shape[0])
+        return int(
+            self.query_log_probabilities(query, self.query_rewards(query, np.zeros(query.trajectories.dim), 0.0)).shape[
+                0
+            ]
+        )
 
     def answer_of_choice(self, query: Query, choice: int) -> Any:
         """The answer meaning choice ``choice`` (default: the index itself)."""
@@ -275,8 +288,7 @@ class InteractionType(ABC):
         if isinstance(answer, (bool, np.bool_)) or not isinstance(answer, (int, np.integer)):
             raise ConfigurationError(f"a {self.name} answer is the index of a choice, got {answer!r:.60}")
         if not 0 <= int(answer) < self.n_choices(query):
-            raise ConfigurationError(f"a {self.name} answer is a choice 0 .. {self.n_choices(query) - 1}, "
-                                     f"got {answer}")
+            raise ConfigurationError(f"a {self.name} answer is a choice 0 .. {self.n_choices(query) - 1}, got {answer}")
         return int(answer)
 
     def choice_labels(self, query: Query) -> list[str]:
@@ -317,7 +329,7 @@ class InteractionType(ABC):
         without its query number); ``person`` offers ``make(controls)`` and ``alternatives()``.
         Raises :class:`ValueError` with a message for the person when the answer is refused."""
         if set(saved) != {"choice"}:
-            raise ValueError(f"a {self.label or self.name} answer is {{\"choice\": i}}")
+            raise ValueError(f'a {self.label or self.name} answer is {{"choice": i}}')
         choice = saved["choice"]
         n = self.n_choices(query)
         if isinstance(choice, bool) or not isinstance(choice, int) or not 0 <= choice < n:

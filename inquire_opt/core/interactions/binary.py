@@ -108,7 +108,9 @@ class Binary(InteractionType):
         if not isinstance(feedback.answer, (bool, np.bool_)):
             raise ConfigurationError(f"a binary answer is a bool, got {feedback.answer!r}")
         if feedback.contrast is None:
-            raise ConfigurationError("binary feedback needs its contrast set (T \\ q, or fresh samples from the query state)")
+            raise ConfigurationError(
+                "binary feedback needs its contrast set (T \\ q, or fresh samples from the query state)"
+            )
         q, t = feedback.query.trajectories.phi, feedback.contrast.phi
         return (q, t) if feedback.answer else (t, q)
 
@@ -117,7 +119,9 @@ class Binary(InteractionType):
         if self.update == "softmax":
             return None
         if feedback.contrast is None:  # implication() refuses it first
-            raise ConfigurationError("binary feedback needs its contrast set (T \\ q, or fresh samples from the query state)")
+            raise ConfigurationError(
+                "binary feedback needs its contrast set (T \\ q, or fresh samples from the query state)"
+            )
         n = len(feedback.contrast.phi)
         q, t = np.zeros(1), np.full(n, -math.log(n))
         return (q, t) if feedback.answer else (t, q)
@@ -155,12 +159,12 @@ class Binary(InteractionType):
 
     # ------------------------------------------------------------------ people
     def parse_answer(self, saved: Mapping[str, Any], query: Query, person: Any) -> bool:
-        (key, value), = saved.items() if len(saved) == 1 else ((None, None),)
+        ((key, value),) = saved.items() if len(saved) == 1 else ((None, None),)
         if key == "good" and isinstance(value, bool):  # the form the study app saved before widgets
             return value
         if key == "choice" and not isinstance(value, bool) and value in (0, 1):
             return bool(value)
-        raise ValueError("a yes-or-no answer is {\"choice\": 1} (good) or {\"choice\": 0} (not good)")
+        raise ValueError('a yes-or-no answer is {"choice": 1} (good) or {"choice": 0} (not good)')
 
     def parse_text(self, text: str, query: Query) -> bool:
         word = text.strip().lower()

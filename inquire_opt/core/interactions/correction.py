@@ -104,8 +104,9 @@ class Correction(InteractionType):
         return bool(np.array_equal(other.phi, right.phi)), other
 
 
-def correction_candidates(teacher: Any, query: Query, rng: np.random.Generator
-                          ) -> tuple[TrajectorySet, np.ndarray] | None:
+def correction_candidates(
+    teacher: Any, query: Query, rng: np.random.Generator
+) -> tuple[TrajectorySet, np.ndarray] | None:
     """The rejection-sampled trajectories better than q under ``w*`` (Eq. 69) and their
     log-ratio scores ``log(r(c) - r(q)) - distance(c, q)`` (Eq. 71; the normalisers of Eq. 71
     are constants and do not change the argmax), or None when the budget
@@ -145,5 +146,6 @@ def _joined(parts: list[TrajectorySet]) -> TrajectorySet:
         arrays = [getattr(p, name) for p in parts]
         return None if any(a is None for a in arrays) else np.concatenate(arrays)
 
-    return TrajectorySet(phi=np.concatenate([p.phi for p in parts]), state=parts[0].state, controls=cat("controls"),
-                         states=cat("states"))
+    return TrajectorySet(
+        phi=np.concatenate([p.phi for p in parts]), state=parts[0].state, controls=cat("controls"), states=cat("states")
+    )

@@ -58,11 +58,20 @@ class Demonstration(InteractionType):
     prompt = "Show the robot how to do the task from this start: set it up, watch how yours turns out, then send it."
     sample_purposes = {"demonstration": 0}
     noise_parameters = {"lower": (0.5, 0.0, 1.0, ("error",))}
-    learner_options = {"demonstration_contrast": "contrast", "repeat_demonstrations": "repeat",
-                       "n_neighbours": "n_neighbours", "neighbour_scale": "neighbour_scale"}
+    learner_options = {
+        "demonstration_contrast": "contrast",
+        "repeat_demonstrations": "repeat",
+        "n_neighbours": "n_neighbours",
+        "neighbour_scale": "neighbour_scale",
+    }
 
-    def __init__(self, contrast: str = "samples", repeat: bool | None = None, n_neighbours: int = 100,
-                 neighbour_scale: float = 0.1) -> None:
+    def __init__(
+        self,
+        contrast: str = "samples",
+        repeat: bool | None = None,
+        n_neighbours: int = 100,
+        neighbour_scale: float = 0.1,
+    ) -> None:
         if contrast not in CONTRASTS:
             raise ConfigurationError(f"demonstration_contrast must be one of {', '.join(CONTRASTS)}, got {contrast!r}")
         self.contrast = contrast
@@ -71,8 +80,12 @@ class Demonstration(InteractionType):
         self.neighbour_scale = finite_number("neighbour_scale", neighbour_scale, minimum=0.0, strict=True)
 
     def with_options(self, **kwargs: Any) -> Demonstration:
-        current = {"contrast": self.contrast, "repeat": self.repeat if "contrast" not in kwargs else None,
-                   "n_neighbours": self.n_neighbours, "neighbour_scale": self.neighbour_scale}
+        current = {
+            "contrast": self.contrast,
+            "repeat": self.repeat if "contrast" not in kwargs else None,
+            "n_neighbours": self.n_neighbours,
+            "neighbour_scale": self.neighbour_scale,
+        }
         return Demonstration(**{**current, **kwargs})
 
     @property
@@ -96,8 +109,9 @@ class Demonstration(InteractionType):
         domain = getattr(context, "domain", None)
         if domain is None:
             raise ConfigurationError("a demonstration compared with its neighbourhood needs the learner's domain")
-        near = domain.neighbours(expect_trajectory(answer, self.name), self.n_neighbours, context.rng,
-                                 scale=self.neighbour_scale)
+        near = domain.neighbours(
+            expect_trajectory(answer, self.name), self.n_neighbours, context.rng, scale=self.neighbour_scale
+        )
         if self.contrast == "both":
             near = TrajectorySet(phi=np.vstack([query.trajectories.phi, near.phi]), state=query.state)
         return Feedback(query=query, answer=answer, contrast=near)
@@ -148,8 +162,10 @@ class Demonstration(InteractionType):
         if noise.model == "error" and noise.lower == 0.0 and noise.epsilon > 0:
             raise ConfigurationError("noisy teacher: demonstration.lower must be > 0 (the fraction to draw from)")
         if teacher.demonstration == "optimal" and noise.model == "boltzmann" and not noise.perfect:
-            raise ConfigurationError("noisy teacher: a Boltzmann demonstration draws from a sample set; with "
-                                     "demonstration=optimal use the error model (demonstration.model=error)")
+            raise ConfigurationError(
+                "noisy teacher: a Boltzmann demonstration draws from a sample set; with "
+                "demonstration=optimal use the error model (demonstration.model=error)"
+            )
 
     def __repr__(self) -> str:
         if self.contrast == "samples" and self.repeat:

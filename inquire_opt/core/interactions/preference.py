@@ -118,7 +118,7 @@ class Preference(PairQueries, InteractionType):
     def parse_answer(self, saved: Mapping[str, Any], query: Query, person: Any) -> int:
         choice = saved.get("choice") if set(saved) == {"choice"} else None
         if isinstance(choice, bool) or choice not in (0, 1):
-            raise ValueError("a comparison answer is {\"choice\": 0} (A) or {\"choice\": 1} (B)")
+            raise ValueError('a comparison answer is {"choice": 0} (A) or {"choice": 1} (B)')
         return int(choice)
 
     def parse_text(self, text: str, query: Query) -> int:

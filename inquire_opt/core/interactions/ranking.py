@@ -52,15 +52,16 @@ def pair_gains(r: np.ndarray) -> np.ndarray:
     out = np.empty(n * (n - 1) // 2)
     start = 0
     for i in range(n - 1):
-        d = r[i] - r[i + 1:]
+        d = r[i] - r[i + 1 :]
         log_p = np.stack([-np.logaddexp(0.0, -d), -np.logaddexp(0.0, d)], axis=1)  # (rows, 2, M)
-        out[start:start + n - i - 1] = _mutual_information(log_p)
+        out[start : start + n - i - 1] = _mutual_information(log_p)
         start += n - i - 1
     return out
 
 
-def greedy_candidates(r: np.ndarray, k: int, count: int, orders: np.ndarray,
-                      gains: np.ndarray | None = None) -> list[tuple[int, ...]]:
+def greedy_candidates(
+    r: np.ndarray, k: int, count: int, orders: np.ndarray, gains: np.ndarray | None = None
+) -> list[tuple[int, ...]]:
     """``count`` k-subsets of T: each of the ``count`` best pairs by comparison gain (``gains``,
     in triu order; default :func:`pair_gains`), completed one trajectory at a time by the one
     that maximises the ranking's gain (ties: the lowest index), as sorted index tuples in the
@@ -92,8 +93,12 @@ def _triple_log_probabilities(ra: np.ndarray, rb: np.ndarray, rc: np.ndarray) ->
     ra, rb = np.broadcast_to(ra, rc.shape), np.broadcast_to(rb, rc.shape)
     l3 = np.logaddexp(np.logaddexp(ra, rb), rc)
     l_bc, l_ac, l_ab = np.logaddexp(rb, rc), np.logaddexp(ra, rc), np.logaddexp(ra, rb)
-    log_p: np.ndarray = np.stack([ra + rb - l_bc, ra + rc - l_bc, rb + ra - l_ac, rb + rc - l_ac, rc + ra - l_ab,
-                                  rc + rb - l_ab], axis=1) - l3[:, None, :]
+    log_p: np.ndarray = (
+        np.stack(
+            [ra + rb - l_bc, ra + rc - l_bc, rb + ra - l_ac, rb + rc - l_ac, rc + ra - l_ab, rc + rb - l_ab], axis=1
+        )
+        - l3[:, None, :]
+    )
     return log_p
 
 
@@ -208,8 +213,9 @@ class Ranking(InteractionType):
     def make_feedback(self, query: Query, answer: Any, context: FeedbackContext) -> list[Feedback]:
         order = self.answer_of_choice(query, self.choice_of_answer(query, answer))
         shown = query.trajectories
-        return [Feedback(query=query, answer=order, contrast=shown.take(list(order[j + 1:])))
-                for j in range(self.k - 1)]
+        return [
+            Feedback(query=query, answer=order, contrast=shown.take(list(order[j + 1 :]))) for j in range(self.k - 1)
+        ]
 
     def implication(self, feedback: Feedback) -> tuple[np.ndarray, np.ndarray]:
         order = self.answer_of_choice(feedback.query, self.choice_of_answer(feedback.query, feedback.answer))
@@ -222,7 +228,7 @@ class Ranking(InteractionType):
     def parse_answer(self, saved: Mapping[str, Any], query: Query, person: Any) -> tuple[int, ...]:
         order = saved.get("order") if set(saved) == {"order"} else None
         if not isinstance(order, list) or any(isinstance(i, bool) or not isinstance(i, int) for i in order):
-            raise ValueError(f"a ranking answer is {{\"order\": [...]}}, the {self.k} shown ones best first")
+            raise ValueError(f'a ranking answer is {{"order": [...]}}, the {self.k} shown ones best first')
         try:
             return self.answer_of_choice(query, self.choice_of_answer(query, order))
         except ConfigurationError as exc:
@@ -239,8 +245,11 @@ class Ranking(InteractionType):
             raise ValueError("type the letters best first (e.g. B A C), or an answer's number") from None
 
     def answer_columns(self, query: Query, answer: Any) -> dict[str, Any]:
-        return {"answer": self.choice_of_answer(query, answer), "answer_phi": None,
-                "answer_order": [int(i) for i in answer]}
+        return {
+            "answer": self.choice_of_answer(query, answer),
+            "answer_phi": None,
+            "answer_order": [int(i) for i in answer],
+        }
 
     def __repr__(self) -> str:
         return f"Ranking(k={self.k}, candidates={self.candidates})"
