@@ -95,7 +95,7 @@ def time_batches(domain_name: str, repeats: int, *, fast: bool = False) -> dict:
     import numpy as np
 
     from inquire_opt.core.types import Belief
-    from inquire_opt.learning.agents import make_agent
+    from inquire_opt.learning.agents import SampleSizes, TeacherModel, make_agent
     from inquire_opt.learning.batch import select_batch
     from inquire_opt.running.seeds import rng_for
     from inquire_opt.running.tasks import query_states
@@ -108,9 +108,8 @@ def time_batches(domain_name: str, repeats: int, *, fast: bool = False) -> dict:
         "inquire-weighted",
         domain,
         costs=config.costs,
-        n_trajectories=config.n_trajectories,
-        n_weights=config.n_weights,
-        beta=config.beta,
+        sizes=SampleSizes(n_trajectories=config.n_trajectories, n_weights=config.n_weights),
+        teacher_model=TeacherModel(beta=config.beta),
     )
     agent.reset(
         np.random.default_rng(0), initial=Belief.uniform(domain.dim, config.n_weights, rng_for(config.seed, 5, 0, 0))

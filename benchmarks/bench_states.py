@@ -27,12 +27,12 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 import inquire_opt as io  # noqa: E402
-from inquire_opt.learning.agents import make_agent  # noqa: E402
+from inquire_opt.learning.agents import SampleSizes, make_agent  # noqa: E402
 
 
 def _trained(domain, n: int, m: int, states: int, rng):
     """A state-choosing agent whose belief has seen a demonstration and three preferences."""
-    agent = make_agent("inquire-s4", domain, n_trajectories=n, n_weights=m, states=states)
+    agent = make_agent("inquire-s4", domain, sizes=SampleSizes(n_trajectories=n, n_weights=m), states=states)
     agent.reset(np.random.default_rng(0))
     teacher = io.OracleTeacher(domain, domain.random_weights(rng))
     for _ in range(4):

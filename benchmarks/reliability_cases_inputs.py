@@ -176,7 +176,9 @@ refused_api(
 
 
 def _agent():
-    agent = io.make_agent("inquire", io.make_domain("parameter-estimation"), n_trajectories=8, n_weights=4)
+    agent = io.make_agent(
+        "inquire", io.make_domain("parameter-estimation"), sizes=io.SampleSizes(n_trajectories=8, n_weights=4)
+    )
     agent.reset(np.random.default_rng(0))
     return agent
 

@@ -49,7 +49,7 @@ from inquire_opt.acquisition.information_gain import reward_matrix  # noqa: E402
 from inquire_opt.core.likelihood import FeedbackSet  # noqa: E402
 from inquire_opt.core.metrics import distance  # noqa: E402
 from inquire_opt.core.types import Belief  # noqa: E402
-from inquire_opt.learning.agents import make_agent  # noqa: E402
+from inquire_opt.learning.agents import SampleSizes, TeacherModel, make_agent  # noqa: E402
 from inquire_opt.running.experiment import candidate_states, prepare_run, prepare_task, query_states  # noqa: E402
 from inquire_opt.running.seeds import rng_for  # noqa: E402
 
@@ -111,9 +111,8 @@ def probe(
         agent = make_agent(
             "inquire",
             domain,
-            n_trajectories=n,
-            n_weights=m,
-            beta=config.beta,
+            sizes=SampleSizes(n_trajectories=n, n_weights=m),
+            teacher_model=TeacherModel(beta=config.beta),
             belief_sampler=config.make_belief_sampler(),
         )
         agent_rng = np.random.default_rng((seed, run, 1))

@@ -5,7 +5,8 @@ The public API is small:
 - :func:`information_gain` -- the expected gain of every query of one type;
 - :class:`InquireAgent`, :class:`DemPrefAgent`, :func:`make_agent` -- agents (INQUIRE,
   single-type, DemPref), scoring queries by an acquisition function (``ACQUISITIONS``:
-  information gain, volume removal, random);
+  information gain, volume removal, random), with their options grouped in
+  :class:`SampleSizes`, :class:`TeacherModel` and :class:`SelectionOptions`;
 - :class:`OracleTeacher` -- the oracle of Appendix B.2;
 - :class:`ExperimentConfig`, :func:`run_experiment`, :func:`auc_table` -- Algorithm 3;
 - :class:`CampaignConfig`, :func:`run_campaign`, :func:`paper_campaign` -- the paper's
@@ -32,7 +33,15 @@ from inquire_opt.core.response import reward_matrix
 from inquire_opt.core.teacher import TEACHERS, Teacher, make_teacher
 from inquire_opt.core.types import SKIP, Belief, Feedback, Query, Trajectory, TrajectorySet
 from inquire_opt.errors import ConfigurationError, InquireError, ShapeError, SolverError, UnknownNameError
-from inquire_opt.learning.agents import DemPrefAgent, InquireAgent, agent_names, make_agent
+from inquire_opt.learning.agents import (
+    DemPrefAgent,
+    InquireAgent,
+    SampleSizes,
+    SelectionOptions,
+    TeacherModel,
+    agent_names,
+    make_agent,
+)
 from inquire_opt.learning.beliefs import BELIEFS, BeliefSampler, make_belief_sampler
 from inquire_opt.learning.solvers import SOLVERS, SolverResult, SolverStatus, WeightSolver, make_solver
 from inquire_opt.paper import PAPER_COSTS
@@ -53,6 +62,9 @@ __all__ = [
     "InquireAgent",
     "DemPrefAgent",
     "make_agent",
+    "SampleSizes",
+    "TeacherModel",
+    "SelectionOptions",
     "Acquisition",
     "ACQUISITIONS",
     "get_acquisition",

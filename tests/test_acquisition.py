@@ -120,7 +120,7 @@ def test_unknown_acquisition_names_close_matches():
         get_acquisition("volume-removel")
     domain = io.make_domain("parameter-estimation")
     with pytest.raises(io.UnknownNameError, match="Did you mean 'information-gain'"):
-        io.InquireAgent(domain, ["preference"], acquisition="information_gain")
+        io.InquireAgent(domain, ["preference"], selection=io.SelectionOptions(acquisition="information_gain"))
     with pytest.raises(io.UnknownNameError, match="Did you mean 'random'"):
         io.make_agent("preferences-only", domain, acquisition="randm")
     with pytest.raises(io.ConfigurationError, match="kernel"):
@@ -129,7 +129,9 @@ def test_unknown_acquisition_names_close_matches():
 
 def test_agent_with_volume_removal_picks_its_argmax():
     domain = io.make_domain("parameter-estimation")
-    agent = io.make_agent("inquire", domain, n_trajectories=20, n_weights=8, acquisition="volume-removal")
+    agent = io.make_agent(
+        "inquire", domain, sizes=io.SampleSizes(n_trajectories=20, n_weights=8), acquisition="volume-removal"
+    )
     rng = np.random.default_rng(7)
     agent.reset(rng)
     state_rng = np.random.default_rng(8)
@@ -146,7 +148,7 @@ def test_agent_with_volume_removal_picks_its_argmax():
     assert sel.query.index == want.index
     assert sel.values == pytest.approx({t: v.max() for t, v in vr.items()}, rel=1e-12)
     # the default stays information gain, and Selection.value is the gain
-    ig_agent = io.make_agent("inquire", domain, n_trajectories=20, n_weights=8)
+    ig_agent = io.make_agent("inquire", domain, sizes=io.SampleSizes(n_trajectories=20, n_weights=8))
     ig_agent.reset(np.random.default_rng(7))
     ig = ig_agent.select(None, np.random.default_rng(8))
     best_ig = max(gains(io.get_interaction(t), r).max() for t in ig_agent.interactions)
@@ -155,7 +157,9 @@ def test_agent_with_volume_removal_picks_its_argmax():
 
 def test_select_queries_over_given_samples():
     domain = io.make_domain("parameter-estimation")
-    agent = io.make_agent("preferences-only", domain, n_trajectories=20, n_weights=8, acquisition="volume-removal")
+    agent = io.make_agent(
+        "preferences-only", domain, sizes=io.SampleSizes(n_trajectories=20, n_weights=8), acquisition="volume-removal"
+    )
     agent.reset(np.random.default_rng(13))
     samples = domain.sample_trajectories(None, 20, np.random.default_rng(14))
     sel = agent.select(None, np.random.default_rng(15), samples=samples)
@@ -170,7 +174,11 @@ def test_volume_removal_type_choice_weighs_by_cost():
     domain = io.make_domain("parameter-estimation")
     costs = io.PAPER_COSTS
     agent = io.make_agent(
-        "inquire-weighted", domain, costs=costs, n_trajectories=20, n_weights=8, acquisition="volume-removal"
+        "inquire-weighted",
+        domain,
+        costs=costs,
+        sizes=io.SampleSizes(n_trajectories=20, n_weights=8),
+        acquisition="volume-removal",
     )
     agent.reset(np.random.default_rng(9))
     sel = agent.select(None, np.random.default_rng(10))
@@ -202,7 +210,7 @@ def _drive(agent, domain, k, seed=0):
 
 
 def test_dempref_asks_n_demonstrations_then_preferences(lds):
-    agent = io.make_agent("dempref", lds, n_demonstrations=2, n_trajectories=30, n_weights=10)
+    agent = io.make_agent("dempref", lds, n_demonstrations=2, sizes=io.SampleSizes(n_trajectories=30, n_weights=10))
     assert isinstance(agent, DemPrefAgent) and agent.n_demonstrations == 2
     assert agent.acquisition.name == "volume-removal"
     asked = _drive(agent, lds, 5)
@@ -214,14 +222,16 @@ def test_dempref_asks_n_demonstrations_then_preferences(lds):
 
 
 def test_dempref_default_three_demonstrations_and_fixed_acquisition(lds):
-    agent = io.make_agent("dempref", lds, acquisition="information-gain", n_trajectories=30, n_weights=10)
+    agent = io.make_agent(
+        "dempref", lds, acquisition="information-gain", sizes=io.SampleSizes(n_trajectories=30, n_weights=10)
+    )
     assert agent.n_demonstrations == 3
     assert agent.acquisition.name == "volume-removal"  # the spec's own acquisition wins
     assert agent.interactions == ("demonstration", "preference")
 
 
 def test_dempref_zero_demonstrations_asks_only_preferences(lds):
-    agent = io.make_agent("dempref", lds, n_demonstrations=0, n_trajectories=30, n_weights=10)
+    agent = io.make_agent("dempref", lds, n_demonstrations=0, sizes=io.SampleSizes(n_trajectories=30, n_weights=10))
     assert _drive(agent, lds, 3) == ["preference"] * 3
 
 

@@ -12,7 +12,7 @@ import inquire_opt as io
 from inquire_opt.core.costs import PAPER_COSTS, fit_costs, parse_costs
 from inquire_opt.core.types import SKIP
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.learning.agents import make_agent
+from inquire_opt.learning.agents import SampleSizes, make_agent
 from inquire_opt.learning.answers import AnswerAwareAgent, AnswerModel
 from inquire_opt.running.config import ExperimentConfig
 from inquire_opt.running.experiment import run_experiment
@@ -50,7 +50,9 @@ def test_bad_priors_are_refused(prior, strength, words):
 
 def _agent(name, **options):
     domain = io.make_domain("lds")
-    agent = make_agent(name, domain, costs=dict(PAPER_COSTS), n_trajectories=16, n_weights=10, **options)
+    agent = make_agent(
+        name, domain, costs=dict(PAPER_COSTS), sizes=SampleSizes(n_trajectories=16, n_weights=10), **options
+    )
     rng = np.random.default_rng(1)
     agent.reset(rng)
     return domain, agent, rng
@@ -73,7 +75,10 @@ def test_a_skip_changes_no_belief_only_the_answer_model():
 def test_the_type_is_chosen_by_answer_probability_times_gain(name, weighted):
     domain, agent, rng = _agent(name)
     plain = make_agent(
-        "inquire-weighted" if weighted else "inquire", domain, costs=dict(PAPER_COSTS), n_trajectories=16, n_weights=10
+        "inquire-weighted" if weighted else "inquire",
+        domain,
+        costs=dict(PAPER_COSTS),
+        sizes=SampleSizes(n_trajectories=16, n_weights=10),
     )
     plain.reset(np.random.default_rng(1), initial=agent.belief)
     state = domain.random_state(rng)
@@ -126,7 +131,9 @@ def test_answer_model_options_reach_the_agent_and_default_records_stay():
     plain, _ = run_experiment(_tiny(agents=("inquire",), teacher="oracle"))
     # an oracle never skips: p stays above 0.999, too close to 1 to change the choice of type here
     assert [r["interaction"] for r in near_one] == [r["interaction"] for r in plain]
-    agent = make_agent("inquire-answers", io.make_domain("lds"), answer_prior=0.3, n_trajectories=16, n_weights=8)
+    agent = make_agent(
+        "inquire-answers", io.make_domain("lds"), answer_prior=0.3, sizes=SampleSizes(n_trajectories=16, n_weights=8)
+    )
     assert isinstance(agent, AnswerAwareAgent) and agent.answer_probability("binary") == pytest.approx(0.3)
 
 

@@ -8,7 +8,7 @@ import pytest
 import inquire_opt as io
 from inquire_opt.core.types import SKIP
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.learning.agents import make_agent
+from inquire_opt.learning.agents import SampleSizes, make_agent
 from inquire_opt.learning.batch import fantasy_samples, query_log_probabilities, select_batch
 from inquire_opt.running.config import ExperimentConfig
 from inquire_opt.running.experiment import run_experiment
@@ -18,7 +18,7 @@ COSTS = {"demonstration": 20.0, "preference": 10.0, "correction": 15.0, "binary"
 
 def _agent(name="inquire", domain="lds", n=16, m=10, seed=0, **options):
     d = io.make_domain(domain)
-    agent = make_agent(name, d, costs=COSTS, n_trajectories=n, n_weights=m, **options)
+    agent = make_agent(name, d, costs=COSTS, sizes=SampleSizes(n_trajectories=n, n_weights=m), **options)
     rng = np.random.default_rng(seed)
     agent.reset(rng)
     return d, agent, rng
@@ -37,7 +37,7 @@ def _key(selection):
 @pytest.mark.parametrize("method", ["greedy", "conditional"])
 @pytest.mark.parametrize("static", [True, False])
 def test_batch_methods_return_b_distinct_queries(method, static):
-    domain, agent, rng = _agent(repeat_demonstrations=False)  # a state is demonstrated once
+    domain, agent, rng = _agent(type_options={"repeat_demonstrations": False})  # a state is demonstrated once
     offered = _offered(domain, 16, 5, rng, static=static)
     chosen = select_batch(agent, offered, 5, rng, method=method)
     assert len(chosen) == 5

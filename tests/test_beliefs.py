@@ -58,7 +58,9 @@ def run_inquire(belief, solver, queries=20, n=150, m=100, seed=2, **options):
     w_star = domain.random_weights(rng)
     teacher = io.OracleTeacher(domain, w_star, n_trajectories=300)
     sampler = io.make_belief_sampler(belief, estimate_solver=solver, **options)
-    agent = io.make_agent("inquire", domain, n_trajectories=n, n_weights=m, belief_sampler=sampler)
+    agent = io.make_agent(
+        "inquire", domain, sizes=io.SampleSizes(n_trajectories=n, n_weights=m), belief_sampler=sampler
+    )
     b = agent.reset(rng)
     for _ in range(queries):
         selection = agent.select(None, rng)

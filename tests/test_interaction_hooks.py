@@ -258,7 +258,7 @@ def test_skip_zero_changes_no_record_and_an_agent_learns_nothing_from_a_skip():
     same, _ = run_experiment(_tiny(teacher="noisy:skip=0"))
     assert same == base
     domain = io.make_domain("lds")
-    agent = io.make_agent("inquire", domain, n_trajectories=12, n_weights=6)
+    agent = io.make_agent("inquire", domain, sizes=io.SampleSizes(n_trajectories=12, n_weights=6))
     rng = np.random.default_rng(0)
     before = agent.reset(rng)
     sel = agent.select(domain.random_state(rng), rng)

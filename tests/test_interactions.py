@@ -193,8 +193,13 @@ def test_binary_update_is_the_model_its_gain_assumes(answer):
 
 def test_an_agent_chooses_its_binary_model():
     domain = io.make_domain("parameter-estimation", dim=3)
-    default = io.InquireAgent(domain, ["binary"], n_trajectories=20, n_weights=5)
-    table = io.InquireAgent(domain, ["binary"], n_trajectories=20, n_weights=5, binary_update="softmax")
+    default = io.InquireAgent(domain, ["binary"], sizes=io.SampleSizes(n_trajectories=20, n_weights=5))
+    table = io.InquireAgent(
+        domain,
+        ["binary"],
+        sizes=io.SampleSizes(n_trajectories=20, n_weights=5),
+        type_options={"binary_update": "softmax"},
+    )
     assert default.types[0].update == "mean" and table.types[0].update == "softmax"
     rng = np.random.default_rng(0)
     table.reset(rng)
@@ -206,15 +211,30 @@ def test_an_agent_chooses_its_binary_model():
     selection = default.select(None, rng)
     default.learn(selection.query, True, rng)
     np.testing.assert_allclose(default._packed.offsets[1:], -np.log(19))  # the mean over T \\ q
-    fresh = io.InquireAgent(domain, ["binary"], n_trajectories=20, n_weights=5, binary_contrast="fresh")
+    fresh = io.InquireAgent(
+        domain,
+        ["binary"],
+        sizes=io.SampleSizes(n_trajectories=20, n_weights=5),
+        type_options={"binary_contrast": "fresh"},
+    )
     assert fresh.types[0].contrast == "fresh" and fresh.types[0].update == "mean"
     fresh.reset(rng)
     fresh.learn(fresh.select(None, rng).query, False, rng)
     np.testing.assert_allclose(fresh._packed.offsets[:20], -np.log(20))  # 20 fresh samples, c+ for a "no"
     with pytest.raises(io.ConfigurationError, match="binary update"):
-        io.InquireAgent(domain, ["binary"], n_trajectories=20, n_weights=5, binary_update="best")
+        io.InquireAgent(
+            domain,
+            ["binary"],
+            sizes=io.SampleSizes(n_trajectories=20, n_weights=5),
+            type_options={"binary_update": "best"},
+        )
     with pytest.raises(io.ConfigurationError, match="binary contrast"):
-        io.InquireAgent(domain, ["binary"], n_trajectories=20, n_weights=5, binary_contrast="all")
+        io.InquireAgent(
+            domain,
+            ["binary"],
+            sizes=io.SampleSizes(n_trajectories=20, n_weights=5),
+            type_options={"binary_contrast": "all"},
+        )
 
 
 @pytest.mark.parametrize("answer", [True, False])

@@ -120,7 +120,7 @@ def test_no_second_demonstration_from_a_state_when_demonstrations_are_optima():
     assert all(n <= 1 for n in asked(demonstration_contrast="both"))
     assert all(n <= 1 for n in asked(repeat_demonstrations=False))
     with pytest.raises(io.ConfigurationError, match="demonstration_contrast"):
-        io.make_agent("inquire", io.make_domain("lds"), demonstration_contrast="optimum")
+        io.make_agent("inquire", io.make_domain("lds"), type_options={"demonstration_contrast": "optimum"})
 
 
 def test_binary_answers_read_by_the_gains_model_teach_more_than_table_1s_sets():

@@ -520,7 +520,12 @@ def test_a_lower_beta_for_a_type_lowers_its_value_in_the_type_choice():
     initial = io.Belief.uniform(domain.dim, 20, rng)
     values = {}
     for betas in (None, {"correction": 2.5}):
-        agent = io.make_agent("inquire", domain, n_trajectories=40, n_weights=20, betas=betas)
+        agent = io.make_agent(
+            "inquire",
+            domain,
+            sizes=io.SampleSizes(n_trajectories=40, n_weights=20),
+            teacher_model=io.TeacherModel(betas=betas),
+        )
         agent.reset(np.random.default_rng(0), initial=initial)
         values[str(betas)] = agent.select(None, np.random.default_rng(1), samples=samples).values
     plain, trusting_less = values["None"], values[str({"correction": 2.5})]

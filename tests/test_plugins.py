@@ -95,7 +95,7 @@ def test_new_type_is_offered_by_inquire_on_a_built_in_domain(labplugins):
     io.get_interaction(TRIPLE)
     lds = io.make_domain("lds", n_starts=1)
     assert lds.interactions == ("demonstration", "preference", "correction", "binary", "choice-of-three")
-    agent = io.make_agent("inquire", lds, n_trajectories=30, n_weights=8)
+    agent = io.make_agent("inquire", lds, sizes=io.SampleSizes(n_trajectories=30, n_weights=8))
     rng = np.random.default_rng(2)
     agent.reset(rng)
     selection = agent.select(lds.random_state(rng), rng)

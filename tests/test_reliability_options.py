@@ -259,7 +259,7 @@ def test_public_functions_check_their_arguments(case):
 @pytest.mark.parametrize("method", ["reset", "select", "learn"])
 def test_an_agent_needs_a_generator(rng, method):
     domain = io.make_domain("parameter-estimation")
-    agent = io.make_agent("inquire", domain, n_trajectories=8, n_weights=4)
+    agent = io.make_agent("inquire", domain, sizes=io.SampleSizes(n_trajectories=8, n_weights=4))
     good = np.random.default_rng(0)
     agent.reset(good)
     call = {

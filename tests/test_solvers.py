@@ -140,7 +140,11 @@ def test_backtracking_samples_stop_where_a_fixed_step_oscillates():
     teacher = io.OracleTeacher(domain, domain.random_weights(rng), n_trajectories=300)
     sampler = io.make_belief_sampler("restarts", sample_step_rule="fixed", max_iter=1000)
     agent = io.make_agent(
-        "binary-only", domain, n_trajectories=300, n_weights=100, belief_sampler=sampler, binary_update="softmax"
+        "binary-only",
+        domain,
+        sizes=io.SampleSizes(n_trajectories=300, n_weights=100),
+        belief_sampler=sampler,
+        type_options={"binary_update": "softmax"},
     )
     agent.reset(rng)
     with warnings.catch_warnings(record=True) as caught:

@@ -13,7 +13,7 @@ import inquire_opt as io
 from inquire_opt.acquisition.base import InformationGain
 from inquire_opt.acquisition.information_gain import reward_matrix
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.learning.agents import make_agent
+from inquire_opt.learning.agents import SampleSizes, make_agent
 from inquire_opt.learning.states import StateSelectingAgent, choose_state
 from inquire_opt.running.records import QUERY_FIELDS, RECORD_FIELDS
 
@@ -72,8 +72,7 @@ def _agent(domain, states, weighted, seed=0):
         "inquire-weighted-s4" if weighted else "inquire-s4",
         domain,
         costs=COSTS if weighted else None,
-        n_trajectories=30,
-        n_weights=10,
+        sizes=SampleSizes(n_trajectories=30, n_weights=10),
         states=states,
     )
     agent.reset(np.random.default_rng(seed))
@@ -132,7 +131,7 @@ def test_bad_state_options_are_refused():
         _agent(lds, 0, False)
     pe = io.ExperimentConfig(domain="parameter-estimation").resolve().make_domain()
     with pytest.raises(ConfigurationError, match="no query state"):
-        make_agent("inquire-s4", pe, n_trajectories=30, n_weights=10)
+        make_agent("inquire-s4", pe, sizes=SampleSizes(n_trajectories=30, n_weights=10))
     agent = _agent(lds, 4, False)
     state = lds.random_state(np.random.default_rng(0))
     with pytest.raises(ConfigurationError, match="offered 2"):

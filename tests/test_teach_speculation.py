@@ -116,7 +116,7 @@ def test_a_branch_is_refused_unless_query_answer_and_stream_match_and_a_hit_is_t
     import dataclasses
 
     from inquire_opt.core.domain import make_domain
-    from inquire_opt.learning.agents import make_agent
+    from inquire_opt.learning.agents import SampleSizes, make_agent
     from inquire_opt.running.seeds import rng_for
 
     config = study_config("pizza", agents=("preferences-only",), **SMALL)
@@ -124,7 +124,10 @@ def test_a_branch_is_refused_unless_query_answer_and_stream_match_and_a_hit_is_t
 
     def fresh():
         agent = make_agent(
-            "preferences-only", domain, n_trajectories=40, n_weights=12, belief_sampler=config.make_belief_sampler()
+            "preferences-only",
+            domain,
+            sizes=SampleSizes(n_trajectories=40, n_weights=12),
+            belief_sampler=config.make_belief_sampler(),
         )
         rng = rng_for(0, 1)
         agent.reset(rng)

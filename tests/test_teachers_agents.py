@@ -81,11 +81,13 @@ def test_type_choice_follows_eq_10_with_and_without_costs(domain, monkeypatch):
     pref, binary = io.get_interaction("preference"), io.get_interaction("binary")
     monkeypatch.setattr(pref, "gain_kernel", lambda t, r, ws=None: np.array([0.1, 0.5, 0.2]))
     monkeypatch.setattr(binary, "gain_kernel", lambda t, r, ws=None: np.array([0.4, 0.0, 0.1]))
-    plain = io.InquireAgent(domain, ["preference", "binary"], n_trajectories=3, n_weights=4)
+    plain = io.InquireAgent(domain, ["preference", "binary"], sizes=io.SampleSizes(n_trajectories=3, n_weights=4))
     plain.reset(rng)
     sel = plain.select(None, rng)
     assert sel.query.interaction == "preference" and sel.value == 0.5 and sel.query.index == (0, 2)
-    weighted = io.InquireAgent(domain, ["preference", "binary"], costs=io.PAPER_COSTS, n_trajectories=3, n_weights=4)
+    weighted = io.InquireAgent(
+        domain, ["preference", "binary"], costs=io.PAPER_COSTS, sizes=io.SampleSizes(n_trajectories=3, n_weights=4)
+    )
     weighted.reset(rng)
     sel = weighted.select(None, rng)
     assert sel.query.interaction == "binary" and sel.score == pytest.approx(0.4 / math.log(5))
@@ -105,11 +107,15 @@ def test_agent_construction_errors(domain):
         "preference": 10.0,
     }
     with pytest.raises(io.ConfigurationError, match="unknown agent option 'binary_updat'; did you mean"):
-        io.InquireAgent(domain, ["binary"], binary_updat="mean")
+        io.InquireAgent(domain, ["binary"], binary_updat="mean")  # a misspelt keyword
+    with pytest.raises(io.ConfigurationError, match="unknown interaction-type option 'binary_updat'; did you mean"):
+        io.InquireAgent(domain, ["binary"], type_options={"binary_updat": "mean"})
+    with pytest.raises(io.ConfigurationError, match="sizes must be a SampleSizes, got dict"):
+        io.InquireAgent(domain, ["binary"], sizes={"n_trajectories": 5})
     with pytest.raises(io.ConfigurationError, match="M"):
-        io.InquireAgent(domain, ["binary"], n_weights=0)
+        io.InquireAgent(domain, ["binary"], sizes=io.SampleSizes(n_weights=0))
     with pytest.raises(io.ConfigurationError, match="N"):
-        io.InquireAgent(domain, ["binary"], n_trajectories=1)
+        io.InquireAgent(domain, ["binary"], sizes=io.SampleSizes(n_trajectories=1))
     with pytest.raises(io.UnknownNameError, match="Did you mean 'corrections-only'"):
         io.make_agent("correction-only", domain)
 
@@ -117,7 +123,7 @@ def test_agent_construction_errors(domain):
 def test_agent_learns_toward_truth_from_oracle(domain):
     rng = np.random.default_rng(6)
     teacher, w = _teacher(domain, seed=7, n=100)
-    agent = io.make_agent("inquire", domain, n_trajectories=100, n_weights=30)
+    agent = io.make_agent("inquire", domain, sizes=io.SampleSizes(n_trajectories=100, n_weights=30))
     belief = agent.reset(rng)
     start = math.acos(np.clip(belief.w_hat @ w, -1, 1))
     for _ in range(8):

@@ -226,13 +226,16 @@ class OptionsDirective(Directive):
         return [_table(["agent", "asks", "cost-weighted (Eq. 10)", "what it is", "its options"], rows, [3, 3, 2, 6, 3])]
 
     def _agent_options(self):
+        import dataclasses
+
         from inquire_opt.core.interactions import INTERACTIONS
-        from inquire_opt.learning.agents import InquireAgent
+        from inquire_opt.learning.agent_options import OPTION_GROUPS
 
         rows = [
-            [_literal(name), "every agent", _literal(repr(p.default))]
-            for name, p in inspect.signature(InquireAgent.__init__).parameters.items()
-            if p.kind is p.KEYWORD_ONLY and name not in ("workspace", "name")
+            [_literal(f.name), f"every agent (in its {cls.__name__})", _literal(repr(f.default))]
+            for cls in OPTION_GROUPS.values()
+            for f in dataclasses.fields(cls)
+            if f.name != "workspace"
         ]
         for name in INTERACTIONS.names():
             kind = INTERACTIONS.get(name)

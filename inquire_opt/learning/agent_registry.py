@@ -27,9 +27,14 @@ class AgentSpec:
     """How to build a named agent: its types (``None``: all the domain offers),
     whether it weighs gains by cost, its acquisition function (``None``: the
     caller's choice, information gain by default), and, for agents that are not
-    a plain :class:`InquireAgent`, a ``factory`` called as ``factory(domain, **options)``
-    with ``options`` its default keyword options; ``stream``: the agent whose random
-    streams it shares in an experiment (paired with it; default its own name)."""
+    a plain :class:`InquireAgent`, a ``factory`` called with :class:`InquireAgent`'s keywords
+    (``factory(domain, interactions=..., costs=..., name=..., sizes=..., ...)``; without
+    ``interactions`` when the spec fixes them) and its own; ``options``: its options by name,
+    flat as a configuration's ``agent_options`` gives them: a field of an option object
+    (``betas="estimate"``, :mod:`~inquire_opt.learning.agent_options`) is set in that object,
+    a factory's own option (``states=4``) is the default of that keyword;
+    ``stream``: the agent whose random streams it shares in an experiment (paired with it;
+    default its own name)."""
 
     name: str
     interactions: tuple[str, ...] | None
@@ -43,7 +48,7 @@ class AgentSpec:
 
 def _as_agent_spec(obj: Any, reference: str) -> AgentSpec:
     """What an agent reference names: an :class:`AgentSpec`, or an agent class (or any
-    callable ``factory(domain, **options)``) over the types the domain offers."""
+    callable taking :class:`InquireAgent`'s arguments) over the types the domain offers."""
     if isinstance(obj, AgentSpec):
         return obj
     if callable(obj):

@@ -11,24 +11,35 @@ into feedback and updates the belief.
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from inquire_opt._arrays import same_array
-from inquire_opt._validate import generator, positive_int
+from inquire_opt._validate import generator
 from inquire_opt.acquisition.base import Acquisition, get_acquisition
 from inquire_opt.acquisition.information_gain import GainWorkspace, reward_matrix
 from inquire_opt.core.costs import cost_of, validate_costs
 from inquire_opt.core.domain import Domain
-from inquire_opt.core.interactions import INTERACTIONS, FeedbackContext, InteractionType, get_interaction
+from inquire_opt.core.interactions import FeedbackContext, InteractionType, get_interaction
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.core.types import SKIP, Belief, Feedback, Query, TrajectorySet
 from inquire_opt.errors import ConfigurationError
+from inquire_opt.learning.agent_options import (
+    FLAT_OPTIONS,
+    SampleSizes,
+    SelectionOptions,
+    TeacherModel,
+    check_type_options,
+    checked_option,
+    group_options,
+    legacy_keywords,
+    resolve_options,
+    type_option_names,
+)
 from inquire_opt.learning.agent_registry import (  # the named agents (re-exported: their import path is here)
     AGENTS,
     DEMPREF_TYPES,
@@ -55,6 +66,9 @@ __all__ = [  # noqa: F822 (DemPrefAgent: the module __getattr__ imports it when 
     "DEMPREF_TYPES",
     "make_agent",
     "asking_options",
+    "SampleSizes",
+    "TeacherModel",
+    "SelectionOptions",
 ]
 
 
@@ -77,21 +91,27 @@ class Selection:
 class InquireAgent:
     """INQUIRE (Algorithms 1 and 2) over ``interactions``.
 
-    Every type's queries are scored by ``acquisition`` (a name in
+    Every type's queries are scored by ``selection.acquisition`` (a name in
     :data:`acquisition.ACQUISITIONS` or an :class:`acquisition.Acquisition`;
     expected information gain by default) and its best query kept.  With
     ``costs`` the type maximising ``score / log(cost)`` is asked (Eq. 10; costs
     must exceed 1; a type without a given cost costs its ``default_cost``); without,
     the plain maximum.  A single-type agent is this class with one interaction type.
 
-    ``type_options``: options of the interaction types, by the names the types declare
+    The options come grouped (:mod:`~inquire_opt.learning.agent_options`): ``sizes``
+    (:class:`SampleSizes`: N trajectories per sample set, M weight samples), ``teacher_model``
+    (:class:`TeacherModel`: ``beta``, and ``betas``, a beta per type in the likelihood and the
+    gain or ``"estimate"``, :mod:`~inquire_opt.learning.rationality`), ``selection``
+    (:class:`SelectionOptions`: the acquisition, the gain precision, the workspace) and
+    ``type_options``, the options of the interaction types by the names the types declare
     (:attr:`InteractionType.learner_options`), applied to every type that takes them: the
     demonstration's ``demonstration_contrast``, ``repeat_demonstrations``, ``n_neighbours``
     and ``neighbour_scale``, the binary feedback's ``binary_update`` and ``binary_contrast``
     (see :class:`~inquire_opt.core.interactions.Demonstration` and
     :class:`~inquire_opt.core.interactions.Binary`), or a plugin type's own; an option of a
-    type the agent does not ask is ignored, an option no registered type declares is an error.  ``betas``: a beta per type in the likelihood and
-    the gain, or ``"estimate"`` (:mod:`~inquire_opt.learning.rationality`).
+    type the agent does not ask is ignored, an option no registered type declares is an error.
+    The old flat keywords (``n_trajectories=...``, ``beta=...``, ``binary_update=...``) still
+    work for one release, with a ``DeprecationWarning`` naming the grouped form.
 
     A teacher may decline a question (:data:`~inquire_opt.core.types.SKIP`): :meth:`learn`
     then records the skip (``skips``) and leaves the belief as it was.
@@ -103,63 +123,76 @@ class InquireAgent:
         interactions: Sequence[str],
         *,
         costs: Mapping[str, float] | None = None,
-        n_trajectories: int = 1000,
-        n_weights: int = 100,
-        beta: float = 20.0,
+        sizes: SampleSizes | None = None,
+        teacher_model: TeacherModel | None = None,
+        selection: SelectionOptions | None = None,
+        type_options: Mapping[str, Any] | None = None,
         belief_sampler: str | BeliefSampler = "restarts",
         name: str = "inquire",
-        workspace: GainWorkspace | None = None,
-        gain_precision: str = "float32-screened",
-        acquisition: str | Acquisition = "information-gain",
-        betas: Mapping[str, float] | str | None = None,
-        **type_options: Any,
+        **deprecated: Any,
     ) -> None:
-        self.acquisition = get_acquisition(acquisition)  # unknown name: error with close matches
+        self.sizes, self.teacher_model, self.selection_options, type_options = resolve_options(
+            sizes, teacher_model, selection, type_options, deprecated
+        )
+        self.acquisition = get_acquisition(self.selection_options.acquisition)
+        self.name = name
+        self.domain = domain
+        self.types = self._configured_types(domain, interactions, type_options)
+        self.costs = self._type_costs(costs)
+        self._take_sizes(domain, self.sizes)
+        self.beta = self.teacher_model.beta
+        self.betas = TypeBetas(self.beta, self.teacher_model.betas, [t.name for t in self.types])
+        self.belief_sampler = make_belief_sampler(belief_sampler)
+        self.workspace, self.exact_workspace = self._workspaces(self.selection_options)
+        self.belief: Belief | None = None
+        self._forget()
+
+    def _configured_types(
+        self, domain: Domain, interactions: Sequence[str], type_options: Mapping[str, Any] | None
+    ) -> list[InteractionType]:
+        """The learner's own variant of each of ``interactions`` (``type_options`` applied),
+        which ``domain`` must offer."""
         if not interactions:
             raise ConfigurationError("an agent needs at least one interaction type")
         types = [get_interaction(i) for i in interactions]
-        known = {opt for t in types for opt in t.learner_options}
-        known |= {opt for n in INTERACTIONS for opt in INTERACTIONS.get(n).learner_options}
-        unknown = sorted(set(type_options) - known)  # options of types the agent does not ask are ignored
-        if unknown:
-            hint = difflib.get_close_matches(unknown[0], sorted(known), n=2, cutoff=0.5)
-            raise ConfigurationError(
-                f"unknown agent option {unknown[0]!r}"
-                + (f"; did you mean {' or '.join(map(repr, hint))}?" if hint else "")
-                + f" (the agent's own: costs, n_trajectories, n_weights, beta, belief_sampler, acquisition, "
-                f"betas; the interaction types': {', '.join(sorted(known))})"
-            )
-        types = [t.configured(type_options) for t in types]  # the learner's own variant of each type
+        self.type_options = check_type_options(type_options, types)
+        types = [t.configured(self.type_options) for t in types]
         unsupported = [t.name for t in types if t.name not in domain.supported_interactions]
         if unsupported:
             raise ConfigurationError(
                 f"{domain.name} does not offer {unsupported}; it offers {list(domain.supported_interactions)}"
             )
-        domain.check_sample_count(n_trajectories)
-        positive_int("the number of weight samples M", n_weights, 1)
-        if not (math.isfinite(beta) and beta >= 0):
-            raise ConfigurationError(f"beta must be finite and >= 0, got {beta}")
-        if costs is not None:
-            costs = validate_costs(costs)
-            costs = {t.name: cost_of(costs, t) for t in types}
-        self.name = name
-        self.domain = domain
-        self.types = types
-        self.costs = costs
-        self.n_trajectories = int(n_trajectories)
-        self.n_weights = int(n_weights)
-        self.beta = float(beta)
-        self.betas = TypeBetas(self.beta, betas, [t.name for t in types])
-        self.belief_sampler = make_belief_sampler(belief_sampler)
-        # the gains in float32, the decision in float64 (every record as float64 selection's);
-        # gain_precision="float64" computes every gain in float64
-        self.workspace = workspace or GainWorkspace(precision=gain_precision)
-        exact = self.workspace.precision == "float64"
-        self.exact_workspace = self.workspace if exact else GainWorkspace(precision="float64")
-        self.belief: Belief | None = None
+        return types
+
+    def _type_costs(self, costs: Mapping[str, float] | None) -> dict[str, float] | None:
+        """Every asked type's cost (Eq. 10; a type without a given cost costs its
+        ``default_cost``), or None for an unweighted agent."""
+        if costs is None:
+            return None
+        costs = validate_costs(costs)
+        return {t.name: cost_of(costs, t) for t in self.types}
+
+    def _take_sizes(self, domain: Domain, sizes: SampleSizes) -> None:
+        """N (which ``domain`` must accept) and M."""
+        domain.check_sample_count(sizes.n_trajectories)
+        self.n_trajectories = sizes.n_trajectories
+        self.n_weights = sizes.n_weights
+
+    @staticmethod
+    def _workspaces(selection: SelectionOptions) -> tuple[GainWorkspace, GainWorkspace]:
+        """The workspace the gains are computed in and a float64 one for exact values: the
+        gains in float32, the decision in float64 (every record as float64 selection's);
+        ``gain_precision="float64"`` computes every gain in float64."""
+        workspace = selection.workspace or GainWorkspace(precision=selection.gain_precision)
+        exact = workspace if workspace.precision == "float64" else GainWorkspace(precision="float64")
+        return workspace, exact
+
+    def _forget(self) -> None:
+        """No feedback, no skip, no answered state."""
         self.feedback: list[Feedback] = []
         self.skips: list[Query] = []
         self._packed = FeedbackSet.from_sets([], self.beta)
+        self._answered: dict[str, list[Any]] = {}
 
     @property
     def interactions(self) -> tuple[str, ...]:
@@ -169,9 +202,7 @@ class InquireAgent:
         """Forget all feedback; the belief becomes ``initial`` (M samples of this agent's
         dimension) or, without it, M uniform samples drawn from ``rng``."""
         generator("reset(rng)", rng)
-        self.feedback = []
-        self.skips = []
-        self._packed = FeedbackSet.from_sets([], self.beta)
+        self._forget()
         if initial is None:
             initial = Belief.uniform(self.domain.dim, self.n_weights, rng)
         elif initial.dim != self.domain.dim or initial.size != self.n_weights:
@@ -181,7 +212,6 @@ class InquireAgent:
             )
         self.belief = initial
         self.betas.reset(rng, self.domain.dim)
-        self._answered: dict[str, list[Any]] = {}
         return self.belief
 
     def _may_ask(self, kind: InteractionType, state: Any) -> bool:
@@ -303,28 +333,52 @@ def make_agent(
     costs: Mapping[str, float] | None = None,
     acquisition: str | Acquisition | None = None,
     interactions: Sequence[str] | None = None,
-    **kwargs: Any,
+    options: Mapping[str, Any] | None = None,
+    **keywords: Any,
 ) -> InquireAgent:
     """Build the agent called ``name`` for ``domain``; ``costs`` feed a weighted agent.
 
-    ``acquisition`` scores the queries (``None``: information gain); an agent
-    whose spec fixes its own acquisition (DemPref: volume removal) keeps it.
-    Other keyword options go to the agent's constructor, over the spec's
-    defaults (e.g. ``make_agent("dempref", domain, n_demonstrations=3)``).
+    ``acquisition`` scores the queries (``None``: the selection's, information gain by
+    default); an agent whose spec fixes its own acquisition (DemPref: volume removal) keeps
+    it.  ``keywords`` go to the agent's constructor: the option objects (``sizes``,
+    ``teacher_model``, ``selection``, ``type_options``), ``belief_sampler``, and the agent's
+    own (e.g. ``make_agent("dempref", domain, n_demonstrations=3)``, over the spec's
+    default).  ``options``: flat agent options by name, as a configuration's
+    ``agent_options`` gives them for this agent (:func:`group_options`), folded in last,
+    after the spec's own flat options (e.g. ``inquire-betas``'s ``betas="estimate"``).
     """
     spec = agent_spec(name)
     if spec.weighted and costs is None:
         raise ConfigurationError(f"agent {name!r} weighs by cost: give costs")
-    options: dict[str, Any] = {**spec.options, **kwargs}
-    chosen = spec.acquisition if spec.acquisition is not None else acquisition
-    if chosen is not None:
-        options["acquisition"] = chosen
+    keywords = _agent_keywords(spec, keywords, options, acquisition)
     costs = costs if spec.weighted else None
     if spec.factory is not None and spec.interactions is not None:
-        return spec.factory(domain, costs=costs, name=name, **options)  # the agent knows its own types
+        return spec.factory(domain, costs=costs, name=name, **keywords)  # the agent knows its own types
     types = agent_types(spec, domain, interactions)
     factory = spec.factory if spec.factory is not None else InquireAgent
-    return factory(domain, interactions=types, costs=costs, name=name, **options)
+    return factory(domain, interactions=types, costs=costs, name=name, **keywords)
+
+
+def _agent_keywords(
+    spec: AgentSpec, keywords: dict[str, Any], options: Mapping[str, Any] | None, acquisition: str | Acquisition | None
+) -> dict[str, Any]:
+    """The constructor keywords of ``spec``'s agent, grouped: the caller's ``keywords`` (old
+    flat ones folded in with a warning) over the spec's own options, then the spec's and the
+    configuration's flat option fields and type options (:func:`group_options`), then the
+    acquisition (the spec's, else ``acquisition``)."""
+    flat = set(FLAT_OPTIONS) | set(type_option_names())
+    old = {k: keywords.pop(k) for k in list(keywords) if k in flat}
+    if old:
+        keywords = legacy_keywords("make_agent", old, keywords, stacklevel=4)
+    own = {k: v for k, v in spec.options.items() if k not in flat}  # the agent's own options: defaults
+    keywords = group_options({k: v for k, v in spec.options.items() if k in flat}, {**own, **keywords})
+    keywords = group_options(options or {}, keywords)
+    chosen = spec.acquisition if spec.acquisition is not None else acquisition
+    if chosen is not None:
+        given = keywords.get("selection")
+        selection = SelectionOptions() if given is None else checked_option("selection", given)
+        keywords["selection"] = replace(selection, acquisition=chosen)
+    return keywords
 
 
 def __getattr__(name: str) -> Any:

@@ -7,10 +7,10 @@ from __future__ import annotations
 from typing import Any
 
 from inquire_opt._validate import positive_int
-from inquire_opt.acquisition.base import Acquisition
 from inquire_opt.core.domain import Domain
 from inquire_opt.core.interactions import InteractionType
 from inquire_opt.errors import ConfigurationError
+from inquire_opt.learning.agent_options import SelectionOptions
 from inquire_opt.learning.agents import DEMPREF_TYPES, AgentSpec, InquireAgent
 
 __all__ = ["DemPrefAgent", "DEMPREF"]
@@ -18,7 +18,8 @@ __all__ = ["DemPrefAgent", "DEMPREF"]
 
 class DemPrefAgent(InquireAgent):
     """DemPref (Palan et al. 2019): ``n_demonstrations`` demonstration queries first,
-    then preference queries chosen by ``acquisition`` (expected volume removal).
+    then preference queries chosen by ``selection``'s acquisition (by default
+    ``SelectionOptions(acquisition="volume-removal")``, expected volume removal).
 
     Each ``select`` asks one query from the state it is given: a demonstration
     while fewer than ``n_demonstrations`` demonstrations have been answered
@@ -35,9 +36,9 @@ class DemPrefAgent(InquireAgent):
         domain: Domain,
         *,
         n_demonstrations: int = 3,
-        acquisition: str | Acquisition = "volume-removal",
+        selection: SelectionOptions | None = None,
         name: str = "dempref",
-        **kwargs: Any,
+        **options: Any,
     ) -> None:
         missing = [t for t in self.TYPES if t not in domain.interactions]
         if missing:
@@ -46,7 +47,9 @@ class DemPrefAgent(InquireAgent):
                 f"(it offers {list(domain.interactions)})"
             )
         positive_int("n_demonstrations", n_demonstrations, 0)
-        super().__init__(domain, self.TYPES, acquisition=acquisition, name=name, **kwargs)
+        if selection is None:
+            selection = SelectionOptions(acquisition="volume-removal")
+        super().__init__(domain, self.TYPES, selection=selection, name=name, **options)
         self.n_demonstrations = int(n_demonstrations)
 
     @property

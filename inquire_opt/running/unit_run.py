@@ -25,7 +25,7 @@ from inquire_opt.core.costs import cost_of
 from inquire_opt.core.metrics import distance, performance
 from inquire_opt.core.types import SKIP, Belief
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.learning.agents import agent_spec, make_agent
+from inquire_opt.learning.agents import SampleSizes, TeacherModel, agent_spec, make_agent
 from inquire_opt.learning.asking import AskingOptions
 from inquire_opt.learning.batch import select_batch
 from inquire_opt.learning.stopping import Stopping
@@ -96,13 +96,12 @@ class UnitRun:
             self.unit.agent,
             self.domain,
             costs=config.costs,
-            n_trajectories=config.n_trajectories,
-            n_weights=config.n_weights,
-            beta=config.beta,
+            sizes=SampleSizes(n_trajectories=config.n_trajectories, n_weights=config.n_weights),
+            teacher_model=TeacherModel(beta=config.beta),
             belief_sampler=belief_sampler if belief_sampler is not None else config.make_belief_sampler(),
             acquisition=config.acquisition,
             interactions=config.interactions,
-            **dict(config.agent_options.get(self.unit.agent, {})),
+            options=config.agent_options.get(self.unit.agent, {}),
         )
 
     def _make_teacher(self):
