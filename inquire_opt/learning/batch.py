@@ -175,7 +175,7 @@ Offered = Sequence[tuple[Any, TrajectorySet]]
 Entry = list[Any]
 
 
-def _pool(agent: InquireAgent, offered: Offered, rng: Generator, omegas: list[np.ndarray | None]) -> list[Entry]:
+def _pool(agent: InquireAgent, offered: Offered, rng: Generator, omegas: Sequence[np.ndarray | None]) -> list[Entry]:
     """Entries ``[type, set index, values, scores]``: each offered set's types' values averaged
     over ``omegas`` (None: the belief's samples), and their scores."""
     sums: dict[tuple[int, str], Entry] = {}
@@ -242,6 +242,74 @@ class _Short:
         return [self.t, self.j, values, scores]
 
 
+class _Fantasies:
+    """The pools of a conditional batch after its first query: each chosen query's log choice
+    probabilities kept, and the pool scored under ``scenarios`` beliefs fantasised after the
+    batch's queries so far were answered (over the shortlists of the first pool, or the whole
+    pool scored again when there is no shortlist or the acquisition has no weighted values)."""
+
+    def __init__(
+        self,
+        agent: InquireAgent,
+        offered: Offered,
+        pool: list[Entry],
+        omega: np.ndarray,
+        *,
+        shortlist: int | None,
+        scenarios: int,
+    ) -> None:
+        self.agent, self.offered, self.omega, self.scenarios = agent, offered, omega, scenarios
+        self.log_ps: list[np.ndarray] = []
+        self.shorts: dict[tuple[str, int], _Short] | None = None
+        if shortlist is not None and agent.acquisition.name in WEIGHTED_ACQUISITIONS:
+            self.shorts = {(e[0].name, e[1]): _Short(agent, offered, e, int(shortlist), self.omega) for e in pool}
+
+    def pool_after(self, last: tuple[str, int, int], query: Query, rng: Generator) -> list[Entry]:
+        """The pool once ``last`` (type name, set index, query position), the ``query`` chosen
+        last, joins the fantasised answers."""
+        m = self.omega.shape[0]
+        if self.shorts is not None:  # the chosen query is in its shortlist (it was the best there)
+            name, j, k = last
+            short = self.shorts[(name, j)]
+            self.log_ps.append(short.log_p[int(np.flatnonzero(short.ks == k)[0])])
+            pis = [np.bincount(fantasy_indices(m, self.log_ps, rng), minlength=m) / m for _ in range(self.scenarios)]
+            return [s.entry(self.agent, pis) for s in self.shorts.values()]
+        self.log_ps.append(query_log_probabilities(self.agent, query, self.omega))
+        fantasies = [fantasy_samples(self.omega, self.log_ps, rng) for _ in range(self.scenarios)]
+        return _pool(self.agent, self.offered, rng, fantasies)
+
+
+def _check_select_batch(
+    agent: InquireAgent, offered: Offered, size: int, method: str, scenarios: int, shortlist: int | None
+) -> tuple[int, str, int, np.ndarray]:
+    """``(size, method, scenarios)`` checked (:func:`check_batch`) and the belief's samples
+    (M, d), or a :class:`ConfigurationError` for a bad ``shortlist``, an agent not reset, or
+    nothing offered."""
+    size, method, scenarios = check_batch(size, method, scenarios)
+    if shortlist is not None and (
+        isinstance(shortlist, bool) or not isinstance(shortlist, (int, np.integer)) or shortlist < 1
+    ):
+        raise ConfigurationError(f"shortlist must be a whole number >= 1 or None, got {shortlist!r}")
+    if agent.belief is None:
+        raise ConfigurationError("call reset(rng) before select_batch()")
+    if not offered:
+        raise ConfigurationError("a batch is chosen from at least one (state, samples) pair")
+    return size, method, scenarios, agent.belief.omega
+
+
+def _selection(
+    agent: InquireAgent, offered: Offered, pool: list[Entry], best: tuple[InteractionType, int, int, float, float]
+) -> Selection:
+    """The picked ``best`` entry of ``pool`` as a :class:`Selection` whose ``values`` are each
+    type's best value in the pool."""
+    t, j, k, score, value = best
+    values: dict[str, float] = {}
+    for et, _, ev, _ in pool:
+        values[et.name] = max(values.get(et.name, -math.inf), float(ev.max()))
+    query = t.make_query(k, offered[j][1])
+    return Selection(query=query, value=value, score=score, values=values, acquisition=agent.acquisition.name)
+
+
 def select_batch(
     agent: InquireAgent,
     offered: Sequence[tuple[Any, TrajectorySet]],
@@ -260,61 +328,23 @@ def select_batch(
     scenario's samples scoring the whole pool again in float64, as it does for an acquisition
     outside :data:`WEIGHTED_ACQUISITIONS`).  Raises when the pool holds fewer than ``size``
     queries the agent may ask."""
-    size, method, scenarios = check_batch(size, method, scenarios)
-    if shortlist is not None and (
-        isinstance(shortlist, bool) or not isinstance(shortlist, (int, np.integer)) or shortlist < 1
-    ):
-        raise ConfigurationError(f"shortlist must be a whole number >= 1 or None, got {shortlist!r}")
-    if agent.belief is None:
-        raise ConfigurationError("call reset(rng) before select_batch()")
-    if not offered:
-        raise ConfigurationError("a batch is chosen from at least one (state, samples) pair")
-    omega = agent.belief.omega
-    m = omega.shape[0]
+    size, method, scenarios, omega = _check_select_batch(agent, offered, size, method, scenarios, shortlist)
+    pool = _pool(agent, offered, rng, [None])
+    fantasies = None
+    if method == "conditional" and size > 1:
+        fantasies = _Fantasies(agent, offered, pool, omega, shortlist=shortlist, scenarios=scenarios)
     taken: list[tuple[str, int, int]] = []
     chosen: list[tuple[int, Selection]] = []
-    log_ps: list[np.ndarray] = []
-    pool = _pool(agent, offered, rng, [None])
-    shorts = None
-    if (
-        method == "conditional"
-        and size > 1
-        and shortlist is not None
-        and agent.acquisition.name in WEIGHTED_ACQUISITIONS
-    ):
-        shorts = {(e[0].name, e[1]): _Short(agent, offered, e, int(shortlist), omega) for e in pool}
     for b in range(size):
-        if method == "conditional" and b > 0:
-            last, j, k = taken[-1]
-            if shorts is not None:  # the chosen query is in its shortlist (it was the best there)
-                short = shorts[(last, j)]
-                log_ps.append(short.log_p[int(np.flatnonzero(short.ks == k)[0])])
-                pis = [np.bincount(fantasy_indices(m, log_ps, rng), minlength=m) / m for _ in range(scenarios)]
-                pool = [short.entry(agent, pis) for short in shorts.values()]
-            else:
-                log_ps.append(query_log_probabilities(agent, chosen[-1][1].query, omega))
-                pool = _pool(agent, offered, rng, [fantasy_samples(omega, log_ps, rng) for _ in range(scenarios)])
+        if fantasies is not None and b > 0:
+            pool = fantasies.pool_after(taken[-1], chosen[-1][1].query, rng)
         best = _pick(agent, offered, pool, taken)
         if best is None:
             raise ConfigurationError(
                 f"{agent.name}: a batch of {size} needs {size} distinct queries; the "
                 f"{len(offered)} offered sample set(s) hold only {b} it may ask"
             )
-        t, j, k, score, value = best
-        values: dict[str, float] = {}
-        for et, _, ev, _ in pool:
-            values[et.name] = max(values.get(et.name, -math.inf), float(ev.max()))
+        t, j, k, _, _ = best
         taken.append((t.name, j, k))
-        chosen.append(
-            (
-                j,
-                Selection(
-                    query=t.make_query(k, offered[j][1]),
-                    value=value,
-                    score=score,
-                    values=values,
-                    acquisition=agent.acquisition.name,
-                ),
-            )
-        )
+        chosen.append((j, _selection(agent, offered, pool, best)))
     return chosen
