@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 
 import inquire_opt as io  # noqa: E402
 from inquire_opt.core.types import unit_rows  # noqa: E402
-from inquire_opt.learning.solvers import SOLVERS, SolverWarning  # noqa: E402
+from inquire_opt.learning.weight_solvers import SOLVERS, SolverWarning  # noqa: E402
 from inquire_opt.teachers.noisy import NoisyTeacher  # noqa: E402
 
 NOISE = {"error 0.3": {"model": "error", "epsilon": 0.3}, "boltzmann 2": {"beta": 2.0}}

@@ -27,7 +27,7 @@ import numpy as np  # noqa: E402
 
 import inquire_opt as io  # noqa: E402
 from inquire_opt.core.types import unit_rows  # noqa: E402
-from inquire_opt.learning.solvers import SOLVERS, SolverWarning  # noqa: E402
+from inquire_opt.learning.weight_solvers import SOLVERS, SolverWarning  # noqa: E402
 
 
 def feedback(kind: str, k: int, n: int, rng: np.random.Generator) -> io.FeedbackSet:

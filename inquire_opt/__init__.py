@@ -43,7 +43,7 @@ from inquire_opt.learning.agents import (
     make_agent,
 )
 from inquire_opt.learning.beliefs import BELIEFS, BeliefSampler, make_belief_sampler
-from inquire_opt.learning.solvers import SOLVERS, SolverResult, SolverStatus, WeightSolver, make_solver
+from inquire_opt.learning.weight_solvers import SOLVERS, SolverResult, SolverStatus, WeightSolver, make_solver
 from inquire_opt.paper import PAPER_COSTS
 from inquire_opt.reporting.curves import auc_table
 from inquire_opt.reporting.report import load_records, report_campaign, report_folder, write_report

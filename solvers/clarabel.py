@@ -29,7 +29,7 @@ parameter, so the starts and CCP steps of a fit skip recompilation.
 
 A ball optimum at ``w = 0`` (feedback with no preferred direction, for example
 two answers that cancel) has no direction to report: that start fails (status
-failed, so :func:`~inquire_opt.learning.solvers.check_result` raises a
+failed, so :func:`~inquire_opt.learning.weight_solvers.check_result` raises a
 ``SolverError`` naming Clarabel).  An interrupt is raised by Python as soon as
 Clarabel returns (it does not catch signals).  From an untrusted configuration,
 ``clarabel_options`` that print (``verbose``) or name files or paths are refused.
@@ -45,7 +45,7 @@ import numpy as np
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.core.types import unit_rows
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.learning.solvers import ShapeCache, SolverResult, SolverStatus, WeightSolver
+from inquire_opt.learning.weight_solvers import ShapeCache, SolverResult, SolverStatus, WeightSolver
 
 __all__ = ["Clarabel"]
 

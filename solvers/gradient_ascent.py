@@ -31,7 +31,7 @@ import numpy as np
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.core.types import unit_rows
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.learning.solvers import SolverResult, SolverStatus, WeightSolver
+from inquire_opt.learning.weight_solvers import SolverResult, SolverStatus, WeightSolver
 
 __all__ = ["GradientAscent"]
 

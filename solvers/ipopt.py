@@ -32,7 +32,7 @@ import numpy as np
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.core.types import unit_rows
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.learning.solvers import ShapeCache, SolverResult, SolverStatus, WeightSolver
+from inquire_opt.learning.weight_solvers import ShapeCache, SolverResult, SolverStatus, WeightSolver
 from inquire_opt.solvers.trajectory import solve_ipopt
 
 __all__ = ["Ipopt"]

@@ -30,7 +30,7 @@ from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.core.types import Belief, unit_rows
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.beliefs import BeliefSampler, estimate_belief
-from inquire_opt.learning.solvers import make_solver
+from inquire_opt.learning.weight_solvers import make_solver
 
 __all__ = ["MetropolisSampler"]
 

@@ -33,7 +33,7 @@ from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.core.types import Belief, unit_rows
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.learning.beliefs import BeliefSampler, estimate_belief
-from inquire_opt.learning.solvers import check_result, make_solver
+from inquire_opt.learning.weight_solvers import check_result, make_solver
 
 from .gradient_ascent import GradientAscent
 

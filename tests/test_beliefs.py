@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import inquire_opt as io
-from inquire_opt.learning.solvers import SOLVERS, SolverWarning
+from inquire_opt.learning.weight_solvers import SOLVERS, SolverWarning
 
 AVAILABLE = [n for n in SOLVERS if SOLVERS.get(n).available()]
 
@@ -87,7 +87,8 @@ def test_beliefs_keep_their_spread_and_informative_queries_after_20_queries(beli
 
 
 @pytest.mark.skipif("ipopt" not in AVAILABLE, reason="casadi not installed")
-@pytest.mark.filterwarnings("ignore::inquire_opt.learning.solvers.SolverWarning")  # a start or two may hit max_iter
+# a start or two may hit max_iter
+@pytest.mark.filterwarnings("ignore::inquire_opt.learning.weight_solvers.SolverWarning")
 def test_exact_solves_from_random_starts_collapse():
     """Do not reintroduce this: M restarts solved exactly give M copies of the MLE."""
     b, last, _ = run_inquire("restarts", "ipopt", queries=8, sample_solver="ipopt")

@@ -17,7 +17,7 @@ from inquire_opt.core.types import Belief
 from inquire_opt.domains.parameter_estimation import ParameterEstimation
 from inquire_opt.errors import InquireError
 from inquire_opt.learning.beliefs import BeliefSampler
-from inquire_opt.learning.solvers import SOLVERS, SolverResult, WeightSolver
+from inquire_opt.learning.weight_solvers import SOLVERS, SolverResult, WeightSolver
 from inquire_opt.teachers.oracle import ORACLE_ANSWERS
 from inquire_opt.testing import (
     CheckReport,

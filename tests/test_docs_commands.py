@@ -237,7 +237,7 @@ def test_the_plugins_pyproject_snippet_declares_working_entry_points(tmp_path):
     from inquire_opt.core.teacher import TEACHERS
     from inquire_opt.learning.agents import AGENTS
     from inquire_opt.learning.beliefs import BELIEFS
-    from inquire_opt.learning.solvers import SOLVERS
+    from inquire_opt.learning.weight_solvers import SOLVERS
     from inquire_opt.registry import Registry  # noqa: F401  (the groups below are the registries')
 
     known = {r.group for r in (ACQUISITIONS, DOMAINS, INTERACTIONS, TEACHERS, AGENTS, BELIEFS, SOLVERS)}

@@ -51,7 +51,7 @@ LAYERS: list[tuple[str, int, tuple[str, ...], tuple[str, ...]]] = [
         "solvers",
         5,
         ("inquire_opt.solvers.*",),
-        ("errors", "leaves", "core", "solvers", "inquire_opt.learning.solvers", "inquire_opt.learning.beliefs"),
+        ("errors", "leaves", "core", "solvers", "inquire_opt.learning.weight_solvers", "inquire_opt.learning.beliefs"),
     ),
     (
         "domains",
@@ -364,7 +364,7 @@ def _synthetic() -> list[Module]:
         Module("inquire_opt.core.c", "from inquire_opt.core.a import f\n"),  # c -> a; a -> c only for typing
         Module("inquire_opt.learning", "", True),
         Module("inquire_opt.learning.agents", "from inquire_opt.teachers.oracle import O\n"),
-        Module("inquire_opt.learning.solvers", "from inquire_opt.core import a\n"),
+        Module("inquire_opt.learning.weight_solvers", "from inquire_opt.core import a\n"),
         Module("inquire_opt.teachers", "", True),
         Module("inquire_opt.teachers.oracle", "from inquire_opt.core.a import f\n"),
         Module("inquire_opt.running", "", True),
@@ -376,7 +376,10 @@ def _synthetic() -> list[Module]:
         ),
         Module("inquire_opt.solvers", "", True),
         Module("inquire_opt.solvers.trajectory", "from inquire_opt.core.types import T\n"),
-        Module("inquire_opt.solvers.ipopt", "from .trajectory import x\nfrom inquire_opt.learning.solvers import W\n"),
+        Module(
+            "inquire_opt.solvers.ipopt",
+            "from .trajectory import x\nfrom inquire_opt.learning.weight_solvers import W\n",
+        ),
         Module("inquire_opt.extra", ""),
     ]
 

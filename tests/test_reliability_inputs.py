@@ -20,7 +20,7 @@ from inquire_opt._validate import check_memory, estimate_bytes, physical_memory
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.errors import ConfigurationError, SolverError
 from inquire_opt.learning.beliefs import make_belief_sampler
-from inquire_opt.learning.solvers import SOLVERS, check_result, make_solver
+from inquire_opt.learning.weight_solvers import SOLVERS, check_result, make_solver
 
 ROOT = Path(__file__).resolve().parents[1]
 HAS_CASADI = SOLVERS.get("ipopt").available()

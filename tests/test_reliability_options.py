@@ -20,7 +20,7 @@ from inquire_opt._validate import MAX_BETA, port_number, read_bounded, sqlite_pa
 from inquire_opt.cli import main
 from inquire_opt.core.options import Option, check_options, defaults_schema, options_schema
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.learning.solvers import SOLVERS
+from inquire_opt.learning.weight_solvers import SOLVERS
 from inquire_opt.running.config import ExperimentConfig
 from inquire_opt.running.executors import cap_workers
 from inquire_opt.running.experiment import run_experiment, run_unit

@@ -20,7 +20,7 @@ import pytest
 
 import inquire_opt as io
 from inquire_opt.core.types import unit_rows
-from inquire_opt.learning.solvers import SOLVERS, SolverWarning, check_result
+from inquire_opt.learning.weight_solvers import SOLVERS, SolverWarning, check_result
 
 pytestmark = pytest.mark.skipif(
     not (SOLVERS.get("ipopt").available() and SOLVERS.get("clarabel").available()),

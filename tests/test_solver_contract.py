@@ -14,7 +14,7 @@ import pytest
 
 import inquire_opt as io
 from inquire_opt.core.types import unit_rows
-from inquire_opt.learning.solvers import SOLVERS, SolverWarning, WeightSolver, check_result
+from inquire_opt.learning.weight_solvers import SOLVERS, SolverWarning, WeightSolver, check_result
 from inquire_opt.testing import check_solver
 
 TIGHT = {"gradient-ascent": {"tol": 1e-10}, "ipopt": {}, "clarabel": {}}

@@ -133,7 +133,7 @@ def test_backtracking_samples_stop_where_a_fixed_step_oscillates():
     feedback, backtracking (never a longer step) stops."""
     import warnings
 
-    from inquire_opt.learning.solvers import SolverWarning
+    from inquire_opt.learning.weight_solvers import SolverWarning
 
     rng = np.random.default_rng(4)
     domain = io.make_domain("parameter-estimation")

@@ -187,7 +187,7 @@ class OptionsDirective(Directive):
         return self._per_plugin(TEACHERS, _signature_rows)
 
     def _solvers(self):
-        from inquire_opt.learning.solvers import SOLVERS
+        from inquire_opt.learning.weight_solvers import SOLVERS
 
         return self._per_plugin(SOLVERS, lambda c: [[_literal(k), _literal(repr(v))] for k, v in c.options.items()])
 

@@ -77,7 +77,7 @@ def demonstration_volume_removal(r: np.ndarray) -> np.ndarray:
 
 def binary_volume_removal(r: np.ndarray) -> np.ndarray:
     """Volume removal (N,) of the binary queries: ``2 Pbar(+) Pbar(-)`` with the paper's
-    binary model of :func:`gain.binary_log_probabilities` (Eq. 8/63-65)."""
+    binary model of :func:`~inquire_opt.core.response.binary_log_probabilities` (Eq. 8/63-65)."""
     return volume_removal_from_log_probabilities(_gain.binary_log_probabilities(r))
 
 
@@ -88,7 +88,7 @@ def preference_volume_removal(
     ``2 Pbar(i) Pbar(j)`` with ``Pbar(i) = mean_m sigmoid(R_i - R_j)`` and ``Pbar(j)``
     likewise (both summed, so the smaller one keeps its relative precision).
 
-    ``kernel`` as for :func:`gain.preference_gains`: ``"factored"`` (needs a reward
+    ``kernel`` as for :func:`.information_gain.preference_gains`: ``"factored"`` (needs a reward
     spread <= ``FACTORED_RANGE`` per weight sample), ``"stable"`` or ``"auto"``.
     """
     ws = workspace or GainWorkspace()
@@ -156,7 +156,7 @@ def correction_volume_removal(
     r: np.ndarray, workspace: GainWorkspace | None = None, *, kernel: str = "auto"
 ) -> np.ndarray:
     """Volume removal of every correction query q in T, shape (N,), with the normalised
-    correction model of :meth:`interactions.Correction.log_probabilities`:
+    correction model of :meth:`~inquire_opt.core.interactions.Correction.log_probabilities`:
     ``P(c | q, w) = sigmoid(R_c - R_q) / sum_c' sigmoid(R_c' - R_q)`` over c in T
     (c = q included), ``Pbar(c | q) = mean_m P(c | q, w_m)``, ``VR = 1 - sum_c Pbar^2``.
 

@@ -9,7 +9,7 @@ from inquire_opt.core.domain import DOMAINS
 from inquire_opt.core.interactions import INTERACTIONS
 from inquire_opt.learning.agents import agent_names
 from inquire_opt.learning.beliefs import BELIEFS
-from inquire_opt.learning.solvers import SOLVERS
+from inquire_opt.learning.weight_solvers import SOLVERS
 
 __all__ = ["build_parser"]
 

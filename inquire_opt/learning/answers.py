@@ -139,5 +139,5 @@ def _spec(weighted: bool) -> AgentSpec:
     )
 
 
-#: the registered agents (``learning.agents`` registers them by reference)
+#: the registered agents (``learning.agent_registry`` registers them by reference)
 INQUIRE_ANSWERS, INQUIRE_WEIGHTED_ANSWERS = _spec(False), _spec(True)

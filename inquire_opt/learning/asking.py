@@ -1,6 +1,6 @@
 """The options of asking only what is worth it: stopping rules and batches, as one setting.
 
-:class:`~inquire_opt.running.config.ExperimentConfig` carries them as ``asking``, a
+:class:`~inquire_opt.running.experiment_config.ExperimentConfig` carries them as ``asking``, a
 mapping with the keys
 
 - ``stop``: a list of stopping rules (:mod:`inquire_opt.learning.stopping`; ``--stop``);

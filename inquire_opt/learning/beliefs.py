@@ -19,7 +19,7 @@ from inquire_opt._validate import check_option_names
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.core.types import Belief
 from inquire_opt.errors import ConfigurationError
-from inquire_opt.learning.solvers import WeightSolver, check_result
+from inquire_opt.learning.weight_solvers import WeightSolver, check_result
 from inquire_opt.registry import Registry, subclass_of
 
 __all__ = ["BeliefSampler", "BELIEFS", "make_belief_sampler", "estimate_belief"]

@@ -1,5 +1,5 @@
 """DemPref (Palan et al. 2019), the paper's baseline: demonstrations first, then preferences
-chosen by expected volume removal.  Registered in :data:`inquire_opt.learning.agents.AGENTS`
+chosen by expected volume removal.  Registered in :data:`inquire_opt.learning.agent_registry.AGENTS`
 as ``"dempref"`` (by reference, :data:`DEMPREF`)."""
 
 from __future__ import annotations

@@ -91,6 +91,6 @@ def _spec(states: int, weighted: bool) -> AgentSpec:
     )
 
 
-#: the registered state-selecting agents (``learning.agents`` registers them by these names)
+#: the registered state-selecting agents (``learning.agent_registry`` registers them by these names)
 INQUIRE_S4, INQUIRE_S16 = _spec(4, False), _spec(16, False)
 INQUIRE_WEIGHTED_S4, INQUIRE_WEIGHTED_S16 = _spec(4, True), _spec(16, True)

@@ -4,7 +4,7 @@ The paper asks exactly K questions.  A rule here ends a run earlier; the experim
 (:func:`inquire_opt.running.experiment.run_unit`) checks every rule before each question
 is asked and after each answer is learned, and the first that fires ends the run.  Rules
 are written as text (``--stop`` on the command line, ``asking={"stop": [...]}`` in an
-:class:`~inquire_opt.running.config.ExperimentConfig`):
+:class:`~inquire_opt.running.experiment_config.ExperimentConfig`):
 
 - ``value=THRESHOLD``: stop, before asking, when the best expected value per unit cost,
   ``max_i p_i * gain_i / lambda_i`` over the types the agent considered (``gain_i`` the

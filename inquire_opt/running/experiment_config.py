@@ -193,7 +193,7 @@ class ExperimentConfig:
         """The belief sampler's and solver's options, then the sampler built: unknown sampler, solver
         or option fail before any work."""
         from inquire_opt.learning.beliefs import BELIEFS
-        from inquire_opt.learning.solvers import SOLVERS
+        from inquire_opt.learning.weight_solvers import SOLVERS
 
         for kind, registry, name, options in (
             ("belief sampler", BELIEFS, self.belief, self.belief_options),

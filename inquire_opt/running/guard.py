@@ -13,7 +13,7 @@ Errors of the library's own (:class:`~inquire_opt.errors.InquireError`, for exam
 :class:`~inquire_opt.errors.ConfigurationError` a domain raises on purpose) keep their class, with
 the plugin and the method put before their message; interrupts pass unchanged.  The wrappers change no value: what the plugin returns is passed on as it is, so the
 records of a guarded run are those of an unguarded one.  Weight solvers are checked by
-:class:`~inquire_opt.learning.solvers.WeightSolver` itself (every ``fit``).
+:class:`~inquire_opt.learning.weight_solvers.WeightSolver` itself (every ``fit``).
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ import numpy as np
 
 from inquire_opt.core.likelihood import FeedbackSet
 from inquire_opt.errors import ConfigurationError, SolverError
-from inquire_opt.learning.solvers import SolverResult, SolverStatus, WeightSolver, make_solver
+from inquire_opt.learning.weight_solvers import SolverResult, SolverStatus, WeightSolver, make_solver
 from inquire_opt.testing._base import CheckReport, _Broken, _require, _rng, _Rules, _unit
 
 __all__ = ["check_solver"]
@@ -37,7 +37,7 @@ def check_solver(
     determinism_tolerance: float = 1e-10,
     **options: Any,
 ) -> CheckReport:
-    """Check a :class:`~inquire_opt.learning.solvers.WeightSolver` (instance, or a
+    """Check a :class:`~inquire_opt.learning.weight_solvers.WeightSolver` (instance, or a
     registered name built with ``options``).
 
     Rules: an unknown option is refused with an error naming it; empty feedback gives
