@@ -392,8 +392,8 @@ def test_estimated_beta_drops_for_the_type_whose_answers_conflict():
 
 # ------------------------------------------------------------------ the robustness study
 def test_robustness_study_runs_resumes_and_reports(tmp_path):
-    from inquire_opt.reporting.robustness import write_robustness_report
-    from inquire_opt.running.robustness import robustness_study, run_robustness
+    from inquire_opt.reporting.robustness_report import write_robustness_report
+    from inquire_opt.running.robustness_campaigns import robustness_study, run_robustness
 
     study = robustness_study(
         fast=True,
@@ -442,7 +442,7 @@ def test_robustness_study_runs_resumes_and_reports(tmp_path):
 
 
 def test_the_paired_comparison_pairs_runs_and_averages_conditions():
-    from inquire_opt.reporting.robustness import _paired_markdown, paired_difference
+    from inquire_opt.reporting.robustness_report import _paired_markdown, paired_difference
 
     def rows(agent, condition, run, distances):
         return [
@@ -473,6 +473,29 @@ def test_the_paired_comparison_pairs_runs_and_averages_conditions():
     assert (row["ahead"], row["behind"], row["equal"]) == (1, 1, 1)
     assert "| mild | +0.1000 +- 0.1528 | 3 | 1 | 1 | 1 |" in "\n".join(_paired_markdown([row]))
     assert paired_difference({"none": rows("inquire", "pe", 0, [1.0])}) == []
+
+
+def test_the_robustness_modules_old_paths_warn_and_give_the_renamed_modules_objects():
+    import importlib
+
+    from inquire_opt.reporting import robustness_report
+    from inquire_opt.running import robustness_campaigns
+
+    for old, new, name in (
+        ("inquire_opt.running.robustness", robustness_campaigns, "run_robustness"),
+        ("inquire_opt.reporting.robustness", robustness_report, "write_robustness_report"),
+    ):
+        module = importlib.import_module(old)  # importing the module alone does not warn
+        assert module.__all__ == new.__all__
+        with pytest.warns(DeprecationWarning, match=f"{old} is renamed {new.__name__}: import {name} from there") as w:
+            value = getattr(module, name)
+        assert value is getattr(new, name)
+        assert w[0].filename == __file__  # the warning points at the caller's line
+        with pytest.raises(AttributeError, match="nope"):
+            module.nope  # noqa: B018
+    with pytest.warns(DeprecationWarning, match="robustness_campaigns"):
+        from inquire_opt.running.robustness import NOISE_LEVELS
+    assert NOISE_LEVELS is robustness_campaigns.NOISE_LEVELS
 
 
 @pytest.mark.slow

@@ -8,7 +8,7 @@
   in parallel, resumable with ``--resume``; it writes the AUC tables and the
   figures (:mod:`inquire_opt.reporting.report`).
 - ``inquire-opt report FOLDER`` redraws the tables and figures from saved records.
-- ``inquire-opt robustness`` runs the robustness study (:mod:`inquire_opt.running.robustness`).
+- ``inquire-opt robustness`` runs the robustness study (:mod:`inquire_opt.running.robustness_campaigns`).
 
 Every option is checked before anything is written: a bad value exits with
 status 2 and no output; Ctrl-C exits with 130, the finished work saved.
@@ -48,7 +48,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             if args.command == "report":
                 return report_command(args)
             if args.command == "robustness":
-                from inquire_opt.cli.robustness import robustness_command
+                from inquire_opt.cli.robustness_command import robustness_command
 
                 return robustness_command(args)
             if args.command == "teach":

@@ -41,7 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_parser(sub)
     _add_reproduce_parser(sub)
     _add_report_parser(sub)
-    from inquire_opt.cli.robustness import add_parser as add_robustness_parser
+    from inquire_opt.cli.robustness_command import add_parser as add_robustness_parser
     from inquire_opt.teach.cli import add_parser as add_teach_parser  # needs no web package until it serves
 
     add_robustness_parser(sub)

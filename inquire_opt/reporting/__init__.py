@@ -6,7 +6,9 @@
 - :mod:`.tables`: the AUC tables beside the paper's values (``auc.csv``, ``auc.md``);
 - :mod:`.style`, :mod:`.figures`, :mod:`.heatmaps`: the figures (Figs. 1-3);
 - :mod:`.folders`: reading run and campaign folders back;
-- :mod:`.report`: writing a folder's tables and figures.
+- :mod:`.report`: writing a folder's tables and figures;
+- :mod:`.states`, :mod:`.robustness_report`: the state-selection and robustness studies' own
+  tables and figures.
 
 Nothing is imported here, so ``import inquire_opt`` does not load matplotlib.
 """

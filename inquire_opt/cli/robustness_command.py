@@ -10,7 +10,7 @@ __all__ = ["add_parser", "robustness_command"]
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
-    from inquire_opt.running.robustness import NOISE_LEVELS, SIZE, STUDY_AGENTS
+    from inquire_opt.running.robustness_campaigns import NOISE_LEVELS, SIZE, STUDY_AGENTS
 
     size = ", ".join(f"{k}={v}" for k, v in SIZE.items())
     p = sub.add_parser(
@@ -41,9 +41,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def robustness_command(args: argparse.Namespace) -> int:
     from inquire_opt.errors import ConfigurationError
     from inquire_opt.reporting.report import report_campaign
-    from inquire_opt.reporting.robustness import write_robustness_report
+    from inquire_opt.reporting.robustness_report import write_robustness_report
     from inquire_opt.running.config import CampaignConfig
-    from inquire_opt.running.robustness import robustness_study, run_robustness
+    from inquire_opt.running.robustness_campaigns import robustness_study, run_robustness
 
     def names(text):
         return [n.strip() for n in text.split(",") if n.strip()] if text else None
