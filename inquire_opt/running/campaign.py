@@ -85,7 +85,7 @@ def run_campaign(
     workers: int = 1,
     backend: str = "local",
     on_progress: Callable[[int, int, str], None] | None = None,
-    finish: Callable[[CampaignFolder, list[dict], list[dict]], None] | None = None,
+    finish: Callable[[CampaignFolder, list[dict], list[dict]], object] | None = None,  # its value unused
     rerun_damaged: bool = False,
     progress=None,
 ) -> CampaignResult:

@@ -10,23 +10,21 @@ settings must still give the seal written with them (``settings_keys``,
 ``settings_fingerprint``: :mod:`inquire_opt.running.integrity`; the refusal names every
 changed setting), and, for a folder of today's fingerprint schema, the fingerprint its
 units carry; the plugin modules it names are imported only when the user names them.
-A unit file is verified before use: its unit, its campaign, its records (query indices
-exactly 0..K, the unit's own agent/task/run, possible distances and costs) and the sha256
-of its records' canonical JSON.  A damaged unit is listed and left alone; with
-``rerun_damaged`` it is moved aside to ``NAME.damaged`` (never deleted) and rerun.
+A unit file is verified before use (:mod:`inquire_opt.running.unit_file`): its unit, its
+campaign, its records (query indices exactly 0..K, the unit's own agent/task/run, possible
+distances and costs) and the sha256 of its records' canonical JSON.  A damaged unit is
+listed and left alone; with ``rerun_damaged`` it is moved aside to ``NAME.damaged`` (never
+deleted) and rerun.
 A folder of an earlier schema (no seal; fingerprint schema 1) is read as before and
 sealed at its next write.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
-import math
 import os
 import re
 from collections.abc import Collection, Mapping
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -52,7 +50,7 @@ from inquire_opt.running.integrity import (
     seal,
 )
 from inquire_opt.running.records import RECORD_FIELDS
-from inquire_opt.running.run_folder import stopped
+from inquire_opt.running.unit_file import LEGACY_UNIT_FORMATS, UNIT_FORMAT, records_checksum, unit_body, unit_problem
 
 __all__ = [
     "CampaignFolder",
@@ -63,9 +61,6 @@ __all__ = [
     "campaign_settings",
 ]
 
-UNIT_FORMAT = "inquire-opt unit v2"
-#: unit files of earlier versions, still read (they carry no checksum)
-LEGACY_UNIT_FORMATS = ("inquire-opt unit v1",)
 CAMPAIGN_RECORD_FIELDS = ("condition",) + RECORD_FIELDS
 
 
@@ -90,12 +85,17 @@ def campaign_settings(description: Mapping[str, Any]) -> dict[str, Any]:
 def _imports_of(description: Mapping[str, Any]) -> list[dict]:
     """The settings whose names a campaign description would import (its base, with its agents and
     its conditions' domains as names)."""
-    base = description.get("base") if isinstance(description.get("base"), Mapping) else {}
-    conditions = description.get("conditions") if isinstance(description.get("conditions"), list) else []
-    domains = [c.get("domain") for c in conditions if isinstance(c, Mapping)]
-    agents = description.get("agents") if isinstance(description.get("agents"), list) else []
-    options = description.get("domain_options") if isinstance(description.get("domain_options"), Mapping) else {}
-    return [dict(base), {"agents": agents, "domain_options": dict(options)}, *({"domain": d} for d in domains)]
+    base, conditions = description.get("base"), description.get("conditions")
+    agents, options = description.get("agents"), description.get("domain_options")
+    domains = [c.get("domain") for c in conditions if isinstance(c, Mapping)] if isinstance(conditions, list) else []
+    return [
+        dict(base) if isinstance(base, Mapping) else {},
+        {
+            "agents": agents if isinstance(agents, list) else [],
+            "domain_options": dict(options) if isinstance(options, Mapping) else {},
+        },
+        *({"domain": d} for d in domains),
+    ]
 
 
 #: top-level files and folders a campaign writes besides the unit files; all rebuilt from the units
@@ -111,12 +111,6 @@ _DERIVED = {
     LOCK_NAME,
 }
 _DAMAGED = re.compile(r"^(?P<name>.+\.json)\.damaged(\.\d+)?$")
-
-
-def records_checksum(records: Any) -> str:
-    """sha256 of the canonical JSON of a unit's records (sorted keys, no spaces)."""
-    text = json.dumps(records, sort_keys=True, separators=(",", ":"), default=jsonable)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 class CampaignFolder:
@@ -240,15 +234,7 @@ class CampaignFolder:
 
     # ---- units
     def write_unit(self, config_fingerprint: str, unit: CampaignUnit, records: list[dict], timing: dict) -> None:
-        records = json.loads(json.dumps(records, default=jsonable))  # as read back: the checksum's input
-        body = {
-            "format": UNIT_FORMAT,
-            "campaign": config_fingerprint,
-            "unit": asdict(unit),
-            "checksum": records_checksum(records),
-            "records": records,
-            "timing": timing,
-        }
+        body = unit_body(config_fingerprint, unit, records, timing)
         atomic_write_text(self.path / unit.relpath, json.dumps(body, default=jsonable) + "\n")
 
     def check_unit(self, unit: CampaignUnit, n_queries: int, fingerprint: str | None = None) -> tuple[Any, str | None]:
@@ -258,7 +244,7 @@ class CampaignFolder:
             body = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             return None, f"corrupt ({type(exc).__name__})"
-        return body, _unit_problem(body, unit, fingerprint or self.campaign_id, n_queries)
+        return body, unit_problem(body, unit, fingerprint or self.campaign_id, n_queries)
 
     def read_unit(self, unit: CampaignUnit, fingerprint: str | None = None, n_queries: int | None = None):
         """``(records, timing)`` of a verified unit file, else a :class:`CampaignError`."""
@@ -348,61 +334,3 @@ class CampaignFolder:
             records += [{"condition": unit.condition, **r, **own} for r in unit_records]
             timings.append({"condition": unit.condition, **timing, **own})
         return records, timings
-
-
-def _unit_problem(body: Any, unit: CampaignUnit, fingerprint: str, n_queries: int) -> str | None:
-    if not isinstance(body, dict) or body.get("format") not in (UNIT_FORMAT, *LEGACY_UNIT_FORMATS):
-        return "is not an inquire-opt unit file"
-    if body.get("campaign") != fingerprint:
-        return f"belongs to another campaign (fingerprint {body.get('campaign')})"
-    if body.get("unit") != asdict(unit):
-        return f"holds unit {body.get('unit')}, not {asdict(unit)}"
-    records = body.get("records")
-    if not isinstance(records, list) or not records or not isinstance(body.get("timing"), dict):
-        return "is incomplete"
-    if not all(isinstance(r, dict) for r in records):
-        return "holds records that are not JSON objects"
-    missing = sorted({f for r in records for f in RECORD_FIELDS if f not in r})
-    if missing:
-        return f"lacks record fields {missing}"
-    queries, expected = [r["query"] for r in records], list(range(n_queries + 1))
-    if queries != expected and not (queries == expected[: len(queries)] and stopped(records[-1])):
-        return f"is incomplete: query indices {[r['query'] for r in records]}, expected 0..{n_queries}"
-    own = {"condition": unit.condition, "agent": unit.agent, "task": unit.task, "run": unit.run}
-    for r in records:
-        wrong = {k: r[k] for k, v in own.items() if k in r and r[k] != v}
-        if wrong:
-            return f"holds a record of another unit ({wrong})"
-    for r in records:
-        bad = _impossible(r)
-        if bad:
-            return f"holds an impossible record at query {r.get('query')}: {bad}"
-    if body["format"] == UNIT_FORMAT and body.get("checksum") != records_checksum(records):
-        return "fails its checksum (its records were changed after they were written)"
-    return None
-
-
-#: record values and the interval each must lie in (None: the value may be missing)
-_BOUNDS = {
-    "distance": (0.0, 1.0),
-    "distance_mean": (0.0, 1.0),
-    "distance_fit": (0.0, 1.0),
-    "cost": (0.0, math.inf),
-    "cumulative_cost": (0.0, math.inf),
-}
-
-
-def _impossible(record: Mapping) -> str | None:
-    """What is impossible in a record (a distance outside [0, 1], a negative or non-finite cost), else None."""
-    for key, (low, high) in _BOUNDS.items():
-        value = record.get(key)
-        if value is None and key != "distance":
-            continue
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float))
-            or not math.isfinite(value)
-            or not low <= value <= high
-        ):
-            return f"{key}={value!r} (it lies in [{low:g}, {high:g}])"
-    return None

@@ -23,9 +23,9 @@ __all__: list[str] = []  # private to inquire_opt.running.campaign
 _WORKER: dict[str, tuple] = {}
 
 
-def _worker_parts(setup: tuple[str, tuple]):
-    """The domain and belief sampler of a configuration, built once per process.
-    ``setup`` is ``(configuration JSON, plugin snapshot)``: the plugins the caller
+def _worker_parts(setup: tuple[str, tuple, bool]) -> tuple:
+    """The configuration, domain and belief sampler of a configuration, built once per process.
+    ``setup`` is ``(configuration JSON, plugin snapshot, trusted)``: the plugins the caller
     registered at run time are installed first, so a worker sees what the caller saw."""
     config_json, plugins, trusted = setup
     install_plugins(plugins)

@@ -65,7 +65,7 @@ STUDY_AGENTS = (
     "corrections-only",
     "binary-only",
 )
-STUDY_CONDITIONS = (Condition("parameter-estimation"), Condition("lds"), Condition("pizza"))
+STUDY_CONDITIONS: tuple[Condition, ...] = (Condition("parameter-estimation"), Condition("lds"), Condition("pizza"))
 
 #: the study's size: N, M, K, runs, test states
 SIZE = {"n_trajectories": 200, "n_weights": 50, "n_queries": 10, "runs": 5, "tasks": 1, "n_test_states": 5}

@@ -262,9 +262,31 @@ class RunFolder:
             positive_int(f"{n} of {self.path / 'config.json'}", settings.get(n, d))
             for n, d in (("n_queries", 20), ("tasks", 1), ("runs", 10))
         )
-        units = self._table("units.csv") or []
+        done = self._finished_units(agents, tasks, runs, exact=exact)
+        if not done:
+            return RunState()
+        what = f"units.csv lists {len(done)} finished unit(s)"
+        rows = self._table("records.csv", required=True, why=what) or []
+        groups: dict[tuple[str, str, str], list[dict]] = {}
+        for row in rows:
+            groups.setdefault(_key(row), []).append(row)
+        for key, unit in done.items():
+            self._check_unit_records(key, unit, groups.get(key, []), k, exact=exact)
+        state = RunState(
+            records=[r for r in rows if _key(r) in done],
+            timings=list(done.values()),
+            checksummed=all(u.get(CHECKSUM_FIELD) for u in done.values()),
+        )
+        state.times = [t for t in (self._table("times.csv") or []) if _key(t) in done]
+        return state
+
+    def _finished_units(
+        self, agents: Sequence[str], tasks: int, runs: int, *, exact: bool
+    ) -> dict[tuple[str, str, str], dict]:
+        """(agent, task, run) -> its units.csv row, for every unit units.csv lists (none without the
+        file); a unit listed twice, or (``exact``) one the run does not have, is refused."""
         done: dict[tuple[str, str, str], dict] = {}
-        for row in units:
+        for row in self._table("units.csv") or []:
             key = _key(row)
             if exact and (
                 key[0] not in agents or key[1] not in map(str, range(tasks)) or key[2] not in map(str, range(runs))
@@ -276,44 +298,36 @@ class RunFolder:
             if key in done:
                 raise ConfigurationError(f"{self.path / 'units.csv'} lists unit {'/'.join(key)} twice; {_HINT}")
             done[key] = row
-        if not done:
-            return RunState()
-        what = f"units.csv lists {len(done)} finished unit(s)"
-        rows = self._table("records.csv", required=True, why=what) or []
-        groups: dict[tuple[str, str, str], list[dict]] = {}
-        for row in rows:
-            groups.setdefault(_key(row), []).append(row)
+        return done
+
+    def _check_unit_records(
+        self, key: tuple[str, str, str], unit: Mapping, mine: Sequence[Mapping], k: int, *, exact: bool
+    ) -> None:
+        """Refuse the records.csv rows ``mine`` of the finished unit ``key`` (its units.csv row:
+        ``unit``) when there are none, a query index is not a number, the queries are not 0..K
+        (0..k for a stopped unit, or without ``exact``), or they fail the unit's checksum."""
+        name = f"agent={key[0]} task={key[1]} run={key[2]}"
+        if not mine:
+            raise ConfigurationError(
+                f"{self.path / 'records.csv'} holds no records of unit {name}, which units.csv "
+                f"lists as finished; {_HINT}"
+            )
+        queries = [r.get("query") for r in mine]
+        bad = [q for q in queries if not (isinstance(q, str) and q.isdigit())]
+        if bad:
+            raise ConfigurationError(
+                f"{self.path / 'records.csv'}: a record of unit {name} has query={bad[0]!r}, "
+                f"which is not a number; {_HINT}"
+            )
         expected = [str(q) for q in range(k + 1)]
-        for key, unit in done.items():
-            mine = groups.get(key, [])
-            name = f"agent={key[0]} task={key[1]} run={key[2]}"
-            if not mine:
-                raise ConfigurationError(
-                    f"{self.path / 'records.csv'} holds no records of unit {name}, which units.csv "
-                    f"lists as finished; {_HINT}"
-                )
-            queries = [r.get("query") for r in mine]
-            bad = [q for q in queries if not (isinstance(q, str) and q.isdigit())]
-            if bad:
-                raise ConfigurationError(
-                    f"{self.path / 'records.csv'}: a record of unit {name} has query={bad[0]!r}, "
-                    f"which is not a number; {_HINT}"
-                )
-            if queries != expected and not (queries == expected[: len(queries)] and (stopped(mine[-1]) or not exact)):
-                raise ConfigurationError(
-                    f"{self.path / 'records.csv'} holds incomplete records of the finished unit "
-                    f"{name} (queries {queries}, expected 0..{k}); {_HINT}"
-                )
-            stored = unit.get(CHECKSUM_FIELD)
-            if stored and not checksum_matches(mine, str(stored)):
-                raise ConfigurationError(
-                    f"{self.path / 'records.csv'}: the records of unit {name} fail their checksum "
-                    f"(they were changed after they were written); {_HINT}"
-                )
-        state = RunState(
-            records=[r for r in rows if _key(r) in done],
-            timings=list(done.values()),
-            checksummed=all(u.get(CHECKSUM_FIELD) for u in done.values()),
-        )
-        state.times = [t for t in (self._table("times.csv") or []) if _key(t) in done]
-        return state
+        if queries != expected and not (queries == expected[: len(queries)] and (stopped(mine[-1]) or not exact)):
+            raise ConfigurationError(
+                f"{self.path / 'records.csv'} holds incomplete records of the finished unit "
+                f"{name} (queries {queries}, expected 0..{k}); {_HINT}"
+            )
+        stored = unit.get(CHECKSUM_FIELD)
+        if stored and not checksum_matches(mine, str(stored)):
+            raise ConfigurationError(
+                f"{self.path / 'records.csv'}: the records of unit {name} fail their checksum "
+                f"(they were changed after they were written); {_HINT}"
+            )

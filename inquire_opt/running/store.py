@@ -6,7 +6,8 @@ reported.
   fingerprint of its settings, ``records.csv``, ``units.csv`` with a checksum of every
   finished unit's records, ``times.csv`` and the AUC tables;
 - :class:`CampaignFolder` (``inquire_opt.running.campaign_folder``): ``campaign.json``
-  with the seal of its settings and one verified file per finished unit;
+  with the seal of its settings and one verified file per finished unit (its format and
+  verification: ``inquire_opt.running.unit_file``);
 - what both share, the integrity layer (``inquire_opt.running.integrity``): settings
   fingerprints computed from the settings (never trusted from the file) with refusals that
   name what changed, record checksums, no import of code a folder names unless the user

@@ -213,6 +213,7 @@ class UnitRun:
         state, sample_set = states[k], samples[k]
         choice = None
         if self.choosing:
+            assert self.extra is not None  # run() draws the candidate states of every agent that chooses
             tc = time.perf_counter()
             offered = _candidates(
                 self.config, self.domain, self.unit, k, state, sample_set, self.extra[k], self.oracle_samples
