@@ -163,7 +163,7 @@ def units(
                 f"record {i}: duplicate record for condition={r.get('condition', '')!r} agent={r['agent']!r} "
                 f"task={r['task']!r} run={r['run']!r} query={q} (records from two campaigns mixed?)"
             )
-        row = {}
+        row: dict[str, float | str] = {}
         for k in keys:
             if k in _TEXT_KEYS:
                 v = r[k]

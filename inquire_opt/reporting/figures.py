@@ -252,15 +252,18 @@ def write_figures(
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     first, also = formats[0], formats[1:]
-    chosen = {"conditions": conditions, "agents": agents}
 
     def name(stem: str) -> Path:
         return folder / f"{stem}.{first}"
 
     drawn = [
-        plot_metric_curves(records, "distance", name("distance"), band=band, also=also, **chosen),
-        plot_metric_curves(records, "performance", name("performance"), band=band, also=also, **chosen),
-        plot_cost_curves(records, name("cost"), band=band, also=also, **chosen),
+        plot_metric_curves(
+            records, "distance", name("distance"), band=band, also=also, conditions=conditions, agents=agents
+        ),
+        plot_metric_curves(
+            records, "performance", name("performance"), band=band, also=also, conditions=conditions, agents=agents
+        ),
+        plot_cost_curves(records, name("cost"), band=band, also=also, conditions=conditions, agents=agents),
     ]
     present = {str(r["agent"]) for r in records}
     for agent in heatmap_agents:
@@ -271,5 +274,5 @@ def write_figures(
                 )
             )
     if all(str(records[0].get(k, "")) != "" for k in ("distance_mean", "distance_fit")):
-        drawn.append(plot_estimate_curves(records, name("estimates"), also=also, **chosen))
+        drawn.append(plot_estimate_curves(records, name("estimates"), also=also, conditions=conditions, agents=agents))
     return [p.with_suffix("." + fmt) for p in drawn for fmt in formats]

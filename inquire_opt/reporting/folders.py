@@ -72,17 +72,17 @@ def load_records(
             raise ConfigurationError(f"{str(path)!r} has no finished units yet")
         return records, timings, k
     if (path / "config.json").is_file() and (path / "records.csv").exists():
-        config = _run_config(path / "config.json", plugins)
-        condition = Condition(config["domain"], config.get("static_state", False)).name
+        settings = _run_config(path / "config.json", plugins)
+        condition = Condition(settings["domain"], settings.get("static_state", False)).name
         run = RunFolder(path)
         if (path / "units.csv").exists():  # the finished units, verified
-            state = run.verify(config, exact=False)
+            state = run.verify(settings, exact=False)
             rows, timings = state.records, state.timings
         else:  # a folder without units.csv (made by hand): its records as they are
             rows, timings = run.read_records(), []
         records = [{"condition": condition, **r} for r in rows]
         timings = [{"condition": condition, **t} for t in timings]
-        return _nonempty(records, path / "records.csv"), timings, config.get("n_queries", 20)
+        return _nonempty(records, path / "records.csv"), timings, settings.get("n_queries", 20)
     raise ConfigurationError(
         f"{str(path)!r} is neither a campaign folder (campaign.json) nor a run folder (config.json and records.csv)"
     )

@@ -11,7 +11,9 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib import colormaps
@@ -22,6 +24,11 @@ from inquire_opt.errors import ConfigurationError
 from inquire_opt.reporting.curves import UnitMap, units
 from inquire_opt.reporting.ordering import select
 from inquire_opt.reporting.style import agent_label, condition_label, grid_shape, n_text, new_figure, save, titled
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+    from matplotlib.image import AxesImage
 
 __all__ = ["INTERACTION_TYPES", "HEATMAP_AGENTS", "interaction_fractions", "plot_interaction_heatmaps"]
 
@@ -83,13 +90,13 @@ def interaction_fractions(
 
 def plot_interaction_heatmaps(
     records: Sequence[Mapping],
-    path,
+    path: str | Path,
     *,
     agents: Sequence[str] = HEATMAP_AGENTS,
     conditions: Sequence[str] | None = None,
     title: str | None = None,
     also: Sequence[str] = (),
-):
+) -> Path:
     """Fig. 1: per agent (a block of rows; absent agents skipped) and condition (panels), the
     fraction of (task, run) units that asked each interaction type at each query 1..K.  Every
     panel has the same rows (the types asked in any drawn condition); a type no agent asked in
@@ -104,52 +111,23 @@ def plot_interaction_heatmaps(
         fig = new_figure((6, 2))
         fig.text(0.5, 0.5, f"no records for agent(s) {list(agents)}\nin condition(s) {conds}", ha="center", va="center")
         return save(fig, path, also)
-
     asked_by_cond = {c: set(_condition_types(by_key, c)) for c in conds}
     types = _type_order(t for asked in asked_by_cond.values() for t in asked)  # the same rows in every panel
-    # conditions wrap after MAX_COLS columns; each agent gets its own block of rows
-    rows_per_agent, ncols = grid_shape(len(conds))
-    n_types = max(2, len(types))
-    nrows = len(ags) * rows_per_agent
-    fig = new_figure((3.4 * ncols + 2.6, nrows * (0.42 * n_types + 1.3) + 1.4))
-    grid = fig.subplots(nrows, ncols, squeeze=False)
-    cmap = colormaps["viridis"].with_extremes(bad="#dddddd")
-    image = None
-    used = []
-    counts = []
-    for i, agent in enumerate(ags):
-        label = agent_label(agent)
-        block = grid[i * rows_per_agent : (i + 1) * rows_per_agent].ravel()
-        for ax in block[len(conds) :]:
-            ax.set_visible(False)
+    fig, blocks = _agent_blocks(len(ags), len(conds), len(types))
+    image: AxesImage | None = None
+    used: list[Axes] = []
+    counts: list[int] = []
+    for agent, block in zip(ags, blocks):
         for ax, cond in zip(block, conds):
             used.append(ax)
             if (cond, agent) not in by_key or not types:
-                ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes, color="0.4")
-                ax.set_xticks([])
-                ax.set_yticks([])
+                _no_data(ax)
             else:
-                frac = _fractions(by_key[(cond, agent)], types)
-                frac[[t not in asked_by_cond[cond] for t in types]] = math.nan  # not asked there: grey
+                image = _heatmap(ax, by_key[(cond, agent)], types, asked_by_cond[cond])
                 counts.append(len(by_key[(cond, agent)]))
-                k = frac.shape[1]
-                image = ax.imshow(
-                    np.ma.masked_invalid(frac),
-                    cmap=cmap,
-                    vmin=0.0,
-                    vmax=1.0,
-                    aspect="auto",
-                    interpolation="nearest",
-                    extent=(0.5, k + 0.5, len(types) - 0.5, -0.5),
-                )
-                ax.set_yticks(range(len(types)), types)
-                ax.xaxis.set_major_locator(MaxNLocator(integer=True, nbins=min(k, 10)))
-                ax.set_xlim(0.5, k + 0.5)
-                ax.set_xlabel("queries")
-            ax.set_title(condition_label(cond) + (f"\n{label}" if len(ags) > 1 else ""), fontsize=9)
+            ax.set_title(condition_label(cond) + (f"\n{agent_label(agent)}" if len(ags) > 1 else ""), fontsize=9)
     if image is not None:
-        cbar = fig.colorbar(image, ax=used, shrink=0.9)
-        cbar.set_label("fraction of runs")
+        fig.colorbar(image, ax=used, shrink=0.9).set_label("fraction of runs")
     names = " and ".join(agent_label(a) for a in ags)
     caption = (
         f"Colour: the fraction of the {n_text(counts or [0])} that asked the type at that "
@@ -157,3 +135,48 @@ def plot_interaction_heatmaps(
     )
     titled(fig, title if title is not None else f"Interaction type {names} asks at each query", caption)
     return save(fig, path, also)
+
+
+def _agent_blocks(n_agents: int, n_conditions: int, n_types: int) -> tuple[Figure, list[list[Axes]]]:
+    """The figure and, per agent, the axes of its panels, one per condition: conditions wrap after
+    MAX_COLS columns and each agent gets its own block of rows; the block's unused axes are hidden."""
+    rows_per_agent, ncols = grid_shape(n_conditions)
+    nrows = n_agents * rows_per_agent
+    fig = new_figure((3.4 * ncols + 2.6, nrows * (0.42 * max(2, n_types) + 1.3) + 1.4))
+    grid = fig.subplots(nrows, ncols, squeeze=False)
+    blocks = []
+    for i in range(n_agents):
+        block = grid[i * rows_per_agent : (i + 1) * rows_per_agent].ravel()
+        for ax in block[n_conditions:]:
+            ax.set_visible(False)
+        blocks.append(list(block[:n_conditions]))
+    return fig, blocks
+
+
+def _no_data(ax: Axes) -> None:
+    """A panel of an agent without records in the condition."""
+    ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes, color="0.4")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def _heatmap(ax: Axes, unit_map: UnitMap, types: Sequence[str], asked: Collection[str]) -> AxesImage:
+    """One panel: the fraction of the units asking each of ``types`` (rows) at each query 1..K
+    (columns); a type not in ``asked`` (no agent asked it in the condition) is grey."""
+    frac = _fractions(unit_map, types)
+    frac[[t not in asked for t in types]] = math.nan
+    k = frac.shape[1]
+    image = ax.imshow(
+        np.ma.masked_invalid(frac),
+        cmap=colormaps["viridis"].with_extremes(bad="#dddddd"),
+        vmin=0.0,
+        vmax=1.0,
+        aspect="auto",
+        interpolation="nearest",
+        extent=(0.5, k + 0.5, len(types) - 0.5, -0.5),
+    )
+    ax.set_yticks(range(len(types)), types)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True, nbins=min(k, 10)))
+    ax.set_xlim(0.5, k + 0.5)
+    ax.set_xlabel("queries")
+    return image

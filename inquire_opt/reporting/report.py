@@ -32,6 +32,7 @@ import json
 import os
 from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from inquire_opt._io import FolderLock, atomic_write_bytes, atomic_write_text, check_inside, csv_text
 from inquire_opt.errors import ConfigurationError
@@ -170,7 +171,7 @@ def report_folder(
         _check_report_out(target)
     with FolderLock(source).shared():  # no writer while the records are read (and the report written in place)
         records, timings, k = load_records(source, plugins=plugins)
-        options = {
+        options: dict[str, Any] = {  # the keyword arguments of check_report and write_report
             "n_queries": k,
             "figures": figures,
             "configs": load_configs(source, plugins=plugins),

@@ -95,7 +95,7 @@ def paired_difference(
     return rows
 
 
-def _paired_markdown(rows: list[dict]) -> list[str]:
+def _paired_markdown(rows: Sequence[Mapping]) -> list[str]:
     if not rows:
         return []
     out = [

@@ -22,6 +22,7 @@ import math
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,6 +31,9 @@ from inquire_opt.errors import UnknownNameError
 from inquire_opt.learning.agents import agent_spec
 from inquire_opt.reporting.style import agent_color, agent_label, condition_label, new_figure, save, titled
 from inquire_opt.reporting.tables import auc_by_condition
+
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
 
 __all__ = ["write_states_report", "state_families", "chooses_states", "state_descriptions"]
 
@@ -116,63 +120,42 @@ def _distance_auc(records: Sequence[Mapping], condition: str, agent: str, runs: 
     return auc_by_condition(subset)[condition][agent].get("distance") if subset else None
 
 
+#: the table's title and what its cells say
+_STATES_INTRO = (
+    "# Choosing the query state: distance AUC by the number of candidate states S",
+    "",
+    "Distance AUC (the sum over queries 0..K of the mean distance to w*; lower is better). "
+    "In parentheses: the change from S = 1. Seconds: the selection's mean time per query "
+    "(the state-choosing agent's S selections and gains) + the time of drawing and describing the S - 1 "
+    "extra candidates' sample sets (shared by the run's agents in one worker, so the first agent of a run "
+    "pays it), from the units' clocks. A cell with fewer runs than S = 1 compares with S = 1 on the same runs.",
+    "",
+)
+
+
 def states_markdown(records: Sequence[Mapping], timings: Sequence[Mapping] = ()) -> str:
     """The study's table.  An S whose agent ran fewer runs than its family's S = 1 agent is
     compared on the runs both have (the change in parentheses is paired, and says how many)."""
-    tables = auc_by_condition(records)
     runs = _runs(records)
     families = state_families(records)
     sizes = sorted({s for by_s in families.values() for s in by_s})
-    queries: dict[str, int] = defaultdict(int)
-    for r in records:
-        queries[r.get("condition", "")] = max(queries[r.get("condition", "")], int(float(r["query"])))
+    queries = _queries_by_condition(records)
     clock = _per_query(timings, "select_seconds", queries)
     sampling = _per_query(timings, "candidate_seconds", queries)
-    lines = [
-        "# Choosing the query state: distance AUC by the number of candidate states S",
-        "",
-        "Distance AUC (the sum over queries 0..K of the mean distance to w*; lower is better). "
-        "In parentheses: the change from S = 1. Seconds: the selection's mean time per query "
-        "(the state-choosing agent's S selections and gains) + the time of drawing and describing the S - 1 "
-        "extra candidates' sample sets (shared by the run's agents in one worker, so the first agent of a run "
-        "pays it), from the units' clocks. A cell with fewer runs than S = 1 compares with S = 1 on the same runs.",
-        "",
-    ]
     head = " | ".join(f"S = {s}" for s in sizes)
-    lines += [
+    lines = [
+        *_STATES_INTRO,
         f"| condition | agent | {head} | best single type | " + " | ".join(f"s/query S = {s}" for s in sizes) + " |",
         "|---|---|" + "---:|" * (2 * len(sizes) + 1),
     ]
-    for condition, table in tables.items():
+    for condition, table in auc_by_condition(records).items():
         auc = {agent: cells.get("distance") for agent, cells in table.items()}
-        singles = {a: v for a, v in auc.items() if v is not None and a.endswith("-only")}
-        best = min(singles, key=singles.get) if singles else None
+        single = _best_single_type(auc)
         for family, by_s in families.items():
-            base = auc.get(by_s.get(1, ""))
-            cells, times = [], []
-            for s in sizes:
-                agent = by_s.get(s)
-                value = auc.get(agent) if agent else None
-                if value is None:
-                    cells.append("")
-                else:
-                    change = f" ({value - base:+.2f})" if base is not None and s != 1 else ""
-                    own, full = runs.get((condition, agent), frozenset()), runs.get((condition, by_s.get(1, "")))
-                    if base is not None and s != 1 and full is not None and own != full and own & full:
-                        common = own & full
-                        paired = _distance_auc(records, condition, agent, common)
-                        before = _distance_auc(records, condition, by_s[1], common)
-                        change = (
-                            f" ({len(own)} runs; {paired - before:+.2f} from S = 1's {before:.2f} "
-                            f"on the same {len(common)})"
-                        )
-                    cells.append(f"{value:.2f}{change}")
-                seconds = clock.get((condition, agent)) if agent else None
-                drawn = sampling.get((condition, agent)) if agent else None
-                times.append("" if seconds is None else f"{seconds:.2f}" + ("" if drawn is None else f" + {drawn:.2f}"))
+            cells = [_auc_cell(records, runs, condition, by_s, s, auc) for s in sizes]
             if not any(cells):
                 continue
-            single = f"{best}: {singles[best]:.2f}" if best else ""
+            times = [_seconds_cell(clock, sampling, condition, by_s.get(s)) for s in sizes]
             lines.append(
                 f"| {condition_label(condition)} | {agent_label(family)} | "
                 + " | ".join(cells)
@@ -181,6 +164,63 @@ def states_markdown(records: Sequence[Mapping], timings: Sequence[Mapping] = ())
                 + " |"
             )
     return "\n".join(lines) + "\n"
+
+
+def _queries_by_condition(records: Sequence[Mapping]) -> dict[str, int]:
+    """condition -> K, the largest query index of its records."""
+    queries: dict[str, int] = defaultdict(int)
+    for r in records:
+        queries[r.get("condition", "")] = max(queries[r.get("condition", "")], int(float(r["query"])))
+    return queries
+
+
+def _best_single_type(auc: Mapping[str, float | None]) -> str:
+    """``"AGENT: AUC"`` of the single-type agent (``*-only``) with the lowest distance AUC, or ``""``."""
+    singles = {a: v for a, v in auc.items() if v is not None and a.endswith("-only")}
+    if not singles:
+        return ""
+    best = min(singles, key=lambda a: singles[a])
+    return f"{best}: {singles[best]:.2f}" if best else ""
+
+
+def _auc_cell(
+    records: Sequence[Mapping],
+    runs: Mapping[tuple[str, str], frozenset],
+    condition: str,
+    by_s: Mapping[int, str],
+    s: int,
+    auc: Mapping[str, float | None],
+) -> str:
+    """The distance AUC of the family's agent with S candidates (``by_s``: S -> agent) and, for
+    S > 1, its change from S = 1: paired on the runs both have when it ran fewer; ``""`` without one."""
+    agent = by_s.get(s)
+    value = auc.get(agent) if agent else None
+    if value is None:
+        return ""
+    base = auc.get(by_s.get(1, ""))
+    if base is None or s == 1:
+        return f"{value:.2f}"
+    own, full = runs.get((condition, agent or ""), frozenset()), runs.get((condition, by_s.get(1, "")))
+    if full is not None and own != full and own & full:
+        common = own & full
+        paired = _distance_auc(records, condition, agent or "", common)
+        before = _distance_auc(records, condition, by_s[1], common)
+        if paired is not None and before is not None:
+            return (
+                f"{value:.2f} ({len(own)} runs; {paired - before:+.2f} from S = 1's {before:.2f} "
+                f"on the same {len(common)})"
+            )
+    return f"{value:.2f} ({value - base:+.2f})"
+
+
+def _seconds_cell(
+    clock: Mapping[tuple[str, str], float], sampling: Mapping[tuple[str, str], float], condition: str, agent: str | None
+) -> str:
+    """The selection's seconds per query of ``agent`` in ``condition`` and, after a ``+``, those of
+    drawing the extra candidates' sample sets; ``""`` without a clock."""
+    seconds = clock.get((condition, agent)) if agent else None
+    drawn = sampling.get((condition, agent)) if agent else None
+    return "" if seconds is None else f"{seconds:.2f}" + ("" if drawn is None else f" + {drawn:.2f}")
 
 
 def states_figure(records: Sequence[Mapping], descriptions: Mapping[str, str] | None = None):
@@ -194,13 +234,13 @@ def states_figure(records: Sequence[Mapping], descriptions: Mapping[str, str] | 
     conditions = list(by)
     fig = new_figure((4.2 * max(1, len(conditions)), 3.9))
     axes = fig.subplots(1, max(1, len(conditions)), squeeze=False)[0]
-    handles: dict[str, object] = {}
+    handles: dict[str, Artist] = {}
     for ax, condition in zip(axes, conditions):
         offered_all: dict[int, list] = defaultdict(list)
         for agent, per_query in by[condition].items():
             ks = sorted(per_query)
-            chosen = [np.mean([c for c, _ in per_query[k]]) for k in ks]
-            (line,) = ax.plot(ks, chosen, color=agent_color(agent), marker=".", label=agent_label(agent))
+            means = [np.mean([c for c, _ in per_query[k]]) for k in ks]
+            (line,) = ax.plot(ks, means, color=agent_color(agent), marker=".", label=agent_label(agent))
             handles.setdefault(agent_label(agent), line)
             for k in ks:
                 offered_all[k] += [o for _, o in per_query[k]]

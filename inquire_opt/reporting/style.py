@@ -16,12 +16,14 @@ import textwrap
 import zlib
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 from inquire_opt._io import atomic_write
 from inquire_opt.errors import ConfigurationError
 
 if TYPE_CHECKING:  # matplotlib is imported by the first figure, not by ``import inquire_opt``
+    from matplotlib.artist import Artist
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
 __all__ = [
@@ -153,14 +155,14 @@ def curve_figure(n_panels: int) -> tuple[Figure, list]:
 
 def shared_legend(fig: Figure, axes: Sequence, agents: Sequence[str]) -> None:
     """One legend below the panels, agents in the given order."""
-    handles = {}
+    handles: dict[str, Artist] = {}
     for ax in axes:
         for h, label in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(label, h)
     labels = [a for a in agents if a in handles]
     if not labels:
         return
-    renderer = fig.canvas.get_renderer()
+    renderer = cast("FigureCanvasAgg", fig.canvas).get_renderer()  # new_figure's canvas
     for ncols in range(min(len(labels), 7), 0, -1):  # as many columns as fit the figure's width
         legend = fig.legend(
             [handles[a] for a in labels],

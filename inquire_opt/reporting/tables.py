@@ -108,15 +108,12 @@ def _shown_paper(scales: Scales | None, metric: str, agent: str, cond: str) -> t
     if paper is None:
         return None, "no paper value"
     if cond == "mean":
-        why = sorted(
-            {
-                paper_mismatch((scales or {}).get(c, {}).get(agent))
-                for c in PAPER_COLUMNS
-                if paper_cell(metric, agent, c) is not None
-            }
-            - {""}
-        )
-        why = "; ".join(why)
+        mismatches = {
+            paper_mismatch((scales or {}).get(c, {}).get(agent))
+            for c in PAPER_COLUMNS
+            if paper_cell(metric, agent, c) is not None
+        }
+        why = "; ".join(sorted(mismatches - {""}))
     else:
         why = paper_mismatch((scales or {}).get(cond, {}).get(agent))
     return (paper, "") if not why else (None, f"not the paper's scale: {why}")
