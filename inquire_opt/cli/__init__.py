@@ -19,8 +19,9 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from inquire_opt.cli.commands import report_command, reproduce_command, run_command
+from inquire_opt.cli.commands import report_command, run_command
 from inquire_opt.cli.parser import build_parser
+from inquire_opt.cli.reproduce_command import reproduce_command
 from inquire_opt.errors import InquireError
 from inquire_opt.registry import working_directory_plugins
 from inquire_opt.running.executors import interrupts_ignored, terminate_as_interrupt

@@ -1,31 +1,30 @@
-"""The ``run``, ``reproduce`` and ``report`` commands: each checks every option before it writes anything."""
+"""The ``run`` and ``report`` commands: each checks every option before it writes anything
+(``reproduce``: :mod:`inquire_opt.cli.reproduce_command`; ``robustness``: :mod:`inquire_opt.cli.robustness_command`)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 import time
-from dataclasses import replace
-from pathlib import Path
 
-from inquire_opt._validate import non_empty_path, parse_options, positive_int, read_bounded
+from inquire_opt._validate import non_empty_path, parse_options, read_bounded
 from inquire_opt.core.costs import parse_costs
 from inquire_opt.core.interactions import get_interaction
-from inquire_opt.errors import ConfigurationError, InquireError
+from inquire_opt.errors import ConfigurationError
 from inquire_opt.paper import condition_name
 from inquire_opt.registry import import_plugins
 from inquire_opt.reporting.curves import auc_table
 from inquire_opt.reporting.tables import auc_scales, write_auc_tables
 from inquire_opt.running.config import ExperimentConfig
-from inquire_opt.running.executors import cap_workers, interrupts_ignored
-from inquire_opt.running.experiment import iter_units, prepare_run, run_unit
+from inquire_opt.running.executors import interrupts_ignored
+from inquire_opt.running.experiment import TaskData, iter_units, prepare_run, run_unit
 from inquire_opt.running.guard import guard_domain
 from inquire_opt.running.progress import Progress
 from inquire_opt.running.records import record_fields
 from inquire_opt.running.run_folder import default_folder
-from inquire_opt.running.store import CampaignFolder, RunFolder
+from inquire_opt.running.store import RunFolder
 
-__all__ = ["run_command", "reproduce_command", "report_command"]
+__all__ = ["run_command", "report_command", "folder_option"]
 
 
 def _costs_text(text: str) -> str:
@@ -62,7 +61,7 @@ def _no_repeats(what: str):
     return pairs
 
 
-def _out(args: argparse.Namespace, option: str = "out") -> str | None:
+def folder_option(args: argparse.Namespace, option: str = "out") -> str | None:
     """``--out`` (or ``--resume``) as given, or a :class:`ConfigurationError` when it is blank."""
     value = getattr(args, option, None)
     return None if value is None else non_empty_path(f"--{option}", value)
@@ -191,7 +190,7 @@ def _open_run(args: argparse.Namespace):
     from inquire_opt.cli.resume import resumed_run
 
     if not args.resume:
-        _out(args)
+        folder_option(args)
         config = _config(args)  # every check happens here, before anything is written
         parts = _preflight(config, trusted=True)
         folder = RunFolder.create(args.out or default_folder(config.domain))  # locked until the run ends
@@ -218,7 +217,8 @@ def _run_units(
     and ``timings`` grow in place, so an interrupted run's caller can say how far it got)."""
     domain, belief_sampler = parts
     progress = Progress(max(1, len(units) * config.n_queries), label="queries", enabled=not quiet)
-    cache, run_samples = {}, {}
+    cache: dict[int, TaskData] = {}  # task -> its data, for every agent and run
+    run_samples: dict[tuple[int, int], list] = {}
     for unit in units:
         progress.status = f"{unit.agent} task {unit.task} run {unit.run}"
         if (unit.task, unit.run) not in run_samples:  # units come run by run: keep one run's sample sets
@@ -238,122 +238,13 @@ def _run_units(
         folder.write_units(timings, earlier_times=times)
 
 
-def _campaign_config(args: argparse.Namespace):
-    from inquire_opt.running.config import Condition
-    from inquire_opt.running.presets import (
-        fast_campaign,
-        paper_campaign,
-        state_selection_campaign,
-        with_optimal_demonstrations,
-    )
-
-    import_plugins(args.plugins)
-    overrides = {}
-    if args.plugins:
-        overrides["plugins"] = tuple(args.plugins)
-    if args.runs is not None:
-        overrides["runs"] = args.runs
-    if args.seed is not None:
-        overrides["seed"] = args.seed
-    if args.study == "states":
-        config = state_selection_campaign(fast=args.fast, **overrides)
-    else:
-        config = (fast_campaign if args.fast else paper_campaign)(**overrides)
-    if args.optimal_demonstrations:
-        config = with_optimal_demonstrations(config)
-    if args.conditions:
-        wanted = [Condition.parse(c) for c in args.conditions.split(",") if c.strip()]
-        known = {c.name: c for c in config.conditions}
-        unknown = [c.name for c in wanted if c.name not in known]
-        if unknown:
-            raise ConfigurationError(f"unknown conditions {unknown}; known: {', '.join(known)}")
-        config = replace(config, conditions=tuple(known[c.name] for c in wanted))
-    if args.agents:
-        config = replace(config, agents=tuple(a.strip() for a in args.agents.split(",") if a.strip()))
-    return config
-
-
-def reproduce_command(args: argparse.Namespace) -> int:
-    import os
-
-    from inquire_opt.cli.resume import check_resume_options
-    from inquire_opt.reporting.report import report_campaign
-    from inquire_opt.running.campaign import run_campaign
-
-    _out(args), _out(args, "resume")
-    if args.workers is not None:
-        positive_int("--workers", args.workers, 1)
-    requested = args.workers if args.workers is not None else (os.cpu_count() or 1)
-    workers, note = cap_workers(requested, args.backend)
-    if note:  # even with --quiet: the option asked for more than is started
-        print(f"note: {note}", file=sys.stderr)
-    if args.resume:
-        check_resume_options(args, None, "campaign")
-    if args.rerun_damaged and not args.resume:
-        raise ConfigurationError("--rerun-damaged applies to --resume FOLDER only")
-    if args.resume:
-        out = args.resume
-        import_plugins(args.plugins)
-        config = CampaignFolder(out).verified_config(plugins=None if args.trust_folder_plugins else args.plugins)
-    else:
-        config = _campaign_config(args)
-        study = "" if args.study == "paper" else f"-{args.study}"
-        out = args.out or default_folder(f"reproduce{study}{'-fast' if args.fast else ''}")
-    experiments = config.experiments()  # every check before anything is written
-    n_units = sum(len(c.agents) * c.runs * c.tasks for c in experiments.values())
-    if not args.quiet:
-        print(
-            f"{config.name}: {len(experiments)} conditions, {n_units} learning runs, {workers} worker(s) "
-            f"({args.backend}); folder {out}",
-            file=sys.stderr,
-        )
-    # time remaining from the expected cost of each remaining unit (per condition and agent)
-    bar = Progress(1, label="steps", interval=60.0, enabled=not args.quiet)
-
-    try:
-        result = run_campaign(
-            config,
-            out,
-            resume=bool(args.resume),
-            trusted=not args.resume,
-            workers=workers,
-            backend=args.backend,
-            progress=bar,
-            finish=report_campaign,
-            rerun_damaged=args.rerun_damaged,
-        )
-    except InquireError:
-        raise
-    except (KeyboardInterrupt, Exception) as exc:  # a dead worker, a lost Ray node, a failed report
-        saved = (Path(out) / "campaign.json").is_file()  # a folder that was never made holds nothing to resume
-        hint = (
-            f"finished units are saved; continue with: inquire-opt reproduce --resume {out}"
-            if saved
-            else "nothing was saved"
-        )
-        if isinstance(exc, KeyboardInterrupt):
-            with interrupts_ignored():
-                print(f"\ninterrupted: {hint}", file=sys.stderr)
-            return 130
-        print(f"inquire-opt: the campaign stopped ({type(exc).__name__}: {exc}); {hint}", file=sys.stderr)
-        return 1
-    md = (Path(result.folder) / "auc.md").read_text(encoding="utf-8")
-    print(
-        f"{config.name}: {result.ran_units} learning runs in {result.wall_seconds:.1f} s wall time "
-        f"({workers} worker(s), {args.backend})"
-    )
-    print(md, end="")
-    print(f"results and figures: {result.folder}")
-    return 0
-
-
 def report_command(args: argparse.Namespace) -> int:
     from inquire_opt.reporting.report import report_folder
 
     def names(text):
         return tuple(n.strip() for n in text.split(",") if n.strip()) if text else None
 
-    _out(args)
+    folder_option(args)
     for option in ("conditions", "agents", "formats"):
         text = getattr(args, option)
         if text is not None and not names(text):

@@ -1,4 +1,5 @@
-"""What a ``--resume`` may be given besides the folder, and ``run --resume``'s reading of its folder.
+"""What a ``--resume`` may be given besides the folder, ``run --resume``'s reading of its folder, and
+the hint an interrupted command prints on how to resume.
 
 A resume takes the folder's own settings.  An option given on the command line (whatever
 its value, the parser's default too: :func:`explicit_options` tells given from defaulted)
@@ -13,6 +14,7 @@ import argparse
 import math
 import sys
 from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from inquire_opt._validate import parse_options
@@ -21,7 +23,7 @@ from inquire_opt.core.teacher import split_teacher
 from inquire_opt.errors import ConfigurationError
 from inquire_opt.registry import import_plugins
 
-__all__ = ["explicit_options", "check_resume_options", "resumed_run", "PROCESS_OPTIONS"]
+__all__ = ["explicit_options", "check_resume_options", "resumed_run", "resume_hint", "PROCESS_OPTIONS"]
 
 #: options that steer the process, not the records: a resume may give them
 PROCESS_OPTIONS = frozenset(
@@ -161,3 +163,11 @@ def resumed_run(args: argparse.Namespace):
         folder.close()
         raise
     return config, folder, state, wall
+
+
+def resume_hint(folder: str | Path, marker: str, command: str) -> str:
+    """What a stopped ``inquire-opt COMMAND`` (``reproduce``, ``robustness``) left in ``folder``: how to
+    continue it once it wrote ``marker`` (its ``campaign.json``, ``study.json``), else that nothing was saved."""
+    if (Path(folder) / marker).is_file():
+        return f"finished units are saved; continue with: inquire-opt {command} --resume {folder}"
+    return "nothing was saved"
