@@ -36,7 +36,7 @@ import sys
 from collections.abc import Callable, Iterator
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Generic, TypeVar
+from typing import Any, Generic, TypeGuard, TypeVar
 
 from inquire_opt.errors import ConfigurationError, UnknownNameError
 
@@ -61,7 +61,7 @@ T = TypeVar("T")
 _REGISTRIES: dict[str, Registry] = {}
 
 
-def is_reference(name: object) -> bool:
+def is_reference(name: object) -> TypeGuard[str]:
     """Whether ``name`` is a ``"package.module:Attr"`` reference rather than a registered name."""
     if not isinstance(name, str):
         return False
@@ -211,7 +211,7 @@ class Registry(Generic[T]):
         return self._coerce(obj, reference) if self._coerce is not None else obj
 
     def _load_entry_points(self) -> None:
-        if self._scanned_entry_points:
+        if self._scanned_entry_points or self.group is None:  # a registry without a group has no entry points
             return
         self._scanned_entry_points = True
         for ep in metadata.entry_points(group=self.group):

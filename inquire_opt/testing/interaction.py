@@ -5,13 +5,14 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
 
 from inquire_opt.acquisition.information_gain import GainWorkspace, gains
 from inquire_opt.core.domain import make_domain
-from inquire_opt.core.interactions import INTERACTIONS, InteractionType, get_interaction
+from inquire_opt.core.interactions import INTERACTIONS, FeedbackContext, InteractionType, get_interaction
 from inquire_opt.core.response import reward_matrix
 from inquire_opt.core.types import SKIP, Query
 from inquire_opt.registry import load_entry_point
@@ -59,14 +60,10 @@ def check_interaction(
     ``answer`` and ``answer_phi`` columns; the widget reference names a widget.
     """
     rules = _Rules("check_interaction", interaction)
-    with rules.rule("the interaction type can be found"):
-        kind = get_interaction(interaction) if isinstance(interaction, str) else interaction
-        _require(isinstance(kind, InteractionType), f"{kind!r} is not an InteractionType")
+    kind = _interaction_type(rules, interaction)
     g = _rng(seed)
     dom, samples, omega, big_phi = _problem(domain, d, n, m, g)
-    with rules.rule("num_queries(n) is a positive integer"):
-        n_q = kind.num_queries(n)
-        _require(isinstance(n_q, (int, np.integer)) and n_q >= 1, f"num_queries({n}) = {n_q!r}")
+    n_q = _num_queries(rules, kind, n)
     tolerances = (rtol, atol, prob_tol)
     for label, r in (
         ("", reward_matrix(samples.phi, omega, beta)),
@@ -74,19 +71,43 @@ def check_interaction(
     ):
         _check_probabilities(rules, kind, r, n_q, m, label, tolerances)
     if kind.name in PAPER_KINDS:
-        with rules.rule("log_probabilities follow the paper's model (Eq. 3-8)"):
-            r = reward_matrix(samples.phi, omega, beta)
-            want = _paper_probabilities(kind.name, samples.phi, omega, beta)
-            got = np.exp(kind.log_probabilities(r))
-            _require(
-                got.shape == want.shape and np.allclose(got, want, rtol=rtol, atol=atol),
-                f"largest difference {np.max(np.abs(got - want)) if got.shape == want.shape else got.shape}",
-            )
+        _check_paper_model(rules, kind, samples.phi, omega, beta, rtol=rtol, atol=atol)
     queries = _check_queries(rules, kind, samples, n_q)
     _check_implication(rules, kind, dom, queries, answer, g, n)
     if hooks:
         _check_hooks(rules, kind, dom, samples, queries, g, n)
     return rules.done()
+
+
+def _interaction_type(rules: _Rules, interaction: Any) -> InteractionType:
+    """The type checked: ``interaction`` itself, or the registered type of that name."""
+    with rules.rule("the interaction type can be found"):
+        kind = get_interaction(interaction) if isinstance(interaction, str) else interaction
+        _require(isinstance(kind, InteractionType), f"{kind!r} is not an InteractionType")
+    return kind
+
+
+def _num_queries(rules: _Rules, kind: InteractionType, n: int) -> int:
+    """Q, the number of queries the type offers on ``n`` samples: a positive integer."""
+    with rules.rule("num_queries(n) is a positive integer"):
+        n_q = kind.num_queries(n)
+        _require(isinstance(n_q, (int, np.integer)) and n_q >= 1, f"num_queries({n}) = {n_q!r}")
+    return int(n_q)
+
+
+def _check_paper_model(
+    rules: _Rules, kind: InteractionType, phi: np.ndarray, omega: np.ndarray, beta: float, *, rtol: float, atol: float
+) -> None:
+    """A built-in type's choice probabilities are the paper's (Eq. 3-8), computed independently
+    from the features ``phi`` (N, d) and weights ``omega`` (M, d)."""
+    with rules.rule("log_probabilities follow the paper's model (Eq. 3-8)"):
+        r = reward_matrix(phi, omega, beta)
+        want = _paper_probabilities(kind.name, phi, omega, beta)
+        got = np.exp(kind.log_probabilities(r))
+        _require(
+            got.shape == want.shape and np.allclose(got, want, rtol=rtol, atol=atol),
+            f"largest difference {np.max(np.abs(got - want)) if got.shape == want.shape else got.shape}",
+        )
 
 
 def _problem(domain: Any, d: int, n: int, m: int, g: np.random.Generator) -> tuple:
@@ -178,7 +199,7 @@ def _check_implication(rules: _Rules, kind: InteractionType, dom, queries: list[
     with rules.rule("the implication of an answer gives c+ and c- of dimension d"):
         for q in {id(x): x for x in (queries[0], queries[len(queries) // 2], queries[-1])}.values():
             reply = answer(q, g)
-            made = kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g))
+            made = kind.make_feedback(q, reply, _context(dom, q, n, g))
             for name, c in ((name, c) for fb in _items(made) for name, c in zip(("c+", "c-"), kind.implication(fb))):
                 c = np.asarray(c, dtype=float)
                 _require(
@@ -206,7 +227,7 @@ def _check_hooks(rules: _Rules, kind: InteractionType, dom, samples, queries, g,
                 _require(
                     isinstance(exact, (bool, np.bool_)), f"noisy_answer's first value is {exact!r:.40}, not a bool"
                 )
-                for fb in _items(kind.make_feedback(q, reply, lambda q=q: dom.sample_trajectories(q.state, n, g))):
+                for fb in _items(kind.make_feedback(q, reply, _context(dom, q, n, g))):
                     kind.implication(fb)
     if kind.name in INTERACTIONS and INTERACTIONS.get(kind.name) is kind:
         with rules.rule("the noisy teacher skips with skip=1"):
@@ -239,6 +260,12 @@ def _check_hooks(rules: _Rules, kind: InteractionType, dom, samples, queries, g,
         _require(
             all(hasattr(widget, a) for a in ("template", "script", "needs_editor")), f"{ref!r} names {widget!r:.60}"
         )
+
+
+def _context(dom: Any, query: Query, n: int, g: np.random.Generator) -> FeedbackContext:
+    """What the learner gives ``make_feedback`` for an answer to ``query``: N fresh samples from its
+    state on demand, the domain and the generator (as the agents build it)."""
+    return FeedbackContext(partial(dom.sample_trajectories, query.state, n, g), dom, g)
 
 
 def _items(made) -> list:
