@@ -121,7 +121,10 @@ class TeachApp:
             stop()
 
     def alternatives(self, token: str, shared: StudyShared, view: View, query, k: int | None):
-        run = self.store.session(token).run
+        session = self.store.session(token)
+        if session is None:  # deleted by the researcher while its page was open
+            raise AnswerError(404, "no such session")
+        run = session.run
         k = k if k is not None else self._runners[token].asked
         key = (token, k)
         if key not in self._alternatives:
@@ -135,12 +138,13 @@ class TeachApp:
         from inquire_opt.teach.speculation import two_answers
 
         _, view = self.study(study)
-        if not callable(getattr(view, "animation", None)) or not two_answers(query):
+        animation = getattr(view, "animation", None)  # the views that show films (lander, frames) have one
+        if not callable(animation) or not two_answers(query):
             return
         samples = query.samples if query.samples is not None else query.trajectories
         best = samples[int(np.argmax(samples.phi @ belief.mean))]
         for traj in [query.trajectories[i] for i in range(len(query.trajectories))] + [best]:
-            view.animation(traj.state, traj.controls)
+            animation(traj.state, traj.controls)
 
     def media_url(self, token: str, traj) -> str:
         key = hashlib.sha256(repr(traj.state).encode() + np.ascontiguousarray(traj.controls).tobytes()).hexdigest()[:20]
