@@ -28,11 +28,12 @@ from starlette.routing import Route
 from inquire_opt.teach.answers import AnswerError
 from inquire_opt.teach.bodies import bounded_body
 from inquire_opt.teach.dashboard import answers_csv, dashboard_html, study_archive, study_summary, table_html
+from inquire_opt.teach.study import SessionRow
 
 if TYPE_CHECKING:
     from inquire_opt.teach.app import TeachApp
 
-__all__ = ["PRIVATE", "researcher_routes"]
+__all__ = ["PRIVATE", "ResearcherPages", "researcher_routes", "read_form"]
 
 #: headers of every researcher response
 PRIVATE = {"Cache-Control": "no-store", "Referrer-Policy": "no-referrer", "X-Frame-Options": "DENY"}
@@ -46,118 +47,142 @@ def _error(status: int, message: str) -> JSONResponse:
 
 def researcher_routes(teach: TeachApp) -> list[Route]:
     """The routes under ``/r/{rtoken}``."""
-    store = teach.store
+    return ResearcherPages(teach).routes()
 
-    def researcher_study(request: Request) -> str:
-        study = store.study_of_researcher(request.path_params["rtoken"])
+
+async def read_form(request: Request, fields: int = 8) -> dict[str, str]:
+    """The request's urlencoded form (read without python-multipart), bounded: a 413 while a
+    larger one arrives, a 400 for one that is not text or has more than ``fields`` fields."""
+    raw = await bounded_body(request, 4096)
+    try:
+        parsed = urllib.parse.parse_qs(raw.decode("utf-8"), max_num_fields=fields)
+    except (UnicodeDecodeError, ValueError):
+        raise AnswerError(400, "the form is not a label") from None
+    return {k: v[0] for k, v in parsed.items()}
+
+
+def _attachment(study: str, what: str) -> dict[str, str]:
+    """The headers of a download named ``STUDY-WHAT``."""
+    return {**PRIVATE, "Content-Disposition": f'attachment; filename="{study}-{what}"'}
+
+
+class ResearcherPages:
+    """The handlers of the researcher's routes over one app's state (one method per route)."""
+
+    def __init__(self, teach: TeachApp) -> None:
+        self.teach, self.store = teach, teach.store
+
+    def routes(self) -> list[Route]:
+        return [
+            Route("/r/{rtoken}", self.dashboard),
+            Route("/r/{rtoken}/table", self.table),
+            Route("/r/{rtoken}/sessions.json", self.sessions_json),
+            Route("/r/{rtoken}/sessions", self.new_sessions, methods=["POST"]),
+            Route("/r/{rtoken}/sessions/{run}/withdraw", self.withdraw, methods=["POST"]),
+            Route("/r/{rtoken}/sessions/{run}/delete", self.delete, methods=["POST"]),
+            Route("/r/{rtoken}/export.zip", self.export_zip),
+            Route("/r/{rtoken}/answers.csv", self.answers),
+        ]
+
+    def study_of(self, request: Request) -> str:
+        """The study of the request's researcher token; a 404 as an :class:`AnswerError` for an unknown one."""
+        study = self.store.study_of_researcher(request.path_params["rtoken"])
         if study is None:
             raise AnswerError(404, "no such study")
         return study
 
-    def base(request: Request) -> str:
-        return f"{teach.prefix}/r/{request.path_params['rtoken']}"
-
-    def back(request: Request) -> RedirectResponse:
-        return RedirectResponse(f"{teach.public}/r/{request.path_params['rtoken']}", status_code=303, headers=PRIVATE)
-
-    async def form(request: Request, fields: int = 8) -> dict[str, str]:
-        """The urlencoded form (read without python-multipart), bounded."""
-        raw = await bounded_body(request, 4096)  # a 413 while a larger one arrives
-        try:
-            parsed = urllib.parse.parse_qs(raw.decode("utf-8"), max_num_fields=fields)
-        except (UnicodeDecodeError, ValueError):
-            raise AnswerError(400, "the form is not a label") from None
-        return {k: v[0] for k, v in parsed.items()}
-
-    def session_of_run(study: str, request: Request):
+    def session_of_run(self, study: str, request: Request) -> SessionRow:
+        """The session of the request's run number in ``study``; a 404 for none."""
         try:
             run = int(request.path_params["run"])
         except ValueError:
             raise AnswerError(404, "no such session") from None
-        found = [s for s in store.sessions(study) if s.run == run]
+        found = [s for s in self.store.sessions(study) if s.run == run]
         if not found:
             raise AnswerError(404, f"no session {run} in study {study}")
         return found[0]
 
-    def dashboard(request: Request) -> Response:
+    def _base(self, request: Request) -> str:
+        return f"{self.teach.prefix}/r/{request.path_params['rtoken']}"
+
+    def _back(self, request: Request) -> RedirectResponse:
+        """Back to the dashboard (after a form)."""
+        url = f"{self.teach.public}/r/{request.path_params['rtoken']}"
+        return RedirectResponse(url, status_code=303, headers=PRIVATE)
+
+    # the pages: the dashboard, its table, the sessions as JSON
+
+    def dashboard(self, request: Request) -> Response:
         try:
-            study = researcher_study(request)
+            study = self.study_of(request)
         except AnswerError as exc:
             return HTMLResponse(f"<h1>{exc.message}</h1>", status_code=exc.status, headers=PRIVATE)
-        return HTMLResponse(dashboard_html(teach, study, base(request)), headers=PRIVATE)
+        return HTMLResponse(dashboard_html(self.teach, study, self._base(request)), headers=PRIVATE)
 
-    def table(request: Request) -> Response:
+    def table(self, request: Request) -> Response:
         try:
-            study = researcher_study(request)
+            study = self.study_of(request)
         except AnswerError as exc:
             return HTMLResponse(exc.message, status_code=exc.status, headers=PRIVATE)
-        return HTMLResponse(table_html(teach, study, base(request)), headers=PRIVATE)
+        return HTMLResponse(table_html(self.teach, study, self._base(request)), headers=PRIVATE)
 
-    def sessions_json(request: Request) -> Response:
+    def sessions_json(self, request: Request) -> Response:
         try:
-            study = researcher_study(request)
+            study = self.study_of(request)
         except AnswerError as exc:
             return _error(exc.status, exc.message)
-        return JSONResponse(study_summary(teach, study), headers=PRIVATE)
+        return JSONResponse(study_summary(self.teach, study), headers=PRIVATE)
 
-    async def new_sessions(request: Request) -> Response:
+    # the forms: new sessions, withdraw one, delete one
+
+    async def new_sessions(self, request: Request) -> Response:
         try:
-            study = researcher_study(request)
-            fields = await form(request)
+            study = self.study_of(request)
+            fields = await read_form(request)
             count = fields.get("count", "1").strip() or "1"
             if not count.isdigit() or not 1 <= int(count) <= MAX_NEW:
                 raise AnswerError(400, f"count must be a number from 1 to {MAX_NEW}, got {count[:20]!r}")
         except AnswerError as exc:
             return _error(exc.status, exc.message)
         for _ in range(int(count)):
-            store.create_session(study, fields.get("label", "")[:200])
-        return back(request)
+            self.store.create_session(study, fields.get("label", "")[:200])
+        return self._back(request)
 
-    async def withdraw(request: Request) -> Response:
+    async def withdraw(self, request: Request) -> Response:
         try:
-            session = session_of_run(researcher_study(request), request)
-            await form(request)
+            session = self.session_of_run(self.study_of(request), request)
+            await read_form(request)
         except AnswerError as exc:
             return _error(exc.status, exc.message)
-        store.withdraw_session(session.token)
-        teach.forget(session.token)
-        return back(request)
+        self.store.withdraw_session(session.token)
+        self.teach.forget(session.token)
+        return self._back(request)
 
-    async def delete(request: Request) -> Response:
+    async def delete(self, request: Request) -> Response:
         try:
-            session = session_of_run(researcher_study(request), request)
-            if (await form(request)).get("confirm") != "delete":
+            session = self.session_of_run(self.study_of(request), request)
+            if (await read_form(request)).get("confirm") != "delete":
                 raise AnswerError(400, "deleting a session needs confirm=delete in the form")
         except AnswerError as exc:
             return _error(exc.status, exc.message)
-        teach.forget(session.token)
-        store.delete_session(session.token)
-        return back(request)
+        self.teach.forget(session.token)
+        self.store.delete_session(session.token)
+        return self._back(request)
 
-    async def export_zip(request: Request) -> Response:
+    # the downloads
+
+    async def export_zip(self, request: Request) -> Response:
         try:
-            study = researcher_study(request)
+            study = self.study_of(request)
         except AnswerError as exc:
             return _error(exc.status, exc.message)
-        data = await run_in_threadpool(study_archive, teach, study)
-        headers = {**PRIVATE, "Content-Disposition": f'attachment; filename="{study}-export.zip"'}
-        return Response(data, media_type="application/zip", headers=headers)
+        data = await run_in_threadpool(study_archive, self.teach, study)
+        return Response(data, media_type="application/zip", headers=_attachment(study, "export.zip"))
 
-    def answers(request: Request) -> Response:
+    def answers(self, request: Request) -> Response:
         try:
-            study = researcher_study(request)
+            study = self.study_of(request)
         except AnswerError as exc:
             return _error(exc.status, exc.message)
-        headers = {**PRIVATE, "Content-Disposition": f'attachment; filename="{study}-answers.csv"'}
-        return Response(answers_csv(teach, study), media_type="text/csv; charset=utf-8", headers=headers)
-
-    return [
-        Route("/r/{rtoken}", dashboard),
-        Route("/r/{rtoken}/table", table),
-        Route("/r/{rtoken}/sessions.json", sessions_json),
-        Route("/r/{rtoken}/sessions", new_sessions, methods=["POST"]),
-        Route("/r/{rtoken}/sessions/{run}/withdraw", withdraw, methods=["POST"]),
-        Route("/r/{rtoken}/sessions/{run}/delete", delete, methods=["POST"]),
-        Route("/r/{rtoken}/export.zip", export_zip),
-        Route("/r/{rtoken}/answers.csv", answers),
-    ]
+        csv = answers_csv(self.teach, study)
+        return Response(csv, media_type="text/csv; charset=utf-8", headers=_attachment(study, "answers.csv"))
