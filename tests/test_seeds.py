@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from inquire_opt.running.seeds import SeedKey, rng_for, seed_sequence
-from inquire_opt.teach import practice, study, texts
+from inquire_opt.teach import practice, study, texts, view_base
 
 #: the keys' values when they were bare integers: changing one would change every draw it seeds
 PINNED = {
@@ -44,3 +44,10 @@ def test_teach_streams_are_the_shared_keys():
     assert practice.PRACTICE_STREAM is SeedKey.PRACTICE
     assert texts.EXAMPLE_STREAM is SeedKey.EXAMPLE
     assert study._ASSIGN_KEY is SeedKey.ASSIGNMENT
+    assert view_base.ALTERNATIVES_STREAM is SeedKey.ALTERNATIVES
+
+
+def test_the_alternatives_key_is_the_bare_seven_the_study_app_drew_with():
+    # an alias of CANDIDATE_STATES (its keys have three elements, CANDIDATE_STATES's four)
+    assert int(SeedKey.ALTERNATIVES) == 7 and SeedKey.ALTERNATIVES is SeedKey.CANDIDATE_STATES
+    assert "ALTERNATIVES" in SeedKey.__members__ and "ALTERNATIVES" not in {k.name for k in SeedKey}

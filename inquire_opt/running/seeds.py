@@ -21,8 +21,13 @@ class SeedKey(IntEnum):
     """The first element of a seed key: what the generator is for.
 
     The values are part of the records (a value changed would change every draw it seeds),
-    so they never change and a value is never reused; ``running`` uses 0-8 and ``teach``
-    11, 13 and 14 (9, 10 and 12 are unused)."""
+    so they never change; ``running`` uses 0-8 and ``teach`` 11, 13 and 14 (9, 10 and 12 are
+    unused).  A new purpose takes a new value, with one exception kept from before the keys had
+    names: the study app drew its alternatives with a bare 7, so :attr:`ALTERNATIVES` is 7, as
+    :attr:`CANDIDATE_STATES` is (changing it would change the study app's pictures and records).
+    Its keys have three elements and ``CANDIDATE_STATES``'s four, so the two never make the same
+    generator.  Being an alias, ``SeedKey.ALTERNATIVES is SeedKey.CANDIDATE_STATES`` and iterating
+    the enum lists the value once, as ``CANDIDATE_STATES``."""
 
     #: ``(TASK, task)``: a task's ground truth ``w*`` and its test states
     TASK = 0
@@ -42,6 +47,9 @@ class SeedKey(IntEnum):
     CANDIDATE_STATES = 7
     #: ``(CANDIDATE_SAMPLES, task, run, k, j)``: the N trajectories of candidate state j >= 1
     CANDIDATE_SAMPLES = 8
+    #: ``(ALTERNATIVES, run, k)``: the alternatives a participant picks among for query k
+    #: (``inquire_opt.teach.view_base``); an alias of ``CANDIDATE_STATES`` (see above)
+    ALTERNATIVES = 7
     #: ``(ASSIGNMENT, block)``: a study's balanced assignment of agents to runs (``inquire_opt.teach.study``)
     ASSIGNMENT = 11
     #: ``(PRACTICE, run)``: a participant's practice question (``inquire_opt.teach.practice``)
