@@ -15,6 +15,7 @@ from __future__ import annotations
 import io
 import json
 from html import escape
+from typing import Any
 
 import numpy as np
 
@@ -50,56 +51,90 @@ def curves_svg(
     """States (T + 1, n) on top, controls (S, m) held ``hold`` steps below; goal 0 dashed.
     ``scale``: the state axis range, shared by pictures that are compared."""
     states, controls = np.asarray(states, dtype=float), np.asarray(controls, dtype=float)
-    t_max = len(states) - 1
     lo, hi = scale if scale is not None else (min(0.0, float(states.min())), max(0.0, float(states.max())))
     if hi - lo < 1e-9:
         hi = lo + 1.0
-    left, right, top_h, gap, bot_h = 34, width - 8, height * 0.55, 22, height * 0.30
-    top0, bot0 = 8.0, 8.0 + top_h + gap
-
-    def x_of(t):
-        return left + (right - left) * np.asarray(t, dtype=float) / max(t_max, 1)
-
-    def y_state(v):
-        return top0 + top_h * (hi - np.asarray(v, dtype=float)) / (hi - lo)
-
-    def y_control(v):
-        return bot0 + bot_h * (1.0 - np.asarray(v, dtype=float)) / 2.0
-
+    axes = _CurvesAxes(width, height, len(states) - 1, lo, hi)
     parts = [
         f'<svg xmlns="http://www.w3.org/2000/svg" class="curves" width="{width}" height="{height}" '
         f'viewBox="0 0 {width} {height}" role="img" aria-label="states and controls over time">',
-        f'<rect x="{left}" y="{top0}" width="{right - left}" height="{top_h:.1f}" fill="#fafafa" stroke="#ccc"/>',
-        f'<rect x="{left}" y="{bot0:.1f}" width="{right - left}" height="{bot_h:.1f}" fill="#fafafa" stroke="#ccc"/>',
-        _polyline([left, right], [float(y_state(0.0))] * 2, "#000", 0.8, "4 3"),
+        *axes.frame(),
+        *axes.legend(states.shape[1]),
+        *axes.state_lines(states),
+        *axes.control_steps(controls, hold),
+        f'<text x="{axes.right}" y="{height - 2}" font-size="9" text-anchor="end">time &#8594;</text>',
+        "</svg>",
     ]
-    for v in (lo, hi):
-        parts.append(
-            f'<text x="{left - 3}" y="{float(y_state(v)) + 4:.1f}" font-size="9" text-anchor="end">{v:.1f}</text>'
-        )
-    for v in (-1, 1):
-        parts.append(
-            f'<text x="{left - 3}" y="{float(y_control(v)) + 4:.1f}" font-size="9" text-anchor="end">{v}</text>'
-        )
-    parts.append(f'<text x="{left + 3}" y="{top0 + 11}" font-size="10" fill="#555">x1 to x4 (goal: 0)</text>')
-    parts.append(f'<text x="{left + 3}" y="{bot0 - 5:.1f}" font-size="10" fill="#555">pushes p1 to p4</text>')
-    for i in range(states.shape[1]):  # the legend: x_i and u_i share a colour
-        parts.append(
-            f'<text x="{right - 4 - 32 * (states.shape[1] - 1 - i)}" y="{top0 + 11}" font-size="10" '
-            f'text-anchor="end" fill="{COLORS[i % len(COLORS)]}">x{i + 1}/p{i + 1}</text>'
-        )
-    ts = np.arange(t_max + 1)
-    for i in range(states.shape[1]):
-        parts.append(_polyline(x_of(ts), y_state(np.clip(states[:, i], lo, hi)), COLORS[i % len(COLORS)]))
-    for i in range(controls.shape[1]):
-        xs, ys = [], []
-        for s, u in enumerate(controls[:, i]):
-            xs += [s * hold, (s + 1) * hold]
-            ys += [u, u]
-        parts.append(_polyline(x_of(xs), y_control(ys), COLORS[i % len(COLORS)], 1.3))
-    parts.append(f'<text x="{right}" y="{height - 2}" font-size="9" text-anchor="end">time &#8594;</text>')
-    parts.append("</svg>")
     return "".join(parts)
+
+
+class _CurvesAxes:
+    """The two charts of :func:`curves_svg` (states on top, controls below, over the same time
+    axis) and what is drawn on them."""
+
+    def __init__(self, width: int, height: int, t_max: int, lo: float, hi: float) -> None:
+        self.t_max, self.lo, self.hi = t_max, lo, hi
+        self.left, self.right, self.top_h, self.bot_h = 34, width - 8, height * 0.55, height * 0.30
+        self.top0, self.bot0 = 8.0, 8.0 + self.top_h + 22
+
+    def x_of(self, t: Any) -> np.ndarray:
+        return self.left + (self.right - self.left) * np.asarray(t, dtype=float) / max(self.t_max, 1)
+
+    def y_state(self, v: Any) -> np.ndarray:
+        return self.top0 + self.top_h * (self.hi - np.asarray(v, dtype=float)) / (self.hi - self.lo)
+
+    def y_control(self, v: Any) -> np.ndarray:
+        return self.bot0 + self.bot_h * (1.0 - np.asarray(v, dtype=float)) / 2.0
+
+    def frame(self) -> list[str]:
+        """Both charts' backgrounds, the dashed goal line and the axes' end values."""
+        left, right, top0, bot0 = self.left, self.right, self.top0, self.bot0
+        parts = [
+            f'<rect x="{left}" y="{top0}" width="{right - left}" height="{self.top_h:.1f}" '
+            'fill="#fafafa" stroke="#ccc"/>',
+            f'<rect x="{left}" y="{bot0:.1f}" width="{right - left}" height="{self.bot_h:.1f}" '
+            'fill="#fafafa" stroke="#ccc"/>',
+            _polyline([left, right], [float(self.y_state(0.0))] * 2, "#000", 0.8, "4 3"),
+        ]
+        for v in (self.lo, self.hi):
+            y = float(self.y_state(v)) + 4
+            parts.append(f'<text x="{left - 3}" y="{y:.1f}" font-size="9" text-anchor="end">{v:.1f}</text>')
+        for u in (-1, 1):
+            y = float(self.y_control(u)) + 4
+            parts.append(f'<text x="{left - 3}" y="{y:.1f}" font-size="9" text-anchor="end">{u}</text>')
+        return parts
+
+    def legend(self, n: int) -> list[str]:
+        """The charts' titles and the colours of x_i and p_i (they share one)."""
+        parts = [
+            f'<text x="{self.left + 3}" y="{self.top0 + 11}" font-size="10" fill="#555">x1 to x4 (goal: 0)</text>',
+            f'<text x="{self.left + 3}" y="{self.bot0 - 5:.1f}" font-size="10" fill="#555">pushes p1 to p4</text>',
+        ]
+        for i in range(n):
+            parts.append(
+                f'<text x="{self.right - 4 - 32 * (n - 1 - i)}" y="{self.top0 + 11}" font-size="10" '
+                f'text-anchor="end" fill="{COLORS[i % len(COLORS)]}">x{i + 1}/p{i + 1}</text>'
+            )
+        return parts
+
+    def state_lines(self, states: np.ndarray) -> list[str]:
+        """One line per state dimension over time, clipped to the chart's range."""
+        ts = np.arange(self.t_max + 1)
+        return [
+            _polyline(self.x_of(ts), self.y_state(np.clip(states[:, i], self.lo, self.hi)), COLORS[i % len(COLORS)])
+            for i in range(states.shape[1])
+        ]
+
+    def control_steps(self, controls: np.ndarray, hold: int) -> list[str]:
+        """One step line per control: each part's value held ``hold`` time steps."""
+        parts = []
+        for i in range(controls.shape[1]):
+            xs, ys = [], []
+            for s, u in enumerate(controls[:, i]):
+                xs += [s * hold, (s + 1) * hold]
+                ys += [u, u]
+            parts.append(_polyline(self.x_of(xs), self.y_control(ys), COLORS[i % len(COLORS)], 1.3))
+        return parts
 
 
 def pizza_svg(

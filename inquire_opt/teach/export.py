@@ -15,7 +15,9 @@ of all of them.  ``inquire-opt report FOLDER`` works on the result.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -26,7 +28,7 @@ from inquire_opt.reporting.curves import auc_table
 from inquire_opt.reporting.tables import write_auc_tables
 from inquire_opt.running.experiment import RECORD_FIELDS
 from inquire_opt.running.store import RunFolder
-from inquire_opt.teach.study import Store
+from inquire_opt.teach.study import SessionRow, Store
 
 __all__ = ["export_study", "study_costs", "TIMING_FIELDS"]
 
@@ -81,75 +83,102 @@ def study_costs(records: list[dict]) -> dict | None:
     }
 
 
+#: the columns of answers.csv (practice.csv: the same but ``k`` and ``ready_at``)
+ANSWER_FIELDS = ("run", "label", "agent", "k", "interaction", "answer", "ready_at", "viewed_at", "answered_at")
+
+
 def export_study(store: Store, study: str, out: str | Path) -> tuple[Path, int, int]:
     """Write ``study`` to the new folder ``out``; returns (folder, finished sessions, unfinished)."""
     config = store.study(study)
     sessions = store.sessions(study)
     withdrawn = sum(1 for s in sessions if s.withdrawn is not None)
     sessions = [s for s in sessions if s.withdrawn is None]  # the researcher withdrew them: left out
-    records, timings, all_answers, practice, unfinished = [], [], [], [], 0
+    rows = _StudyRows()
     for s in sessions:
-        answers = store.answers(s.token)
-        p = store.practice_answer(s.token)
-        if p is not None:
-            practice.append(
-                {
-                    "run": s.run,
-                    "label": safe_cell(s.label),
-                    "agent": s.agent,
-                    "interaction": p["interaction"],
-                    "answer": json.dumps(p["answer"]),
-                    "viewed_at": p["viewed_at"],
-                    "answered_at": p["answered_at"],
-                }
-            )
-        all_answers += [
-            {
-                "run": s.run,
-                "label": safe_cell(s.label),
-                "agent": s.agent,
-                "k": a["k"],
-                "interaction": a["interaction"],
-                "answer": json.dumps(a["answer"]),
-                "ready_at": a["ready_at"],
-                "viewed_at": a["viewed_at"],
-                "answered_at": a["answered_at"],
-            }
-            for a in answers
-        ]
-        result = store.results(s.token)
-        if result is None:
-            unfinished += 1
-            continue
-        unit_records, timing = result
-        records += _timed(unit_records, answers, s.label, s.created)
-        timings.append({**timing, "session_label": safe_cell(s.label)})
-    if not records:
+        rows.add(store, s)
+    if not rows.records:
         raise ConfigurationError(f"study {study!r} has no finished session yet ({len(sessions)} started)")
     folder = RunFolder.create(out)
     try:
         settings = {
             **config.to_json(),
             "teacher": "person",
-            "runs": len(timings),
+            "runs": len(rows.timings),
             "study": study,
-            "unfinished_sessions": unfinished,
+            "unfinished_sessions": rows.unfinished,
             "withdrawn_sessions": withdrawn,
         }
         folder.write_config(settings, status="finished")
-        keys = [k for r in records for k in r if k not in TIMING_FIELDS]
-        folder.write_records(records, list(dict.fromkeys([*RECORD_FIELDS, *keys, *TIMING_FIELDS])))
-        folder.write_units(timings)
-        fields = ["run", "label", "agent", "k", "interaction", "answer", "ready_at", "viewed_at", "answered_at"]
-        atomic_write_text(folder.path / "answers.csv", csv_text(all_answers, fields))
-        if practice:
-            atomic_write_text(
-                folder.path / "practice.csv", csv_text(practice, [f for f in fields if f not in ("k", "ready_at")])
-            )
-        write_auc_tables(folder.path, auc_table(records), config.domain, config.static_state)
-        fitted = study_costs(records)
+        _write_rows(folder, rows)
+        write_auc_tables(folder.path, auc_table(rows.records), config.domain, config.static_state)
+        fitted = study_costs(rows.records)
         if fitted is not None:  # a pilot study's times set the main study's costs: --costs @costs.json
             atomic_write_text(folder.path / "costs.json", json.dumps(fitted, indent=2, sort_keys=True) + "\n")
     finally:
         folder.close()
-    return folder.path, len(timings), unfinished
+    return folder.path, len(rows.timings), rows.unfinished
+
+
+@dataclass
+class _StudyRows:
+    """The rows of the export's tables, gathered session by session: the finished sessions'
+    records (timed) and units, every session's answers and practice answers."""
+
+    records: list[dict[str, Any]] = field(default_factory=list)
+    timings: list[dict[str, Any]] = field(default_factory=list)
+    answers: list[dict[str, Any]] = field(default_factory=list)
+    practice: list[dict[str, Any]] = field(default_factory=list)
+    unfinished: int = 0
+
+    def add(self, store: Store, s: SessionRow) -> None:
+        """Session ``s``'s rows (an unfinished one: its answers only)."""
+        answers = store.answers(s.token)
+        p = store.practice_answer(s.token)
+        if p is not None:
+            self.practice.append(_practice_row(s, p))
+        self.answers += [_answer_row(s, a) for a in answers]
+        result = store.results(s.token)
+        if result is None:
+            self.unfinished += 1
+            return
+        unit_records, timing = result
+        self.records += _timed(unit_records, answers, s.label, s.created)
+        self.timings.append({**timing, "session_label": safe_cell(s.label)})
+
+
+def _who(s: SessionRow) -> dict[str, Any]:
+    """The columns that say whose answer a row is."""
+    return {"run": s.run, "label": safe_cell(s.label), "agent": s.agent}
+
+
+def _answer_row(s: SessionRow, a: dict[str, Any]) -> dict[str, Any]:
+    return {
+        **_who(s),
+        "k": a["k"],
+        "interaction": a["interaction"],
+        "answer": json.dumps(a["answer"]),
+        "ready_at": a["ready_at"],
+        "viewed_at": a["viewed_at"],
+        "answered_at": a["answered_at"],
+    }
+
+
+def _practice_row(s: SessionRow, p: dict[str, Any]) -> dict[str, Any]:
+    return {
+        **_who(s),
+        "interaction": p["interaction"],
+        "answer": json.dumps(p["answer"]),
+        "viewed_at": p["viewed_at"],
+        "answered_at": p["answered_at"],
+    }
+
+
+def _write_rows(folder: RunFolder, rows: _StudyRows) -> None:
+    """records.csv (the timing columns last), the units, answers.csv and practice.csv (when any)."""
+    keys = [k for r in rows.records for k in r if k not in TIMING_FIELDS]
+    folder.write_records(rows.records, list(dict.fromkeys([*RECORD_FIELDS, *keys, *TIMING_FIELDS])))
+    folder.write_units(rows.timings)
+    atomic_write_text(folder.path / "answers.csv", csv_text(rows.answers, list(ANSWER_FIELDS)))
+    if rows.practice:
+        fields = [f for f in ANSWER_FIELDS if f not in ("k", "ready_at")]
+        atomic_write_text(folder.path / "practice.csv", csv_text(rows.practice, fields))
