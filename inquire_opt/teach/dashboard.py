@@ -142,7 +142,7 @@ def study_summary(teach: TeachApp, study: str) -> dict[str, Any]:
         "study": study,
         "domain": config.domain,
         "queries": config.n_queries,
-        "agents": list(config.agents),
+        "agents": list(config.agents or ()),  # a study's configuration is resolved: never None
         "assignment": teach.store.design(study).get("assignment", "rotate"),
         "sessions": sessions,
         "counts": counts,

@@ -259,7 +259,10 @@ class Store:
                 "INSERT INTO sessions (token, study, run, agent, label, created) VALUES (?, ?, ?, ?, ?, ?)",
                 (token, study, run, agent, str(label)[:80], time.time()),
             )
-        return self.session(token)
+        created = self.session(token)
+        if created is None:  # written just above: gone only when the database was changed under us
+            raise ConfigurationError(f"session {run} of study {study!r} vanished from {self.path} as it was made")
+        return created
 
     def session(self, token: str) -> SessionRow | None:
         found = self._rows(f"SELECT {_SESSION_COLUMNS} FROM sessions WHERE token = ?", (str(token),))
