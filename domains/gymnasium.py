@@ -56,6 +56,7 @@ from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
 from inquire_opt.domains.gymnasium_env import (
     Replayer,
     check_phi,
+    check_replays_match,
     controls_for,
     default_horizon,
     default_segments,
@@ -76,6 +77,32 @@ def closeness_features(observations: np.ndarray, actions: np.ndarray) -> np.ndar
     obs = np.asarray(observations, dtype=float).reshape(len(observations), -1)[1:]
     act = np.asarray(actions, dtype=float).reshape(len(actions), -1)
     return np.concatenate([np.exp(-np.abs(obs)).mean(axis=0), np.exp(-np.abs(act)).mean(axis=0)])
+
+
+#: the integer options and their least values
+_INTEGER_OPTIONS = (
+    ("seed", 0),
+    ("pool_size", 1),
+    ("pool_cache", 1),
+    ("n_starts", 1),
+    ("cem_iterations", 0),
+    ("cem_population", 2),
+    ("cem_elites", 1),
+    ("least_factor", 1),
+    ("polish_rounds", 0),
+    ("rejection_rounds", 1),
+)
+
+
+def _check_options(options: dict[str, Any]) -> None:
+    """The integer options in their ranges, ``env_options`` a dict (or None)."""
+    for key, lo in _INTEGER_OPTIONS:
+        positive_int(f"gymnasium option {key}", options[key], lo)
+    env_options = options["env_options"]
+    if env_options is not None and not isinstance(env_options, dict):
+        raise ConfigurationError(
+            f"gymnasium option env_options must be a dict of keyword arguments, got {env_options!r}"
+        )
 
 
 class GymnasiumDomain(Domain):
@@ -107,35 +134,29 @@ class GymnasiumDomain(Domain):
         rejection_rounds: int = 3,
     ) -> None:
         self._options = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
-        for key, value, lo in (
-            ("seed", seed, 0),
-            ("pool_size", pool_size, 1),
-            ("pool_cache", pool_cache, 1),
-            ("n_starts", n_starts, 1),
-            ("cem_iterations", cem_iterations, 0),
-            ("cem_population", cem_population, 2),
-            ("cem_elites", cem_elites, 1),
-            ("least_factor", least_factor, 1),
-            ("polish_rounds", polish_rounds, 0),
-            ("rejection_rounds", rejection_rounds, 1),
-        ):
-            positive_int(f"gymnasium option {key}", value, lo)
-        if env_options is not None and not isinstance(env_options, dict):
-            raise ConfigurationError(
-                f"gymnasium option env_options must be a dict of keyword arguments, got {env_options!r}"
-            )
-        self.seed, self.pool_size, self.pool_cache, self.n_starts = (
-            int(seed),
-            int(pool_size),
-            int(pool_cache),
-            int(n_starts),
-        )
+        _check_options(self._options)
+        self.seed, self.n_starts = int(seed), int(n_starts)
+        self.pool_size, self.pool_cache = int(pool_size), int(pool_cache)
+        self.rejection_rounds, self.polish_rounds = int(rejection_rounds), int(polish_rounds)
         self.cem_iterations, self.cem_population = int(cem_iterations), int(cem_population)
         self.cem_elites, self.least_factor = min(int(cem_elites), self.cem_population), int(least_factor)
-        self.rejection_rounds, self.polish_rounds = int(rejection_rounds), int(polish_rounds)
         self.env_id = env if isinstance(env, str) else getattr(env, "__name__", type(env).__name__)
         self._make = env_factory(env, env_options)
         self._features = closeness_features if features is None else resolve_features(features)
+        probe = self._open_probe(env, env_options, horizon)
+        self.segments = self._segment_count(segments)
+        self.n_segments = self.segments
+        self._adopt_probe(probe)
+        self._pools: OrderedDict = OrderedDict()
+        self.stats: Counter = Counter()
+        self.dim = int(self._check_determinism().size)
+        self._weights = self._weights_option(weights)
+        self.feature_names = self._feature_names(feature_names)
+
+    # ----------------------------------------------------------- construction
+    def _open_probe(self, env: Any, env_options: dict | None, horizon: int | None) -> Any:
+        """The first environment: it gives the controls and the horizon (gymnasium's time limit is
+        lifted to a longer horizon by remaking the environment); returned to be kept by the replayer."""
         probe = self._make(None)
         self.controls = controls_for(probe.action_space)
         self.horizon = (
@@ -146,62 +167,58 @@ class GymnasiumDomain(Domain):
             probe.close()
             self._make = env_factory(env, {**(env_options or {}), "max_episode_steps": self.horizon})
             probe = self._make(None)
-        self.segments = (
+        return probe
+
+    def _segment_count(self, segments: int | None) -> int:
+        """The ``segments`` option checked against the horizon (default: :func:`default_segments`)."""
+        count = (
             default_segments(self.horizon)
             if segments is None
             else positive_int("gymnasium option segments", segments, 1)
         )
-        if self.segments > self.horizon:
-            raise ConfigurationError(
-                f"gymnasium option segments ({self.segments}) exceeds the horizon ({self.horizon})"
-            )
-        self.n_segments = self.segments
-        modes = tuple((getattr(probe, "metadata", None) or {}).get("render_modes", ()) or ())
+        if count > self.horizon:
+            raise ConfigurationError(f"gymnasium option segments ({count}) exceeds the horizon ({self.horizon})")
+        return count
+
+    def _adopt_probe(self, probe: Any) -> None:
+        """What the probe environment tells (render modes and speed, spaces); the replayer steps it."""
+        metadata = getattr(probe, "metadata", None) or {}
+        modes = tuple(metadata.get("render_modes", ()) or ())
         self.renders_frames = "rgb_array" in modes
-        self.render_fps = int((getattr(probe, "metadata", None) or {}).get("render_fps", 30) or 30)
+        self.render_fps = int(metadata.get("render_fps", 30) or 30)
         self.observation_space, self.action_space = probe.observation_space, probe.action_space
         self._replayer = Replayer(self._make, self.controls, self.horizon, self.segments)
         self._replayer._env = probe
-        self._render_env = None
-        self._pools: OrderedDict = OrderedDict()
-        self.stats: Counter = Counter()
-        phi = self._check_determinism()
-        self.dim = int(phi.size)
-        self._weights = None
-        if weights is not None:
-            w = np.asarray(weights, dtype=float)
-            if w.shape != (self.dim,) or not np.all(np.isfinite(w)) or not np.any(w):
-                raise ConfigurationError(
-                    f"gymnasium option weights must be {self.dim} finite numbers, not all 0, got {weights!r}"
-                )
-            self._weights = unit_rows(w[None])[0]
+        self._render_env: Any = None
+
+    def _weights_option(self, weights: Any) -> np.ndarray | None:
+        """The ``weights`` option normalised (None when not given): ``dim`` finite numbers, not all 0."""
+        if weights is None:
+            return None
+        w = np.asarray(weights, dtype=float)
+        if w.shape != (self.dim,) or not np.all(np.isfinite(w)) or not np.any(w):
+            raise ConfigurationError(
+                f"gymnasium option weights must be {self.dim} finite numbers, not all 0, got {weights!r}"
+            )
+        return unit_rows(w[None])[0]
+
+    def _feature_names(self, feature_names: Any) -> list[str]:
+        """The bars' labels: the ``feature_names`` option, else the feature function's
+        ``feature_names`` attribute, else "feature 1" .. "feature d"."""
         names = feature_names if feature_names is not None else getattr(self._features, "feature_names", None)
         if names is not None and (isinstance(names, str) or len(list(names)) != self.dim):
             raise ConfigurationError(f"feature_names must name the {self.dim} features, got {names!r}")
-        self.feature_names = (
-            [str(n) for n in names] if names is not None else [f"feature {i + 1}" for i in range(self.dim)]
-        )
+        return [str(n) for n in names] if names is not None else [f"feature {i + 1}" for i in range(self.dim)]
 
-    # ----------------------------------------------------------- construction
     def _check_determinism(self) -> np.ndarray:
+        """One random control sequence replayed twice, another between (:func:`check_replays_match`);
+        returns the first rollout's phi, whose size is the feature dimension."""
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0xDE7E]))
         state = self.random_state(rng)
         u, other = self.controls.random(2, self.segments, rng)
         first = self._replayer.run(state, u)
         self._replayer.run(state, other)
-        second = self._replayer.run(state, u)
-        for what, a, b in (("observations", first[0], second[0]), ("actions", first[1], second[1])):
-            if a.shape != b.shape or not np.array_equal(a, b, equal_nan=True):
-                where = (
-                    ("lengths " + f"{len(a)} and {len(b)}")
-                    if a.shape != b.shape
-                    else f"first at step {int(np.argmax(np.any((a != b).reshape(len(a), -1), axis=1)))}"
-                )
-                raise ConfigurationError(
-                    f"env={self.env_id!r} is not deterministic: two replays of one random control sequence from "
-                    f"reset(seed={state}) gave different {what} ({where}). GymnasiumDomain replays every trajectory "
-                    "from (seed, controls): draw all randomness from self.np_random, which reset(seed=...) seeds"
-                )
+        check_replays_match(first, self._replayer.run(state, u), f"env={self.env_id!r}", state)
         return check_phi(self._features(first[0], first[1]), None, f"env={self.env_id!r}, first rollout")
 
     def __reduce__(self):  # environments and closures do not pickle: a copy is rebuilt from the options

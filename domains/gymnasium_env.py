@@ -11,7 +11,8 @@ environment, the user's feature function, the action-space adapters and determin
   space naming it);
 - :class:`Replayer`: one rollout from ``(reset seed, controls)``, the controls held piecewise
   constant over the segments; an episode ends at the horizon or when the environment
-  terminates or truncates it.
+  terminates or truncates it; :func:`check_replays_match` refuses an environment whose two
+  replays of one control sequence differ.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ __all__ = [
     "DiscreteControls",
     "Replayer",
     "segment_index",
+    "check_replays_match",
 ]
 
 
@@ -296,6 +298,24 @@ class Replayer:
                 f"{env.observation_space} gives {type(obs0).__name__}: flatten it with a wrapper"
             )
         return obs_arr, np.asarray(actions), ended and len(actions) < self.horizon
+
+
+def check_replays_match(first: tuple, second: tuple, what_env: str, seed: int) -> None:
+    """Two replays ``(observations, actions, ...)`` of one control sequence from ``reset(seed=seed)``
+    must be equal (NaN equal to NaN); a difference is a :class:`ConfigurationError` naming the first
+    step where they part."""
+    for what, a, b in (("observations", first[0], second[0]), ("actions", first[1], second[1])):
+        if a.shape != b.shape or not np.array_equal(a, b, equal_nan=True):
+            where = (
+                ("lengths " + f"{len(a)} and {len(b)}")
+                if a.shape != b.shape
+                else f"first at step {int(np.argmax(np.any((a != b).reshape(len(a), -1), axis=1)))}"
+            )
+            raise ConfigurationError(
+                f"{what_env} is not deterministic: two replays of one random control sequence from "
+                f"reset(seed={seed}) gave different {what} ({where}). GymnasiumDomain replays every trajectory "
+                "from (seed, controls): draw all randomness from self.np_random, which reset(seed=...) seeds"
+            )
 
 
 def check_phi(phi: Any, dim: int | None, where: str) -> np.ndarray:
