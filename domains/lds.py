@@ -82,6 +82,32 @@ log = logging.getLogger(__name__)
 _BLOWUP = 1e6  # |x| beyond this is an unstable simulation
 
 
+def _check_options(options: dict) -> None:
+    """The constructor's options (by name): integers, positive numbers, the start box, the two
+    choices, and the horizon ``n_segments * hold`` at most ``MAX_HORIZON`` steps."""
+    for key, lo in (("n_segments", 1), ("hold", 1), ("n_starts", 1), ("n_candidates", 0), ("max_iter", 1), ("seed", 0)):
+        positive_int(f"lds option {key}", options[key], lo)
+    for key in ("dt", "a_scale", "eps", "tol", "max_seconds", "control_gain"):
+        value = options[key]
+        if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+            raise ConfigurationError(f"lds option {key} must be a positive number, got {value!r}")
+    x0_low, x0_high = options["x0_low"], options["x0_high"]
+    if not (np.isfinite(x0_low) and np.isfinite(x0_high) and x0_low < x0_high):
+        raise ConfigurationError(f"lds needs finite x0_low < x0_high, got {x0_low}, {x0_high}")
+    dynamics, on_failure = options["dynamics"], options["on_failure"]
+    if dynamics not in LinearDynamicalSystem.DYNAMICS:
+        raise ConfigurationError(
+            f"lds option dynamics must be one of {', '.join(LinearDynamicalSystem.DYNAMICS)}, got {dynamics!r}"
+        )
+    if on_failure not in ("fallback", "raise"):
+        raise ConfigurationError(f"lds option on_failure must be 'fallback' or 'raise', got {on_failure!r}")
+    horizon, most = int(options["n_segments"]) * int(options["hold"]), LinearDynamicalSystem.MAX_HORIZON
+    if horizon > most:
+        raise ConfigurationError(
+            f"lds: n_segments * hold = {horizon} steps, more than {most}; lower n_segments or hold"
+        )
+
+
 class LinearDynamicalSystem(Domain):
     name = "lds"
     #: the options' ranges (inquire_opt.core.options): sizes bounded before any work starts
@@ -131,72 +157,60 @@ class LinearDynamicalSystem(Domain):
         on_failure: str = "fallback",
         max_seconds: float = 5.0,
     ) -> None:
-        for key, value, lo in (
-            ("n_segments", n_segments, 1),
-            ("hold", hold, 1),
-            ("n_starts", n_starts, 1),
-            ("n_candidates", n_candidates, 0),
-            ("max_iter", max_iter, 1),
-            ("seed", seed, 0),
-        ):
-            positive_int(f"lds option {key}", value, lo)
-        for key, value in (
-            ("dt", dt),
-            ("a_scale", a_scale),
-            ("eps", eps),
-            ("tol", tol),
-            ("max_seconds", max_seconds),
-            ("control_gain", control_gain),
-        ):
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
-                raise ConfigurationError(f"lds option {key} must be a positive number, got {value!r}")
-        if not (np.isfinite(x0_low) and np.isfinite(x0_high) and x0_low < x0_high):
-            raise ConfigurationError(f"lds needs finite x0_low < x0_high, got {x0_low}, {x0_high}")
-        if dynamics not in self.DYNAMICS:
-            raise ConfigurationError(f"lds option dynamics must be one of {', '.join(self.DYNAMICS)}, got {dynamics!r}")
-        if on_failure not in ("fallback", "raise"):
-            raise ConfigurationError(f"lds option on_failure must be 'fallback' or 'raise', got {on_failure!r}")
-        import control
-
+        _check_options({k: v for k, v in locals().items() if k != "self"})  # the parameters, by name
         self.seed = int(seed)
         self.n_segments, self.hold = int(n_segments), int(hold)
         self.horizon = self.n_segments * self.hold
-        if self.horizon > self.MAX_HORIZON:
-            raise ConfigurationError(
-                f"lds: n_segments * hold = {self.horizon} steps, more than {self.MAX_HORIZON}; lower n_segments or hold"
-            )
         self.dt, self.eps = float(dt), float(eps)
         self.x0_low, self.x0_high = float(x0_low), float(x0_high)
         self.n_starts, self.tol, self.max_iter, self.on_failure = int(n_starts), float(tol), int(max_iter), on_failure
         self.max_seconds = float(max_seconds)  # wall-clock cap of one IPOPT solve
         self.dim = 2 * self.n_x
         self.goal = np.zeros(self.n_x)
+        # one stream, in this order: A, then the optimiser's random candidates
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x1D5]))
+        self.dynamics = dynamics
+        self.A = self._draw_dynamics(rng, a_scale, stability_margin)
+        self.control_gain = float(control_gain)
+        self.B = self.control_gain * np.eye(self.n_x, self.n_u)
+        self._discretise()
+        self._candidates = self._candidate_controls(rng, int(n_candidates))
+        self._solver = None
+        self.stats: Counter = Counter()
+
+    def _draw_dynamics(self, rng: np.random.Generator, a_scale: float, stability_margin: float) -> np.ndarray:
+        """``A``: ``N(0, a_scale^2)`` entries shifted by a multiple of the identity, to a spectral
+        abscissa of 0 (``"marginal"``) or at most ``-stability_margin`` (``"stable"``)."""
         a = rng.normal(0.0, a_scale, (self.n_x, self.n_x))
         abscissa = float(np.max(np.linalg.eigvals(a).real))
-        if dynamics == "marginal":
+        if self.dynamics == "marginal":
             a -= abscissa * np.eye(self.n_x)
         else:
             a -= max(0.0, abscissa + stability_margin) * np.eye(self.n_x)
-        self.dynamics = dynamics
-        self.A = a
-        self.control_gain = float(control_gain)
-        b = self.control_gain * np.eye(self.n_x, self.n_u)
-        self.B = b
-        sysd = control.c2d(control.ss(a, b, np.eye(self.n_x), np.zeros((self.n_x, self.n_u))), self.dt, method="zoh")
+        return a
+
+    def _discretise(self) -> None:
+        """``Ad``, ``Bd`` by python-control (zero-order hold, step ``dt``) and the propagators within a
+        segment: ``x_{k, j} = P[j] x_k + G[j] u_k`` for its j-th step (j = 0..hold)."""
+        import control
+
+        sysd = control.c2d(
+            control.ss(self.A, self.B, np.eye(self.n_x), np.zeros((self.n_x, self.n_u))), self.dt, method="zoh"
+        )
         self.Ad = np.asarray(sysd.A, dtype=float)
         self.Bd = np.asarray(sysd.B, dtype=float)
-        # x_{k, j} = P[j] x_k + G[j] u_k for the j-th step (j = 1..hold) of a segment
         self._P = [np.linalg.matrix_power(self.Ad, j) for j in range(self.hold + 1)]
         self._G = [
             sum((self._P[i] @ self.Bd for i in range(j)), np.zeros((self.n_x, self.n_u))) for j in range(self.hold + 1)
         ]
+
+    def _candidate_controls(self, rng: np.random.Generator, n_candidates: int) -> np.ndarray:
+        """The optimiser's fixed candidates (N, S, 4): every constant control in ``{-1, 0, 1}^4``,
+        then ``n_candidates`` uniformly random sequences."""
         levels = np.array(np.meshgrid(*[[-1.0, 0.0, 1.0]] * self.n_u, indexing="ij")).reshape(self.n_u, -1).T
         const = np.repeat(levels[:, None, :], self.n_segments, axis=1)
-        rand = rng.uniform(-1, 1, (int(n_candidates), self.n_segments, self.n_u))
-        self._candidates = np.concatenate([const, rand])
-        self._solver = None
-        self.stats: Counter = Counter()
+        rand = rng.uniform(-1, 1, (n_candidates, self.n_segments, self.n_u))
+        return np.concatenate([const, rand])
 
     # ----------------------------------------------------------------- states
     def random_state(self, rng: np.random.Generator) -> np.ndarray:
