@@ -51,12 +51,12 @@ Simulator (``simulator``): ``"fast"`` (the default) rolls out with
 world once per state and steps it without gymnasium's per-step Python work; its
 observations are gymnasium's bit for bit (``tests/test_lander_fast.py``), so the
 features, records and optimiser are unchanged.  ``"gymnasium"`` steps gymnasium's
-environment itself, the reference; rendering always does.
+environment itself, the reference; rendering always does
+(:mod:`inquire_opt.domains.lander_episode`: that episode, and the features of either's).
 """
 
 from __future__ import annotations
 
-import warnings
 import zlib
 from collections import Counter, OrderedDict
 from typing import ClassVar
@@ -66,6 +66,7 @@ import numpy as np
 from inquire_opt._validate import positive_int
 from inquire_opt.core.domain import Domain
 from inquire_opt.core.types import Trajectory, TrajectorySet, unit_rows
+from inquire_opt.domains.lander_episode import checked_features, make_env, step_episode
 from inquire_opt.errors import ConfigurationError, ShapeError, SolverError
 from inquire_opt.solvers.trajectory import cross_entropy
 
@@ -76,28 +77,6 @@ __all__ = ["LunarLanderDomain", "SIMULATORS"]
 SIMULATORS = ("fast", "gymnasium")
 
 _MAX_SEED = 2**31 - 1
-_BLOWUP = 1e3  # |observation| beyond this is an unstable simulation
-
-
-def _features(obs: np.ndarray, horizon: int) -> np.ndarray:
-    """phi (4,) from observations (L, 8) of one episode, the last one held to ``horizon``
-    frames (see module docstring)."""
-    pos, vel, ang = obs[:, 0:2], obs[:, 2:4], obs[:, 4]
-    held = horizon - len(obs)  # frames after the episode ended hold its last observation
-
-    def mean(x):
-        return (np.sum(x) + held * x[-1]) / horizon
-
-    return np.exp(
-        -np.array(
-            [
-                mean(np.abs(ang)),
-                mean(np.linalg.norm(vel, axis=1)),
-                mean(np.linalg.norm(pos, axis=1)),
-                float(np.linalg.norm(pos[-1])),
-            ]
-        )
-    )
 
 
 class LunarLanderDomain(Domain):
@@ -197,15 +176,8 @@ class LunarLanderDomain(Domain):
 
     # --------------------------------------------------------------- rollouts
     def _make_env(self, render_mode=None):
-        # Box2D's SWIG bindings emit DeprecationWarnings while importing (and, under
-        # warnings-as-errors, crash the interpreter); pygame may warn on import too
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)
-            from gymnasium.envs.box2d.lunar_lander import LunarLander
-
-            if render_mode is not None:
-                import pygame  # noqa: F401  (imported here, under the filter, before render() does)
-        return LunarLander(render_mode=render_mode, continuous=True)
+        """gymnasium's environment (:func:`~inquire_opt.domains.lander_episode.make_env`)."""
+        return make_env(render_mode)
 
     def rollout(
         self, state, controls: np.ndarray, *, env=None, frames: list | None = None
@@ -221,36 +193,21 @@ class LunarLanderDomain(Domain):
         if not np.all(np.isfinite(u)) or np.any(np.abs(u) > 1 + 1e-9):
             raise ConfigurationError("lander controls must be finite and lie in [-1, 1]")
         if env is None and self.simulator == "fast":
-            if self._fast is None:
-                from inquire_opt.domains.lander_fast import FastLander
+            out, outcome = self._fast_lander().run(seed, u, full=True)
+        else:
+            if env is None:
+                env = self._env = self._env or self._make_env()
+            out, outcome = step_episode(env, seed, u, self.max_frames, self.frames_per_segment, frames)
+        phi, obs = checked_features(out, seed, self.max_frames)
+        return phi, obs, outcome
 
-                self._fast = FastLander(self.max_frames, self.frames_per_segment)
-            obs32, outcome = self._fast.run(seed, u, full=True)
-            return self._checked(obs32, seed, outcome)
-        if env is None:
-            env = self._env = self._env or self._make_env()
-        obs0, _ = env.reset(seed=seed)
-        out = [obs0]
-        if frames is not None:
-            frames.append(env.render())
-        actions = u.astype(np.float32)
-        outcome = "timeout"
-        for f in range(self.max_frames):
-            obs, _, terminated, _, _ = env.step(actions[f // self.frames_per_segment])
-            out.append(obs)
-            if frames is not None:
-                frames.append(env.render())
-            if terminated:
-                un = env.unwrapped
-                outcome = "crashed" if un.game_over else "left" if abs(obs[0]) >= 1.0 else "rested"
-                break
-        return self._checked(out, seed, outcome)
+    def _fast_lander(self):
+        """The fast simulator (:mod:`inquire_opt.domains.lander_fast`), made on first use."""
+        if self._fast is None:
+            from inquire_opt.domains.lander_fast import FastLander
 
-    def _checked(self, out, seed: int, outcome: str) -> tuple[np.ndarray, np.ndarray, str]:
-        obs = np.asarray(out, dtype=float)
-        if not np.all(np.isfinite(obs)) or np.max(np.abs(obs)) > _BLOWUP:
-            raise SolverError(f"lander simulation is unstable (non-finite or |obs| > {_BLOWUP:g}) at state {seed}")
-        return _features(obs[1:], self.max_frames), obs, outcome
+            self._fast = FastLander(self.max_frames, self.frames_per_segment)
+        return self._fast
 
     def rollout_features(self, state, controls: np.ndarray) -> np.ndarray:
         """phi (N, 4) of N control sequences (N, S, 2) from ``state``."""
@@ -281,9 +238,19 @@ class LunarLanderDomain(Domain):
         if state in self._pools:
             self._pools.move_to_end(state)
             return self._pools[state]
-        rng = np.random.default_rng(np.random.SeedSequence([self.seed, state, 0x9001]))
+        u = self._pool_controls(np.random.default_rng(np.random.SeedSequence([self.seed, state, 0x9001])))
+        entry = (u, self.rollout_features(state, u), self.rollout(state, u[0])[1][0])
+        self._pools[state] = entry
+        self.stats["pool_builds"] += 1
+        if len(self._pools) > self.pool_cache:
+            self._pools.popitem(last=False)
+        return entry
+
+    def _pool_controls(self, rng: np.random.Generator) -> np.ndarray:
+        """The pool's control sequences (pool_size * 5 / 4 + 21, S, 2): uniformly random, throttled
+        descents, then the constant main-engine levels."""
         shape = (self.n_segments, self.n_u)
-        u = np.concatenate(
+        return np.concatenate(
             [
                 rng.uniform(-1.0, 1.0, (self.pool_size,) + shape),
                 # throttled descents: main engine in [0, 1], side engines mostly in their dead zone (|a| < 0.5)
@@ -301,12 +268,6 @@ class LunarLanderDomain(Domain):
                 ),
             ]
         )
-        entry = (u, self.rollout_features(state, u), self.rollout(state, u[0])[1][0])
-        self._pools[state] = entry
-        self.stats["pool_builds"] += 1
-        if len(self._pools) > self.pool_cache:
-            self._pools.popitem(last=False)
-        return entry
 
     @property
     def model(self):
