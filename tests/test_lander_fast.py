@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections import Counter
 
 import numpy as np
@@ -63,7 +64,9 @@ def test_fast_rollouts_equal_gymnasiums_bit_for_bit(reference):
 def test_landings_that_come_to_rest_equal_gymnasiums(reference):
     """Leg contacts and sleeping: gymnasium's heuristic pilot lands from 8 states; its
     actions, replayed one per frame (and with noise added), are compared as above."""
-    from gymnasium.envs.box2d.lunar_lander import heuristic
+    with warnings.catch_warnings():  # Box2D's bindings warn while importing; as errors they crash the interpreter
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from gymnasium.envs.box2d.lunar_lander import heuristic
 
     per_frame = LunarLanderDomain(n_segments=reference.max_frames, frames_per_segment=1, simulator="gymnasium")
     env = per_frame._make_env()
