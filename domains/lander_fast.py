@@ -55,6 +55,20 @@ def _box2d():
     return Box2D, ll, seeding
 
 
+def _engine_settings(controls: np.ndarray) -> list[tuple[float, bool, float, float]]:
+    """Per control segment, what gymnasium's ``step`` derives from the action every step, with its
+    rounding (float32 controls widened to float64, clipped): (main power, side engine on, its
+    direction, its power)."""
+    settings = []
+    for a0, a1 in np.clip(np.asarray(controls, dtype=np.float32), -1, +1).astype(np.float64).tolist():
+        m_power = (min(max(a0, 0.0), 1.0) + 1.0) * 0.5 if a0 > 0.0 else 0.0
+        side_on = abs(a1) > 0.5
+        direction = (1.0 if a1 > 0 else -1.0) if side_on else 0.0
+        s_power = min(max(abs(a1), 0.5), 1.0) if side_on else 0.0
+        settings.append((m_power, side_on, direction, s_power))
+    return settings
+
+
 class _Contacts:
     """What gymnasium's contact detector records: a lander contact ends the game;
     each leg's ground contact (for the observation)."""
@@ -235,30 +249,35 @@ class FastLander:
                     world.DestroyBody(body)
         return np.array(rows, dtype=np.float32), outcome
 
-    def _fly(self, world, lander, st: _State, controls: np.ndarray, full: bool):
-        ll = self._ll
+    def _fly(self, world, lander, st: _State, controls: np.ndarray, full: bool) -> tuple[list, str]:
+        """The episode after the reset: (observation rows, outcome), the controls held per segment."""
+        engines = _engine_settings(controls)
+        observe = self._observer(lander, st.helipad_y, full)
+        fire = self._engine_impulses(lander)
+        c, step, disp, per = self._contacts, world.Step, st.dispersion, self.frames_per_segment
+        dt = 1.0 / self._ll.FPS
+        step(dt, 6 * 30, 2 * 30)  # the reset's step: no engine
+        row, px, py, angle = observe()
+        rows = [row]
+        for f in range(self.max_frames):
+            m_power, side_on, direction, s_power = engines[f // per]
+            if m_power or side_on:
+                fire(angle, px, py, disp[2 * f + 2], disp[2 * f + 3], m_power, side_on, direction, s_power)
+            step(dt, 6 * 30, 2 * 30)
+            row, px, py, angle = observe()
+            rows.append(row)
+            if c.game_over or abs(row[0]) >= 1.0 or not lander.awake:
+                x = float(np.float32(row[0]))  # the outcome reads the float32 observation
+                return rows, "crashed" if c.game_over else "left" if abs(x) >= 1.0 else "rested"
+        return rows, "timeout"
+
+    def _observer(self, lander, helipad_y: float, full: bool):
+        """``observe() -> (row, x, y, angle)``: gymnasium's observation of the lander now (5 entries, 8
+        with ``full``), and the body's position and angle for the engines."""
+        ll, c = self._ll, self._contacts
         S, FPS = ll.SCALE, ll.FPS
         half_w, half_h = ll.VIEWPORT_W / S / 2, ll.VIEWPORT_H / S / 2
-        pad_y = st.helipad_y + ll.LEG_DOWN / S
-        main_y = ll.MAIN_ENGINE_Y_LOCATION / S
-        MAIN, SIDE, AWAY, HEIGHT = (
-            ll.MAIN_ENGINE_POWER,
-            ll.SIDE_ENGINE_POWER,
-            ll.SIDE_ENGINE_AWAY,
-            ll.SIDE_ENGINE_HEIGHT,
-        )
-        c = self._contacts
-        step, impulse = world.Step, lander.ApplyLinearImpulse
-        dt = 1.0 / FPS
-        disp = st.dispersion
-        # per segment, what gymnasium derives from the action each step: float32 -> float64, clipped
-        segments = []
-        for a0, a1 in np.clip(np.asarray(controls, dtype=np.float32), -1, +1).astype(np.float64).tolist():
-            m_power = (min(max(a0, 0.0), 1.0) + 1.0) * 0.5 if a0 > 0.0 else 0.0
-            side_on = abs(a1) > 0.5
-            direction = (1.0 if a1 > 0 else -1.0) if side_on else 0.0
-            s_power = min(max(abs(a1), 0.5), 1.0) if side_on else 0.0
-            segments.append((m_power, side_on, direction, s_power))
+        pad_y = helipad_y + ll.LEG_DOWN / S
 
         def observe():
             pos, vel = lander.position, lander.linearVelocity
@@ -268,33 +287,36 @@ class FastLander:
                 row += [20.0 * lander.angularVelocity / FPS, 1.0 if c.ground[0] else 0.0, 1.0 if c.ground[1] else 0.0]
             return row, px, py, angle
 
-        step(dt, 6 * 30, 2 * 30)  # the reset's step: no engine
-        row, px, py, angle = observe()
-        rows = [row]
-        outcome = "timeout"
-        for f in range(self.max_frames):
-            m_power, side_on, direction, s_power = segments[f // self.frames_per_segment]
-            d0, d1 = disp[2 * f + 2], disp[2 * f + 3]
-            if m_power or side_on:
-                tip = (math.sin(angle), math.cos(angle))
-                side = (-tip[1], tip[0])
-                if m_power:
-                    ox = tip[0] * (main_y + 2 * d0) + side[0] * d1
-                    oy = -tip[1] * (main_y + 2 * d0) - side[1] * d1
-                    impulse((-ox * MAIN * m_power, -oy * MAIN * m_power), (px + ox, py + oy), True)
-                if side_on:
-                    ox = tip[0] * d0 + side[0] * (3 * d1 + direction * AWAY / S)
-                    oy = -tip[1] * d0 - side[1] * (3 * d1 + direction * AWAY / S)
-                    impulse(
-                        (-ox * SIDE * s_power, -oy * SIDE * s_power),
-                        (px + ox - tip[0] * 17 / S, py + oy + tip[1] * HEIGHT / S),
-                        True,
-                    )
-            step(dt, 6 * 30, 2 * 30)
-            row, px, py, angle = observe()
-            rows.append(row)
-            if c.game_over or abs(row[0]) >= 1.0 or not lander.awake:
-                x = float(np.float32(row[0]))  # the outcome reads the float32 observation
-                outcome = "crashed" if c.game_over else "left" if abs(x) >= 1.0 else "rested"
-                break
-        return rows, outcome
+        return observe
+
+    def _engine_impulses(self, lander):
+        """``fire(angle, x, y, d0, d1, main power, side on, direction, side power)``: the engines'
+        impulses of one step as gymnasium's ``step`` applies them (d0, d1: that step's dispersion)."""
+        ll = self._ll
+        S = ll.SCALE
+        main_y = ll.MAIN_ENGINE_Y_LOCATION / S
+        MAIN, SIDE, AWAY, HEIGHT = (
+            ll.MAIN_ENGINE_POWER,
+            ll.SIDE_ENGINE_POWER,
+            ll.SIDE_ENGINE_AWAY,
+            ll.SIDE_ENGINE_HEIGHT,
+        )
+        impulse = lander.ApplyLinearImpulse
+
+        def fire(angle, px, py, d0, d1, m_power, side_on, direction, s_power):
+            tip = (math.sin(angle), math.cos(angle))
+            side = (-tip[1], tip[0])
+            if m_power:
+                ox = tip[0] * (main_y + 2 * d0) + side[0] * d1
+                oy = -tip[1] * (main_y + 2 * d0) - side[1] * d1
+                impulse((-ox * MAIN * m_power, -oy * MAIN * m_power), (px + ox, py + oy), True)
+            if side_on:
+                ox = tip[0] * d0 + side[0] * (3 * d1 + direction * AWAY / S)
+                oy = -tip[1] * d0 - side[1] * (3 * d1 + direction * AWAY / S)
+                impulse(
+                    (-ox * SIDE * s_power, -oy * SIDE * s_power),
+                    (px + ox - tip[0] * 17 / S, py + oy + tip[1] * HEIGHT / S),
+                    True,
+                )
+
+        return fire
