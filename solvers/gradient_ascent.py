@@ -74,33 +74,15 @@ class GradientAscent(WeightSolver):
             ll_c, g_c = feedback.log_likelihood_and_gradient(cand)
             if cfg["step_rule"] != "fixed":
                 up = ll_c >= ll[idx]
-                acc, rej = idx[up], idx[~up]
-                if cfg["step_rule"] == "adaptive":
-                    rate[acc] = np.minimum(rate[acc] * 1.5, cfg["max_step"])
-                rate[rej] *= 0.5
-                w[acc], ll[acc], g[acc] = cand[up], ll_c[up], g_c[up]
-                moved = acc
-                # a start whose step has shrunk far below the paper's cannot make progress
-                stuck = rej[rate[rej] < step0 * 1e-8]
+                moved, stuck = _adapt_steps(rate, idx, up, cfg["step_rule"] == "adaptive", cfg["max_step"], step0)
+                w[moved], ll[moved], g[moved] = cand[up], ll_c[up], g_c[up]
                 active[stuck] = False
                 stalled[stuck] = True
             else:
                 w[idx], ll[idx], g[idx] = cand, ll_c, g_c
                 moved = idx
             active[moved] = step0 * _tangent_norm(w[moved], g[moved]) >= tol
-        unconverged = int(np.count_nonzero(active))
-        if unconverged:
-            status = SolverStatus.MAX_ITERATIONS
-            message = f"{unconverged} of {s} starts did not reach tol={tol:g} in max_iter={max_iter} iterations"
-        elif stalled.any():
-            status = SolverStatus.OPTIMAL_INACCURATE
-            message = (
-                f"{int(stalled.sum())} of {s} starts stopped where no step increased the likelihood "
-                f"before reaching tol={tol:g} (at the optimum to machine precision, or on a kink)"
-            )
-        else:
-            status = SolverStatus.OPTIMAL
-            message = f"converged from {s} starts to tol={tol:g}"
+        status, message = _outcome(active, stalled, tol, max_iter)
         per_start = tuple(
             SolverStatus.MAX_ITERATIONS if a else SolverStatus.OPTIMAL_INACCURATE if st else SolverStatus.OPTIMAL
             for a, st in zip(active, stalled)
@@ -115,3 +97,35 @@ class GradientAscent(WeightSolver):
             solver=self.name,
             start_statuses=per_start,
         )
+
+
+def _adapt_steps(
+    rate: np.ndarray, idx: np.ndarray, up: np.ndarray, grow: bool, max_step: float, step0: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The backtracking step rule on the starts ``idx`` whose moves raised the likelihood where ``up``:
+    their steps grow by 1.5 (to ``max_step``) when ``grow`` (the adaptive rule), the others' halve, in
+    ``rate`` in place.  Returns (the starts that move, the starts stuck: a step shrunk below
+    ``step0 * 1e-8``, far below the paper's, makes no progress)."""
+    acc, rej = idx[up], idx[~up]
+    if grow:
+        rate[acc] = np.minimum(rate[acc] * 1.5, max_step)
+    rate[rej] *= 0.5
+    return acc, rej[rate[rej] < step0 * 1e-8]
+
+
+def _outcome(active: np.ndarray, stalled: np.ndarray, tol: float, max_iter: int) -> tuple[SolverStatus, str]:
+    """The fit's status and message from the starts still active (out of iterations) and stalled."""
+    s = len(active)
+    unconverged = int(np.count_nonzero(active))
+    if unconverged:
+        return (
+            SolverStatus.MAX_ITERATIONS,
+            f"{unconverged} of {s} starts did not reach tol={tol:g} in max_iter={max_iter} iterations",
+        )
+    if stalled.any():
+        return (
+            SolverStatus.OPTIMAL_INACCURATE,
+            f"{int(stalled.sum())} of {s} starts stopped where no step increased the likelihood "
+            f"before reaching tol={tol:g} (at the optimum to machine precision, or on a kink)",
+        )
+    return SolverStatus.OPTIMAL, f"converged from {s} starts to tol={tol:g}"
