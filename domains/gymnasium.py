@@ -137,7 +137,9 @@ class GymnasiumDomain(Domain):
         _check_options(self._options)
         self.seed, self.n_starts = int(seed), int(n_starts)
         self.pool_size, self.pool_cache = int(pool_size), int(pool_cache)
-        self.rejection_rounds, self.polish_rounds = int(rejection_rounds), int(polish_rounds)
+        # an option here: each instance sets what Domain declares as a class-level default (a ClassVar)
+        self.rejection_rounds = int(rejection_rounds)  # type: ignore[misc]
+        self.polish_rounds = int(polish_rounds)
         self.cem_iterations, self.cem_population = int(cem_iterations), int(cem_population)
         self.cem_elites, self.least_factor = min(int(cem_elites), self.cem_population), int(least_factor)
         self.env_id = env if isinstance(env, str) else getattr(env, "__name__", type(env).__name__)

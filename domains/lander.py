@@ -335,6 +335,8 @@ class LunarLanderDomain(Domain):
         With ``ax`` given, one image is drawn there: the frames side by side."""
         import matplotlib.pyplot as plt
 
+        if trajectory.controls is None:
+            raise ConfigurationError("rendering a lander trajectory replays its controls: this one has none")
         env = self._make_env("rgb_array")
         frames: list = []
         try:

@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections import OrderedDict
+from typing import Any
 
 import numpy as np
 
@@ -121,7 +122,7 @@ class _State:
         )
         # two per step: the reset's step, then max_frames more
         self.dispersion = (rng.uniform(-1.0, +1.0, size=2 * (sim.max_frames + 1)) / ll.SCALE).tolist()
-        self.world = None
+        self.world: Any = None  # a Box2D world (untyped), once built
 
     def build_world(self, sim: FastLander):
         Box2D = sim._Box2D
@@ -160,7 +161,7 @@ class FastLander:
         }
 
     def __setstate__(self, state: dict) -> None:
-        self.__init__(state.pop("max_frames"), state.pop("frames_per_segment"), **state)
+        FastLander.__init__(self, state.pop("max_frames"), state.pop("frames_per_segment"), **state)
 
     def _state(self, seed: int) -> _State:
         st = self._states.get(seed)

@@ -26,6 +26,7 @@ that name files or libraries, or that print, are refused (:meth:`Ipopt.unsafe_op
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
@@ -122,7 +123,7 @@ class Ipopt(WeightSolver):
             plus = z[a] if b - a == 1 else ca.logsumexp(z[a:b])
             terms.append(plus - ca.logsumexp(z[a:c]))
         objective = -ca.sum1(ca.vertcat(*terms))
-        opts = {
+        opts: dict[str, Any] = {
             "print_time": False,
             "error_on_fail": False,
             "ipopt": {
@@ -180,7 +181,7 @@ def _check_ipopt_options(options: dict) -> None:
         if not isinstance(key, str):
             raise ConfigurationError(f"ipopt option ipopt_options: option names are strings, got {key!r}")
     x = ca.MX.sym("x")
-    silent = {"print_level": 0, "sb": "yes"}
+    silent: dict[str, Any] = {"print_level": 0, "sb": "yes"}
     for key, value in options.items():
         try:
             ca.nlpsol("check", "ipopt", {"x": x, "f": x**2}, {"ipopt": {**silent, key: value}, "print_time": False})

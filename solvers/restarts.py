@@ -74,12 +74,14 @@ class RestartSampler(BeliefSampler):
             if not (isinstance(cfg[key], (int, float)) and cfg[key] > 0):
                 raise ConfigurationError(f"restarts option {key} must be a positive number, got {cfg[key]!r}")
         positive_int("restarts option estimate_starts", cfg["estimate_starts"], 1)
-        if cfg["sample_solver"] == "gradient-ascent":
-            self.sampler = GradientAscent(
+        # another (exact) sample solver from M random starts collapses the belief (kept to show it)
+        self.sampler = (
+            GradientAscent(
                 step=cfg["step"], step_rule=cfg["sample_step_rule"], max_iter=cfg["max_iter"], tol=cfg["sample_tol"]
             )
-        else:  # an exact solver from M random starts: the belief collapses (kept to show it)
-            self.sampler = make_solver(cfg["sample_solver"], trusted=trusted)
+            if cfg["sample_solver"] == "gradient-ascent"
+            else make_solver(cfg["sample_solver"], trusted=trusted)
+        )
         estimate_options = dict(cfg["estimate_options"])
         if cfg["estimate_solver"] == "gradient-ascent":
             estimate_options = {
