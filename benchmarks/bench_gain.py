@@ -51,11 +51,7 @@ import numpy as np  # noqa: E402
 
 import inquire_opt as io  # noqa: E402
 from inquire_opt.acquisition import gains  # noqa: E402
-from inquire_opt.acquisition.information_gain import (  # noqa: E402
-    GainWorkspace,
-    binary_gains,
-    gain_from_log_probabilities,
-)
+from inquire_opt.acquisition.information_gain import GainWorkspace, binary_gains, gain_from_log_probabilities  # noqa: E402
 from inquire_opt.core.types import unit_rows  # noqa: E402
 
 TRANSCENDENTALS = 2  # the kernels need a log (and an exp or a division) per entry
