@@ -1,11 +1,14 @@
-"""The study app's answer-to-next-query latency in Chromium, with and without speculation.
+"""The study app's answer-to-next-query latency in Chromium, with and without speculation,
+with the background work in worker processes or in the server's threads.
 
 For each domain and kind of answer, one participant session (a single-type agent: every
 answer of that kind) is answered in Chromium (Playwright, Debian's /usr/bin/chromium) on
-the app served by uvicorn in this process, once with speculation (the next query computed
-for both answers of a two-answer question while the person looks) and once without, the
-two interleaved (their order alternates by domain), on the same seeds (the same queries).
-For each answer it measures, from the click:
+the app served by uvicorn in this process, once per setting: speculation (the next query
+computed for both answers of a two-answer question while the person looks) on or off
+(``--modes``), times the background work (sample sets drawn ahead, the lander's animations)
+in worker processes or in the server's own threads (``--background``).  The settings are
+interleaved (their order alternates from one domain, kind and round to the next) on the same
+seeds (the same queries), ``--rounds`` times.  For each answer it measures, from the click:
 
 - ``visible``: the next query's page shown (its card in the DOM, visible);
 - ``ready``: shown with its pictures loaded and the answer buttons enabled (the lander's
@@ -19,7 +22,8 @@ scripted person takes ``--think`` seconds per answer after the page is ready (a 
 at the pictures first); ``--think 0`` answers as fast as the page allows.
 
     python benchmarks/bench_teach.py [--domains lds,pizza,parameter-estimation] [--kinds preference,binary,...]
-        [--queries 10] [-N 1000] [-M 100] [--think 2.5] [--modes on,off]
+        [--queries 10] [-N 1000] [-M 100] [--think 2.5] [--modes on,off] [--background processes,threads]
+        [--rounds 1]
 """
 
 from __future__ import annotations
@@ -50,16 +54,19 @@ AGENTS = {
 
 
 class Server:
-    """The app over ``store`` served by uvicorn on a thread (``speculate`` on or off)."""
+    """The app over ``store`` served by uvicorn on a thread (``speculate`` on or off, the
+    ``background`` work in processes or threads)."""
 
-    def __init__(self, store: Store, speculate: bool, ahead: int) -> None:
+    def __init__(self, store: Store, speculate: bool, ahead: int, background: str = "processes") -> None:
         import uvicorn
 
         with socket.socket() as s:
             s.bind(("127.0.0.1", 0))
             self.port = s.getsockname()[1]
         self.base = f"http://127.0.0.1:{self.port}"
-        app = create_app(store, base_url=self.base, speculate=speculate, wait_seconds=2.0, ahead=ahead)
+        app = create_app(
+            store, base_url=self.base, speculate=speculate, wait_seconds=2.0, ahead=ahead, background=background
+        )
         self.server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=self.port, log_level="warning"))
         self.thread = threading.Thread(target=self.server.run, daemon=True)
         self.thread.start()
@@ -150,7 +157,7 @@ def stats(values: list[float]) -> str:
     return f"{np.median(v):.2f} | {np.percentile(v, 95):.2f} | {v.max():.2f}"
 
 
-def main(argv=None) -> int:
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--domains", default="lds,pizza,parameter-estimation")
     parser.add_argument(
@@ -168,6 +175,12 @@ def main(argv=None) -> int:
         help="seconds the scripted person looks before answering (0: as fast as the page allows)",
     )
     parser.add_argument("--modes", default="on,off", help="speculation on, off or both (interleaved)")
+    parser.add_argument(
+        "--background",
+        default="processes",
+        help="where sample sets and animations are made: processes, threads or both (interleaved)",
+    )
+    parser.add_argument("--rounds", type=int, default=1, help="sessions per domain, kind and setting")
     parser.add_argument("--ahead", type=int, default=3, help="sample sets a session draws ahead in the background")
     parser.add_argument(
         "--head-start",
@@ -175,70 +188,94 @@ def main(argv=None) -> int:
         default=0.0,
         help="seconds between query 1 shown and its answer (reading the instructions)",
     )
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
     from playwright.sync_api import sync_playwright
 
     from inquire_opt.core.domain import make_domain
 
-    modes = [m.strip() == "on" for m in args.modes.split(",")]
+    settings = [(bg.strip(), m.strip() == "on") for bg in args.background.split(",") for m in args.modes.split(",")]
     print(
         f"click-to-next-query latency in Chromium, N = {args.N}, M = {args.M}, {args.queries} answers per session "
         f"({args.queries - 1} measured), think {args.think:g} s, {args.ahead} sample sets ahead, head start "
-        f"{args.head_start:g} s; {os.cpu_count()} cores, load average "
+        f"{args.head_start:g} s, {args.rounds} round(s); {os.cpu_count()} cores, load average "
         f"{' '.join(f'{x:.1f}' for x in os.getloadavg())} at the start"
     )
     print(
-        "| domain | answer | speculation | visible s: median | p95 | max | ready s: median | p95 | max | "
+        "| domain | answer | background | speculation | visible s: median | p95 | max | ready s: median | p95 | max | "
         "of which POST / page / paint: medians | branch hits | load |"
     )
-    print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     sys.stdout.flush()
+    pooled: dict = {setting: [] for setting in settings}  # every round's rows, for the summary
     with tempfile.TemporaryDirectory() as tmp, sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
-        stores = {on: Store(Path(tmp) / f"bench-{on}.sqlite") for on in modes}
-        servers = {on: Server(stores[on], on, args.ahead) for on in modes}
+        stores = {st: Store(Path(tmp) / f"bench-{st[0]}-{st[1]}.sqlite") for st in settings}
+        servers = {st: Server(stores[st], st[1], args.ahead, st[0]) for st in settings}
         try:
-            for i, domain in enumerate(args.domains.split(",")):
-                offered = make_domain(domain).supported_interactions
-                for kind in [k for k in args.kinds.split(",") if k in offered]:
-                    for on in modes if i % 2 == 0 else modes[::-1]:
-                        store, name = stores[on], f"{domain}-{kind}"
-                        config = study_config(
-                            domain,
-                            agents=(AGENTS[kind],),
-                            n_trajectories=args.N,
-                            n_weights=args.M,
-                            n_queries=args.queries,
-                            n_test_states=1,
-                        )
-                        store.create_study(name, config)
-                        token = store.create_session(name).token
-                        rows = session(
-                            browser, f"{servers[on].base}/s/{token}", kind, args.queries, args.think, args.head_start
-                        )
-                        for _ in range(600):  # the session's timing is saved when its thread ends
-                            done = store.results(token)
-                            if done:
-                                break
-                            time.sleep(0.1)
-                        timing = done[1] if done else {}
-                        hits = (
-                            f"{timing.get('speculation_select_hits', 0)} / {args.queries - 1}"
-                            if "speculation_hits" in timing
-                            else "-"
-                        )
-                        print(
-                            f"| {domain} | {kind} | {'on' if on else 'off'} | {stats([r[0] for r in rows])} | "
-                            f"{stats([r[1] for r in rows])} | "
-                            f"{' / '.join(f'{np.median([r[j] for r in rows]):.2f}' for j in (2, 3, 4))} | "
-                            f"{hits} | {os.getloadavg()[0]:.1f} |"
-                        )
-                        sys.stdout.flush()
+            turn = 0
+            for r in range(args.rounds):
+                for domain in args.domains.split(","):
+                    offered = make_domain(domain).supported_interactions
+                    for kind in [k for k in args.kinds.split(",") if k in offered]:
+                        order = settings if turn % 2 == 0 else settings[::-1]
+                        turn += 1
+                        for st in order:
+                            rows, hits = _one_session(browser, stores[st], servers[st], domain, kind, r, args)
+                            pooled[st].append((domain, kind, rows))
+                            print(
+                                f"| {domain} | {kind} | {st[0]} | {'on' if st[1] else 'off'} | "
+                                f"{stats([x[0] for x in rows])} | {stats([x[1] for x in rows])} | "
+                                f"{' / '.join(f'{np.median([x[j] for x in rows]):.2f}' for j in (2, 3, 4))} | "
+                                f"{hits} | {os.getloadavg()[0]:.1f} |"
+                            )
+                            sys.stdout.flush()
         finally:
             for server in servers.values():
                 server.stop()
             browser.close()
+    if args.rounds > 1:
+        _summary(pooled, args.rounds)
+    print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
+
+
+def _summary(pooled: dict, rounds: int) -> None:
+    """Every round's answers together, per domain, kind and setting."""
+    print(f"\nall {rounds} rounds together (every measured answer of each domain, kind and setting):")
+    print(
+        "| domain | answer | background | speculation | answers | visible s: median | p95 | max | ready s: median | p95 | max |"
+    )
+    print("|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|")
+    for st, runs in pooled.items():
+        for domain, kind in dict.fromkeys((d, k) for d, k, _ in runs):
+            rows = [x for d, k, rs in runs if (d, k) == (domain, kind) for x in rs]
+            print(
+                f"| {domain} | {kind} | {st[0]} | {'on' if st[1] else 'off'} | {len(rows)} | "
+                f"{stats([x[0] for x in rows])} | {stats([x[1] for x in rows])} |"
+            )
+
+
+def _one_session(browser, store: Store, server: Server, domain: str, kind: str, r: int, args) -> tuple[list, str]:
+    """One session of ``domain`` answered by ``kind`` in round ``r``: its rows and branch hits."""
+    name = f"{domain}-{kind}-{r}"
+    config = study_config(
+        domain, agents=(AGENTS[kind],), n_trajectories=args.N, n_weights=args.M, n_queries=args.queries, n_test_states=1
+    )
+    store.create_study(name, config)
+    token = store.create_session(name).token
+    rows = session(browser, f"{server.base}/s/{token}", kind, args.queries, args.think, args.head_start)
+    for _ in range(600):  # the session's timing is saved when its thread ends
+        done = store.results(token)
+        if done:
+            break
+        time.sleep(0.1)
+    timing = done[1] if done else {}
+    hits = f"{timing.get('speculation_select_hits', 0)} / {args.queries - 1}" if "speculation_hits" in timing else "-"
+    return rows, hits
 
 
 if __name__ == "__main__":

@@ -33,10 +33,11 @@ def answer_of(query, k: int, think: float) -> dict:
     return {"controls": np.clip(np.asarray(query.trajectories[0].controls) * 0.5, -1, 1).tolist()}
 
 
-def run_session(tmp_path, domain: str, agent: str, speculate: bool, think: float = 0.0, **sizes):
-    """A whole session driven through SessionRunner; (answers JSON, records JSON, timing, runner)."""
+def run_session(tmp_path, domain: str, agent: str, speculate: bool, think: float = 0.0, workers=None, **sizes):
+    """A whole session driven through SessionRunner (sample sets drawn in ``workers``, a worker
+    lane, else in a thread); (answers JSON, records JSON, timing, runner, post-answer seconds)."""
     config = study_config(domain, agents=(agent,), **{**SMALL, **sizes})
-    store = Store(tmp_path / f"{domain}-{agent}-{speculate}.sqlite")
+    store = Store(tmp_path / f"{domain}-{agent}-{speculate}-{workers is not None}.sqlite")
     store.create_study("s", config)
     session = store.create_session("s")
     view = make_view(config.make_domain())
@@ -44,7 +45,9 @@ def run_session(tmp_path, domain: str, agent: str, speculate: bool, think: float
     def decode(saved, query, dom):
         return learner_answer(saved, query, make_view(dom))
 
-    runner = SessionRunner(StudyShared("s", config), session, store, decode, speculate=speculate).start()
+    runner = SessionRunner(
+        StudyShared("s", config), session, store, decode, speculate=speculate, workers=workers
+    ).start()
     post_answer, two = [], 0
     while True:
         assert runner.wait_ready(120)

@@ -27,6 +27,7 @@ with a path), a request for that path is served with it stripped or as it came.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import threading
 import urllib.parse
@@ -39,6 +40,7 @@ from starlette.responses import HTMLResponse, Response
 from starlette.routing import Route
 
 from inquire_opt.teach.answers import AnswerError, learner_answer
+from inquire_opt.teach.background import BACKGROUNDS, Background, PooledAnimations, domain_blob
 from inquire_opt.teach.bodies import MAX_BODY, MAX_DEPTH, json_depth  # noqa: F401  (re-exported)
 from inquire_opt.teach.pages import templates
 from inquire_opt.teach.participant import fingerprint, participant_routes  # noqa: F401  (fingerprint re-exported)
@@ -55,11 +57,24 @@ __all__ = ["TeachApp", "create_app"]
 class TeachApp:
     """The app's state: the store, each study's shared data and view, the session threads."""
 
-    def __init__(self, store: Store, *, wait_seconds: float = 2.0, speculate: bool = True, ahead: int = 3) -> None:
+    def __init__(
+        self,
+        store: Store,
+        *,
+        wait_seconds: float = 2.0,
+        speculate: bool = True,
+        ahead: int = 3,
+        background: str = "processes",
+    ) -> None:
         """``speculate``: compute the next query for both answers of a two-answer question while
         the person looks (:mod:`inquire_opt.teach.speculation`; the records are the same without);
-        ``ahead``: the sample sets a session draws ahead in the background."""
+        ``ahead``: the sample sets a session draws ahead in the background; ``background``:
+        ``"processes"`` draws them, and renders animations, in worker processes
+        (:mod:`inquire_opt.teach.background`), ``"threads"`` in the server's own process."""
+        if background not in BACKGROUNDS:
+            raise ValueError(f"background must be one of {', '.join(BACKGROUNDS)}, got {background!r}")
         self.store, self.wait_seconds, self.speculate, self.ahead = store, wait_seconds, speculate, ahead
+        self.background = Background() if background == "processes" else None
         self.public = "http://127.0.0.1:8765"  # the public address of links (create_app sets it)
         self.prefix = ""  # the public path prefix of every link (create_app sets it from the base URL)
         self._lock = threading.Lock()
@@ -72,7 +87,13 @@ class TeachApp:
         with self._lock:
             if name not in self._studies:
                 config = self.store.study(name)
-                self._studies[name] = (StudyShared(name, config), make_view(config.make_domain()))
+                domain = config.make_domain()
+                blob = domain_blob(domain) if self.background is not None else None  # before the view uses it
+                view = make_view(domain)
+                pooled = callable(getattr(view, "animation", None)) and getattr(view, "animations_in_workers", True)
+                if self.background is not None and blob is not None and pooled:
+                    PooledAnimations(view, self.background.pictures, blob).install()
+                self._studies[name] = (StudyShared(name, config), view)
             return self._studies[name]
 
     def runner(self, token: str) -> SessionRunner | None:
@@ -103,7 +124,15 @@ class TeachApp:
                     speculate=self.speculate,
                     pool=shared_pool() if self.speculate else None,
                     ahead=self.ahead,
-                    prepare=lambda query, belief: self.prepare_pictures(session.study, query, belief),
+                    prepare=lambda query, belief, cancelled: self.prepare_pictures(
+                        session.study, query, belief, cancelled
+                    ),
+                    workers=self.background.samples if self.background is not None else None,
+                    show_ahead=(
+                        (lambda query, belief: self.prepare_pictures(session.study, query, belief, urgent=True))
+                        if self.background is not None
+                        else None
+                    ),
                 )
                 self._runners[token].start()
             return self._runners[token]
@@ -131,10 +160,11 @@ class TeachApp:
             self._alternatives[key] = view.alternatives(query, k, shared.config.seed, run)
         return self._alternatives[key]
 
-    def prepare_pictures(self, study: str, query, belief) -> None:
+    def prepare_pictures(self, study: str, query, belief, cancelled=lambda: False, *, urgent: bool = False) -> None:
         """Render the animations a two-answer query's page will ask for (its trajectories and
         the best under ``belief``) into the view's cache, off the request path (a speculative
-        branch's next query, while the person looks at the current one)."""
+        branch's next query, while the person looks at the current one; with worker processes,
+        also each query as it is shown, ``urgent``).  With worker processes it returns at once."""
         from inquire_opt.teach.speculation import two_answers
 
         _, view = self.study(study)
@@ -143,8 +173,19 @@ class TeachApp:
             return
         samples = query.samples if query.samples is not None else query.trajectories
         best = samples[int(np.argmax(samples.phi @ belief.mean))]
+        ahead = getattr(view, "animation_ahead", None)  # the workers' (PooledAnimations)
         for traj in [query.trajectories[i] for i in range(len(query.trajectories))] + [best]:
-            animation(traj.state, traj.controls)
+            if cancelled():
+                return
+            if ahead is not None:
+                ahead(traj.state, traj.controls, urgent=urgent, cancelled=None if urgent else cancelled)
+            else:
+                animation(traj.state, traj.controls)
+
+    def close(self) -> None:
+        """Stop the background workers (the app is shutting down; the sessions' answers are saved)."""
+        if self.background is not None:
+            self.background.close()
 
     def media_url(self, token: str, traj) -> str:
         key = hashlib.sha256(repr(traj.state).encode() + np.ascontiguousarray(traj.controls).tobytes()).hexdigest()[:20]
@@ -168,8 +209,15 @@ def create_app(store: Store, *, base_url: str | None = None, **options: Any) -> 
     def favicon(request: Request) -> Response:
         return Response(FAVICON, media_type="image/svg+xml", headers={"Cache-Control": "public, max-age=86400"})
 
+    @contextlib.asynccontextmanager
+    async def lifespan(app):
+        if teach.background is not None:
+            teach.background.start()  # the worker processes start and end with the app
+        yield
+        teach.close()
+
     routes = [Route("/", index), Route("/favicon.ico", favicon), *participant_routes(teach), *researcher_routes(teach)]
-    app = Starlette(routes=routes)
+    app = Starlette(routes=routes, lifespan=lifespan)
     app.state.teach = teach
     if teach.prefix:
         app.add_middleware(_StripPrefix, prefix=teach.prefix)

@@ -4,17 +4,25 @@ from __future__ import annotations
 
 import base64
 from collections import OrderedDict
+from typing import Any
 
 import numpy as np
 
 from inquire_opt.core.types import Trajectory
 from inquire_opt.errors import InquireError
-from inquire_opt.running.seeds import rng_for
+from inquire_opt.running.seeds import SeedKey, rng_for
 from inquire_opt.teach.answers import AnswerError
 from inquire_opt.teach.draw import bars_svg, crop_box, frames_animation, series_svg
 from inquire_opt.teach.views import KNOTS, View, _key, controls_array
 
-__all__ = ["FramesView"]
+__all__ = ["FramesView", "CROP_STREAM"]
+
+#: the seed key of the crop box's rollouts, under the root seed 0 (whatever the study's seed):
+#: ``(7, 0xC0)``.  7 is the value of :attr:`SeedKey.CANDIDATE_STATES`, taken for this stream
+#: before the keys had names; it is not a run's candidate states (their keys have four parts,
+#: ``(7, task, run, k)``, so the streams differ).  It stays: the crop box, hence every picture
+#: of a study, depends on it.
+CROP_STREAM = (SeedKey.CANDIDATE_STATES, 0xC0)
 
 
 class FramesView(View):
@@ -27,6 +35,9 @@ class FramesView(View):
     width = 240
 
     how_to_read = "Each picture is a short film of one episode (it plays on its own and repeats), its features below."
+    #: the app renders these animations in this view, not in worker processes: the crop box comes
+    #: from the first state this instance shows, so a worker's copy would crop differently
+    animations_in_workers = False
 
     def __init__(self, domain):
         super().__init__(domain)
@@ -65,7 +76,8 @@ class FramesView(View):
         with self.lock:
             if key not in self._cache:
                 every = max(1, -(-int(getattr(self.domain, "horizon", self.max_frames)) // self.max_frames))
-                frames = self.domain.frames(self._traj(state, controls), every=every)
+                domain: Any = self.domain  # a domain with frames (the gymnasium adapter)
+                frames = domain.frames(self._traj(state, controls), every=every)
                 if not frames:
                     raise AnswerError(404, f"{self.domain.name} renders no frames")
                 fps = float(getattr(self.domain, "render_fps", 30) or 30)
@@ -79,12 +91,13 @@ class FramesView(View):
     def _crop(self, state, every: int, frames: list) -> tuple[int, int, int, int]:
         """One crop box for every picture of the study (pictures that are compared share a scale):
         where the frames of a few random rollouts from the first state shown ever differ from the
-        background (with ``rng_for(0, 7, 0xC0)``); the whole frame when that is nearly all of it."""
+        background (drawn with :data:`CROP_STREAM`); the whole frame when that is nearly all of it."""
         if self._box is None:
-            rng = rng_for(0, 7, 0xC0)
+            rng = rng_for(0, *CROP_STREAM)
+            domain: Any = self.domain
             with self.lock:
-                sample = self.domain.sample_trajectories(state, 4, rng)
-                seen = [f for i in range(len(sample)) for f in self.domain.frames(sample[i], every=every)]
+                sample = domain.sample_trajectories(state, 4, rng)
+                seen = [f for i in range(len(sample)) for f in domain.frames(sample[i], every=every)]
             h, w = frames[0].shape[:2]
             box = crop_box(seen + list(frames)) or (0, h, 0, w)
             self._box = box if (box[1] - box[0]) * (box[3] - box[2]) < 0.8 * h * w else (0, h, 0, w)

@@ -9,12 +9,13 @@ draws nothing).  The page reads the pending query, the belief it was chosen unde
 belief sampler that remembers the latest belief, :class:`WatchedBeliefs`) and what the
 thread is doing (``phase``).
 
-Sample sets are drawn as the run reaches them (:class:`LazySamples`, each from its own
-seed exactly as :func:`~inquire_opt.running.experiment.prepare_run` draws it), and the
-next one is drawn in the background while the person answers, on a second domain
-instance, so the expensive rollouts of Lunar Lander do not delay the next query.  For a
-question of two possible answers, the next query is computed for both answers while the
-person looks (:mod:`inquire_opt.teach.speculation`); the records are the same either way.
+Sample sets are drawn as the run reaches them (:class:`~inquire_opt.teach.samples.LazySamples`,
+each from its own seed exactly as :func:`~inquire_opt.running.experiment.prepare_run` draws
+it), and the next ones are drawn in the background while the person answers (in the app, in
+worker processes: :mod:`inquire_opt.teach.background`), so the expensive rollouts of Lunar
+Lander do not delay the next query.  For a question of two possible answers, the next query
+is computed for both answers while the person looks (:mod:`inquire_opt.teach.speculation`);
+the records are the same either way.
 """
 
 from __future__ import annotations
@@ -22,9 +23,8 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -33,11 +33,20 @@ from inquire_opt.core.teacher import Teacher
 from inquire_opt.core.types import Belief, Query, Trajectory
 from inquire_opt.learning.beliefs import BeliefSampler
 from inquire_opt.running.config import ExperimentConfig
-from inquire_opt.running.experiment import Unit, prepare_task, query_states, run_unit
+from inquire_opt.running.experiment import Unit, prepare_task, run_unit
 from inquire_opt.running.seeds import SeedKey, rng_for
+from inquire_opt.teach.background import WorkerPool
+from inquire_opt.teach.samples import LazySamples
 from inquire_opt.teach.speculation import Speculator
 
-__all__ = ["PersonTeacher", "SessionRunner", "Pending", "LazySamples", "WatchedBeliefs", "StudyShared"]
+__all__ = [
+    "PersonTeacher",
+    "SessionRunner",
+    "Pending",
+    "LazySamples",
+    "WatchedBeliefs",
+    "StudyShared",
+]  # LazySamples: teach.samples
 
 
 class PersonTeacher(Teacher):
@@ -70,84 +79,6 @@ class WatchedBeliefs(BeliefSampler):
         self.latest = self.inner.update(feedback, previous, rng)
         self.on_phase("choosing its next question")
         return self.latest
-
-
-class LazySamples:
-    """The K sample sets of a run, each drawn when the run reaches it from the seed
-    ``(3, task, run, k)`` (as :func:`prepare_run` draws it); :meth:`prefetch_next` draws
-    the next one in the background on ``spare`` (a second domain instance)."""
-
-    def __init__(
-        self,
-        config: ExperimentConfig,
-        domain: Domain,
-        spare: Domain,
-        task: int,
-        run: int,
-        on_wait: Callable[[int], None] = lambda k: None,
-    ) -> None:
-        self.config, self.domain, self.task, self.run = config, domain, task, run
-        self.states = query_states(config, domain, task, run)
-        self._pool = ThreadPoolExecutor(1, thread_name_prefix="inquire-samples")
-        self._spare, self._futures, self._on_wait = spare, {}, on_wait
-
-    def _draw(self, k: int, domain: Domain):
-        rng = rng_for(self.config.seed, SeedKey.QUERY_SAMPLES, self.task, self.run, k)
-        return domain.sample_trajectories(self.states[k], self.config.n_trajectories, rng)
-
-    def __len__(self) -> int:
-        return len(self.states)
-
-    def __getitem__(self, k: int):
-        """Sample set ``k``: the one prefetched in the background, else drawn now (each once)."""
-        if not 0 <= k < len(self.states):
-            raise IndexError(k)
-        done = self.__dict__.setdefault("_drawn", {})
-        if k not in done:
-            self._next = k + 1
-            future = self._futures.pop(k, None)
-            if future is None:
-                self._on_wait(k)
-                done[k] = self._draw(k, self.domain)
-            else:
-                if not future.done():
-                    self._on_wait(k)
-                done[k] = future.result()
-            done.pop(k - 2, None)  # keep the latest two (a batch may look back one set)
-            if k == len(self.states) - 1:
-                self._pool.shutdown(wait=False)
-        return done[k]
-
-    def peek(self, k: int, cancelled: Callable[[], bool] = lambda: False):
-        """Sample set ``k`` if it is drawn or being drawn in the background (waiting for it
-        until ``cancelled()``), without taking it; None otherwise."""
-        done = self.__dict__.get("_drawn", {})
-        if k in done:
-            return done[k]
-        future = self._futures.get(k)
-        while future is not None:
-            try:
-                return future.result(timeout=0.05)
-            except TimeoutError:
-                if cancelled():
-                    return None
-            except Exception:  # cancelled, or its drawing failed (the ordinary path reports it)
-                return None
-        return done.get(k)
-
-    def __iter__(self):
-        for k in range(len(self.states)):
-            yield self[k]
-
-    def prefetch_next(self, ahead: int = 1) -> None:
-        """Start drawing the next ``ahead`` sample sets in the background, in order (called
-        while the person answers; the sets do not depend on the answers, so a slow domain's
-        drawing, the lander's rollouts, runs ahead of a person who answers fast)."""
-        k = getattr(self, "_next", 0)
-        done = self.__dict__.get("_drawn", {})
-        for j in range(k, min(k + ahead, len(self.states))):
-            if j not in self._futures and j not in done:
-                self._futures[j] = self._pool.submit(self._draw, j, self._spare)
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,14 +131,20 @@ class SessionRunner:
         speculate: bool = True,
         pool=None,
         ahead: int = 3,
-        prepare: Callable[[Query, Belief], None] | None = None,
+        prepare: Callable[[Query, Belief, Callable[[], bool]], None] | None = None,
+        workers: WorkerPool | None = None,
+        show_ahead: Callable[[Query, Belief], None] | None = None,
     ) -> None:
         """``speculate``: the next query for both answers of a two-answer question while the
         person looks, on ``pool`` (the app's); ``ahead``: the sample sets drawn ahead in the
-        background; ``prepare(query, belief)``: called on a speculative branch's next query
-        (the app renders its pictures)."""
+        background, in ``workers`` (a worker lane of the app) or else in a thread;
+        ``prepare(query, belief, cancelled)``: called on a speculative branch's next query (the
+        app renders its pictures; ``cancelled()`` turns True when the branch is dropped);
+        ``show_ahead(query, belief)``: called on each query just before the person is shown it
+        (it must return at once: the app starts rendering its pictures in worker processes)."""
         self.shared, self.session, self.store, self.decode = shared, session, store, decode
         self.speculate, self._pool, self.ahead, self.prepare = speculate, pool, max(1, int(ahead)), prepare
+        self.workers, self.show_ahead = workers, show_ahead
         self.speculator: Speculator | None = None
         self.timing: dict | None = None
         self.token = session.token
@@ -255,39 +192,48 @@ class SessionRunner:
                 0,
                 self.session.run,
                 on_wait=lambda k: self._set_phase(f"trying out {config.n_trajectories} ways to do the task"),
+                workers=self.workers,
             )
             samples.prefetch_next(self.ahead)  # the sets do not depend on the answers: drawn ahead from the start
-            person = replace(config, teacher=PersonTeacher, teacher_options={"ask": self._ask})
+            teacher: Any = PersonTeacher  # a teacher class where the configuration names one
+            person = replace(config, teacher=teacher, teacher_options={"ask": self._ask})
             records, timing = run_unit(
                 person,
                 Unit(self.session.agent, 0, self.session.run),
                 domain=domain,
                 task_cache=self.shared.task_cache,
-                run_samples=samples,
+                run_samples=cast(list, samples),  # indexed like the list of sets run_unit usually gets
                 belief_sampler=watched,
                 on_agent=self._attach,
             )
             if self.speculator is not None:  # what speculation did (a clock-like column: not in the records)
                 timing.update(self.speculator.stats.as_timing())
+            if self.workers is not None:  # where the sample sets were drawn ("threads": the domain did not pickle)
+                timing["sample_sets_drawn_in"] = samples.where
             self.timing = timing
             self.store.finish(self.token, records, timing)
             with self._cond:
                 self.done, self.phase = True, "finished"
                 self._cond.notify_all()
         except _Stopped:
-            if self.speculator is not None:
-                self.speculator.discard()
-            pool = getattr(getattr(self, "samples", None), "_pool", None)
-            if pool is not None:
-                pool.shutdown(wait=False)  # the next sample set's prefetch, not needed now
+            self._drop_background()
             with self._cond:
                 self.phase = "stopped"
                 self._cond.notify_all()
         except BaseException as exc:  # shown on the page and to the researcher
+            self._drop_background()
             with self._cond:
                 self.error = f"{type(exc).__name__}: {exc}"
                 self.phase = "failed"
                 self._cond.notify_all()
+
+    def _drop_background(self) -> None:
+        """The run ended early: its speculative branches and the sample sets ahead are not needed."""
+        if self.speculator is not None:
+            self.speculator.discard()
+        samples = getattr(self, "samples", None)
+        if samples is not None:
+            samples.close()
 
     def _attach(self, agent, rng) -> None:
         """run_unit's ``on_agent``: speculation for an agent that asks one question at a time
@@ -330,6 +276,8 @@ class SessionRunner:
                 self.phase = f"catching up with your answers ({k} of {len(self.saved)})"
                 return self.decode(self.saved[k - 1], query, self.domain)
         self.store.mark_ready(self.token, k)
+        if self.show_ahead is not None:
+            self.show_ahead(query, self.beliefs.latest)
         with self._cond:
             self.pending = Pending(k, query, self.beliefs.latest, time.time())
             self.phase = "waiting for your answer"

@@ -86,7 +86,7 @@ def _same_state(a: Any, b: Any) -> bool:
 
 
 def _rng_state(rng: np.random.Generator) -> dict:
-    return copy.deepcopy(rng.bit_generator.state)
+    return copy.deepcopy(dict(rng.bit_generator.state))
 
 
 @dataclass
@@ -138,10 +138,11 @@ class Speculator:
         make_sampler: Callable[[], Any],
         pool: ThreadPoolExecutor | None = None,
         on_adopt: Callable[[Any], None] = lambda belief: None,
-        on_selected: Callable[[Any, Any], None] | None = None,
+        on_selected: Callable[[Any, Any, Callable[[], bool]], None] | None = None,
     ) -> None:
         self.make_sampler, self.pool, self.on_adopt = make_sampler, pool or shared_pool(), on_adopt
-        self.on_selected = on_selected  # (query, belief) of a branch's next query: its pictures
+        #: (query, belief, cancelled) of a branch's next query: its pictures (cancelled(): the branch was dropped)
+        self.on_selected = on_selected
         self.stats = SpeculationStats()
         self._slots = threading.BoundedSemaphore(2)  # at most two branches of this session at once
         self._samplers: list = []  # one belief sampler per running branch (reused)
@@ -150,7 +151,8 @@ class Speculator:
         self._query = None
         self._before: dict | None = None
         self._adopted: _Branch | None = None
-        self.agent = self.rng = None
+        self.agent: Any = None
+        self.rng: np.random.Generator | None = None
 
     # ------------------------------------------------------------ wiring
     def attach(self, agent, rng: np.random.Generator) -> None:
@@ -182,10 +184,12 @@ class Speculator:
         answers = two_answers(query) if self.agent is not None else None
         if not answers:
             return
-        self._query, self._before = query, _rng_state(self.rng)
+        assert self.rng is not None  # attached (answers is None otherwise)
+        before = _rng_state(self.rng)
+        self._query, self._before = query, before
         for answer in answers:
             branch = _Branch(answer, threading.Event())
-            branch.future = self.pool.submit(self._run, branch, query, next_state, next_samples)
+            branch.future = self.pool.submit(self._run, branch, query, next_state, next_samples, before)
             self._branches.append(branch)
             self.stats.started += 1
 
@@ -216,14 +220,15 @@ class Speculator:
         )
         return clone
 
-    def _run(self, branch: _Branch, query, next_state, next_samples) -> None:
+    def _run(self, branch: _Branch, query, next_state, next_samples, before: dict) -> None:
         with self._slots:
             if branch.cancel.is_set():
                 return
             sampler = self._sampler()
             try:
+                assert self.rng is not None
                 rng = np.random.Generator(type(self.rng.bit_generator)())
-                rng.bit_generator.state = copy.deepcopy(self._before)
+                rng.bit_generator.state = copy.deepcopy(before)
                 clone = self._clone(sampler)
                 branch.belief = clone.learn_many([(query, branch.answer)], rng)
                 branch.clone, branch.after_update = clone, _rng_state(rng)
@@ -244,8 +249,10 @@ class Speculator:
     def _prepare(self, branch: _Branch) -> None:
         if branch.cancel.is_set():  # the other answer was given
             return
+        on_selected = self.on_selected
         try:
-            self.on_selected(branch.selection.query, branch.belief)
+            if on_selected is not None:
+                on_selected(branch.selection.query, branch.belief, branch.cancel.is_set)
         except Exception:  # a picture that fails now fails again, and is reported, on the page
             pass
 
@@ -268,7 +275,7 @@ class Speculator:
         self._branches, self._query, self._before = [], None, None
 
     # ------------------------------------------------------------ adopting
-    def _take_update(self, answered, rng) -> _Branch | None:
+    def _take_update(self, answered, rng: np.random.Generator) -> _Branch | None:
         self._adopted = None
         branches, query, before = self._branches, self._query, self._before
         if not branches:
@@ -280,9 +287,9 @@ class Speculator:
         for b in branches:
             if b is not match:
                 b.cancel.set()
-        if match is not None and match.future.cancel():
+        if match is not None and match.future is not None and match.future.cancel():
             match = None  # still queued behind other sessions' branches: the ordinary path is sooner
-        if match is not None:
+        if match is not None and match.future is not None:
             match.future.result()  # started before the answer: at most what the ordinary path takes
         self._branches, self._query, self._before = [], None, None
         self.stats.discarded += len(branches) - (match is not None)
