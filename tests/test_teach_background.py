@@ -76,14 +76,15 @@ def test_a_workers_sample_set_is_the_in_process_draw_and_holds_the_runs_state(ba
         assert not got.phi.flags.writeable and not got.controls.flags.writeable
 
 
-def test_workers_run_with_one_blas_thread_and_the_sample_lane_below_the_servers_priority(background, monkeypatch):
+def test_workers_run_with_one_blas_thread_and_at_the_priority_asked_for(background, monkeypatch):
     here = os.nice(0)
-    assert background.samples.wait(background.samples.submit(os.nice, 0), "nice") == min(19, here + 10)
+    assert background.samples.wait(background.samples.submit(os.nice, 0), "nice") == here
     assert background.pictures.wait(background.pictures.submit(os.nice, 0), "nice") == here
     monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     monkeypatch.setenv("OMP_NUM_THREADS", "3")
-    pool = WorkerPool("test", 1)
+    pool = WorkerPool("test", 1, nice=5)
     try:
+        assert pool.wait(pool.submit(os.nice, 0), "nice") == min(19, here + 5)
         assert pool.wait(pool.submit(_env, "OPENBLAS_NUM_THREADS"), "env") == "1"
         assert pool.wait(pool.submit(_env, "OMP_NUM_THREADS"), "env") == "1"
     finally:

@@ -5,9 +5,10 @@ animation (a rollout drawn frame by frame, then encoded) are Python loops that h
 in the serving process they slow every page, answer and speculative step of every session.
 :class:`Background` runs them in worker processes instead, in two lanes:
 
-- ``samples``: the sample sets a session draws ahead (:class:`~inquire_opt.teach.samples.LazySamples`),
-  in workers of a lower priority (``nice`` +10), so the rollouts use what the pages, the
-  learner and the pictures leave of the cores;
+- ``samples``: the sample sets a session draws ahead (:class:`~inquire_opt.teach.samples.LazySamples`)
+  (``Background(samples_nice=n)`` runs them ``n`` below the server's priority; the default is
+  the same priority: with other work on the machine, lowered ones starve, and a person who
+  answers fast then waits for the sets);
 - ``pictures``: the lander's animations (:class:`PooledAnimations`), rendered in parallel and
   ahead: the pending query's as soon as it is known, a speculative branch's next query's as
   soon as the branch has selected it.
@@ -83,7 +84,7 @@ _ENV_LOCK = threading.Lock()  # the server's environment is changed while worker
 
 
 def _worker_start(nice: int, server: int) -> None:
-    """A worker's initializer: its priority (the samples lane runs below the server); Ctrl-C is
+    """A worker's initializer: its priority (``nice`` below the server's); Ctrl-C is
     the server's to handle (it stops the workers); and the worker ends when the server does,
     however it ends (killed, its workers' queues never close: they would wait for ever)."""
     if nice:
@@ -354,9 +355,9 @@ class WorkerPool:
 
 class Background:
     """The app's worker processes: the ``samples`` lane (``samples_nice`` below the server's
-    priority) and the ``pictures`` lane, ``workers`` each (default: one per core, at most 4)."""
+    priority: none by default) and the ``pictures`` lane, ``workers`` each (default: one per core, at most 4)."""
 
-    def __init__(self, workers: int | None = None, *, samples_nice: int = 10) -> None:
+    def __init__(self, workers: int | None = None, *, samples_nice: int = 0) -> None:
         self.samples = WorkerPool("sample-set", workers, nice=samples_nice)
         self.pictures = WorkerPool("picture", workers)
 
