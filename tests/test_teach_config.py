@@ -184,6 +184,20 @@ def test_several_studies_in_one_database_have_their_own_links_and_exports(tmp_pa
         export_study(store, "main", tmp_path / "out")
 
 
+def test_sets_ahead_and_the_background_reach_the_app(start, monkeypatch):
+    import inquire_opt.teach.app as app_module
+
+    made = []
+    monkeypatch.setattr(app_module, "create_app", lambda store, **options: made.append(options) or object())
+    assert start() == 0 and start("--ahead", "20", "--background", "threads") == 0
+    assert [(m["ahead"], m["background"]) for m in made] == [(3, "processes"), (20, "threads")]
+    for bad in ("0", "101"):
+        with pytest.raises(
+            ConfigurationError, match=f"--ahead must be a number of sample sets from 1 to 100, got {bad}"
+        ):
+            start("--ahead", bad)
+
+
 def test_the_serving_options_are_checked(tmp_path, start, capsys):
     for port in ("-1", "0", "99999"):
         with pytest.raises(ConfigurationError, match=f"--port must be a TCP port from 1 to 65535, got {port}"):

@@ -74,9 +74,11 @@ def _base_url(args: argparse.Namespace) -> str:
 
 
 def _check_serving(args: argparse.Namespace) -> bool:
-    """Refuse a port outside 1-65535; True when the host is a loopback address."""
+    """Refuse a port outside 1-65535 and sets ahead outside 1-100; True when the host is a loopback address."""
     if not 1 <= args.port <= 65535:
         raise ConfigurationError(f"--port must be a TCP port from 1 to 65535, got {args.port}")
+    if not 1 <= args.ahead <= 100:
+        raise ConfigurationError(f"--ahead must be a number of sample sets from 1 to 100, got {args.ahead}")
     try:
         return ipaddress.ip_address(args.host).is_loopback
     except ValueError:
@@ -117,7 +119,8 @@ def _serve(args: argparse.Namespace) -> int:
 
         from inquire_opt.teach.app import create_app
 
-        uvicorn.run(create_app(store, base_url=base), host=args.host, port=args.port, log_level="warning")
+        app = create_app(store, base_url=base, ahead=args.ahead, background=args.background)
+        uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
     finally:
         lock.release()
     return 0

@@ -107,6 +107,22 @@ def _server_options(teach: argparse.ArgumentParser) -> None:
     """Where the server listens."""
     teach.add_argument("--host", default="127.0.0.1", help="address to bind; anything but loopback exposes the study")
     teach.add_argument("--port", type=int, default=8765, help="TCP port to listen on (1-65535)")
+    teach.add_argument(
+        "--ahead",
+        type=int,
+        default=3,
+        metavar="K",
+        help="sample sets a session draws ahead in the background, from its start (default 3; the lander "
+        "at N = 1000 takes seconds a set: a session's K sets drawn while the participant reads the consent "
+        "and instructions means no wait later)",
+    )
+    teach.add_argument(
+        "--background",
+        choices=("processes", "threads"),
+        default="processes",
+        help="where sample sets and the lander's animations are computed: worker processes (default) "
+        "or the server's own threads",
+    )
 
 
 def _text_options(teach: argparse.ArgumentParser) -> None:
