@@ -169,7 +169,8 @@ class TeachApp:
 
         _, view = self.study(study)
         animation = getattr(view, "animation", None)  # the views that show films (lander, frames) have one
-        if not callable(animation) or not two_answers(query):
+        # a frames view of a domain that renders no frames shows observations: nothing to render
+        if not callable(animation) or not getattr(view, "shows_films", True) or not two_answers(query):
             return
         samples = query.samples if query.samples is not None else query.trajectories
         best = samples[int(np.argmax(samples.phi @ belief.mean))]

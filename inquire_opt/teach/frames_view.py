@@ -68,6 +68,11 @@ class FramesView(View):
         self._cache: OrderedDict = OrderedDict()
         self._box: tuple[int, int, int, int] | None = None
 
+    @property
+    def shows_films(self) -> bool:
+        """Whether the pictures are films (the domain renders frames), else observations over time."""
+        return bool(getattr(self.domain, "renders_frames", True))
+
     def _traj(self, state, controls) -> Trajectory:
         return Trajectory(phi=np.zeros(self.domain.dim), state=state, controls=np.asarray(controls, dtype=float))
 
@@ -108,7 +113,7 @@ class FramesView(View):
         return bars_svg(phi / max(1.0, float(np.max(np.abs(phi)))), self.feature_names, width=self.width + 60)
 
     def picture(self, traj, media, *, scale=None):
-        if getattr(self.domain, "renders_frames", True):
+        if self.shows_films:
             if media is None:  # inline (previews)
                 data, _ = self.animation(traj.state, traj.controls)
                 src = "data:image/webp;base64," + base64.b64encode(data).decode()
