@@ -38,6 +38,7 @@ LAYERS: list[tuple[str, int, tuple[str, ...], tuple[str, ...]]] = [
             "inquire_opt._arrays",
             "inquire_opt._io",
             "inquire_opt._validate",
+            "inquire_opt._deprecated",
             "inquire_opt.paper",
         ),
         ("errors",),

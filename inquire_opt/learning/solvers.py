@@ -6,23 +6,13 @@ one release, with a ``DeprecationWarning``; the implementations are in the top-l
 
 from __future__ import annotations
 
-import warnings
-from typing import Any
-
+from inquire_opt._deprecated import renamed_module
 from inquire_opt.learning import weight_solvers as _new
 
 __all__: list[str] = []  # nothing is exported from the old path: its names warn when asked for
-
-
-def __getattr__(name: str) -> Any:
-    """``name`` from :mod:`inquire_opt.learning.weight_solvers`, with a ``DeprecationWarning``."""
-    if name.startswith("__"):
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(_new, name)  # an unknown name: AttributeError, as from any module
-    warnings.warn(
-        f"inquire_opt.learning.solvers is deprecated and will be removed in the next release; "
-        f"import {name} from inquire_opt.learning.weight_solvers",
-        DeprecationWarning,
-        stacklevel=2,
-    )
-    return value
+__getattr__ = renamed_module(
+    __name__,
+    _new,
+    "inquire_opt.learning.solvers is deprecated and will be removed in the next release; "
+    "import {name} from inquire_opt.learning.weight_solvers",
+)

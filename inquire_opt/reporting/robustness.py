@@ -7,20 +7,8 @@ that names the new path.  The alias is kept for one release, then removed.
 
 from __future__ import annotations
 
-import warnings
-from typing import Any
-
+from inquire_opt._deprecated import renamed_module
 from inquire_opt.reporting import robustness_report as _renamed
 
 __all__ = list(_renamed.__all__)
-
-
-def __getattr__(name: str) -> Any:
-    value = getattr(_renamed, name)  # an unknown name: the AttributeError of the new module
-    warnings.warn(
-        f"inquire_opt.reporting.robustness is renamed inquire_opt.reporting.robustness_report: "
-        f"import {name} from there (the old path is kept for one release)",
-        DeprecationWarning,
-        stacklevel=2,
-    )
-    return value
+__getattr__ = renamed_module(__name__, _renamed)
