@@ -63,7 +63,7 @@ class FramesView(View):
             + ", ".join(self.feature_names)
             + "."
         )
-        if not getattr(domain, "renders_frames", True):
+        if not self.shows_films:
             self.how_to_read = "Each picture shows one episode: its observations over time, its features below."
         self._cache: OrderedDict = OrderedDict()
         self._box: tuple[int, int, int, int] | None = None
