@@ -6,7 +6,10 @@ On the same states and uniformly random control sequences (the domain's
 and the new one (``simulator="fast"``, :mod:`inquire_opt.domains.lander_fast`),
 interleaved in blocks so a busy machine slows both alike, and prints
 rollouts per second of each, the speed-up, the mean episode length, and
-whether the features are identical (they must be, bit for bit).
+whether the features are identical (they must be, bit for bit).  The floor
+is Box2D's own work: a third pass of the fast simulator times its
+``World.Step`` calls alone (the physics both simulators share; what remains
+of a rollout is Python around it).
 
     python benchmarks/bench_lander.py [--states 4] [--rollouts 500] [--quick]
 """
@@ -22,6 +25,28 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from inquire_opt.domains.lander import LunarLanderDomain  # noqa: E402
+from inquire_opt.domains.lander_fast import FastLander  # noqa: E402
+
+
+class _TimedSteps:
+    """A world whose ``Step`` is timed (the rest of the world is not used by ``_fly``)."""
+
+    def __init__(self, world, clock: list) -> None:
+        self.world, self.clock = world, clock
+
+    def Step(self, *args) -> None:  # noqa: N802 (Box2D's name)
+        t0 = time.perf_counter()
+        self.world.Step(*args)
+        self.clock[0] += time.perf_counter() - t0
+
+
+class _StepTimedLander(FastLander):
+    """The fast simulator with its ``World.Step`` calls timed into ``clock[0]``."""
+
+    clock = [0.0]
+
+    def _fly(self, world, lander, st, controls):
+        return super()._fly(_TimedSteps(world, self.clock), lander, st, controls)
 
 
 def main(argv=None) -> None:
@@ -32,9 +57,11 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     n_states, n = (2, 100) if args.quick else (args.states, args.rollouts)
     old, new = LunarLanderDomain(simulator="gymnasium"), LunarLanderDomain(simulator="fast")
+    timed = LunarLanderDomain(simulator="fast")
+    timed._fast = _StepTimedLander(timed.max_frames, timed.frames_per_segment)
     rng = np.random.default_rng(0)
     states = [old.random_state(rng) for _ in range(n_states)]
-    seconds = {"gymnasium": 0.0, "fast": 0.0}
+    seconds = {"gymnasium": 0.0, "fast": 0.0, "timed": 0.0}
     identical, frames, total = True, 0, 0
     block = 50
     for state in states:
@@ -42,11 +69,13 @@ def main(argv=None) -> None:
         for start in range(0, n, block):
             u = controls[start : start + block]
             phis = {}
-            for name, domain in (("gymnasium", old), ("fast", new)):
+            for name, domain in (("gymnasium", old), ("fast", new), ("timed", timed)):
                 t0 = time.perf_counter()
                 phis[name] = domain.rollout_features(state, u)
                 seconds[name] += time.perf_counter() - t0
-            identical &= bool(np.array_equal(phis["gymnasium"], phis["fast"]))
+            identical &= bool(
+                np.array_equal(phis["gymnasium"], phis["fast"]) and np.array_equal(phis["fast"], phis["timed"])
+            )
             total += len(u)
         frames += sum(len(new.rollout(state, x)[1]) - 1 for x in controls[:20])
     mean_frames = frames / (20 * n_states)
@@ -57,7 +86,13 @@ def main(argv=None) -> None:
     print(f"{'simulator':<12}{'rollouts/s':>12}{'ms/rollout':>12}")
     for name in ("gymnasium", "fast"):
         print(f"{name:<12}{total / seconds[name]:>12.0f}{1e3 * seconds[name] / total:>12.2f}")
+    step = _StepTimedLander.clock[0]
+    print(f"{'World.Step':<12}{total / step:>12.0f}{1e3 * step / total:>12.2f}   (Box2D alone: the floor)")
     print(f"speed-up {seconds['gymnasium'] / seconds['fast']:.2f}x; features identical (bit for bit): {identical}")
+    print(
+        f"fast simulator / floor {seconds['fast'] / step:.2f}x: {100 * step / seconds['fast']:.0f}% of a rollout is "
+        f"Box2D's World.Step ({100 * step / seconds['timed']:.0f}% of the timed pass)"
+    )
     if not identical:
         raise SystemExit("the fast simulator's features differ from gymnasium's")
 

@@ -187,11 +187,21 @@ class LunarLanderDomain(Domain):
         ``outcome`` is "crashed", "left" (off screen), "rested" (landed and asleep)
         or "timeout".  ``frames`` collects rendered frames when ``env`` renders."""
         seed = self.check_state(state)
+        u = self._checked_controls(controls)
+        return self._rollout(seed, u, env, frames)
+
+    def _checked_controls(self, controls, batch: bool = False) -> np.ndarray:
+        """``controls`` as floats, (S, 2) or with ``batch`` (N, S, 2), finite and in [-1, 1]."""
         u = np.asarray(controls, dtype=float)
-        if u.shape != (self.n_segments, self.n_u):
-            raise ShapeError(f"lander controls must be ({self.n_segments}, {self.n_u}), got {u.shape}")
+        if u.shape[int(batch) :] != (self.n_segments, self.n_u) or u.ndim != 2 + int(batch):
+            want = f"({'N, ' if batch else ''}{self.n_segments}, {self.n_u})"
+            raise ShapeError(f"lander controls must be {want}, got {u.shape}")
         if not np.all(np.isfinite(u)) or np.any(np.abs(u) > 1 + 1e-9):
             raise ConfigurationError("lander controls must be finite and lie in [-1, 1]")
+        return u
+
+    def _rollout(self, seed: int, u: np.ndarray, env, frames) -> tuple[np.ndarray, np.ndarray, str]:
+        """:meth:`rollout` of a checked state and controls."""
         if env is None and self.simulator == "fast":
             out, outcome = self._fast_lander().run(seed, u, full=True)
         else:
@@ -210,8 +220,10 @@ class LunarLanderDomain(Domain):
         return self._fast
 
     def rollout_features(self, state, controls: np.ndarray) -> np.ndarray:
-        """phi (N, 4) of N control sequences (N, S, 2) from ``state``."""
-        return np.array([self.rollout(state, u)[0] for u in np.asarray(controls, dtype=float)]).reshape(-1, self.dim)
+        """phi (N, 4) of N control sequences (N, S, 2) from ``state`` (checked once, all of them)."""
+        seed = self.check_state(state)
+        u = self._checked_controls(controls, batch=True)
+        return np.array([self._rollout(seed, c, None, None)[0] for c in u]).reshape(-1, self.dim)
 
     def trajectories(self, state, controls: np.ndarray) -> TrajectorySet:
         controls = np.asarray(controls, dtype=float)

@@ -9,11 +9,15 @@ the features do not need:
 
 - per step: ``np.clip``/``np.sign`` on the action (done once per control
   segment in plain floats, with the same rounding: float32 controls widened
-  to float64), the shaping reward, the per-step observation array
-  (observations are rounded to float32 once per episode, the way
-  ``np.array(state, dtype=np.float32)`` rounds them), and, unless the full
-  observation is asked for, the angular velocity and leg contacts;
-- per rollout: the state's random draws.  A state is the seed of
+  to float64), the shaping reward and the per-step observation: the loop
+  keeps the body's raw values (position, velocity, angle, angular velocity,
+  leg contacts) and the observation's arithmetic runs once per episode on
+  all frames at once (the same double expressions elementwise, then rounded
+  to float32 the way ``np.array(state, dtype=np.float32)`` rounds them);
+- per rollout: the body and joint definitions (built once, the same Box2D
+  calls as gymnasium's keyword arguments, including the joints' reference
+  angle that pybox2d's definition sets from its bodies);
+- per state: the random draws.  A state is the seed of
   ``env.reset(seed=...)``; the generator it seeds draws the terrain heights,
   the initial push and then two dispersion numbers per step, whatever the
   controls, so all of them are drawn once per state (in one array call,
@@ -151,6 +155,7 @@ class FastLander:
         self.gravity = -10.0
         self._contacts = _Contacts(self._Box2D)
         self._states: OrderedDict = OrderedDict()
+        self._defs: _Definitions | None = None
 
     def __getstate__(self) -> dict:  # Box2D worlds do not pickle: a copy rebuilds its own
         return {
@@ -173,13 +178,119 @@ class FastLander:
             self._states.move_to_end(seed)
         return st
 
-    def _bodies(self, world):
-        """The lander and its legs, as gymnasium's reset creates them."""
-        B, ll = self._Box2D, self._ll
+    def _definitions(self) -> _Definitions:
+        if self._defs is None:
+            self._defs = _Definitions(self._Box2D, self._ll)
+        return self._defs
+
+    def run(self, seed: int, controls: np.ndarray, *, full: bool = False) -> tuple[np.ndarray, str]:
+        st = self._state(int(seed))
+        if self.reuse_world:
+            if st.world is None:
+                st.world = st.build_world(self)
+            world = st.world
+        else:
+            world = st.build_world(self)
+        c, defs = self._contacts, self._definitions()
+        c.game_over, c.ground = False, [False, False]
+        lander = world.CreateBody(defs.lander)
+        c.lander = lander
+        lander.ApplyForceToCenter(st.force, True)
+        legs = defs.legs(world, lander)
+        c.legs = legs
+        try:
+            values, outcome = self._fly(world, lander, st, np.asarray(controls))
+        finally:
+            c.lander, c.legs = None, [None, None]
+            if self.reuse_world:
+                for body in (legs[1], legs[0], lander):  # reverse order: the proxy ids come back as they were
+                    world.DestroyBody(body)
+        return self._observations(values, st.helipad_y, full), outcome
+
+    def _fly(self, world, lander, st: _State, controls: np.ndarray) -> tuple[list, str]:
+        """The episode after the reset: (the body's raw values, 8 per frame: x, y, vx, vy, angle,
+        angular velocity, leg contacts; outcome), the controls held per segment.
+
+        One loop per control segment with the engine settings bound; the engines' impulses
+        written out in the loop (gymnasium's ``step``: the same double expressions in the same
+        order), the observation's arithmetic left to :meth:`_observations`, vectorised."""
+        ll, c, per, disp = self._ll, self._contacts, self.frames_per_segment, st.dispersion
         S = ll.SCALE
-        x0, y0 = ll.VIEWPORT_W / S / 2, ll.VIEWPORT_H / S
-        lander = world.CreateDynamicBody(
-            position=(x0, y0),
+        step, impulse, body = world.Step, lander.ApplyLinearImpulse, lander
+        dt, vel_iter, pos_iter = 1.0 / ll.FPS, 6 * 30, 2 * 30
+        half_w = ll.VIEWPORT_W / S / 2
+        main_y = ll.MAIN_ENGINE_Y_LOCATION / S
+        MAIN, SIDE, AWAY, HEIGHT = (
+            ll.MAIN_ENGINE_POWER,
+            ll.SIDE_ENGINE_POWER,
+            ll.SIDE_ENGINE_AWAY,
+            ll.SIDE_ENGINE_HEIGHT,
+        )
+        ground = c.ground
+        sin, cos = math.sin, math.cos
+        step(dt, vel_iter, pos_iter)  # the reset's step: no engine
+        pos, vel = body.position, body.linearVelocity
+        px, py, angle = pos.x, pos.y, body.angle
+        values = [px, py, vel.x, vel.y, angle, body.angularVelocity, ground[0], ground[1]]
+        push = values.extend
+        for segment, (m_power, side_on, direction, s_power) in enumerate(_engine_settings(controls)):
+            side_away = direction * AWAY / S
+            for f in range(segment * per, min((segment + 1) * per, self.max_frames)):
+                if m_power or side_on:
+                    d0, d1 = disp[2 * f + 2], disp[2 * f + 3]
+                    tip0, tip1 = sin(angle), cos(angle)
+                    side0, side1 = -tip1, tip0
+                    if m_power:
+                        ox = tip0 * (main_y + 2 * d0) + side0 * d1
+                        oy = -tip1 * (main_y + 2 * d0) - side1 * d1
+                        impulse((-ox * MAIN * m_power, -oy * MAIN * m_power), (px + ox, py + oy), True)
+                    if side_on:
+                        ox = tip0 * d0 + side0 * (3 * d1 + side_away)
+                        oy = -tip1 * d0 - side1 * (3 * d1 + side_away)
+                        impulse(
+                            (-ox * SIDE * s_power, -oy * SIDE * s_power),
+                            (px + ox - tip0 * 17 / S, py + oy + tip1 * HEIGHT / S),
+                            True,
+                        )
+                step(dt, vel_iter, pos_iter)
+                pos, vel = body.position, body.linearVelocity
+                px, py, angle = pos.x, pos.y, body.angle
+                push((px, py, vel.x, vel.y, angle, body.angularVelocity, ground[0], ground[1]))
+                if c.game_over or abs((px - half_w) / half_w) >= 1.0 or not body.awake:
+                    x = float(np.float32((px - half_w) / half_w))  # the outcome reads the float32 observation
+                    return values, "crashed" if c.game_over else "left" if abs(x) >= 1.0 else "rested"
+        return values, "timeout"
+
+    def _observations(self, values: list, helipad_y: float, full: bool) -> np.ndarray:
+        """gymnasium's observations (L + 1, 8), or (L + 1, 5) without ``full``, in float32 from the
+        raw values: the same double expressions, elementwise (bit for bit the scalar ones)."""
+        ll = self._ll
+        S, FPS = ll.SCALE, ll.FPS
+        half_w, half_h = ll.VIEWPORT_W / S / 2, ll.VIEWPORT_H / S / 2
+        pad_y = helipad_y + ll.LEG_DOWN / S
+        raw = np.array(values, dtype=np.float64).reshape(-1, 8)
+        obs = np.empty((len(raw), 8 if full else 5), dtype=np.float32)
+        obs[:, 0] = (raw[:, 0] - half_w) / half_w
+        obs[:, 1] = (raw[:, 1] - pad_y) / half_h
+        obs[:, 2] = raw[:, 2] * half_w / FPS
+        obs[:, 3] = raw[:, 3] * half_h / FPS
+        obs[:, 4] = raw[:, 4]
+        if full:
+            obs[:, 5] = 20.0 * raw[:, 5] / FPS
+            obs[:, 6:8] = raw[:, 6:8]
+        return obs
+
+
+class _Definitions:
+    """The lander's and its legs' body and joint definitions as gymnasium's reset makes them, built
+    once: a body made from a kept definition is made by the same Box2D calls as from a new one."""
+
+    def __init__(self, B, ll) -> None:
+        S = ll.SCALE
+        self.x0, self.y0 = ll.VIEWPORT_W / S / 2, ll.VIEWPORT_H / S
+        self.lander = B.b2BodyDef(
+            type=B.b2_dynamicBody,
+            position=(self.x0, self.y0),
             angle=0.0,
             fixtures=B.b2FixtureDef(
                 shape=B.b2PolygonShape(vertices=[(x / S, y / S) for x, y in ll.LANDER_POLY]),
@@ -190,27 +301,23 @@ class FastLander:
                 restitution=0.0,
             ),
         )
-        return lander, x0, y0
-
-    def _legs(self, world, lander, x0, y0):
-        B, ll = self._Box2D, self._ll
-        S = ll.SCALE
-        legs = []
+        self.leg_bodies, self.joints = [], []
         for i in (-1, +1):
-            leg = world.CreateDynamicBody(
-                position=(x0 - i * ll.LEG_AWAY / S, y0),
-                angle=(i * 0.05),
-                fixtures=B.b2FixtureDef(
-                    shape=B.b2PolygonShape(box=(ll.LEG_W / S, ll.LEG_H / S)),
-                    density=1.0,
-                    restitution=0.0,
-                    categoryBits=0x0020,
-                    maskBits=0x001,
-                ),
+            self.leg_bodies.append(
+                B.b2BodyDef(
+                    type=B.b2_dynamicBody,
+                    position=(self.x0 - i * ll.LEG_AWAY / S, self.y0),
+                    angle=(i * 0.05),
+                    fixtures=B.b2FixtureDef(
+                        shape=B.b2PolygonShape(box=(ll.LEG_W / S, ll.LEG_H / S)),
+                        density=1.0,
+                        restitution=0.0,
+                        categoryBits=0x0020,
+                        maskBits=0x001,
+                    ),
+                )
             )
             rjd = B.b2RevoluteJointDef(
-                bodyA=lander,
-                bodyB=leg,
                 localAnchorA=(0, 0),
                 localAnchorB=(i * ll.LEG_AWAY / S, ll.LEG_DOWN / S),
                 enableMotor=True,
@@ -222,102 +329,16 @@ class FastLander:
                 rjd.lowerAngle, rjd.upperAngle = +0.9 - 0.5, +0.9
             else:
                 rjd.lowerAngle, rjd.upperAngle = -0.9, -0.9 + 0.5
+            self.joints.append(rjd)
+
+    def legs(self, world, lander) -> list:
+        """The two legs, each created and jointed to ``lander`` in gymnasium's order."""
+        legs = []
+        for body_def, rjd in zip(self.leg_bodies, self.joints):
+            leg = world.CreateBody(body_def)
+            rjd.bodyA, rjd.bodyB = lander, leg
+            rjd.referenceAngle = leg.angle - lander.angle  # what the definition's constructor sets from its bodies
             world.CreateJoint(rjd)
             legs.append(leg)
+        rjd.bodyA = rjd.bodyB = None
         return legs
-
-    def run(self, seed: int, controls: np.ndarray, *, full: bool = False) -> tuple[np.ndarray, str]:
-        st = self._state(int(seed))
-        if self.reuse_world:
-            if st.world is None:
-                st.world = st.build_world(self)
-            world = st.world
-        else:
-            world = st.build_world(self)
-        c = self._contacts
-        c.game_over, c.ground = False, [False, False]
-        lander, x0, y0 = self._bodies(world)
-        c.lander = lander
-        lander.ApplyForceToCenter(st.force, True)
-        legs = self._legs(world, lander, x0, y0)
-        c.legs = legs
-        try:
-            rows, outcome = self._fly(world, lander, st, np.asarray(controls), full)
-        finally:
-            c.lander, c.legs = None, [None, None]
-            if self.reuse_world:
-                for body in (legs[1], legs[0], lander):  # reverse order: the proxy ids come back as they were
-                    world.DestroyBody(body)
-        return np.array(rows, dtype=np.float32), outcome
-
-    def _fly(self, world, lander, st: _State, controls: np.ndarray, full: bool) -> tuple[list, str]:
-        """The episode after the reset: (observation rows, outcome), the controls held per segment."""
-        engines = _engine_settings(controls)
-        observe = self._observer(lander, st.helipad_y, full)
-        fire = self._engine_impulses(lander)
-        c, step, disp, per = self._contacts, world.Step, st.dispersion, self.frames_per_segment
-        dt = 1.0 / self._ll.FPS
-        step(dt, 6 * 30, 2 * 30)  # the reset's step: no engine
-        row, px, py, angle = observe()
-        rows = [row]
-        for f in range(self.max_frames):
-            m_power, side_on, direction, s_power = engines[f // per]
-            if m_power or side_on:
-                fire(angle, px, py, disp[2 * f + 2], disp[2 * f + 3], m_power, side_on, direction, s_power)
-            step(dt, 6 * 30, 2 * 30)
-            row, px, py, angle = observe()
-            rows.append(row)
-            if c.game_over or abs(row[0]) >= 1.0 or not lander.awake:
-                x = float(np.float32(row[0]))  # the outcome reads the float32 observation
-                return rows, "crashed" if c.game_over else "left" if abs(x) >= 1.0 else "rested"
-        return rows, "timeout"
-
-    def _observer(self, lander, helipad_y: float, full: bool):
-        """``observe() -> (row, x, y, angle)``: gymnasium's observation of the lander now (5 entries, 8
-        with ``full``), and the body's position and angle for the engines."""
-        ll, c = self._ll, self._contacts
-        S, FPS = ll.SCALE, ll.FPS
-        half_w, half_h = ll.VIEWPORT_W / S / 2, ll.VIEWPORT_H / S / 2
-        pad_y = helipad_y + ll.LEG_DOWN / S
-
-        def observe():
-            pos, vel = lander.position, lander.linearVelocity
-            px, py, angle = pos.x, pos.y, lander.angle
-            row = [(px - half_w) / half_w, (py - pad_y) / half_h, vel.x * half_w / FPS, vel.y * half_h / FPS, angle]
-            if full:
-                row += [20.0 * lander.angularVelocity / FPS, 1.0 if c.ground[0] else 0.0, 1.0 if c.ground[1] else 0.0]
-            return row, px, py, angle
-
-        return observe
-
-    def _engine_impulses(self, lander):
-        """``fire(angle, x, y, d0, d1, main power, side on, direction, side power)``: the engines'
-        impulses of one step as gymnasium's ``step`` applies them (d0, d1: that step's dispersion)."""
-        ll = self._ll
-        S = ll.SCALE
-        main_y = ll.MAIN_ENGINE_Y_LOCATION / S
-        MAIN, SIDE, AWAY, HEIGHT = (
-            ll.MAIN_ENGINE_POWER,
-            ll.SIDE_ENGINE_POWER,
-            ll.SIDE_ENGINE_AWAY,
-            ll.SIDE_ENGINE_HEIGHT,
-        )
-        impulse = lander.ApplyLinearImpulse
-
-        def fire(angle, px, py, d0, d1, m_power, side_on, direction, s_power):
-            tip = (math.sin(angle), math.cos(angle))
-            side = (-tip[1], tip[0])
-            if m_power:
-                ox = tip[0] * (main_y + 2 * d0) + side[0] * d1
-                oy = -tip[1] * (main_y + 2 * d0) - side[1] * d1
-                impulse((-ox * MAIN * m_power, -oy * MAIN * m_power), (px + ox, py + oy), True)
-            if side_on:
-                ox = tip[0] * d0 + side[0] * (3 * d1 + direction * AWAY / S)
-                oy = -tip[1] * d0 - side[1] * (3 * d1 + direction * AWAY / S)
-                impulse(
-                    (-ox * SIDE * s_power, -oy * SIDE * s_power),
-                    (px + ox - tip[0] * 17 / S, py + oy + tip[1] * HEIGHT / S),
-                    True,
-                )
-
-        return fire

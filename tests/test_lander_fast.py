@@ -10,7 +10,7 @@ import pytest
 
 from inquire_opt.domains.lander import LunarLanderDomain
 from inquire_opt.domains.lander_fast import FastLander
-from inquire_opt.errors import ConfigurationError
+from inquire_opt.errors import ConfigurationError, ShapeError
 
 
 def _controls(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -160,3 +160,24 @@ def test_the_domain_pickles_after_rollouts():
     _, obs, _ = d.rollout(3, u)
     again = pickle.loads(pickle.dumps(d))
     assert np.array_equal(again.rollout(3, u)[1], obs)
+
+
+def test_controls_are_checked_one_by_one_and_as_a_batch():
+    """A rollout and a batch of rollouts refuse controls of the wrong shape or out of [-1, 1]
+    with the same errors; the batch's features are its rollouts' features."""
+    domain = LunarLanderDomain()
+    u = np.random.default_rng(4).uniform(-1.0, 1.0, (3, domain.n_segments, domain.n_u))
+    np.testing.assert_array_equal(domain.rollout_features(5, u), np.array([domain.rollout(5, x)[0] for x in u]))
+    with pytest.raises(ShapeError, match=r"\(10, 2\)"):
+        domain.rollout(5, u[0, :4])
+    with pytest.raises(ShapeError, match=r"\(N, 10, 2\)"):
+        domain.rollout_features(5, u[0])
+    with pytest.raises(ShapeError, match=r"\(N, 10, 2\)"):
+        domain.rollout_features(5, u[:, :4])
+    for bad in (np.nan, 1.5):
+        v = u.copy()
+        v[2, 3, 1] = bad
+        with pytest.raises(ConfigurationError, match=r"finite and lie in \[-1, 1\]"):
+            domain.rollout_features(5, v)
+        with pytest.raises(ConfigurationError, match=r"finite and lie in \[-1, 1\]"):
+            domain.rollout(5, v[2])
