@@ -74,6 +74,26 @@ def test_two_workers_give_the_same_records(serial_records, tmp_path):
 
 
 @pytest.mark.slow  # starting a Ray instance takes minutes on 2 busy cores; .ci/run runs the slow tests
+def test_tasks_and_runs_are_prepared_in_one_stream_then_the_units(serial_records, tmp_path, monkeypatch):
+    """A run's sample sets do not wait for the tasks (a long task would idle the other workers):
+    the executor gets every task and run preparation in one call, then the units; same records."""
+    import inquire_opt.running.campaign as campaign
+    from inquire_opt.running.executors import Executor
+
+    streams: list[list[str]] = []
+
+    class Recording(Executor):
+        def map_unordered(self, calls):
+            streams.append([f.__name__ for f, _ in calls])
+            return super().map_unordered(calls)
+
+    monkeypatch.setattr(campaign, "make_executor", lambda backend, workers: Recording())
+    result = run_campaign(tiny(), tmp_path / "c", backend="serial")
+    assert [sorted(set(s)) for s in streams] == [["_prepare_run_job", "_prepare_task_job"], ["_unit_job"]]
+    assert streams[0].count("_prepare_run_job") == 2 * 2  # 2 conditions x 2 runs
+    assert result.records == serial_records
+
+
 def test_ray_backend_gives_the_same_records(serial_records, tmp_path):
     pytest.importorskip("ray", reason="Ray is not installed (pip install 'inquire-opt[ray]')")
     import ray

@@ -153,8 +153,7 @@ def _run_locked(
                 + [(u.condition, u.agent) for u in todo],
                 parallel=executor.parallelism,
             )
-        tasks = _prepare_tasks(executor, plan, counter)
-        runs = _prepare_runs(executor, plan, counter)
+        tasks, runs = _prepare(executor, plan, counter)
         _run_units(executor, plan, todo, tasks, runs, folder, fingerprint, counter)
         executor.close()
         executor = None
@@ -248,27 +247,25 @@ class _Counter:
             self.bar.advance(status=what, key=key, seconds=seconds)
 
 
-def _prepare_tasks(executor, plan: _Plan, progress: _Counter) -> dict:
-    """(condition, task) -> :class:`TaskData`, each shared task prepared once by a worker."""
+def _prepare(executor, plan: _Plan, progress: _Counter) -> tuple[dict, dict]:
+    """The tasks, (condition, task) -> :class:`TaskData` (each shared task prepared once), and the
+    runs' sample sets, (condition, task, run) -> list, prepared by the workers in one stream: a run's
+    sets do not need its task, so no worker waits for a long task while others finish theirs."""
+    calls: list[tuple[Callable, tuple]] = [(_prepare_task_job, (ident, t)) for ident, t in plan.task_jobs]
+    calls += [(_prepare_run_job, (plan.setups[c], t, r)) for c, t, r in plan.run_keys]
     prepared: dict[tuple, TaskData] = {}
-    calls = [(_prepare_task_job, (ident, t)) for ident, t in plan.task_jobs]
-    for i, (data, seconds) in executor.map_unordered(calls):
-        prepared[plan.task_jobs[i]] = data
-        name = json.loads(plan.task_jobs[i][0][0])["domain"]
-        progress(f"prepared task {plan.task_jobs[i][1]} of {name}", ("prepare task", name), seconds)
-    return {(c, t): prepared[(plan.identity[c], t)] for c, t in plan.task_keys}
-
-
-def _prepare_runs(executor, plan: _Plan, progress: _Counter) -> dict:
-    """(condition, task, run) -> the run's sample sets, sampled by the workers."""
     runs: dict[tuple[str, int, int], list] = {}
-    calls = [(_prepare_run_job, (plan.setups[c], t, r)) for c, t, r in plan.run_keys]
+    n_tasks = len(plan.task_jobs)
     for i, (data, seconds) in executor.map_unordered(calls):
-        runs[plan.run_keys[i]] = data
-        progress(
-            f"sampled run {plan.run_keys[i][2]} of {plan.run_keys[i][0]}", ("sample run", plan.run_keys[i][0]), seconds
-        )
-    return runs
+        if i < n_tasks:
+            prepared[plan.task_jobs[i]] = data
+            name = json.loads(plan.task_jobs[i][0][0])["domain"]
+            progress(f"prepared task {plan.task_jobs[i][1]} of {name}", ("prepare task", name), seconds)
+        else:
+            key = plan.run_keys[i - n_tasks]
+            runs[key] = data
+            progress(f"sampled run {key[2]} of {key[0]}", ("sample run", key[0]), seconds)
+    return {(c, t): prepared[(plan.identity[c], t)] for c, t in plan.task_keys}, runs
 
 
 def _run_units(
