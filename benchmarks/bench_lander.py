@@ -29,24 +29,24 @@ from inquire_opt.domains.lander_fast import FastLander  # noqa: E402
 
 
 class _TimedSteps:
-    """A world whose ``Step`` is timed (the rest of the world is not used by ``_fly``)."""
+    """A world whose ``Step`` is timed into its simulator's ``step_seconds`` (``_fly`` uses nothing else)."""
 
-    def __init__(self, world, clock: list) -> None:
-        self.world, self.clock = world, clock
+    def __init__(self, world, sim: _StepTimedLander) -> None:
+        self.world, self.sim = world, sim
 
     def Step(self, *args) -> None:  # noqa: N802 (Box2D's name)
         t0 = time.perf_counter()
         self.world.Step(*args)
-        self.clock[0] += time.perf_counter() - t0
+        self.sim.step_seconds += time.perf_counter() - t0
 
 
 class _StepTimedLander(FastLander):
-    """The fast simulator with its ``World.Step`` calls timed into ``clock[0]``."""
+    """The fast simulator with the seconds of its ``World.Step`` calls summed in ``step_seconds``."""
 
-    clock = [0.0]
+    step_seconds = 0.0
 
     def _fly(self, world, lander, st, controls):
-        return super()._fly(_TimedSteps(world, self.clock), lander, st, controls)
+        return super()._fly(_TimedSteps(world, self), lander, st, controls)
 
 
 def main(argv=None) -> None:
@@ -58,7 +58,7 @@ def main(argv=None) -> None:
     n_states, n = (2, 100) if args.quick else (args.states, args.rollouts)
     old, new = LunarLanderDomain(simulator="gymnasium"), LunarLanderDomain(simulator="fast")
     timed = LunarLanderDomain(simulator="fast")
-    timed._fast = _StepTimedLander(timed.max_frames, timed.frames_per_segment)
+    timed._fast = timed_sim = _StepTimedLander(timed.max_frames, timed.frames_per_segment)
     rng = np.random.default_rng(0)
     states = [old.random_state(rng) for _ in range(n_states)]
     seconds = {"gymnasium": 0.0, "fast": 0.0, "timed": 0.0}
@@ -86,7 +86,7 @@ def main(argv=None) -> None:
     print(f"{'simulator':<12}{'rollouts/s':>12}{'ms/rollout':>12}")
     for name in ("gymnasium", "fast"):
         print(f"{name:<12}{total / seconds[name]:>12.0f}{1e3 * seconds[name] / total:>12.2f}")
-    step = _StepTimedLander.clock[0]
+    step = timed_sim.step_seconds
     print(f"{'World.Step':<12}{total / step:>12.0f}{1e3 * step / total:>12.2f}   (Box2D alone: the floor)")
     print(f"speed-up {seconds['gymnasium'] / seconds['fast']:.2f}x; features identical (bit for bit): {identical}")
     print(

@@ -216,7 +216,7 @@ class FastLander:
         order), the observation's arithmetic left to :meth:`_observations`, vectorised."""
         ll, c, per, disp = self._ll, self._contacts, self.frames_per_segment, st.dispersion
         S = ll.SCALE
-        step, impulse, body = world.Step, lander.ApplyLinearImpulse, lander
+        step, impulse = world.Step, lander.ApplyLinearImpulse
         dt, vel_iter, pos_iter = 1.0 / ll.FPS, 6 * 30, 2 * 30
         half_w = ll.VIEWPORT_W / S / 2
         main_y = ll.MAIN_ENGINE_Y_LOCATION / S
@@ -229,9 +229,9 @@ class FastLander:
         ground = c.ground
         sin, cos = math.sin, math.cos
         step(dt, vel_iter, pos_iter)  # the reset's step: no engine
-        pos, vel = body.position, body.linearVelocity
-        px, py, angle = pos.x, pos.y, body.angle
-        values = [px, py, vel.x, vel.y, angle, body.angularVelocity, ground[0], ground[1]]
+        pos, vel = lander.position, lander.linearVelocity
+        px, py, angle = pos.x, pos.y, lander.angle
+        values = [px, py, vel.x, vel.y, angle, lander.angularVelocity, ground[0], ground[1]]
         push = values.extend
         for segment, (m_power, side_on, direction, s_power) in enumerate(_engine_settings(controls)):
             side_away = direction * AWAY / S
@@ -253,10 +253,10 @@ class FastLander:
                             True,
                         )
                 step(dt, vel_iter, pos_iter)
-                pos, vel = body.position, body.linearVelocity
-                px, py, angle = pos.x, pos.y, body.angle
-                push((px, py, vel.x, vel.y, angle, body.angularVelocity, ground[0], ground[1]))
-                if c.game_over or abs((px - half_w) / half_w) >= 1.0 or not body.awake:
+                pos, vel = lander.position, lander.linearVelocity
+                px, py, angle = pos.x, pos.y, lander.angle
+                push((px, py, vel.x, vel.y, angle, lander.angularVelocity, ground[0], ground[1]))
+                if c.game_over or abs((px - half_w) / half_w) >= 1.0 or not lander.awake:
                     x = float(np.float32((px - half_w) / half_w))  # the outcome reads the float32 observation
                     return values, "crashed" if c.game_over else "left" if abs(x) >= 1.0 else "rested"
         return values, "timeout"
@@ -287,10 +287,10 @@ class _Definitions:
 
     def __init__(self, B, ll) -> None:
         S = ll.SCALE
-        self.x0, self.y0 = ll.VIEWPORT_W / S / 2, ll.VIEWPORT_H / S
+        x0, y0 = ll.VIEWPORT_W / S / 2, ll.VIEWPORT_H / S
         self.lander = B.b2BodyDef(
             type=B.b2_dynamicBody,
-            position=(self.x0, self.y0),
+            position=(x0, y0),
             angle=0.0,
             fixtures=B.b2FixtureDef(
                 shape=B.b2PolygonShape(vertices=[(x / S, y / S) for x, y in ll.LANDER_POLY]),
@@ -306,7 +306,7 @@ class _Definitions:
             self.leg_bodies.append(
                 B.b2BodyDef(
                     type=B.b2_dynamicBody,
-                    position=(self.x0 - i * ll.LEG_AWAY / S, self.y0),
+                    position=(x0 - i * ll.LEG_AWAY / S, y0),
                     angle=(i * 0.05),
                     fixtures=B.b2FixtureDef(
                         shape=B.b2PolygonShape(box=(ll.LEG_W / S, ll.LEG_H / S)),
